@@ -1,0 +1,1 @@
+"""Command-line interface of dmgplan (typer). The library lives in :mod:`dmgplan`."""

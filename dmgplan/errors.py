@@ -1,0 +1,59 @@
+"""Exception hierarchy of dmgplan.
+
+Every error the library raises on purpose derives from :class:`DmgplanError`. Two branches tell
+a caller (the CLI, a batch script) what kind of failure it is:
+
+- :class:`InputError` -- the user's input is wrong (file, option, config, CSV row). CLI exit 2.
+- :class:`InfeasibleError` -- the input is fine but the problem has no solution (target
+  unreachable, every plan exceeds a limit). CLI exit 1.
+
+Messages say what was wrong and what to do, in one line.
+"""
+
+from __future__ import annotations
+
+
+class DmgplanError(Exception):
+    """Root of all dmgplan errors."""
+
+    exit_code = 1
+
+
+class InputError(DmgplanError, ValueError):
+    """Bad input from the user: a file, an option, a config key, a CSV row (exit code 2)."""
+
+    exit_code = 2
+
+
+class MeshError(InputError):
+    """A mesh file cannot be read or is unusable as a tray."""
+
+
+class ConfigError(InputError):
+    """A tray or gripper YAML file is invalid (wrong key, wrong type, missing file)."""
+
+
+class DmgFormatError(InputError):
+    """A DMG file (JSON or the authors' text format) is malformed or of an unknown version."""
+
+
+class LogFormatError(InputError):
+    """A force-torque log (CSV) is malformed."""
+
+
+class InfeasibleError(DmgplanError):
+    """The problem is well posed but has no solution (exit code 1)."""
+
+    exit_code = 1
+
+
+class EmptyDmgError(InfeasibleError):
+    """The DMG has no node: the gripper cannot grasp the tray anywhere."""
+
+
+class UnreachableError(InfeasibleError):
+    """A target node cannot be reached by a gripper's in-hand path."""
+
+
+class LimitExceededError(InfeasibleError):
+    """Every plan found exceeds an arm's payload force or torque limit."""

@@ -1,0 +1,111 @@
+"""Deterministic JSON encoding and atomic file writes.
+
+All JSON written by dmgplan goes through :func:`dumps`: sorted keys, floats rounded to a fixed
+number of significant digits, NaN/inf rejected, so that the same input gives byte-identical
+output. Files are written with :func:`atomic_write`: a temporary file in the same folder, then
+``os.replace``, so a reader never sees half a file and an interrupted write leaves nothing.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import InputError
+
+FLOAT_DIGITS = 12
+"""Significant digits kept for floats in JSON output."""
+
+
+def _clean(obj: Any) -> Any:
+    """Convert numpy types to plain Python and round floats to :data:`FLOAT_DIGITS`."""
+    if isinstance(obj, dict):
+        return {str(k): _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _clean(obj.tolist())
+    if isinstance(obj, (np.bool_, bool)):
+        return bool(obj)
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        x = float(obj)
+        if not math.isfinite(x):
+            raise ValueError(f"non-finite float {x!r} cannot be written to JSON")
+        if x == 0.0:
+            return 0.0
+        return float(f"{x:.{FLOAT_DIGITS}g}")
+    return obj
+
+
+def dumps(obj: Any, indent: int | None = None) -> str:
+    """Encode ``obj`` as deterministic JSON (sorted keys, fixed float precision).
+
+    Parameters
+    ----------
+    obj : Any
+        Dicts, lists, numbers (numpy included), strings, booleans, None.
+    indent : int or None
+        Indentation; None gives one compact line (for JSON lines).
+    """
+    sep = (",", ": ") if indent is not None else (",", ":")
+    return json.dumps(_clean(obj), sort_keys=True, indent=indent, separators=sep, allow_nan=False)
+
+
+def atomic_write(path: str | os.PathLike, text: str | bytes) -> Path:
+    """Write ``text`` to ``path`` atomically (temp file in the same folder + rename).
+
+    Returns the path written. Raises :class:`InputError` if the folder does not exist or is not
+    writable.
+    """
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise InputError(f"cannot write {path}: folder {folder} does not exist; create it or choose another --out")
+    data = text.encode() if isinstance(text, str) else text
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    except OSError as exc:
+        raise InputError(f"cannot write {path}: {exc.strerror}; choose another --out") from exc
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    return path
+
+
+def write_json(path: str | os.PathLike, obj: Any, indent: int | None = 1) -> Path:
+    """Write ``obj`` as deterministic JSON to ``path`` atomically (with a trailing newline)."""
+    return atomic_write(path, dumps(obj, indent=indent) + "\n")
+
+
+def write_jsonl(path: str | os.PathLike, rows: Iterable[Any]) -> Path:
+    """Write one compact JSON document per line to ``path`` atomically."""
+    return atomic_write(path, "".join(dumps(r) + "\n" for r in rows))
+
+
+def read_json(path: str | os.PathLike) -> Any:
+    """Read a JSON file; a missing file or invalid JSON raises :class:`InputError`."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"file not found: {path}")
+    try:
+        return json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path} is not valid JSON ({exc}); was it written by dmgplan?") from exc
