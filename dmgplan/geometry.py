@@ -1,0 +1,158 @@
+"""Vectorised geometric kernels on triangle soups: winding numbers, ray casts, distances.
+
+These are small, exact numpy kernels used where a vectorised answer is needed for many points at
+once (inside tests, pinch widths, distances to a face region's rim). Work is chunked so memory
+stays bounded (about ``chunk`` x ``n_triangles`` temporaries).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def winding_numbers(points, triangles, chunk: int = 20000) -> np.ndarray:
+    """Generalised winding numbers of points with respect to a triangle soup.
+
+    For a closed, outward-oriented surface the value is 1 inside and 0 outside; for several closed
+    parts that overlap it counts how many contain the point, so ``w > 0.5`` is the union's inside.
+    Uses the solid angle of each triangle (Van Oosterom and Strackee, 1983).
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 3)
+    triangles : array_like, shape (F, 3, 3)
+        Triangle vertices (same units as points).
+
+    Returns
+    -------
+    ndarray, shape (N,)
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    tri = np.asarray(triangles, dtype=float).reshape(-1, 3, 3)
+    out = np.zeros(len(pts))
+    step = max(1, chunk * 64 // max(len(tri), 1))
+    for s in range(0, len(pts), step):
+        px, py, pz = (pts[s : s + step, i : i + 1] for i in range(3))
+        acc = np.zeros(len(px))
+        # explicit components: far fewer temporaries than cross/einsum on (n, F, 3) arrays
+        ax, ay, az = tri[:, 0, 0] - px, tri[:, 0, 1] - py, tri[:, 0, 2] - pz
+        bx, by, bz = tri[:, 1, 0] - px, tri[:, 1, 1] - py, tri[:, 1, 2] - pz
+        cx, cy, cz = tri[:, 2, 0] - px, tri[:, 2, 1] - py, tri[:, 2, 2] - pz
+        la = np.sqrt(ax * ax + ay * ay + az * az)
+        lb = np.sqrt(bx * bx + by * by + bz * bz)
+        lc = np.sqrt(cx * cx + cy * cy + cz * cz)
+        det = ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)
+        den = (
+            la * lb * lc
+            + (ax * bx + ay * by + az * bz) * lc
+            + (ax * cx + ay * cy + az * cz) * lb
+            + (bx * cx + by * cy + bz * cz) * la
+        )
+        acc += np.arctan2(det, den).sum(axis=1)
+        out[s : s + step] = acc / (2.0 * np.pi)
+    return out
+
+
+def ray_first_hit(origins, directions, triangles, chunk: int = 20000):
+    """First intersection of rays with a triangle soup (Moller-Trumbore), vectorised.
+
+    Parameters
+    ----------
+    origins, directions : array_like, shape (N, 3)
+        Ray origins and (not necessarily unit) directions.
+    triangles : array_like, shape (F, 3, 3)
+
+    Returns
+    -------
+    t : ndarray, shape (N,)
+        Ray parameter of the first hit (distance if directions are unit); ``inf`` for no hit.
+    face : ndarray of int, shape (N,)
+        Index of the triangle hit, -1 for none.
+    """
+    o = np.asarray(origins, dtype=float).reshape(-1, 3)
+    d = np.asarray(directions, dtype=float).reshape(-1, 3)
+    tri = np.asarray(triangles, dtype=float).reshape(-1, 3, 3)
+    v0 = tri[:, 0]
+    e1 = tri[:, 1] - v0
+    e2 = tri[:, 2] - v0
+    t_out = np.full(len(o), np.inf)
+    f_out = np.full(len(o), -1, dtype=int)
+    step = max(1, chunk * 64 // max(len(tri), 1))
+    for s in range(0, len(o), step):
+        oo = o[s : s + step, None, :]
+        dd = d[s : s + step, None, :]
+        pv = np.cross(dd, e2[None])
+        det = np.einsum("nfi,fi->nf", pv, e1)
+        ok = np.abs(det) > 1e-15
+        inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+        tv = oo - v0[None]
+        u = np.einsum("nfi,nfi->nf", tv, pv) * inv
+        qv = np.cross(tv, e1[None])
+        v = np.einsum("nfi,nfi->nf", dd, qv) * inv
+        t = np.einsum("nfi,fi->nf", qv, e2) * inv
+        hit = ok & (u >= -1e-12) & (v >= -1e-12) & (u + v <= 1 + 1e-12) & (t > 0)
+        t = np.where(hit, t, np.inf)
+        j = np.argmin(t, axis=1)
+        tt = t[np.arange(len(t)), j]
+        t_out[s : s + step] = tt
+        f_out[s : s + step] = np.where(np.isfinite(tt), j, -1)
+    return t_out, f_out
+
+
+def point_segment_distance(points, a, b, chunk: int = 20000) -> np.ndarray:
+    """Distance from each point to the nearest of a set of segments, vectorised.
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 3)
+    a, b : array_like, shape (M, 3)
+        Segment end points.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        ``inf`` when there are no segments.
+    """
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    a = np.asarray(a, dtype=float).reshape(-1, 3)
+    b = np.asarray(b, dtype=float).reshape(-1, 3)
+    if len(a) == 0:
+        return np.full(len(p), np.inf)
+    ab = b - a
+    nn = np.maximum(np.sum(ab * ab, axis=1), 1e-30)
+    out = np.empty(len(p))
+    step = max(1, chunk * 64 // len(a))
+    for s in range(0, len(p), step):
+        q = p[s : s + step, None, :] - a[None]
+        t = np.clip(np.einsum("nmi,mi->nm", q, ab) / nn, 0.0, 1.0)
+        d = np.linalg.norm(q - t[..., None] * ab[None], axis=-1)
+        out[s : s + step] = d.min(axis=1)
+    return out
+
+
+def points_in_triangles_2d(points, triangles, margin: float = 0.0) -> np.ndarray:
+    """Whether 2-D points lie in any of a set of 2-D triangles (barycentric test), vectorised.
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 2)
+    triangles : array_like, shape (F, 3, 2)
+    margin : float
+        Tolerance in barycentric coordinates (positive accepts points slightly outside).
+    """
+    p = np.asarray(points, dtype=float).reshape(-1, 2)
+    t = np.asarray(triangles, dtype=float).reshape(-1, 3, 2)
+    a, b, c = t[:, 0], t[:, 1], t[:, 2]
+    v0, v1 = b - a, c - a
+    den = v0[:, 0] * v1[:, 1] - v1[:, 0] * v0[:, 1]
+    good = np.abs(den) > 1e-30
+    den = np.where(good, den, 1.0)
+    out = np.zeros(len(p), dtype=bool)
+    step = max(1, 2_000_000 // max(len(t), 1))
+    for s in range(0, len(p), step):
+        q = p[s : s + step, None, :] - a[None]
+        u = (q[..., 0] * v1[:, 1] - v1[:, 0] * q[..., 1]) / den
+        v = (v0[:, 0] * q[..., 1] - q[..., 0] * v0[:, 1]) / den
+        ins = good & (u >= -margin) & (v >= -margin) & (u + v <= 1 + margin)
+        out[s : s + step] = ins.any(axis=1)
+    return out
