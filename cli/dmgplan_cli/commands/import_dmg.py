@@ -1,0 +1,39 @@
+"""``dmgplan import-dmg DIR``: convert the authors' DMG text files to a dmgplan DMG JSON."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from dmgplan.authors import load_authors_dmg
+
+from ..common import emit_json, err, handle_errors, setup_logging
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``import-dmg`` command to ``app``."""
+
+    @app.command("import-dmg")
+    @handle_errors
+    def import_dmg(
+        folder: Path = typer.Argument(..., help="Folder with the authors' graph_<name>.txt, node_angle_<name>.txt, "
+                                                "node_component_<name>.txt, component_normal_<name>.txt, node_position_<name>.txt."),
+        out: Path | None = typer.Option(None, "--out", "-o", help="Write the DMG JSON here (default: stdout)."),
+        name: str | None = typer.Option(None, "--name", help="The files' common suffix, e.g. tray_13_20 "
+                                                              "(default: detected from the single graph_*.txt)."),
+        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary line; warnings only."),
+    ) -> None:
+        """Import a DMG written by the authors' C++ code (their text format) as dmgplan DMG JSON.
+
+        Angles are converted to dmgplan's convention, positions are the authors' mid-plane grasp points (width 0),
+        edge length = Euclidean distance. See docs/dmg_import.md.
+        """
+        setup_logging(quiet)
+        dmg = load_authors_dmg(folder, name)
+        emit_json(dmg.to_dict(), out)
+        if not quiet:
+            n_sv = len(set(dmg.point.tolist()))
+            dest = f" -> {out}" if out is not None and str(out) != "-" else ""
+            err(f"dmgplan: imported {folder}: {dmg.n_nodes} nodes on {n_sv} supervoxels, {dmg.n_edges} edges, "
+                f"{dmg.n_components()} component(s){dest}")
