@@ -1,0 +1,291 @@
+"""Obstacles on a built DMG: raising (or blocking) the cost of edges whose slide hits them.
+
+An edge's slide is the gripper body moving from node u to node v at the edge's angle; it is
+sampled at both ends and every ``slide_step`` in between (the same samples as the build). An
+obstacle -- a box, a mesh, or another gripper at a pose -- raises the cost of every edge with a
+sample at which the **whole gripper body** (fingers, palm, body) intersects it, checked with
+python-fcl after a vectorised bounding-box broadphase. Adding or removing an obstacle rechecks only
+the edges whose samples' bounds overlap it; the graph is never rebuilt.
+
+Costs: ``cost = length * factor`` for a penalised edge (``factor`` default 1000), or ``inf`` when
+blocking. The penalty lets a path go through when nothing else exists, and the planner reports
+which edges of a path were penalised and by which obstacle.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field
+
+import fcl
+import numpy as np
+import trimesh
+
+from .arcs import arcs_to_mask
+from .collision import GripperGeometry, bvh_model
+from .config import GripperModel
+from .dmg import DMG
+from .errors import InputError
+from .frames import gripper_rotation
+
+DEFAULT_FACTOR = 1000.0
+"""Default multiplier of the length of an edge whose slide hits an obstacle."""
+
+
+@dataclass
+class Obstacle:
+    """Something the sliding gripper must not sweep through.
+
+    Attributes
+    ----------
+    name : str
+    objs : list of fcl.CollisionObject
+        FCL geometry at its pose (tray frame). Boxes are FCL box primitives, which are solid: a
+        gripper wholly inside a box obstacle is a collision too.
+    lo, hi : ndarray, shape (3,)
+        Axis-aligned bounds (m).
+    kind : str
+        ``box``, ``mesh`` or ``gripper``.
+    spec : dict
+        JSON description (for plans).
+    """
+
+    name: str
+    objs: list
+    lo: np.ndarray
+    hi: np.ndarray
+    kind: str
+    spec: dict = field(default_factory=dict)
+
+    @classmethod
+    def box(cls, center, size, rotation=None, name: str = "box") -> Obstacle:
+        """A box obstacle: centre (3,) m, full extents (3,) m, rotation (3, 3) in the tray frame."""
+        c = np.asarray(center, float).reshape(3)
+        s = np.asarray(size, float).reshape(3)
+        if not (np.all(np.isfinite(c)) and np.all(np.isfinite(s))):
+            raise InputError(f"obstacle {name}: centre and size must be finite numbers")
+        if np.any(s <= 0):
+            raise InputError(f"obstacle {name}: box size must be positive in x, y and z, got {s.tolist()}")
+        R = np.eye(3) if rotation is None else np.asarray(rotation, float)
+        spec = {"type": "box", "center": c.tolist(), "size": s.tolist()}
+        if rotation is not None:
+            spec["rotation"] = R.tolist()
+        return cls._from_boxes([(c, s)], R, np.zeros(3), name, "box", spec)
+
+    @classmethod
+    def from_mesh(cls, mesh: trimesh.Trimesh, transform=None, name: str = "mesh") -> Obstacle:
+        """A mesh obstacle (m, tray frame), optionally moved by a 4x4 ``transform``."""
+        m = mesh.copy()
+        if transform is not None:
+            m.apply_transform(np.asarray(transform, float))
+        return cls._from_mesh(m, name, "mesh", {"type": "mesh", "faces": int(len(m.faces))})
+
+    @classmethod
+    def gripper(cls, geom: GripperGeometry, position, normal, width: float, theta: float,
+                name: str = "gripper") -> Obstacle:
+        """The whole body of a gripper grasping at ``position`` (m) with ``normal``, pinch
+        ``width`` (m) and orientation ``theta`` (rad)."""
+        R = gripper_rotation(np.asarray(normal, float), float(theta))
+        boxes = [(c, s) for _, c, s in geom.gripper.boxes_at(width)]
+        spec = {"type": "gripper", "position": list(map(float, position)), "angle": float(theta)}
+        return cls._from_boxes(boxes, R, np.asarray(position, float), name, "gripper", spec)
+
+    @classmethod
+    def _from_boxes(cls, boxes, R, t, name: str, kind: str, spec: dict) -> Obstacle:
+        """Solid FCL boxes ``(center, size)`` given in a frame at rotation R, translation t."""
+        objs, corners = [], []
+        signs = np.array(list(itertools.product((-1, 1), repeat=3)), float)
+        for c, s in boxes:
+            wc = R @ np.asarray(c, float) + t
+            objs.append(fcl.CollisionObject(fcl.Box(*map(float, s)), fcl.Transform(R, wc)))
+            corners.append(wc + (signs * np.asarray(s, float) / 2) @ R.T)
+        corners = np.concatenate(corners)
+        return cls(name, objs, corners.min(axis=0), corners.max(axis=0), kind, {"name": name, **spec})
+
+    @classmethod
+    def _from_mesh(cls, m: trimesh.Trimesh, name: str, kind: str, spec: dict) -> Obstacle:
+        obj = fcl.CollisionObject(bvh_model(m.vertices, m.faces), fcl.Transform())
+        return cls(name, [obj], m.bounds[0].copy(), m.bounds[1].copy(), kind, {"name": name, **spec})
+
+
+class SlideSamples:
+    """Gripper poses sampled along every edge of a DMG, with their world bounding boxes.
+
+    Parameters
+    ----------
+    dmg : DMG
+    gripper : GripperModel
+    slide_step : float
+        Sample spacing along an edge (m); the build's value by default.
+    """
+
+    def __init__(self, dmg: DMG, gripper: GripperModel, slide_step: float | None = None):
+        res = dmg.meta.get("resolution", {})
+        k = int(res.get("angle_samples") or round(2 * math.pi / res.get("angle_step_rad", math.radians(5))))
+        self.geom = GripperGeometry(gripper, k)
+        self.slide_step = float(slide_step or res.get("slide_step_m", 0.0025))
+        self.angles = edge_angles(dmg, k)
+        u, v = dmg.edges[:, 0], dmg.edges[:, 1]
+        d = np.linalg.norm(dmg.positions[v] - dmg.positions[u], axis=1)
+        n = np.maximum(np.ceil(d / self.slide_step - 1e-9).astype(int), 1) + 1  # samples incl. both ends
+        self.edge = np.repeat(np.arange(dmg.n_edges), n)
+        s = np.concatenate([np.linspace(0.0, 1.0, m) for m in n]) if len(n) else np.zeros(0)
+        self.s = s
+        pu, pv = dmg.positions[u[self.edge]], dmg.positions[v[self.edge]]
+        self.points = pu + s[:, None] * (pv - pu)
+        nn = dmg.normals[u[self.edge]] + s[:, None] * (dmg.normals[v[self.edge]] - dmg.normals[u[self.edge]])
+        self.normals = nn / np.linalg.norm(nn, axis=1, keepdims=True)
+        self.widths = dmg.widths[u[self.edge]] + s * (dmg.widths[v[self.edge]] - dmg.widths[u[self.edge]])
+        self.thetas = self.angles[self.edge]
+        self.rotations = gripper_rotation(self.normals, self.thetas)  # (S, 3, 3)
+        self.box_lo, self.box_hi = self._box_bounds()
+
+    def _box_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """World bounds of each gripper box at each sample, shapes (S, B, 3) (m)."""
+        signs = np.array(list(itertools.product((-1, 1), repeat=3)), float)
+        S = len(self.points)
+        nb = len(self.geom.gripper.boxes)
+        lo = np.empty((S, nb, 3))
+        hi = np.empty((S, nb, 3))
+        wkey = np.round(self.widths, 6)
+        for w in np.unique(wkey):
+            sel = np.flatnonzero(wkey == w)
+            for b, (_, c, size) in enumerate(self.geom.gripper.boxes_at(w)):
+                corners = c + signs * size / 2  # (8, 3)
+                wc = np.einsum("nij,cj->nci", self.rotations[sel], corners) + self.points[sel, None, :]
+                lo[sel, b] = wc.min(axis=1)
+                hi[sel, b] = wc.max(axis=1)
+        return lo, hi
+
+    def candidates(self, obstacle: Obstacle) -> np.ndarray:
+        """Samples where some gripper box's bounds overlap the obstacle's bounds (broadphase)."""
+        ov = np.all(self.box_lo <= obstacle.hi, axis=2) & np.all(self.box_hi >= obstacle.lo, axis=2)
+        return np.flatnonzero(ov.any(axis=1))
+
+    def edges_hitting(self, obstacle: Obstacle) -> np.ndarray:
+        """Sorted ids of the edges with a sample where the gripper body intersects ``obstacle``.
+
+        Broadphase on box bounds, then FCL on the candidates of each edge until one hits.
+        """
+        cand = self.candidates(obstacle)
+        if len(cand) == 0:
+            return np.zeros(0, dtype=int)
+        cand = cand[np.lexsort((self.s[cand], self.edge[cand]))]
+        hit_edges = []
+        done = -1
+        res = fcl.CollisionResult()
+        req = fcl.CollisionRequest()
+        for i, e in zip(cand.tolist(), self.edge[cand].tolist()):
+            if e == done:
+                continue
+            o = self.geom.free_object(self.widths[i])
+            o.setTransform(fcl.Transform(self.rotations[i], self.points[i]))
+            if any(fcl.collide(o, ob, req, res) for ob in obstacle.objs):
+                hit_edges.append(e)
+                done = e
+                if len(res.contacts) > 64:
+                    res = fcl.CollisionResult()
+        return np.array(hit_edges, dtype=int)
+
+
+def edge_angles(dmg: DMG, k: int) -> np.ndarray:
+    """Slide angle of every edge (rad): the DMG's own where known, else the middle of the largest
+    common run of the two arcs sampled at K angles (imported DMGs)."""
+    ang = dmg.edge_angles.copy()
+    missing = np.flatnonzero(~np.isfinite(ang))
+    if len(missing):
+        from .build import _largest_run_middle
+
+        u, v = dmg.edges[missing, 0], dmg.edges[missing, 1]
+        mu = arcs_to_mask(dmg.arc_start[u], dmg.arc_end[u], k)
+        mv = arcs_to_mask(dmg.arc_start[v], dmg.arc_end[v], k)
+        inter = mu & mv
+        empty = ~inter.any(axis=1)
+        inter[empty] = mu[empty]
+        inter[~inter.any(axis=1)] = True
+        ang[missing] = 2 * np.pi * _largest_run_middle(inter) / k
+    return ang
+
+
+class ObstacleSet:
+    """Obstacles attached to a DMG; keeps the DMG's edge costs in step with them.
+
+    Parameters
+    ----------
+    dmg : DMG
+        Its :attr:`DMG.costs` are updated in place on every add/remove.
+    gripper : GripperModel
+        The sliding gripper (its whole body is checked).
+    factor : float
+        Cost multiplier of a penalised edge.
+    block : bool
+        Block (infinite cost) instead of penalising.
+    """
+
+    def __init__(self, dmg: DMG, gripper: GripperModel, factor: float = DEFAULT_FACTOR, block: bool = False,
+                 samples: SlideSamples | None = None):
+        if not (math.isfinite(factor) and factor >= 1.0):
+            raise InputError(f"penalty factor must be a number >= 1, got {factor}")
+        self.dmg = dmg
+        self.factor = float(factor)
+        self.block = bool(block)
+        self.samples = samples or SlideSamples(dmg, gripper)
+        self._hits: dict[int, tuple[Obstacle, np.ndarray]] = {}
+        self._count = np.zeros(dmg.n_edges, dtype=int)
+        self._next = 0
+
+    @property
+    def geometry(self) -> GripperGeometry:
+        """FCL geometry of the sliding gripper (to build gripper obstacles)."""
+        return self.samples.geom
+
+    def add(self, obstacle: Obstacle) -> int:
+        """Add an obstacle; returns a handle for :meth:`remove`. Rechecks only nearby edges."""
+        hit = self.samples.edges_hitting(obstacle)
+        h = self._next
+        self._next += 1
+        self._hits[h] = (obstacle, hit)
+        np.add.at(self._count, hit, 1)
+        self._apply(hit)
+        return h
+
+    def remove(self, handle: int) -> None:
+        """Remove an obstacle by handle; its edges get their previous cost back exactly."""
+        if handle not in self._hits:
+            raise KeyError(f"no obstacle with handle {handle}")
+        _, hit = self._hits.pop(handle)
+        np.subtract.at(self._count, hit, 1)
+        self._apply(hit)
+
+    def clear(self) -> None:
+        """Remove every obstacle."""
+        for h in list(self._hits):
+            self.remove(h)
+
+    def _apply(self, edges: np.ndarray) -> None:
+        costs = self.dmg.costs.copy()
+        base = self.dmg.base_costs[edges]
+        hit = self._count[edges] > 0
+        raised = np.inf if self.block else base * self.factor
+        costs[edges] = np.where(hit, raised, base)
+        self.dmg.set_costs(costs)
+
+    def penalised(self, edges=None) -> dict[int, list[str]]:
+        """Penalised edges (all, or among ``edges``) -> names of the obstacles they hit."""
+        out: dict[int, list[str]] = {}
+        want = None if edges is None else set(int(e) for e in edges)
+        for obstacle, hit in self._hits.values():
+            for e in hit.tolist():
+                if want is None or e in want:
+                    out.setdefault(e, []).append(obstacle.name)
+        return dict(sorted(out.items()))
+
+    def obstacles(self) -> list[Obstacle]:
+        """The obstacles currently attached."""
+        return [o for o, _ in self._hits.values()]
+
+    def gripper_obstacle(self, node: int, theta: float, name: str) -> Obstacle:
+        """The sliding gripper's body standing at DMG ``node`` with angle ``theta``, as an obstacle."""
+        d = self.dmg
+        return Obstacle.gripper(self.geometry, d.positions[node], d.normals[node], d.widths[node], theta, name)
