@@ -96,6 +96,7 @@ class DMG:
         self.base_costs = np.asarray(self.base_costs, dtype=float).reshape(e)
         self.costs = self.base_costs.copy() if self.costs is None else np.asarray(self.costs, float).reshape(e)
         self._graph: nx.Graph | None = None
+        self._csr = None
         self._edge_index: dict[tuple[int, int], int] | None = None
 
     # ------------------------------------------------------------------ basic queries
@@ -191,37 +192,47 @@ class DMG:
         return self._graph
 
     def set_costs(self, costs: np.ndarray) -> None:
-        """Replace the current edge costs (shape (E,)); the cached graph is updated in place."""
-        costs = np.asarray(costs, dtype=float)
-        if self._graph is not None:
-            changed = np.flatnonzero(costs != self.costs)
-            for i in changed:
-                u, v = int(self.edges[i, 0]), int(self.edges[i, 1])
-                if np.isfinite(costs[i]):
-                    self._graph.add_edge(u, v, cost=float(costs[i]), index=int(i))
-                elif self._graph.has_edge(u, v):
-                    self._graph.remove_edge(u, v)
-        self.costs = costs.copy()
+        """Replace the current edge costs (shape (E,)); cached graph views are rebuilt on demand."""
+        self.costs = np.asarray(costs, dtype=float).copy()
+        self._graph = None
+        self._csr = None
+
+    def _cost_matrix(self):
+        """Symmetric sparse matrix of the finite current costs (cached)."""
+        if getattr(self, "_csr", None) is None:
+            from scipy.sparse import csr_matrix
+
+            ok = np.isfinite(self.costs)
+            u, v = self.edges[ok, 0], self.edges[ok, 1]
+            c = np.maximum(self.costs[ok], 1e-300)  # an explicit zero would read as "no edge"
+            n = self.n_nodes
+            self._csr = csr_matrix((np.r_[c, c], (np.r_[u, v], np.r_[v, u])), shape=(n, n))
+        return self._csr
 
     def shortest_path(self, source: int, target: int) -> tuple[list[int], float]:
-        """Dijkstra shortest path on the current costs.
+        """Dijkstra shortest path on the current costs (blocked edges left out).
 
         Returns the node list (``[source]`` for a null path) and its total cost.
         Raises :class:`UnreachableError` when the target is not reachable.
         """
+        from scipy.sparse.csgraph import dijkstra
+
+        source, target = int(source), int(target)
         if source == target:
-            return [int(source)], 0.0
-        g = self.graph()
-        try:
-            cost, path = nx.single_source_dijkstra(g, int(source), int(target), weight="cost")
-        except nx.NetworkXNoPath:
+            return [source], 0.0
+        dist, pred = dijkstra(self._cost_matrix(), directed=False, indices=source, return_predecessors=True)
+        if not np.isfinite(dist[target]):
             same = self.component[source] == self.component[target]
             why = (
                 "every path is blocked by obstacles" if same
                 else f"it lies in component {self.component[target]}, the start in component {self.component[source]}"
             )
-            raise UnreachableError(f"node {target} cannot be reached from node {source}: {why}") from None
-        return [int(n) for n in path], float(cost)
+            raise UnreachableError(f"node {target} cannot be reached from node {source}: {why}")
+        path = [target]
+        while path[-1] != source:
+            path.append(int(pred[path[-1]]))
+        path.reverse()
+        return path, float(dist[target])
 
     def path_edges(self, path: list[int]) -> np.ndarray:
         """Edge rows of consecutive node pairs of a path, shape (len(path) - 1,)."""

@@ -230,7 +230,7 @@ def load_mesh(path, units: str | None = None, scale: float = 1.0, transform=None
     if transform is not None:
         T = np.asarray(transform, dtype=float)
         verts = verts @ T[:3, :3].T + T[:3, 3]
-    mesh, repairs = _repair(trimesh.Trimesh(vertices=verts, faces=faces, process=False))
+    mesh, repairs = _repair(trimesh.Trimesh(vertices=verts, faces=faces, process=False), report_merge=ext != ".stl")
     if len(mesh.faces) == 0:
         raise MeshError(f"{path}: every face is degenerate (zero area)")
     thickness = float(np.min(mesh.extents))
@@ -256,12 +256,16 @@ def load_mesh(path, units: str | None = None, scale: float = 1.0, transform=None
     )
 
 
-def _repair(mesh: trimesh.Trimesh) -> tuple[trimesh.Trimesh, list[str]]:
-    """Merge duplicate vertices, drop degenerate/duplicate faces, fix winding; report each."""
+def _repair(mesh: trimesh.Trimesh, report_merge: bool = True) -> tuple[trimesh.Trimesh, list[str]]:
+    """Merge duplicate vertices, drop degenerate/duplicate faces, fix winding; report each.
+
+    STL stores every triangle's vertices separately, so merging them is not a repair there
+    (``report_merge=False``).
+    """
     repairs = []
     nv = len(mesh.vertices)
     mesh.merge_vertices()
-    if len(mesh.vertices) < nv:
+    if len(mesh.vertices) < nv and report_merge:
         repairs.append(f"merged {nv - len(mesh.vertices)} duplicate vertices")
     nf = len(mesh.faces)
     keep = mesh.nondegenerate_faces(height=1e-12)

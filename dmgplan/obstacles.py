@@ -57,6 +57,13 @@ class Obstacle:
     hi: np.ndarray
     kind: str
     spec: dict = field(default_factory=dict)
+    part_lo: np.ndarray | None = None
+    part_hi: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.part_lo is None:
+            self.part_lo = self.lo[None, :].copy()
+            self.part_hi = self.hi[None, :].copy()
 
     @classmethod
     def box(cls, center, size, rotation=None, name: str = "box") -> Obstacle:
@@ -88,7 +95,8 @@ class Obstacle:
         ``width`` (m) and orientation ``theta`` (rad)."""
         R = gripper_rotation(np.asarray(normal, float), float(theta))
         boxes = [(c, s) for _, c, s in geom.gripper.boxes_at(width)]
-        spec = {"type": "gripper", "position": list(map(float, position)), "angle": float(theta)}
+        spec = {"type": "gripper", "position": [float(x) for x in position], "normal": [float(x) for x in normal],
+                "width": float(width), "angle": float(theta)}
         return cls._from_boxes(boxes, R, np.asarray(position, float), name, "gripper", spec)
 
     @classmethod
@@ -100,8 +108,9 @@ class Obstacle:
             wc = R @ np.asarray(c, float) + t
             objs.append(fcl.CollisionObject(fcl.Box(*map(float, s)), fcl.Transform(R, wc)))
             corners.append(wc + (signs * np.asarray(s, float) / 2) @ R.T)
-        corners = np.concatenate(corners)
-        return cls(name, objs, corners.min(axis=0), corners.max(axis=0), kind, {"name": name, **spec})
+        plo = np.array([c.min(axis=0) for c in corners])
+        phi = np.array([c.max(axis=0) for c in corners])
+        return cls(name, objs, plo.min(axis=0), phi.max(axis=0), kind, {"name": name, **spec}, plo, phi)
 
     @classmethod
     def _from_mesh(cls, m: trimesh.Trimesh, name: str, kind: str, spec: dict) -> Obstacle:
@@ -158,34 +167,46 @@ class SlideSamples:
                 hi[sel, b] = wc.max(axis=1)
         return lo, hi
 
-    def candidates(self, obstacle: Obstacle) -> np.ndarray:
-        """Samples where some gripper box's bounds overlap the obstacle's bounds (broadphase)."""
-        ov = np.all(self.box_lo <= obstacle.hi, axis=2) & np.all(self.box_hi >= obstacle.lo, axis=2)
-        return np.flatnonzero(ov.any(axis=1))
+    def candidates(self, obstacle: Obstacle) -> tuple[np.ndarray, np.ndarray]:
+        """Broadphase: samples where some gripper box's bounds overlap some obstacle part's bounds.
+
+        Returns the sample indices (C,) and which obstacle parts they overlap, bool (C, M).
+        """
+        near = np.all(self.box_lo.min(axis=1) <= obstacle.hi, axis=1) & np.all(self.box_hi.max(axis=1) >= obstacle.lo, axis=1)
+        idx = np.flatnonzero(near)
+        lo, hi = self.box_lo[idx][:, :, None, :], self.box_hi[idx][:, :, None, :]
+        ov = np.all(lo <= obstacle.part_hi[None, None], axis=3) & np.all(hi >= obstacle.part_lo[None, None], axis=3)
+        parts = ov.any(axis=1)  # (C, M)
+        keep = parts.any(axis=1)
+        return idx[keep], parts[keep]
 
     def edges_hitting(self, obstacle: Obstacle) -> np.ndarray:
         """Sorted ids of the edges with a sample where the gripper body intersects ``obstacle``.
 
         Broadphase on box bounds, then FCL on the candidates of each edge until one hits.
         """
-        cand = self.candidates(obstacle)
+        cand, parts = self.candidates(obstacle)
         if len(cand) == 0:
             return np.zeros(0, dtype=int)
-        cand = cand[np.lexsort((self.s[cand], self.edge[cand]))]
+        order = np.lexsort((self.s[cand], self.edge[cand]))
+        cand, parts = cand[order], parts[order]
         hit_edges = []
         done = -1
         res = fcl.CollisionResult()
         req = fcl.CollisionRequest()
-        for i, e in zip(cand.tolist(), self.edge[cand].tolist()):
+        objs = obstacle.objs
+        for i, e, pm in zip(cand.tolist(), self.edge[cand].tolist(), parts):
             if e == done:
                 continue
             o = self.geom.free_object(self.widths[i])
             o.setTransform(fcl.Transform(self.rotations[i], self.points[i]))
-            if any(fcl.collide(o, ob, req, res) for ob in obstacle.objs):
-                hit_edges.append(e)
-                done = e
-                if len(res.contacts) > 64:
-                    res = fcl.CollisionResult()
+            for j in np.flatnonzero(pm).tolist():
+                if fcl.collide(o, objs[j], req, res):
+                    hit_edges.append(e)
+                    done = e
+                    break
+            if len(res.contacts) > 64:
+                res = fcl.CollisionResult()
         return np.array(hit_edges, dtype=int)
 
 
@@ -234,6 +255,7 @@ class ObstacleSet:
         self._hits: dict[int, tuple[Obstacle, np.ndarray]] = {}
         self._count = np.zeros(dmg.n_edges, dtype=int)
         self._next = 0
+        self._memo: dict[str, np.ndarray] = {}
 
     @property
     def geometry(self) -> GripperGeometry:
@@ -241,8 +263,22 @@ class ObstacleSet:
         return self.samples.geom
 
     def add(self, obstacle: Obstacle) -> int:
-        """Add an obstacle; returns a handle for :meth:`remove`. Rechecks only nearby edges."""
-        hit = self.samples.edges_hitting(obstacle)
+        """Add an obstacle; returns a handle for :meth:`remove`. Rechecks only nearby edges.
+
+        The edges hit by a box or gripper obstacle are remembered by its geometry, so adding the
+        same obstacle again (Algorithm 1 does) costs nothing.
+        """
+        key = None
+        if obstacle.kind in ("box", "gripper"):
+            import json
+
+            key = json.dumps({k: v for k, v in obstacle.spec.items() if k != "name"}, sort_keys=True)
+        if key is not None and key in self._memo:
+            hit = self._memo[key]
+        else:
+            hit = self.samples.edges_hitting(obstacle)
+            if key is not None:
+                self._memo[key] = hit
         h = self._next
         self._next += 1
         self._hits[h] = (obstacle, hit)

@@ -1,0 +1,186 @@
+"""``dmgplan balance``: balanced target grasps, ordered in-hand paths, timed plan JSON."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import typer
+
+from dmgplan.errors import InputError
+
+from ..common import emit_json, err, handle_errors, progress_callback, setup_logging
+from ..multivalue import numbers_command, parse_numbers
+
+MODES = ["torque", "force", "both"]
+
+
+def _region(text: str | None, name: str):
+    from dmgplan.config import Region
+
+    if text is None:
+        return None
+    v = parse_numbers(text, name, (4,), "XMIN YMIN XMAX YMAX (m)")
+    try:
+        return Region.rectangle(*v)
+    except InputError as exc:
+        raise InputError(f"{name}: {exc}") from None
+
+
+def _objects(files: list[Path], boxes: list[str], masses: list[float]):
+    from dmgplan.objects import box_object, load_object
+
+    objs = [load_object(f) for f in files]
+    for i, b in enumerate(boxes):
+        cx, cy, cz, sx, sy, sz = parse_numbers(b, "--object-box", (6,), "CX CY CZ SX SY SZ (m)")
+        m = masses[i] if i < len(masses) else 0.0
+        objs.append(box_object((cx, cy, cz), (sx, sy, sz), m, name=f"box{i + 1}"))
+    return objs
+
+
+def _summary(plan: dict) -> str:
+    b, a = plan["balance"]["before"], plan["balance"]["after"]
+    t = plan["targets"]
+    paths = ", ".join(f"gripper {p['gripper']} {p['length_m'] * 1000:.0f} mm" for p in plan["paths"])
+    viol = len(plan["limit_violations"])
+    return (
+        f"dmgplan: targets g1->node {t['1']['node']}, g2->node {t['2']['node']}; order {plan['order']}: {paths}; "
+        f"|tau_e| {b['torque_error_Nm']:.4f} -> {a['torque_error_Nm']:.4f} N m, |f_e| {b['force_error_N']:.3f} -> "
+        f"{a['force_error_N']:.3f} N; {plan['trajectory']['duration_s']:.1f} s"
+        + ("" if plan["collision_free"] else "; WARNING: a path crosses an obstacle (penalised edges)")
+        + (f"; {viol} poses exceed an arm limit" if viol else "")
+    )
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``balance`` command to ``app``."""
+
+    @app.command("balance", cls=numbers_command({"--com": 3, "--com-mm": 3, "--object-box": 6, "--region1": 4,
+                                                  "--region2": 4, "--start": 2}))
+    @handle_errors
+    def balance(
+        tray: str | None = typer.Argument(None, help="Tray config (YAML), bundled name or mesh; default the paper tray."),
+        com: str | None = typer.Option(None, "--com", metavar="X Y [Z]",
+                                       help="COM of tray + objects (m, tray frame); Z defaults to the tray's mid-plane."),
+        com_mm: str | None = typer.Option(None, "--com-mm", metavar="X Y [Z]", help="The same in millimetres."),
+        com_file: Path | None = typer.Option(None, "--com-file", help="CSV of COMs (header x,y[,z][,mass][,id], m): one plan per line (JSONL)."),
+        ft_log: Path | None = typer.Option(None, "--ft-log", help="Estimate the COM from a force-torque log first (see 'dmgplan estimate')."),
+        mass: float | None = typer.Option(None, "--mass", help="Objects' mass (kg) added to the tray's own (default: the objects' masses, else 0)."),
+        mode: str = typer.Option("torque", "--mode", help="Weights preset: torque (alpha=0, beta=100), force (alpha=10, beta=0) or both."),
+        alpha: float | None = typer.Option(None, "--alpha", help="Force-balance weight (WB eq. 10)."),
+        beta: float | None = typer.Option(None, "--beta", help="Torque-balance weight (WB eq. 10)."),
+        gamma: float | None = typer.Option(None, "--gamma", help="Separation penalty weight (default 1000)."),
+        dmin: float | None = typer.Option(None, "--dmin", help="Minimum gripper distance d_min (m, default 0.15)."),
+        penalty: str = typer.Option("continuous", "--penalty", help="Separation penalty: continuous or paper (WB eq. 11 as printed)."),
+        solver: str = typer.Option("grid+slsqp", "--solver", help="grid, slsqp or grid+slsqp."),
+        start: str | None = typer.Option(None, "--start", metavar="N1 N2", help="Start node ids of gripper 1 and 2 (default: the tray's start grasps)."),
+        region1: str | None = typer.Option(None, "--region1", metavar="XMIN YMIN XMAX YMAX", help="Region g1 of gripper 1 (m)."),
+        region2: str | None = typer.Option(None, "--region2", metavar="XMIN YMIN XMAX YMAX", help="Region g2 of gripper 2 (m)."),
+        dmg_file: Path | None = typer.Option(None, "--dmg", help="Use this DMG JSON instead of building (or the cache)."),
+        step: float | None = typer.Option(None, "--step", help="DMG step (mm) when building; default the tray's."),
+        angle_step: float | None = typer.Option(None, "--angle-step", help="DMG angle step (deg) when building."),
+        no_cache: bool = typer.Option(False, "--no-cache", help="Do not read or write the DMG cache."),
+        obj: list[Path] = typer.Option([], "--object", help="Object YAML on the tray (obstacle + mass); repeatable."),
+        object_box: list[str] = typer.Option([], "--object-box", metavar="CX CY CZ SX SY SZ", help="A box obstacle on the tray (m); repeatable."),
+        object_mass: list[float] = typer.Option([], "--object-mass", help="Mass (kg) of each --object-box, in order."),
+        compare: str = typer.Option("cost", "--compare", help="Algorithm 1 comparison: cost (total length) or size (the paper's node count)."),
+        angle_rule: str = typer.Option("clearance", "--angle-rule", help="Target angle: clearance (farthest from the edge) or middle."),
+        penalty_factor: float = typer.Option(1000.0, "--penalty-factor", help="Cost factor of edges whose slide hits an obstacle."),
+        block: bool = typer.Option(False, "--block", help="Block such edges instead of penalising them."),
+        vmax: float = typer.Option(0.02, "--vmax", help="Max sliding speed (m/s)."),
+        amax: float = typer.Option(0.05, "--amax", help="Max sliding acceleration (m/s^2)."),
+        wmax: float = typer.Option(0.5, "--wmax", help="Max rotation speed (rad/s)."),
+        strict: bool = typer.Option(False, "--strict", help="Exit 1 when the plan exceeds an arm's force or torque limit."),
+        jobs: int = typer.Option(1, "--jobs", "-j", help="Worker processes for --com-file (sharing one loaded DMG)."),
+        shard: str | None = typer.Option(None, "--shard", metavar="K/N", help="With --com-file: plan only the K-th of N slices of the rows."),
+        out: Path | None = typer.Option(None, "--out", "-o", help="Write the plan (JSON) or plans (JSONL) here; default stdout."),
+        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary on stderr."),
+    ) -> None:
+        """Plan the slides that balance the wrenches of the two arms (WB Problem 1 + Algorithm 1).
+
+        Prints the plan as JSON (schema dmgplan.plan/1, docs/plan.md) on stdout or to --out; a short summary on
+        stderr. Exit codes: 0 ok, 1 infeasible (unreachable target; limits exceeded with --strict), 2 bad input.
+        Example: dmgplan balance --com 0.05 0.02 --mass 0.25
+        """
+        setup_logging(quiet)
+        from dmgplan.balance import BalanceWeights
+        from dmgplan.batch import parse_shard, read_com_file, run_batch, shard_rows
+        from dmgplan.cache import load_or_build
+        from dmgplan.dmg import DMG
+        from dmgplan.jsonio import atomic_write, dumps
+        from dmgplan.plan import Planner, PlanOptions
+        from dmgplan.trajectory import MotionLimits
+        from dmgplan.tray import Tray
+
+        sources = [s for s in (com, com_mm, com_file, ft_log) if s is not None]
+        if len(sources) != 1:
+            raise InputError("give exactly one of --com X Y [Z], --com-mm X Y [Z], --com-file FILE or --ft-log FILE"
+                             if sources or not (obj or object_mass) else "")
+        if mode not in MODES:
+            raise InputError(f"--mode must be one of {', '.join(MODES)}, got {mode!r}")
+        if shard is not None and com_file is None:
+            raise InputError("--shard works with --com-file")
+        weights = BalanceWeights.preset(mode, **{k: v for k, v in (("alpha", alpha), ("beta", beta), ("gamma", gamma),
+                                                                    ("d_min", dmin)) if v is not None}, penalty=penalty)
+        t = Tray.load(tray)
+        regions = None
+        r1, r2 = _region(region1, "--region1"), _region(region2, "--region2")
+        if r1 is not None or r2 is not None:
+            regions = {1: r1 or t.config.regions[1], 2: r2 or t.config.regions[2]}
+        starts = None
+        if start is not None:
+            starts = [int(v) for v in parse_numbers(start, "--start", (2,), "N1 N2 (node ids)")]
+        if dmg_file is not None:
+            dmg = DMG.load(dmg_file)
+        else:
+            cb, close = progress_callback(not quiet, "building DMG")
+            try:
+                dmg, cached = load_or_build(t, step / 1000 if step else None, math.radians(angle_step) if angle_step else None,
+                                            use_cache=not no_cache, progress=cb)
+            finally:
+                close()
+            if not quiet:
+                err(f"dmgplan: DMG {'from cache' if cached else 'built'}: {dmg.n_nodes} nodes, {dmg.n_edges} edges")
+        options = PlanOptions(mode=mode, weights=weights, solver=solver, compare=compare, angle_rule=angle_rule,
+                              penalty_factor=penalty_factor, block=block, motion=MotionLimits(vmax=vmax, amax=amax, wmax=wmax),
+                              strict=strict, regions=regions)
+        planner = Planner(t, dmg, _objects(obj, object_box, object_mass), options, start=starts)
+        if com_file is not None:
+            rows = shard_rows(read_com_file(com_file), parse_shard(shard))
+            lines = []
+            worst = 0
+            for rec in run_batch(planner, rows, mass, jobs):
+                worst = max(worst, int(rec.get("exit_code", 0)))
+                if "exit_code" in rec and not quiet:
+                    err(f"dmgplan: error: row {rec['row']}: {rec['error']}")
+                lines.append(dumps(rec) + "\n")
+            if out is None or str(out) == "-":
+                sys.stdout.write("".join(lines))
+            else:
+                atomic_write(out, "".join(lines))
+            if not quiet:
+                err(f"dmgplan: {len(lines)} rows planned, {sum('exit_code' in ln[:200] for ln in lines)} errors")
+            raise typer.Exit(worst)
+        estimate = None
+        if ft_log is not None:
+            from dmgplan.estimate import estimate_from_log
+
+            estimate = estimate_from_log(ft_log, t)
+            xyz = estimate.p_com
+            if mass is None:
+                mass = max(float(estimate.mass_objects or 0.0), 0.0)
+            if not quiet:
+                err(f"dmgplan: estimated COM {np.round(xyz, 4).tolist()} m, objects {mass:.3f} kg from {ft_log}")
+        elif com_mm is not None:
+            xyz = tuple(v / 1000 for v in parse_numbers(com_mm, "--com-mm", (2, 3), "X Y [Z] (mm)"))
+        else:
+            xyz = parse_numbers(com, "--com", (2, 3), "X Y [Z] (m)")
+        plan = planner.plan(xyz, mass)
+        if estimate is not None:
+            plan["estimate"] = {"source": str(ft_log), "p_com": estimate.p_com.tolist(),
+                                "covariance": estimate.covariance.tolist(), "mass_total_kg": estimate.mass_total}
+        emit_json(plan, out)
+        if not quiet:
+            err(_summary(plan))
