@@ -156,3 +156,4 @@ def points_in_triangles_2d(points, triangles, margin: float = 0.0) -> np.ndarray
         ins = good & (u >= -margin) & (v >= -margin) & (u + v <= 1 + margin)
         out[s : s + step] = ins.any(axis=1)
     return out
+

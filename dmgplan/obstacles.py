@@ -139,7 +139,10 @@ class SlideSamples:
         d = np.linalg.norm(dmg.positions[v] - dmg.positions[u], axis=1)
         n = np.maximum(np.ceil(d / self.slide_step - 1e-9).astype(int), 1) + 1  # samples incl. both ends
         self.edge = np.repeat(np.arange(dmg.n_edges), n)
-        s = np.concatenate([np.linspace(0.0, 1.0, m) for m in n]) if len(n) else np.zeros(0)
+        self.first = np.cumsum(n) - n  # index of each edge's first sample, shape (E,)
+        self.count = n
+        first = np.repeat(self.first, n)
+        s = (np.arange(len(self.edge)) - first) / np.repeat(n - 1, n) if len(n) else np.zeros(0)
         self.s = s
         pu, pv = dmg.positions[u[self.edge]], dmg.positions[v[self.edge]]
         self.points = pu + s[:, None] * (pv - pu)
@@ -149,43 +152,57 @@ class SlideSamples:
         self.thetas = self.angles[self.edge]
         self.rotations = gripper_rotation(self.normals, self.thetas)  # (S, 3, 3)
         self.box_lo, self.box_hi = self._box_bounds()
+        self._transforms: dict[int, fcl.Transform] = {}  # built on first use, reused across obstacles
+        self.all_lo = self.box_lo.min(axis=1)
+        self.all_hi = self.box_hi.max(axis=1)
 
     def _box_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """World bounds of each gripper box at each sample, shapes (S, B, 3) (m)."""
-        signs = np.array(list(itertools.product((-1, 1), repeat=3)), float)
+        """World bounds of each gripper box at each sample, shapes (S, B, 3) (m).
+
+        A box with centre c and half extents h (gripper frame) has world centre ``p + R c`` and
+        world half extents ``|R| h`` (entry-wise absolute value of R).
+        """
         S = len(self.points)
         nb = len(self.geom.gripper.boxes)
         lo = np.empty((S, nb, 3))
         hi = np.empty((S, nb, 3))
+        absR = np.abs(self.rotations)
         wkey = np.round(self.widths, 6)
         for w in np.unique(wkey):
             sel = np.flatnonzero(wkey == w)
             for b, (_, c, size) in enumerate(self.geom.gripper.boxes_at(w)):
-                corners = c + signs * size / 2  # (8, 3)
-                wc = np.einsum("nij,cj->nci", self.rotations[sel], corners) + self.points[sel, None, :]
-                lo[sel, b] = wc.min(axis=1)
-                hi[sel, b] = wc.max(axis=1)
+                centre = self.points[sel] + self.rotations[sel] @ c
+                half = absR[sel] @ (size / 2)
+                lo[sel, b] = centre - half
+                hi[sel, b] = centre + half
         return lo, hi
 
-    def candidates(self, obstacle: Obstacle) -> tuple[np.ndarray, np.ndarray]:
+    def candidates(self, obstacle: Obstacle, edges=None) -> tuple[np.ndarray, np.ndarray]:
         """Broadphase: samples where some gripper box's bounds overlap some obstacle part's bounds.
 
-        Returns the sample indices (C,) and which obstacle parts they overlap, bool (C, M).
+        ``edges`` restricts the search to those edges' samples. Returns the sample indices (C,) and
+        which obstacle parts they overlap, bool (C, M).
         """
-        near = np.all(self.box_lo.min(axis=1) <= obstacle.hi, axis=1) & np.all(self.box_hi.max(axis=1) >= obstacle.lo, axis=1)
-        idx = np.flatnonzero(near)
+        if edges is None:
+            idx = np.arange(len(self.points))
+        else:
+            e = np.asarray(edges, dtype=int)
+            idx = np.repeat(self.first[e], self.count[e]) + (np.arange(self.count[e].sum()) - np.repeat(np.cumsum(self.count[e]) - self.count[e], self.count[e]))
+        near = np.all(self.all_lo[idx] <= obstacle.hi, axis=1) & np.all(self.all_hi[idx] >= obstacle.lo, axis=1)
+        idx = idx[near]
         lo, hi = self.box_lo[idx][:, :, None, :], self.box_hi[idx][:, :, None, :]
         ov = np.all(lo <= obstacle.part_hi[None, None], axis=3) & np.all(hi >= obstacle.part_lo[None, None], axis=3)
         parts = ov.any(axis=1)  # (C, M)
         keep = parts.any(axis=1)
         return idx[keep], parts[keep]
 
-    def edges_hitting(self, obstacle: Obstacle) -> np.ndarray:
-        """Sorted ids of the edges with a sample where the gripper body intersects ``obstacle``.
+    def edges_hitting(self, obstacle: Obstacle, edges=None) -> np.ndarray:
+        """Sorted ids of the edges (all, or among ``edges``) with a sample where the gripper body
+        intersects ``obstacle``.
 
         Broadphase on box bounds, then FCL on the candidates of each edge until one hits.
         """
-        cand, parts = self.candidates(obstacle)
+        cand, parts = self.candidates(obstacle, edges)
         if len(cand) == 0:
             return np.zeros(0, dtype=int)
         order = np.lexsort((self.s[cand], self.edge[cand]))
@@ -195,12 +212,17 @@ class SlideSamples:
         res = fcl.CollisionResult()
         req = fcl.CollisionRequest()
         objs = obstacle.objs
-        for i, e, pm in zip(cand.tolist(), self.edge[cand].tolist(), parts):
+        single = parts.shape[1] == 1
+        tfs = self._transforms
+        for i, e, pm in zip(cand.tolist(), self.edge[cand].tolist(), parts.tolist()):
             if e == done:
                 continue
+            tf = tfs.get(i)
+            if tf is None:
+                tf = tfs[i] = fcl.Transform(self.rotations[i], self.points[i])
             o = self.geom.free_object(self.widths[i])
-            o.setTransform(fcl.Transform(self.rotations[i], self.points[i]))
-            for j in np.flatnonzero(pm).tolist():
+            o.setTransform(tf)
+            for j in ((0,) if single else (j for j, on in enumerate(pm) if on)):
                 if fcl.collide(o, objs[j], req, res):
                     hit_edges.append(e)
                     done = e

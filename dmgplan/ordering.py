@@ -126,6 +126,24 @@ class Alternative:
         }
 
 
+def _path_avoiding(obs: ObstacleSet, gripper: int, start: int, goal: int, other) -> GripperPath:
+    """Shortest path with the ``other`` gripper's body as an obstacle, checked lazily.
+
+    Penalties only raise costs, so when the shortest path without the obstacle has no edge that
+    hits it, that path is also shortest with it; only otherwise is the obstacle attached to the
+    whole graph (every nearby edge rechecked) and the path planned again.
+    """
+    p = _path(obs, gripper, start, goal)
+    edges = obs.dmg.path_edges(p.nodes) if len(p.nodes) > 1 else np.zeros(0, int)
+    if len(edges) == 0 or len(obs.samples.edges_hitting(other, edges)) == 0:
+        return p
+    h = obs.add(other)
+    try:
+        return _path(obs, gripper, start, goal)
+    finally:
+        obs.remove(h)
+
+
 def _path(obs: ObstacleSet, gripper: int, start: int, goal: int) -> GripperPath:
     dmg = obs.dmg
     try:
@@ -156,16 +174,10 @@ def paths(obs: ObstacleSet, first: int, n_start: int, n_goal: int, m_start: int,
         In execution order. Raises :class:`UnreachableError` naming the gripper and the target.
     """
     second = 3 - first
-    h = obs.add(obs.gripper_obstacle(m_start, angles[(second, m_start)], f"gripper {second} at node {m_start}"))
-    try:
-        pn = _path(obs, first, n_start, n_goal)
-    finally:
-        obs.remove(h)
-    h = obs.add(obs.gripper_obstacle(n_goal, angles[(first, n_goal)], f"gripper {first} at node {n_goal}"))
-    try:
-        pm = _path(obs, second, m_start, m_goal)
-    finally:
-        obs.remove(h)
+    other = obs.gripper_obstacle(m_start, angles[(second, m_start)], f"gripper {second} at node {m_start}")
+    pn = _path_avoiding(obs, first, n_start, n_goal, other)
+    other = obs.gripper_obstacle(n_goal, angles[(first, n_goal)], f"gripper {first} at node {n_goal}")
+    pm = _path_avoiding(obs, second, m_start, m_goal, other)
     return [pn, pm]
 
 
