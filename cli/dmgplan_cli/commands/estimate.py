@@ -1,0 +1,147 @@
+"""``dmgplan estimate LOG``: the COM from a force-torque log (Kalman filter, WB eq. 12-14)."""
+
+from __future__ import annotations
+
+import io
+import math
+from pathlib import Path
+
+import numpy as np
+import typer
+
+from dmgplan.errors import InputError
+from dmgplan.jsonio import atomic_write
+
+from ..common import emit_json, err, handle_errors, setup_logging
+from ..multivalue import numbers_command, parse_numbers
+
+VIZ_HINT = "pip install dmgplan[viz]"
+
+
+def _sensor_rotations(specs: list[str]) -> dict[int, np.ndarray]:
+    """``ARM ROLL PITCH YAW`` (degrees, extrinsic x-y-z as in a tray config's pose) -> {arm: R}."""
+    from scipy.spatial.transform import Rotation
+
+    out: dict[int, np.ndarray] = {}
+    for s in specs:
+        arm, *rpy = parse_numbers(s, "--sensor-frame", (4,), "ARM ROLL PITCH YAW (arm 1 or 2, degrees)")
+        if arm not in (1.0, 2.0):
+            raise InputError(f"--sensor-frame: arm must be 1 or 2, got {arm:g}")
+        if int(arm) in out:
+            raise InputError(f"--sensor-frame: arm {int(arm)} given twice")
+        out[int(arm)] = Rotation.from_euler("xyz", rpy, degrees=True).as_matrix()
+    return out
+
+
+def _observation_noise(text: str):
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        r = float(text)
+    except ValueError:
+        raise InputError(f"--observation-noise expects a number ((N m)^2) or 'auto', got {text!r}") from None
+    if not (math.isfinite(r) and r > 0):
+        raise InputError(f"--observation-noise must be > 0, got {text!r}")
+    return r
+
+
+def _require_matplotlib():
+    try:
+        import matplotlib
+    except ImportError:
+        raise InputError(f"--plot needs matplotlib, which is not installed: {VIZ_HINT}") from None
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_convergence(est, path: Path, plt) -> None:
+    """PNG of the estimate of x, y, z (mm) against time with its 2-sigma band, and the innovations."""
+    fig, axes = plt.subplots(4, 1, figsize=(7, 8), sharex=True)
+    t = est.t
+    for i, (ax, name) in enumerate(zip(axes[:3], "xyz")):
+        m, s = est.history[:, i] * 1e3, est.history_std[:, i] * 1e3
+        ax.fill_between(t, m - 2 * s, m + 2 * s, alpha=0.25, label="2 sigma")
+        ax.plot(t, m, lw=1.2, label="estimate")
+        ax.axhline(est.prior_mean[i] * 1e3, ls=":", c="gray", lw=0.8, label="prior")
+        ax.set_ylabel(f"{name} (mm)")
+        lo, hi = np.percentile(m, [1, 99])
+        pad = max(hi - lo, 1.0)
+        ax.set_ylim(lo - pad, hi + pad)
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[0].set_title(f"COM estimate from {Path(est.source).name}: rank {est.rank}")
+    ax = axes[3]
+    ax.plot(t, est.mahalanobis, lw=0.8, label="innovation (sigmas)")
+    rej = ~est.accepted
+    if rej.any():
+        ax.plot(t[rej], est.mahalanobis[rej], "rx", label="rejected")
+    ax.set_ylabel("|innovation| (sigma)")
+    ax.set_xlabel("t (s)")
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    atomic_write(path, buf.getvalue())
+
+
+def _summary(est) -> str:
+    p = np.round(est.p_com * 1e3, 2).tolist()
+    ax = np.round(est.ellipse_axes * 1e3, 2).tolist()
+    unobs = "" if est.unobservable_direction is None else (
+        f"; unobservable direction {np.round(est.unobservable_direction, 3).tolist()} kept from the prior")
+    rej = f"; {len(est.rejected)} sample(s) rejected by the gate" if len(est.rejected) else ""
+    objects = "" if est.mass_objects is None else f" (objects {est.mass_objects:.3f} kg)"
+    return (f"dmgplan: COM {p} mm, 2-sigma semi-axes {ax} mm, total mass {est.mass_total:.3f} kg{objects}, "
+            f"{len(est.t)} samples{unobs}{rej}")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``estimate`` command to ``app``."""
+
+    @app.command("estimate", cls=numbers_command({"--sensor-frame": 4}))
+    @handle_errors
+    def estimate(
+        log: Path = typer.Argument(..., help="Force-torque log (CSV, columns t, f1x..tau2z, p1x..p2z [, nx, ny, nz])."),
+        tray: str | None = typer.Option(None, "--tray", help="Tray config (YAML or bundled name); default the paper tray."),
+        prior: tuple[float, float, float] | None = typer.Option(
+            None, "--prior", metavar="X Y Z", help="Prior COM (m); default the tray's own COM."),
+        prior_std: float = typer.Option(0.1, "--prior-std", help="Prior std of each coordinate (m)."),
+        process_noise: float = typer.Option(0.01, "--process-noise", help="Q, times I (m^2/s); 0 for a constant COM."),
+        observation_noise: str = typer.Option(
+            "0.1", "--observation-noise", help="R, times I ((N m)^2 per sample), or 'auto' (from the residuals)."),
+        gate: float | None = typer.Option(
+            None, "--gate", help="Reject samples whose innovation exceeds this many sigmas (off by default)."),
+        max_tilt: float = typer.Option(60.0, "--max-tilt", help="Largest angle (deg) between f1 + f2 and the tray normal."),
+        sensor_frame: list[str] = typer.Option(
+            [], "--sensor-frame", metavar="ARM R P Y",
+            help="Sensor frame orientation of an arm in the tray frame, roll pitch yaw in degrees; repeatable."),
+        out: Path | None = typer.Option(None, "--out", "-o", help="Write the JSON here (default: stdout)."),
+        plot: Path | None = typer.Option(None, "--plot", help="Convergence plot (PNG); needs the viz extra."),
+        summary_only: bool = typer.Option(False, "--summary", help="Leave the per-sample arrays out of the JSON."),
+        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary line; warnings only."),
+    ) -> None:
+        """Estimate the centre of mass of tray + objects from a force-torque log (JSON on stdout).
+
+        Kalman filter of WB eq. 12-14: state p_com, z = (tau1 + tau2)/2 - S(f_com)(r1' p2 + r2' p1), C = -S(f_com).
+        The component along f_com is not observable and is kept from the prior. See docs/estimation.md.
+        """
+        setup_logging(quiet)
+        plt = _require_matplotlib() if plot is not None else None
+        if plot is not None and not (plot.parent if str(plot.parent) else Path(".")).is_dir():
+            raise InputError(f"cannot write the plot {plot}: folder {plot.parent} does not exist")
+        from dmgplan.estimate import estimate_from_log
+
+        if not (math.isfinite(max_tilt) and 0 < max_tilt < 90):
+            raise InputError(f"--max-tilt must be between 0 and 90 degrees, got {max_tilt}")
+        est = estimate_from_log(
+            log, tray, prior_mean=prior, prior_std=prior_std, sensor_rotations=_sensor_rotations(sensor_frame) or None,
+            process_noise=process_noise, observation_noise=_observation_noise(observation_noise), gate=gate,
+            max_tilt=math.radians(max_tilt),
+        )
+        emit_json(est.to_dict(samples=not summary_only), out)
+        if plt is not None:
+            plot_convergence(est, plot, plt)
+        if not quiet:
+            err(_summary(est))

@@ -1,0 +1,94 @@
+"""``dmgplan simulate``: a synthetic force-torque log (CSV) that follows the wrench model."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import typer
+
+from dmgplan.errors import InputError
+from dmgplan.ftlog import format_log
+from dmgplan.jsonio import atomic_write
+
+from ..common import err, handle_errors, setup_logging
+from ..multivalue import numbers_command, parse_numbers
+
+COM_HELP = "Combined COM of tray + objects, x y \\[z] in m, tray frame (z: the tray's mid-plane), as for balance --com."
+
+
+def _slides(specs: list[str], n_samples: int):
+    from dmgplan.simulate import evenly_spaced_slides
+
+    moves = []
+    for s in specs:
+        g, x, y, z = parse_numbers(s, "--slide", (4,), "GRIPPER X Y Z (gripper 1 or 2, target in m)")
+        if g not in (1.0, 2.0):
+            raise InputError(f"--slide: gripper must be 1 or 2, got {g:g}")
+        moves.append((int(g), (x, y, z)))
+    return evenly_spaced_slides(moves, n_samples) if moves else []
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``simulate`` command to ``app``."""
+
+    @app.command("simulate", cls=numbers_command({"--com": 3, "--slide": 4}))
+    @handle_errors
+    def simulate(
+        com: str = typer.Option(..., "--com", metavar="X Y [Z]", help=COM_HELP),
+        mass: float = typer.Option(0.0, "--mass", help="Mass of the objects on the tray (kg), added to the tray's own."),
+        samples: int = typer.Option(200, "--samples", "-n", help="Number of samples."),
+        rate: float = typer.Option(100.0, "--rate", help="Sampling rate (Hz)."),
+        noise_force: float = typer.Option(0.0, "--noise-force", help="Std of the Gaussian noise per force component (N)."),
+        noise_torque: float = typer.Option(0.0, "--noise-torque", help="Std of the noise per torque component (N m)."),
+        bias1: tuple[float, float, float, float, float, float] | None = typer.Option(
+            None, "--bias1", metavar="FX FY FZ TX TY TZ", help="Constant bias of sensor 1 (N, N m)."),
+        bias2: tuple[float, float, float, float, float, float] | None = typer.Option(
+            None, "--bias2", metavar="FX FY FZ TX TY TZ", help="Constant bias of sensor 2 (N, N m)."),
+        p1: tuple[float, float, float] | None = typer.Option(None, "--p1", metavar="X Y Z", help="Grasp of gripper 1 (m); default the tray's start."),
+        p2: tuple[float, float, float] | None = typer.Option(None, "--p2", metavar="X Y Z", help="Grasp of gripper 2 (m); default the tray's start."),
+        slide: list[str] = typer.Option(
+            [], "--slide", metavar="G X Y Z",
+            help="Gripper G slides to (X, Y, Z) m during the log; repeatable (slides one after another)."),
+        seed: int | None = typer.Option(None, "--seed", help="Random seed (numpy Generator); same seed, same log."),
+        tray: str | None = typer.Option(None, "--tray", help="Tray config (YAML or bundled name); default the paper tray."),
+        out: Path | None = typer.Option(None, "--out", "-o", help="Write the CSV here (default: stdout)."),
+        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary line; warnings only."),
+    ) -> None:
+        """Write a synthetic force-torque log (CSV) for a COM and mass at given grasps.
+
+        Forces and torques are the wrench the tray exerts on each gripper (docs/estimation.md), from the wrench model
+        (WB eq. 1-9), plus Gaussian noise and an optional constant bias. Example:
+        dmgplan simulate --com 0.04 -0.03 --mass 0.3 --samples 200 --noise-force 0.05 --noise-torque 0.005 --seed 1 --out log.csv
+        """
+        setup_logging(quiet)
+        from dmgplan.simulate import simulate_tray_log
+        from dmgplan.tray import Tray
+
+        xyz = parse_numbers(com, "--com", (2, 3), "X Y [Z] (m)")
+        t = Tray.load(tray)
+        bias = None
+        if bias1 is not None or bias2 is not None:
+            bias = np.array([bias1 or (0.0,) * 6, bias2 or (0.0,) * 6])
+        log = simulate_tray_log(
+            t, xyz, mass, samples, p1=p1, p2=p2, rate=rate, noise_force=noise_force, noise_torque=noise_torque,
+            bias=bias, slides=_slides(slide, samples), seed=seed,
+        )
+        truth = np.array(xyz if len(xyz) == 3 else (*xyz, t.mid_z))
+        comments = [
+            f"dmgplan simulate: tray {t.name}; com {truth.tolist()} m; objects' mass {mass} kg "
+            f"(total {t.config.mass + mass:.6g} kg); seed {seed}",
+            f"noise: force {noise_force} N, torque {noise_torque} N m; rate {rate} Hz; "
+            "wrench = the tray on each gripper, tray frame",
+        ]
+        text = format_log(log, comments)
+        if out is None or str(out) == "-":
+            sys.stdout.write(text)
+            sys.stdout.flush()
+        else:
+            atomic_write(out, text)
+        if not quiet:
+            dest = f" -> {out}" if out is not None and str(out) != "-" else ""
+            err(f"dmgplan: simulated {len(log)} samples, COM {np.round(truth, 6).tolist()} m, "
+                f"total mass {t.config.mass + mass:.4g} kg{dest}")
