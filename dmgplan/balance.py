@@ -999,3 +999,56 @@ def target_angle(dmg: DMG, node: int, tray=None, obstacles=None, rule: str = "cl
     off = np.abs(wrap(th[ok] - mid + math.pi) - math.pi)
     i = int(ok[np.argmin(off)])
     return TargetAngle(float(th[i]), "clearance", float(clr[i]))
+
+
+# ---------------------------------------------------------------------------- near-optimal pairs
+DEFAULT_TIE_TOL = 1e-6
+"""Default cost slack per unit weight for :func:`least_motion_pair` (see there)."""
+
+DEFAULT_MOTION_WEIGHT = 1e-2
+"""Default weight (1/m^2, per unit of alpha + beta) of the sliding term in
+:func:`least_motion_pair`."""
+
+
+def least_motion_pair(problem: BalanceProblem, J_star: float, tol: float = DEFAULT_TIE_TOL,
+                      motion_weight: float = DEFAULT_MOTION_WEIGHT) -> tuple[int, int, float]:
+    """Among node pairs as balanced as the optimum, the one needing the least sliding.
+
+    Torque balancing has a whole family of optimal pairs (every grasp line through the COM), and a
+    COM above the grasp plane adds the same constant to every pair, so the strict argmin over the
+    DMG is decided by round-off among near-ties and jumps with millimetre changes of the COM. This
+    minimises ``J + motion_weight * (alpha + beta) * D`` over the pairs with
+    ``J <= J_star + tol * (alpha + beta)`` (by default ``|r_a|`` within about 1 mm, or
+    ``r1' - r2'`` within about 0.003, of the optimum), where ``D`` (m^2) is the sum of squared
+    distances of the grasp points from the start grasps (the smaller of the two assignments of the
+    grippers, as Algorithm 1 may swap them). The regularised minimum moves smoothly with the COM.
+
+    Returns
+    -------
+    node1, node2, J : int, int, float
+    """
+    w = problem.weights
+    scale = w.alpha + w.beta
+    slack = J_star + tol * scale
+    lam = motion_weight * scale
+    gp = problem.dmg.grasp_points
+    c1, c2 = problem.candidates[1], problem.candidates[2]
+    s1, s2 = gp[problem.start[1]], gp[problem.start[2]]
+    P1, P2 = gp[c1], gp[c2]
+    rows = max(1, _MAX_PAIRS_PER_CHUNK // max(len(c2), 1))
+    best = (math.inf, -1, -1, math.inf)
+    d1a = np.sum((P1 - s1) ** 2, axis=1)
+    d1b = np.sum((P1 - s2) ** 2, axis=1)
+    d2a = np.sum((P2 - s2) ** 2, axis=1)
+    d2b = np.sum((P2 - s1) ** 2, axis=1)
+    for a in range(0, len(c1), rows):
+        J = _pair_costs(P1[a:a + rows], P2, problem.p_com, w)
+        motion = np.minimum(d1a[a:a + rows, None] + d2a[None, :], d1b[a:a + rows, None] + d2b[None, :])
+        score = np.where(J <= slack, J + lam * motion, np.inf)
+        k = int(np.argmin(score))
+        i, j = divmod(k, len(c2))
+        if score[i, j] < best[0]:
+            best = (float(score[i, j]), a + i, j, float(J[i, j]))
+    if best[1] < 0:
+        raise InfeasibleError("no node pair reaches the optimum's cost; the optimum is not a DMG node pair")
+    return int(c1[best[1]]), int(c2[best[2]]), best[3]

@@ -15,7 +15,16 @@ from typing import Any
 
 import numpy as np
 
-from .balance import BalanceProblem, BalanceWeights, SolverResult, combined_com, solve, target_angle
+from .balance import (
+    DEFAULT_TIE_TOL,
+    BalanceProblem,
+    BalanceWeights,
+    SolverResult,
+    combined_com,
+    least_motion_pair,
+    solve,
+    target_angle,
+)
 from .config import Region
 from .dmg import DMG
 from .errors import InputError, LimitExceededError, UnreachableError
@@ -56,6 +65,10 @@ class PlanOptions:
         Raise :class:`LimitExceededError` when the plan exceeds an arm's limit.
     regions : dict {1: Region, 2: Region} or None
         Override the tray config's regions.
+    tie_tol : float or None
+        Among node pairs within ``tie_tol * (alpha + beta + gamma)`` of the optimum's cost, take the
+        one nearest the start grasps (:func:`dmgplan.balance.least_motion_pair`); None keeps the
+        solver's pair.
     """
 
     mode: str = "torque"
@@ -69,6 +82,7 @@ class PlanOptions:
     spacing: float = 0.002
     strict: bool = False
     regions: dict[int, Region] | None = None
+    tie_tol: float | None = DEFAULT_TIE_TOL
 
 
 class Planner:
@@ -128,7 +142,9 @@ class Planner:
     def _check_com(self, c: np.ndarray) -> None:
         lo, hi = self.tray.mesh.bounds
         ext = hi - lo
-        margin = 0.5 * ext
+        # isotropic margin (half the largest extent): a plate is thin, and objects standing on it
+        # put the COM well above it
+        margin = 0.5 * float(ext.max())
         if np.any(c < lo - margin) or np.any(c > hi + margin):
             raise InputError(
                 f"the COM {np.round(c, 4).tolist()} m is far outside the tray (bounds {np.round(lo, 3).tolist()} .. "
@@ -169,6 +185,12 @@ class Planner:
         res: SolverResult = solve(prob, o.solver)
         starts = dict(prob.start)
         targets = (res.node1, res.node2)
+        tie = None
+        if o.tie_tol is not None and np.isfinite(res.J):
+            n1, n2, j = least_motion_pair(prob, res.J, o.tie_tol)
+            tie = {"tolerance": o.tie_tol, "solver_nodes": [res.node1, res.node2], "nodes": [n1, n2], "J": j,
+                   "rule": "least sliding among pairs within tolerance of the optimum"}
+            targets = (n1, n2)
         angles = {(g, n): self.angle(n)[0] for g in (1, 2) for n in (*starts.values(), *targets)}
         best, alts = find_in_hand_paths(self.obstacles, starts, targets, angles, o.compare)
         if not best.feasible:
@@ -205,7 +227,7 @@ class Planner:
             "objects": [ob.to_dict() for ob in self.objects],
             "start": {str(g): self._grasp(n) for g, n in starts.items()},
             "targets": {str(g): self._grasp(n) for g, n in assigned.items()},
-            "solver": {"used": o.solver, "result": res.to_dict()},
+            "solver": {"used": o.solver, "result": res.to_dict(), "tie_break": tie},
             "balance": {"before": before, "after": after},
             "compare": o.compare,
             "order": list(best.order),

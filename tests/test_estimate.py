@@ -329,9 +329,39 @@ def test_ten_thousand_samples_under_half_a_second(tmp_path, tray):
     assert best < 0.5, f"{best:.3f} s"
 
 
-@pytest.mark.skip(reason="needs `dmgplan balance` (issue 3); the lead adds: estimate -> balance lands the --com targets")
-def test_estimate_then_balance_lands_the_same_targets():
-    pass
+@pytest.fixture(scope="module")
+def planner(tray):
+    from dmgplan.build import build_dmg
+    from dmgplan.plan import Planner
+
+    return Planner(tray, build_dmg(tray, 0.01, math.radians(10)))
+
+
+def test_estimate_then_balance_lands_the_same_targets(tray, planner):
+    """Estimate -> balance on a simulated log (paper noise) against balance with the true COM.
+
+    Torque balancing has a continuum of optimal pairs (every grasp line through the COM), so the
+    node pair is decided among near-ties by the least-sliding rule and can move by one lattice
+    step when the COM moves by a millimetre. What must hold: the plan made from the estimate
+    balances the TRUE COM as well as needed -- torque error under 0.01 N m (the paper reached
+    0.025 N m) in at least 95 % of cases -- and most plans land exactly the same nodes.
+    """
+    from dmgplan.wrench import grasp_wrenches, gravity_force
+
+    same = good = 0
+    n = 40
+    for i in range(n):
+        truth, m_obj = random_scenario(tray, i)
+        log = simulate_tray_log(tray, truth, m_obj, 200, seed=100 + i, **PAPER_NOISE)
+        est = estimate_from_log(log, tray)
+        want = planner.plan(truth, m_obj)["targets"]
+        got = planner.plan(est.p_com, est.mass_objects)["targets"]
+        same += all(got[g]["node"] == want[g]["node"] for g in ("1", "2"))
+        w = grasp_wrenches(np.array(got["1"]["grasp_point"]), np.array(got["2"]["grasp_point"]), truth,
+                           gravity_force(tray.config.mass + m_obj, tray.config.gravity))
+        good += float(w.torque_error) < 0.01
+    assert good >= 0.95 * n, f"only {good}/{n} estimate-based plans balance the true COM within 0.01 N m"
+    assert same >= 0.7 * n, f"only {same}/{n} plans land exactly the same nodes"
 
 
 # ---------------------------------------------------------------------------- CLI
