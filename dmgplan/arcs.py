@@ -85,6 +85,9 @@ def arc_union(arcs: list[tuple[float, float]], tol: float = 1e-9) -> list[tuple[
     while len(merged) > 1 and merged[-1][1] - TWO_PI >= merged[0][0] - tol:
         last = merged.pop()
         merged[0] = [last[0], max(last[1], merged[0][1] + TWO_PI)]
+    # the wrapped first interval may now also cover the intervals that followed the old first one
+    while len(merged) > 1 and merged[1][0] + TWO_PI <= merged[0][1] + tol:
+        merged[0][1] = max(merged[0][1], merged.pop(1)[1] + TWO_PI)
     if len(merged) == 1 and merged[0][1] - merged[0][0] >= TWO_PI - tol:
         return [(0.0, TWO_PI)]
     return [(float(wrap(s)), float(wrap(e))) for s, e in merged]

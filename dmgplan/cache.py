@@ -17,7 +17,7 @@ from pathlib import Path
 
 from .build import build_dmg
 from .dmg import DMG
-from .errors import DmgFormatError
+from .errors import InputError
 from .tray import Tray
 
 LOG = logging.getLogger("dmgplan")
@@ -65,13 +65,13 @@ def load_or_build(tray: Tray, step: float | None = None, angle_step: float | Non
     if use_cache and path.is_file():
         try:
             return DMG.load(path), True
-        except DmgFormatError as exc:
+        except InputError as exc:  # DmgFormatError, or not JSON at all (a truncated file)
             LOG.warning("ignoring unreadable cache entry %s (%s); rebuilding", path, exc)
     dmg = build_dmg(tray, step, angle_step, progress=progress, **build_kwargs)
     if use_cache:
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
             dmg.save(path)
-        except OSError as exc:
+        except (OSError, InputError) as exc:  # atomic_write reports OSError as InputError
             LOG.warning("could not write the DMG cache %s: %s", path, exc)
     return dmg, False

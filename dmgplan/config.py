@@ -99,7 +99,7 @@ class _Reader:
         for k in self.data:
             if k not in allowed:
                 raise ConfigError(
-                    f"{self.source}: unknown key '{self._where(k)}' (allowed: {', '.join(sorted(allowed))})"
+                    f"{self.source}: unknown key '{self._where(k)}' (allowed: {', '.join(sorted(set(map(str, allowed))))})"
                 )
 
     def has(self, key) -> bool:

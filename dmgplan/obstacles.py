@@ -78,7 +78,8 @@ class Obstacle:
         spec = {"type": "box", "center": c.tolist(), "size": s.tolist()}
         if rotation is not None:
             spec["rotation"] = R.tolist()
-        return cls._from_boxes([(c, s)], R, np.zeros(3), name, "box", spec)
+        # the box centre is given in the tray frame: rotate the box about its own centre
+        return cls._from_boxes([(np.zeros(3), s)], R, c, name, "box", spec)
 
     @classmethod
     def from_mesh(cls, mesh: trimesh.Trimesh, transform=None, name: str = "mesh") -> Obstacle:
