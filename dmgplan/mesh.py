@@ -89,37 +89,94 @@ class TrayMesh:
                 inside[sel] = winding_numbers(q, tri) > 0.5
         return inside
 
+    def _part_contains(self, k: int, pts: np.ndarray, nearly_convex: bool = False) -> np.ndarray:
+        """Inside test of part k (same order as ``mesh.split``) for points (N, 3).
+
+        With ``nearly_convex``, a part within 2 % of the volume of its convex hull (a thin box whose
+        quads were split into slightly non-coplanar triangles) is tested against the hull's planes
+        (for integration, where that difference is negligible; not for collision probes).
+        """
+        lo, hi, planes, tri = self._solid_parts()[k]
+        if planes is None and nearly_convex:
+            planes = self._hull_planes(k)
+        out = np.zeros(len(pts), dtype=bool)
+        sel = np.flatnonzero(np.all((pts >= lo) & (pts <= hi), axis=1))
+        if len(sel):
+            q = pts[sel]
+            if planes is not None:
+                n, d = planes
+                out[sel] = np.all(q @ n.T - d < 0.0, axis=1)
+            else:
+                out[sel] = winding_numbers(q, tri) > 0.5
+        return out
+
+    def _hull_planes(self, k: int):
+        """Face planes of part k's convex hull if the part is within 2 % of its volume, else None."""
+        cache = self.__dict__.setdefault("_hull_cache", {})
+        if k not in cache:
+            part = self.mesh.split(only_watertight=False)[k]
+            hull = part.convex_hull
+            n = np.asarray(hull.face_normals)
+            d = np.einsum("ij,ij->i", n, hull.triangles[:, 0])
+            close = part.is_watertight and abs(hull.volume - part.volume) <= 2e-2 * hull.volume
+            cache[k] = (n, d) if close else None
+        return cache[k]
+
     def _solid_parts(self):
         """Per part: AABB, face planes (normals (F, 3), offsets (F,)) if convex else None, triangles."""
         if getattr(self, "_parts_cache", None) is None:
             parts = []
             for b in self.mesh.split(only_watertight=False):
                 planes = None
-                if b.is_watertight and b.is_convex:
-                    n = np.asarray(b.face_normals)
-                    planes = (n, np.einsum("ij,ij->i", n, b.triangles[:, 0]))
+                n = np.asarray(b.face_normals)
+                d = np.einsum("ij,ij->i", n, b.triangles[:, 0])
+                # convex (within 1e-6 of its size): every vertex on the inner side of every face plane
+                tol = 1e-6 * float(np.max(b.extents))
+                if b.is_watertight and np.all(np.asarray(b.vertices) @ n.T - d <= tol):
+                    planes = (n, d)
                 parts.append((b.bounds[0], b.bounds[1], planes, np.asarray(b.triangles)))
             self._parts_cache = parts
         return self._parts_cache
 
-    def center_of_mass(self, resolution: int = 60) -> np.ndarray:
+    def center_of_mass(self, resolution: int = 32) -> np.ndarray:
         """Centre of mass (m) of the solid, uniform density, shape (3,).
 
-        A single closed part uses trimesh's exact mass properties. Several parts may overlap (the
-        naive sum would count shared volume twice), so their union is integrated on a regular grid
-        of ``resolution`` cells along the longest side with the winding-number inside test.
+        Closed parts use trimesh's exact mass properties. Overlapping parts (interpenetrating boxes
+        of a modelled tray) would count their shared volume twice, so the sum is corrected by
+        ``-(w - 1)`` where ``w`` is the number of parts containing a point, integrated on a grid of
+        ``resolution`` cells per side over each pairwise overlap of the parts' bounding boxes only
+        (a fine grid where it matters). An open mesh falls back to the centre of its bounds.
         """
-        if self.parts == 1 and self.closed and self.mesh.volume > 0:
-            return np.asarray(self.mesh.center_mass, dtype=float)
-        lo, hi = self.bounds
-        ext = hi - lo
-        h = max(ext) / resolution
-        axes = [lo[i] + h * (np.arange(max(int(np.ceil(ext[i] / h)), 1)) + 0.5) for i in range(3)]
-        g = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-        inside = self.contains(g)
-        if not inside.any():
+        parts = self.mesh.split(only_watertight=False)
+        if not (self.closed and all(p.volume > 0 for p in parts)):
+            lo, hi = self.bounds
             return (lo + hi) / 2
-        return g[inside].mean(axis=0)
+        vol = np.array([p.volume for p in parts])
+        moment = (vol[:, None] * np.array([p.center_mass for p in parts])).sum(axis=0)
+        total = vol.sum()
+        boxes = [p.bounds for p in parts]
+        seen = []
+        for i in range(len(parts)):
+            for j in range(i + 1, len(parts)):
+                lo = np.maximum(boxes[i][0], boxes[j][0])
+                hi = np.minimum(boxes[i][1], boxes[j][1])
+                if np.any(hi <= lo):
+                    continue
+                h = (hi - lo) / resolution
+                axes = [lo[k] + h[k] * (np.arange(resolution) + 0.5) for k in range(3)]
+                g = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+                # count each grid point once, in the first pair box that holds it
+                fresh = np.ones(len(g), dtype=bool)
+                for slo, shi in seen:
+                    fresh &= ~np.all((g >= slo) & (g < shi), axis=1)
+                seen.append((lo, hi))
+                g = g[fresh]
+                near = [k for k, b in enumerate(boxes) if np.all(b[0] <= hi) and np.all(b[1] >= lo)]
+                w = np.sum([self._part_contains(k, g, nearly_convex=True) for k in near], axis=0)
+                extra = np.maximum(w - 1, 0) * float(np.prod(h))
+                total -= extra.sum()
+                moment -= (extra[:, None] * g).sum(axis=0)
+        return moment / total
 
     def describe(self) -> dict:
         """JSON description: source, units, scale, sha256, faces, parts, repairs."""

@@ -161,19 +161,13 @@ def test_walled_parts_overlap_so_the_naive_com_is_wrong(walled, union_props):
 
 
 def test_walled_union_com(walled, union_props):
-    """dmgplan integrates the union on a grid of 60 cells along the longest side (10 mm here)."""
+    """Exact part moments corrected on a grid over the parts' overlaps only: within 0.15 mm of the
+    independent decomposition (whose own Monte Carlo error is about 0.05 mm)."""
     _, union_com = union_props
     com = walled.center_of_mass()
-    assert np.linalg.norm(com - union_com) < 1.6e-3
-    parts = _parts(walled)
-    vols = np.array([q.volume for q in parts])
-    naive = (vols[:, None] * np.array([q.center_mass for q in parts])).sum(axis=0) / vols.sum()
-    assert np.linalg.norm(com - naive) > 1e-3  # it is not the naive sum
+    assert np.linalg.norm(com - union_com) < 0.15e-3
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known limitation (reported): the 10-mm grid of center_of_mass() errs by 1.3 mm on the walled "
-    "tray's 10-mm walls, more than the 0.6 mm of the naive sum it replaces"))
 def test_walled_union_com_is_closer_than_the_naive_one(walled, union_props):
     _, union_com = union_props
     parts = _parts(walled)
