@@ -123,7 +123,9 @@ class GripperGeometry:
         thetas : array_like, shape (N,), optional
             Arbitrary angles (rad): then every pose uses a full transform.
         group_min : int
-            Poses sharing a normal and width use a pre-rotated fan when at least this many.
+            Poses sharing a normal and width use a pre-rotated fan when at least this many, and
+            more than K (a fan costs K BVHs: for the poses of a single point it only costs time
+            and memory, e.g. on meshes whose pinch width varies from point to point).
 
         Returns
         -------
@@ -144,7 +146,7 @@ class GripperGeometry:
         inv = inv.reshape(-1)
         for g in range(len(uniq)):
             sel = np.flatnonzero(inv == g)
-            if len(sel) >= group_min:
+            if len(sel) >= max(group_min, self.k + 1):
                 fan = self.fan(uniq[g, :3], uniq[g, 3])
                 res = fcl.CollisionResult()
                 hits = []

@@ -202,9 +202,9 @@ class Region:
 
     @property
     def is_rectangle(self) -> bool:
-        """True when the polygon is an axis-aligned rectangle."""
-        p = self.polygon
-        return len(p) == 4 and np.allclose(sorted(set(np.round(p[:, 0], 12))).__len__(), 2) and len(set(np.round(p[:, 1], 12))) == 2
+        """True when the polygon is an axis-aligned rectangle (4 corners on 2 distinct x and 2 y)."""
+        p = np.round(self.polygon, 12)
+        return len(p) == 4 and len(np.unique(p[:, 0])) == 2 and len(np.unique(p[:, 1])) == 2
 
     @property
     def bounds(self) -> np.ndarray:
@@ -458,7 +458,8 @@ class TrayConfig:
     dmg : dict
         Default build parameters (``step``, ``angle_step`` in m / rad).
     mesh_transform : ndarray (4, 4)
-        Pose of the mesh in the tray frame (applied after scaling).
+        Pose of the mesh in the tray frame (applied after scaling); YAML ``pose: {xyz: [...] (units),
+        rpy: [...] (degrees, extrinsic x-y-z)}``.
     """
 
     name: str
@@ -511,7 +512,8 @@ def tray_from_dict(data: dict[str, Any], source: str, base: Path) -> TrayConfig:
     if not mesh_path.is_file():
         raise ConfigError(f"{source}: key 'mesh': file not found: {mesh_path}")
     units = r.string("units", "", choices=list(UNIT_SCALE)) or None
-    # lengths in the config itself (regions, start, com) are in the config's units
+    # lengths in the config itself (regions, start, com, pose, dmg.step) are in the config's units,
+    # in the tray frame: `scale` applies to the mesh file only
     cs = UNIT_SCALE[units] if units else 1.0
     scale = r.number("scale", 1.0, positive=True)
     mass = r.number("mass", positive=True)
@@ -525,13 +527,13 @@ def tray_from_dict(data: dict[str, Any], source: str, base: Path) -> TrayConfig:
         key = i if i in regs.data else str(i)
         if key not in regs.data:
             raise regs.fail(i, f"a region for gripper {i} (rect or polygon)")
-        regions[i] = _read_region(regs, key, cs * scale)
+        regions[i] = _read_region(regs, key, cs)
     st = r.sub("start")
     st.check_keys({"1", "2", 1, 2})
     start = {}
     for i in (1, 2):
         key = i if i in st.data else str(i)
-        start[i] = st.vector(key, (2, 3)) * cs * scale
+        start[i] = st.vector(key, (2, 3)) * cs
     lim = r.sub("limits")
     lim.check_keys({"force", "torque", "payload_kg"})
     if lim.has("payload_kg") and lim.has("force"):
@@ -549,7 +551,7 @@ def tray_from_dict(data: dict[str, Any], source: str, base: Path) -> TrayConfig:
     if dmg_r is not None:
         dmg_r.check_keys({"step", "angle_step"})
         if dmg_r.has("step"):
-            dmg["step"] = dmg_r.number("step", positive=True) * cs * scale
+            dmg["step"] = dmg_r.number("step", positive=True) * cs
         if dmg_r.has("angle_step"):
             dmg["angle_step"] = math.radians(dmg_r.number("angle_step", positive=True))
     pose = np.eye(4)
@@ -558,9 +560,9 @@ def tray_from_dict(data: dict[str, Any], source: str, base: Path) -> TrayConfig:
         pr.check_keys({"xyz", "rpy"})
         from scipy.spatial.transform import Rotation
 
-        pose[:3, :3] = Rotation.from_euler("xyz", pr.vector("rpy", 3, [0, 0, 0])).as_matrix()
-        pose[:3, 3] = pr.vector("xyz", 3, [0, 0, 0]) * cs * scale
-    com = r.vector("com", 3) * cs * scale if r.has("com") else None
+        pose[:3, :3] = Rotation.from_euler("xyz", pr.vector("rpy", 3, [0, 0, 0]), degrees=True).as_matrix()
+        pose[:3, 3] = pr.vector("xyz", 3, [0, 0, 0]) * cs
+    com = r.vector("com", 3) * cs if r.has("com") else None
     start_normal = r.vector("start_normal", 3, [0, 0, 1])
     return TrayConfig(
         name=r.string("name", base.stem if base else "tray"),

@@ -76,6 +76,10 @@ def atomic_write(path: str | os.PathLike, text: str | bytes) -> Path:
     except OSError as exc:
         raise InputError(f"cannot write {path}: {exc.strerror}; choose another --out") from exc
     try:
+        # mkstemp creates the file 0600; give it the permissions of a normally created file
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()

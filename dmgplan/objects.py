@@ -6,7 +6,7 @@ An object file is YAML::
     mass: 0.25                 # kg
     units: m                   # of the lengths below (m, mm, cm, in)
     box: {center: [0.10, 0.0, 0.055], size: [0.08, 0.08, 0.10]}   # tray frame
-    # or: mesh: mug.stl (relative to this file), pose: {xyz: [...], rpy: [...]}
+    # or: mesh: mug.stl (relative to this file), pose: {xyz: [...], rpy: [...] (degrees)}
     com: [0.10, 0.0, 0.05]     # optional; default the box centre / the mesh's centre of mass
 
 Objects are obstacles for the sliding grippers (Algorithm 1) and, when the COM is not given, their
@@ -75,7 +75,7 @@ def load_object(path: str | Path) -> TrayObject:
         if b.has("rpy"):
             from scipy.spatial.transform import Rotation
 
-            rot = Rotation.from_euler("xyz", b.vector("rpy", 3)).as_matrix()
+            rot = Rotation.from_euler("xyz", b.vector("rpy", 3), degrees=True).as_matrix()
         ob = Obstacle.box(c, size, rotation=rot, name=name)
         com = r.vector("com", 3) * s if r.has("com") else c
     else:
@@ -88,7 +88,7 @@ def load_object(path: str | Path) -> TrayObject:
 
             p = r.sub("pose")
             p.check_keys({"xyz", "rpy"})
-            T[:3, :3] = Rotation.from_euler("xyz", p.vector("rpy", 3, [0, 0, 0])).as_matrix()
+            T[:3, :3] = Rotation.from_euler("xyz", p.vector("rpy", 3, [0, 0, 0]), degrees=True).as_matrix()
             T[:3, 3] = p.vector("xyz", 3, [0, 0, 0]) * s
         try:
             tm = load_mesh(mesh_path, units=r.string("units", "m"), transform=T)

@@ -10,6 +10,7 @@ gripper's opening, and whose distance to the region's rim is at most the reach o
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,6 +20,9 @@ from scipy.sparse.csgraph import connected_components
 
 from .frames import tangent_basis
 from .geometry import point_segment_distance, points_in_triangles_2d, ray_first_hit
+
+PLANAR_TOL = np.radians(0.5)
+"""Largest angle (rad) between a face normal and its region's mean normal for a planar region."""
 
 
 @dataclass
@@ -33,7 +37,8 @@ class Region:
     normal : ndarray, shape (3,)
         Area-weighted mean normal.
     planar : bool
-        All face normals within 1e-6 rad of the mean.
+        All face normals within :data:`PLANAR_TOL` of the mean (a quad split into two slightly
+        non-coplanar triangles, as exported by modelling tools, still counts as planar).
     rim_a, rim_b : ndarray, shape (B, 3)
         End points of the region's boundary edges (its rim), m.
     """
@@ -80,7 +85,7 @@ def smooth_regions(mesh: trimesh.Trimesh, smooth_angle: float = np.radians(10.0)
         w = areas[fr]
         n = (normals[fr] * w[:, None]).sum(axis=0)
         n = n / max(np.linalg.norm(n), 1e-300)
-        planar = bool(np.all(normals[fr] @ n > np.cos(1e-6)))
+        planar = bool(np.all(normals[fr] @ n > np.cos(PLANAR_TOL)))
         sel = is_rim & (lab_e == r)
         rim = flat[sel]
         regions.append(Region(r, fr, n, planar, mesh.vertices[rim[:, 0]], mesh.vertices[rim[:, 1]]))
@@ -117,7 +122,31 @@ def lattice_points(mesh: trimesh.Trimesh, region: Region, step: float) -> np.nda
     pts = origin + q[:, :1] * t1 + q[:, 1:] * t2
     # project exactly on the plane
     pts = pts - ((pts @ region.normal) - plane_off)[:, None] * region.normal
+    fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    fn /= np.maximum(np.linalg.norm(fn, axis=1, keepdims=True), 1e-300)
+    if len(pts) and not np.all(fn @ region.normal > np.cos(1e-6)):
+        # nearly coplanar faces: lift each point along the normal onto the face it lies in
+        f = _locate_2d(q, uv)
+        t = np.einsum("ij,ij->i", tri[f, 0] - pts, fn[f]) / (fn[f] @ region.normal)
+        pts = pts + t[:, None] * region.normal
     return pts
+
+
+def _locate_2d(q: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """Index of the triangle each 2-D point lies in (the nearest by barycentric excess), shape (N,)."""
+    a = uv[:, 0]
+    v0, v1 = uv[:, 1] - a, uv[:, 2] - a
+    den = v0[:, 0] * v1[:, 1] - v1[:, 0] * v0[:, 1]
+    den = np.where(np.abs(den) > 1e-30, den, np.inf)
+    f = np.empty(len(q), dtype=int)
+    step = max(1, 2_000_000 // max(len(uv), 1))
+    for s in range(0, len(q), step):
+        d = q[s : s + step, None, :] - a[None]
+        u = (d[..., 0] * v1[:, 1] - v1[:, 0] * d[..., 1]) / den
+        v = (v0[:, 0] * d[..., 1] - d[..., 0] * v0[:, 1]) / den
+        excess = np.maximum(0, -u) + np.maximum(0, -v) + np.maximum(0, u + v - 1)
+        f[s : s + step] = np.argmin(excess, axis=1)
+    return f
 
 
 def even_points(mesh: trimesh.Trimesh, region: Region, step: float, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -130,7 +159,15 @@ def even_points(mesh: trimesh.Trimesh, region: Region, step: float, seed: int = 
     """
     sub = mesh.submesh([region.faces], append=True, repair=False)
     count = max(int(np.ceil(sub.area / (step * step) * 1.5)), 1)
-    pts, fidx = trimesh.sample.sample_surface_even(sub, count, radius=step * 0.9, seed=seed)
+    # trimesh warns "only got N/M samples!" whenever the rejection sampling keeps fewer points than
+    # asked for, which is the normal case here (count is an over-estimate): keep it off stderr
+    tlog = logging.getLogger("trimesh")
+    level = tlog.level
+    tlog.setLevel(logging.ERROR)
+    try:
+        pts, fidx = trimesh.sample.sample_surface_even(sub, count, radius=step * 0.9, seed=seed)
+    finally:
+        tlog.setLevel(level)
     return np.asarray(pts), np.asarray(sub.face_normals[fidx])
 
 

@@ -277,18 +277,18 @@ def test_force_in_newtons_and_payload(tmp_path, paper_dict):
     assert lim.force == 7.5 and lim.to_dict() == {"force_N": 7.5, "torque_Nm": 0.5}
 
 
-def test_config_lengths_use_the_config_units_and_scale(tmp_path, paper_dict):
+def test_config_lengths_use_the_config_units_not_the_mesh_scale(tmp_path, paper_dict):
     d = copy.deepcopy(paper_dict)
     d["scale"] = 2.0
     d["com"] = [10, 0, 2.5]
     d["pose"] = {"xyz": [100, 0, 0], "rpy": [0, 0, 90]}
     cfg = load_tray(_write(tmp_path, d))
-    # mm x scale 2: 10 mm -> 0.02 m
-    assert np.allclose(cfg.com, [0.02, 0, 0.005])
-    assert np.allclose(cfg.start[1], [-0.252, 0.0])
-    assert np.allclose(cfg.mesh_transform[:3, 3], [0.2, 0, 0])
-    # rpy in radians (90 rad, not degrees): the rotation is that of 90 rad about z
-    assert np.allclose(cfg.mesh_transform[:2, :2], [[math.cos(90), -math.sin(90)], [math.sin(90), math.cos(90)]])
+    # config lengths are in mm in the tray frame; `scale` applies to the mesh file only
+    assert np.allclose(cfg.com, [0.01, 0, 0.0025])
+    assert np.allclose(cfg.start[1], [-0.126, 0.0])
+    assert np.allclose(cfg.mesh_transform[:3, 3], [0.1, 0, 0])
+    # rpy in degrees: 90 deg about z
+    assert np.allclose(cfg.mesh_transform[:2, :2], [[0, -1], [1, 0]], atol=1e-12)
 
 
 def test_tray_from_dict_with_relative_mesh(paper_dict):
