@@ -22,6 +22,9 @@ from .frames import gripper_rotation
 
 _REQUEST = fcl.CollisionRequest()
 
+TOUCH_TOL = 1e-6
+"""Contact tolerance (m): gripper boxes are grown by this much per side in collision checks."""
+
 
 def bvh_model(vertices, faces) -> fcl.BVHModel:
     """An FCL BVH (OBB-RSS) of a triangle mesh; vertices (V, 3) m, faces (F, 3) int."""
@@ -77,10 +80,15 @@ class GripperGeometry:
         return round(float(width), 6)
 
     def local_mesh(self, width: float) -> tuple[np.ndarray, np.ndarray]:
-        """Vertices (V, 3) and faces (F, 3) of the gripper in its own frame for a pinch width (m)."""
+        """Vertices (V, 3) and faces (F, 3) of the gripper in its own frame for a pinch width (m).
+
+        Each box is grown by :data:`TOUCH_TOL` per side, so that a box exactly touching a surface
+        (a palm face flush with the tray's rim on a lattice point) is decided the same way whatever
+        the floating-point round-off: touching counts as a collision (the safe side for a robot).
+        """
         key = self._wkey(width)
         if key not in self._local:
-            boxes = [box_mesh(c, s) for _, c, s in self.gripper.boxes_at(key)]
+            boxes = [box_mesh(c, s + 2 * TOUCH_TOL) for _, c, s in self.gripper.boxes_at(key)]
             m = trimesh.util.concatenate(boxes)
             self._local[key] = (np.asarray(m.vertices), np.asarray(m.faces))
         return self._local[key]
