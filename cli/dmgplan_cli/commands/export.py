@@ -1,0 +1,96 @@
+"""``dmgplan export FILE``: a plan's gripper poses in the robot base frame (CSV, YAML), a DMG as GLB."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import typer
+
+from dmgplan.errors import InputError
+
+from ..common import err, handle_errors, setup_logging
+from ..multivalue import numbers_command, parse_numbers
+
+SUFFIX_FORMAT = {".csv": "csv", ".yaml": "yaml", ".yml": "yaml", ".glb": "glb"}
+
+
+def _format(fmt: str | None, out: Path | None, kind: str) -> str:
+    """The output format: --format, else from --out's suffix, else csv (plan) / glb (DMG)."""
+    if fmt is None:
+        fmt = SUFFIX_FORMAT.get(out.suffix.lower()) if out is not None else None
+        fmt = fmt or ("glb" if kind == "dmg" else "csv")
+    fmt = fmt.lower()
+    if fmt not in ("csv", "yaml", "glb"):
+        raise InputError(f"--format must be csv, yaml or glb, got {fmt!r}")
+    if kind == "dmg" and fmt != "glb":
+        raise InputError(f"a DMG exports as glb (mesh + nodes for a 3D viewer), not {fmt}; poses come from a plan")
+    if kind != "dmg" and fmt == "glb":
+        raise InputError("a plan exports as csv or yaml (gripper poses); glb export takes a DMG JSON")
+    return fmt
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``export`` command to ``app``."""
+
+    @app.command("export", cls=numbers_command({"--tray-pose": 7}))
+    @handle_errors
+    def export(
+        file: Path = typer.Argument(..., metavar="FILE", help="A plan JSON (dmgplan balance) or a DMG JSON (dmgplan build)."),
+        fmt: str | None = typer.Option(None, "--format", "-f",
+                                       help="csv or yaml (a plan's poses), glb (a DMG); default from --out's suffix."),
+        tray_pose: str | None = typer.Option(
+            None, "--tray-pose", metavar="X Y Z QX QY QZ QW",
+            help="The tray's pose in the robot base frame: position (m) and unit quaternion, scalar last "
+                 "(default identity: poses stay in the tray frame)."),
+        out: Path | None = typer.Option(None, "--out", "-o", help="File to write (default stdout; glb needs --out)."),
+        tray: str | None = typer.Option(
+            None, "--tray", help="Tray config, bundled name or mesh (glb: the mesh to include; default the one FILE records)."),
+        no_tray: bool = typer.Option(False, "--no-tray", help="glb: leave the tray mesh out."),
+        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary line; warnings only."),
+    ) -> None:
+        """Export a plan's gripper poses in the robot base frame, or a DMG for a 3D viewer.
+
+        A plan: one row per trajectory sample with both grippers' poses (position m, quaternion qx qy qz qw, qw >= 0):
+        T_base_gripper = T_base_tray T_tray_gripper, the gripper frame of docs/dmg.md (origin at finger 1's contact,
+        z the outward normal, x towards the palm). A DMG: binary glTF with the tray mesh, a sphere per node (coloured
+        by component), each arc as a fan, the edges as lines. Examples:
+
+        dmgplan export plan.json --format csv --tray-pose 0.45 0 0.2 0 0 0 1 --out poses.csv
+
+        dmgplan export paper_tray.dmg.json --format glb --out dmg.glb
+        """
+        setup_logging(quiet)
+        from dmgplan.export import export_glb, export_plan
+        from dmgplan.jsonio import read_json
+        from dmgplan.viz import file_kind, load_tray_for
+
+        doc = read_json(file)
+        kind = file_kind(doc, str(file))
+        fmt = _format(fmt, out, kind)
+        pose = parse_numbers(tray_pose, "--tray-pose", (7,), "X Y Z QX QY QZ QW (m, unit quaternion scalar last)")
+        if kind == "dmg":
+            if pose is not None:
+                raise InputError("--tray-pose applies to a plan's poses; a DMG is exported in the tray frame")
+            if out is None or str(out) == "-":
+                raise InputError("glb is a binary file: give --out FILE.glb")
+            t = None if no_tray else load_tray_for(doc.get("tray"), tray)
+            info = export_glb(doc, out, t)
+            if not quiet:
+                err(f"dmgplan: wrote {info['out']} ({info['bytes'] / 1024:.0f} KiB): "
+                    f"{'tray mesh, ' if t is not None else ''}{info['nodes']} nodes, {info['edges']} edges")
+            return
+        t = load_tray_for(doc.get("tray"), tray) if tray is not None else None
+        text = export_plan(doc, fmt, pose, None, t)
+        if out is None or str(out) == "-":
+            sys.stdout.write(text)
+            sys.stdout.flush()
+        else:
+            from dmgplan.jsonio import atomic_write
+
+            atomic_write(out, text)
+        if not quiet:
+            n = len(doc["trajectory"]["samples"])
+            frame = "tray frame" if pose is None else "robot base frame"
+            dest = f" -> {out}" if out is not None and str(out) != "-" else ""
+            err(f"dmgplan: {n} samples x 2 grippers, poses in the {frame} ({fmt}){dest}")

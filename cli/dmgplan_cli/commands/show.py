@@ -1,0 +1,50 @@
+"""``dmgplan show FILE``: draw a DMG, a plan or a plan's wrench profile as a PNG (the viz extra)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from ..common import err, handle_errors, setup_logging
+
+
+def _default_out(src: Path, profile: bool) -> Path:
+    """``<file>.png`` (``<file>.profile.png`` for --profile) next to the current folder's view of it."""
+    name = src.name[: -len(".json")] if src.name.endswith(".json") else src.stem
+    return Path(f"{name}.profile.png" if profile else f"{name}.png")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``show`` command to ``app``."""
+
+    @app.command("show")
+    @handle_errors
+    def show(
+        file: Path = typer.Argument(..., metavar="FILE",
+                                    help="A DMG JSON (dmgplan build / import-dmg) or a plan JSON (dmgplan balance)."),
+        out: Path | None = typer.Option(None, "--out", "-o",
+                                        help="PNG to write (default: FILE's name with .png, .profile.png with --profile)."),
+        profile: bool = typer.Option(False, "--profile", help="For a plan: per-arm force and torque against time."),
+        tray: str | None = typer.Option(None, "--tray",
+                                        help="Tray config, bundled name or mesh to draw (default: the one FILE records)."),
+        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary line; warnings only."),
+    ) -> None:
+        """Draw a DMG or a plan as a 150 dpi PNG (needs matplotlib: pip install 'dmgplan[viz]').
+
+        The kind of FILE is read from its "schema" key. A DMG: nodes coloured by component, each node's arc as a fan
+        of the gripper's x directions (towards the palm), edges. A plan: tray, regions, objects, COM, start and target
+        grasps, both paths numbered in execution order, penalised edges. --profile: the forces and torques each arm
+        carries along the plan, the limits and the poses over them. The same input gives the same bytes.
+
+        Examples: dmgplan show paper_tray.dmg.json --out dmg.png; dmgplan show plan.json --profile --out wrench.png
+        """
+        setup_logging(quiet)
+        from dmgplan.viz import require_matplotlib, show_file
+
+        require_matplotlib()
+        dest = out if out is not None else _default_out(file, profile)
+        info = show_file(file, dest, profile=profile, tray=tray)
+        if not quiet:
+            err(f"dmgplan: drew {file} ({info['kind']}) -> {info['out']} ({info['width_px']} x {info['height_px']} px, "
+                f"{info['bytes'] / 1024:.0f} KiB)")
