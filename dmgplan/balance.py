@@ -363,6 +363,10 @@ class BalanceProblem:
             if i not in self.start:
                 raise InputError(f"no start node for gripper {i}")
         self.start = {i: self.dmg.node_id(self.start[i]) for i in (1, 2)}
+        gp = self.dmg.grasp_points
+        if np.linalg.norm(gp[self.start[1]] - gp[self.start[2]]) < 1e-9:
+            raise InputError(f"grippers 1 and 2 start at the same grasp point (nodes {self.start[1]} and {self.start[2]}); "
+                             "give two distinct start grasps")
         self.candidates = {i: candidate_nodes(self.dmg, self.regions[i], self.start[i], i) for i in (1, 2)}
 
     @classmethod
@@ -408,7 +412,7 @@ class BalanceProblem:
             if len(start) != 2:
                 raise InputError(f"give two start grasps (gripper 1 and 2), got {len(start)}")
             start = {1: start[0], 2: start[1]}
-        nodes = {i: resolve_start(dmg, start[i]) for i in (1, 2)}
+        nodes = {i: resolve_start(dmg, start[i], gripper=i) for i in (1, 2)}
         try:
             mf = float(m)
         except (TypeError, ValueError):
@@ -424,7 +428,10 @@ class BalanceProblem:
         Candidates are recomputed (cheap); useful for batches over many COMs.
         """
         m = self.mass_total if mass_total is None else mass_total
-        g = self.f_com / self.mass_total
+        # gravity from the tray when known: f_com / mass_total would carry this problem's round-off
+        # into the next (a batch's plans would depend on its first row, shards on where they start)
+        cfg = getattr(self.tray, "config", None)
+        g = cfg.gravity if cfg is not None else self.f_com / self.mass_total
         return replace(self, p_com=np.asarray(com, float), mass_total=m, f_com=gravity_force(float(m), g))
 
     def evaluate(self, node1: int, node2: int) -> dict[str, float]:
@@ -451,15 +458,32 @@ class BalanceProblem:
         }
 
 
-def resolve_start(dmg: DMG, ref) -> int:
+def resolve_start(dmg: DMG, ref, gripper: int | None = None) -> int:
     """A start grasp as a node id: an id or label (:meth:`DMG.node_id`), or a point (m, 2 or 3
-    numbers) snapped to the node with the nearest grasp point."""
+    numbers) snapped to the node with the nearest grasp point.
+
+    A point farther than :func:`start_tolerance` from every node is not on the DMG:
+    :class:`InputError` (a start grasp in the wrong unit or beyond the tray must not be snapped).
+    """
     if isinstance(ref, (int, np.integer, str)):
         return dmg.node_id(ref)
     p = np.asarray(ref, dtype=float).reshape(-1)
     if p.size not in (2, 3) or not np.all(np.isfinite(p)):
         raise InputError(f"a start grasp is a node id or a point of 2 or 3 finite numbers (m), got {ref!r}")
-    return dmg.nearest_node(p)
+    n = dmg.nearest_node(p)
+    d = float(np.linalg.norm(dmg.grasp_points[n, :p.size] - p))
+    tol = start_tolerance(dmg)
+    if d > tol:
+        who = f" of gripper {gripper}" if gripper is not None else ""
+        raise InputError(f"the start grasp{who} at {np.round(p, 4).tolist()} m is not on the DMG: the nearest node ({n}) "
+                         f"is {d * 1000:.0f} mm away (more than {tol * 1000:.0f} mm); check the start point and its units")
+    return n
+
+
+def start_tolerance(dmg: DMG) -> float:
+    """Largest distance (m) from a start point to its snapped node: 3 DMG steps, at least 25 mm."""
+    step = dmg.meta.get("resolution", {}).get("step_m") or 0.02
+    return max(0.025, 3.0 * float(step))
 
 
 # ---------------------------------------------------------------------------- solvers

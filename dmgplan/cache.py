@@ -18,6 +18,7 @@ from pathlib import Path
 from .build import build_dmg
 from .dmg import DMG
 from .errors import InputError
+from .jsonio import dumps
 from .tray import Tray
 
 LOG = logging.getLogger("dmgplan")
@@ -68,6 +69,10 @@ def load_or_build(tray: Tray, step: float | None = None, angle_step: float | Non
         except InputError as exc:  # DmgFormatError, or not JSON at all (a truncated file)
             LOG.warning("ignoring unreadable cache entry %s (%s); rebuilding", path, exc)
     dmg = build_dmg(tray, step, angle_step, progress=progress, **build_kwargs)
+    # return the graph as the cache holds it: the JSON round trip rounds floats (jsonio.FLOAT_DIGITS),
+    # and near-ties (angles, contacts) decided by that round-off would make the first (building)
+    # run plan differently from the later (cached) runs
+    dmg = DMG.from_dict(json.loads(dumps(dmg.to_dict())), source=str(path))
     if use_cache:
         try:
             path.parent.mkdir(parents=True, exist_ok=True)

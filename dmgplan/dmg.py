@@ -172,9 +172,11 @@ class DMG:
         p = np.asarray(position, dtype=float)
         k = p.size
         d = np.linalg.norm(self.grasp_points[idx, :k] - p[None, :k], axis=1)
-        best = idx[d == d.min()]
-        # ties: largest arc, then smallest id (deterministic)
-        return int(best[np.argmax(self.arc_lengths[best])])
+        # ties (within 1e-9 m, so that round-off -- e.g. a DMG reloaded from JSON -- cannot change
+        # the answer): largest arc (within 1e-9 rad), then smallest id (deterministic)
+        best = idx[d <= d.min() + 1e-9]
+        arcs = self.arc_lengths[best]
+        return int(best[np.flatnonzero(arcs >= arcs.max() - 1e-9)[0]])
 
     # ------------------------------------------------------------------ graph
     def graph(self) -> nx.Graph:
@@ -320,6 +322,9 @@ class DMG:
             if ids != list(range(n)):
                 raise DmgFormatError(f"{source}: node ids must be 0..{n - 1} in order")
             for nd in nodes:
+                if not isinstance(nd["arcs"], list):
+                    raise DmgFormatError(f"{source}: node {nd['id']}: 'arcs' must be a list of [start, end] pairs (rad), "
+                                         f"got {type(nd['arcs']).__name__}")
                 if len(nd["arcs"]) != 1:
                     raise DmgFormatError(f"{source}: node {nd['id']} has {len(nd['arcs'])} arcs; dmgplan nodes carry one arc each")
             pos = np.array([nd["position"] for nd in nodes], dtype=float).reshape(n, 3)
@@ -349,7 +354,16 @@ class DMG:
                 raise DmgFormatError(f"{source}: edge {int(np.flatnonzero(uv[:, 0] == uv[:, 1])[0])} is a self-loop")
             if np.any(length < 0):
                 raise DmgFormatError(f"{source}: negative edge length")
+            if np.any(cost < 0) or np.any(np.isnan(cost)):
+                k = int(np.flatnonzero(~(cost >= 0))[0])
+                raise DmgFormatError(f"{source}: edge {k}: edge cost {edges[k].get('cost')!r} must be >= 0 (or \"inf\": blocked)")
             uv = np.sort(uv, axis=1)
+        bad_n = np.flatnonzero(np.abs(np.linalg.norm(nrm, axis=1) - 1.0) > 1e-6)
+        if bad_n.size:
+            raise DmgFormatError(f"{source}: node {int(bad_n[0])}: normal {nrm[bad_n[0]].tolist()} is not a unit vector")
+        if np.any(~(wid >= 0)):
+            k = int(np.flatnonzero(~(wid >= 0))[0])
+            raise DmgFormatError(f"{source}: node {k}: width {wid[k]!r} must be a finite number >= 0 (m)")
         meta = {k: d.get(k, {}) for k in ("tray", "resolution", "gripper", "build")}
         return cls(pos, nrm, wid, arcs[:, 0], arcs[:, 1], comp, point, uv, length, ang, cost, None, labels, meta)
 

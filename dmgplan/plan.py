@@ -241,6 +241,7 @@ class Planner:
                 "samples": [
                     {"t": float(traj.t[i]), "gripper": int(traj.gripper[i]),
                      "position": traj.positions[i, traj.gripper[i] - 1].tolist(),
+                     "normal": traj.normals[i, traj.gripper[i] - 1].tolist(),
                      "angle": float(traj.angles[i, traj.gripper[i] - 1])}
                     for i in range(len(traj.t))
                 ],
@@ -261,7 +262,7 @@ class Planner:
             v = prof.violations[0]
             raise LimitExceededError(
                 f"the plan exceeds arm limits at {len(prof.violations)} poses (first at t={v['t']:.2f} s: arm(s) "
-                f"{v['arms']} {', '.join(v['exceeds'])}; force {np.round(v['force_N'], 3).tolist()} N vs {lim.force:.3g} N, "
-                f"torque {v['torque_Nm']:.3g} N m vs {lim.torque:.3g} N m); try 'dmgplan gait' for a limit-keeping plan"
+                f"{v['arms']} {', '.join(v['exceeds'])}; force {np.round(v['force_N'], 4).tolist()} N vs {lim.force:.4g} N, "
+                f"torque {v['torque_Nm']:.4g} N m vs {lim.torque:.4g} N m); try 'dmgplan gait' for a limit-keeping plan"
             )
         return plan

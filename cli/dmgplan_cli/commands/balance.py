@@ -115,13 +115,25 @@ def register(app: typer.Typer) -> None:
         from dmgplan.tray import Tray
 
         sources = [s for s in (com, com_mm, com_file, ft_log) if s is not None]
-        if len(sources) != 1:
-            raise InputError("give exactly one of --com X Y [Z], --com-mm X Y [Z], --com-file FILE or --ft-log FILE"
-                             if sources or not (obj or object_mass) else "")
+        if len(sources) > 1 or not (sources or obj or object_box):
+            # no COM source is fine with objects: the COM is then combined from the tray's and theirs
+            raise InputError("give exactly one of --com X Y [Z], --com-mm X Y [Z], --com-file FILE or --ft-log FILE "
+                             "(or objects with a mass, --object FILE, to compute the COM)")
         if mode not in MODES:
             raise InputError(f"--mode must be one of {', '.join(MODES)}, got {mode!r}")
         if shard is not None and com_file is None:
             raise InputError("--shard works with --com-file")
+        for opt, v, unit in (("--step", step, "length in mm"), ("--angle-step", angle_step, "angle in degrees")):
+            if v is not None and not (math.isfinite(v) and v > 0):  # 0 must not mean "the default"
+                raise InputError(f"{opt} must be a positive {unit}, got {v:g}")
+        # the COM is checked before the (possibly long) DMG build
+        xyz = None
+        if com_mm is not None:
+            xyz = tuple(v / 1000 for v in parse_numbers(com_mm, "--com-mm", (2, 3), "X Y [Z] (mm)"))
+        elif com is not None:
+            xyz = parse_numbers(com, "--com", (2, 3), "X Y [Z] (m)")
+        # status lines are printed after success, so that a failure prints its one error line only
+        notes: list[str] = []
         weights = BalanceWeights.preset(mode, **{k: v for k, v in (("alpha", alpha), ("beta", beta), ("gamma", gamma),
                                                                     ("d_min", dmin)) if v is not None}, penalty=penalty)
         t = Tray.load(tray)
@@ -137,12 +149,12 @@ def register(app: typer.Typer) -> None:
         else:
             cb, close = progress_callback(not quiet, "building DMG")
             try:
-                dmg, cached = load_or_build(t, step / 1000 if step else None, math.radians(angle_step) if angle_step else None,
+                dmg, cached = load_or_build(t, step / 1000 if step is not None else None,
+                                            math.radians(angle_step) if angle_step is not None else None,
                                             use_cache=not no_cache, progress=cb)
             finally:
                 close()
-            if not quiet:
-                err(f"dmgplan: DMG {'from cache' if cached else 'built'}: {dmg.n_nodes} nodes, {dmg.n_edges} edges")
+            notes.append(f"dmgplan: DMG {'from cache' if cached else 'built'}: {dmg.n_nodes} nodes, {dmg.n_edges} edges")
         options = PlanOptions(mode=mode, weights=weights, solver=solver, compare=compare, angle_rule=angle_rule,
                               penalty_factor=penalty_factor, block=block, motion=MotionLimits(vmax=vmax, amax=amax, wmax=wmax),
                               strict=strict, regions=regions)
@@ -151,6 +163,8 @@ def register(app: typer.Typer) -> None:
             rows = shard_rows(read_com_file(com_file), parse_shard(shard))
             lines = []
             worst = 0
+            if notes and not quiet:
+                err("\n".join(notes))
             for rec in run_batch(planner, rows, mass, jobs):
                 worst = max(worst, int(rec.get("exit_code", 0)))
                 if "exit_code" in rec and not quiet:
@@ -171,16 +185,11 @@ def register(app: typer.Typer) -> None:
             xyz = estimate.p_com
             if mass is None:
                 mass = max(float(estimate.mass_objects or 0.0), 0.0)
-            if not quiet:
-                err(f"dmgplan: estimated COM {np.round(xyz, 4).tolist()} m, objects {mass:.3f} kg from {ft_log}")
-        elif com_mm is not None:
-            xyz = tuple(v / 1000 for v in parse_numbers(com_mm, "--com-mm", (2, 3), "X Y [Z] (mm)"))
-        else:
-            xyz = parse_numbers(com, "--com", (2, 3), "X Y [Z] (m)")
+            notes.append(f"dmgplan: estimated COM {np.round(xyz, 4).tolist()} m, objects {mass:.3f} kg from {ft_log}")
         plan = planner.plan(xyz, mass)
         if estimate is not None:
             plan["estimate"] = {"source": str(ft_log), "p_com": estimate.p_com.tolist(),
                                 "covariance": estimate.covariance.tolist(), "mass_total_kg": estimate.mass_total}
         emit_json(plan, out)
         if not quiet:
-            err(_summary(plan))
+            err("\n".join(notes + [_summary(plan)]))

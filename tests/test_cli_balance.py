@@ -1,0 +1,213 @@
+"""``dmgplan balance`` on the command line: JSON on stdout (or --out), a one-line summary on stderr,
+exit codes 0 ok / 1 infeasible / 2 bad input, one-line errors and never a traceback.
+
+In-process through typer's CliRunner, and once as a subprocess of the installed console script.
+The DMG is the paper tray's at 10 mm / 10 deg, built once for the module and passed with --dmg.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from importlib import resources
+from pathlib import Path
+
+import jsonschema
+import pytest
+from dmgplan_cli.main import app
+from typer.testing import CliRunner
+
+from dmgplan.balance import combined_com
+from dmgplan.build import build_dmg
+from dmgplan.tray import Tray
+
+COM = ["--com", "0.05", "0.02"]
+
+
+@pytest.fixture(autouse=True)
+def _cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("DMGPLAN_CACHE", str(tmp_path / "cache"))
+
+
+@pytest.fixture(scope="module")
+def tray() -> Tray:
+    return Tray.load()
+
+
+@pytest.fixture(scope="module")
+def dmg_file(tmp_path_factory, tray) -> Path:
+    p = tmp_path_factory.mktemp("cli") / "d10.json"
+    build_dmg(tray, 0.010, math.radians(10)).save(p)
+    return p
+
+
+@pytest.fixture(scope="module")
+def schema() -> dict:
+    return json.loads(resources.files("dmgplan").joinpath("schemas/plan.schema.json").read_text())
+
+
+def run(*args: str) -> tuple[int, str, str]:
+    r = CliRunner().invoke(app, ["balance", *args])
+    # the command turns every error into a message and an exit code
+    assert r.exception is None or isinstance(r.exception, SystemExit), repr(r.exception)
+    return r.exit_code, r.stdout, r.stderr
+
+
+def assert_one_line_error(code: int, stdout: str, stderr: str, expect_code: int, *words: str) -> None:
+    assert code == expect_code, stderr
+    assert stdout == ""
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1, stderr
+    assert lines[0].startswith("dmgplan: error: ") and "Traceback" not in stderr
+    for w in words:
+        assert w in lines[0], f"{w!r} not in {lines[0]!r}"
+
+
+# ---------------------------------------------------------------------------- success
+def test_plan_on_stdout_and_summary_on_stderr(dmg_file, schema):
+    code, out, err = run(*COM, "--dmg", str(dmg_file))
+    assert code == 0, err
+    plan = json.loads(out)
+    jsonschema.Draft202012Validator(schema).validate(plan)
+    assert plan["com"][:2] == [0.05, 0.02] and plan["mass"]["objects_kg"] == 0.0
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("dmgplan: targets g1->node ")
+    assert "|tau_e|" in lines[0] and "N m" in lines[0]
+    # --quiet silences stderr; --out writes the file and leaves stdout empty
+    code, out2, err2 = run(*COM, "--dmg", str(dmg_file), "--quiet")
+    assert code == 0 and err2 == "" and json.loads(out2)["targets"] == plan["targets"]
+
+
+def test_out_file_and_options(dmg_file, tmp_path):
+    out = tmp_path / "plan.json"
+    code, stdout, _ = run("--com-mm", "50", "20", "--mass", "0.25", "--mode", "force", "--alpha", "5", "--gamma", "500",
+                          "--dmin", "0.2", "--penalty", "paper", "--solver", "grid", "--compare", "size",
+                          "--vmax", "0.01", "--amax", "0.02", "--dmg", str(dmg_file), "--out", str(out), "-q")
+    assert code == 0 and stdout == ""
+    plan = json.loads(out.read_text())
+    assert plan["com"][:2] == pytest.approx([0.05, 0.02])
+    assert plan["mass"]["objects_kg"] == 0.25
+    assert plan["weights"] == {"alpha": 5.0, "beta": 0.0, "gamma": 500.0, "d_min": 0.2, "penalty": "paper", "mode": "force"}
+    assert plan["solver"]["used"] == "grid" and plan["compare"] == "size"
+    assert plan["trajectory"]["motion_limits"]["vmax_m_s"] == 0.01
+
+
+def test_start_regions_and_object_box(dmg_file, tray):
+    d = build_dmg(tray, 0.010, math.radians(10))
+    code, out, err = run("--com", "0.0", "-0.02", "0.03", "--start", "9", "257", "--region1", "-0.136", "-0.1", "-0.111", "0.1",
+                         "--object-box", "0.1", "0.05", "0.015", "0.04", "0.04", "0.02", "--object-mass", "0.2",
+                         "--dmg", str(dmg_file), "-q")
+    assert code == 0, err
+    plan = json.loads(out)
+    assert (plan["start"]["1"]["node"], plan["start"]["2"]["node"]) == (9, 257)
+    assert plan["regions"]["1"]["polygon"][0] == [-0.136, -0.1]
+    assert plan["objects"][0]["name"] == "box1" and plan["objects"][0]["mass_kg"] == 0.2
+    assert plan["mass"]["objects_kg"] == 0.2  # --mass not given: the objects' masses
+    assert plan["com"] == [0.0, -0.02, 0.03]  # --com given: it is the COM of the whole
+    for g in ("1", "2"):
+        assert d.grasp_points[plan["targets"][g]["node"]][0] <= -0.111 + 1e-9 or g == "2"
+
+
+def test_object_yaml_without_com(dmg_file, tray, tmp_path):
+    """--object alone: the COM is the tray's and the object's combined, its mass added."""
+    obj = tmp_path / "mug.yaml"
+    obj.write_text("name: mug\nmass: 0.25\nbox: {center: [0.10, 0.0, 0.055], size: [0.08, 0.08, 0.10]}\n")
+    code, out, err = run("--object", str(obj), "--dmg", str(dmg_file))
+    assert code == 0, err
+    plan = json.loads(out)
+    assert plan["com"] == pytest.approx(combined_com(tray.com, 0.186, [0.25], [[0.10, 0.0, 0.055]]).tolist())
+    assert plan["mass"]["objects_kg"] == 0.25 and plan["objects"][0]["name"] == "mug"
+    # an object without mass cannot give the COM
+    empty = tmp_path / "empty.yaml"
+    empty.write_text("name: empty\nbox: {center: [0.1, 0.0, 0.01], size: [0.02, 0.02, 0.01]}\n")
+    assert_one_line_error(*run("--object", str(empty), "--dmg", str(dmg_file)), 2, "give the COM")
+
+
+def test_console_script_as_a_subprocess(dmg_file, tmp_path, schema):
+    exe = Path(sys.executable).parent / "dmgplan"
+    assert exe.is_file(), f"console script not found next to {sys.executable}"
+    env = {"DMGPLAN_CACHE": str(tmp_path / "cache"), "PATH": str(exe.parent), "HOME": str(tmp_path)}
+    p = subprocess.run([str(exe), "balance", *COM, "--dmg", str(dmg_file)], capture_output=True, text=True, env=env, timeout=120)
+    assert p.returncode == 0, p.stderr
+    plan = json.loads(p.stdout)
+    jsonschema.Draft202012Validator(schema).validate(plan)
+    assert p.stderr.strip().splitlines()[-1].startswith("dmgplan: targets")
+    # bad input: one line, exit 2, no traceback
+    p = subprocess.run([str(exe), "balance", "--com", "0.05", "--dmg", str(dmg_file)], capture_output=True, text=True,
+                       env=env, timeout=120)
+    assert p.returncode == 2 and p.stdout == ""
+    assert p.stderr.strip().splitlines() == ["dmgplan: error: --com expects X Y [Z] (m), got '0.05'"]
+
+
+# ---------------------------------------------------------------------------- bad input: exit 2
+@pytest.mark.parametrize("args, words", [
+    (["--com", "0.05"], ["--com", "X Y [Z]"]),
+    (["--com", "nan", "0.02"], ["--com", "nan"]),
+    (["--com", "0.05", "inf"], ["--com"]),
+    (["--com", "5", "5"], ["far outside the tray", "metres"]),
+    (["--com-mm", "0.05", "0.02", "0.3", "--com", "0.1", "0.1"], ["exactly one of"]),
+    (COM + ["--mass", "-1"], ["mass", ">= 0"]),
+    (COM + ["--mass", "nan"], ["mass"]),
+    (COM + ["--mode", "speed"], ["--mode", "torque, force, both"]),
+    (COM + ["--solver", "newton"], ["solver", "grid, slsqp, grid+slsqp"]),
+    (COM + ["--penalty", "jump"], ["penalty"]),
+    (COM + ["--compare", "length"], ["compare"]),
+    (COM + ["--angle-rule", "random"], ["angle rule"]),
+    (COM + ["--alpha", "-1"], ["alpha"]),
+    (COM + ["--alpha", "0", "--beta", "0"], ["nothing to balance"]),
+    (COM + ["--vmax", "0"], ["vmax"]),
+    (COM + ["--start", "9999", "1"], ["node id 9999"]),
+    (COM + ["--region1", "0", "0", "1"], ["--region1"]),
+    (COM + ["--object-box", "0", "0", "0", "-1", "1", "1"], ["box size"]),
+    (COM + ["--shard", "1/2"], ["--shard", "--com-file"]),
+    ([], ["exactly one of"]),
+])
+def test_bad_input_is_one_line_and_exit_2(dmg_file, args, words):
+    assert_one_line_error(*run(*args, "--dmg", str(dmg_file)), 2, *words)
+
+
+def test_missing_files_are_exit_2(dmg_file, tmp_path):
+    assert_one_line_error(*run(*COM, "--dmg", str(tmp_path / "nope.dmg.json")), 2, "nope.dmg.json")
+    assert_one_line_error(*run(*COM, "--dmg", str(dmg_file), "--object", str(tmp_path / "mug.yaml")), 2, "mug.yaml")
+    assert_one_line_error(*run("--com-file", str(tmp_path / "coms.csv"), "--dmg", str(dmg_file)), 2, "coms.csv")
+    assert_one_line_error(*run(str(tmp_path / "tray.yaml"), *COM, "--dmg", str(dmg_file)), 2, "tray.yaml")
+    bad = tmp_path / "bad.dmg.json"
+    bad.write_text('{"schema": "dmgplan.dmg/1", "nodes": [')
+    assert_one_line_error(*run(*COM, "--dmg", str(bad)), 2, "bad.dmg.json")
+
+
+# ---------------------------------------------------------------------------- infeasible: exit 1
+def test_regions_that_miss_the_tray_are_infeasible(dmg_file):
+    """No candidate node: InfeasibleError (exit 1) naming the gripper and its region."""
+    assert_one_line_error(*run(*COM, "--region1", "1", "1", "2", "2", "--dmg", str(dmg_file)), 1,
+                          "gripper 1", "region 1", "no DMG node")
+    assert_one_line_error(*run(*COM, "--region2", "-0.5", "0.5", "-0.4", "0.6", "--dmg", str(dmg_file)), 1, "gripper 2")
+
+
+def _tray_variant(tmp_path: Path, torque: float) -> Path:
+    src = Path(Tray.load().config.source)
+    text = src.read_text().replace("mesh: meshes/dmg_tray.stl", f"mesh: {(src.parent / 'meshes' / 'dmg_tray.stl').resolve()}")
+    text = text.replace("torque: 0.3 ", f"torque: {torque} ")
+    p = tmp_path / "tiny_torque.yaml"
+    p.write_text(text)
+    return p
+
+
+def test_strict_with_a_tiny_torque_limit_is_exit_1(dmg_file, tmp_path):
+    t = _tray_variant(tmp_path, 0.001)
+    assert Tray.load(t).config.limits.torque == 0.001
+    code, out, err = run(str(t), *COM, "--dmg", str(dmg_file))
+    assert code == 0 and "exceed an arm limit" in err  # without --strict: flagged, still a plan
+    assert json.loads(out)["limit_violations"]
+    assert_one_line_error(*run(str(t), *COM, "--strict", "--dmg", str(dmg_file)), 1, "exceeds arm limits", "torque")
+
+
+def test_block_with_a_box_over_the_whole_tray_is_exit_1(dmg_file):
+    box = ["--object-box", "0.014", "0", "0.02", "0.4", "0.3", "0.06"]
+    assert_one_line_error(*run(*COM, *box, "--block", "--dmg", str(dmg_file)), 1, "gripper ", "target node ", "blocked")
+    # penalised instead of blocked: a plan, with a warning
+    code, out, err = run(*COM, *box, "--dmg", str(dmg_file))
+    assert code == 0 and "WARNING: a path crosses an obstacle" in err
+    assert json.loads(out)["collision_free"] is False
