@@ -534,6 +534,8 @@ class SolverResult:
     message: str
     J_continuous: float = math.nan
     pairs_evaluated: int = 0
+    pair_costs: np.ndarray | None = field(default=None, repr=False, compare=False)
+    """Cost matrix over the candidate pairs (n1, n2) when the grid computed it (not serialised)."""
 
     @property
     def nodes(self) -> tuple[int, int]:
@@ -598,24 +600,28 @@ def _pair_costs(P1: np.ndarray, P2: np.ndarray, p_com: np.ndarray, weights: Bala
     return J
 
 
-def _pair_grid(P1: np.ndarray, P2: np.ndarray, p_com, weights: BalanceWeights) -> tuple[int, int, float, int]:
+def _pair_grid(P1: np.ndarray, P2: np.ndarray, p_com, weights: BalanceWeights) -> tuple[int, int, float, int, np.ndarray | None]:
     """Argmin of ``J`` over all pairs of rows of P1 (n1, 3) and P2 (n2, 3), chunked by rows.
 
-    Returns (i, j, J_min, chunks); ties go to the smallest (i, j) in row-major order.
+    Returns (i, j, J_min, chunks, J) with ties to the smallest (i, j) in row-major order; ``J`` is
+    the full (n1, n2) cost matrix when it was computed in one chunk, else None.
     """
     n1, n2 = len(P1), len(P2)
     rows = max(1, _MAX_PAIRS_PER_CHUNK // max(n2, 1))
     best = (0, 0, math.inf)
     chunks = 0
     pc = np.asarray(p_com, dtype=float)
+    full = None
     for a in range(0, n1, rows):
         J = _pair_costs(P1[a:a + rows], P2, pc, weights)
         chunks += 1
+        if a == 0 and rows >= n1:
+            full = J
         k = int(np.argmin(J))
         i, j = divmod(k, n2)
         if J[i, j] < best[2]:
             best = (a + i, j, float(J[i, j]))
-    return best[0], best[1], best[2], chunks
+    return best[0], best[1], best[2], chunks, full
 
 
 def solve_grid(dmg: DMG, candidates1, candidates2, p_com, f_com, weights: BalanceWeights) -> SolverResult:
@@ -644,13 +650,13 @@ def solve_grid(dmg: DMG, candidates1, candidates2, p_com, f_com, weights: Balanc
     c1, c2 = _as_candidates(candidates1, 1), _as_candidates(candidates2, 2)
     gp = dmg.grasp_points
     pc = np.asarray(p_com, dtype=float)
-    i, j, jmin, chunks = _pair_grid(gp[c1], gp[c2], pc, weights)
+    i, j, jmin, chunks, full = _pair_grid(gp[c1], gp[c2], pc, weights)
     n1, n2 = int(c1[i]), int(c2[j])
     fe, te = _errors(gp[n1], gp[n2], pc, f_com)
     return SolverResult(
         "grid", gp[n1].copy(), gp[n2].copy(), n1, n2, jmin, fe, te, chunks, time.perf_counter() - t0,
         bool(math.isfinite(jmin)), f"discrete global optimum over {len(c1)} x {len(c2)} node pairs",
-        J_continuous=jmin, pairs_evaluated=len(c1) * len(c2),
+        J_continuous=jmin, pairs_evaluated=len(c1) * len(c2), pair_costs=full,
     )
 
 
@@ -839,6 +845,7 @@ def solve_grid_slsqp(dmg: DMG, candidates1, candidates2, p_com, f_com, weights: 
         "grid+slsqp", p1, p2, n1, n2, jn, fe, te, int(res.nit), time.perf_counter() - t0, bool(math.isfinite(jn)),
         f"grid optimum ({g.node1}, {g.node2}) refined by SLSQP ({status}: {res.message}); snapped to the best "
         f"of {pairs} nearby node pairs", J_continuous=jc, pairs_evaluated=g.pairs_evaluated + pairs,
+        pair_costs=g.pair_costs,
     )
 
 
@@ -1035,7 +1042,8 @@ DEFAULT_MOTION_WEIGHT = 1e-2
 
 
 def least_motion_pair(problem: BalanceProblem, J_star: float, tol: float = DEFAULT_TIE_TOL,
-                      motion_weight: float = DEFAULT_MOTION_WEIGHT) -> tuple[int, int, float]:
+                      motion_weight: float = DEFAULT_MOTION_WEIGHT, pair_costs: np.ndarray | None = None
+                      ) -> tuple[int, int, float]:
     """Among node pairs as balanced as the optimum, the one needing the least sliding.
 
     Torque balancing has a whole family of optimal pairs (every grasp line through the COM), and a
@@ -1046,6 +1054,9 @@ def least_motion_pair(problem: BalanceProblem, J_star: float, tol: float = DEFAU
     ``r1' - r2'`` within about 0.003, of the optimum), where ``D`` (m^2) is the sum of squared
     distances of the grasp points from the start grasps (the smaller of the two assignments of the
     grippers, as Algorithm 1 may swap them). The regularised minimum moves smoothly with the COM.
+
+    ``pair_costs`` (shape (n1, n2), e.g. :attr:`SolverResult.pair_costs` of the grid solver on the
+    same problem) saves recomputing the costs.
 
     Returns
     -------
@@ -1065,8 +1076,12 @@ def least_motion_pair(problem: BalanceProblem, J_star: float, tol: float = DEFAU
     d1b = np.sum((P1 - s2) ** 2, axis=1)
     d2a = np.sum((P2 - s2) ** 2, axis=1)
     d2b = np.sum((P2 - s1) ** 2, axis=1)
+    if pair_costs is not None and pair_costs.shape == (len(c1), len(c2)):
+        rows = len(c1)
+    else:
+        pair_costs = None
     for a in range(0, len(c1), rows):
-        J = _pair_costs(P1[a:a + rows], P2, problem.p_com, w)
+        J = pair_costs if pair_costs is not None else _pair_costs(P1[a:a + rows], P2, problem.p_com, w)
         motion = np.minimum(d1a[a:a + rows, None] + d2a[None, :], d1b[a:a + rows, None] + d2b[None, :])
         score = np.where(J <= slack, J + lam * motion, np.inf)
         k = int(np.argmin(score))

@@ -97,6 +97,7 @@ class DMG:
         self.costs = self.base_costs.copy() if self.costs is None else np.asarray(self.costs, float).reshape(e)
         self._graph: nx.Graph | None = None
         self._csr = None
+        self._csr_slots: np.ndarray | None = None
         self._edge_index: dict[tuple[int, int], int] | None = None
 
     # ------------------------------------------------------------------ basic queries
@@ -194,21 +195,33 @@ class DMG:
         return self._graph
 
     def set_costs(self, costs: np.ndarray) -> None:
-        """Replace the current edge costs (shape (E,)); cached graph views are rebuilt on demand."""
+        """Replace the current edge costs (shape (E,)).
+
+        The sparse cost matrix used by :meth:`shortest_path` is updated in place (its structure is
+        fixed: every edge, blocked ones with an infinite weight); the networkx view is rebuilt on
+        demand.
+        """
         self.costs = np.asarray(costs, dtype=float).copy()
         self._graph = None
-        self._csr = None
+        if self._csr is not None:
+            self._csr.data[self._csr_slots] = np.tile(np.maximum(self.costs, 1e-300), 2)
 
     def _cost_matrix(self):
-        """Symmetric sparse matrix of the finite current costs (cached)."""
-        if getattr(self, "_csr", None) is None:
+        """Symmetric sparse matrix of the current costs (cached; an infinite cost blocks an edge)."""
+        if self._csr is None:
             from scipy.sparse import csr_matrix
 
-            ok = np.isfinite(self.costs)
-            u, v = self.edges[ok, 0], self.edges[ok, 1]
-            c = np.maximum(self.costs[ok], 1e-300)  # an explicit zero would read as "no edge"
-            n = self.n_nodes
-            self._csr = csr_matrix((np.r_[c, c], (np.r_[u, v], np.r_[v, u])), shape=(n, n))
+            u, v = self.edges[:, 0], self.edges[:, 1]
+            n, e = self.n_nodes, self.n_edges
+            # entry k of the data holds edge k mod E; record where each lands in the CSR layout
+            tag = np.arange(2 * e, dtype=float) + 1.0
+            m = csr_matrix((tag, (np.r_[u, v], np.r_[v, u])), shape=(n, n))
+            m.sort_indices()
+            slots = np.empty(2 * e, dtype=np.int64)
+            slots[(m.data - 1).astype(np.int64)] = np.arange(2 * e)
+            self._csr_slots = slots
+            m.data = np.tile(np.maximum(self.costs, 1e-300), 2)[np.argsort(slots)]
+            self._csr = m
         return self._csr
 
     def shortest_path(self, source: int, target: int) -> tuple[list[int], float]:

@@ -187,7 +187,7 @@ class Planner:
         targets = (res.node1, res.node2)
         tie = None
         if o.tie_tol is not None and np.isfinite(res.J):
-            n1, n2, j = least_motion_pair(prob, res.J, o.tie_tol)
+            n1, n2, j = least_motion_pair(prob, res.J, o.tie_tol, pair_costs=res.pair_costs)
             tie = {"tolerance": o.tie_tol, "solver_nodes": [res.node1, res.node2], "nodes": [n1, n2], "J": j,
                    "rule": "least sliding among pairs within tolerance of the optimum"}
             targets = (n1, n2)
