@@ -1,0 +1,131 @@
+"""``dmgplan gait``: a sequence of single-gripper slides keeping both arms within their limits (SPEC 10)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import typer
+
+from dmgplan.errors import InputError
+
+from ..common import emit_json, err, handle_errors, progress_callback, setup_logging
+from ..multivalue import numbers_command, parse_numbers
+
+MODES = ["torque", "force", "both"]
+GOALS = ["balanced", "targets"]
+SOLVERS = ["astar", "dijkstra", "sarsa"]
+
+
+def _summary(g: dict) -> str:
+    gait, s, b = g["gait"], g["search"], g["balance"]
+    runs = ", ".join(f"g{r['gripper']} {r['length_m'] * 1000:.0f} mm" for r in gait["runs"]) or "no slide"
+    peak = g["wrench_profile"]["peak"]
+    lim = g["limits"]
+    cmp = g.get("plan_comparison") or {}
+    extra = ""
+    if cmp.get("feasible"):
+        extra = f"; the balance plan: {cmp['limit_violations']} poses over a limit"
+    return (
+        f"dmgplan: gait of {gait['n_slides']} slides in {gait['n_runs']} runs ({runs}), {gait['length_m'] * 1000:.0f} mm, "
+        f"{g['trajectory']['duration_s']:.1f} s; {s['solver']}{' (optimal)' if s['optimal'] else ' (approximate)'}: "
+        f"{s['expanded']} states expanded in {s['time_s']:.3f} s; peak |f| {max(peak['force_N']):.2f}/{lim['force_N']:.2f} N, "
+        f"|tau| {peak['torque_Nm']:.3f}/{lim['torque_Nm']:.3f} N m; |tau_e| {b['before']['torque_error_Nm']:.4f} -> "
+        f"{b['after']['torque_error_Nm']:.4f} N m, |f_e| {b['before']['force_error_N']:.3f} -> {b['after']['force_error_N']:.3f} N"
+        + extra
+    )
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``gait`` command to ``app``."""
+
+    @app.command("gait", cls=numbers_command({"--com": 3, "--com-mm": 3, "--start": 2}))
+    @handle_errors
+    def gait(
+        tray: str | None = typer.Argument(None, help="Tray config (YAML), bundled name or mesh; default the paper tray."),
+        com: str | None = typer.Option(None, "--com", metavar="X Y [Z]",
+                                       help="COM of tray + objects (m, tray frame); Z defaults to the tray's mid-plane."),
+        com_mm: str | None = typer.Option(None, "--com-mm", metavar="X Y [Z]", help="The same in millimetres."),
+        mass: float | None = typer.Option(None, "--mass", help="Objects' mass (kg) added to the tray's own (default 0)."),
+        limit_force: float | None = typer.Option(None, "--limit-force", help="Per-arm force limit (N); default the tray config's."),
+        limit_torque: float | None = typer.Option(None, "--limit-torque", help="Per-arm torque limit (N m); default the tray config's."),
+        mode: str = typer.Option("torque", "--mode", help="Balance of the goal: torque (alpha=0, beta=100), force (alpha=10, beta=0) or both."),
+        goal: str = typer.Option("balanced", "--goal", help="balanced: any pair within --tolerance of the Problem 1 optimum; targets: the balance plan's targets."),
+        tolerance: float = typer.Option(1e-5, "--tolerance", help="Goal slack per unit weight: J <= J* + tol (alpha + beta)."),
+        dmg_file: Path | None = typer.Option(None, "--dmg", help="Use this DMG JSON instead of building (or the cache)."),
+        step: float | None = typer.Option(None, "--step", help="DMG step (mm) when building; default the tray's."),
+        angle_step: float | None = typer.Option(None, "--angle-step", help="DMG angle step (deg) when building."),
+        no_cache: bool = typer.Option(False, "--no-cache", help="Do not read or write the DMG cache."),
+        start: str | None = typer.Option(None, "--start", metavar="N1 N2", help="Start node ids of gripper 1 and 2 (default: the tray's start grasps)."),
+        solver: str = typer.Option("astar", "--solver", help="astar (exact, default), dijkstra (exact) or sarsa (approximate, learned)."),
+        seed: int = typer.Option(0, "--seed", help="Random seed of --solver sarsa."),
+        episodes: int = typer.Option(100, "--episodes", help="Learning episodes of --solver sarsa."),
+        max_expansions: int = typer.Option(500_000, "--max-expansions", help="Search budget (states expanded)."),
+        no_collisions: bool = typer.Option(False, "--no-collisions", help="Do not check the sliding gripper against the other gripper's body."),
+        compare_plan: bool = typer.Option(False, "--compare-plan", help="Also run the balance plan and report its limit violations."),
+        out: Path | None = typer.Option(None, "--out", "-o", help="Write the gait (JSON) here; default stdout."),
+        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary on stderr."),
+    ) -> None:
+        """Plan a gait: single-gripper slides that keep both arms within their limits at every pose (SPEC 10).
+
+        Searches the product of the two grippers' DMG nodes, pruned by the Manipulation Gaits rule (every slide
+        keeps both arms within their force and torque limits along its whole path; letting go is pruned unless
+        one arm alone can carry the tray), for the cheapest sequence of slides ending in a balanced pair. Prints
+        the gait as JSON (schema dmgplan.gait/1, docs/gaits.md) on stdout or to --out, a one-line summary on
+        stderr. Exit codes: 0 ok, 1 no safe gait (the message says why), 2 bad input.
+        Example: dmgplan gait --com -0.03 0.03 --mass 0.35 --mode force --goal targets
+        """
+        setup_logging(quiet)
+        from dmgplan.cache import load_or_build
+        from dmgplan.config import Limits
+        from dmgplan.dmg import DMG
+        from dmgplan.gait import GaitOptions, GaitPlanner, SarsaOptions
+        from dmgplan.tray import Tray
+
+        if (com is None) == (com_mm is None):
+            raise InputError("give exactly one of --com X Y [Z] (m) or --com-mm X Y [Z] (mm)")
+        if mode not in MODES:
+            raise InputError(f"--mode must be one of {', '.join(MODES)}, got {mode!r}")
+        if goal not in GOALS:
+            raise InputError(f"--goal must be one of {', '.join(GOALS)}, got {goal!r}")
+        if solver not in SOLVERS:
+            raise InputError(f"--solver must be one of {', '.join(SOLVERS)}, got {solver!r}")
+        for name, v in (("--limit-force", limit_force), ("--limit-torque", limit_torque)):
+            if v is not None and not (math.isfinite(v) and v > 0):
+                raise InputError(f"{name} must be a positive number, got {v}")
+        if not (math.isfinite(tolerance) and tolerance >= 0):
+            raise InputError(f"--tolerance must be a finite number >= 0, got {tolerance}")
+        if max_expansions < 1 or episodes < 1:
+            raise InputError("--max-expansions and --episodes must be >= 1")
+        if com_mm is not None:
+            xyz = tuple(v / 1000 for v in parse_numbers(com_mm, "--com-mm", (2, 3), "X Y [Z] (mm)"))
+        else:
+            xyz = parse_numbers(com, "--com", (2, 3), "X Y [Z] (m)")
+        starts = None
+        if start is not None:
+            ids = parse_numbers(start, "--start", (2,), "N1 N2 (node ids)")
+            if any(v != int(v) or v < 0 for v in ids):
+                raise InputError(f"--start expects two node ids (integers >= 0), got {start!r}")
+            starts = [int(v) for v in ids]
+        t = Tray.load(tray)
+        lim = t.config.limits
+        limits = Limits(force=limit_force if limit_force is not None else lim.force,
+                        torque=limit_torque if limit_torque is not None else lim.torque)
+        if dmg_file is not None:
+            dmg = DMG.load(dmg_file)
+        else:
+            cb, close = progress_callback(not quiet, "building DMG")
+            try:
+                dmg, cached = load_or_build(t, step / 1000 if step else None, math.radians(angle_step) if angle_step else None,
+                                            use_cache=not no_cache, progress=cb)
+            finally:
+                close()
+            if not quiet:
+                err(f"dmgplan: DMG {'from cache' if cached else 'built'}: {dmg.n_nodes} nodes, {dmg.n_edges} edges")
+        options = GaitOptions(mode=mode, goal=goal, tolerance=tolerance, solver=solver, limits=limits,
+                              max_expansions=max_expansions, collisions=not no_collisions, seed=seed,
+                              sarsa=SarsaOptions(episodes=episodes), compare_plan=compare_plan)
+        result = GaitPlanner(t, dmg, (), options, start=starts).plan(xyz, mass)
+        emit_json(result, out)
+        if not quiet:
+            err(_summary(result))
