@@ -32,18 +32,12 @@ from dmgplan.config import Region
 from dmgplan.dmg import DMG
 from dmgplan.errors import InfeasibleError, InputError
 from dmgplan.obstacles import Obstacle
-from dmgplan.tray import Tray
 
 PAPER_TOTAL_KG = 0.6  # tray + grippers + sensors (SPEC 11)
 N_COMS = 32
 
 
 # ---------------------------------------------------------------------------- fixtures
-@pytest.fixture(scope="module")
-def tray() -> Tray:
-    return Tray.load()
-
-
 @pytest.fixture(scope="module")
 def dmg10(tray) -> DMG:
     """The paper tray's DMG at 10 mm / 10 deg, built once for the module (~0.15 s)."""

@@ -26,21 +26,10 @@ from dmgplan.build import build_dmg
 from dmgplan.dmg import DMG
 from dmgplan.errors import InputError
 from dmgplan.plan import Planner
-from dmgplan.tray import Tray
 
 N_DEFAULT = 200  # rows of the default suite's batch; the 1,000-row batch is marked slow
 N_SMALL = 30  # rows of the --jobs and --shard comparisons
 SEED = 31
-
-
-@pytest.fixture(autouse=True)
-def _cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("DMGPLAN_CACHE", str(tmp_path / "cache"))
-
-
-@pytest.fixture(scope="module")
-def tray() -> Tray:
-    return Tray.load()
 
 
 @pytest.fixture(scope="module")

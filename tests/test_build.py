@@ -116,11 +116,6 @@ def dmg20(tray):
 
 
 @pytest.fixture(scope="module")
-def dmg10(tray):
-    return build_dmg(tray, 0.010, math.radians(10))
-
-
-@pytest.fixture(scope="module")
 def timed_dmg5(tray):
     t0 = time.perf_counter()
     d = build_dmg(tray, 0.005, math.radians(5))

@@ -26,16 +26,6 @@ from dmgplan.tray import Tray
 COM = ["--com", "0.05", "0.02"]
 
 
-@pytest.fixture(autouse=True)
-def _cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("DMGPLAN_CACHE", str(tmp_path / "cache"))
-
-
-@pytest.fixture(scope="module")
-def tray() -> Tray:
-    return Tray.load()
-
-
 @pytest.fixture(scope="module")
 def dmg_file(tmp_path_factory, tray) -> Path:
     p = tmp_path_factory.mktemp("cli") / "d10.json"

@@ -49,11 +49,6 @@ def _one_error_line(r, code: int = 2) -> str:
     return lines[0]
 
 
-@pytest.fixture(autouse=True)
-def _cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("DMGPLAN_CACHE", str(tmp_path / "cache"))
-
-
 @pytest.fixture(scope="module")
 def paper(tmp_path_factory) -> Path:
     """The paper tray's DMG at 20 mm / 20 deg, built through the CLI."""

@@ -26,18 +26,12 @@ from dmgplan.estimate import (
 from dmgplan.ftlog import make_log, write_log
 from dmgplan.jsonio import dumps
 from dmgplan.simulate import evenly_spaced_slides, simulate_log, simulate_tray_log
-from dmgplan.tray import Tray
 
 G = 9.80665
 P1 = np.array([-0.126, 0.0, 0.0025])
 P2 = np.array([0.154, 0.0, 0.0025])
 PAPER_NOISE = dict(noise_force=0.05, noise_torque=0.005)  # the example sensor noise
 CHI2_2_95 = 5.991  # 95 % quantile of chi-square with 2 degrees of freedom
-
-
-@pytest.fixture(scope="module")
-def tray() -> Tray:
-    return Tray.load()
 
 
 def random_scenario(tray, i):

@@ -30,11 +30,6 @@ POSE_ROT = Rotation.from_euler("zx", [30, 10], degrees=True)
 POSE = [*POSE_XYZ, *POSE_ROT.as_quat()]
 
 
-@pytest.fixture(autouse=True)
-def _cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("DMGPLAN_CACHE", str(tmp_path / "cache"))
-
-
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
     d = tmp_path_factory.mktemp("export")

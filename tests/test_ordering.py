@@ -16,33 +16,21 @@ import numpy as np
 import pytest
 
 from dmgplan.balance import solve, target_angle
-from dmgplan.build import build_dmg
 from dmgplan.dmg import DMG
 from dmgplan.errors import InputError, UnreachableError
 from dmgplan.objects import box_object
 from dmgplan.obstacles import Obstacle, ObstacleSet, SlideSamples
 from dmgplan.ordering import Alternative, GripperPath, find_in_hand_paths, paths
 from dmgplan.plan import Planner, PlanOptions
-from dmgplan.tray import Tray
 
 N_COMS = 16
 
 
 # ---------------------------------------------------------------------------- fixtures
-@pytest.fixture(autouse=True)
-def _cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("DMGPLAN_CACHE", str(tmp_path / "cache"))
-
-
 @pytest.fixture(scope="module")
-def tray() -> Tray:
-    return Tray.load()
-
-
-@pytest.fixture(scope="module")
-def dmg10_base(tray) -> DMG:
-    """The paper tray at 10 mm / 10 deg, built once (~0.3 s)."""
-    return build_dmg(tray, 0.010, math.radians(10))
+def dmg10_base(dmg10) -> DMG:
+    """The paper tray at 10 mm / 10 deg (conftest)."""
+    return dmg10
 
 
 @pytest.fixture(scope="module")

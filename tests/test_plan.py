@@ -20,34 +20,16 @@ import numpy as np
 import pytest
 
 from dmgplan.balance import BalanceProblem, combined_com, solve
-from dmgplan.build import build_dmg
 from dmgplan.cache import load_or_build
-from dmgplan.dmg import DMG
 from dmgplan.jsonio import dumps
 from dmgplan.objects import box_object, load_object
 from dmgplan.obstacles import Obstacle, ObstacleSet
 from dmgplan.ordering import find_in_hand_paths
 from dmgplan.plan import Planner, PlanOptions
-from dmgplan.tray import Tray
 
 PAPER_TOTAL_KG = 0.6  # tray + grippers + sensors (SPEC 11)
 N_COMS = 40
 SEED = 20240613
-
-
-@pytest.fixture(autouse=True)
-def _cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("DMGPLAN_CACHE", str(tmp_path / "cache"))
-
-
-@pytest.fixture(scope="module")
-def tray() -> Tray:
-    return Tray.load()
-
-
-@pytest.fixture(scope="module")
-def dmg10(tray) -> DMG:
-    return build_dmg(tray, 0.010, math.radians(10))
 
 
 @pytest.fixture(scope="module")

@@ -20,17 +20,11 @@ from dmgplan.simulate import (
     simulate_log,
     simulate_tray_log,
 )
-from dmgplan.tray import Tray
 from dmgplan.wrench import grasp_wrenches
 
 G = 9.80665
 P1 = np.array([-0.126, 0.0, 0.0025])
 P2 = np.array([0.154, 0.0, 0.0025])
-
-
-@pytest.fixture(scope="module")
-def tray() -> Tray:
-    return Tray.load()
 
 
 # ---------------------------------------------------------------------------- the wrench model

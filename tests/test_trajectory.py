@@ -16,7 +16,6 @@ import numpy as np
 import pytest
 
 from dmgplan.arcs import arc_contains, wrap
-from dmgplan.build import build_dmg
 from dmgplan.errors import InputError, LimitExceededError
 from dmgplan.plan import Planner, PlanOptions
 from dmgplan.trajectory import (
@@ -32,21 +31,6 @@ from dmgplan.wrench import grasp_wrenches, gravity_force
 
 TOP_Z = 0.005  # the plate's top face (m)
 ARC_TOL = 1e-6  # rad
-
-
-@pytest.fixture(autouse=True)
-def _cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("DMGPLAN_CACHE", str(tmp_path / "cache"))
-
-
-@pytest.fixture(scope="module")
-def tray() -> Tray:
-    return Tray.load()
-
-
-@pytest.fixture(scope="module")
-def dmg10(tray):
-    return build_dmg(tray, 0.010, math.radians(10))
 
 
 @pytest.fixture(scope="module")

@@ -20,11 +20,6 @@ BUNDLED = sorted(p.stem for p in bundled_dir().glob("*.yaml"))
 STEP, ANGLE = 0.010, math.radians(10.0)
 
 
-@pytest.fixture(autouse=True)
-def _cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("DMGPLAN_CACHE", str(tmp_path / "cache"))
-
-
 @pytest.fixture(scope="module")
 def built():
     """``built(name)``: the bundled tray and its DMG at 10 mm / 10 deg, built once per module."""

@@ -31,11 +31,6 @@ REF = Path(__file__).resolve().parent / "data" / "dmg_tray_13_20"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
-@pytest.fixture(autouse=True)
-def _cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("DMGPLAN_CACHE", str(tmp_path / "cache"))
-
-
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
     """A 10 mm / 10 deg DMG of the paper tray and plans: two COMs, one with an object, one over a limit."""
