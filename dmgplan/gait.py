@@ -57,7 +57,7 @@ from .dmg import DMG
 from .errors import InfeasibleError, InputError
 from .objects import TrayObject
 from .obstacles import SlideSamples
-from .plan import Planner, PlanOptions
+from .plan import Planner, PlanOptions, profile_json, provenance, trajectory_json
 from .trajectory import MotionLimits, path_segments, time_plan, wrench_profile
 from .tray import Tray
 from .wrench import grasp_wrenches, gravity_force
@@ -1173,11 +1173,7 @@ class GaitPlanner:
         conds = {f"{i},g": space.alone(i, start[i - 1]) for i in (1, 2)}
         out = {
             "schema": SCHEMA,
-            "tray": {"name": self.tray.name, "config": self.tray.config.source, "mesh_sha256": self.tray.mesh.sha256,
-                     "mass_kg": self.tray.config.mass, "com": self.tray.com.tolist()},
-            "dmg": {"identity": d.identity(), "nodes": d.n_nodes, "edges": d.n_edges,
-                    "step_m": d.meta.get("resolution", {}).get("step_m"),
-                    "angle_step_rad": d.meta.get("resolution", {}).get("angle_step_rad")},
+            **provenance(self.tray, d),
             "com": p_com.tolist(),
             "mass": {"tray_kg": self.tray.config.mass, "objects_kg": m_obj, "total_kg": m_tot},
             "f_com_N": f_com.tolist(),
@@ -1211,20 +1207,8 @@ class GaitPlanner:
                 "length_m": float(sum(d.lengths[s.edge] for s in found.slides)), "cost": found.cost,
                 "states": [list(s) for s in found.states],
             },
-            "trajectory": {
-                "duration_s": traj.duration,
-                "motion_limits": {"vmax_m_s": o.motion.vmax, "amax_m_s2": o.motion.amax,
-                                  "wmax_rad_s": o.motion.wmax, "alpha_max_rad_s2": o.motion.alpha_max},
-                "samples": [{"t": float(traj.t[i]), "gripper": int(traj.gripper[i]),
-                             "position": traj.positions[i, traj.gripper[i] - 1].tolist(),
-                             "normal": traj.normals[i, traj.gripper[i] - 1].tolist(),
-                             "angle": float(traj.angles[i, traj.gripper[i] - 1])} for i in range(len(traj.t))],
-            },
-            "wrench_profile": {
-                "t": traj.t.tolist(), "force_N": prof.force.tolist(), "torque_Nm": prof.torque.tolist(),
-                "force_error_N": prof.force_error.tolist(), "torque_error_Nm": prof.torque_error.tolist(),
-                "peak": {"force_N": prof.peak_force.tolist(), "torque_Nm": prof.peak_torque}, "limits": lim.to_dict(),
-            },
+            "trajectory": trajectory_json(traj, o.motion),
+            "wrench_profile": profile_json(traj, prof, lim),
             "limit_violations": prof.violations,
             "plan_comparison": self._compare(p_com if com is not None else None, mass) if o.compare_plan else None,
         }

@@ -85,6 +85,47 @@ class PlanOptions:
     tie_tol: float | None = DEFAULT_TIE_TOL
 
 
+def provenance(tray: Tray, dmg: DMG) -> dict[str, Any]:
+    """``tray`` and ``dmg`` identity blocks of a plan or gait document."""
+    res = dmg.meta.get("resolution", {})
+    return {
+        "tray": {"name": tray.name, "config": tray.config.source, "mesh_sha256": tray.mesh.sha256,
+                 "mass_kg": tray.config.mass, "com": tray.com.tolist()},
+        "dmg": {"identity": dmg.identity(), "nodes": dmg.n_nodes, "edges": dmg.n_edges,
+                "step_m": res.get("step_m"), "angle_step_rad": res.get("angle_step_rad")},
+    }
+
+
+def trajectory_json(traj, motion: MotionLimits) -> dict[str, Any]:
+    """``trajectory`` block: duration, motion limits and the moving gripper's pose per sample."""
+    g = traj.gripper - 1
+    i = np.arange(len(traj.t))
+    pos, nrm, ang = traj.positions[i, g], traj.normals[i, g], traj.angles[i, g]
+    return {
+        "duration_s": traj.duration,
+        "motion_limits": {"vmax_m_s": motion.vmax, "amax_m_s2": motion.amax,
+                          "wmax_rad_s": motion.wmax, "alpha_max_rad_s2": motion.alpha_max},
+        "samples": [
+            {"t": float(traj.t[k]), "gripper": int(traj.gripper[k]), "position": pos[k].tolist(),
+             "normal": nrm[k].tolist(), "angle": float(ang[k])}
+            for k in range(len(traj.t))
+        ],
+    }
+
+
+def profile_json(traj, prof, limits) -> dict[str, Any]:
+    """``wrench_profile`` block: per-sample forces and torques, their peaks and the arm limits."""
+    return {
+        "t": traj.t.tolist(),
+        "force_N": prof.force.tolist(),
+        "torque_Nm": prof.torque.tolist(),
+        "force_error_N": prof.force_error.tolist(),
+        "torque_error_Nm": prof.torque_error.tolist(),
+        "peak": {"force_N": prof.peak_force.tolist(), "torque_Nm": prof.peak_torque},
+        "limits": limits.to_dict(),
+    }
+
+
 class Planner:
     """Plans balance manoeuvres on one tray and DMG.
 
@@ -214,11 +255,7 @@ class Planner:
         compute = time.perf_counter() - t0
         plan = {
             "schema": SCHEMA,
-            "tray": {"name": self.tray.name, "config": self.tray.config.source, "mesh_sha256": self.tray.mesh.sha256,
-                     "mass_kg": self.tray.config.mass, "com": self.tray.com.tolist()},
-            "dmg": {"identity": d.identity(), "nodes": d.n_nodes, "edges": d.n_edges,
-                    "step_m": d.meta.get("resolution", {}).get("step_m"),
-                    "angle_step_rad": d.meta.get("resolution", {}).get("angle_step_rad")},
+            **provenance(self.tray, d),
             "com": p_com.tolist(),
             "mass": {"tray_kg": self.tray.config.mass, "objects_kg": m_obj, "total_kg": m_tot},
             "f_com_N": f_com.tolist(),
@@ -234,27 +271,8 @@ class Planner:
             "paths": [p.to_dict(d) for p in best.paths],
             "collision_free": not best.penalised,
             "alternatives": [a.to_dict(d) for a in alts],
-            "trajectory": {
-                "duration_s": traj.duration,
-                "motion_limits": {"vmax_m_s": o.motion.vmax, "amax_m_s2": o.motion.amax,
-                                  "wmax_rad_s": o.motion.wmax, "alpha_max_rad_s2": o.motion.alpha_max},
-                "samples": [
-                    {"t": float(traj.t[i]), "gripper": int(traj.gripper[i]),
-                     "position": traj.positions[i, traj.gripper[i] - 1].tolist(),
-                     "normal": traj.normals[i, traj.gripper[i] - 1].tolist(),
-                     "angle": float(traj.angles[i, traj.gripper[i] - 1])}
-                    for i in range(len(traj.t))
-                ],
-            },
-            "wrench_profile": {
-                "t": traj.t.tolist(),
-                "force_N": prof.force.tolist(),
-                "torque_Nm": prof.torque.tolist(),
-                "force_error_N": prof.force_error.tolist(),
-                "torque_error_Nm": prof.torque_error.tolist(),
-                "peak": {"force_N": prof.peak_force.tolist(), "torque_Nm": prof.peak_torque},
-                "limits": lim.to_dict(),
-            },
+            "trajectory": trajectory_json(traj, o.motion),
+            "wrench_profile": profile_json(traj, prof, lim),
             "limit_violations": prof.violations,
             "compute_time_s": compute,
         }

@@ -72,14 +72,18 @@ def handle_errors(fn: Callable) -> Callable:
     return wrapper
 
 
-def emit_json(obj: Any, out: Path | None = None, indent: int | None = 1) -> None:
-    """Write a JSON document to ``out`` (atomically) or to stdout."""
-    text = dumps(obj, indent=indent) + "\n"
+def emit_text(text: str, out: Path | None = None) -> None:
+    """Write text to ``out`` (atomically) or, when ``out`` is None or ``-``, to stdout."""
     if out is None or str(out) == "-":
         sys.stdout.write(text)
         sys.stdout.flush()
     else:
         atomic_write(out, text)
+
+
+def emit_json(obj: Any, out: Path | None = None, indent: int | None = 1) -> None:
+    """Write a JSON document to ``out`` (atomically) or to stdout."""
+    emit_text(dumps(obj, indent=indent) + "\n", out)
 
 
 def progress_callback(enabled: bool, label: str):

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +10,7 @@ import typer
 
 from dmgplan.errors import InputError
 
-from ..common import emit_json, err, handle_errors, progress_callback, setup_logging
+from ..common import emit_json, emit_text, err, handle_errors, progress_callback, setup_logging
 from ..multivalue import numbers_command, parse_numbers
 
 MODES = ["torque", "force", "both"]
@@ -109,7 +108,7 @@ def register(app: typer.Typer) -> None:
         from dmgplan.batch import parse_shard, read_com_file, run_batch, shard_rows
         from dmgplan.cache import load_or_build
         from dmgplan.dmg import DMG
-        from dmgplan.jsonio import atomic_write, dumps
+        from dmgplan.jsonio import dumps
         from dmgplan.plan import Planner, PlanOptions
         from dmgplan.trajectory import MotionLimits
         from dmgplan.tray import Tray
@@ -170,10 +169,7 @@ def register(app: typer.Typer) -> None:
                 if "exit_code" in rec and not quiet:
                     err(f"dmgplan: error: row {rec['row']}: {rec['error']}")
                 lines.append(dumps(rec) + "\n")
-            if out is None or str(out) == "-":
-                sys.stdout.write("".join(lines))
-            else:
-                atomic_write(out, "".join(lines))
+            emit_text("".join(lines), out)
             if not quiet:
                 err(f"dmgplan: {len(lines)} rows planned, {sum('exit_code' in ln[:200] for ln in lines)} errors")
             raise typer.Exit(worst)

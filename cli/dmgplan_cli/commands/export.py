@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import typer
 
 from dmgplan.errors import InputError
 
-from ..common import err, handle_errors, setup_logging
+from ..common import emit_text, err, handle_errors, setup_logging
 from ..multivalue import numbers_command, parse_numbers
 
 SUFFIX_FORMAT = {".csv": "csv", ".yaml": "yaml", ".yml": "yaml", ".glb": "glb"}
@@ -82,13 +81,7 @@ def register(app: typer.Typer) -> None:
             return
         t = load_tray_for(doc.get("tray"), tray) if tray is not None else None
         text = export_plan(doc, fmt, pose, None, t)
-        if out is None or str(out) == "-":
-            sys.stdout.write(text)
-            sys.stdout.flush()
-        else:
-            from dmgplan.jsonio import atomic_write
-
-            atomic_write(out, text)
+        emit_text(text, out)
         if not quiet:
             n = len(doc["trajectory"]["samples"])
             frame = "tray frame" if pose is None else "robot base frame"

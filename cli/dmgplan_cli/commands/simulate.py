@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -10,9 +9,8 @@ import typer
 
 from dmgplan.errors import InputError
 from dmgplan.ftlog import format_log
-from dmgplan.jsonio import atomic_write
 
-from ..common import err, handle_errors, setup_logging
+from ..common import emit_text, err, handle_errors, setup_logging
 from ..multivalue import numbers_command, parse_numbers
 
 COM_HELP = "Combined COM of tray + objects, x y \\[z] in m, tray frame (z: the tray's mid-plane), as for balance --com."
@@ -82,12 +80,7 @@ def register(app: typer.Typer) -> None:
             f"noise: force {noise_force} N, torque {noise_torque} N m; rate {rate} Hz; "
             "wrench = the tray on each gripper, tray frame",
         ]
-        text = format_log(log, comments)
-        if out is None or str(out) == "-":
-            sys.stdout.write(text)
-            sys.stdout.flush()
-        else:
-            atomic_write(out, text)
+        emit_text(format_log(log, comments), out)
         if not quiet:
             dest = f" -> {out}" if out is not None and str(out) != "-" else ""
             err(f"dmgplan: simulated {len(log)} samples, COM {np.round(truth, 6).tolist()} m, "
