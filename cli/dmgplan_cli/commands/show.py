@@ -30,7 +30,7 @@ def register(app: typer.Typer) -> None:
                                         help="Tray config, bundled name or mesh to draw (default: the one FILE records)."),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary line; warnings only."),
     ) -> None:
-        """Draw a DMG or a plan as a 150 dpi PNG (needs matplotlib: pip install 'dmgplan[viz]').
+        """Draw a DMG or a plan as a 150 dpi PNG (needs matplotlib: pip install 'dmgplan\\[viz]').
 
         The kind of FILE is read from its "schema" key. A DMG: nodes coloured by component, each node's arc as a fan
         of the gripper's x directions (towards the palm), edges. A plan: tray, regions, objects, COM, start and target
