@@ -19,6 +19,7 @@ import io
 import math
 import multiprocessing
 import os
+import signal
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -121,6 +122,38 @@ def _plan_row(row: ComRow) -> dict:
     return plan
 
 
+def _ignore_sigint() -> None:
+    """Pool workers leave Ctrl-C to the parent, which stops the pool (no traceback per worker)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _plan_line(row: ComRow) -> tuple[int, str]:
+    """One row as (exit code, JSON line): serialised in the worker, so only text crosses processes."""
+    from .jsonio import dumps
+
+    rec = _plan_row(row)
+    return int(rec.get("exit_code", 0)), dumps(rec) + "\n"
+
+
+def _map(fn, planner, rows: list[ComRow], mass: float | None, jobs: int) -> Iterator:
+    """``fn`` over the rows in row order, in ``jobs`` forked workers that share ``planner``."""
+    global _PLANNER, _DEFAULT_MASS
+    if jobs < 1:
+        raise InputError(f"--jobs must be >= 1, got {jobs}")
+    _PLANNER, _DEFAULT_MASS = planner, mass
+    try:
+        if jobs == 1 or len(rows) < 2:
+            for r in rows:
+                yield fn(r)
+            return
+        ctx = multiprocessing.get_context("fork")
+        with ctx.Pool(jobs, initializer=_ignore_sigint) as pool:
+            chunk = max(1, min(16, len(rows) // (4 * jobs)))
+            yield from pool.imap(fn, rows, chunksize=chunk)
+    finally:
+        _PLANNER = _DEFAULT_MASS = None
+
+
 def run_batch(planner, rows: list[ComRow], mass: float | None = None, jobs: int = 1) -> Iterator[dict]:
     """Plan every row (in row order), in ``jobs`` forked processes sharing ``planner``.
 
@@ -138,18 +171,10 @@ def run_batch(planner, rows: list[ComRow], mass: float | None = None, jobs: int 
     dict
         A plan (with ``row``, ``id``) or an error line.
     """
-    global _PLANNER, _DEFAULT_MASS
-    if jobs < 1:
-        raise InputError(f"--jobs must be >= 1, got {jobs}")
-    _PLANNER, _DEFAULT_MASS = planner, mass
-    try:
-        if jobs == 1 or len(rows) < 2:
-            for r in rows:
-                yield _plan_row(r)
-            return
-        ctx = multiprocessing.get_context("fork")
-        with ctx.Pool(jobs) as pool:
-            chunk = max(1, min(16, len(rows) // (4 * jobs)))
-            yield from pool.imap(_plan_row, rows, chunksize=chunk)
-    finally:
-        _PLANNER = _DEFAULT_MASS = None
+    yield from _map(_plan_row, planner, rows, mass, jobs)
+
+
+def run_batch_lines(planner, rows: list[ComRow], mass: float | None = None, jobs: int = 1) -> Iterator[tuple[int, str]]:
+    """As :func:`run_batch`, but yields ``(exit_code, json_line)`` serialised in the workers
+    (deterministic :func:`dmgplan.jsonio.dumps`; ``exit_code`` 0 for a plan)."""
+    yield from _map(_plan_line, planner, rows, mass, jobs)

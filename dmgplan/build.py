@@ -230,6 +230,10 @@ def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(
         raise InputError(f"step {step * 1000:g} mm is coarser than half the tray ({size * 1000:g} mm across); use a smaller --step")
     if not (math.isfinite(slide_step) and slide_step > 0):
         raise InputError(f"slide step must be positive, got {slide_step}")
+    if not (0 < smooth_angle < math.pi):
+        raise InputError(f"smooth angle must be between 0 and 180 degrees, got {math.degrees(smooth_angle):g}")
+    if not (math.isfinite(rotation_weight) and rotation_weight >= 0):
+        raise InputError(f"rotation weight must be a finite number >= 0 (m/rad), got {rotation_weight}")
     k = angle_samples(angle_step)
     t0 = time.perf_counter()
     g = tray.config.gripper

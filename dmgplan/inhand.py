@@ -44,7 +44,7 @@ def dmg_gripper(dmg: DMG, gripper: GripperModel | str | None = None) -> GripperM
         return load_gripper(gripper)
     rec = (dmg.meta or {}).get("gripper") or {}
     if not rec:
-        LOG.info("the DMG records no gripper model; checking obstacles with the bundled 'yumi' gripper")
+        LOG.warning("the DMG records no gripper model; checking obstacles with the bundled 'yumi' gripper")
         return load_gripper("yumi")
     return GripperModel.from_dict(rec, source="the DMG's gripper")
 

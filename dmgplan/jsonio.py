@@ -4,6 +4,10 @@ All JSON written by dmgplan goes through :func:`dumps`: sorted keys, floats roun
 number of significant digits, NaN/inf rejected, so that the same input gives byte-identical
 output. Files are written with :func:`atomic_write`: a temporary file in the same folder, then
 ``os.replace``, so a reader never sees half a file and an interrupted write leaves nothing.
+
+Timings (keys named ``time_s`` or ending in ``_time_s``) are the only fields that differ between
+two runs on the same input; with the environment variable ``DMGPLAN_DETERMINISTIC=1`` :func:`dumps`
+writes them as 0.0, so that whole outputs can be compared byte for byte (docs/reliability.md).
 """
 
 from __future__ import annotations
@@ -23,15 +27,27 @@ from .errors import InputError
 FLOAT_DIGITS = 12
 """Significant digits kept for floats in JSON output."""
 
+DETERMINISTIC_ENV = "DMGPLAN_DETERMINISTIC"
+"""Environment variable: when ``1``, :func:`dumps` writes every timing (``time_s``, ``*_time_s``) as 0.0."""
 
-def _clean(obj: Any) -> Any:
-    """Convert numpy types to plain Python and round floats to :data:`FLOAT_DIGITS`."""
+
+def _is_timing(key: str, value: Any) -> bool:
+    """A timing field: a number under a key ``time_s`` or ``*_time_s``."""
+    is_number = isinstance(value, (int, float, np.number)) and not isinstance(value, (bool, np.bool_))
+    return is_number and (key == "time_s" or key.endswith("_time_s"))
+
+
+def _clean(obj: Any, zero_times: bool = False) -> Any:
+    """Convert numpy types to plain Python and round floats to :data:`FLOAT_DIGITS`.
+
+    ``zero_times``: write timings (:func:`_is_timing`) as 0.0.
+    """
     if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
+        return {str(k): 0.0 if zero_times and _is_timing(str(k), v) else _clean(v, zero_times) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
+        return [_clean(v, zero_times) for v in obj]
     if isinstance(obj, np.ndarray):
-        return _clean(obj.tolist())
+        return _clean(obj.tolist(), zero_times)
     if isinstance(obj, (np.bool_, bool)):
         return bool(obj)
     if isinstance(obj, (np.integer,)):
@@ -55,9 +71,13 @@ def dumps(obj: Any, indent: int | None = None) -> str:
         Dicts, lists, numbers (numpy included), strings, booleans, None.
     indent : int or None
         Indentation; None gives one compact line (for JSON lines).
+
+    With ``DMGPLAN_DETERMINISTIC=1`` in the environment, timings (``time_s``, ``*_time_s``) are
+    written as 0.0.
     """
     sep = (",", ": ") if indent is not None else (",", ":")
-    return json.dumps(_clean(obj), sort_keys=True, indent=indent, separators=sep, allow_nan=False)
+    zero_times = os.environ.get(DETERMINISTIC_ENV, "") not in ("", "0")
+    return json.dumps(_clean(obj, zero_times), sort_keys=True, indent=indent, separators=sep, allow_nan=False)
 
 
 def atomic_write(path: str | os.PathLike, text: str | bytes) -> Path:
@@ -68,6 +88,8 @@ def atomic_write(path: str | os.PathLike, text: str | bytes) -> Path:
     """
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise InputError(f"cannot write {path}: it is a folder; give a file name (e.g. {path / 'out.json'})")
     if not folder.is_dir():
         raise InputError(f"cannot write {path}: folder {folder} does not exist; create it or choose another --out")
     data = text.encode() if isinstance(text, str) else text
@@ -110,6 +132,6 @@ def read_json(path: str | os.PathLike) -> Any:
     if not path.is_file():
         raise InputError(f"file not found: {path}")
     try:
-        return json.loads(path.read_text())
+        return json.loads(path.read_text(encoding="utf-8-sig"))  # -sig: tolerate an editor's byte-order mark
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise InputError(f"{path} is not valid JSON ({exc}); was it written by dmgplan?") from exc

@@ -77,16 +77,11 @@ class TrayMesh:
         """
         pts = np.asarray(points, dtype=float).reshape(-1, 3)
         inside = np.zeros(len(pts), dtype=bool)
-        for lo, hi, planes, tri in self._solid_parts():
-            sel = np.flatnonzero(~inside & np.all((pts >= lo) & (pts <= hi), axis=1))
-            if len(sel) == 0:
-                continue
-            q = pts[sel]
-            if planes is not None:
-                n, d = planes
-                inside[sel] = np.all(q @ n.T - d < 0.0, axis=1)
-            else:
-                inside[sel] = winding_numbers(q, tri) > 0.5
+        for k in range(len(self._solid_parts())):
+            todo = np.flatnonzero(~inside)
+            if len(todo) == 0:
+                break
+            inside[todo] = self._part_contains(k, pts[todo])
         return inside
 
     def _part_contains(self, k: int, pts: np.ndarray, nearly_convex: bool = False) -> np.ndarray:
@@ -211,7 +206,8 @@ def _read_geometry(path: Path) -> tuple[np.ndarray, np.ndarray]:
                 fs.append(f + off)
                 off += len(v)
             return (np.concatenate(vs) if vs else np.zeros((0, 3))), (np.concatenate(fs) if fs else np.zeros((0, 3), int))
-        loaded = trimesh.load(str(path), force="mesh", process=False)
+        with np.errstate(all="ignore"):  # an 'inf' vertex must not print numpy RuntimeWarnings
+            loaded = trimesh.load(str(path), force="mesh", process=False)
     except MeshError:
         raise
     except Exception as exc:  # trimesh raises many kinds of errors on bad files
@@ -224,6 +220,26 @@ def _read_geometry(path: Path) -> tuple[np.ndarray, np.ndarray]:
     if not isinstance(loaded, trimesh.Trimesh):
         raise MeshError(f"{path}: not a triangle mesh (got {type(loaded).__name__}: no faces?)")
     return np.asarray(loaded.vertices, dtype=float), np.asarray(loaded.faces, dtype=np.int64)
+
+
+def _check_stl(path: Path, raw: bytes) -> None:
+    """Refuse an STL that is neither a binary STL of consistent length nor ASCII STL text.
+
+    trimesh reads a binary STL only when its length matches the triangle count of its header, and
+    otherwise tries ASCII, whose failure on binary bytes says nothing useful (or asks for an optional
+    text-encoding package); this names the problem instead.
+    """
+    count = int.from_bytes(raw[80:84], "little") if len(raw) >= 84 else None
+    if count is not None and len(raw) == 84 + 50 * count:
+        return
+    if raw.lstrip()[:5].lower() == b"solid" and b"\x00" not in raw:  # ASCII STL (binary data has NULs)
+        return
+    if count is None:
+        raise MeshError(f"{path}: not a valid STL file ({len(raw)} bytes: too short for a binary STL, and not ASCII STL text)")
+    raise MeshError(
+        f"{path}: not a valid STL file: as a binary STL its header announces {count} triangles ({84 + 50 * count} bytes) "
+        f"but the file has {len(raw)} bytes (truncated or corrupt?), and it is not ASCII STL text"
+    )
 
 
 def load_mesh(path, units: str | None = None, scale: float = 1.0, transform=None) -> TrayMesh:
@@ -260,6 +276,8 @@ def load_mesh(path, units: str | None = None, scale: float = 1.0, transform=None
         raise MeshError(f"unknown unit {units!r}; use one of {', '.join(UNIT_SCALE)}")
     if not (np.isfinite(scale) and scale > 0):
         raise MeshError(f"scale must be a positive number, got {scale}")
+    if ext == ".stl":
+        _check_stl(path, raw)
     verts, faces = _read_geometry(path)
     if len(faces) == 0 or len(verts) == 0:
         raise MeshError(f"{path} has no faces; a tray mesh needs triangles")
@@ -334,7 +352,10 @@ def _repair(mesh: trimesh.Trimesh, report_merge: bool = True) -> tuple[trimesh.T
     if len(mesh.faces) < nf:
         repairs.append(f"removed {nf - len(mesh.faces)} degenerate or duplicate faces")
     mesh.remove_unreferenced_vertices()
-    bodies = mesh.split(only_watertight=False)
+    bodies = mesh.split(only_watertight=False)  # trimesh's split also fills simple holes (repair=True)
+    added = sum(len(b.faces) for b in bodies) - len(mesh.faces)
+    if added > 0:
+        repairs.append(f"not watertight: filled holes with {added} faces")
     fixed = 0
     parts = []
     for b in bodies:
@@ -350,4 +371,6 @@ def _repair(mesh: trimesh.Trimesh, report_merge: bool = True) -> tuple[trimesh.T
         mesh = trimesh.util.concatenate(parts)
     elif parts:
         mesh = parts[0]
-    return mesh, repairs
+    # a fresh mesh: fix_normals/invert leave trimesh's cached face normals stale (inward-wound files
+    # were re-oriented but kept inward normals, and the DMG found no pinch)
+    return trimesh.Trimesh(vertices=mesh.vertices, faces=mesh.faces, process=False), repairs

@@ -148,6 +148,8 @@ def simulate_log(
     f_com = float(mass) * np.broadcast_to(np.asarray(gravity, dtype=float), (N, 3))
     w = grasp_wrenches(P1, P2, pc, f_com)
     b = np.zeros((2, 6)) if bias is None else np.asarray(bias, dtype=float).reshape(2, 6)
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed < 0:
+        raise InputError(f"seed must be an integer >= 0, got {seed}")
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     e = rng.standard_normal((4, N, 3)) * np.array([sf, st, sf, st])[:, None, None]
     return make_log(

@@ -56,8 +56,9 @@ class Tray:
         else:
             raise ConfigError(f"{path}: expected a tray config (.yaml) or a mesh ({', '.join(sorted(SUPPORTED))})")
         if cfg is None:
-            mesh = load_mesh(path, units=units, scale=scale or 1.0)
-            cfg = _default_config(path, mesh, units, scale or 1.0)
+            s = 1.0 if scale is None else scale  # not `scale or 1.0`: --scale 0 is an error, not 1
+            mesh = load_mesh(path, units=units, scale=s)
+            cfg = _default_config(path, mesh, units, s)
         else:
             if units is not None:
                 cfg.units = units

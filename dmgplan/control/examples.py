@@ -39,12 +39,14 @@ changes nothing (its controllers are converged already, or they reach as far as 
 from __future__ import annotations
 
 import csv
+import io
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
+from ..jsonio import atomic_write
 from .composite import Composite, Controller
 from .learning import LearningResult, greedy_policy, rollout, sarsa_lambda, shortest_path
 from .mdp import GraspMDP, GraspState, PrunedMDP, condition, keeps_closure, prune_closure
@@ -362,14 +364,15 @@ def write_learning_curve_csv(curve: LearningCurve, path) -> Path:
     runs = curve.steps.shape[0]
     header = ["episode", "mean_steps", "std_steps", "min_steps", "max_steps", "optimal_steps"] + \
         [f"run_{i + 1:02d}" for i in range(runs)]
+    fh = io.StringIO(newline="")
+    w = csv.writer(fh)
+    w.writerow(header)
+    for j, ep in enumerate(curve.episode):
+        col = curve.steps[:, j]
+        w.writerow([int(ep), f"{col.mean():.4f}", f"{col.std():.4f}", int(col.min()), int(col.max()),
+                    curve.optimal] + [int(v) for v in col])
     try:
-        with path.open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(header)
-            for j, ep in enumerate(curve.episode):
-                col = curve.steps[:, j]
-                w.writerow([int(ep), f"{col.mean():.4f}", f"{col.std():.4f}", int(col.min()), int(col.max()),
-                            curve.optimal] + [int(v) for v in col])
+        atomic_write(path, fh.getvalue())  # temp file + rename: never half a file
     except OSError as exc:
         raise InputError(f"cannot write learning curve CSV {path}: {exc.strerror or exc}") from exc
     return path
@@ -401,8 +404,10 @@ def plot_learning_curve(curve: LearningCurve, path) -> Path:
     ax.set_ylim(0, curve.max_steps + 1)
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
     try:
-        fig.savefig(path, format="png")
+        atomic_write(path, buf.getvalue())
     except OSError as exc:
         raise InputError(f"cannot write learning curve PNG {path}: {exc.strerror or exc}") from exc
     return path

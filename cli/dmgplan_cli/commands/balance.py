@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -105,10 +106,9 @@ def register(app: typer.Typer) -> None:
         """
         setup_logging(quiet)
         from dmgplan.balance import BalanceWeights
-        from dmgplan.batch import parse_shard, read_com_file, run_batch, shard_rows
+        from dmgplan.batch import parse_shard, read_com_file, run_batch_lines, shard_rows
         from dmgplan.cache import load_or_build
         from dmgplan.dmg import DMG
-        from dmgplan.jsonio import dumps
         from dmgplan.plan import Planner, PlanOptions
         from dmgplan.trajectory import MotionLimits
         from dmgplan.tray import Tray
@@ -164,14 +164,18 @@ def register(app: typer.Typer) -> None:
             worst = 0
             if notes and not quiet:
                 err("\n".join(notes))
-            for rec in run_batch(planner, rows, mass, jobs):
-                worst = max(worst, int(rec.get("exit_code", 0)))
-                if "exit_code" in rec and not quiet:
-                    err(f"dmgplan: error: row {rec['row']}: {rec['error']}")
-                lines.append(dumps(rec) + "\n")
+            errors = 0
+            for code, line in run_batch_lines(planner, rows, mass, jobs):
+                worst = max(worst, code)
+                if code:
+                    errors += 1
+                    if not quiet:
+                        rec = json.loads(line)
+                        err(f"dmgplan: error: row {rec['row']}: {rec['error']}")
+                lines.append(line)
             emit_text("".join(lines), out)
             if not quiet:
-                err(f"dmgplan: {len(lines)} rows planned, {sum('exit_code' in ln[:200] for ln in lines)} errors")
+                err(f"dmgplan: {len(lines)} rows planned, {errors} errors")
             raise typer.Exit(worst)
         estimate = None
         if ft_log is not None:

@@ -1,0 +1,14 @@
+# a copy of the paper tray's config on the corpus plate (plate_mm.stl)
+name: corpus_plate
+mesh: no_such_plate.stl
+units: mm
+mass: 0.186
+regions:
+  1: {rect: [-136, -100, -101, 100]}
+  2: {rect: [129, -100, 164, 100]}
+start:
+  1: [-126, 0]
+  2: [154, 0]
+limits: {payload_kg: 0.5, torque: 0.3}
+gripper: yumi
+dmg: {step: 20, angle_step: 20}

@@ -1,0 +1,2 @@
+- mesh: plate_mm.stl
+- units: mm
