@@ -130,6 +130,32 @@ def point_segment_distance(points, a, b, chunk: int = 20000) -> np.ndarray:
     return out
 
 
+def barycentric_2d(points, triangles):
+    """Barycentric coordinates of 2-D points in 2-D triangles, every pair.
+
+    Parameters
+    ----------
+    points : ndarray, shape (N, 2)
+    triangles : ndarray, shape (F, 3, 2)
+
+    Returns
+    -------
+    u, v : ndarray, shape (N, F)
+        Weights of the second and third vertex (the first has ``1 - u - v``).
+    valid : ndarray of bool, shape (F,)
+        False for degenerate (zero-area) triangles, whose ``u, v`` are meaningless.
+    """
+    a = triangles[:, 0]
+    v0, v1 = triangles[:, 1] - a, triangles[:, 2] - a
+    den = v0[:, 0] * v1[:, 1] - v1[:, 0] * v0[:, 1]
+    valid = np.abs(den) > 1e-30
+    den = np.where(valid, den, 1.0)
+    q = points[:, None, :] - a[None]
+    u = (q[..., 0] * v1[:, 1] - v1[:, 0] * q[..., 1]) / den
+    v = (v0[:, 0] * q[..., 1] - q[..., 0] * v0[:, 1]) / den
+    return u, v, valid
+
+
 def points_in_triangles_2d(points, triangles, margin: float = 0.0) -> np.ndarray:
     """Whether 2-D points lie in any of a set of 2-D triangles (barycentric test), vectorised.
 
@@ -142,17 +168,10 @@ def points_in_triangles_2d(points, triangles, margin: float = 0.0) -> np.ndarray
     """
     p = np.asarray(points, dtype=float).reshape(-1, 2)
     t = np.asarray(triangles, dtype=float).reshape(-1, 3, 2)
-    a, b, c = t[:, 0], t[:, 1], t[:, 2]
-    v0, v1 = b - a, c - a
-    den = v0[:, 0] * v1[:, 1] - v1[:, 0] * v0[:, 1]
-    good = np.abs(den) > 1e-30
-    den = np.where(good, den, 1.0)
     out = np.zeros(len(p), dtype=bool)
     step = max(1, 2_000_000 // max(len(t), 1))
     for s in range(0, len(p), step):
-        q = p[s : s + step, None, :] - a[None]
-        u = (q[..., 0] * v1[:, 1] - v1[:, 0] * q[..., 1]) / den
-        v = (v0[:, 0] * q[..., 1] - q[..., 0] * v0[:, 1]) / den
+        u, v, good = barycentric_2d(p[s : s + step], t)
         ins = good & (u >= -margin) & (v >= -margin) & (u + v <= 1 + margin)
         out[s : s + step] = ins.any(axis=1)
     return out

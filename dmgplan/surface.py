@@ -19,7 +19,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from .frames import tangent_basis
-from .geometry import point_segment_distance, points_in_triangles_2d, ray_first_hit
+from .geometry import barycentric_2d, point_segment_distance, points_in_triangles_2d, ray_first_hit
 
 PLANAR_TOL = np.radians(0.5)
 """Largest angle (rad) between a face normal and its region's mean normal for a planar region."""
@@ -134,17 +134,12 @@ def lattice_points(mesh: trimesh.Trimesh, region: Region, step: float) -> np.nda
 
 def _locate_2d(q: np.ndarray, uv: np.ndarray) -> np.ndarray:
     """Index of the triangle each 2-D point lies in (the nearest by barycentric excess), shape (N,)."""
-    a = uv[:, 0]
-    v0, v1 = uv[:, 1] - a, uv[:, 2] - a
-    den = v0[:, 0] * v1[:, 1] - v1[:, 0] * v0[:, 1]
-    den = np.where(np.abs(den) > 1e-30, den, np.inf)
     f = np.empty(len(q), dtype=int)
     step = max(1, 2_000_000 // max(len(uv), 1))
     for s in range(0, len(q), step):
-        d = q[s : s + step, None, :] - a[None]
-        u = (d[..., 0] * v1[:, 1] - v1[:, 0] * d[..., 1]) / den
-        v = (v0[:, 0] * d[..., 1] - d[..., 0] * v0[:, 1]) / den
+        u, v, valid = barycentric_2d(q[s : s + step], uv)
         excess = np.maximum(0, -u) + np.maximum(0, -v) + np.maximum(0, u + v - 1)
+        excess = np.where(valid, excess, np.inf)
         f[s : s + step] = np.argmin(excess, axis=1)
     return f
 

@@ -43,6 +43,21 @@ def resource_names(spec) -> tuple[str, ...]:
     return names
 
 
+class _Operators:
+    """``S << P`` (S subject to P, MG eq. 3) and ``A & B`` (concurrency) for controllers and composites."""
+
+    def __lshift__(self, superior) -> Composite:
+        return subject_to(self, superior)
+
+    def __and__(self, other) -> Composite:
+        return concurrent(self, other)
+
+    def __lt__(self, other):
+        raise InputError(_SUBSCRIPT_NOTE)
+
+    __gt__ = __lt__
+
+
 @dataclass(frozen=True)
 class Resources:
     """Names of resources and the coordinates of ``q`` that each one owns.
@@ -94,7 +109,7 @@ class Resources:
 
 
 @dataclass(frozen=True)
-class Controller:
+class Controller(_Operators):
     """A potential bound to resources, ``Phi|_tau^sigma`` (MG 2).
 
     Parameters
@@ -198,21 +213,10 @@ class Controller:
         """Jacobian this controller protects as a superior, over all of ``q``, shape ``(m, n)``."""
         return self._numeric()[0].constraint_jacobian(q, mode)
 
-    # -- operators ----------------------------------------------------------------------------
-    def __lshift__(self, superior) -> Composite:
-        return subject_to(self, superior)
-
-    def __and__(self, other) -> Composite:
-        return concurrent(self, other)
-
-    def __lt__(self, other):
-        raise InputError(_SUBSCRIPT_NOTE)
-
-    __gt__ = __lt__
 
 
 @dataclass(frozen=True)
-class Composite:
+class Composite(_Operators):
     """Controllers in priority levels: ``levels[0]`` is the highest priority (MG eq. 3, chained).
 
     Parameters
@@ -332,17 +336,6 @@ class Composite:
         """Composite descent direction ``d eps/dq`` (MG eq. 3, chained), shape ``(n,)``."""
         return self.contributions(q).sum(axis=0)
 
-    # -- operators ----------------------------------------------------------------------------
-    def __lshift__(self, superior) -> Composite:
-        return subject_to(self, superior)
-
-    def __and__(self, other) -> Composite:
-        return concurrent(self, other)
-
-    def __lt__(self, other):
-        raise InputError(_SUBSCRIPT_NOTE)
-
-    __gt__ = __lt__
 
 
 def _check_disjoint(controllers: Iterable[Controller]) -> None:
