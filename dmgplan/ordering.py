@@ -149,7 +149,12 @@ def _path(obs: ObstacleSet, gripper: int, start: int, goal: int) -> GripperPath:
     try:
         nodes, cost = dmg.shortest_path(start, goal)
     except UnreachableError as exc:
-        raise UnreachableError(f"gripper {gripper}: target node {goal} unreachable from node {start}: {str(exc).split(': ', 1)[-1]}") from None
+        why = str(exc).split(": ", 1)[-1]
+        if dmg.component[start] == dmg.component[goal]:
+            names = sorted({n for ns in obs.penalised().values() for n in ns})
+            if names:
+                why += f" ({', '.join(names)})"
+        raise UnreachableError(f"gripper {gripper}: target node {goal} unreachable from node {start}: {why}") from None
     edges = dmg.path_edges(nodes) if len(nodes) > 1 else np.zeros(0, int)
     return GripperPath(gripper, nodes, cost, dmg.path_length(nodes), obs.penalised(edges))
 

@@ -23,6 +23,7 @@ from .balance import (
     combined_com,
     least_motion_pair,
     solve,
+    solve_all,
     target_angle,
 )
 from .config import Region
@@ -65,6 +66,8 @@ class PlanOptions:
         Raise :class:`LimitExceededError` when the plan exceeds an arm's limit.
     regions : dict {1: Region, 2: Region} or None
         Override the tray config's regions.
+    all_solvers : bool
+        Also run every solver on the problem and report each one's J, errors, iterations and time.
     tie_tol : float or None
         Among node pairs within ``tie_tol * (alpha + beta + gamma)`` of the optimum's cost, take the
         one nearest the start grasps (:func:`dmgplan.balance.least_motion_pair`); None keeps the
@@ -83,6 +86,7 @@ class PlanOptions:
     strict: bool = False
     regions: dict[int, Region] | None = None
     tie_tol: float | None = DEFAULT_TIE_TOL
+    all_solvers: bool = False
 
 
 def provenance(tray: Tray, dmg: DMG) -> dict[str, Any]:
@@ -264,7 +268,8 @@ class Planner:
             "objects": [ob.to_dict() for ob in self.objects],
             "start": {str(g): self._grasp(n) for g, n in starts.items()},
             "targets": {str(g): self._grasp(n) for g, n in assigned.items()},
-            "solver": {"used": o.solver, "result": res.to_dict(), "tie_break": tie},
+            "solver": {"used": o.solver, "result": res.to_dict(), "tie_break": tie,
+                       **({"all": {k: r.to_dict() for k, r in solve_all(prob).items()}} if o.all_solvers else {})},
             "balance": {"before": before, "after": after},
             "compare": o.compare,
             "order": list(best.order),

@@ -471,6 +471,7 @@ def test_box_over_the_whole_tray_with_block_is_unreachable(tray, dmg10_base):
         pl.plan((0.05, 0.04), 0.2)
     msg = str(ei.value)
     assert "gripper " in msg and "target node " in msg and "blocked" in msg
+    assert "cover" in msg  # names the obstacle that blocks the way
     # the same with penalties goes through, and says so
     pl = Planner(tray, dmg10_base.copy(), [cover], PlanOptions(block=False))
     plan = pl.plan((0.05, 0.04), 0.2)

@@ -373,3 +373,19 @@ def test_object_mass_override_and_no_com_without_mass(tray, dmg10, tmp_path):
     light = box_object([0.0, 0.0, 0.01], [0.02, 0.02, 0.01], 0.0, name="light")
     with pytest.raises(InputError, match="give the COM"):
         Planner(tray, dmg10.copy(), [light]).plan()
+
+
+def test_all_solvers_are_reported_and_validate(tray, dmg10, schema):
+    """--all-solvers: every solver's J, errors, iterations and time on the same problem."""
+    jsonschema = pytest.importorskip("jsonschema")
+    from dmgplan.balance import SOLVERS
+
+    plan = Planner(tray, dmg10.copy(), options=PlanOptions(all_solvers=True)).plan((0.05, 0.02), 0.25)
+    jsonschema.validate(json.loads(dumps(plan)), schema)
+    allr = plan["solver"]["all"]
+    assert sorted(allr) == sorted(SOLVERS)
+    for r in allr.values():
+        assert {"J", "force_error_N", "torque_error_Nm", "iterations", "time_s"} <= set(r)
+    # the discrete global optimum is never beaten by the other solvers' snapped pairs
+    assert allr["grid"]["J"] <= min(r["J"] for r in allr.values()) + 1e-12
+    assert "all" not in Planner(tray, dmg10.copy()).plan((0.05, 0.02), 0.25)["solver"]

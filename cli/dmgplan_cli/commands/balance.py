@@ -93,6 +93,7 @@ def register(app: typer.Typer) -> None:
         amax: float = typer.Option(0.05, "--amax", help="Max sliding acceleration (m/s^2)."),
         wmax: float = typer.Option(0.5, "--wmax", help="Max rotation speed (rad/s)."),
         strict: bool = typer.Option(False, "--strict", help="Exit 1 when the plan exceeds an arm's force or torque limit."),
+        all_solvers: bool = typer.Option(False, "--all-solvers", help="Also run grid, slsqp and grid+slsqp and report each (J, errors, iterations, time)."),
         jobs: int = typer.Option(1, "--jobs", "-j", help="Worker processes for --com-file (sharing one loaded DMG)."),
         shard: str | None = typer.Option(None, "--shard", metavar="K/N", help="With --com-file: plan only the K-th of N slices of the rows."),
         out: Path | None = typer.Option(None, "--out", "-o", help="Write the plan (JSON) or plans (JSONL) here; default stdout."),
@@ -156,7 +157,7 @@ def register(app: typer.Typer) -> None:
             notes.append(f"dmgplan: DMG {'from cache' if cached else 'built'}: {dmg.n_nodes} nodes, {dmg.n_edges} edges")
         options = PlanOptions(mode=mode, weights=weights, solver=solver, compare=compare, angle_rule=angle_rule,
                               penalty_factor=penalty_factor, block=block, motion=MotionLimits(vmax=vmax, amax=amax, wmax=wmax),
-                              strict=strict, regions=regions)
+                              strict=strict, regions=regions, all_solvers=all_solvers)
         planner = Planner(t, dmg, _objects(obj, object_box, object_mass), options, start=starts)
         if com_file is not None:
             rows = shard_rows(read_com_file(com_file), parse_shard(shard))
