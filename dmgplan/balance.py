@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import InitVar, dataclass, field, replace
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -335,8 +335,9 @@ class BalanceProblem:
     regions: dict[int, Region]
     start: dict[int, int]
     candidates: dict[int, np.ndarray] = field(init=False, repr=False)
+    reuse_candidates: InitVar[dict[int, np.ndarray] | None] = None
 
-    def __post_init__(self):
+    def __post_init__(self, reuse_candidates=None):
         pc = np.asarray(self.p_com, dtype=float).reshape(-1)
         if pc.size != 3:
             raise InputError(f"the COM must have 3 coordinates (m), got {pc.size}")
@@ -367,7 +368,10 @@ class BalanceProblem:
         if np.linalg.norm(gp[self.start[1]] - gp[self.start[2]]) < 1e-9:
             raise InputError(f"grippers 1 and 2 start at the same grasp point (nodes {self.start[1]} and {self.start[2]}); "
                              "give two distinct start grasps")
-        self.candidates = {i: candidate_nodes(self.dmg, self.regions[i], self.start[i], i) for i in (1, 2)}
+        if reuse_candidates is not None:  # same DMG, regions and starts (with_com): they do not depend on the COM
+            self.candidates = reuse_candidates
+        else:
+            self.candidates = {i: candidate_nodes(self.dmg, self.regions[i], self.start[i], i) for i in (1, 2)}
 
     @classmethod
     def create(cls, dmg: DMG, tray, com, *, mass_total: float | None = None, weights: BalanceWeights | None = None,
@@ -425,14 +429,15 @@ class BalanceProblem:
     def with_com(self, com, mass_total: float | None = None) -> BalanceProblem:
         """The same problem for another COM (m, shape (3,)) and optionally another total mass (kg).
 
-        Candidates are recomputed (cheap); useful for batches over many COMs.
+        The candidates do not depend on the COM and are reused; useful for batches over many COMs.
         """
         m = self.mass_total if mass_total is None else mass_total
         # gravity from the tray when known: f_com / mass_total would carry this problem's round-off
         # into the next (a batch's plans would depend on its first row, shards on where they start)
         cfg = getattr(self.tray, "config", None)
         g = cfg.gravity if cfg is not None else self.f_com / self.mass_total
-        return replace(self, p_com=np.asarray(com, float), mass_total=m, f_com=gravity_force(float(m), g))
+        return replace(self, p_com=np.asarray(com, float), mass_total=m, f_com=gravity_force(float(m), g),
+                       reuse_candidates=self.candidates)
 
     def evaluate(self, node1: int, node2: int) -> dict[str, float]:
         """Cost and wrenches at a node pair (WB eq. 2, 6, 7, 10).
@@ -574,29 +579,38 @@ def _errors(p1, p2, p_com, f_com) -> tuple[float, float]:
 def _pair_costs(P1: np.ndarray, P2: np.ndarray, p_com: np.ndarray, weights: BalanceWeights) -> np.ndarray:
     """``J`` of all pairs of rows of P1 (n1, 3) and P2 (n2, 3), shape (n1, n2) (WB eq. 10).
 
-    The same quantities as :func:`cost` (WB eq. 3, 5, 11) with fewer temporaries:
-    ``d1 = p_com - p1``, ``r1' = d1 . p_r / |p_r|^2``, ``r2' = (p2 - p_com) . p_r / |p_r|^2``,
-    ``r_a = d1 - r1' p_r`` (equal to WB eq. 5 since ``r1' + r2' = 1``).
+    The same quantities as :func:`cost` (WB eq. 3, 5, 11), computed from (n1, n2) arrays and one
+    matrix product instead of (n1, n2, 3) temporaries: with ``d1 = p_com - p1`` and
+    ``p_r = p2 - p1``, ``|p_r|^2`` is summed per coordinate, ``d1 . p_r = d1 . p2 - d1 . p1``,
+    ``r1' = d1 . p_r / |p_r|^2``, ``r2' = 1 - r1'``, ``|r_a|^2 = |d1|^2 - r1' (d1 . p_r)`` (WB eq. 5,
+    Pythagoras), and the printed penalty's ``|p_r - d_min 1|^2 = |p_r|^2 - 2 d_min sum_k p_rk + 3 d_min^2``.
+    A pair with ``p1 == p2`` costs ``inf``.
     """
-    pr = P2[None, :, :] - P1[:, None, :]  # (n1, n2, 3)
-    nn = np.einsum("ijk,ijk->ij", pr, pr)
+    P1 = np.asarray(P1, dtype=float)
+    P2 = np.asarray(P2, dtype=float)
+    nn = np.zeros((len(P1), len(P2)))
+    for k in range(3):
+        diff = P2[None, :, k] - P1[:, None, k]
+        nn += diff * diff
     d1 = p_com - P1  # (n1, 3)
+    dpr = d1 @ P2.T - np.einsum("ij,ij->i", d1, P1)[:, None]  # d1 . p_r, (n1, n2)
     with np.errstate(invalid="ignore", divide="ignore"):
-        r1p = np.einsum("ijk,ik->ij", pr, d1) / nn
+        r1p = dpr / nn
         if not weights.gamma:
             J = np.zeros(nn.shape)
         elif weights.penalty == "continuous":
             n = np.sqrt(nn)
             J = weights.gamma * np.where(n < weights.d_min, (weights.d_min - n) ** 2, 0.0)
         else:
-            J = weights.gamma * penalty_paper(pr, weights.d_min)
+            d = weights.d_min
+            spr = P2.sum(axis=1)[None, :] - P1.sum(axis=1)[:, None]
+            J = weights.gamma * np.where(np.sqrt(nn) > d, 0.0, nn - 2 * d * spr + 3 * d * d)
         if weights.alpha:
-            r2p = np.einsum("ijk,jk->ij", pr, P2 - p_com) / nn
-            J += weights.alpha * (r1p - r2p) ** 2
+            J += weights.alpha * (2.0 * r1p - 1.0) ** 2
         if weights.beta:
-            ra = d1[:, None, :] - r1p[:, :, None] * pr
-            J += weights.beta * np.einsum("ijk,ijk->ij", ra, ra)
-    J[np.isnan(J)] = np.inf
+            ra2 = np.maximum(np.einsum("ij,ij->i", d1, d1)[:, None] - r1p * dpr, 0.0)
+            J += weights.beta * ra2
+    J[~(nn > 0) | np.isnan(J)] = np.inf
     return J
 
 

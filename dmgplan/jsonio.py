@@ -45,6 +45,8 @@ def _clean(obj: Any, zero_times: bool = False) -> Any:
     if isinstance(obj, dict):
         return {str(k): 0.0 if zero_times and _is_timing(str(k), v) else _clean(v, zero_times) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
+        if obj and all(type(v) is float for v in obj):  # fast path: a vector of plain floats
+            return [_round(v) for v in obj]
         return [_clean(v, zero_times) for v in obj]
     if isinstance(obj, np.ndarray):
         return _clean(obj.tolist(), zero_times)
@@ -53,13 +55,17 @@ def _clean(obj: Any, zero_times: bool = False) -> Any:
     if isinstance(obj, (np.integer,)):
         return int(obj)
     if isinstance(obj, (float, np.floating)):
-        x = float(obj)
-        if not math.isfinite(x):
-            raise ValueError(f"non-finite float {x!r} cannot be written to JSON")
-        if x == 0.0:
-            return 0.0
-        return float(f"{x:.{FLOAT_DIGITS}g}")
+        return _round(float(obj))
     return obj
+
+
+def _round(x: float) -> float:
+    """``x`` rounded to :data:`FLOAT_DIGITS` significant digits (-0.0 becomes 0.0); NaN/inf refused."""
+    if not math.isfinite(x):
+        raise ValueError(f"non-finite float {x!r} cannot be written to JSON")
+    if x == 0.0:
+        return 0.0
+    return float(f"{x:.{FLOAT_DIGITS}g}")
 
 
 def dumps(obj: Any, indent: int | None = None) -> str:

@@ -291,11 +291,7 @@ class ObstacleSet:
         The edges hit by a box or gripper obstacle are remembered by its geometry, so adding the
         same obstacle again (Algorithm 1 does) costs nothing.
         """
-        key = None
-        if obstacle.kind in ("box", "gripper"):
-            import json
-
-            key = json.dumps({k: v for k, v in obstacle.spec.items() if k != "name"}, sort_keys=True)
+        key = self._key(obstacle)
         if key is not None and key in self._memo:
             hit = self._memo[key]
         else:
@@ -316,6 +312,40 @@ class ObstacleSet:
         _, hit = self._hits.pop(handle)
         np.subtract.at(self._count, hit, 1)
         self._apply(hit)
+
+    @staticmethod
+    def _key(obstacle: Obstacle) -> str | None:
+        """Geometry key of a box or gripper obstacle (its spec without the name); None for meshes."""
+        if obstacle.kind not in ("box", "gripper"):
+            return None
+        import json
+
+        return json.dumps({k: v for k, v in obstacle.spec.items() if k != "name"}, sort_keys=True)
+
+    def hits_among(self, obstacle: Obstacle, edges) -> np.ndarray:
+        """Which of ``edges`` the obstacle hits (sorted ids), without attaching it.
+
+        Answers are remembered per obstacle geometry and edge, so asking again about the same
+        edges (Algorithm 1's lazy checks, every row of a batch) costs nothing.
+        """
+        edges = np.asarray(edges, dtype=int)
+        key = self._key(obstacle)
+        if key is None:
+            return self.samples.edges_hitting(obstacle, edges)
+        if key in self._memo:
+            return np.intersect1d(self._memo[key], edges)
+        known = self.__dict__.setdefault("_edge_memo", {}).setdefault(key, {})
+        unknown = [int(e) for e in edges if int(e) not in known]
+        if unknown:
+            hit = set(self.samples.edges_hitting(obstacle, unknown).tolist())
+            for e in unknown:
+                known[e] = e in hit
+        return np.array(sorted({int(e) for e in edges if known[int(e)]}), dtype=int)
+
+    def state(self) -> tuple[int, ...]:
+        """Handles of the attached obstacles: equal states mean equal edge costs (handles are never
+        reused)."""
+        return tuple(self._hits)
 
     def clear(self) -> None:
         """Remove every obstacle."""
@@ -345,6 +375,11 @@ class ObstacleSet:
         return [o for o, _ in self._hits.values()]
 
     def gripper_obstacle(self, node: int, theta: float, name: str) -> Obstacle:
-        """The sliding gripper's body standing at DMG ``node`` with angle ``theta``, as an obstacle."""
-        d = self.dmg
-        return Obstacle.gripper(self.geometry, d.positions[node], d.normals[node], d.widths[node], theta, name)
+        """The sliding gripper's body standing at DMG ``node`` with angle ``theta``, as an obstacle
+        (built once per node, angle and name, then reused: obstacles are never modified)."""
+        key = (int(node), float(theta), name)
+        cache = self.__dict__.setdefault("_grippers", {})
+        if key not in cache:
+            d = self.dmg
+            cache[key] = Obstacle.gripper(self.geometry, d.positions[node], d.normals[node], d.widths[node], theta, name)
+        return cache[key]

@@ -135,7 +135,7 @@ def _path_avoiding(obs: ObstacleSet, gripper: int, start: int, goal: int, other)
     """
     p = _path(obs, gripper, start, goal)
     edges = obs.dmg.path_edges(p.nodes) if len(p.nodes) > 1 else np.zeros(0, int)
-    if len(edges) == 0 or len(obs.samples.edges_hitting(other, edges)) == 0:
+    if len(edges) == 0 or len(obs.hits_among(other, edges)) == 0:
         return p
     h = obs.add(other)
     try:
@@ -145,6 +145,23 @@ def _path_avoiding(obs: ObstacleSet, gripper: int, start: int, goal: int, other)
 
 
 def _path(obs: ObstacleSet, gripper: int, start: int, goal: int) -> GripperPath:
+    """Shortest path on the current costs, memoised per set of attached obstacles.
+
+    Algorithm 1 asks for the same unobstructed path several times (both orders, and every row of
+    a batch); the key is the attached obstacles' handles, which are never reused, so a cached path
+    is always the one the current costs give.
+    """
+    key = (obs.state(), gripper, int(start), int(goal))
+    memo = obs.__dict__.setdefault("_path_memo", {})
+    if key not in memo:
+        if len(memo) > 100_000:
+            memo.clear()
+        memo[key] = _dijkstra(obs, gripper, start, goal)
+    p = memo[key]
+    return GripperPath(p.gripper, list(p.nodes), p.cost, p.length, dict(p.penalised))
+
+
+def _dijkstra(obs: ObstacleSet, gripper: int, start: int, goal: int) -> GripperPath:
     dmg = obs.dmg
     try:
         nodes, cost = dmg.shortest_path(start, goal)
