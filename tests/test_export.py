@@ -18,7 +18,6 @@ from scipy.spatial.transform import Rotation
 from typer.testing import CliRunner
 
 from dmgplan import export
-from dmgplan.build import build_dmg
 from dmgplan.errors import InputError
 from dmgplan.jsonio import read_json, write_json
 from dmgplan.plan import Planner
@@ -31,10 +30,10 @@ POSE = [*POSE_XYZ, *POSE_ROT.as_quat()]
 
 
 @pytest.fixture(scope="module")
-def files(tmp_path_factory):
+def files(tmp_path_factory, dmg10):
     d = tmp_path_factory.mktemp("export")
     tray = Tray.load()
-    dmg = build_dmg(tray, step=0.01, angle_step=math.radians(10))
+    dmg = dmg10
     dmg.save(d / "dmg.json")
     plan = Planner(tray, dmg).plan((0.05, 0.03), 0.25)
     write_json(d / "plan.json", plan)

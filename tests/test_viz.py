@@ -16,7 +16,6 @@ from typer.testing import CliRunner
 
 from dmgplan import viz
 from dmgplan.authors import load_authors_dmg
-from dmgplan.build import build_dmg
 from dmgplan.config import Limits
 from dmgplan.errors import InputError
 from dmgplan.frames import approach_direction
@@ -32,11 +31,11 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
 @pytest.fixture(scope="module")
-def files(tmp_path_factory):
+def files(tmp_path_factory, dmg10):
     """A 10 mm / 10 deg DMG of the paper tray and plans: two COMs, one with an object, one over a limit."""
     d = tmp_path_factory.mktemp("viz")
     tray = Tray.load()
-    dmg = build_dmg(tray, step=0.01, angle_step=math.radians(10))
+    dmg = dmg10
     dmg.save(d / "dmg.json")
     pl = Planner(tray, dmg)
     write_json(d / "a.json", pl.plan((0.05, 0.03), 0.25))
