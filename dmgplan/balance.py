@@ -40,6 +40,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .arcs import TWO_PI, arc_length, arc_middle, wrap
+from .collision import tray_object
 from .config import Region
 from .dmg import DMG
 from .errors import InfeasibleError, InputError
@@ -931,21 +932,6 @@ def _full_circle(dmg: DMG, node: int) -> bool:
     return bool(np.isclose(dmg.arc_end[node] - dmg.arc_start[node], TWO_PI))
 
 
-def _tray_fcl(tray):
-    """The tray's FCL object, built once per mesh and cached on it."""
-    mesh = tray.mesh
-    obj = getattr(mesh, "_balance_fcl", None)
-    if obj is None:
-        import fcl
-
-        from .collision import bvh_model
-
-        m = mesh.mesh
-        obj = fcl.CollisionObject(bvh_model(m.vertices, m.faces), fcl.Transform())
-        mesh._balance_fcl = obj
-    return obj
-
-
 def _obstacle_objects(obstacles) -> list:
     """FCL objects of obstacles: :class:`dmgplan.obstacles.Obstacle` (its ``objs``) or bare
     ``fcl.CollisionObject``."""
@@ -982,7 +968,7 @@ def gripper_clearance(dmg: DMG, node: int, thetas, tray, obstacles=None) -> np.n
     boxes = gripper.boxes_at(float(dmg.widths[node]))
     R = gripper_rotation(dmg.normals[node], th)  # (m, 3, 3)
     pos = dmg.positions[node]
-    tray_obj = _tray_fcl(tray)
+    tray_obj = tray_object(tray.mesh)
     obs = _obstacle_objects(obstacles)
     req = fcl.DistanceRequest()
     out = np.full(len(th), np.inf)

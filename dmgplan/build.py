@@ -19,7 +19,6 @@ import math
 import time
 from collections.abc import Callable
 
-import fcl
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
@@ -28,7 +27,7 @@ from scipy.spatial import cKDTree
 import dmgplan
 
 from .arcs import TWO_PI
-from .collision import GripperGeometry, bvh_model
+from .collision import GripperGeometry, tray_object
 from .dmg import DMG
 from .errors import EmptyDmgError, InputError
 from .frames import gripper_rotation
@@ -50,12 +49,6 @@ def angle_samples(angle_step: float) -> int:
     if abs(k * angle_step - TWO_PI) > 1e-6:
         raise InputError(f"angle step {math.degrees(angle_step):g} deg does not divide 360 deg; use e.g. 5, 10, 15, 20")
     return k
-
-
-def tray_collision_object(tray: Tray) -> fcl.CollisionObject:
-    """FCL object of the tray mesh (BVH built once), at the identity pose."""
-    m = tray.mesh.mesh
-    return fcl.CollisionObject(bvh_model(m.vertices, m.faces), fcl.Transform())
 
 
 def palm_probes(gripper, width) -> np.ndarray:
@@ -184,7 +177,7 @@ def cyclic_runs(masks: np.ndarray):
     return row[order], first[order], last[order]
 
 
-def _largest_run_middle(masks: np.ndarray) -> np.ndarray:
+def largest_run_middle(masks: np.ndarray) -> np.ndarray:
     """Index of the middle of the longest cyclic run (ties: the lowest start) of each row, shape (P,)."""
     k = masks.shape[1]
     row, first, last = cyclic_runs(masks)
@@ -244,7 +237,7 @@ def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(
     if len(samples.points) == 0:
         raise EmptyDmgError(_why_empty(tray, max_width))
     geom = GripperGeometry(g, k)
-    tray_obj = tray_collision_object(tray)
+    tray_obj = tray_object(tray.mesh)
     solid = tray.mesh.contains if tray.mesh.closed else None
     free, stats = feasibility(geom, tray_obj, samples.points, samples.normals, samples.widths, solid, progress)
     pt, first, last = cyclic_runs(free)
@@ -322,7 +315,7 @@ def _edges(geom, tray_obj, solid, pos, nrm, wid, reg, pt, masks, samples, step, 
     inter = masks[uu] & masks[vv]
     ok = inter.any(axis=1)
     uu, vv, inter = uu[ok], vv[ok], inter[ok]
-    kidx = _largest_run_middle(inter)
+    kidx = largest_run_middle(inter)
     # interior slide samples
     d = np.linalg.norm(pos[vv] - pos[uu], axis=1)
     nint = np.maximum(np.ceil(d / slide_step - 1e-9).astype(int) - 1, 0)

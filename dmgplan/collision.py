@@ -37,15 +37,17 @@ def bvh_model(vertices, faces) -> fcl.BVHModel:
     return m
 
 
-def fcl_object(vertices, faces, rotation=None, translation=None) -> fcl.CollisionObject:
-    """An FCL collision object of a mesh at a pose (rotation (3, 3), translation (3,))."""
-    tf = fcl.Transform() if rotation is None else fcl.Transform(np.asarray(rotation, float), np.asarray(translation, float))
-    return fcl.CollisionObject(bvh_model(vertices, faces), tf)
+def tray_object(tray_mesh) -> fcl.CollisionObject:
+    """FCL object of a tray mesh (:class:`dmgplan.mesh.TrayMesh`) at the identity pose.
 
-
-def collide(a: fcl.CollisionObject, b: fcl.CollisionObject) -> bool:
-    """Whether two FCL objects intersect (boolean query, no contacts)."""
-    return fcl.collide(a, b, _REQUEST, fcl.CollisionResult()) > 0
+    The BVH is built once per mesh and kept on it, so the builder, the target-angle clearance and
+    any later query share it.
+    """
+    obj = tray_mesh.__dict__.get("_fcl_object")
+    if obj is None:
+        m = tray_mesh.mesh
+        obj = tray_mesh.__dict__["_fcl_object"] = fcl.CollisionObject(bvh_model(m.vertices, m.faces), fcl.Transform())
+    return obj
 
 
 def box_mesh(center, size, rotation=None) -> trimesh.Trimesh:
@@ -92,11 +94,6 @@ class GripperGeometry:
             m = trimesh.util.concatenate(boxes)
             self._local[key] = (np.asarray(m.vertices), np.asarray(m.faces))
         return self._local[key]
-
-    def box_corners(self, width: float) -> np.ndarray:
-        """Corners of every box in the gripper frame, shape (B * 8, 3) (m)."""
-        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
-        return np.concatenate([c + signs * s / 2 for _, c, s in self.gripper.boxes_at(self._wkey(width))])
 
     def fan(self, normal, width: float) -> list[fcl.CollisionObject]:
         """K FCL objects of the gripper pre-rotated to each sampled angle about ``normal``."""
@@ -177,18 +174,3 @@ class GripperGeometry:
             o = self.free_object(wid[i])
             o.setTransform(fcl.Transform(Rs[j], pts[i]))
             out[i] = fcl.collide(o, target, _REQUEST, fcl.CollisionResult()) > 0
-
-    def world_aabbs(self, points, normals, widths, thetas) -> tuple[np.ndarray, np.ndarray]:
-        """Axis-aligned bounds of the gripper at poses, shapes (N, 3) and (N, 3) (m), vectorised."""
-        pts = np.asarray(points, float).reshape(-1, 3)
-        Rs = gripper_rotation(np.asarray(normals, float).reshape(-1, 3), np.asarray(thetas, float).reshape(-1))
-        wid = np.asarray(widths, float).reshape(-1)
-        lo = np.empty_like(pts)
-        hi = np.empty_like(pts)
-        for w in np.unique(np.round(wid, 6)):
-            sel = np.flatnonzero(np.round(wid, 6) == w)
-            c = self.box_corners(w)  # (C, 3)
-            wc = np.einsum("nij,cj->nci", Rs[sel], c) + pts[sel, None, :]
-            lo[sel] = wc.min(axis=1)
-            hi[sel] = wc.max(axis=1)
-        return lo, hi

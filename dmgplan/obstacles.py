@@ -239,7 +239,7 @@ def edge_angles(dmg: DMG, k: int) -> np.ndarray:
     ang = dmg.edge_angles.copy()
     missing = np.flatnonzero(~np.isfinite(ang))
     if len(missing):
-        from .build import _largest_run_middle
+        from .build import largest_run_middle
 
         u, v = dmg.edges[missing, 0], dmg.edges[missing, 1]
         mu = arcs_to_mask(dmg.arc_start[u], dmg.arc_end[u], k)
@@ -248,7 +248,7 @@ def edge_angles(dmg: DMG, k: int) -> np.ndarray:
         empty = ~inter.any(axis=1)
         inter[empty] = mu[empty]
         inter[~inter.any(axis=1)] = True
-        ang[missing] = 2 * np.pi * _largest_run_middle(inter) / k
+        ang[missing] = 2 * np.pi * largest_run_middle(inter) / k
     return ang
 
 
