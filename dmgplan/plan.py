@@ -210,7 +210,8 @@ class Planner:
             self._angles[node] = (ta.angle, ta.rule)
         return self._angles[node]
 
-    def _grasp(self, node: int) -> dict:
+    def grasp_json(self, node: int) -> dict:
+        """JSON of a gripper standing at a node: node, contact, grasp point, normal, angle and its rule."""
         a, rule = self.angle(node)
         d = self.dmg
         return {"node": int(node), "position": d.positions[node].tolist(), "grasp_point": d.grasp_points[node].tolist(),
@@ -266,8 +267,8 @@ class Planner:
             "weights": self.weights.to_dict(),
             "regions": {str(i): prob.regions[i].to_dict() for i in (1, 2)},
             "objects": [ob.to_dict() for ob in self.objects],
-            "start": {str(g): self._grasp(n) for g, n in starts.items()},
-            "targets": {str(g): self._grasp(n) for g, n in assigned.items()},
+            "start": {str(g): self.grasp_json(n) for g, n in starts.items()},
+            "targets": {str(g): self.grasp_json(n) for g, n in assigned.items()},
             "solver": {"used": o.solver, "result": res.to_dict(), "tie_break": tie,
                        **({"all": {k: r.to_dict() for k, r in solve_all(prob).items()}} if o.all_solvers else {})},
             "balance": {"before": before, "after": after},
