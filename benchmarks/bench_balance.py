@@ -2,7 +2,7 @@
 
 Measures, with a warm DMG cache:
 
-- loading the cached DMG (JSON) and setting up the :class:`dmgplan.plan.Planner` (slide samples,
+- loading the cached DMG (JSON) and setting up the :class:`dmgplan.planning.planner.Planner` (slide samples,
   obstacles), reported separately;
 - ``Planner.plan`` compute time: median over 20 COMs (fixed seed), after one warm-up plan, and where
   that time goes (solver, Algorithm 1, trajectory and wrenches, the rest);
@@ -74,7 +74,7 @@ class _Phases:
              "path_segments": "segments", "time_plan": "trajectory timing", "wrench_profile": "wrench profile"}
 
     def __init__(self):
-        import dmgplan.plan as plan_mod
+        import dmgplan.planning.planner as plan_mod
 
         self.mod = plan_mod
         self.total = {k: 0.0 for k in self.NAMES}
@@ -112,10 +112,10 @@ def main(argv=None) -> int:
     if args.cache is not None:
         os.environ["DMGPLAN_CACHE"] = str(args.cache)
 
-    from dmgplan.cache import cache_dir, load_or_build
-    from dmgplan.dmg import DMG
-    from dmgplan.plan import Planner
-    from dmgplan.tray import Tray
+    from dmgplan.dmg.cache import cache_dir, load_or_build
+    from dmgplan.dmg.graph import DMG
+    from dmgplan.model.tray import Tray
+    from dmgplan.planning.planner import Planner
 
     rows_out = []
     tray = Tray.load()
@@ -163,7 +163,7 @@ def main(argv=None) -> int:
     c0 = _children_cpu()
     med, lo, hi = _median_time(lambda: subprocess.run(cmd, capture_output=True, check=True, env=env), 5)
     cpu_cli = (_children_cpu() - c0) / 5
-    imp = [sys.executable, "-c", "import dmgplan_cli.main, dmgplan.plan, dmgplan.cache"]
+    imp = [sys.executable, "-c", "import dmgplan_cli.main, dmgplan.planning.planner, dmgplan.dmg.cache"]
     c0 = _children_cpu()
     med_imp, _, _ = _median_time(lambda: subprocess.run(imp, capture_output=True, check=True, env=env), 5)
     cpu_imp = (_children_cpu() - c0) / 5

@@ -4,7 +4,7 @@ Each case runs in a fresh Python process (so that memory peaks and caches do not
 to the next): it imports dmgplan, loads the tray, records the process's peak resident memory
 (``ru_maxrss``), builds the DMG ``--repeat`` times (fewer when one build takes over ``--budget`` s)
 and reports the median time, the node / edge counts and the peak memory after the builds. Time is
-wall-clock time of :func:`dmgplan.build.build_dmg` only (no import, no mesh loading). Run::
+wall-clock time of :func:`dmgplan.dmg.build.build_dmg` only (no import, no mesh loading). Run::
 
     python benchmarks/bench_build.py            # all cases, markdown table on stdout
     python benchmarks/bench_build.py --quick    # skip the slow 5 mm builds of the walled and L trays
@@ -38,8 +38,8 @@ CASES = [
 WORKER = textwrap.dedent(
     """
     import json, math, resource, statistics, sys, time
-    from dmgplan.build import build_dmg
-    from dmgplan.tray import Tray
+    from dmgplan.dmg.build import build_dmg
+    from dmgplan.model.tray import Tray
 
     tray, step, angle, repeat, budget = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4]), float(sys.argv[5])
     t = Tray.load(tray)

@@ -1,7 +1,7 @@
 """Benchmark of tray gaits (``dmgplan gait``): gait length, states expanded and time (a table, not a test).
 
 For each case the DMG is built once (or read from the cache; not timed), then
-:meth:`dmgplan.gait.GaitPlanner.plan` is timed in process (median of ``--repeat`` runs; ``search``
+:meth:`dmgplan.gait.planner.GaitPlanner.plan` is timed in process (median of ``--repeat`` runs; ``search``
 is the product-graph search alone, ``plan`` also sets up the goal set and heuristic, times the
 trajectory and computes the wrench profile). ``cli`` is the wall-clock time of the whole
 ``dmgplan gait ... --dmg FILE`` command in a fresh process (interpreter start and imports included),
@@ -65,11 +65,12 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     a = ap.parse_args()
 
-    from dmgplan.cache import load_or_build
-    from dmgplan.config import Limits
+    from dmgplan.dmg.cache import load_or_build
     from dmgplan.errors import InfeasibleError
-    from dmgplan.gait import GaitOptions, GaitPlanner
-    from dmgplan.tray import Tray
+    from dmgplan.gait.options import GaitOptions
+    from dmgplan.gait.planner import GaitPlanner
+    from dmgplan.model.gripper import Limits
+    from dmgplan.model.tray import Tray
 
     tray = Tray.load()
     exe = str(Path(sys.executable).parent / "dmgplan")

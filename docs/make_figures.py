@@ -146,7 +146,7 @@ def dmg_pair_figure(dmgs, titles, tray):
         for ax, d, t in zip(np.atleast_1d(axes), dmgs, titles):
             viz.draw_tray(ax, tray)
             viz.draw_dmg(ax, d)
-            viz._top_view(ax, t)
+            viz.top_view(ax, t)
             ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=1, frameon=False)
     return fig
 
@@ -165,7 +165,7 @@ def plan_pair_figure(plans, titles, tray, circles=None):
                 ax.add_patch(Circle(np.asarray(c[:2]) * 1e3, r * 1e3, fill=False, ls=":", lw=1.2, color="#d62728",
                                     label=f"d_min = {r * 1e3:.0f} mm around target 1", zorder=12))
                 ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, frameon=False)
-            viz._top_view(ax, t)
+            viz.top_view(ax, t)
     return fig
 
 
@@ -214,7 +214,7 @@ def gripper_frame_figure(tray, theta_deg: float = 150.0):
     from matplotlib.patches import Arc, FancyArrowPatch, Polygon, Rectangle
 
     from dmgplan import viz
-    from dmgplan.frames import gripper_rotation
+    from dmgplan.geometry.frames import gripper_rotation
 
     theta = math.radians(theta_deg)
     c = np.array([-0.121, -0.005, 0.005])
@@ -241,7 +241,7 @@ def gripper_frame_figure(tray, theta_deg: float = 150.0):
         mid = math.radians(theta_deg / 2)
         ax.annotate(f"theta = {theta_deg:g} deg", p + 17 * np.array([math.cos(mid), math.sin(mid)]),
                     xytext=(6, 6), textcoords="offset points", fontsize=9)
-        viz._top_view(ax, "top view (top face, n = +z): x = cos(theta) t1 + sin(theta) (n x t1)")
+        viz.top_view(ax, "top view (top face, n = +z): x = cos(theta) t1 + sin(theta) (n x t1)")
         ax.set_aspect("equal", adjustable="box")
         ax.set_xlim(-200, -40)
         ax.set_ylim(-70, 60)
@@ -276,14 +276,14 @@ def gripper_frame_figure(tray, theta_deg: float = 150.0):
 # ---------------------------------------------------------------------------- numbers
 def rim_stats(dmg, tray):
     """Distance of the grasp points from the plate's rim and whether each arc points out over the nearest edge."""
-    from dmgplan.arcs import arc_contains
+    from dmgplan.geometry.arcs import arc_contains
 
     (x0, y0, _), (x1, y1, _) = tray.mesh.bounds
     p = dmg.grasp_points
     d = np.stack([p[:, 0] - x0, x1 - p[:, 0], p[:, 1] - y0, y1 - p[:, 1]], axis=1)
     nearest = d.argmin(axis=1)
     out_dirs = np.array([[-1, 0, 0], [1, 0, 0], [0, -1, 0], [0, 1, 0]], float)[nearest]
-    from dmgplan.frames import angle_of_direction
+    from dmgplan.geometry.frames import angle_of_direction
 
     th = angle_of_direction(dmg.normals, out_dirs)
     step = dmg.meta.get("resolution", {}).get("angle_step_rad") or 0.0
@@ -292,7 +292,7 @@ def rim_stats(dmg, tray):
 
 
 def true_errors(P1, P2, com, mass_total, gravity):
-    from dmgplan.wrench import grasp_wrenches
+    from dmgplan.mechanics.wrench import grasp_wrenches
 
     f = mass_total * np.asarray(gravity, float)
     w = grasp_wrenches(np.atleast_2d(P1), np.atleast_2d(P2), np.asarray(com, float), f)
@@ -306,14 +306,14 @@ def f3(x, d=3):
 # ---------------------------------------------------------------------------- the tutorial
 def build_tutorial(out: Path, fast: bool) -> dict:
     from dmgplan import viz
-    from dmgplan.authors import load_authors_dmg
-    from dmgplan.balance import combined_com
-    from dmgplan.dmg import DMG
-    from dmgplan.estimate import estimate_from_log
-    from dmgplan.export import plan_poses
-    from dmgplan.jsonio import read_json
-    from dmgplan.simulate import simulate_tray_log
-    from dmgplan.tray import Tray
+    from dmgplan.balance.problem import combined_com
+    from dmgplan.dmg.authors import load_authors_dmg
+    from dmgplan.dmg.graph import DMG
+    from dmgplan.estimation.com import estimate_from_log
+    from dmgplan.estimation.simulate import simulate_tray_log
+    from dmgplan.io.export import plan_poses
+    from dmgplan.io.jsonio import read_json
+    from dmgplan.model.tray import Tray
 
     t_start = time.perf_counter()
     figs = out / "figures"
@@ -367,8 +367,8 @@ def build_tutorial(out: Path, fast: bool) -> dict:
             V["cup_yaml"] = "```yaml\n" + (work / "cup.yaml").read_text().rstrip() + "\n```"
             env = {}
             V["py_com"] = python_block(
-                "from dmgplan.balance import combined_com\n"
-                "from dmgplan.tray import Tray\n\n"
+                "from dmgplan.balance.problem import combined_com\n"
+                "from dmgplan.model.tray import Tray\n\n"
                 "tray = Tray.load()                      # the bundled paper tray\n"
                 f"com = combined_com(tray.com, tray.config.mass, [{OBJECT_MASS}], [{list(OBJECT_POS)}])\n"
                 "print('tray alone:', tray.config.mass, 'kg, COM', tray.com.round(4).tolist(), 'm')\n"
@@ -563,7 +563,7 @@ def build_tutorial(out: Path, fast: bool) -> dict:
                 os.environ["DMGPLAN_CACHE"] = old_cache
 
     text = fill(TEMPLATE.read_text(), V)
-    from dmgplan.jsonio import atomic_write
+    from dmgplan.io.jsonio import atomic_write
 
     atomic_write(out / "tutorial.md", text)
     return {"sizes": sizes, "seconds": time.perf_counter() - t_start, "values": V}

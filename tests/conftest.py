@@ -10,9 +10,9 @@ import math
 
 import pytest
 
-from dmgplan.build import build_dmg
-from dmgplan.dmg import DMG
-from dmgplan.tray import Tray
+from dmgplan.dmg.build import build_dmg
+from dmgplan.dmg.graph import DMG
+from dmgplan.model.tray import Tray
 
 
 @pytest.fixture(autouse=True)

@@ -1,4 +1,4 @@
-"""Arcs on the circle (dmgplan.arcs), checked by hand and against a brute-force model.
+"""Arcs on the circle (dmgplan.geometry.arcs), checked by hand and against a brute-force model.
 
 The brute-force model: arcs with end points on a grid of K angles ``2 pi j / K`` are the sets of
 half-grid points ``j / 2`` (j = 0 .. 2K - 1) met by walking counter-clockwise from the start to the
@@ -16,7 +16,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dmgplan.arcs import (
+from dmgplan.geometry.arcs import (
     TWO_PI,
     arc_contains,
     arc_intersection,

@@ -1,4 +1,4 @@
-"""Import of the authors' DMG text format (dmgplan.authors, ``dmgplan import-dmg``)."""
+"""Import of the authors' DMG text format (dmgplan.dmg.authors, ``dmgplan import-dmg``)."""
 
 from __future__ import annotations
 
@@ -16,11 +16,11 @@ import pytest
 from dmgplan_cli.main import app
 from typer.testing import CliRunner
 
-from dmgplan.arcs import arc_contains, arc_intersection, arc_length, arc_middle
-from dmgplan.authors import angle_step_degrees, detect_name, load_authors_dmg
-from dmgplan.dmg import DMG
+from dmgplan.dmg.authors import angle_step_degrees, detect_name, load_authors_dmg
+from dmgplan.dmg.graph import DMG
 from dmgplan.errors import DmgFormatError
-from dmgplan.frames import approach_direction
+from dmgplan.geometry.arcs import arc_contains, arc_intersection, arc_length, arc_middle
+from dmgplan.geometry.frames import approach_direction
 
 _HERE = Path(__file__).resolve().parent
 _CANDIDATES = [_HERE / "data" / "dmg_tray_13_20", _HERE.parents[1] / "shared" / "meshes" / "dmg_tray_13_20"]
@@ -40,7 +40,7 @@ def dmg() -> DMG:
 
 
 def _raw(kind: str) -> list[list[str]]:
-    """Token lists of the non-empty lines of one reference file (independent of dmgplan.authors)."""
+    """Token lists of the non-empty lines of one reference file (independent of dmgplan.dmg.authors)."""
     text = (REF / f"{kind}_{NAME}.txt").read_text()
     return [ln.split() for ln in text.splitlines() if ln.strip()]
 

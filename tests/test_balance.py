@@ -1,4 +1,4 @@
-"""Problem 1 of the wrench-balancing paper (dmgplan.balance): cost, solvers, target angle."""
+"""Problem 1 of the wrench-balancing paper (dmgplan.balance.solvers): cost, solvers, target angle."""
 
 from __future__ import annotations
 
@@ -11,27 +11,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dmgplan.arcs import arc_contains, arc_middle
-from dmgplan.balance import (
-    SOLVERS,
-    BalanceProblem,
-    BalanceWeights,
-    candidate_nodes,
-    combined_com,
-    cost,
-    penalty_continuous,
-    penalty_paper,
-    solve,
-    solve_grid,
-    solve_grid_slsqp,
-    solve_slsqp,
-    target_angle,
-)
-from dmgplan.build import build_dmg
-from dmgplan.config import Region
-from dmgplan.dmg import DMG
+from dmgplan.balance.angles import target_angle
+from dmgplan.balance.cost import cost, penalty_continuous, penalty_paper
+from dmgplan.balance.problem import BalanceProblem, candidate_nodes, combined_com
+from dmgplan.balance.solvers import SOLVERS, solve, solve_grid, solve_grid_slsqp, solve_slsqp
+from dmgplan.balance.weights import BalanceWeights
+from dmgplan.dmg.build import build_dmg
+from dmgplan.dmg.graph import DMG
+from dmgplan.dmg.obstacles import Obstacle
 from dmgplan.errors import InfeasibleError, InputError
-from dmgplan.obstacles import Obstacle
+from dmgplan.geometry.arcs import arc_contains, arc_middle
+from dmgplan.geometry.polygons import Region
 
 PAPER_TOTAL_KG = 0.6  # tray + grippers + sensors (SPEC 11)
 N_COMS = 32
@@ -430,7 +420,7 @@ def test_library_is_quiet_and_cli_free(dmg10, tray, capsys):
     target_angle(dmg10, p.start[1], tray)
     out = capsys.readouterr()
     assert out.out == "" and out.err == ""
-    import dmgplan.balance as mod
+    import dmgplan.balance.solvers as mod
 
     tree = ast.parse(Path(mod.__file__).read_text())
     names = {a.name.split(".")[0] for node in ast.walk(tree) if isinstance(node, ast.Import) for a in node.names}

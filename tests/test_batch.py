@@ -1,4 +1,4 @@
-"""Batches of balance plans (dmgplan.batch, ``dmgplan balance --com-file``).
+"""Batches of balance plans (dmgplan.planning.batch, ``dmgplan balance --com-file``).
 
 One plan per CSV row as a JSON line, an error line for a bad row while the rest go on, ``--jobs N``
 (forked workers sharing the loaded planner) equal to one process, and ``--shard K/N`` slices whose
@@ -21,11 +21,11 @@ import pytest
 from dmgplan_cli.main import app
 from typer.testing import CliRunner
 
-from dmgplan.batch import ComRow, parse_shard, read_com_file, run_batch, shard_rows
-from dmgplan.build import build_dmg
-from dmgplan.dmg import DMG
+from dmgplan.dmg.build import build_dmg
+from dmgplan.dmg.graph import DMG
 from dmgplan.errors import InputError
-from dmgplan.plan import Planner
+from dmgplan.planning.batch import ComRow, parse_shard, read_com_file, run_batch, shard_rows
+from dmgplan.planning.planner import Planner
 
 N_DEFAULT = 200  # rows of the default suite's batch; the 1,000-row batch is marked slow
 N_SMALL = 30  # rows of the --jobs and --shard comparisons

@@ -1,4 +1,4 @@
-"""DMG of the paper tray (dmgplan.build) against the authors' DMG and an independent analytic model.
+"""DMG of the paper tray (dmgplan.dmg.build) against the authors' DMG and an independent analytic model.
 
 The analytic model (used for the feasibility, corner and edge checks) is this file's own: the
 plate is the box x in [-0.136, 0.164], y in [-0.1, 0.1], z in [0, 0.005] (dmg_tray.stl in metres);
@@ -22,10 +22,10 @@ import pytest
 import yaml
 from scipy.spatial import cKDTree
 
-from dmgplan.arcs import arc_contains, arc_middle, arcs_to_mask
-from dmgplan.build import build_dmg
+from dmgplan.dmg.build import build_dmg
 from dmgplan.errors import EmptyDmgError, InputError
-from dmgplan.tray import Tray
+from dmgplan.geometry.arcs import arc_contains, arc_middle, arcs_to_mask
+from dmgplan.model.tray import Tray
 
 REF = Path(__file__).resolve().parent / "data" / "dmg_tray_13_20"
 X0, X1, Y0, Y1, Z0, Z1 = -0.136, 0.164, -0.100, 0.100, 0.0, 0.005

@@ -1,4 +1,4 @@
-"""The on-disk DMG cache (dmgplan.cache); every test points DMGPLAN_CACHE at a temporary folder."""
+"""The on-disk DMG cache (dmgplan.dmg.cache); every test points DMGPLAN_CACHE at a temporary folder."""
 
 from __future__ import annotations
 
@@ -13,9 +13,9 @@ import time
 
 import pytest
 
-from dmgplan.cache import cache_dir, cache_key, load_or_build
-from dmgplan.dmg import DMG
-from dmgplan.tray import Tray
+from dmgplan.dmg.cache import cache_dir, cache_key, load_or_build
+from dmgplan.dmg.graph import DMG
+from dmgplan.model.tray import Tray
 
 STEP, ANGLE = 0.02, math.radians(20)
 
@@ -96,12 +96,12 @@ def test_corrupted_entry_is_rebuilt_with_a_warning(tray, cache, caplog, damage):
 
 def test_unwritable_cache_still_returns_the_dmg(tray, cache, caplog, monkeypatch):
     """A cache folder that cannot be written (read-only home, full disk) only costs a warning."""
-    import dmgplan.jsonio
+    import dmgplan.io.jsonio
 
     def refuse(*a, **k):
         raise PermissionError(13, "Permission denied")
 
-    monkeypatch.setattr(dmgplan.jsonio.tempfile, "mkstemp", refuse)
+    monkeypatch.setattr(dmgplan.io.jsonio.tempfile, "mkstemp", refuse)
     with caplog.at_level(logging.WARNING, logger="dmgplan"):
         dmg, hit = load_or_build(tray, STEP, ANGLE)
     assert not hit and dmg.n_nodes > 0
@@ -120,8 +120,8 @@ def test_cache_folder_that_is_a_file(tray, tmp_path, monkeypatch):
 WORKER = textwrap.dedent(
     """
     import math, os, sys, time
-    from dmgplan.cache import load_or_build
-    from dmgplan.tray import Tray
+    from dmgplan.dmg.cache import load_or_build
+    from dmgplan.model.tray import Tray
     tray = Tray.load("paper_tray")
     go, ready = sys.argv[1], sys.argv[2]
     open(ready, "w").close()

@@ -19,9 +19,9 @@ import pytest
 from dmgplan_cli.main import app
 from typer.testing import CliRunner
 
-from dmgplan.balance import combined_com
-from dmgplan.build import build_dmg
-from dmgplan.tray import Tray
+from dmgplan.balance.problem import combined_com
+from dmgplan.dmg.build import build_dmg
+from dmgplan.model.tray import Tray
 
 COM = ["--com", "0.05", "0.02"]
 

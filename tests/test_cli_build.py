@@ -20,8 +20,8 @@ from dmgplan_cli.main import app
 from typer.testing import CliRunner
 
 import dmgplan
-from dmgplan.config import bundled_dir
-from dmgplan.dmg import DMG
+from dmgplan.dmg.graph import DMG
+from dmgplan.model.reader import bundled_dir
 
 MESHES = bundled_dir() / "meshes"
 PAPER_STL = MESHES / "dmg_tray.stl"
@@ -297,7 +297,7 @@ def test_info_many_components(walled):
 
 @pytest.mark.skipif(not _REF.is_dir(), reason="reference DMG files not available")
 def test_info_on_an_imported_dmg(tmp_path):
-    from dmgplan.authors import load_authors_dmg
+    from dmgplan.dmg.authors import load_authors_dmg
 
     p = load_authors_dmg(_REF).save(tmp_path / "ref.json")
     s = json.loads(run("info", p, "--json").stdout)
@@ -405,7 +405,7 @@ def test_path_other_component_is_unreachable(walled):
 
 @pytest.mark.skipif(not _REF.is_dir(), reason="reference DMG files not available")
 def test_path_by_label_on_an_imported_dmg(tmp_path):
-    from dmgplan.authors import load_authors_dmg
+    from dmgplan.dmg.authors import load_authors_dmg
 
     p = load_authors_dmg(_REF).save(tmp_path / "ref.json")
     r = run("path", "--dmg", p, "--from", "1:0", "--to", "795:0", "--obstacle-box", 0, 0, 1, 0.01, 0.01, 0.01)

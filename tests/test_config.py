@@ -1,4 +1,4 @@
-"""Tray and gripper YAML configs (dmgplan.config): bundled files, regions, validation messages."""
+"""Tray and gripper YAML configs (dmgplan.model.config): bundled files, regions, validation messages."""
 
 from __future__ import annotations
 
@@ -10,16 +10,11 @@ import numpy as np
 import pytest
 import yaml
 
-from dmgplan.config import (
-    STANDARD_GRAVITY,
-    GripperModel,
-    Region,
-    bundled_dir,
-    load_gripper,
-    load_tray,
-    tray_from_dict,
-)
 from dmgplan.errors import ConfigError, InputError
+from dmgplan.geometry.polygons import Region
+from dmgplan.model.config import STANDARD_GRAVITY, load_tray, tray_from_dict
+from dmgplan.model.gripper import GripperModel, load_gripper
+from dmgplan.model.reader import bundled_dir
 
 PAPER_STL = Path(__file__).resolve().parents[1] / "trays" / "meshes" / "dmg_tray.stl"
 

@@ -1,4 +1,4 @@
-"""DMG data, JSON round trip and graph queries (dmgplan.dmg)."""
+"""DMG data, JSON round trip and graph queries (dmgplan.dmg.graph)."""
 
 from __future__ import annotations
 
@@ -12,12 +12,12 @@ import pytest
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from dmgplan.authors import load_authors_dmg
-from dmgplan.build import build_dmg
-from dmgplan.dmg import DMG, SCHEMA
+from dmgplan.dmg.authors import load_authors_dmg
+from dmgplan.dmg.build import build_dmg
+from dmgplan.dmg.graph import DMG, SCHEMA
 from dmgplan.errors import DmgFormatError, InputError, UnreachableError
-from dmgplan.jsonio import dumps
-from dmgplan.tray import Tray
+from dmgplan.io.jsonio import dumps
+from dmgplan.model.tray import Tray
 
 REF = Path(__file__).resolve().parent / "data" / "dmg_tray_13_20"
 

@@ -1,4 +1,4 @@
-"""COM estimation (dmgplan.estimate, ``dmgplan estimate``): WB eq. 12-14 and SPEC 8."""
+"""COM estimation (dmgplan.estimation.kalman, ``dmgplan estimate``): WB eq. 12-14 and SPEC 8."""
 
 from __future__ import annotations
 
@@ -13,19 +13,12 @@ from dmgplan_cli.main import app
 from typer.testing import CliRunner
 
 from dmgplan.errors import InputError
-from dmgplan.estimate import (
-    PAPER_OBSERVATION_NOISE,
-    PAPER_PROCESS_NOISE,
-    estimate,
-    estimate_from_log,
-    kalman_filter,
-    noise_matrix,
-    observations,
-    skew,
-)
-from dmgplan.ftlog import make_log, write_log
-from dmgplan.jsonio import dumps
-from dmgplan.simulate import evenly_spaced_slides, simulate_log, simulate_tray_log
+from dmgplan.estimation.com import estimate, estimate_from_log
+from dmgplan.estimation.ftlog import make_log, write_log
+from dmgplan.estimation.kalman import kalman_filter, noise_matrix
+from dmgplan.estimation.observation import PAPER_OBSERVATION_NOISE, PAPER_PROCESS_NOISE, observations, skew
+from dmgplan.estimation.simulate import evenly_spaced_slides, simulate_log, simulate_tray_log
+from dmgplan.io.jsonio import dumps
 
 G = 9.80665
 P1 = np.array([-0.126, 0.0, 0.0025])
@@ -325,8 +318,8 @@ def test_ten_thousand_samples_under_half_a_second(tmp_path, tray):
 
 @pytest.fixture(scope="module")
 def planner(tray):
-    from dmgplan.build import build_dmg
-    from dmgplan.plan import Planner
+    from dmgplan.dmg.build import build_dmg
+    from dmgplan.planning.planner import Planner
 
     return Planner(tray, build_dmg(tray, 0.01, math.radians(10)))
 
@@ -340,7 +333,7 @@ def test_estimate_then_balance_lands_the_same_targets(tray, planner):
     balances the TRUE COM as well as needed -- torque error under 0.01 N m (the paper reached
     0.025 N m) in at least 95 % of cases -- and most plans land exactly the same nodes.
     """
-    from dmgplan.wrench import grasp_wrenches, gravity_force
+    from dmgplan.mechanics.wrench import grasp_wrenches, gravity_force
 
     same = good = 0
     n = 40

@@ -1,4 +1,4 @@
-"""Robot-frame output (dmgplan.export, ``dmgplan export``): poses in the base frame, CSV, YAML, GLB."""
+"""Robot-frame output (dmgplan.io.export, ``dmgplan export``): poses in the base frame, CSV, YAML, GLB."""
 
 from __future__ import annotations
 
@@ -17,11 +17,11 @@ from dmgplan_cli.main import app
 from scipy.spatial.transform import Rotation
 from typer.testing import CliRunner
 
-from dmgplan import export
 from dmgplan.errors import InputError
-from dmgplan.jsonio import read_json, write_json
-from dmgplan.plan import Planner
-from dmgplan.tray import Tray
+from dmgplan.io import export
+from dmgplan.io.jsonio import read_json, write_json
+from dmgplan.model.tray import Tray
+from dmgplan.planning.planner import Planner
 
 # a tray pose in the robot base frame: 45 cm in front, 20 cm up, turned 30 deg about z and tilted 10 deg about x
 POSE_XYZ = np.array([0.45, -0.05, 0.2])
@@ -223,7 +223,7 @@ def test_glb_loads_back(files, tmp_path):
 def test_glb_components_get_their_own_mesh(files, tmp_path):
     import trimesh
 
-    from dmgplan.authors import load_authors_dmg
+    from dmgplan.dmg.authors import load_authors_dmg
 
     ref = load_authors_dmg(Path(__file__).resolve().parent / "data" / "dmg_tray_13_20")
     info = export.export_glb(ref, tmp_path / "ref.glb", files["tray"], fans=False, edges=False)

@@ -1,4 +1,4 @@
-"""Gripper frame and orientation-angle convention (dmgplan.frames).
+"""Gripper frame and orientation-angle convention (dmgplan.geometry.frames).
 
 Convention (issue 2, docs/dmg.md): z = outward normal n, x = from the contact towards the palm,
 y = z x x, and x = cos(theta) t1 + sin(theta) (n x t1) with t1 = tray +x projected on the tangent
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from dmgplan.frames import (
+from dmgplan.geometry.frames import (
     angle_of_direction,
     approach_direction,
     gripper_rotation,

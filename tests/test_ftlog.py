@@ -1,4 +1,4 @@
-"""Force-torque log CSV (dmgplan.ftlog): format, round trips, sensor frames, malformed files."""
+"""Force-torque log CSV (dmgplan.estimation.ftlog): format, round trips, sensor frames, malformed files."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from dmgplan_cli.main import app
 from typer.testing import CliRunner
 
 from dmgplan.errors import InputError, LogFormatError
-from dmgplan.ftlog import (
+from dmgplan.estimation.ftlog import (
     COLUMNS,
     check_rotation,
     format_log,

@@ -1,7 +1,7 @@
-"""Tray gaits (dmgplan.gait, ``dmgplan gait``): the pruned product graph, exact and learned solvers (SPEC 10).
+"""Tray gaits (dmgplan.gait.planner, ``dmgplan gait``): the pruned product graph, exact and learned solvers (SPEC 10).
 
 Every gait is checked independently of the planner: each slide is re-interpolated at 0.25 mm and the
-wrenches recomputed with :func:`dmgplan.wrench.grasp_wrenches`. Fast DMGs only: 10 mm / 10 deg and
+wrenches recomputed with :func:`dmgplan.mechanics.wrench.grasp_wrenches`. Fast DMGs only: 10 mm / 10 deg and
 20 mm / 20 deg of the paper tray.
 """
 
@@ -22,28 +22,22 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from typer.testing import CliRunner
 
-from dmgplan.balance import BalanceProblem, BalanceWeights, cost, solve
-from dmgplan.build import build_dmg
-from dmgplan.config import Limits
+from dmgplan.balance.cost import cost
+from dmgplan.balance.problem import BalanceProblem
+from dmgplan.balance.solvers import solve
+from dmgplan.balance.weights import BalanceWeights
 from dmgplan.control.learning import shortest_path
+from dmgplan.dmg.build import build_dmg
 from dmgplan.errors import InfeasibleError, InputError
-from dmgplan.gait import (
-    C1G,
-    C12,
-    CHECK_RTOL,
-    GaitOptions,
-    GaitPlanner,
-    Release,
-    SarsaOptions,
-    Slide,
-    TrayGaitMDP,
-    goal_pairs,
-    pruned_mdp,
-)
-from dmgplan.jsonio import dumps
-from dmgplan.plan import Planner, PlanOptions
-from dmgplan.tray import Tray
-from dmgplan.wrench import grasp_wrenches, gravity_force
+from dmgplan.gait.options import GaitOptions, SarsaOptions
+from dmgplan.gait.planner import GaitPlanner
+from dmgplan.gait.search import goal_pairs
+from dmgplan.gait.space import C1G, C12, CHECK_RTOL, Release, Slide, TrayGaitMDP, pruned_mdp
+from dmgplan.io.jsonio import dumps
+from dmgplan.mechanics.wrench import grasp_wrenches, gravity_force
+from dmgplan.model.gripper import Limits
+from dmgplan.model.tray import Tray
+from dmgplan.planning.planner import Planner, PlanOptions
 
 MASS = 0.35  # objects (kg); the paper tray is 0.186 kg: 0.536 kg in all
 FORCE_CASE = {"com": [-0.03, 0.03], "mode": "force"}  # force balancing raises the torque midway (10 mm DMG)
@@ -106,7 +100,7 @@ def dense_grasp_points(dmg, u: int, v: int, spacing: float = DENSE) -> np.ndarra
 
 
 def slide_peaks(dmg, gripper: int, u: int, v: int, other: int, p_com, f_com) -> tuple[float, float, float]:
-    """Largest |f1|, |f2| (N) and |tau| (N m) along a slide, by dense sampling and dmgplan.wrench."""
+    """Largest |f1|, |f2| (N) and |tau| (N m) along a slide, by dense sampling and dmgplan.mechanics.wrench."""
     P = dense_grasp_points(dmg, u, v)
     q = dmg.grasp_points[other]
     w = grasp_wrenches(P, q, p_com, f_com) if gripper == 1 else grasp_wrenches(q, P, p_com, f_com)
@@ -303,7 +297,7 @@ def brute_force_cost(tray, dmg, planner: GaitPlanner, com, mode, limits, toleran
             rows.append(ok2 * N + a), cols.append(ok2 * N + b), vals.append(np.full(len(ok2), dmg.costs[e]))
     rows, cols, vals = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
     G = csr_matrix((vals, (rows, cols)), shape=(N * N, N * N))
-    # goal pairs, independently of dmgplan.gait
+    # goal pairs, independently of dmgplan.gait.planner
     j_star = solve(prob, "grid").J
     w = prob.weights
     gp = dmg.grasp_points

@@ -1,4 +1,4 @@
-"""Vectorised geometric kernels (dmgplan.geometry) against analytic answers and trimesh."""
+"""Vectorised geometric kernels (dmgplan.geometry.kernels) against analytic answers and trimesh."""
 
 from __future__ import annotations
 
@@ -6,7 +6,12 @@ import numpy as np
 import pytest
 import trimesh
 
-from dmgplan.geometry import point_segment_distance, points_in_triangles_2d, ray_first_hit, winding_numbers
+from dmgplan.geometry.kernels import (
+    point_segment_distance,
+    points_in_triangles_2d,
+    ray_first_hit,
+    winding_numbers,
+)
 
 SEED = 7
 

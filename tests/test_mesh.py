@@ -1,4 +1,4 @@
-"""Mesh loading (dmgplan.mesh): units, the real meshes of ../shared/meshes, repairs, bad files."""
+"""Mesh loading (dmgplan.model.mesh): units, the real meshes of ../shared/meshes, repairs, bad files."""
 
 from __future__ import annotations
 
@@ -14,8 +14,8 @@ import pytest
 import trimesh
 
 from dmgplan.errors import InputError, MeshError
-from dmgplan.geometry import winding_numbers
-from dmgplan.mesh import load_mesh
+from dmgplan.geometry.kernels import winding_numbers
+from dmgplan.model.mesh import load_mesh
 
 TRAYS = Path(__file__).resolve().parents[1] / "trays" / "meshes"
 PAPER = TRAYS / "dmg_tray.stl"
@@ -82,7 +82,7 @@ def test_walled_obj_loads_without_pillow():
             pass
         else:
             raise SystemExit("PIL still importable")
-        from dmgplan.mesh import load_mesh
+        from dmgplan.model.mesh import load_mesh
         m = load_mesh({str(WALLED)!r}, units="m", scale=0.5)
         print(m.parts, len(m.mesh.faces), m.closed)
         """

@@ -1,4 +1,4 @@
-"""Obstacles on a built DMG (dmgplan.obstacles), checked with this file's own OBB-OBB SAT.
+"""Obstacles on a built DMG (dmgplan.dmg.obstacles), checked with this file's own OBB-OBB SAT.
 
 Independent check: for every edge the slide is sampled here (both ends and at most ``slide_step``
 apart, as the docs define the slide), the YuMi boxes are placed by hand (gripper frame for the
@@ -17,10 +17,10 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial.transform import Rotation
 
-from dmgplan.build import build_dmg
+from dmgplan.dmg.build import build_dmg
+from dmgplan.dmg.obstacles import DEFAULT_FACTOR, Obstacle, ObstacleSet
 from dmgplan.errors import InputError
-from dmgplan.obstacles import DEFAULT_FACTOR, Obstacle, ObstacleSet
-from dmgplan.tray import Tray
+from dmgplan.model.tray import Tray
 
 CLEAR, WIDTH = 1e-4, 0.005
 BOXES = [  # (centre, size) in the gripper frame for the 5 mm pinch

@@ -1,8 +1,8 @@
-"""WB Algorithm 1 (dmgplan.ordering): four PATHS alternatives, obstacles, order, null and unreachable paths.
+"""WB Algorithm 1 (dmgplan.planning.ordering): four PATHS alternatives, obstacles, order, null and unreachable paths.
 
 The DMG is the paper tray's at 10 mm / 10 deg (a ring of three rows of nodes along the rim, one
 component). Collisions of a path with a box or with the other gripper are checked here
-independently of :mod:`dmgplan.obstacles`: the gripper's boxes are placed along each edge every
+independently of :mod:`dmgplan.dmg.obstacles`: the gripper's boxes are placed along each edge every
 millimetre and tested against the obstacle's boxes with a separating-axis test written below (no
 FCL, no broadphase of the library).
 """
@@ -15,13 +15,14 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from dmgplan.balance import solve, target_angle
-from dmgplan.dmg import DMG
+from dmgplan.balance.angles import target_angle
+from dmgplan.balance.solvers import solve
+from dmgplan.dmg.graph import DMG
+from dmgplan.dmg.obstacles import Obstacle, ObstacleSet, SlideSamples
 from dmgplan.errors import InputError, UnreachableError
-from dmgplan.objects import box_object
-from dmgplan.obstacles import Obstacle, ObstacleSet, SlideSamples
-from dmgplan.ordering import Alternative, GripperPath, find_in_hand_paths, paths
-from dmgplan.plan import Planner, PlanOptions
+from dmgplan.model.objects import box_object
+from dmgplan.planning.ordering import Alternative, GripperPath, find_in_hand_paths, paths
+from dmgplan.planning.planner import Planner, PlanOptions
 
 N_COMS = 16
 
@@ -216,7 +217,7 @@ def test_best_is_the_cheapest_of_the_four_alternatives(planned):
 
 def _random_case(rng, d, tray):
     """Random start nodes in the regions and solver targets for a random COM."""
-    from dmgplan.balance import BalanceProblem
+    from dmgplan.balance.problem import BalanceProblem
 
     prob = BalanceProblem.create(d, tray, (rng.uniform(-0.12, 0.15), rng.uniform(-0.09, 0.09)), mass_total=0.6)
     starts = {1: int(rng.choice(prob.candidates[1])), 2: int(rng.choice(prob.candidates[2]))}

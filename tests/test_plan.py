@@ -1,4 +1,4 @@
-"""The balance plan (dmgplan.plan.Planner) and its JSON (dmgplan.plan/1, dmgplan/schemas/plan.schema.json).
+"""The balance plan (dmgplan.planning.planner.Planner) and its JSON (dmgplan.plan/1, dmgplan/schemas/plan.schema.json).
 
 Fields of the issue's "Plan JSON" section and validation against the shipped JSON Schema; errors
 before and after balancing over random COMs on the paper tray (torque and force modes, SPEC 11);
@@ -19,13 +19,14 @@ import jsonschema
 import numpy as np
 import pytest
 
-from dmgplan.balance import BalanceProblem, combined_com, solve
-from dmgplan.cache import load_or_build
-from dmgplan.jsonio import dumps
-from dmgplan.objects import box_object, load_object
-from dmgplan.obstacles import Obstacle, ObstacleSet
-from dmgplan.ordering import find_in_hand_paths
-from dmgplan.plan import Planner, PlanOptions
+from dmgplan.balance.problem import BalanceProblem, combined_com
+from dmgplan.balance.solvers import solve
+from dmgplan.dmg.cache import load_or_build
+from dmgplan.dmg.obstacles import Obstacle, ObstacleSet
+from dmgplan.io.jsonio import dumps
+from dmgplan.model.objects import box_object, load_object
+from dmgplan.planning.ordering import find_in_hand_paths
+from dmgplan.planning.planner import Planner, PlanOptions
 
 PAPER_TOTAL_KG = 0.6  # tray + grippers + sensors (SPEC 11)
 N_COMS = 40
@@ -43,7 +44,7 @@ def error_schema() -> dict:
 
 
 def validate(plan: dict, schema: dict) -> dict:
-    """Validate the plan as written (through dmgplan.jsonio.dumps); returns the parsed JSON."""
+    """Validate the plan as written (through dmgplan.io.jsonio.dumps); returns the parsed JSON."""
     doc = json.loads(dumps(plan))
     jsonschema.Draft202012Validator(schema).validate(doc)
     return doc
@@ -378,7 +379,7 @@ def test_object_mass_override_and_no_com_without_mass(tray, dmg10, tmp_path):
 def test_all_solvers_are_reported_and_validate(tray, dmg10, schema):
     """--all-solvers: every solver's J, errors, iterations and time on the same problem."""
     jsonschema = pytest.importorskip("jsonschema")
-    from dmgplan.balance import SOLVERS
+    from dmgplan.balance.solvers import SOLVERS
 
     plan = Planner(tray, dmg10.copy(), options=PlanOptions(all_solvers=True)).plan((0.05, 0.02), 0.25)
     jsonschema.validate(json.loads(dumps(plan)), schema)

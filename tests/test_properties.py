@@ -20,7 +20,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from dmgplan.arcs import (
+from dmgplan.dmg.graph import DMG
+from dmgplan.geometry.arcs import (
     TWO_PI,
     arc_contains,
     arc_intersection,
@@ -31,9 +32,8 @@ from dmgplan.arcs import (
     runs_on_circle,
     wrap,
 )
-from dmgplan.dmg import DMG
-from dmgplan.jsonio import dumps
-from dmgplan.wrench import com_offset, grasp_wrenches, gravity_force, stick_projections
+from dmgplan.io.jsonio import dumps
+from dmgplan.mechanics.wrench import com_offset, grasp_wrenches, gravity_force, stick_projections
 
 FAST = settings(max_examples=150, deadline=None, derandomize=True)
 
@@ -338,9 +338,9 @@ def test_deterministic_mode_zeroes_timings_only(t, other):
 # ---------------------------------------------------------------------------------------- planner invariants
 @pytest.fixture(scope="module")
 def planner(tmp_path_factory):
-    from dmgplan.cache import load_or_build
-    from dmgplan.plan import Planner
-    from dmgplan.tray import Tray
+    from dmgplan.dmg.cache import load_or_build
+    from dmgplan.model.tray import Tray
+    from dmgplan.planning.planner import Planner
 
     with mock.patch.dict(os.environ, {"DMGPLAN_CACHE": str(tmp_path_factory.mktemp("prop-cache"))}):
         t = Tray.load("paper_tray")
@@ -351,7 +351,8 @@ def planner(tmp_path_factory):
 @settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.floats(-0.12, 0.15), st.floats(-0.09, 0.09), st.floats(0.0, 0.4), st.sampled_from(["torque", "force", "both"]))
 def test_plan_paths_are_walks_and_cost_never_beats_the_grid(planner, x, y, m, mode):
-    from dmgplan.balance import BalanceWeights, solve_grid
+    from dmgplan.balance.solvers import solve_grid
+    from dmgplan.balance.weights import BalanceWeights
 
     planner.weights = BalanceWeights.preset(mode)
     planner._base = None

@@ -1,4 +1,4 @@
-"""Procedural tray shapes (dmgplan.shapes) and the bundled l_plate mesh (trays/make_shapes.py)."""
+"""Procedural tray shapes (dmgplan.geometry.shapes) and the bundled l_plate mesh (trays/make_shapes.py)."""
 
 from __future__ import annotations
 
@@ -10,9 +10,8 @@ import trimesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dmgplan.config import bundled_dir
 from dmgplan.errors import InputError
-from dmgplan.shapes import (
+from dmgplan.geometry.shapes import (
     circle_outline,
     disc,
     l_outline,
@@ -21,6 +20,7 @@ from dmgplan.shapes import (
     polygon_area,
     regular_polygon,
 )
+from dmgplan.model.reader import bundled_dir
 
 
 def _check_solid(m: trimesh.Trimesh, volume: float, euler: int, rel: float = 1e-9) -> None:

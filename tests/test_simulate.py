@@ -1,4 +1,4 @@
-"""Synthetic force-torque logs (dmgplan.simulate, ``dmgplan simulate``)."""
+"""Synthetic force-torque logs (dmgplan.estimation.simulate, ``dmgplan simulate``)."""
 
 from __future__ import annotations
 
@@ -12,15 +12,15 @@ from dmgplan_cli.main import app
 from typer.testing import CliRunner
 
 from dmgplan.errors import InputError
-from dmgplan.ftlog import parse_log, read_log
-from dmgplan.simulate import (
+from dmgplan.estimation.ftlog import parse_log, read_log
+from dmgplan.estimation.simulate import (
     Slide,
     evenly_spaced_slides,
     grasp_tracks,
     simulate_log,
     simulate_tray_log,
 )
-from dmgplan.wrench import grasp_wrenches
+from dmgplan.mechanics.wrench import grasp_wrenches
 
 G = 9.80665
 P1 = np.array([-0.126, 0.0, 0.0025])

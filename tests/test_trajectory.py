@@ -1,8 +1,8 @@
-"""Timed poses and wrenches along a plan (dmgplan.trajectory, SPEC 7).
+"""Timed poses and wrenches along a plan (dmgplan.planning.trajectory, SPEC 7).
 
 Trapezoids against values derived by hand; segments from node paths; trajectories of real plans on
 the paper tray (10 mm / 10 deg DMG): contacts stay on the plate's top face, orientations inside the
-arcs, arms move one at a time, speeds within limits; the wrench profile against dmgplan.wrench
+arcs, arms move one at a time, speeds within limits; the wrench profile against dmgplan.mechanics.wrench
 evaluated pose by pose and against the equations written out here; limit violations exactly where
 a force or the torque exceeds its limit.
 """
@@ -15,10 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dmgplan.arcs import arc_contains, wrap
 from dmgplan.errors import InputError, LimitExceededError
-from dmgplan.plan import Planner, PlanOptions
-from dmgplan.trajectory import (
+from dmgplan.geometry.arcs import arc_contains, wrap
+from dmgplan.mechanics.wrench import grasp_wrenches, gravity_force
+from dmgplan.model.tray import Tray
+from dmgplan.planning.planner import Planner, PlanOptions
+from dmgplan.planning.trajectory import (
     MotionLimits,
     path_segments,
     time_plan,
@@ -26,8 +28,6 @@ from dmgplan.trajectory import (
     trapezoid_progress,
     wrench_profile,
 )
-from dmgplan.tray import Tray
-from dmgplan.wrench import grasp_wrenches, gravity_force
 
 TOP_Z = 0.005  # the plate's top face (m)
 ARC_TOL = 1e-6  # rad
@@ -408,7 +408,7 @@ def test_limit_violations_are_flagged_exactly(plans):
 
 
 def _low_limit_tray(tmp_path: Path, torque: float, payload: float = 0.5) -> Path:
-    from dmgplan.tray import Tray as _T
+    from dmgplan.model.tray import Tray as _T
 
     src = Path(_T.load().config.source)
     text = src.read_text()

@@ -9,12 +9,14 @@ import numpy as np
 import pytest
 import yaml
 
-from dmgplan.arcs import arc_middle
-from dmgplan.build import build_dmg
-from dmgplan.config import bundled_dir, load_gripper, load_tray
+from dmgplan.dmg.build import build_dmg
 from dmgplan.errors import ConfigError, EmptyDmgError
-from dmgplan.frames import approach_direction
-from dmgplan.tray import Tray
+from dmgplan.geometry.arcs import arc_middle
+from dmgplan.geometry.frames import approach_direction
+from dmgplan.model.config import load_tray
+from dmgplan.model.gripper import load_gripper
+from dmgplan.model.reader import bundled_dir
+from dmgplan.model.tray import Tray
 
 BUNDLED = sorted(p.stem for p in bundled_dir().glob("*.yaml"))
 STEP, ANGLE = 0.010, math.radians(10.0)

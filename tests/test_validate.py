@@ -1,4 +1,4 @@
-"""``dmgplan validate`` and dmgplan.validate: every JSON output of the CLI validates against its schema.
+"""``dmgplan validate`` and dmgplan.io.validate: every JSON output of the CLI validates against its schema.
 
 The outputs are made through the CLI (CliRunner, in process, to stay fast) at 20 mm / 20 deg; each is
 validated by the library and, once, by the ``dmgplan validate`` console script as a subprocess.
@@ -15,7 +15,7 @@ from dmgplan_cli.main import app
 from test_corpus import FILES, check_one_error_line, dmgplan_exe
 from typer.testing import CliRunner
 
-from dmgplan.validate import (
+from dmgplan.io.validate import (
     DocumentError,
     json_path,
     schemas,

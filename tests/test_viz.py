@@ -15,14 +15,14 @@ from dmgplan_cli.main import app
 from typer.testing import CliRunner
 
 from dmgplan import viz
-from dmgplan.authors import load_authors_dmg
-from dmgplan.config import Limits
+from dmgplan.dmg.authors import load_authors_dmg
 from dmgplan.errors import InputError
-from dmgplan.frames import approach_direction
-from dmgplan.jsonio import read_json, write_json
-from dmgplan.objects import box_object
-from dmgplan.plan import Planner, PlanOptions
-from dmgplan.tray import Tray
+from dmgplan.geometry.frames import approach_direction
+from dmgplan.io.jsonio import read_json, write_json
+from dmgplan.model.gripper import Limits
+from dmgplan.model.objects import box_object
+from dmgplan.model.tray import Tray
+from dmgplan.planning.planner import Planner, PlanOptions
 
 pytest.importorskip("matplotlib")
 
@@ -153,7 +153,7 @@ def test_plan_paths_numbered_in_execution_order(files):
     assert [t for t in texts if t.isdigit()] == [str(k) for k in range(1, len(plan["paths"]) + 1)]
     labels = [ln.get_label() for ln in ax.get_lines()]
     for k, p in enumerate(plan["paths"], start=1):
-        lab = next(lb for lb in labels if lb.startswith(f"{viz._ordinal(k)}: gripper {p['gripper']}"))
+        lab = next(lb for lb in labels if lb.startswith(f"{viz.plan._ordinal(k)}: gripper {p['gripper']}"))
         line = next(ln for ln in ax.get_lines() if ln.get_label() == lab)
         np.testing.assert_allclose(np.c_[line.get_xdata(), line.get_ydata()],
                                    np.asarray(p["positions"])[:, :2] * 1e3)
@@ -185,7 +185,7 @@ def test_plan_objects_and_penalised_edges(files):
     fig, ax = _new_axes()
     viz.draw_plan(ax, pen, files["tray"])
     red = [ln for ln in ax.get_lines() if ln.get_label().startswith("penalised edge")]
-    assert len(red) == 1 and red[0].get_color() == viz.PENALISED_COLOR
+    assert len(red) == 1 and red[0].get_color() == viz.theme.PENALISED_COLOR
 
 
 def test_profile_marks_violations(files):

@@ -1,11 +1,11 @@
 """Write the procedural tray meshes of ``trays/`` (run from anywhere: ``python trays/make_shapes.py``).
 
-Each mesh is described by a :mod:`dmgplan.shapes` function and written as a binary STL in
+Each mesh is described by a :mod:`dmgplan.geometry.shapes` function and written as a binary STL in
 millimetres next to the bundled meshes (``trays/meshes/``); its tray config is the YAML of the
 same name in ``trays/``. Re-running the script rewrites identical files.
 
 - ``meshes/l_plate.stl``: an L-shaped acrylic plate, two 300 x 120 mm arms, 5 mm thick, with an
-  80 mm round hole at the elbow (``dmgplan.shapes.l_plate_with_hole``). Nothing about it is a
+  80 mm round hole at the elbow (``dmgplan.geometry.shapes.l_plate_with_hole``). Nothing about it is a
   rectangle: a concave corner, a hole, two arms at right angles.
 """
 
@@ -14,8 +14,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from dmgplan.jsonio import atomic_write
-from dmgplan.shapes import l_plate_with_hole
+from dmgplan.io.jsonio import atomic_write
+from dmgplan.geometry.shapes import l_plate_with_hole
 
 HERE = Path(__file__).resolve().parent
 

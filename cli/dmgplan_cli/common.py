@@ -20,7 +20,7 @@ from typing import Any
 import typer
 
 from dmgplan.errors import DmgplanError
-from dmgplan.jsonio import atomic_write, dumps
+from dmgplan.io.jsonio import atomic_write, dumps
 
 LOG = logging.getLogger("dmgplan")
 

@@ -11,7 +11,7 @@
 - :mod:`~dmgplan.control.examples`: the paper's ball translation (Table 1) and rotation (Fig. 5).
 """
 
-from .composite import (
+from dmgplan.control.composite import (
     Composite,
     Controller,
     DescentResult,
@@ -23,7 +23,7 @@ from .composite import (
     stationary,
     subject_to,
 )
-from .learning import (
+from dmgplan.control.learning import (
     DynaModel,
     EligibilityTraces,
     LearningResult,
@@ -39,7 +39,7 @@ from .learning import (
     shortest_path,
     value_iteration,
 )
-from .mdp import (
+from dmgplan.control.mdp import (
     FiniteMDP,
     GraspMDP,
     GraspState,
@@ -57,7 +57,7 @@ from .mdp import (
     prune_closure,
     reachable_states,
 )
-from .potentials import (
+from dmgplan.control.potentials import (
     ContactPotential,
     GraspPotential,
     GravityContact,

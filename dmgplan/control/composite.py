@@ -24,8 +24,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputError
-from .potentials import NULLSPACE_MODES, Potential, nullspace_projector
+from dmgplan.control.potentials import NULLSPACE_MODES, Potential, nullspace_projector
+from dmgplan.errors import InputError
 
 _SUBSCRIPT_NOTE = "use `S << P` for 'S subject to P' (Python chains `<` as a comparison)"
 
@@ -214,7 +214,6 @@ class Controller(_Operators):
         return self._numeric()[0].constraint_jacobian(q, mode)
 
 
-
 @dataclass(frozen=True)
 class Composite(_Operators):
     """Controllers in priority levels: ``levels[0]`` is the highest priority (MG eq. 3, chained).
@@ -260,10 +259,6 @@ class Composite(_Operators):
         """The lowest-priority level (the controllers the composite is run for)."""
         return self.levels[-1]
 
-    @property
-    def superiors(self) -> tuple[Controller, ...]:
-        """Every controller above the objective level, highest first."""
-        return tuple(c for level in self.levels[:-1] for c in level)
 
     @property
     def effectors(self) -> frozenset[str]:
@@ -335,7 +330,6 @@ class Composite(_Operators):
     def direction(self, q) -> np.ndarray:
         """Composite descent direction ``d eps/dq`` (MG eq. 3, chained), shape ``(n,)``."""
         return self.contributions(q).sum(axis=0)
-
 
 
 def _check_disjoint(controllers: Iterable[Controller]) -> None:

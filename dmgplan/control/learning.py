@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InfeasibleError, InputError
-from .mdp import FiniteMDP, Outcome, reachable_states
+from dmgplan.control.mdp import FiniteMDP, Outcome, reachable_states
+from dmgplan.errors import InfeasibleError, InputError
 
 State = Hashable
 Action = Hashable

@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
-from .composite import Composite, Controller
+from dmgplan.control.composite import Composite, Controller
+from dmgplan.errors import InputError
 
 State = Hashable
 Action = Hashable

@@ -28,7 +28,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..errors import InputError
+from dmgplan.errors import InputError
 
 #: A contact map: ``q (n,) -> (points (k, d), forces (k, d))``, the contact points (m) and the
 #: forces they apply to the object (N or unit), d = 2 or 3. One map is one (virtual) contact.

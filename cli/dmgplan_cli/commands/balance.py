@@ -18,7 +18,7 @@ MODES = ["torque", "force", "both"]
 
 
 def _region(text: str | None, name: str):
-    from dmgplan.config import Region
+    from dmgplan.geometry.polygons import Region
 
     if text is None:
         return None
@@ -30,7 +30,7 @@ def _region(text: str | None, name: str):
 
 
 def _objects(files: list[Path], boxes: list[str], masses: list[float]):
-    from dmgplan.objects import box_object, load_object
+    from dmgplan.model.objects import box_object, load_object
 
     objs = [load_object(f) for f in files]
     for i, b in enumerate(boxes):
@@ -106,13 +106,13 @@ def register(app: typer.Typer) -> None:
         Example: dmgplan balance --com 0.05 0.02 --mass 0.25
         """
         setup_logging(quiet)
-        from dmgplan.balance import BalanceWeights
-        from dmgplan.batch import parse_shard, read_com_file, run_batch_lines, shard_rows
-        from dmgplan.cache import load_or_build
-        from dmgplan.dmg import DMG
-        from dmgplan.plan import Planner, PlanOptions
-        from dmgplan.trajectory import MotionLimits
-        from dmgplan.tray import Tray
+        from dmgplan.balance.weights import BalanceWeights
+        from dmgplan.dmg.cache import load_or_build
+        from dmgplan.dmg.graph import DMG
+        from dmgplan.model.tray import Tray
+        from dmgplan.planning.batch import parse_shard, read_com_file, run_batch_lines, shard_rows
+        from dmgplan.planning.planner import Planner, PlanOptions
+        from dmgplan.planning.trajectory import MotionLimits
 
         sources = [s for s in (com, com_mm, com_file, ft_log) if s is not None]
         if len(sources) > 1 or not (sources or obj or object_box):
@@ -180,7 +180,7 @@ def register(app: typer.Typer) -> None:
             raise typer.Exit(worst)
         estimate = None
         if ft_log is not None:
-            from dmgplan.estimate import estimate_from_log
+            from dmgplan.estimation.com import estimate_from_log
 
             estimate = estimate_from_log(ft_log, t)
             xyz = estimate.p_com

@@ -58,8 +58,8 @@ def register(app: typer.Typer) -> None:
         dmgplan build pybullet_tray --step 10 --angle-step 10 --out - | jq .components
         """
         setup_logging(quiet)
-        from dmgplan.build import build_dmg
-        from dmgplan.tray import Tray
+        from dmgplan.dmg.build import build_dmg
+        from dmgplan.model.tray import Tray
 
         for opt, v in (("--step", step), ("--slide-step", slide_step)):
             if v is not None and not (math.isfinite(v) and v > 0):

@@ -10,7 +10,7 @@ import numpy as np
 import typer
 
 from dmgplan.errors import InputError
-from dmgplan.jsonio import atomic_write
+from dmgplan.io.jsonio import atomic_write
 
 from ..common import emit_json, err, handle_errors, setup_logging
 from ..multivalue import numbers_command, parse_numbers
@@ -131,7 +131,7 @@ def register(app: typer.Typer) -> None:
         plt = _require_matplotlib() if plot is not None else None
         if plot is not None and not (plot.parent if str(plot.parent) else Path(".")).is_dir():
             raise InputError(f"cannot write the plot {plot}: folder {plot.parent} does not exist")
-        from dmgplan.estimate import estimate_from_log
+        from dmgplan.estimation.com import estimate_from_log
 
         if not (math.isfinite(max_tilt) and 0 < max_tilt < 90):
             raise InputError(f"--max-tilt must be between 0 and 90 degrees, got {max_tilt}")

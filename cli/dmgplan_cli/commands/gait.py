@@ -76,11 +76,12 @@ def register(app: typer.Typer) -> None:
         Example: dmgplan gait --com -0.03 0.03 --mass 0.35 --mode force --goal targets
         """
         setup_logging(quiet)
-        from dmgplan.cache import load_or_build
-        from dmgplan.config import Limits
-        from dmgplan.dmg import DMG
-        from dmgplan.gait import GaitOptions, GaitPlanner, SarsaOptions
-        from dmgplan.tray import Tray
+        from dmgplan.dmg.cache import load_or_build
+        from dmgplan.dmg.graph import DMG
+        from dmgplan.gait.options import GaitOptions, SarsaOptions
+        from dmgplan.gait.planner import GaitPlanner
+        from dmgplan.model.gripper import Limits
+        from dmgplan.model.tray import Tray
 
         if (com is None) == (com_mm is None):
             raise InputError("give exactly one of --com X Y [Z] (m) or --com-mm X Y [Z] (mm)")

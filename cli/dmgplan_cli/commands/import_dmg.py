@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from dmgplan.authors import load_authors_dmg
+from dmgplan.dmg.authors import load_authors_dmg
 
 from ..common import emit_json, err, handle_errors, setup_logging
 

@@ -21,7 +21,7 @@ def _fmt_stats(s: dict[str, float] | None, unit: str, scale: float = 1.0, digits
 
 
 def format_summary(s: dict[str, Any], max_components: int = 20) -> str:
-    """Human-readable text of :func:`dmgplan.summary.dmg_summary` (one fact per line)."""
+    """Human-readable text of :func:`dmgplan.dmg.summary.dmg_summary` (one fact per line)."""
     tray, res, build, arcs = s["tray"], s["resolution"], s["build"], s["arcs"]
     lines = [f"DMG {s['file'] or ''}  ({s['schema']}, identity {s['identity']})"]
     mesh = tray.get("mesh") or "?"
@@ -80,8 +80,8 @@ def register(app: typer.Typer) -> None:
         which). Example: dmgplan info paper_tray.dmg.json
         """
         setup_logging(False)
-        from dmgplan.dmg import DMG
-        from dmgplan.summary import dmg_summary
+        from dmgplan.dmg.graph import DMG
+        from dmgplan.dmg.summary import dmg_summary
 
         s = dmg_summary(DMG.load(dmg_file), source=str(dmg_file))
         if as_json:

@@ -42,9 +42,9 @@ def register(app: typer.Typer) -> None:
         dmgplan path --dmg paper_tray.dmg.json --from 12 --to 340 --obstacle-box 0.0 -0.09 0.02 0.04 0.04 0.03
         """
         setup_logging(quiet)
-        from dmgplan.dmg import DMG
-        from dmgplan.inhand import plan_inhand_path
-        from dmgplan.obstacles import Obstacle
+        from dmgplan.dmg.graph import DMG
+        from dmgplan.dmg.obstacles import Obstacle
+        from dmgplan.planning.inhand import plan_inhand_path
 
         boxes = []
         for i, spec in enumerate(obstacle_box, start=1):

@@ -40,7 +40,8 @@ def register(app: typer.Typer) -> None:
         Examples: dmgplan show paper_tray.dmg.json --out dmg.png; dmgplan show plan.json --profile --out wrench.png
         """
         setup_logging(quiet)
-        from dmgplan.viz import require_matplotlib, show_file
+        from dmgplan.viz.show import show_file
+        from dmgplan.viz.theme import require_matplotlib
 
         require_matplotlib()
         dest = out if out is not None else _default_out(file, profile)

@@ -8,7 +8,7 @@ import numpy as np
 import typer
 
 from dmgplan.errors import InputError
-from dmgplan.ftlog import format_log
+from dmgplan.estimation.ftlog import format_log
 
 from ..common import emit_text, err, handle_errors, setup_logging
 from ..multivalue import numbers_command, parse_numbers
@@ -17,7 +17,7 @@ COM_HELP = "Combined COM of tray + objects, x y \\[z] in m, tray frame (z: the t
 
 
 def _slides(specs: list[str], n_samples: int):
-    from dmgplan.simulate import evenly_spaced_slides
+    from dmgplan.estimation.simulate import evenly_spaced_slides
 
     moves = []
     for s in specs:
@@ -61,8 +61,8 @@ def register(app: typer.Typer) -> None:
         dmgplan simulate --com 0.04 -0.03 --mass 0.3 --samples 200 --noise-force 0.05 --noise-torque 0.005 --seed 1 --out log.csv
         """
         setup_logging(quiet)
-        from dmgplan.simulate import simulate_tray_log
-        from dmgplan.tray import Tray
+        from dmgplan.estimation.simulate import simulate_tray_log
+        from dmgplan.model.tray import Tray
 
         xyz = parse_numbers(com, "--com", (2, 3), "X Y [Z] (m)")
         t = Tray.load(tray)

@@ -28,7 +28,7 @@ def register(app: typer.Typer) -> None:
         the JSON path of the first problem and exits 2. Example: dmgplan validate plan.json plans.jsonl
         """
         setup_logging(quiet)
-        from dmgplan.validate import validate_file
+        from dmgplan.io.validate import validate_file
 
         reports = [validate_file(f) for f in files]  # the first problem stops the command
         if not quiet:

@@ -1,0 +1,158 @@
+"""Target orientation at a DMG node (WB III-C.1).
+
+The angle at a node is redundant for the balance; :func:`target_angle` picks the angle of the
+node's arc that keeps the palm farthest from the tray (WB III-C.1: "maximizes the distance between
+the gripper and the edge of the tray"), or the arc's middle.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from dmgplan.dmg.collision import tray_object
+from dmgplan.dmg.graph import DMG
+from dmgplan.errors import InputError
+from dmgplan.geometry.arcs import TWO_PI, arc_length, arc_middle, wrap
+
+ANGLE_RULES = ("clearance", "middle")
+"""Rules of :func:`target_angle`."""
+
+
+# ---------------------------------------------------------------------------- target angle
+class TargetAngle(NamedTuple):
+    """The orientation chosen at a target node.
+
+    Attributes
+    ----------
+    angle : float
+        Radians, ``[0, 2 pi)``, on the node's arc (:mod:`dmgplan.geometry.frames` convention).
+    rule : str
+        Rule actually used: ``clearance`` or ``middle`` (``middle`` also when ``clearance`` cannot
+        apply: no tray given, or an arc of a single angle).
+    clearance_m : float
+        Distance (m) of the gripper from the tray (palm and body boxes) and from the obstacles
+        (whole gripper) at ``angle``; NaN when not computed; negative when in collision (FCL).
+    """
+
+    angle: float
+    rule: str
+    clearance_m: float
+
+
+def arc_samples(dmg: DMG, node: int) -> np.ndarray:
+    """Angles (rad) sampled along a node's arc at the DMG's angle step, ends included, shape (m,)."""
+    s, e = float(dmg.arc_start[node]), float(dmg.arc_end[node])
+    L = float(arc_length(s, e))
+    step = dmg.resolution.angle_step
+    if dmg.arc_lengths[node] == 0.0 and _full_circle(dmg, node):
+        L = TWO_PI - step
+    m = max(int(round(L / step)), 0) + 1
+    return wrap(s + np.linspace(0.0, L, m)) if m > 1 else np.array([float(wrap(s))])
+
+
+def _full_circle(dmg: DMG, node: int) -> bool:
+    # an arc (0, 2 pi) wraps to length 0; treat it as the full circle
+    return bool(np.isclose(dmg.arc_end[node] - dmg.arc_start[node], TWO_PI))
+
+
+def _obstacle_objects(obstacles) -> list:
+    """FCL objects of obstacles: :class:`dmgplan.dmg.obstacles.Obstacle` (its ``objs``) or bare
+    ``fcl.CollisionObject``."""
+    out = []
+    for ob in obstacles or ():
+        objs = getattr(ob, "objs", None)
+        out.extend(objs if objs is not None else [ob])
+    return out
+
+
+def gripper_clearance(dmg: DMG, node: int, thetas, tray, obstacles=None) -> np.ndarray:
+    """Clearance (m) of the gripper at a node for several angles, shape (m,).
+
+    The distance from the palm-attached boxes (palm and body) to the tray mesh, and from every box
+    of the gripper (fingers included) to each obstacle, minimised; FCL distance queries on box
+    primitives (a few microseconds each). Negative values mean a collision.
+
+    Parameters
+    ----------
+    dmg : DMG
+    node : int
+    thetas : array_like, shape (m,)
+        Orientation angles (rad).
+    tray : Tray
+        Its mesh and gripper model (``tray.config.gripper``).
+    obstacles : sequence of Obstacle or fcl.CollisionObject, optional
+    """
+    import fcl
+
+    from dmgplan.geometry.frames import gripper_rotation
+
+    th = np.atleast_1d(np.asarray(thetas, dtype=float))
+    gripper = tray.config.gripper
+    boxes = gripper.boxes_at(float(dmg.widths[node]))
+    R = gripper_rotation(dmg.normals[node], th)  # (m, 3, 3)
+    pos = dmg.positions[node]
+    tray_obj = tray_object(tray.mesh)
+    obs = _obstacle_objects(obstacles)
+    req = fcl.DistanceRequest()
+    out = np.full(len(th), np.inf)
+    shapes = [(b.attach, fcl.Box(*map(float, s)), c) for b, (_, c, s) in zip(gripper.boxes, boxes)]
+    for a, shape, c in shapes:
+        centers = pos + np.einsum("mij,j->mi", R, c)
+        targets = ([tray_obj] if a == "palm" else []) + obs
+        if not targets:
+            continue
+        for i in range(len(th)):
+            o = fcl.CollisionObject(shape, fcl.Transform(R[i], centers[i]))
+            for t in targets:
+                d = fcl.distance(o, t, req, fcl.DistanceResult())
+                if d < out[i]:
+                    out[i] = d
+    return out
+
+
+def target_angle(dmg: DMG, node: int, tray=None, obstacles=None, rule: str = "clearance") -> TargetAngle:
+    """Gripper orientation at a target node (SPEC 5, last point; WB III-C.1).
+
+    Any angle of the node's arc balances equally; the paper keeps the gripper farthest from the
+    tray's edge.
+
+    - ``clearance`` (default): among the arc sampled at the DMG's angle step (ends included), the
+      angle of largest :func:`gripper_clearance` -- the palm's distance from the tray material and
+      the gripper's from the obstacles. On a straight edge this is the direction normal to the edge.
+      Ties (within 1e-6 m) go to the angle nearest the arc's middle.
+    - ``middle``: the arc's middle (:func:`dmgplan.geometry.arcs.arc_middle`).
+
+    Parameters
+    ----------
+    dmg : DMG
+    node : int
+    tray : Tray, optional
+        Required by ``clearance``; without it ``middle`` is used (and reported).
+    obstacles : sequence of Obstacle or fcl.CollisionObject, optional
+        E.g. the other gripper at its pose, objects on the tray.
+    rule : str
+        ``clearance`` or ``middle``.
+
+    Returns
+    -------
+    TargetAngle
+        ``(angle, rule, clearance_m)``; ``rule`` says which rule was actually applied.
+    """
+    if rule not in ANGLE_RULES:
+        raise InputError(f"unknown target-angle rule {rule!r}; choose one of {', '.join(ANGLE_RULES)}")
+    node = dmg.node_id(node)
+    full = _full_circle(dmg, node)
+    mid = float(arc_middle(dmg.arc_start[node], dmg.arc_end[node])) if not full else float(wrap(dmg.arc_start[node] + math.pi))
+    th = arc_samples(dmg, node)
+    if rule == "middle" or tray is None or len(th) < 2:
+        clr = float(gripper_clearance(dmg, node, [mid], tray, obstacles)[0]) if tray is not None else math.nan
+        return TargetAngle(mid, "middle", clr)
+    clr = gripper_clearance(dmg, node, th, tray, obstacles)
+    best = np.nanmax(clr)
+    ok = np.flatnonzero(clr >= best - 1e-6)
+    off = np.abs(wrap(th[ok] - mid + math.pi) - math.pi)
+    i = int(ok[np.argmin(off)])
+    return TargetAngle(float(th[i]), "clearance", float(clr[i]))

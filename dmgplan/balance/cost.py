@@ -1,0 +1,175 @@
+"""The cost of WB Problem 1 (eq. 10-11): separation penalties and ``J`` of grasp pairs.
+
+``J(p1, p2) = alpha (r1' - r2')^2 + beta |r_a|^2 + gamma c(p_r)`` with the stick projections
+``r1', r2'`` (dimensionless, WB eq. 3), the COM offset from the grasp line ``r_a`` (m, WB eq. 5),
+``p_r = p2 - p1`` and the separation penalty ``c`` (m^2, WB eq. 11). The paper's weights assume SI
+units. :func:`cost` broadcasts over grasp pairs; :func:`pair_cost_matrix` evaluates all pairs of two
+candidate sets at once and :func:`pair_grid` finds their argmin in bounded memory.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from dmgplan.balance.weights import BalanceWeights
+from dmgplan.mechanics.wrench import com_offset, pair_geometry, stick_projections
+
+MAX_PAIRS_PER_CHUNK = 1 << 20
+"""Largest number of node pairs whose costs are held in memory at once (about 8 MB per array)."""
+
+
+def pair_chunks(n1: int, n2: int, max_pairs: int = MAX_PAIRS_PER_CHUNK):
+    """Row slices of an (n1, n2) pair matrix with at most ``max_pairs`` pairs each.
+
+    The one chunking rule of every all-pairs evaluation (the grid solver, the tie-break, the gait's
+    goal set), so that they evaluate the same pairs in the same blocks.
+
+    Yields
+    ------
+    slice
+        Consecutive row ranges covering ``0 .. n1``; at least one row each.
+    """
+    rows = max(1, max_pairs // max(n2, 1))
+    for a in range(0, n1, rows):
+        yield slice(a, min(a + rows, n1))
+
+
+# ---------------------------------------------------------------------------- cost
+def penalty_paper(p_r, d_min: float) -> np.ndarray:
+    """Separation penalty exactly as printed (WB eq. 11), vectorised.
+
+    ``c(p_r) = 0`` if ``|p_r| > d_min``, else ``|p_r - d_min 1|^2`` with ``1 = (1, 1, 1)``.
+    The penalty jumps at ``|p_r| = d_min`` (it is not 0 there), which hurts gradient methods.
+
+    Parameters
+    ----------
+    p_r : array_like, shape (..., 3)
+        ``p2 - p1`` (m).
+    d_min : float
+        Separation threshold (m).
+
+    Returns
+    -------
+    ndarray, shape (...)
+        Penalty (m^2).
+    """
+    pr = np.asarray(p_r, dtype=float)
+    n = np.linalg.norm(pr, axis=-1)
+    return np.where(n > d_min, 0.0, np.sum((pr - d_min) ** 2, axis=-1))
+
+
+def penalty_continuous(p_r, d_min: float) -> np.ndarray:
+    """Continuous separation penalty (SPEC 5): ``(d_min - |p_r|)^2`` if ``|p_r| < d_min``, else 0.
+
+    Parameters
+    ----------
+    p_r : array_like, shape (..., 3)
+        ``p2 - p1`` (m).
+    d_min : float
+        Separation threshold (m).
+
+    Returns
+    -------
+    ndarray, shape (...)
+        Penalty (m^2); continuous with a continuous gradient at ``|p_r| = d_min``.
+    """
+    n = np.linalg.norm(np.asarray(p_r, dtype=float), axis=-1)
+    return np.where(n < d_min, (d_min - n) ** 2, 0.0)
+
+
+def penalty(p_r, weights: BalanceWeights) -> np.ndarray:
+    """``c(p_r)`` (m^2, shape (...)) of the weights' penalty kind (WB eq. 11 / SPEC 5)."""
+    fn = penalty_paper if weights.penalty == "paper" else penalty_continuous
+    return fn(p_r, weights.d_min)
+
+
+def cost(p1, p2, p_com, weights: BalanceWeights) -> np.ndarray:
+    """Cost of Problem 1 (WB eq. 10) for grasp pairs, vectorised over leading dimensions.
+
+    ``J = alpha (r1' - r2')^2 + beta |r_a|^2 + gamma c(p_r)``, with ``r1', r2'`` from WB eq. 3,
+    ``r_a`` from WB eq. 5 and ``c`` from WB eq. 11 (see :class:`BalanceWeights`).
+
+    Parameters
+    ----------
+    p1, p2 : array_like, shape (..., 3)
+        Grasp points of grippers 1 and 2 (m, tray frame); they broadcast together.
+    p_com : array_like, shape (..., 3)
+        Centre of mass (m).
+    weights : BalanceWeights
+
+    Returns
+    -------
+    ndarray, shape (...)
+        ``J``; ``inf`` where ``p1 == p2`` (the grasp line is undefined).
+
+    Notes
+    -----
+    ``r_a`` is the full 3-D offset of the COM from the grasp line, as printed: a COM at height
+    ``dz`` above the grasp plane adds the constant ``beta dz^2`` to every pair (it does not move
+    the optimum), while the torque error ``|r_a x f_com|`` only sees the horizontal part.
+    """
+    p1, p2, pc = (np.asarray(a, dtype=float) for a in (p1, p2, p_com))
+    r1p, r2p = stick_projections(p1, p2, pc)
+    j = weights.gamma * penalty(p2 - p1, weights)
+    if weights.alpha:
+        j = j + weights.alpha * (r1p - r2p) ** 2
+    if weights.beta:
+        ra = com_offset(p1, p2, pc)
+        j = j + weights.beta * np.sum(ra * ra, axis=-1)
+    j = np.asarray(j, dtype=float)
+    return np.where(np.isnan(j), np.inf, j)
+
+
+def pair_cost_matrix(P1: np.ndarray, P2: np.ndarray, p_com: np.ndarray, weights: BalanceWeights) -> np.ndarray:
+    """``J`` of all pairs of rows of P1 (n1, 3) and P2 (n2, 3), shape (n1, n2) (WB eq. 10).
+
+    The same quantities as :func:`cost` (WB eq. 3, 5, 11), computed from (n1, n2) arrays and one
+    matrix product instead of (n1, n2, 3) temporaries (:func:`dmgplan.mechanics.wrench.pair_geometry`
+    gives ``|p_r|^2``, ``r1'`` and ``|r_a|^2``), and the printed penalty's ``|p_r - d_min 1|^2 = |p_r|^2 - 2 d_min sum_k p_rk + 3 d_min^2``.
+    A pair with ``p1 == p2`` costs ``inf``.
+    """
+    P1 = np.asarray(P1, dtype=float)
+    P2 = np.asarray(P2, dtype=float)
+    g = pair_geometry(P1, P2, p_com)
+    nn = g.pr2
+    with np.errstate(invalid="ignore"):
+        if not weights.gamma:
+            J = np.zeros(nn.shape)
+        elif weights.penalty == "continuous":
+            n = np.sqrt(nn)
+            J = weights.gamma * np.where(n < weights.d_min, (weights.d_min - n) ** 2, 0.0)
+        else:
+            d = weights.d_min
+            spr = P2.sum(axis=1)[None, :] - P1.sum(axis=1)[:, None]
+            J = weights.gamma * np.where(np.sqrt(nn) > d, 0.0, nn - 2 * d * spr + 3 * d * d)
+        if weights.alpha:
+            J += weights.alpha * (2.0 * g.r1p - 1.0) ** 2
+        if weights.beta:
+            J += weights.beta * g.ra2
+    J[~(nn > 0) | np.isnan(J)] = np.inf
+    return J
+
+
+def pair_grid(P1: np.ndarray, P2: np.ndarray, p_com, weights: BalanceWeights) -> tuple[int, int, float, int, np.ndarray | None]:
+    """Argmin of ``J`` over all pairs of rows of P1 (n1, 3) and P2 (n2, 3), chunked by rows.
+
+    Returns (i, j, J_min, chunks, J) with ties to the smallest (i, j) in row-major order; ``J`` is
+    the full (n1, n2) cost matrix when it was computed in one chunk, else None.
+    """
+    n1, n2 = len(P1), len(P2)
+    best = (0, 0, math.inf)
+    chunks = 0
+    pc = np.asarray(p_com, dtype=float)
+    full = None
+    for sl in pair_chunks(n1, n2):
+        J = pair_cost_matrix(P1[sl], P2, pc, weights)
+        chunks += 1
+        if sl.start == 0 and sl.stop >= n1:
+            full = J
+        k = int(np.argmin(J))
+        i, j = divmod(k, n2)
+        if J[i, j] < best[2]:
+            best = (sl.start + i, j, float(J[i, j]))
+    return best[0], best[1], best[2], chunks, full

@@ -1,0 +1,364 @@
+"""Building a DMG from a tray mesh and a gripper model (WB III-C.2, SPEC 3).
+
+1. Sample reachable contact points on the smooth regions (:mod:`dmgplan.dmg.surface`).
+2. For each point and each of the K sampled orientations, place the whole gripper and decide
+   collision with the tray: a probe point of the palm that lies inside the solid proves a
+   collision at once (vectorised winding numbers, closed meshes only); every other pose is checked
+   with python-fcl. The probes also catch a palm wholly inside the material, which FCL's surface
+   test would miss.
+3. Contiguous feasible orientations form arcs (wrapping through 0); one node per arc.
+4. Neighbouring points of one smooth region whose arcs intersect are joined when the straight slide
+   at a common angle (the middle of the largest common run) is collision-free, checked with FCL at
+   samples every ``slide_step`` along the edge.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+import dmgplan
+from dmgplan.dmg.collision import GripperGeometry, tray_object
+from dmgplan.dmg.graph import DMG
+from dmgplan.dmg.surface import sample_contacts, smooth_regions
+from dmgplan.errors import EmptyDmgError, InputError
+from dmgplan.geometry.arcs import TWO_PI
+from dmgplan.geometry.frames import gripper_rotation
+from dmgplan.model.tray import Tray
+
+LOG = logging.getLogger("dmgplan")
+
+Progress = Callable[[int, int], None]
+
+
+def angle_samples(angle_step: float) -> int:
+    """Number K of sampled orientations for an angle step (rad); 2 pi / step must be whole."""
+    if not (math.isfinite(angle_step) and angle_step > 0):
+        raise InputError(f"angle step must be positive, got {angle_step}")
+    k = round(TWO_PI / angle_step)
+    if k < 4 or k > 3600:
+        raise InputError(f"angle step {math.degrees(angle_step):g} deg gives {k} orientations; use 0.1 to 90 deg")
+    if abs(k * angle_step - TWO_PI) > 1e-6:
+        raise InputError(f"angle step {math.degrees(angle_step):g} deg does not divide 360 deg; use e.g. 5, 10, 15, 20")
+    return k
+
+
+def palm_probes(gripper, width) -> np.ndarray:
+    """Probe points (gripper frame, m) just inside the palm's near face, on the pinch mid-plane.
+
+    Three probes: the middle and the two lateral corners of the palm's near face (1 mm inside).
+    A probe inside the tray's solid proves that the palm collides.
+
+    Parameters
+    ----------
+    gripper : GripperModel
+    width : array_like, shape (...)
+        Pinch widths (m).
+
+    Returns
+    -------
+    ndarray, shape (3, ..., 3)
+    """
+    w = np.asarray(width, float)
+    palms = [b for b in gripper.boxes if b.attach == "palm"]
+    near = min(palms, key=lambda b: b.center[0] - b.size[0] / 2)
+    inset = min(0.001, 0.25 * float(near.size[0]), 0.25 * float(near.size[1]))
+    x = float(near.center[0] - near.size[0] / 2) + inset
+    ys = [float(near.center[1]), float(near.center[1] - near.size[1] / 2) + inset, float(near.center[1] + near.size[1] / 2) - inset]
+    return np.stack([np.stack([np.full_like(w, x), np.full_like(w, y), -w / 2.0], axis=-1) for y in ys])
+
+
+def probe_collisions(solid, gripper, points, rotations, widths) -> np.ndarray:
+    """Poses whose palm provably lies in the tray's material (any probe inside the solid).
+
+    Parameters
+    ----------
+    solid : callable
+        Inside test ``solid(points (M, 3)) -> bool (M,)``.
+    gripper : GripperModel
+    points : ndarray, shape (N, 3)
+    rotations : ndarray, shape (N, 3, 3)
+    widths : ndarray, shape (N,)
+
+    Returns
+    -------
+    ndarray of bool, shape (N,)
+    """
+    probes = palm_probes(gripper, widths)  # (3, N, 3)
+    hit = np.zeros(len(points), dtype=bool)
+    for local in probes:
+        todo = np.flatnonzero(~hit)
+        if len(todo) == 0:
+            break
+        world = points[todo] + np.einsum("nij,nj->ni", rotations[todo], local[todo])
+        hit[todo] = solid(world)
+    return hit
+
+
+def feasibility(geom: GripperGeometry, tray_obj, points, normals, widths, solid=None,
+                progress: Progress | None = None) -> tuple[np.ndarray, dict]:
+    """Collision-free orientations at each contact point.
+
+    Parameters
+    ----------
+    geom : GripperGeometry
+    tray_obj : fcl.CollisionObject
+    points, normals : ndarray, shape (P, 3)
+    widths : ndarray, shape (P,)
+    solid : callable or None
+        ``solid(points (M, 3)) -> bool (M,)`` inside test of the tray's material; None skips the
+        probe shortcut (open meshes).
+
+    Returns
+    -------
+    free : ndarray of bool, shape (P, K)
+    stats : dict
+        ``poses``, ``probe_rejected``, ``fcl_checks``.
+    """
+    P, K = len(points), geom.k
+    certain = np.zeros((P, K), dtype=bool)
+    if solid is not None:
+        Rs = gripper_rotation(normals[:, None, :], geom.thetas[None, :]).reshape(-1, 3, 3)
+        certain = probe_collisions(
+            solid, geom.gripper, np.repeat(points, K, axis=0), Rs, np.repeat(widths, K)
+        ).reshape(P, K)
+    todo = np.argwhere(~certain)
+    hit = np.zeros((P, K), dtype=bool)
+    hit[certain] = True
+    chunk = 4096
+    for s in range(0, len(todo), chunk):
+        part = todo[s : s + chunk]
+        hit[part[:, 0], part[:, 1]] = geom.poses_collide(
+            points[part[:, 0]], normals[part[:, 0]], widths[part[:, 0]], part[:, 1], tray_obj
+        )
+        if progress:
+            progress(min(s + chunk, len(todo)), len(todo))
+    return ~hit, {"poses": P * K, "probe_rejected": int(certain.sum()), "fcl_checks": int(len(todo))}
+
+
+def cyclic_runs(masks: np.ndarray):
+    """Maximal cyclic runs of True in each row of a boolean matrix, vectorised.
+
+    Parameters
+    ----------
+    masks : ndarray of bool, shape (P, K)
+
+    Returns
+    -------
+    row, first, last : ndarray of int, shape (R,)
+        One entry per run, sorted by row then first index; ``last < first`` when the run wraps
+        through index 0; a full row gives ``(0, K - 1)``.
+    """
+    m = np.asarray(masks, dtype=bool)
+    p, k = m.shape
+    full = m.all(axis=1)
+    starts = m & ~np.roll(m, 1, axis=1)  # True preceded (cyclically) by False
+    ends = m & ~np.roll(m, -1, axis=1)
+    sr, sc = np.nonzero(starts)
+    er, ec = np.nonzero(ends)
+    # the run starting at (r, c) ends at the first end at or after c, cyclically: ends of a row are
+    # sorted, so the matching end is the next one, or the row's first end for a wrapping run
+    row_first_end = np.searchsorted(er, np.arange(p))
+    pos = np.searchsorted(er * k + ec, sr * k + sc)
+    wrap = (pos >= len(er)) | (er[np.minimum(pos, len(er) - 1)] != sr)
+    pos = np.where(wrap, row_first_end[sr], pos)
+    row = np.concatenate([sr, np.flatnonzero(full)])
+    first = np.concatenate([sc, np.zeros(int(full.sum()), int)])
+    last = np.concatenate([ec[pos] if len(er) else np.zeros(0, int), np.full(int(full.sum()), k - 1)])
+    order = np.lexsort((first, row))
+    return row[order], first[order], last[order]
+
+
+def largest_run_middle(masks: np.ndarray) -> np.ndarray:
+    """Index of the middle of the longest cyclic run (ties: the lowest start) of each row, shape (P,)."""
+    k = masks.shape[1]
+    row, first, last = cyclic_runs(masks)
+    length = (last - first) % k
+    order = np.lexsort((first, -length, row))
+    row, first, length = row[order], first[order], length[order]
+    keep = np.r_[True, row[1:] != row[:-1]]
+    mid = np.empty(len(masks), dtype=int)
+    mid[row[keep]] = (first[keep] + length[keep] // 2) % k
+    return mid
+
+
+def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(5.0),
+              smooth_angle: float = math.radians(10.0), slide_step: float = 0.0025,
+              rotation_weight: float = 0.0, progress: Progress | None = None) -> DMG:
+    """Build the DMG of a tray for its gripper model.
+
+    Parameters
+    ----------
+    tray : Tray
+    step : float
+        Spacing of the contact points (m).
+    angle_step : float
+        Orientation sampling (rad); must divide 2 pi.
+    smooth_angle : float
+        Largest normal change (rad) between adjacent faces of one smooth region.
+    slide_step : float
+        Spacing (m) of the collision samples along an edge's slide.
+    rotation_weight : float
+        Metres per radian added to an edge's length for the change of arc middle.
+    progress : callable, optional
+        ``progress(done, total)`` during the orientation checks.
+
+    Returns
+    -------
+    DMG
+        Raises :class:`EmptyDmgError` when the gripper can grasp the tray nowhere.
+    """
+    if not (math.isfinite(step) and step > 0):
+        raise InputError(f"step must be a positive length (m), got {step}")
+    size = float(np.max(tray.mesh.mesh.extents))
+    if step > size / 2:
+        raise InputError(f"step {step * 1000:g} mm is coarser than half the tray ({size * 1000:g} mm across); use a smaller --step")
+    if not (math.isfinite(slide_step) and slide_step > 0):
+        raise InputError(f"slide step must be positive, got {slide_step}")
+    if not (0 < smooth_angle < math.pi):
+        raise InputError(f"smooth angle must be between 0 and 180 degrees, got {math.degrees(smooth_angle):g}")
+    if not (math.isfinite(rotation_weight) and rotation_weight >= 0):
+        raise InputError(f"rotation weight must be a finite number >= 0 (m/rad), got {rotation_weight}")
+    k = angle_samples(angle_step)
+    t0 = time.perf_counter()
+    g = tray.config.gripper
+    mesh = tray.mesh.mesh
+    regions = smooth_regions(mesh, smooth_angle)
+    max_width = g.max_opening - 2 * g.clearance
+    samples = sample_contacts(mesh, regions, step, max_width, g.reach(), up=tray.up, symmetric=g.symmetric)
+    if len(samples.points) == 0:
+        raise EmptyDmgError(_why_empty(tray, max_width))
+    geom = GripperGeometry(g, k)
+    tray_obj = tray_object(tray.mesh)
+    solid = tray.mesh.contains if tray.mesh.closed else None
+    free, stats = feasibility(geom, tray_obj, samples.points, samples.normals, samples.widths, solid, progress)
+    pt, first, last = cyclic_runs(free)
+    if len(pt) == 0:
+        raise EmptyDmgError(
+            f"the gripper '{g.name}' collides with the tray at every sampled pose ({len(samples.points)} points x {k} angles); "
+            "check the gripper model (finger length, palm size) and the mesh units"
+        )
+    thetas = geom.thetas
+    masks = np.zeros((len(pt), k), dtype=bool)
+    for i in range(len(pt)):
+        masks[i, (np.arange(k) - first[i]) % k <= (last[i] - first[i]) % k] = True
+    pos = samples.points[pt]
+    nrm = samples.normals[pt]
+    wid = samples.widths[pt]
+    reg = samples.region[pt]
+    edges, lengths, angles, e_stats = _edges(geom, tray_obj, solid, pos, nrm, wid, reg, pt, masks, samples, step,
+                                             slide_step, rotation_weight, first, last)
+    n = len(pt)
+    if len(edges):
+        gmat = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+        _, comp = connected_components(gmat, directed=False)
+    else:
+        comp = np.arange(n)
+    comp = _renumber(comp)
+    build_time = time.perf_counter() - t0
+    meta = {
+        "tray": {
+            "name": tray.name,
+            "source": str(tray.mesh.source.name),
+            "config": tray.config.source,
+            "units": tray.mesh.units or "m",
+            "scale": tray.mesh.scale,
+            "sha256": tray.mesh.sha256,
+            "bounds_m": tray.mesh.bounds.tolist(),
+        },
+        "resolution": {"step_m": step, "angle_step_rad": TWO_PI / k, "angle_samples": k, "slide_step_m": slide_step,
+                       "smooth_angle_rad": smooth_angle, "rotation_weight_m_per_rad": rotation_weight},
+        "gripper": g.to_dict(),
+        "build": {"time_s": build_time, "dmgplan_version": dmgplan.__version__, "points": int(len(samples.points)),
+                  **stats, **e_stats},
+    }
+    return DMG(pos, nrm, wid, thetas[first], thetas[last], comp, pt, edges, lengths, angles, lengths.copy(), None, None, meta)
+
+
+def _renumber(comp: np.ndarray) -> np.ndarray:
+    """Component labels renumbered by first appearance (deterministic)."""
+    _, first_idx, inv = np.unique(comp, return_index=True, return_inverse=True)
+    order = np.argsort(np.argsort(first_idx))
+    return order[inv.reshape(-1)]
+
+
+def _edges(geom, tray_obj, solid, pos, nrm, wid, reg, pt, masks, samples, step, slide_step, rotation_weight, first, last):
+    """Candidate neighbour pairs -> intersecting arcs -> collision-free slides."""
+    k = geom.k
+    tree = cKDTree(samples.points)
+    pairs = tree.query_pairs(step * math.sqrt(2) * 1.05, output_type="ndarray")
+    if len(pairs) == 0:
+        return np.zeros((0, 2), int), np.zeros(0), np.zeros(0), {"edge_candidates": 0, "edges_rejected_slide": 0}
+    pairs = pairs[samples.region[pairs[:, 0]] == samples.region[pairs[:, 1]]]
+    # nodes of each point
+    order = np.argsort(pt, kind="stable")
+    starts = np.searchsorted(pt[order], np.arange(len(samples.points)))
+    ends = np.searchsorted(pt[order], np.arange(len(samples.points)), side="right")
+    uu, vv = [], []
+    for a, b in pairs:
+        for i in order[starts[a] : ends[a]]:
+            for j in order[starts[b] : ends[b]]:
+                uu.append(i)
+                vv.append(j)
+    uu = np.array(uu, int)
+    vv = np.array(vv, int)
+    if len(uu) == 0:
+        return np.zeros((0, 2), int), np.zeros(0), np.zeros(0), {"edge_candidates": 0, "edges_rejected_slide": 0}
+    inter = masks[uu] & masks[vv]
+    ok = inter.any(axis=1)
+    uu, vv, inter = uu[ok], vv[ok], inter[ok]
+    kidx = largest_run_middle(inter)
+    # interior slide samples
+    d = np.linalg.norm(pos[vv] - pos[uu], axis=1)
+    nint = np.maximum(np.ceil(d / slide_step - 1e-9).astype(int) - 1, 0)
+    e_id = np.repeat(np.arange(len(uu)), nint)
+    s = (np.concatenate([np.arange(1, m + 1) / (m + 1) for m in nint]) if nint.sum() else np.zeros(0))
+    sp = pos[uu[e_id]] + s[:, None] * (pos[vv[e_id]] - pos[uu[e_id]])
+    sn = nrm[uu[e_id]] + s[:, None] * (nrm[vv[e_id]] - nrm[uu[e_id]])
+    sn /= np.linalg.norm(sn, axis=1, keepdims=True)
+    sw = wid[uu[e_id]] + s * (wid[vv[e_id]] - wid[uu[e_id]])
+    sk = kidx[e_id]
+    bad = np.zeros(len(sp), dtype=bool)
+    if solid is not None and len(sp):
+        bad = probe_collisions(solid, geom.gripper, sp, gripper_rotation(sn, geom.thetas[sk]), sw)
+    rest = np.flatnonzero(~bad)
+    if len(rest):
+        bad[rest] = geom.poses_collide(sp[rest], sn[rest], sw[rest], sk[rest], tray_obj)
+    edge_bad = np.zeros(len(uu), dtype=bool)
+    np.logical_or.at(edge_bad, e_id, bad)
+    keep = ~edge_bad
+    uu, vv, d, kidx = uu[keep], vv[keep], d[keep], kidx[keep]
+    lengths = d.copy()
+    if rotation_weight:
+        def mid(f, e):
+            return geom.thetas[(f + ((e - f) % k) // 2) % k]
+
+        dm = np.abs((mid(first[vv], last[vv]) - mid(first[uu], last[uu]) + np.pi) % TWO_PI - np.pi)
+        lengths = lengths + rotation_weight * dm
+    e = np.sort(np.stack([uu, vv], axis=1), axis=1)
+    order = np.lexsort((e[:, 1], e[:, 0]))
+    stats = {"edge_candidates": int(len(keep)), "edges_rejected_slide": int(edge_bad.sum()), "slide_samples": int(len(sp))}
+    return e[order], lengths[order], geom.thetas[kidx][order], stats
+
+
+def _why_empty(tray: Tray, max_width: float) -> str:
+    """Explain why no contact point was kept (the most likely cause first)."""
+    ext = tray.mesh.mesh.extents
+    thin = float(np.min(ext))
+    g = tray.config.gripper
+    if thin > max_width:
+        return (
+            f"the gripper '{g.name}' opens {g.max_opening * 1000:g} mm but the tray is {thin * 1000:g} mm thick at its "
+            "thinnest: no pinch fits; use a gripper with a wider max_opening"
+        )
+    return (
+        f"no reachable pinch on the tray: no pair of opposite faces within the gripper's {g.max_opening * 1000:g} mm "
+        f"opening lies within its {g.reach() * 1000:g} mm reach of a rim; check the mesh and the gripper model"
+    )

@@ -1,0 +1,176 @@
+"""Collision checks of the gripper body with python-fcl.
+
+The gripper model (boxes, :class:`dmgplan.model.config.GripperModel`) becomes one triangle mesh in the
+gripper frame for each pinch width. For a planar face (one normal) the mesh is pre-rotated once to
+each of the K sampled orientations -- a *fan* of K BVHs built once -- so that checking a pose only
+moves a BVH by a translation. Poses with their own normal (curved faces) use one BVH and a full
+transform. The tray and the obstacles are FCL objects built once and placed by transforms.
+
+FCL tests surfaces: a gripper box wholly inside the tray's material touches no triangle. The DMG
+builder therefore also tests a probe point inside the palm against the solid (winding number), see
+:func:`dmgplan.dmg.build.build_dmg`.
+"""
+
+from __future__ import annotations
+
+import fcl
+import numpy as np
+import trimesh
+
+from dmgplan.geometry.frames import gripper_rotation
+from dmgplan.model.gripper import GripperModel
+
+_REQUEST = fcl.CollisionRequest()
+
+TOUCH_TOL = 1e-6
+"""Contact tolerance (m): gripper boxes are grown by this much per side in collision checks."""
+
+
+def bvh_model(vertices, faces) -> fcl.BVHModel:
+    """An FCL BVH (OBB-RSS) of a triangle mesh; vertices (V, 3) m, faces (F, 3) int."""
+    m = fcl.BVHModel()
+    v = np.ascontiguousarray(vertices, dtype=float)
+    f = np.ascontiguousarray(faces, dtype=np.int32)
+    m.beginModel(len(v), len(f))
+    m.addSubModel(v, f)
+    m.endModel()
+    return m
+
+
+def tray_object(tray_mesh) -> fcl.CollisionObject:
+    """FCL object of a tray mesh (:class:`dmgplan.model.mesh.TrayMesh`) at the identity pose.
+
+    The BVH is built once per mesh and kept on it, so the builder, the target-angle clearance and
+    any later query share it.
+    """
+    obj = tray_mesh.__dict__.get("_fcl_object")
+    if obj is None:
+        m = tray_mesh.mesh
+        obj = tray_mesh.__dict__["_fcl_object"] = fcl.CollisionObject(bvh_model(m.vertices, m.faces), fcl.Transform())
+    return obj
+
+
+def box_mesh(center, size, rotation=None) -> trimesh.Trimesh:
+    """A box as a triangle mesh: centre (3,), full extents (3,), optional rotation (3, 3)."""
+    T = np.eye(4)
+    if rotation is not None:
+        T[:3, :3] = rotation
+    T[:3, 3] = center
+    return trimesh.creation.box(extents=np.asarray(size, float), transform=T)
+
+
+class GripperGeometry:
+    """FCL geometry of a gripper model, cached per pinch width and face normal.
+
+    Parameters
+    ----------
+    gripper : GripperModel
+    angle_samples : int
+        K, the number of sampled orientations ``theta_k = 2 pi k / K``.
+    """
+
+    def __init__(self, gripper: GripperModel, angle_samples: int):
+        self.gripper = gripper
+        self.k = int(angle_samples)
+        self.thetas = 2.0 * np.pi * np.arange(self.k) / self.k
+        self._local: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self._fans: dict[tuple, list[fcl.CollisionObject]] = {}
+        self._free: dict[float, fcl.CollisionObject] = {}
+
+    @staticmethod
+    def _wkey(width: float) -> float:
+        return round(float(width), 6)
+
+    def local_mesh(self, width: float) -> tuple[np.ndarray, np.ndarray]:
+        """Vertices (V, 3) and faces (F, 3) of the gripper in its own frame for a pinch width (m).
+
+        Each box is grown by :data:`TOUCH_TOL` per side, so that a box exactly touching a surface
+        (a palm face flush with the tray's rim on a lattice point) is decided the same way whatever
+        the floating-point round-off: touching counts as a collision (the safe side for a robot).
+        """
+        key = self._wkey(width)
+        if key not in self._local:
+            boxes = [box_mesh(c, s + 2 * TOUCH_TOL) for _, c, s in self.gripper.boxes_at(key)]
+            m = trimesh.util.concatenate(boxes)
+            self._local[key] = (np.asarray(m.vertices), np.asarray(m.faces))
+        return self._local[key]
+
+    def fan(self, normal, width: float) -> list[fcl.CollisionObject]:
+        """K FCL objects of the gripper pre-rotated to each sampled angle about ``normal``."""
+        key = (tuple(np.round(np.asarray(normal, float), 9)), self._wkey(width))
+        if key not in self._fans:
+            v, f = self.local_mesh(width)
+            Rs = gripper_rotation(np.asarray(normal, float), self.thetas)  # (K, 3, 3)
+            self._fans[key] = [fcl.CollisionObject(bvh_model(v @ R.T, f), fcl.Transform()) for R in Rs]
+        return self._fans[key]
+
+    def free_object(self, width: float) -> fcl.CollisionObject:
+        """One FCL object of the gripper (own frame) to be placed with full transforms."""
+        key = self._wkey(width)
+        if key not in self._free:
+            v, f = self.local_mesh(key)
+            self._free[key] = fcl.CollisionObject(bvh_model(v, f), fcl.Transform())
+        return self._free[key]
+
+    def poses_collide(self, points, normals, widths, angle_index, target: fcl.CollisionObject,
+                      thetas=None, group_min: int = 8) -> np.ndarray:
+        """Whether the gripper at each pose hits ``target``.
+
+        Parameters
+        ----------
+        points, normals : array_like, shape (N, 3)
+            Contacts (m) and outward normals.
+        widths : array_like, shape (N,)
+            Pinch widths (m).
+        angle_index : array_like of int, shape (N,)
+            Sampled angle of each pose (``theta = 2 pi k / K``); ignored where ``thetas`` is given.
+        target : fcl.CollisionObject
+        thetas : array_like, shape (N,), optional
+            Arbitrary angles (rad): then every pose uses a full transform.
+        group_min : int
+            Poses sharing a normal and width use a pre-rotated fan when at least this many, and
+            more than K (a fan costs K BVHs: for the poses of a single point it only costs time
+            and memory, e.g. on meshes whose pinch width varies from point to point).
+
+        Returns
+        -------
+        ndarray of bool, shape (N,)
+        """
+        pts = np.asarray(points, float).reshape(-1, 3)
+        nrm = np.asarray(normals, float).reshape(-1, 3)
+        wid = np.asarray(widths, float).reshape(-1)
+        out = np.zeros(len(pts), dtype=bool)
+        if len(pts) == 0:
+            return out
+        if thetas is not None:
+            self._free_loop(pts, nrm, wid, np.asarray(thetas, float).reshape(-1), np.arange(len(pts)), target, out)
+            return out
+        kidx = np.asarray(angle_index, dtype=int).reshape(-1)
+        keys = np.concatenate([np.round(nrm, 9), np.round(wid, 6)[:, None]], axis=1)
+        uniq, inv = np.unique(keys, axis=0, return_inverse=True)
+        inv = inv.reshape(-1)
+        for g in range(len(uniq)):
+            sel = np.flatnonzero(inv == g)
+            if len(sel) >= max(group_min, self.k + 1):
+                fan = self.fan(uniq[g, :3], uniq[g, 3])
+                res = fcl.CollisionResult()
+                hits = []
+                append = hits.append
+                fcl_collide = fcl.collide
+                for p, k in zip(pts[sel], kidx[sel].tolist()):
+                    o = fan[k]
+                    o.setTranslation(p)
+                    append(fcl_collide(o, target, _REQUEST, res))
+                    if len(res.contacts) > 64:  # the result object accumulates contacts: reset it
+                        res = fcl.CollisionResult()
+                out[sel] = np.asarray(hits) > 0
+            else:
+                self._free_loop(pts, nrm, wid, self.thetas[kidx], sel, target, out)
+        return out
+
+    def _free_loop(self, pts, nrm, wid, th, sel, target, out) -> None:
+        Rs = gripper_rotation(nrm[sel], th[sel])
+        for j, i in enumerate(sel):
+            o = self.free_object(wid[i])
+            o.setTransform(fcl.Transform(Rs[j], pts[i]))
+            out[i] = fcl.collide(o, target, _REQUEST, fcl.CollisionResult()) > 0

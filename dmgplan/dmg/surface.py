@@ -1,0 +1,251 @@
+"""Smooth surface regions of a mesh and contact-point sampling on them.
+
+A smooth region is a connected set of faces whose adjacent normals differ by less than
+``smooth_angle``; a finger cannot slide across a sharper edge. Planar regions are sampled on a
+square lattice of spacing ``step`` in the region's tangent basis (aligned with the tray's x axis,
+see :mod:`dmgplan.geometry.frames`); curved regions by an even surface sampling of about that spacing.
+Only points that the gripper can reach are kept: a pinch whose opposite face lies within the
+gripper's opening, and whose distance to the region's rim is at most the reach of the fingers.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from dmgplan.geometry.frames import tangent_basis
+from dmgplan.geometry.kernels import (
+    barycentric_2d,
+    point_segment_distance,
+    points_in_triangles_2d,
+    ray_first_hit,
+)
+
+PLANAR_TOL = np.radians(0.5)
+"""Largest angle (rad) between a face normal and its region's mean normal for a planar region."""
+
+
+@dataclass
+class Region:
+    """A smooth region of the mesh.
+
+    Attributes
+    ----------
+    index : int
+    faces : ndarray of int, shape (F,)
+        Face indices of the mesh.
+    normal : ndarray, shape (3,)
+        Area-weighted mean normal.
+    planar : bool
+        All face normals within :data:`PLANAR_TOL` of the mean (a quad split into two slightly
+        non-coplanar triangles, as exported by modelling tools, still counts as planar).
+    rim_a, rim_b : ndarray, shape (B, 3)
+        End points of the region's boundary edges (its rim), m.
+    """
+
+    index: int
+    faces: np.ndarray
+    normal: np.ndarray
+    planar: bool
+    rim_a: np.ndarray
+    rim_b: np.ndarray
+
+
+def smooth_regions(mesh: trimesh.Trimesh, smooth_angle: float = np.radians(10.0)) -> list[Region]:
+    """Split a mesh's faces into smooth regions.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+    smooth_angle : float
+        Largest angle (rad) between adjacent face normals inside one region.
+    """
+    nf = len(mesh.faces)
+    adj = mesh.face_adjacency
+    ang = mesh.face_adjacency_angles
+    keep = ang < smooth_angle
+    a, b = adj[keep, 0], adj[keep, 1]
+    g = coo_matrix((np.ones(len(a)), (a, b)), shape=(nf, nf))
+    _, labels = connected_components(g, directed=False)
+    # rim of each region: edges with only one of their faces in the region (shared with another
+    # region, or open)
+    face_of_edge = np.repeat(np.arange(nf), 3)
+    flat = mesh.edges_sorted
+    key = flat[:, 0].astype(np.int64) * (len(mesh.vertices) + 1) + flat[:, 1]
+    regions = []
+    areas = mesh.area_faces
+    normals = mesh.face_normals
+    # count, per edge and region, how many of its faces are in that region
+    lab_e = labels[face_of_edge]
+    pair_key = key * (labels.max() + 1) + lab_e
+    _, inv, counts = np.unique(pair_key, return_inverse=True, return_counts=True)
+    is_rim = counts[inv.reshape(-1)] == 1
+    for r in range(labels.max() + 1):
+        fr = np.flatnonzero(labels == r)
+        w = areas[fr]
+        n = (normals[fr] * w[:, None]).sum(axis=0)
+        n = n / max(np.linalg.norm(n), 1e-300)
+        planar = bool(np.all(normals[fr] @ n > np.cos(PLANAR_TOL)))
+        sel = is_rim & (lab_e == r)
+        rim = flat[sel]
+        regions.append(Region(r, fr, n, planar, mesh.vertices[rim[:, 0]], mesh.vertices[rim[:, 1]]))
+    return regions
+
+
+def lattice_points(mesh: trimesh.Trimesh, region: Region, step: float) -> np.ndarray:
+    """Lattice of spacing ``step`` (m) over a planar region, points strictly inside its faces.
+
+    The lattice is aligned with the region's tangent basis (t1, t2) and offset by half a step from
+    the region's bounding box, so that for a rectangle it is symmetric and keeps off the rim.
+
+    Returns
+    -------
+    ndarray, shape (P, 3)
+    """
+    t1, t2 = tangent_basis(region.normal)
+    tri = mesh.triangles[region.faces]
+    origin = tri[0, 0]
+    uv = np.stack([(tri - origin) @ t1, (tri - origin) @ t2], axis=-1)  # (F, 3, 2)
+    lo = uv.reshape(-1, 2).min(axis=0)
+    hi = uv.reshape(-1, 2).max(axis=0)
+    n = np.maximum(np.floor((hi - lo) / step + 1e-9).astype(int), 1)
+    # centre the lattice in the bounding box
+    span = (n - 1) * step
+    start = lo + (hi - lo - span) / 2
+    us = start[0] + step * np.arange(n[0])
+    vs = start[1] + step * np.arange(n[1])
+    U, V = np.meshgrid(us, vs, indexing="ij")
+    q = np.stack([U.ravel(), V.ravel()], axis=1)
+    inside = points_in_triangles_2d(q, uv, margin=-1e-9)
+    q = q[inside]
+    plane_off = float(origin @ region.normal)
+    pts = origin + q[:, :1] * t1 + q[:, 1:] * t2
+    # project exactly on the plane
+    pts = pts - ((pts @ region.normal) - plane_off)[:, None] * region.normal
+    fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    fn /= np.maximum(np.linalg.norm(fn, axis=1, keepdims=True), 1e-300)
+    if len(pts) and not np.all(fn @ region.normal > np.cos(1e-6)):
+        # nearly coplanar faces: lift each point along the normal onto the face it lies in
+        f = _locate_2d(q, uv)
+        t = np.einsum("ij,ij->i", tri[f, 0] - pts, fn[f]) / (fn[f] @ region.normal)
+        pts = pts + t[:, None] * region.normal
+    return pts
+
+
+def _locate_2d(q: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """Index of the triangle each 2-D point lies in (the nearest by barycentric excess), shape (N,)."""
+    f = np.empty(len(q), dtype=int)
+    step = max(1, 2_000_000 // max(len(uv), 1))
+    for s in range(0, len(q), step):
+        u, v, valid = barycentric_2d(q[s : s + step], uv)
+        excess = np.maximum(0, -u) + np.maximum(0, -v) + np.maximum(0, u + v - 1)
+        excess = np.where(valid, excess, np.inf)
+        f[s : s + step] = np.argmin(excess, axis=1)
+    return f
+
+
+def even_points(mesh: trimesh.Trimesh, region: Region, step: float, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Evenly spread points (about ``step`` apart) on a curved region, with their face normals.
+
+    Returns
+    -------
+    points : ndarray, shape (P, 3)
+    normals : ndarray, shape (P, 3)
+    """
+    sub = mesh.submesh([region.faces], append=True, repair=False)
+    count = max(int(np.ceil(sub.area / (step * step) * 1.5)), 1)
+    # trimesh warns "only got N/M samples!" whenever the rejection sampling keeps fewer points than
+    # asked for, which is the normal case here (count is an over-estimate): keep it off stderr
+    tlog = logging.getLogger("trimesh")
+    level = tlog.level
+    tlog.setLevel(logging.ERROR)
+    try:
+        pts, fidx = trimesh.sample.sample_surface_even(sub, count, radius=step * 0.9, seed=seed)
+    finally:
+        tlog.setLevel(level)
+    return np.asarray(pts), np.asarray(sub.face_normals[fidx])
+
+
+@dataclass
+class ContactSamples:
+    """Reachable contact points.
+
+    Attributes
+    ----------
+    points : ndarray, shape (P, 3)
+        Contact points (m).
+    normals : ndarray, shape (P, 3)
+        Outward unit normals.
+    widths : ndarray, shape (P,)
+        Pinch widths (m) to the opposite face.
+    region : ndarray of int, shape (P,)
+        Smooth region of each point.
+    rim_distance : ndarray, shape (P,)
+        Distance (m) to the region's rim.
+    """
+
+    points: np.ndarray
+    normals: np.ndarray
+    widths: np.ndarray
+    region: np.ndarray
+    rim_distance: np.ndarray
+
+
+def sample_contacts(mesh: trimesh.Trimesh, regions: list[Region], step: float, max_width: float, reach: float,
+                    up=(0.0, 0.0, 1.0), symmetric: bool = True, seed: int = 0) -> ContactSamples:
+    """Sample reachable contact points on all regions.
+
+    A point is kept when a ray from it along ``-normal`` first meets a face facing the other way
+    (the opposite contact) within ``max_width`` (m), and the point lies within ``reach + step`` (m)
+    of its region's rim (farther, the palm would be over the material at every angle).
+    With ``symmetric`` (identical fingers) a pinch between regions A and B is kept on one of them
+    only: the one whose normal points most along ``up`` (ties: the lower region index).
+
+    Returns
+    -------
+    ContactSamples
+    """
+    tri = mesh.triangles
+    fn = mesh.face_normals
+    face_region = np.empty(len(mesh.faces), dtype=int)
+    for r in regions:
+        face_region[r.faces] = r.index
+    up = np.asarray(up, dtype=float)
+    score = np.array([r.normal @ up for r in regions])
+    out = {k: [] for k in ("points", "normals", "widths", "region", "rim_distance")}
+    for r in regions:
+        if r.planar:
+            pts = lattice_points(mesh, r, step)
+            nrm = np.broadcast_to(r.normal, pts.shape).copy()
+        else:
+            pts, nrm = even_points(mesh, r, step, seed)
+        if len(pts) == 0:
+            continue
+        rim = point_segment_distance(pts, r.rim_a, r.rim_b)
+        ok = rim <= reach + step
+        pts, nrm, rim = pts[ok], nrm[ok], rim[ok]
+        if len(pts) == 0:
+            continue
+        t, f = ray_first_hit(pts - nrm * 1e-9, -nrm, tri)
+        hit = f >= 0
+        opp = np.zeros(len(pts), dtype=bool)
+        opp[hit] = np.einsum("ij,ij->i", fn[f[hit]], nrm[hit]) < -0.5
+        ok = opp & (t <= max_width)
+        if symmetric:
+            other = np.where(f >= 0, face_region[np.maximum(f, 0)], r.index)
+            s_self, s_other = score[r.index], score[other]
+            prefer = (s_self > s_other + 1e-9) | ((np.abs(s_self - s_other) <= 1e-9) & (r.index <= other))
+            ok &= prefer
+        out["points"].append(pts[ok])
+        out["normals"].append(nrm[ok])
+        out["widths"].append(t[ok])
+        out["region"].append(np.full(int(ok.sum()), r.index))
+        out["rim_distance"].append(rim[ok])
+    if not out["points"]:
+        return ContactSamples(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0, int), np.zeros(0))
+    return ContactSamples(*(np.concatenate(out[k]) for k in ("points", "normals", "widths", "region", "rim_distance")))

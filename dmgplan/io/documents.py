@@ -1,0 +1,105 @@
+"""Reading dmgplan documents back: what kind a file is, a plan or gait in one view, the tray it names.
+
+The figures (:mod:`dmgplan.viz`), the pose export (:mod:`dmgplan.io.export`) and ``dmgplan verify``
+read plans and gaits through :func:`plan_view`, so that both formats are handled in one place.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Any
+
+from dmgplan.errors import InputError
+from dmgplan.io.schemas import DMG as DMG_SCHEMA
+from dmgplan.io.schemas import GAIT as GAIT_SCHEMA
+from dmgplan.io.schemas import PLAN as PLAN_SCHEMA
+
+LOG = logging.getLogger("dmgplan")
+
+
+def file_kind(doc: Any, source: str = "file") -> str:
+    """``"dmg"``, ``"plan"`` or ``"gait"`` from a JSON document's ``"schema"`` key.
+
+    Raises :class:`InputError` for any other document.
+    """
+    schema = doc.get("schema") if isinstance(doc, dict) else None
+    if schema == DMG_SCHEMA:
+        return "dmg"
+    if schema == PLAN_SCHEMA:
+        return "plan"
+    if schema == GAIT_SCHEMA:
+        return "gait"
+    raise InputError(f"{source}: cannot use a document of schema {schema!r}; expected a DMG ({DMG_SCHEMA}, "
+                     f"'dmgplan build'), a plan ({PLAN_SCHEMA}, 'dmgplan balance') or a gait ({GAIT_SCHEMA})")
+
+
+def plan_view(doc: Any, source: str = "plan") -> dict[str, Any]:
+    """A plan or a gait, with the keys the figures and the pose export read.
+
+    A ``dmgplan.plan/1`` plan is returned as is. A ``dmgplan.gait/1`` gait (:mod:`dmgplan.gait.planner`)
+    gets ``targets`` (its ``reached`` grasps) and ``paths`` (its runs of slides, in execution
+    order) added; everything else (``start``, ``com``, ``trajectory``, ``wrench_profile``,
+    ``limit_violations``, ...) has the same form in both.
+
+    Raises
+    ------
+    InputError
+        Another document, or one missing ``start``, ``targets``, ``paths`` or ``com``.
+    """
+    schema = doc.get("schema") if isinstance(doc, dict) else None
+    if schema == GAIT_SCHEMA:
+        runs = (doc.get("gait") or {}).get("runs")
+        if "paths" not in doc and runs is not None:
+            doc = dict(doc)
+            doc["targets"] = doc.get("targets") or doc.get("reached")
+            doc["paths"] = [{"gripper": r["gripper"], "nodes": r.get("nodes", []), "positions": r.get("positions", []),
+                             "length_m": r.get("length_m", 0.0), "penalised_edges": r.get("penalised_edges", [])}
+                            for r in runs]
+            doc["order"] = doc.get("order") or (doc.get("gait") or {}).get("order")
+    elif schema != PLAN_SCHEMA:
+        raise InputError(f"{source}: not a plan (schema {schema!r}); expected {PLAN_SCHEMA} ('dmgplan balance') "
+                         f"or {GAIT_SCHEMA} ('dmgplan gait')")
+    missing = [k for k in ("start", "targets", "paths", "com") if doc.get(k) is None]
+    if missing:
+        raise InputError(f"{source}: malformed {schema} document, key {missing[0]!r} missing; re-run dmgplan")
+    return doc
+
+
+def load_tray_for(meta: dict[str, Any] | None, override: str | Path | None = None):
+    """The :class:`~dmgplan.model.tray.Tray` a DMG or plan was made for, or None.
+
+    Parameters
+    ----------
+    meta : dict or None
+        The document's ``tray`` block: ``config`` (path of the tray config or mesh) and ``name``
+        (a bundled tray), ``units``, ``scale``; ``sha256`` / ``mesh_sha256`` to check the mesh.
+    override : str or Path, optional
+        A tray config, bundled name or mesh given by the user: used instead, and
+        errors loading it are raised.
+
+    Returns
+    -------
+    Tray or None
+        None (with a warning on the ``dmgplan`` logger) when the document's tray cannot be found.
+    """
+    from dmgplan.model.tray import Tray
+
+    if override is not None:
+        return Tray.load(override)
+    meta = meta or {}
+    refs = [r for r in (meta.get("config"), meta.get("name")) if r]
+    for ref in refs:
+        try:
+            units = meta.get("units") if str(ref).lower().endswith((".stl", ".obj", ".ply", ".off")) else None
+            tray = Tray.load(ref, units=units)
+        except InputError:
+            continue
+        sha = meta.get("sha256") or meta.get("mesh_sha256")
+        if sha and tray.mesh.sha256 != sha:
+            LOG.warning("the tray %s found for this file has another mesh than the one it was made with "
+                        "(sha256 %s, expected %s); give the tray explicitly", ref, tray.mesh.sha256[:12], str(sha)[:12])
+        return tray
+    LOG.warning("cannot find the tray of this file (%s); drawing without the tray outline (give the tray explicitly)",
+                ", ".join(map(str, refs)) or "no tray recorded")
+    return None

@@ -1,0 +1,137 @@
+"""Deterministic JSON encoding and atomic file writes.
+
+All JSON written by dmgplan goes through :func:`dumps`: sorted keys, floats rounded to a fixed
+number of significant digits, NaN/inf rejected, so that the same input gives byte-identical
+output. Files are written with :func:`atomic_write`: a temporary file in the same folder, then
+``os.replace``, so a reader never sees half a file and an interrupted write leaves nothing.
+
+Timings (keys named ``time_s`` or ending in ``_time_s``) are the only fields that differ between
+two runs on the same input; with the environment variable ``DMGPLAN_DETERMINISTIC=1`` :func:`dumps`
+writes them as 0.0, so that whole outputs can be compared byte for byte (docs/reliability.md).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dmgplan.errors import InputError
+
+FLOAT_DIGITS = 12
+"""Significant digits kept for floats in JSON output."""
+
+DETERMINISTIC_ENV = "DMGPLAN_DETERMINISTIC"
+"""Environment variable: when ``1``, :func:`dumps` writes every timing (``time_s``, ``*_time_s``) as 0.0."""
+
+
+def _is_timing(key: str, value: Any) -> bool:
+    """A timing field: a number under a key ``time_s`` or ``*_time_s``."""
+    is_number = isinstance(value, (int, float, np.number)) and not isinstance(value, (bool, np.bool_))
+    return is_number and (key == "time_s" or key.endswith("_time_s"))
+
+
+def _clean(obj: Any, zero_times: bool = False) -> Any:
+    """Convert numpy types to plain Python and round floats to :data:`FLOAT_DIGITS`.
+
+    ``zero_times``: write timings (:func:`_is_timing`) as 0.0.
+    """
+    if isinstance(obj, dict):
+        return {str(k): 0.0 if zero_times and _is_timing(str(k), v) else _clean(v, zero_times) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        if obj and all(type(v) is float for v in obj):  # fast path: a vector of plain floats
+            return [_round(v) for v in obj]
+        return [_clean(v, zero_times) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _clean(obj.tolist(), zero_times)
+    if isinstance(obj, (np.bool_, bool)):
+        return bool(obj)
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return _round(float(obj))
+    return obj
+
+
+def _round(x: float) -> float:
+    """``x`` rounded to :data:`FLOAT_DIGITS` significant digits (-0.0 becomes 0.0); NaN/inf refused."""
+    if not math.isfinite(x):
+        raise ValueError(f"non-finite float {x!r} cannot be written to JSON")
+    if x == 0.0:
+        return 0.0
+    return float(f"{x:.{FLOAT_DIGITS}g}")
+
+
+def dumps(obj: Any, indent: int | None = None) -> str:
+    """Encode ``obj`` as deterministic JSON (sorted keys, fixed float precision).
+
+    Parameters
+    ----------
+    obj : Any
+        Dicts, lists, numbers (numpy included), strings, booleans, None.
+    indent : int or None
+        Indentation; None gives one compact line (for JSON lines).
+
+    With ``DMGPLAN_DETERMINISTIC=1`` in the environment, timings (``time_s``, ``*_time_s``) are
+    written as 0.0.
+    """
+    sep = (",", ": ") if indent is not None else (",", ":")
+    zero_times = os.environ.get(DETERMINISTIC_ENV, "") not in ("", "0")
+    return json.dumps(_clean(obj, zero_times), sort_keys=True, indent=indent, separators=sep, allow_nan=False)
+
+
+def atomic_write(path: str | os.PathLike, text: str | bytes) -> Path:
+    """Write ``text`` to ``path`` atomically (temp file in the same folder + rename).
+
+    Returns the path written. Raises :class:`InputError` if the folder does not exist or is not
+    writable.
+    """
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise InputError(f"cannot write {path}: it is a folder; give a file name (e.g. {path / 'out.json'})")
+    if not folder.is_dir():
+        raise InputError(f"cannot write {path}: folder {folder} does not exist; create it or choose another --out")
+    data = text.encode() if isinstance(text, str) else text
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    except OSError as exc:
+        raise InputError(f"cannot write {path}: {exc.strerror}; choose another --out") from exc
+    try:
+        # mkstemp creates the file 0600; give it the permissions of a normally created file
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    return path
+
+
+def write_json(path: str | os.PathLike, obj: Any, indent: int | None = 1) -> Path:
+    """Write ``obj`` as deterministic JSON to ``path`` atomically (with a trailing newline)."""
+    return atomic_write(path, dumps(obj, indent=indent) + "\n")
+
+
+def read_json(path: str | os.PathLike) -> Any:
+    """Read a JSON file; a missing file or invalid JSON raises :class:`InputError`."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"file not found: {path}")
+    try:
+        return json.loads(path.read_text(encoding="utf-8-sig"))  # -sig: tolerate an editor's byte-order mark
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path} is not valid JSON ({exc}); was it written by dmgplan?") from exc

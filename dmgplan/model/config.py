@@ -1,0 +1,243 @@
+"""Tray configuration files (YAML), validated.
+
+A tray config names a mesh (path relative to the YAML file), its units, the tray's mass, the two
+grasp regions, the default start grasps, the arms' limits and the gripper model. See
+``trays/paper_tray.yaml`` for a commented example and docs/trays.md for every key.
+
+Validation reports the first wrong key with its path (``regions.1.rect``) and the expected type.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dmgplan.errors import ConfigError
+from dmgplan.geometry.polygons import Region
+from dmgplan.model.gripper import GripperModel, Limits, load_gripper
+from dmgplan.model.reader import UNIT_SCALE, ConfigReader, bundled_dir, load_yaml
+
+STANDARD_GRAVITY = 9.80665
+"""m/s^2."""
+
+DEFAULT_TRAY = "paper_tray"
+
+
+# ---------------------------------------------------------------------------- bundled files
+
+
+def resolve_tray(ref: str | Path | None) -> Path:
+    """Path of a tray config or mesh from a path or a bundled name (``paper_tray``).
+
+    ``None`` gives the bundled default tray.
+    """
+    if ref is None:
+        ref = DEFAULT_TRAY
+    p = Path(ref)
+    if p.exists():
+        return p
+    for cand in (bundled_dir() / f"{ref}.yaml", bundled_dir() / str(ref)):
+        if cand.is_file():
+            return cand
+    names = ", ".join(sorted(q.stem for q in bundled_dir().glob("*.yaml")))
+    raise ConfigError(f"no such file or bundled tray: {ref} (bundled trays: {names})")
+
+
+# ---------------------------------------------------------------------------- regions
+
+
+def _read_region(r: ConfigReader, key, scale: float) -> Region:
+    sub = r.sub(key)
+    sub.check_keys({"rect", "polygon"})
+    if sub.has("rect"):
+        v = sub.vector("rect", 4) * scale
+        try:
+            return Region.rectangle(*v)
+        except ConfigError as exc:
+            raise sub.fail("rect", "[xmin, ymin, xmax, ymax] with xmin < xmax, ymin < ymax", sub.raw("rect")) from exc
+    if sub.has("polygon"):
+        pts = sub.raw("polygon")
+        if not isinstance(pts, list) or len(pts) < 3 or not all(
+            isinstance(p, list) and len(p) == 2 and all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in p)
+            for p in pts
+        ):
+            raise sub.fail("polygon", "a list of at least 3 [x, y] points", pts)
+        try:
+            return Region.from_polygon(np.asarray(pts, float) * scale)
+        except ConfigError as exc:
+            raise sub.fail("polygon", "a polygon of non-zero area", pts) from exc
+    raise sub.fail("rect", "'rect: [xmin, ymin, xmax, ymax]' or 'polygon: [[x, y], ...]'")
+
+
+@dataclass
+class TrayConfig:
+    """A tray: mesh, mass, regions, start grasps, limits, gripper.
+
+    Attributes
+    ----------
+    name : str
+    mesh_path : Path
+        Absolute path of the mesh file.
+    units : str or None
+        Unit of the mesh file's coordinates (``mm``, ``m``, ...); None = not given.
+    scale : float
+        Extra scale factor applied after the unit (e.g. a URDF's 0.5).
+    mass : float
+        The tray's own mass (kg); objects are added to it.
+    com : ndarray, shape (3,) or None
+        The tray's own centre of mass (m); None = computed from the mesh.
+    gravity : ndarray, shape (3,)
+        Gravity acceleration vector (m/s^2), tray frame.
+    regions : dict {1: Region, 2: Region}
+    start : dict {1: ndarray (2,) or (3,), 2: ...}
+        Default start grasp points of grippers 1 and 2 (m, x y [z]), snapped to the nearest DMG
+        node (x, y only when two numbers are given).
+    start_normal : ndarray, shape (3,)
+        Which face the finger of each start grasp is on (for symmetric grippers: ignored).
+    limits : Limits
+    gripper : GripperModel
+    dmg : dict
+        Default build parameters (``step``, ``angle_step`` in m / rad).
+    mesh_transform : ndarray (4, 4)
+        Pose of the mesh in the tray frame (applied after scaling); YAML ``pose: {xyz: [...] (units),
+        rpy: [...] (degrees, extrinsic x-y-z)}``.
+    """
+
+    name: str
+    mesh_path: Path
+    units: str | None
+    scale: float
+    mass: float
+    com: np.ndarray | None
+    gravity: np.ndarray
+    regions: dict[int, Region]
+    start: dict[int, np.ndarray]
+    start_normal: np.ndarray
+    limits: Limits
+    gripper: GripperModel
+    dmg: dict[str, float] = field(default_factory=dict)
+    mesh_transform: np.ndarray = field(default_factory=lambda: np.eye(4))
+    source: str = ""
+
+    @property
+    def weight(self) -> float:
+        """Magnitude of the tray's weight (N)."""
+        return float(self.mass * np.linalg.norm(self.gravity))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON description (for plan provenance)."""
+        return {
+            "name": self.name,
+            "source": self.source,
+            "mesh": str(self.mesh_path.name),
+            "units": self.units,
+            "scale": self.scale,
+            "mass_kg": self.mass,
+            "gravity": self.gravity.tolist(),
+            "limits": self.limits.to_dict(),
+        }
+
+
+TRAY_KEYS = {
+    "name", "mesh", "units", "scale", "mass", "com", "gravity", "pose", "regions", "start", "start_normal",
+    "limits", "gripper", "dmg", "description",
+}
+
+
+def tray_from_dict(data: dict[str, Any], source: str, base: Path) -> TrayConfig:
+    """Validate a tray mapping (YAML content); ``base`` resolves relative paths."""
+    r = ConfigReader(data, source)
+    r.check_keys(TRAY_KEYS)
+    mesh_rel = r.string("mesh")
+    mesh_path = (base / mesh_rel).resolve() if not Path(mesh_rel).is_absolute() else Path(mesh_rel)
+    if not mesh_path.is_file():
+        raise ConfigError(f"{source}: key 'mesh': file not found: {mesh_path}")
+    units = r.string("units", "", choices=list(UNIT_SCALE)) or None
+    # lengths in the config itself (regions, start, com, pose, dmg.step) are in the config's units,
+    # in the tray frame: `scale` applies to the mesh file only
+    cs = UNIT_SCALE[units] if units else 1.0
+    scale = r.number("scale", 1.0, positive=True)
+    mass = r.number("mass", positive=True)
+    gravity = r.vector("gravity", 3, default=[0.0, 0.0, -STANDARD_GRAVITY])
+    if np.linalg.norm(gravity) == 0:
+        raise r.fail("gravity", "a non-zero vector (m/s^2)", data.get("gravity"))
+    regs = r.sub("regions")
+    regs.check_keys({"1", "2", 1, 2})
+    regions = {}
+    for i in (1, 2):
+        key = i if i in regs.data else str(i)
+        if key not in regs.data:
+            raise regs.fail(i, f"a region for gripper {i} (rect or polygon)")
+        regions[i] = _read_region(regs, key, cs)
+    st = r.sub("start")
+    st.check_keys({"1", "2", 1, 2})
+    start = {}
+    for i in (1, 2):
+        key = i if i in st.data else str(i)
+        start[i] = st.vector(key, (2, 3)) * cs
+    lim = r.sub("limits")
+    lim.check_keys({"force", "torque", "payload_kg"})
+    if lim.has("payload_kg") and lim.has("force"):
+        raise lim.fail("force", "either 'force' (N) or 'payload_kg', not both")
+    force = (
+        lim.number("payload_kg", positive=True) * STANDARD_GRAVITY if lim.has("payload_kg") else lim.number("force", positive=True)
+    )
+    limits = Limits(force=force, torque=lim.number("torque", positive=True))
+    try:
+        gripper = load_gripper(r.string("gripper", "yumi"), base)
+    except ConfigError as exc:
+        raise ConfigError(f"{source}: key 'gripper': {exc}") from exc
+    dmg_r = r.sub("dmg", required=False)
+    dmg = {}
+    if dmg_r is not None:
+        dmg_r.check_keys({"step", "angle_step"})
+        if dmg_r.has("step"):
+            dmg["step"] = dmg_r.number("step", positive=True) * cs
+        if dmg_r.has("angle_step"):
+            dmg["angle_step"] = math.radians(dmg_r.number("angle_step", positive=True))
+    pose = np.eye(4)
+    if r.has("pose"):
+        pr = r.sub("pose")
+        pr.check_keys({"xyz", "rpy"})
+        from scipy.spatial.transform import Rotation
+
+        pose[:3, :3] = Rotation.from_euler("xyz", pr.vector("rpy", 3, [0, 0, 0]), degrees=True).as_matrix()
+        pose[:3, 3] = pr.vector("xyz", 3, [0, 0, 0]) * cs
+    com = r.vector("com", 3) * cs if r.has("com") else None
+    start_normal = r.vector("start_normal", 3, [0, 0, 1])
+    return TrayConfig(
+        name=r.string("name", base.stem if base else "tray"),
+        mesh_path=mesh_path,
+        units=units,
+        scale=scale,
+        mass=mass,
+        com=com,
+        gravity=gravity,
+        regions=regions,
+        start=start,
+        start_normal=start_normal / np.linalg.norm(start_normal),
+        limits=limits,
+        gripper=gripper,
+        dmg=dmg,
+        mesh_transform=pose,
+        source=source,
+    )
+
+
+def load_tray(ref: str | Path | None = None) -> TrayConfig:
+    """Load a tray config by path or bundled name (default: the paper tray).
+
+    Raises :class:`ConfigError` naming the first wrong key.
+    """
+    path = resolve_tray(ref)
+    if path.suffix.lower() not in (".yaml", ".yml"):
+        raise ConfigError(f"{path} is not a tray config (.yaml); to use a bare mesh, call dmgplan.model.mesh.load_mesh")
+    data = load_yaml(path)
+    cfg = tray_from_dict(data, str(path), path.parent)
+    if "name" not in data:
+        cfg.name = path.stem
+    return cfg

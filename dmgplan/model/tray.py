@@ -1,0 +1,120 @@
+"""A tray: its config, its mesh in metres, its own centre of mass.
+
+:meth:`Tray.load` accepts a tray config (YAML, bundled name or path) or a bare mesh file (with
+``units``); a bare mesh gets default regions (the two halves of the reachable band along x),
+start grasps at the middle of the two x ends, the YuMi gripper and YuMi limits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from dmgplan.errors import ConfigError
+from dmgplan.geometry.polygons import Region
+from dmgplan.model.config import STANDARD_GRAVITY, TrayConfig, load_tray, resolve_tray
+from dmgplan.model.gripper import Limits, load_gripper
+from dmgplan.model.mesh import SUPPORTED, TrayMesh, load_mesh
+
+
+@dataclass
+class Tray:
+    """A tray model.
+
+    Attributes
+    ----------
+    config : TrayConfig
+    mesh : TrayMesh
+    com : ndarray, shape (3,)
+        The tray's own centre of mass (m, tray frame): from the config, else from the mesh.
+    """
+
+    config: TrayConfig
+    mesh: TrayMesh
+    com: np.ndarray
+
+    @classmethod
+    def load(cls, ref: str | Path | None = None, units: str | None = None, scale: float | None = None,
+             gripper: str | Path | None = None, mass: float | None = None) -> Tray:
+        """Load a tray from a config (YAML / bundled name, default the paper tray) or a mesh file.
+
+        ``units``, ``scale``, ``gripper`` and ``mass`` override the config's values.
+        """
+        path = resolve_tray(ref)
+        if path.suffix.lower() in SUPPORTED:
+            cfg = None
+        elif path.suffix.lower() in (".yaml", ".yml"):
+            cfg = load_tray(path)
+        else:
+            raise ConfigError(f"{path}: expected a tray config (.yaml) or a mesh ({', '.join(sorted(SUPPORTED))})")
+        if cfg is None:
+            s = 1.0 if scale is None else scale  # not `scale or 1.0`: --scale 0 is an error, not 1
+            mesh = load_mesh(path, units=units, scale=s)
+            cfg = _default_config(path, mesh, units, s)
+        else:
+            if units is not None:
+                cfg.units = units
+            if scale is not None:
+                cfg.scale = scale
+            mesh = load_mesh(cfg.mesh_path, units=cfg.units, scale=cfg.scale, transform=cfg.mesh_transform)
+        if gripper is not None:
+            cfg.gripper = load_gripper(gripper)
+        if mass is not None:
+            cfg.mass = float(mass)
+        com = cfg.com if cfg.com is not None else mesh.center_of_mass()
+        return cls(cfg, mesh, np.asarray(com, dtype=float))
+
+    @property
+    def name(self) -> str:
+        return self.config.name
+
+    @property
+    def up(self) -> np.ndarray:
+        """Unit vector against gravity, shape (3,)."""
+        g = self.config.gravity
+        return -g / np.linalg.norm(g)
+
+    @property
+    def mid_z(self) -> float:
+        """Height (m, along the tray's up axis) of the tray's own centre of mass."""
+        return float(self.com @ self.up)
+
+    def start_points(self) -> dict[int, np.ndarray]:
+        """Default start grasp points {1: (3,), 2: (3,)} (m): config x, y; z at :attr:`mid_z`
+        when the config gives only x, y."""
+        out = {}
+        for i, p in self.config.start.items():
+            out[i] = np.asarray(p, float) if p.size == 3 else np.array([p[0], p[1], self.mid_z])
+        return out
+
+    def describe(self) -> dict:
+        """JSON description of the tray (config + mesh provenance)."""
+        d = self.config.to_dict()
+        d.update({"mesh": self.mesh.describe(), "com": self.com.tolist()})
+        return d
+
+
+def _default_config(path: Path, mesh: TrayMesh, units: str | None, scale: float) -> TrayConfig:
+    """Config for a bare mesh: regions = the two x halves, starts at the x ends, YuMi gripper."""
+    (x0, y0, _), (x1, y1, _) = mesh.bounds
+    gripper = load_gripper("yumi")
+    band = gripper.reach()
+    cy = (y0 + y1) / 2
+    return TrayConfig(
+        name=path.stem,
+        mesh_path=path.resolve(),
+        units=units,
+        scale=scale,
+        mass=float(max(mesh.mesh.volume, 0.0) * 2700.0) if mesh.closed and mesh.parts == 1 else 0.2,
+        com=None,
+        gravity=np.array([0.0, 0.0, -STANDARD_GRAVITY]),
+        regions={1: Region.rectangle(x0, y0, min(x0 + band, (x0 + x1) / 2), y1),
+                 2: Region.rectangle(max(x1 - band, (x0 + x1) / 2), y0, x1, y1)},
+        start={1: np.array([x0 + 0.01, cy]), 2: np.array([x1 - 0.01, cy])},
+        start_normal=np.array([0.0, 0.0, 1.0]),
+        limits=Limits(force=0.5 * STANDARD_GRAVITY, torque=0.3),
+        gripper=gripper,
+        source=str(path),
+    )

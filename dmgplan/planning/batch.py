@@ -1,0 +1,181 @@
+"""Batches of balance plans: many COMs from a CSV, in several processes, sharded across machines.
+
+A COM file is a CSV with a header naming its columns: ``x, y`` (required), ``z``, ``mass``
+(objects' mass, kg) and ``id`` (optional), lengths in metres (or millimetres with ``mm=True``).
+Every row gives one JSON line: the plan (with ``row`` and ``id`` added), or an error line
+``{"schema": "dmgplan.plan-error/1", "row": i, "error": ..., "exit_code": 1|2}`` -- a bad row never
+stops the batch.
+
+Parallel runs fork worker processes after the DMG and the planner are loaded, so the workers share
+them (copy-on-write); results come back in row order. ``shard=(k, n)`` keeps the k-th of n
+contiguous slices of the rows (1-based), so that a CI matrix can split a batch; concatenating the
+shards' outputs in k order gives the unsharded output.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import multiprocessing
+import os
+import signal
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from dmgplan.errors import DmgplanError, InputError
+from dmgplan.io import schemas
+
+ERROR_SCHEMA = schemas.PLAN_ERROR
+
+
+@dataclass(frozen=True)
+class ComRow:
+    """One row of a COM file: 1-based ``row`` number (data rows), values or the parse error."""
+
+    row: int
+    com: tuple[float, ...] | None = None
+    mass: float | None = None
+    id: str | None = None
+    error: str | None = None
+
+
+def read_com_file(path: str | os.PathLike, mm: bool = False) -> list[ComRow]:
+    """Read a COM CSV; rows that cannot be parsed become :class:`ComRow` with ``error`` set.
+
+    Raises :class:`InputError` only for a missing/empty file or a header without ``x`` and ``y``.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"COM file not found: {path}")
+    text = path.read_text(errors="replace")
+    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    if not lines:
+        raise InputError(f"{path} is empty; expected a CSV with a header 'x,y[,z][,mass][,id]'")
+    reader = csv.reader(io.StringIO("\n".join(lines)))
+    header = [h.strip().lower() for h in next(reader)]
+    if "x" not in header or "y" not in header:
+        raise InputError(f"{path}: the header must name columns x and y (and optionally z, mass, id), got {header}")
+    col = {h: i for i, h in enumerate(header)}
+    scale = 1e-3 if mm else 1.0
+    rows = []
+    for k, rec in enumerate(reader, start=1):
+        try:
+            vals = {}
+            for name in ("x", "y", "z", "mass"):
+                if name in col and col[name] < len(rec) and rec[col[name]].strip() != "":
+                    cell = rec[col[name]].strip()
+                    try:
+                        v = float(cell)
+                    except ValueError:
+                        raise InputError(f"column {name!r}: {cell!r} is not a number") from None
+                    if not math.isfinite(v):
+                        raise InputError(f"column {name!r}: {cell!r} is not finite")
+                    vals[name] = v
+                elif name in ("x", "y"):
+                    raise InputError(f"column {name!r} is missing")
+            com = (vals["x"] * scale, vals["y"] * scale) + ((vals["z"] * scale,) if "z" in vals else ())
+            ident = rec[col["id"]].strip() if "id" in col and col["id"] < len(rec) else None
+            rows.append(ComRow(k, com, vals.get("mass"), ident))
+        except InputError as exc:
+            rows.append(ComRow(k, error=f"{path.name} row {k}: {exc}"))
+    return rows
+
+
+def shard_rows(rows: list, shard: tuple[int, int] | None) -> list:
+    """The k-th of n contiguous slices of ``rows`` (``shard=(k, n)``, 1-based); all when None."""
+    if shard is None:
+        return rows
+    k, n = shard
+    if not (isinstance(k, int) and isinstance(n, int) and n >= 1 and 1 <= k <= n):
+        raise InputError(f"--shard K/N needs 1 <= K <= N, got {k}/{n}")
+    lo = (k - 1) * len(rows) // n
+    hi = k * len(rows) // n
+    return rows[lo:hi]
+
+
+def parse_shard(text: str | None) -> tuple[int, int] | None:
+    """``"K/N"`` -> ``(K, N)``; None stays None."""
+    if text is None:
+        return None
+    try:
+        k, n = (int(x) for x in text.split("/"))
+    except ValueError:
+        raise InputError(f"--shard expects K/N (e.g. 2/4), got {text!r}") from None
+    shard_rows([], (k, n))
+    return k, n
+
+
+_PLANNER = None
+_DEFAULT_MASS = None
+
+
+def _plan_row(row: ComRow) -> dict:
+    if row.error is not None:
+        return {"schema": ERROR_SCHEMA, "row": row.row, "id": row.id, "error": row.error, "exit_code": 2}
+    try:
+        plan = _PLANNER.plan(row.com, row.mass if row.mass is not None else _DEFAULT_MASS)
+    except DmgplanError as exc:
+        return {"schema": ERROR_SCHEMA, "row": row.row, "id": row.id, "error": str(exc), "exit_code": exc.exit_code}
+    plan["row"] = row.row
+    plan["id"] = row.id
+    return plan
+
+
+def _ignore_sigint() -> None:
+    """Pool workers leave Ctrl-C to the parent, which stops the pool (no traceback per worker)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _plan_line(row: ComRow) -> tuple[int, str]:
+    """One row as (exit code, JSON line): serialised in the worker, so only text crosses processes."""
+    from dmgplan.io.jsonio import dumps
+
+    rec = _plan_row(row)
+    return int(rec.get("exit_code", 0)), dumps(rec) + "\n"
+
+
+def _map(fn, planner, rows: list[ComRow], mass: float | None, jobs: int) -> Iterator:
+    """``fn`` over the rows in row order, in ``jobs`` forked workers that share ``planner``."""
+    global _PLANNER, _DEFAULT_MASS
+    if jobs < 1:
+        raise InputError(f"--jobs must be >= 1, got {jobs}")
+    _PLANNER, _DEFAULT_MASS = planner, mass
+    try:
+        if jobs == 1 or len(rows) < 2:
+            for r in rows:
+                yield fn(r)
+            return
+        ctx = multiprocessing.get_context("fork")
+        with ctx.Pool(jobs, initializer=_ignore_sigint) as pool:
+            chunk = max(1, min(16, len(rows) // (4 * jobs)))
+            yield from pool.imap(fn, rows, chunksize=chunk)
+    finally:
+        _PLANNER = _DEFAULT_MASS = None
+
+
+def run_batch(planner, rows: list[ComRow], mass: float | None = None, jobs: int = 1) -> Iterator[dict]:
+    """Plan every row (in row order), in ``jobs`` forked processes sharing ``planner``.
+
+    Parameters
+    ----------
+    planner : dmgplan.planning.planner.Planner
+    rows : list of ComRow
+    mass : float, optional
+        Objects' mass (kg) for rows without a ``mass`` column.
+    jobs : int
+        Worker processes (1: in this process).
+
+    Yields
+    ------
+    dict
+        A plan (with ``row``, ``id``) or an error line.
+    """
+    yield from _map(_plan_row, planner, rows, mass, jobs)
+
+
+def run_batch_lines(planner, rows: list[ComRow], mass: float | None = None, jobs: int = 1) -> Iterator[tuple[int, str]]:
+    """As :func:`run_batch`, but yields ``(exit_code, json_line)`` serialised in the workers
+    (deterministic :func:`dmgplan.io.jsonio.dumps`; ``exit_code`` 0 for a plan)."""
+    yield from _map(_plan_line, planner, rows, mass, jobs)

@@ -1,0 +1,287 @@
+"""The balance plan: Problem 1 targets, Algorithm 1 paths, timed poses and wrenches (SPEC 4-7).
+
+:class:`Planner` holds what is costly to set up -- the tray, its DMG, the slide samples and the
+objects as obstacles -- so that many COMs can be planned in a row (batches). :meth:`Planner.plan`
+returns the plan as a JSON-ready dict in the ``dmgplan.plan/1`` format (docs/plan.md).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from dmgplan.balance.angles import target_angle
+from dmgplan.balance.problem import BalanceProblem, combined_com
+from dmgplan.balance.solvers import SolverResult, solve, solve_all
+from dmgplan.balance.tiebreak import DEFAULT_TIE_TOL, least_motion_pair
+from dmgplan.balance.weights import BalanceWeights
+from dmgplan.dmg.graph import DMG
+from dmgplan.dmg.obstacles import DEFAULT_FACTOR, ObstacleSet, SlideSamples
+from dmgplan.errors import InputError, LimitExceededError, UnreachableError
+from dmgplan.geometry.polygons import Region
+from dmgplan.io import schemas
+from dmgplan.mechanics.wrench import gravity_force
+from dmgplan.model.objects import TrayObject
+from dmgplan.model.tray import Tray
+from dmgplan.planning.ordering import find_in_hand_paths
+from dmgplan.planning.trajectory import MotionLimits, path_segments, time_plan, wrench_profile
+
+SCHEMA = schemas.PLAN
+
+
+@dataclass
+class PlanOptions:
+    """Options of a balance plan.
+
+    Attributes
+    ----------
+    mode : str
+        Weight preset: ``torque`` (default, the paper's working mode), ``force`` or ``both``.
+    weights : BalanceWeights or None
+        Explicit weights (override ``mode``).
+    solver : str
+        ``grid``, ``slsqp`` or ``grid+slsqp``.
+    compare : str
+        Algorithm 1 comparison: ``cost`` (total length with penalties) or ``size`` (node count).
+    angle_rule : str
+        Target angle rule: ``clearance`` or ``middle``.
+    penalty_factor : float
+        Cost multiplier of edges whose slide hits an obstacle.
+    block : bool
+        Block such edges instead.
+    motion : MotionLimits
+    spacing : float
+        Pose sampling along slides (m).
+    strict : bool
+        Raise :class:`LimitExceededError` when the plan exceeds an arm's limit.
+    regions : dict {1: Region, 2: Region} or None
+        Override the tray config's regions.
+    all_solvers : bool
+        Also run every solver on the problem and report each one's J, errors, iterations and time.
+    tie_tol : float or None
+        Among node pairs within ``tie_tol * (alpha + beta + gamma)`` of the optimum's cost, take the
+        one nearest the start grasps (:func:`dmgplan.balance.solvers.least_motion_pair`); None keeps the
+        solver's pair.
+    """
+
+    mode: str = "torque"
+    weights: BalanceWeights | None = None
+    solver: str = "grid+slsqp"
+    compare: str = "cost"
+    angle_rule: str = "clearance"
+    penalty_factor: float = DEFAULT_FACTOR
+    block: bool = False
+    motion: MotionLimits = field(default_factory=MotionLimits)
+    spacing: float = 0.002
+    strict: bool = False
+    regions: dict[int, Region] | None = None
+    tie_tol: float | None = DEFAULT_TIE_TOL
+    all_solvers: bool = False
+
+
+def provenance(tray: Tray, dmg: DMG) -> dict[str, Any]:
+    """``tray`` and ``dmg`` identity blocks of a plan or gait document."""
+    res = dmg.resolution
+    return {
+        "tray": {"name": tray.name, "config": tray.config.source, "mesh_sha256": tray.mesh.sha256,
+                 "mass_kg": tray.config.mass, "com": tray.com.tolist()},
+        "dmg": {"identity": dmg.identity(), "nodes": dmg.n_nodes, "edges": dmg.n_edges,
+                "step_m": res.step_m, "angle_step_rad": res.angle_step_rad},
+    }
+
+
+def trajectory_json(traj, motion: MotionLimits) -> dict[str, Any]:
+    """``trajectory`` block: duration, motion limits and the moving gripper's pose per sample."""
+    g = traj.gripper - 1
+    i = np.arange(len(traj.t))
+    pos, nrm, ang = traj.positions[i, g], traj.normals[i, g], traj.angles[i, g]
+    return {
+        "duration_s": traj.duration,
+        "motion_limits": {"vmax_m_s": motion.vmax, "amax_m_s2": motion.amax,
+                          "wmax_rad_s": motion.wmax, "alpha_max_rad_s2": motion.alpha_max},
+        "samples": [
+            {"t": float(traj.t[k]), "gripper": int(traj.gripper[k]), "position": pos[k].tolist(),
+             "normal": nrm[k].tolist(), "angle": float(ang[k])}
+            for k in range(len(traj.t))
+        ],
+    }
+
+
+def profile_json(traj, prof, limits) -> dict[str, Any]:
+    """``wrench_profile`` block: per-sample forces and torques, their peaks and the arm limits."""
+    return {
+        "t": traj.t.tolist(),
+        "force_N": prof.force.tolist(),
+        "torque_Nm": prof.torque.tolist(),
+        "force_error_N": prof.force_error.tolist(),
+        "torque_error_Nm": prof.torque_error.tolist(),
+        "peak": {"force_N": prof.peak_force.tolist(), "torque_Nm": prof.peak_torque},
+        "limits": limits.to_dict(),
+    }
+
+
+class Planner:
+    """Plans balance manoeuvres on one tray and DMG.
+
+    Parameters
+    ----------
+    tray : Tray
+    dmg : DMG
+    objects : sequence of TrayObject
+        Objects on the tray: obstacles for the grippers (and mass, when the COM is computed).
+    options : PlanOptions
+    start : sequence of 2 refs, optional
+        Start grasps (node ids, labels or points); default the tray config's.
+    """
+
+    def __init__(self, tray: Tray, dmg: DMG, objects: Sequence[TrayObject] = (), options: PlanOptions | None = None,
+                 start: Sequence[Any] | None = None, samples: SlideSamples | None = None):
+        self.tray = tray
+        self.dmg = dmg
+        self.objects = list(objects)
+        self.options = options or PlanOptions()
+        self.weights = self.options.weights or BalanceWeights.preset(self.options.mode)
+        self.start = start
+        self.obstacles = ObstacleSet(dmg, tray.config.gripper, self.options.penalty_factor, self.options.block,
+                                     samples=samples)
+        for ob in self.objects:
+            self.obstacles.add(ob.obstacle)
+        self._base: BalanceProblem | None = None
+        self._angles: dict[tuple[int, int], tuple[float, str]] = {}
+
+    # ------------------------------------------------------------------ helpers
+    def total_com(self, com=None, mass: float | None = None) -> tuple[np.ndarray, float, float]:
+        """COM (m, (3,)), objects' mass (kg) and total mass (kg) of tray plus objects.
+
+        ``com`` given: it is the COM of the whole (x, y [, z]; z defaults to the tray's mid-plane)
+        and ``mass`` the objects' mass (default: the objects' masses). ``com`` None: combined from
+        the tray and the objects.
+        """
+        m_tray = self.tray.config.mass
+        m_obj = float(sum(o.mass for o in self.objects)) if mass is None else float(mass)
+        if not math.isfinite(m_obj) or m_obj < 0:
+            raise InputError(f"the objects' mass must be a finite number >= 0 kg, got {mass}")
+        if com is None:
+            if not self.objects or m_obj == 0:
+                raise InputError("give the COM (--com X Y [Z]) or objects with a mass (--object FILE)")
+            c = combined_com(self.tray.com, m_tray, [o.mass for o in self.objects], [o.com for o in self.objects])
+        else:
+            c = np.asarray(com, float).reshape(-1)
+            if c.size == 2:
+                c = np.array([c[0], c[1], self.tray.mid_z])
+            if c.size != 3 or not np.all(np.isfinite(c)):
+                raise InputError(f"the COM must be 2 or 3 finite numbers (m), got {np.asarray(com).tolist()}")
+        self._check_com(c)
+        return c, m_obj, m_tray + m_obj
+
+    def _check_com(self, c: np.ndarray) -> None:
+        lo, hi = self.tray.mesh.bounds
+        ext = hi - lo
+        # isotropic margin (half the largest extent): a plate is thin, and objects standing on it
+        # put the COM well above it
+        margin = 0.5 * float(ext.max())
+        if np.any(c < lo - margin) or np.any(c > hi + margin):
+            raise InputError(
+                f"the COM {np.round(c, 4).tolist()} m is far outside the tray (bounds {np.round(lo, 3).tolist()} .. "
+                f"{np.round(hi, 3).tolist()} m); is it in metres in the tray frame? (use --com-mm for millimetres)"
+            )
+
+    def problem(self, com: np.ndarray, mass_total: float) -> BalanceProblem:
+        """Problem 1 for a COM and a total mass (start nodes and candidates computed once)."""
+        if self._base is None:
+            self._base = BalanceProblem.create(self.dmg, self.tray, com, mass_total=mass_total, weights=self.weights,
+                                               regions=self.options.regions, start=self.start)
+        return self._base.with_com(com, mass_total)
+
+    def angle(self, node: int) -> tuple[float, str]:
+        """Orientation (rad) of a gripper standing at a node, and the rule that chose it."""
+        if node not in self._angles:
+            ta = target_angle(self.dmg, node, self.tray, [o.obstacle for o in self.objects], self.options.angle_rule)
+            self._angles[node] = (ta.angle, ta.rule)
+        return self._angles[node]
+
+    def grasp_json(self, node: int) -> dict:
+        """JSON of a gripper standing at a node: node, contact, grasp point, normal, angle and its rule."""
+        a, rule = self.angle(node)
+        d = self.dmg
+        return {"node": int(node), "position": d.positions[node].tolist(), "grasp_point": d.grasp_points[node].tolist(),
+                "normal": d.normals[node].tolist(), "angle": a, "angle_rule": rule}
+
+    # ------------------------------------------------------------------ the plan
+    def plan(self, com=None, mass: float | None = None) -> dict[str, Any]:
+        """Plan one balance manoeuvre; returns the ``dmgplan.plan/1`` dict.
+
+        Raises :class:`UnreachableError` when no alternative of Algorithm 1 reaches the targets and
+        :class:`LimitExceededError` (with ``strict``) when the plan exceeds an arm's limit.
+        """
+        t0 = time.perf_counter()
+        o = self.options
+        p_com, m_obj, m_tot = self.total_com(com, mass)
+        prob = self.problem(p_com, m_tot)
+        res: SolverResult = solve(prob, o.solver)
+        starts = dict(prob.start)
+        targets = (res.node1, res.node2)
+        tie = None
+        if o.tie_tol is not None and np.isfinite(res.J):
+            n1, n2, j = least_motion_pair(prob, res.J, o.tie_tol, pair_costs=res.pair_costs)
+            tie = {"tolerance": o.tie_tol, "solver_nodes": [res.node1, res.node2], "nodes": [n1, n2], "J": j,
+                   "rule": "least sliding among pairs within tolerance of the optimum"}
+            targets = (n1, n2)
+        angles = {(g, n): self.angle(n)[0] for g in (1, 2) for n in (*starts.values(), *targets)}
+        best, alts = find_in_hand_paths(self.obstacles, starts, targets, angles, o.compare)
+        if not best.feasible:
+            raise UnreachableError(f"no in-hand path reaches the balanced targets {targets}: {best.error}")
+        if best.penalised and o.block:
+            raise UnreachableError("every alternative crosses a blocked obstacle")
+        assigned = best.targets
+        segs = []
+        for p in best.paths:
+            g = p.gripper
+            segs.append((g, path_segments(self.dmg, g, p.nodes, self.angle(starts[g])[0], self.angle(assigned[g])[0],
+                                          self.obstacles.samples.angles)))
+        d = self.dmg
+        start_pose = {g: (d.positions[n], d.normals[n], d.widths[n], self.angle(n)[0]) for g, n in starts.items()}
+        traj = time_plan(d, segs, start_pose, o.motion, o.spacing)
+        lim = self.tray.config.limits
+        f_com = gravity_force(m_tot, self.tray.config.gravity)
+        prof = wrench_profile(traj, p_com, f_com, lim.force, lim.torque)
+        before = prob.evaluate(starts[1], starts[2])
+        after = prob.evaluate(assigned[1], assigned[2])
+        compute = time.perf_counter() - t0
+        plan = {
+            "schema": SCHEMA,
+            **provenance(self.tray, d),
+            "com": p_com.tolist(),
+            "mass": {"tray_kg": self.tray.config.mass, "objects_kg": m_obj, "total_kg": m_tot},
+            "f_com_N": f_com.tolist(),
+            "weights": self.weights.to_dict(),
+            "regions": {str(i): prob.regions[i].to_dict() for i in (1, 2)},
+            "objects": [ob.to_dict() for ob in self.objects],
+            "start": {str(g): self.grasp_json(n) for g, n in starts.items()},
+            "targets": {str(g): self.grasp_json(n) for g, n in assigned.items()},
+            "solver": {"used": o.solver, "result": res.to_dict(), "tie_break": tie,
+                       **({"all": {k: r.to_dict() for k, r in solve_all(prob).items()}} if o.all_solvers else {})},
+            "balance": {"before": before, "after": after},
+            "compare": o.compare,
+            "order": list(best.order),
+            "paths": [p.to_dict(d) for p in best.paths],
+            "collision_free": not best.penalised,
+            "alternatives": [a.to_dict(d) for a in alts],
+            "trajectory": trajectory_json(traj, o.motion),
+            "wrench_profile": profile_json(traj, prof, lim),
+            "limit_violations": prof.violations,
+            "compute_time_s": compute,
+        }
+        if o.strict and prof.violations:
+            v = prof.violations[0]
+            raise LimitExceededError(
+                f"the plan exceeds arm limits at {len(prof.violations)} poses (first at t={v['t']:.2f} s: arm(s) "
+                f"{v['arms']} {', '.join(v['exceeds'])}; force {np.round(v['force_N'], 4).tolist()} N vs {lim.force:.4g} N, "
+                f"torque {v['torque_Nm']:.4g} N m vs {lim.torque:.4g} N m); try 'dmgplan gait' for a limit-keeping plan"
+            )
+        return plan

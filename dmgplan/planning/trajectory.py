@@ -1,0 +1,313 @@
+"""From node paths to timed gripper poses, and the wrench profile along them (SPEC 7).
+
+A gripper's path is cut into *segments*: straight slides (consecutive edges along one direction at
+one angle are merged) and in-place rotations at nodes where the slide angle changes (turning the
+short way round, inside the node's arc). Each segment starts and ends at rest and is timed with a
+trapezoidal velocity profile (max speed, max acceleration; triangular when the segment is too
+short to reach the max speed). Arms move one at a time, in the plan's order. While one slides, the
+other holds still, so the wrench model (WB eq. 1-9) applies at every sampled pose.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from dmgplan.dmg.graph import DMG, interpolate_contact
+from dmgplan.errors import InputError
+from dmgplan.geometry.arcs import arc_contains, wrap
+from dmgplan.mechanics.wrench import grasp_wrenches
+
+
+@dataclass(frozen=True)
+class MotionLimits:
+    """Speed and acceleration limits of a sliding gripper.
+
+    Attributes
+    ----------
+    vmax : float
+        Max sliding speed (m/s).
+    amax : float
+        Max sliding acceleration (m/s^2).
+    wmax : float
+        Max rotation speed about the normal (rad/s).
+    alpha_max : float
+        Max angular acceleration (rad/s^2).
+    """
+
+    vmax: float = 0.02
+    amax: float = 0.05
+    wmax: float = 0.5
+    alpha_max: float = 1.0
+
+    def __post_init__(self):
+        for k in ("vmax", "amax", "wmax", "alpha_max"):
+            v = getattr(self, k)
+            if not (math.isfinite(v) and v > 0):
+                raise InputError(f"{k} must be a positive number, got {v}")
+
+
+def trapezoid_duration(distance: float, vmax: float, amax: float) -> float:
+    """Duration (s) of a rest-to-rest move over ``distance`` with a trapezoidal (or triangular)
+    velocity profile."""
+    d = abs(distance)
+    if d == 0:
+        return 0.0
+    d_acc = vmax * vmax / amax  # distance to accelerate and decelerate fully
+    if d <= d_acc:
+        return 2.0 * math.sqrt(d / amax)  # triangular
+    return d / vmax + vmax / amax
+
+
+def trapezoid_progress(t, distance: float, vmax: float, amax: float):
+    """Distance covered at times ``t`` (s) of a rest-to-rest trapezoidal move, vectorised."""
+    t = np.asarray(t, dtype=float)
+    d = abs(distance)
+    T = trapezoid_duration(d, vmax, amax)
+    if T == 0:
+        return np.zeros_like(t)
+    if d <= vmax * vmax / amax:
+        vpk = math.sqrt(d * amax)
+        ta = T / 2
+    else:
+        vpk = vmax
+        ta = vmax / amax
+    t = np.clip(t, 0.0, T)
+    acc = 0.5 * amax * t**2
+    cruise = 0.5 * amax * ta**2 + vpk * (t - ta)
+    dec = d - 0.5 * amax * (T - t) ** 2
+    return np.where(t < ta, acc, np.where(t <= T - ta, cruise, dec))
+
+
+@dataclass
+class Segment:
+    """A rest-to-rest motion of one gripper: a straight slide or an in-place rotation."""
+
+    gripper: int
+    kind: str  # "slide" or "rotate"
+    p0: np.ndarray
+    p1: np.ndarray
+    n0: np.ndarray
+    n1: np.ndarray
+    w0: float
+    w1: float
+    theta0: float
+    dtheta: float  # signed rotation (rad)
+    duration: float = 0.0
+
+
+def _turn(arc_start: float, arc_end: float, a: float, b: float) -> float:
+    """Signed rotation (rad) from angle ``a`` to ``b`` that stays inside the arc ``[arc_start, arc_end]``.
+
+    With both angles on the arc, unrolling the arc from its start makes the rotation
+    ``wrap(b - start) - wrap(a - start)``; otherwise the shorter way round is taken.
+    """
+    tol = 1e-9
+    if arc_contains(arc_start, arc_end, a, tol) and arc_contains(arc_start, arc_end, b, tol):
+        return float(wrap(b - arc_start + tol) - wrap(a - arc_start + tol))
+    d = float(wrap(b - a))
+    return d - 2 * math.pi if d > math.pi else d
+
+
+def path_segments(dmg: DMG, gripper: int, nodes: list[int], start_angle: float, goal_angle: float,
+                  edge_angles: np.ndarray) -> list[Segment]:
+    """Segments of one gripper's path: rotations at nodes and merged straight slides.
+
+    Parameters
+    ----------
+    dmg : DMG
+    gripper : int
+    nodes : list of int
+        The node path (one node: only the rotation from start to goal angle, if any).
+    start_angle, goal_angle : float
+        Orientation (rad) at the first and last node.
+    edge_angles : ndarray, shape (E,)
+        Slide angle of each DMG edge (rad).
+    """
+    segs: list[Segment] = []
+    P, N, W = dmg.positions, dmg.normals, dmg.widths
+    theta = float(start_angle)
+
+    def rotate(node: int, to: float):
+        nonlocal theta
+        d = _turn(dmg.arc_start[node], dmg.arc_end[node], theta, to)
+        if abs(d) > 1e-12:
+            segs.append(Segment(gripper, "rotate", P[node], P[node], N[node], N[node], W[node], W[node], theta, d))
+        theta = float(wrap(to))
+
+    for a, b in zip(nodes[:-1], nodes[1:]):
+        ang = float(edge_angles[dmg.edge_index(a, b)])
+        rotate(a, ang)
+        last = segs[-1] if segs else None
+        direction = P[b] - P[a]
+        if (
+            last is not None and last.kind == "slide" and np.allclose(last.p1, P[a])
+            and abs(last.theta0 - ang) < 1e-12 and np.allclose(np.cross(last.p1 - last.p0, direction), 0, atol=1e-12)
+            and float(np.dot(last.p1 - last.p0, direction)) > 0
+        ):
+            last.p1, last.n1, last.w1 = P[b], N[b], W[b]
+        else:
+            segs.append(Segment(gripper, "slide", P[a], P[b], N[a], N[b], W[a], W[b], ang, 0.0))
+    rotate(nodes[-1], goal_angle)
+    return segs
+
+
+@dataclass
+class Trajectory:
+    """Timed poses of both grippers (tray frame).
+
+    Attributes
+    ----------
+    t : ndarray, shape (T,)
+        Time (s).
+    gripper : ndarray of int, shape (T,)
+        The gripper that moves at that sample.
+    positions : ndarray, shape (T, 2, 3)
+        Contact point of gripper 1 and 2 at each sample (m).
+    normals : ndarray, shape (T, 2, 3)
+    widths : ndarray, shape (T, 2)
+    angles : ndarray, shape (T, 2)
+        Orientation of each gripper (rad).
+    segment : ndarray of int, shape (T,)
+        Index of the segment of each sample.
+    """
+
+    t: np.ndarray
+    gripper: np.ndarray
+    positions: np.ndarray
+    normals: np.ndarray
+    widths: np.ndarray
+    angles: np.ndarray
+    segment: np.ndarray
+
+    @property
+    def grasp_points(self) -> np.ndarray:
+        """Grasp points (pinch mid-points), shape (T, 2, 3) (m)."""
+        return self.positions - self.normals * self.widths[..., None] / 2
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1]) if len(self.t) else 0.0
+
+
+def time_plan(dmg: DMG, segments_by_gripper: list[tuple[int, list[Segment]]], start_pose: dict[int, tuple],
+              limits: MotionLimits = MotionLimits(), spacing: float = 0.002, angle_spacing: float = math.radians(5)) -> Trajectory:
+    """Time the segments (grippers one after the other) and sample poses.
+
+    Parameters
+    ----------
+    segments_by_gripper : list of (gripper, segments)
+        In execution order.
+    start_pose : dict
+        ``gripper -> (position (3,), normal (3,), width, angle)`` before anything moves.
+    limits : MotionLimits
+    spacing : float
+        Max distance between samples along a slide (m).
+    angle_spacing : float
+        Max rotation between samples of a rotation (rad).
+    """
+    pose = {g: [np.asarray(p, float), np.asarray(n, float), float(w), float(a)] for g, (p, n, w, a) in start_pose.items()}
+    ts, gs, pos, nrm, wid, ang, sid = [], [], [], [], [], [], []
+
+    def record(t, g, seg_i):
+        ts.append(t)
+        gs.append(g)
+        pos.append([pose[1][0].copy(), pose[2][0].copy()])
+        nrm.append([pose[1][1].copy(), pose[2][1].copy()])
+        wid.append([pose[1][2], pose[2][2]])
+        ang.append([pose[1][3], pose[2][3]])
+        sid.append(seg_i)
+
+    t = 0.0
+    first_g = segments_by_gripper[0][0] if segments_by_gripper else 1
+    record(0.0, first_g, -1)
+    k = 0
+    for g, segs in segments_by_gripper:
+        for seg in segs:
+            if seg.kind == "slide":
+                dist = float(np.linalg.norm(seg.p1 - seg.p0))
+                seg.duration = trapezoid_duration(dist, limits.vmax, limits.amax)
+                n = max(int(math.ceil(dist / spacing)), 1)
+            else:
+                dist = abs(seg.dtheta)
+                seg.duration = trapezoid_duration(dist, limits.wmax, limits.alpha_max)
+                n = max(int(math.ceil(dist / angle_spacing)), 1)
+            # samples uniform in time; progress from the trapezoid
+            tt = np.linspace(0.0, seg.duration, n + 1)[1:]
+            vmax, amax = (limits.vmax, limits.amax) if seg.kind == "slide" else (limits.wmax, limits.alpha_max)
+            frac = trapezoid_progress(tt, dist, vmax, amax) / dist if dist > 0 else np.ones_like(tt)
+            for tau, f in zip(tt, frac):
+                if seg.kind == "slide":
+                    p, nn, w = interpolate_contact(seg.p0, seg.p1, seg.n0, seg.n1, seg.w0, seg.w1, f)
+                    pose[g] = [p, nn, float(w), seg.theta0]
+                else:
+                    pose[g][3] = float(wrap(seg.theta0 + f * seg.dtheta))
+                record(t + tau, g, k)
+            t += seg.duration
+            k += 1
+    return Trajectory(np.array(ts), np.array(gs, int), np.array(pos), np.array(nrm), np.array(wid), np.array(ang),
+                      np.array(sid, int))
+
+
+@dataclass
+class WrenchProfile:
+    """Forces and torques each arm carries along a trajectory.
+
+    Attributes
+    ----------
+    force : ndarray, shape (T, 2)
+        ``|f1|, |f2|`` (N).
+    torque : ndarray, shape (T,)
+        ``|tau|`` each arm carries (N m; equal for both arms under rigid grasps, WB eq. 6).
+    force_error : ndarray, shape (T,)
+        ``|f_e|`` (N).
+    torque_error : ndarray, shape (T,)
+        ``|tau_e|`` (N m).
+    violations : list of dict
+        Samples where an arm exceeds its force or torque limit.
+    """
+
+    force: np.ndarray
+    torque: np.ndarray
+    force_error: np.ndarray
+    torque_error: np.ndarray
+    violations: list[dict]
+
+    @property
+    def peak_force(self) -> np.ndarray:
+        """Per-arm peak force (N), shape (2,)."""
+        return self.force.max(axis=0) if len(self.force) else np.zeros(2)
+
+    @property
+    def peak_torque(self) -> float:
+        return float(self.torque.max()) if len(self.torque) else 0.0
+
+
+def wrench_profile(traj: Trajectory, p_com, f_com, force_limit: float, torque_limit: float) -> WrenchProfile:
+    """Wrenches at every trajectory sample (WB eq. 1-9) and the samples exceeding the limits.
+
+    Parameters
+    ----------
+    traj : Trajectory
+    p_com : array_like, shape (3,)
+        COM (m).
+    f_com : array_like, shape (3,)
+        Force at the COM (N).
+    force_limit, torque_limit : float
+        Per-arm limits (N, N m).
+    """
+    gp = traj.grasp_points
+    w = grasp_wrenches(gp[:, 0], gp[:, 1], np.asarray(p_com, float), np.asarray(f_com, float))
+    force = np.stack([w.force1, w.force2], axis=1)
+    torque = w.torque
+    viol = []
+    for i in np.flatnonzero((force > force_limit).any(axis=1) | (torque > torque_limit)):
+        arms = [a + 1 for a in range(2) if force[i, a] > force_limit or torque[i] > torque_limit]
+        viol.append({
+            "index": int(i), "t": float(traj.t[i]), "moving_gripper": int(traj.gripper[i]), "arms": arms,
+            "force_N": force[i].tolist(), "torque_Nm": float(torque[i]),
+            "exceeds": sorted({"force" for a in range(2) if force[i, a] > force_limit} | ({"torque"} if torque[i] > torque_limit else set())),
+        })
+    return WrenchProfile(force, torque, w.force_error, w.torque_error, viol)
