@@ -23,9 +23,7 @@ from dmgplan.errors import DmgFormatError
 from dmgplan.frames import approach_direction
 
 _HERE = Path(__file__).resolve().parent
-_CANDIDATES = [_HERE / "data" / "dmg_tray_13_20", _HERE.parents[1] / "shared" / "meshes" / "dmg_tray_13_20"]
-REF = next((p for p in _CANDIDATES if (p / "graph_tray_13_20.txt").is_file()), None)
-pytestmark = pytest.mark.skipif(REF is None, reason="the authors' reference DMG (shared/meshes/dmg_tray_13_20) is not available")
+REF = _HERE / "data" / "dmg_tray_13_20"  # the authors' DMG of the paper's tray, shipped with the tests
 
 NAME = "tray_13_20"
 STEP = math.radians(20.0)

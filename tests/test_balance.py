@@ -33,7 +33,7 @@ from dmgplan.dmg import DMG
 from dmgplan.errors import InfeasibleError, InputError
 from dmgplan.obstacles import Obstacle
 
-PAPER_TOTAL_KG = 0.6  # tray + grippers + sensors (SPEC 11)
+PAPER_TOTAL_KG = 0.6  # tray + grippers + sensors (WB IV; docs/theory.md#paper-figures)
 N_COMS = 32
 
 
@@ -340,7 +340,7 @@ def test_solver_results_report_and_serialise(dmg10, tray):
 
 
 def test_paper_figures_torque_balancing(dmg10, tray):
-    """SPEC 11: with about 0.6 kg on the arms and typical objects, torque balancing drives the
+    """WB IV (docs/theory.md#paper-figures): with about 0.6 kg on the arms and typical objects, torque balancing drives the
     torque error to near zero while the force error may rise; balancing both (the paper's
     successful force balancing) lowers both."""
     rng = np.random.default_rng(11)

@@ -295,7 +295,6 @@ def test_info_many_components(walled):
     assert f"components  {s['n_components']}" in text
 
 
-@pytest.mark.skipif(not _REF.is_dir(), reason="reference DMG files not available")
 def test_info_on_an_imported_dmg(tmp_path):
     from dmgplan.authors import load_authors_dmg
 
@@ -403,7 +402,6 @@ def test_path_other_component_is_unreachable(walled):
     assert f"node {b}" in line and "component 1" in line
 
 
-@pytest.mark.skipif(not _REF.is_dir(), reason="reference DMG files not available")
 def test_path_by_label_on_an_imported_dmg(tmp_path):
     from dmgplan.authors import load_authors_dmg
 

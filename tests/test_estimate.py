@@ -1,4 +1,4 @@
-"""COM estimation (dmgplan.estimate, ``dmgplan estimate``): WB eq. 12-14 and SPEC 8."""
+"""COM estimation (dmgplan.estimate, ``dmgplan estimate``): WB eq. 12-14 (docs/theory.md#kalman-filter)."""
 
 from __future__ import annotations
 
@@ -132,7 +132,7 @@ def test_without_process_noise_the_filter_is_the_batch_bayes_solution():
     np.testing.assert_allclose(est.p_com[:2], np.linalg.solve(info, rhs), atol=2e-6)  # u tilts by noise ~1e-3
 
 
-# ---------------------------------------------------------------------------- SPEC 8 and the issue
+# ---------------------------------------------------------------------------- theory.md#kalman-filter and the issue
 def test_noise_free_log_gives_the_true_xy_and_keeps_z_from_the_prior(tray):
     r = np.random.default_rng(5)
     for i in range(10):

@@ -1,4 +1,4 @@
-"""Tray gaits (dmgplan.gait, ``dmgplan gait``): the pruned product graph, exact and learned solvers (SPEC 10).
+"""Tray gaits (dmgplan.gait, ``dmgplan gait``): the pruned product graph, exact and learned solvers (docs/theory.md#tray-gaits).
 
 Every gait is checked independently of the planner: each slide is re-interpolated at 0.25 mm and the
 wrenches recomputed with :func:`dmgplan.wrench.grasp_wrenches`. Fast DMGs only: 10 mm / 10 deg and

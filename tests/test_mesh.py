@@ -1,4 +1,4 @@
-"""Mesh loading (dmgplan.mesh): units, the real meshes of ../shared/meshes, repairs, bad files."""
+"""Mesh loading (dmgplan.mesh): units, the bundled meshes of trays/meshes, repairs, bad files."""
 
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """The balance plan (dmgplan.plan.Planner) and its JSON (dmgplan.plan/1, dmgplan/schemas/plan.schema.json).
 
 Fields of the issue's "Plan JSON" section and validation against the shipped JSON Schema; errors
-before and after balancing over random COMs on the paper tray (torque and force modes, SPEC 11);
+before and after balancing over random COMs on the paper tray (torque and force modes, WB IV);
 byte-identical output for the same inputs (timing fields aside); objects from a YAML file as mass
 and obstacle. Most tests use a 10 mm / 10 deg DMG built once for the module; one uses the default
 5 mm / 5 deg DMG through the disk cache.
@@ -27,7 +27,7 @@ from dmgplan.obstacles import Obstacle, ObstacleSet
 from dmgplan.ordering import find_in_hand_paths
 from dmgplan.plan import Planner, PlanOptions
 
-PAPER_TOTAL_KG = 0.6  # tray + grippers + sensors (SPEC 11)
+PAPER_TOTAL_KG = 0.6  # tray + grippers + sensors (WB IV; docs/theory.md#paper-figures)
 N_COMS = 40
 SEED = 20240613
 
@@ -186,7 +186,7 @@ def force_mode(tray, dmg10):
 
 def test_torque_balancing_reduces_the_torque_error(torque_mode):
     """Torque mode (alpha = 0, beta = 100): |tau_e| after << before, at every COM. The paper
-    (SPEC 11) saw the force error rise meanwhile (about 1 N -> 2 N): it is not balanced here."""
+    (WB IV; docs/theory.md#paper-figures) saw the force error rise meanwhile (about 1 N -> 2 N): it is not balanced here."""
     before, after = torque_mode
     tb, ta = before[:, 1], after[:, 1]
     fb, fa = before[:, 0], after[:, 0]

@@ -1,4 +1,4 @@
-"""Timed poses and wrenches along a plan (dmgplan.trajectory, SPEC 7).
+"""Timed poses and wrenches along a plan (dmgplan.trajectory, docs/theory.md#along-the-plan).
 
 Trapezoids against values derived by hand; segments from node paths; trajectories of real plans on
 the paper tray (10 mm / 10 deg DMG): contacts stay on the plate's top face, orientations inside the

@@ -1,4 +1,4 @@
-"""``dmgplan gait``: a sequence of single-gripper slides keeping both arms within their limits (SPEC 10)."""
+"""``dmgplan gait``: a sequence of single-gripper slides keeping both arms within their limits (docs/theory.md#tray-gaits)."""
 
 from __future__ import annotations
 
@@ -66,7 +66,7 @@ def register(app: typer.Typer) -> None:
         out: Path | None = typer.Option(None, "--out", "-o", help="Write the gait (JSON) here; default stdout."),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary on stderr."),
     ) -> None:
-        """Plan a gait: single-gripper slides that keep both arms within their limits at every pose (SPEC 10).
+        """Plan a gait: single-gripper slides that keep both arms within their limits at every pose (MG pruning rule).
 
         Searches the product of the two grippers' DMG nodes, pruned by the Manipulation Gaits rule (every slide
         keeps both arms within their force and torque limits along its whole path; letting go is pruned unless
