@@ -193,3 +193,19 @@ def test_readme_python_runs(workdir):
                        timeout=_TIMEOUT_S)
     assert p.returncode == 0, p.stderr
     assert p.stdout.strip(), "the README's Python code printed nothing"
+
+
+# ---------------------------------------------------------------------------- links into theory.md
+_THEORY_LINK = re.compile(r"theory\.md#([A-Za-z0-9_-]+)")
+_ANCHOR = re.compile(r'<a id="([A-Za-z0-9_-]+)"></a>')
+
+
+def test_every_link_into_theory_md_has_its_anchor():
+    """Docstrings, docs and tests cite sections of docs/theory.md by anchor (``#wrench-model``); each must exist."""
+    anchors = set(_ANCHOR.findall((ROOT / "docs" / "theory.md").read_text()))
+    assert {"wrench-model", "problem-1", "algorithm-1", "kalman-filter", "control-basis", "tray-gaits"} <= anchors
+    files = [README, *(p for d in ("dmgplan", "cli", "docs", "tests", "benchmarks", "examples")
+                      for p in (ROOT / d).rglob("*") if p.suffix in (".py", ".md", ".json"))]
+    missing = sorted({f"{p.relative_to(ROOT)}: #{a}" for p in files for a in _THEORY_LINK.findall(p.read_text())
+                      if a not in anchors})
+    assert not missing, "links to missing sections of docs/theory.md:\n" + "\n".join(missing)
