@@ -1,7 +1,7 @@
 # A procedural tray, so that nothing is tuned to a rectangle: an L-shaped acrylic plate, two arms
 # 300 x 120 mm at right angles, 5 mm thick, with an 80 mm round hole at the elbow (a concave corner,
 # a hole and corners that give two arcs). The mesh is written by trays/make_shapes.py
-# (dmgplan.shapes.l_plate_with_hole); the STL is in millimetres. Tray frame: the hole's centre is
+# (dmgplan.geometry.shapes.l_plate_with_hole); the STL is in millimetres. Tray frame: the hole's centre is
 # the origin, the outer corner at (-60, -60), the arms run along +x and +y to 240 mm, z = 0..5 mm.
 # Lengths in this file are in the file's `units` (mm).
 name: l_plate

@@ -114,7 +114,7 @@ def gripper_clearance(dmg: DMG, node: int, thetas, tray, obstacles=None) -> np.n
 
 
 def target_angle(dmg: DMG, node: int, tray=None, obstacles=None, rule: str = "clearance") -> TargetAngle:
-    """Gripper orientation at a target node (SPEC 5, last point; WB III-C.1).
+    """Gripper orientation at a target node (WB III-C.1; docs/theory.md#target-angle).
 
     Any angle of the node's arc balances equally; the paper keeps the gripper farthest from the
     tray's edge.

@@ -61,7 +61,7 @@ def penalty_paper(p_r, d_min: float) -> np.ndarray:
 
 
 def penalty_continuous(p_r, d_min: float) -> np.ndarray:
-    """Continuous separation penalty (SPEC 5): ``(d_min - |p_r|)^2`` if ``|p_r| < d_min``, else 0.
+    """Continuous separation penalty (docs/theory.md#separation-penalty): ``(d_min - |p_r|)^2`` if ``|p_r| < d_min``, else 0.
 
     Parameters
     ----------
@@ -80,7 +80,7 @@ def penalty_continuous(p_r, d_min: float) -> np.ndarray:
 
 
 def penalty(p_r, weights: BalanceWeights) -> np.ndarray:
-    """``c(p_r)`` (m^2, shape (...)) of the weights' penalty kind (WB eq. 11 / SPEC 5)."""
+    """``c(p_r)`` (m^2, shape (...)) of the weights' penalty kind (WB eq. 11; docs/theory.md#separation-penalty)."""
     fn = penalty_paper if weights.penalty == "paper" else penalty_continuous
     return fn(p_r, weights.d_min)
 

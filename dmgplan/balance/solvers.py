@@ -123,7 +123,7 @@ def _errors(p1, p2, p_com, f_com) -> tuple[float, float]:
 
 
 def solve_grid(dmg: DMG, candidates1, candidates2, p_com, f_com, weights: BalanceWeights) -> SolverResult:
-    """Discrete global optimum of Problem 1 over DMG node pairs (WB eq. 10, SPEC 5).
+    """Discrete global optimum of Problem 1 over DMG node pairs (WB eq. 10, docs/theory.md#problem-1).
 
     Evaluates ``J`` of every pair (node of ``candidates1``, node of ``candidates2``) vectorised,
     in chunks of at most 2^20 pairs.
@@ -259,7 +259,7 @@ def solve_slsqp(dmg: DMG, candidates1, candidates2, p_com, f_com, weights: Balan
 
     Optimises the x, y of both grasp points (z fixed at each gripper's grasp plane: the median z of
     its candidates' grasp points) subject to ``g_i(p_i) <= 0`` (:func:`_region_constraint`), with a
-    central-difference gradient. A single local solve: it may return a poor local optimum (SPEC 5).
+    central-difference gradient. A single local solve: it may return a poor local optimum (docs/theory.md#problem-1).
     The continuous optimum is then snapped to the best node pair among the ``k`` candidates of each
     gripper nearest to it.
 
@@ -310,7 +310,7 @@ def solve_slsqp(dmg: DMG, candidates1, candidates2, p_com, f_com, weights: Balan
 def solve_grid_slsqp(dmg: DMG, candidates1, candidates2, p_com, f_com, weights: BalanceWeights,
                      regions: Sequence[Region], *, k: int = DEFAULT_SNAP_K, maxiter: int = 200,
                      ftol: float = 1e-12) -> SolverResult:
-    """Problem 1 by the grid optimum refined by SLSQP, then snapped (default solver, SPEC 5).
+    """Problem 1 by the grid optimum refined by SLSQP, then snapped (default solver, docs/theory.md#problem-1).
 
     The grid's node pair is the start of SLSQP; the refined continuous optimum is snapped to the
     best pair among its ``k`` nearest candidates per gripper **and the grid pair**, so that the

@@ -1,4 +1,4 @@
-"""The control basis, grasp MDPs and learning of the Manipulation Gaits paper (MG; SPEC 9-10).
+"""The control basis, grasp MDPs and learning of the Manipulation Gaits paper (MG; docs/theory.md#control-basis).
 
 - :mod:`~dmgplan.control.potentials`: artificial potentials (grasp MG eq. 1-2, contact, motion,
   kinematic) and the nullspace projector ``N(J) = I - J^+ J``.

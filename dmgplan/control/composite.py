@@ -1,4 +1,4 @@
-"""Controllers bound to resources and their "subject to" composition (MG 2, 4; SPEC 9).
+"""Controllers bound to resources and their "subject to" composition (MG 2, 4; docs/theory.md#control-basis).
 
 A :class:`Controller` ``Phi|_tau^sigma`` binds a potential to input resources sigma (the contacts or
 references its potential reads, for the notation and the grasp MDP) and output resources tau (the

@@ -1,4 +1,4 @@
-"""Finite MDPs, grasp MDPs over convergence bits, and the pruning rule (MG 2, 5; SPEC 10).
+"""Finite MDPs, grasp MDPs over convergence bits, and the pruning rule (MG 2, 5; docs/theory.md#tray-gaits).
 
 A :class:`FiniteMDP` has hashable states and actions that are enumerated lazily from the initial
 state: nothing needs the whole state set, so a large product graph (two grippers' DMG nodes) can

@@ -1,4 +1,4 @@
-"""Artificial potentials of the control basis (MG section 3, SPEC 9).
+"""Artificial potentials of the control basis (MG section 3, docs/theory.md#control-basis).
 
 A potential is a scalar function ``eps(q)`` of the configuration vector ``q`` (shape ``(n,)``, the
 coordinates of every resource stacked; units are those of the coordinates, usually m or rad). A

@@ -1,4 +1,4 @@
-"""Building a DMG from a tray mesh and a gripper model (WB III-C.2, SPEC 3).
+"""Building a DMG from a tray mesh and a gripper model (WB III-C.2, docs/theory.md#dmg).
 
 1. Sample reachable contact points on the smooth regions (:mod:`dmgplan.dmg.surface`).
 2. For each point and each of the K sampled orientations, place the whole gripper and decide

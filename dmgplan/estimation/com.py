@@ -213,7 +213,7 @@ def estimate(
     rank_tol: float = DEFAULT_RANK_TOL,
     g: float = 9.80665,
 ) -> Estimate:
-    """Estimate the COM from a force-torque log with a Kalman filter (WB eq. 12-14, SPEC 8).
+    """Estimate the COM from a force-torque log with a Kalman filter (WB eq. 12-14, docs/theory.md#kalman-filter).
 
     Parameters
     ----------

@@ -88,7 +88,7 @@ class FtLog:
 
     @property
     def f_com(self) -> np.ndarray:
-        """``f_com = f1 + f2`` (N), shape (N, 3) (SPEC 8)."""
+        """``f_com = f1 + f2`` (N), shape (N, 3) (docs/theory.md#kalman-filter)."""
         return self.f1 + self.f2
 
     def rows(self, first: int, stop: int | None = None) -> FtLog:

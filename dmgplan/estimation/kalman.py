@@ -3,7 +3,7 @@
 The state is ``p_com`` (3,) in the tray frame with the constant model ``d p_com / dt = 0`` plus
 white process noise of rate ``Q`` (m^2/s; the paper's ``Q = 0.01 I`` is read as a rate, times the
 sample interval ``dt``), observed through :mod:`dmgplan.estimation.observation` (WB eq. 13-14).
-See docs/theory.md#com-estimation.
+See docs/theory.md#kalman-filter.
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ Every sample holds the wrench the tray (mass ``m``, COM ``p_com``) exerts on eac
 grasp points ``p1, p2``: ``f1 = (1 - r1') f_com``, ``f2 = (1 - r2') f_com`` (WB eq. 2) and
 ``tau1 = tau2 = r_a x f_com`` (WB eq. 6), with ``f_com = m g``; then independent Gaussian noise and
 an optional constant bias per sensor channel. A gripper may slide to a new grasp point during the
-log (:class:`Slide`), quasi-statically: the model holds at every intermediate pair (SPEC 7).
+log (:class:`Slide`), quasi-statically: the model holds at every intermediate pair (docs/theory.md#along-the-plan).
 Randomness comes from a :class:`numpy.random.Generator`, so a seed reproduces a log exactly.
 """
 

@@ -91,7 +91,7 @@ class GaitOptions:
         Forbid slides whose gripper body hits the other gripper's body.
     angle_rule : str
         Rest angle of a gripper at a node (``clearance`` or ``middle``, see
-        :func:`dmgplan.balance.solvers.target_angle`): the standing gripper's orientation for the collision
+        :func:`dmgplan.balance.angles.target_angle`): the standing gripper's orientation for the collision
         check, and the orientation each run of slides starts and ends at.
     motion : MotionLimits
     spacing : float

@@ -49,7 +49,7 @@ SCHEMA = schemas.GAIT
 # the planner
 # --------------------------------------------------------------------------------------------------
 class GaitPlanner:
-    """Plans limit-keeping gaits on one tray and DMG (SPEC 10).
+    """Plans limit-keeping gaits on one tray and DMG (docs/theory.md#tray-gaits).
 
     Parameters
     ----------

@@ -198,13 +198,13 @@ class GaitGoal:
 
 def goal_pairs(problem: BalanceProblem, kind: str = "balanced", tolerance: float = DEFAULT_TOLERANCE,
                target_solver: str = "grid+slsqp", tie_tol: float | None = DEFAULT_TIE_TOL) -> GaitGoal:
-    """The balanced node pairs a gait may end in (SPEC 10: "ending in a balanced grasp").
+    """The balanced node pairs a gait may end in (docs/theory.md#tray-gaits: "ending in a balanced grasp").
 
     ``balanced``: every pair of candidates (:attr:`BalanceProblem.candidates`) with
     ``J <= J* + tolerance * (alpha + beta)``, where ``J*`` is the ``grid`` optimum of Problem 1
     (WB eq. 10) -- in either assignment of the grippers (``J`` is symmetric; Algorithm 1 may swap the
     targets), provided each node lies in its gripper's component. ``targets``: the pair ``balance``
-    picks (``target_solver`` then :func:`dmgplan.balance.solvers.least_motion_pair`), in either assignment.
+    picks (``target_solver`` then :func:`dmgplan.balance.tiebreak.least_motion_pair`), in either assignment.
 
     Raises
     ------

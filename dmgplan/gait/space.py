@@ -115,7 +115,7 @@ def _edge_grasp_points(dmg: DMG, spacing: float) -> np.ndarray:
 
 
 class GaitSpace:
-    """The tray's grasp MDP over node pairs, its pruning rule and the lazy checks (SPEC 10, MG 5).
+    """The tray's grasp MDP over node pairs, its pruning rule and the lazy checks (docs/theory.md#tray-gaits, MG 5).
 
     Parameters
     ----------
@@ -356,7 +356,7 @@ class GaitSpace:
 
 
 class TrayGaitMDP(FiniteMDP):
-    """The unpruned grasp MDP of the tray over node pairs (SPEC 10).
+    """The unpruned grasp MDP of the tray over node pairs (docs/theory.md#tray-gaits).
 
     ``actions((n1, n2))`` are every slide of gripper 1 from ``n1`` and of gripper 2 from ``n2`` along
     an edge of finite cost, and the two releases; a slide moves to the pair with the slid gripper at

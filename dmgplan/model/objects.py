@@ -10,7 +10,7 @@ An object file is YAML::
     com: [0.10, 0.0, 0.05]     # optional; default the box centre / the mesh's centre of mass
 
 Objects are obstacles for the sliding grippers (Algorithm 1) and, when the COM is not given, their
-masses and COMs are combined with the tray's to get the COM of the whole (SPEC 2).
+masses and COMs are combined with the tray's to get the COM of the whole (docs/theory.md#frames).
 """
 
 from __future__ import annotations

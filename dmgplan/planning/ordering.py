@@ -1,4 +1,4 @@
-"""Ordered in-hand paths for two grippers (WB Algorithm 1, SPEC 6).
+"""Ordered in-hand paths for two grippers (WB Algorithm 1, docs/theory.md#algorithm-1).
 
 ``PATHS(n_start, n_goal, m_start, m_goal)`` plans the gripper that moves first (n) with the other
 gripper's whole body as an obstacle at ``m_start``, then the second (m) with the first's body at

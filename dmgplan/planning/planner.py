@@ -1,4 +1,4 @@
-"""The balance plan: Problem 1 targets, Algorithm 1 paths, timed poses and wrenches (SPEC 4-7).
+"""The balance plan: Problem 1 targets, Algorithm 1 paths, timed poses and wrenches (docs/theory.md#wrench-model).
 
 :class:`Planner` holds what is costly to set up -- the tray, its DMG, the slide samples and the
 objects as obstacles -- so that many COMs can be planned in a row (batches). :meth:`Planner.plan`
@@ -65,7 +65,7 @@ class PlanOptions:
         Also run every solver on the problem and report each one's J, errors, iterations and time.
     tie_tol : float or None
         Among node pairs within ``tie_tol * (alpha + beta + gamma)`` of the optimum's cost, take the
-        one nearest the start grasps (:func:`dmgplan.balance.solvers.least_motion_pair`); None keeps the
+        one nearest the start grasps (:func:`dmgplan.balance.tiebreak.least_motion_pair`); None keeps the
         solver's pair.
     """
 

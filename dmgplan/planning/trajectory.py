@@ -1,4 +1,4 @@
-"""From node paths to timed gripper poses, and the wrench profile along them (SPEC 7).
+"""From node paths to timed gripper poses, and the wrench profile along them (docs/theory.md#along-the-plan).
 
 A gripper's path is cut into *segments*: straight slides (consecutive edges along one direction at
 one angle are merged) and in-place rotations at nodes where the slide angle changes (turning the
