@@ -14,9 +14,22 @@ from __future__ import annotations
 
 
 class DmgplanError(Exception):
-    """Root of all dmgplan errors."""
+    """Root of all dmgplan errors.
+
+    Parameters
+    ----------
+    message : str
+        What was wrong and what to do, in one line, in terms of the library's own parameters.
+    param : str, optional
+        The name of the parameter the error is about (``"units"``, ``"shard"``, ``"out"``, ...),
+        so that a front end can name its own option for it (the CLI words it as a flag).
+    """
 
     exit_code = 1
+
+    def __init__(self, message: str = "", *, param: str | None = None):
+        super().__init__(message)
+        self.param = param
 
 
 class InputError(DmgplanError, ValueError):

@@ -24,7 +24,8 @@ from typer.testing import CliRunner
 from dmgplan.dmg.build import build_dmg
 from dmgplan.dmg.graph import DMG
 from dmgplan.errors import InputError
-from dmgplan.planning.batch import ComRow, parse_shard, read_com_file, run_batch, shard_rows
+from dmgplan.planning.batch import ComRow, read_com_file, run_batch, shard_rows
+from dmgplan_cli.options import shard as parse_shard
 from dmgplan.planning.planner import Planner
 
 N_DEFAULT = 200  # rows of the default suite's batch; the 1,000-row batch is marked slow
@@ -128,8 +129,13 @@ def test_shards_partition_the_rows():
     assert shard_rows(rows, None) == rows
     assert parse_shard("2/4") == (2, 4) and parse_shard(None) is None
     for bad in ("0/3", "4/3", "1/0", "a/b", "1", "1/2/3", "-1/2"):
-        with pytest.raises(InputError, match="shard"):
+        with pytest.raises(InputError, match="--shard"):
             parse_shard(bad)
+    # the library speaks of its own parameter, not of the flag
+    for bad, msg in (((4, 3), "shard index 4 is out of 1..3"), ((1, 0), "number of shards must be >= 1")):
+        with pytest.raises(InputError, match=msg) as info:
+            shard_rows(rows, bad)
+        assert "--" not in str(info.value) and info.value.param == "shard"
 
 
 # ---------------------------------------------------------------------------- batches through the CLI
@@ -277,5 +283,5 @@ def test_jobs_use_worker_processes_sharing_the_loaded_dmg(tray, data):
     assert {r["dmg_id"] for r in recs} == {id(dmg)}
     serial = list(run_batch(Planner(tray, dmg), rows, mass=0.2, jobs=1))
     assert [untimed(r) for r in serial] == [untimed({k: v for k, v in r.items() if k not in ("pid", "dmg_id")}) for r in recs]
-    with pytest.raises(InputError, match="jobs"):
+    with pytest.raises(InputError, match="worker processes"):
         list(run_batch(pl, rows, jobs=0))

@@ -194,7 +194,7 @@ def test_missing_units_on_a_mm_mesh():
     with pytest.raises(MeshError) as exc:
         load_mesh(PAPER)
     msg = _one_line(exc)
-    assert "--units" in msg and "300" in msg
+    assert "units" in msg and "300" in msg and "--" not in msg and exc.value.param == "units"
 
 
 def test_metres_declared_as_mm(tmp_path):

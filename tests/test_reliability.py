@@ -216,3 +216,29 @@ def test_dumps_zeroes_timings_only_in_deterministic_mode(monkeypatch):
                                       "time_step": 0.1}
     monkeypatch.setenv("DMGPLAN_DETERMINISTIC", "0")
     assert json.loads(dumps(doc)) == doc
+
+
+# ---------------------------------------------------------------------------- layering
+def test_library_error_messages_name_no_cli_flag():
+    """The library speaks of its own parameters; only the CLI words them as flags."""
+    import ast
+    import re
+
+    root = Path(__file__).resolve().parents[1] / "dmgplan"
+    flag = re.compile(r"(?<![\w-])--[a-z][a-z-]+")
+    offenders = []
+    for path in sorted(root.rglob("*.py")):
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Raise) and node.exc is not None:
+                for sub in ast.walk(node.exc):
+                    if isinstance(sub, ast.Constant) and isinstance(sub.value, str) and flag.search(sub.value):
+                        offenders.append(f"{path.relative_to(root)}:{sub.lineno}: {sub.value[:60]}")
+    assert not offenders, "\n".join(offenders)
+
+
+def test_import_dmgplan_loads_no_cli_or_plotting_module():
+    code = ("import sys, dmgplan; bad = [m for m in ('typer', 'click', 'rich', 'matplotlib') if m in sys.modules]; "
+            "print(','.join(bad))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert out == ""

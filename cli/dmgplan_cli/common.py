@@ -24,6 +24,20 @@ from dmgplan.io.jsonio import atomic_write, dumps
 
 LOG = logging.getLogger("dmgplan")
 
+FLAGS = {
+    "units": "--units", "shard": "--shard", "jobs": "--jobs", "com": "--com", "start": "--start",
+    "tolerance": "--tolerance", "solver": "--solver", "max_expansions": "--max-expansions", "name": "--name",
+    "step": "--step", "out": "--out", "profile": "--profile", "gate": "--gate", "tray": "--tray",
+    "mode": "--mode",
+}
+"""Library parameter -> the CLI flag that sets it."""
+
+
+def error_line(exc: DmgplanError) -> str:
+    """The one stderr line of a library error, naming the flag of the parameter it is about."""
+    flag = FLAGS.get(getattr(exc, "param", None) or "")
+    return f"dmgplan: error: {flag}: {exc}" if flag else f"dmgplan: error: {exc}"
+
 
 def err(msg: str) -> None:
     """Print one message line to stderr."""
@@ -56,7 +70,7 @@ def handle_errors(fn: Callable) -> Callable:
         except typer.Exit:
             raise
         except DmgplanError as exc:
-            err(f"dmgplan: error: {exc}")
+            err(error_line(exc))
             raise typer.Exit(exc.exit_code) from None
         except KeyboardInterrupt:
             err("dmgplan: interrupted; no output file was written")

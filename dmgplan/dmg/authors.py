@@ -92,7 +92,7 @@ def detect_name(folder: str | Path) -> str:
         raise DmgFormatError(f"{folder}: no graph_<name>.txt file; this is not a folder of the authors' DMG text files")
     if len(graphs) > 1:
         names = ", ".join(g[len("graph_"):-len(".txt")] for g in graphs)
-        raise DmgFormatError(f"{folder}: several DMGs in this folder ({names}); choose one with --name (name= in Python)")
+        raise DmgFormatError(f"{folder}: several DMGs in this folder ({names}); choose one by its name", param="name")
     return graphs[0][len("graph_"):-len(".txt")]
 
 

@@ -219,7 +219,7 @@ def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(
         raise InputError(f"step must be a positive length (m), got {step}")
     size = float(np.max(tray.mesh.mesh.extents))
     if step > size / 2:
-        raise InputError(f"step {step * 1000:g} mm is coarser than half the tray ({size * 1000:g} mm across); use a smaller --step")
+        raise InputError(f"step {step * 1000:g} mm is coarser than half the tray ({size * 1000:g} mm across); use a smaller step", param="step")
     if not (math.isfinite(slide_step) and slide_step > 0):
         raise InputError(f"slide step must be positive, got {slide_step}")
     if not (0 < smooth_angle < math.pi):

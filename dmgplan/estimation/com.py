@@ -271,7 +271,7 @@ def estimate(
     dt = np.concatenate([[0.0], np.diff(log.t)])
     run = kalman_filter(zq, H, dt, q0, P0q, obs.basis.T @ Q @ obs.basis, R, gate)
     if not run.accepted.any():
-        raise InputError(f"{log.source}: the gate ({gate} sigma) rejected every sample; raise --gate or check R")
+        raise InputError(f"{log.source}: the gate ({gate} sigma) rejected every sample; raise the gate or check R", param="gate")
     means, covs = _full(run.means, run.covs, obs, s0, var_u)
     axes, dirs = _uncertainty_axes(run.covs[-1], obs.basis)
     p = means[-1]

@@ -103,7 +103,7 @@ class GaitPlanner:
             w = space.wrench(start)
             raise InfeasibleError(
                 f"the start grasps (nodes {start[0]}, {start[1]}) already exceed {_describe(bad, w, self.limits)}; "
-                "no gait can keep the limits from there (start elsewhere with --start, or lighten the tray)")
+                "no gait can keep the limits from there (start elsewhere, or lighten the tray)", param="start")
         goal = self._safe_goals(space, goal)
         h, tables = goal_heuristic(self.dmg, goal)
         if o.solver in ("astar", "dijkstra"):
@@ -133,7 +133,7 @@ class GaitPlanner:
             raise InfeasibleError(
                 f"no safe gait: every one of the {len(pairs)} balanced goal pairs itself exceeds a limit (the least loaded, "
                 f"nodes {pairs[k][0]}, {pairs[k][1]}, exceeds {_describe(why, worst, lim)}); raise the limits or "
-                "the goal --tolerance, or use another --mode")
+                "the goal tolerance, or use another mode", param="tolerance")
         if ok.all():
             return goal
         kept = frozenset(p for p, k in zip(pairs, ok.tolist()) if k)
@@ -166,7 +166,7 @@ class GaitPlanner:
             raise InfeasibleError(
                 f"SARSA(lambda) learned no gait to a balanced pair in {so.episodes} episodes (seed {o.seed}, "
                 f"{info['episodes_reaching_goal']} episodes reached one; neighbourhood {info['neighbourhood_nodes']} "
-                f"nodes); it is approximate: use --solver astar for the exact answer, or more episodes")
+                f"nodes); it is approximate: use the astar solver for the exact answer, or more episodes", param="solver")
         states, actions = list(ro.states), list(ro.actions)
         c = float(sum(a.cost for a in actions))
         return GaitSearch(states, actions, c, space.expanded, "sarsa", False, time.perf_counter() - t0, info, goal)

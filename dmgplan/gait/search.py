@@ -94,7 +94,7 @@ def lazy_astar(space: GaitSpace, rule, start: tuple[int, int], goals: frozenset,
         space.expanded += 1
         if max_expansions is not None and space.expanded > max_expansions:
             raise InfeasibleError(f"no gait found within {max_expansions} expanded states (the search budget); "
-                                  "raise --max-expansions")
+                                  "raise the budget", param="max_expansions")
         for a in space.slides(1, s[0]) + space.slides(2, s[1]):
             if not rule(s, a):
                 for r in space.prune_reasons(s, a):

@@ -169,7 +169,7 @@ def _sample_normals(plan: dict[str, Any], tray=None) -> list[np.ndarray | None]:
             tray = load_tray_for(plan.get("tray"))
         if tray is None:
             raise InputError(f"gripper {g}'s start and target normals differ ({n0.tolist()} vs {n1.tolist()}) and the "
-                             "plan's samples record no normal: give the tray (--tray) to take the normals from its mesh")
+                             "plan's samples record no normal: give the tray to take the normals from its mesh", param="tray")
         n = _nearest_face_normal(tray, np.asarray(s["position"], float))
         out.append(n if n @ n0 >= -0.5 else n0)
     return out

@@ -96,12 +96,12 @@ def atomic_write(path: str | os.PathLike, text: str | bytes) -> Path:
     if path.is_dir():
         raise InputError(f"cannot write {path}: it is a folder; give a file name (e.g. {path / 'out.json'})")
     if not folder.is_dir():
-        raise InputError(f"cannot write {path}: folder {folder} does not exist; create it or choose another --out")
+        raise InputError(f"cannot write {path}: folder {folder} does not exist; create it or choose another path", param="out")
     data = text.encode() if isinstance(text, str) else text
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
     except OSError as exc:
-        raise InputError(f"cannot write {path}: {exc.strerror}; choose another --out") from exc
+        raise InputError(f"cannot write {path}: {exc.strerror}; choose another path", param="out") from exc
     try:
         # mkstemp creates the file 0600; give it the permissions of a normally created file
         umask = os.umask(0)

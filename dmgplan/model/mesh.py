@@ -290,18 +290,18 @@ def load_mesh(path, units: str | None = None, scale: float = 1.0, transform=None
         if ext_raw > 5.0 or ext_raw < 0.005:
             raise MeshError(
                 f"{path}: no unit given and the mesh is {ext_raw:g} units across; "
-                "pass --units mm (or m) / set 'units' in the tray config"
+                "give the units (mm or m), or set 'units' in the tray config", param="units"
             )
-        LOG.warning("%s: no unit given; assuming metres (%.3g m across). Pass --units to be explicit.", path.name, ext_raw)
+        LOG.warning("%s: no unit given; assuming metres (%.3g m across). Give the units to be explicit.", path.name, ext_raw)
         factor = 1.0
     else:
         factor = UNIT_SCALE[units]
     verts = verts * factor * scale
     size = ext_raw * factor * scale
     if size > 5.0:
-        raise MeshError(f"{path}: the mesh is {size:g} m across in the declared units; is --units right (mm vs m)?")
+        raise MeshError(f"{path}: the mesh is {size:g} m across in the declared units; are the units right (mm vs m)?", param="units")
     if size < 0.005:
-        raise MeshError(f"{path}: the mesh is only {size * 1000:g} mm across in the declared units; is --units right (m vs mm)?")
+        raise MeshError(f"{path}: the mesh is only {size * 1000:g} mm across in the declared units; are the units right (m vs mm)?", param="units")
     if transform is not None:
         T = np.asarray(transform, dtype=float)
         verts = verts @ T[:3, :3].T + T[:3, 3]

@@ -89,22 +89,11 @@ def shard_rows(rows: list, shard: tuple[int, int] | None) -> list:
         return rows
     k, n = shard
     if not (isinstance(k, int) and isinstance(n, int) and n >= 1 and 1 <= k <= n):
-        raise InputError(f"--shard K/N needs 1 <= K <= N, got {k}/{n}")
+        raise InputError(f"shard index {k} is out of 1..{n}" if isinstance(n, int) and n >= 1 else
+                         f"the number of shards must be >= 1, got {n}", param="shard")
     lo = (k - 1) * len(rows) // n
     hi = k * len(rows) // n
     return rows[lo:hi]
-
-
-def parse_shard(text: str | None) -> tuple[int, int] | None:
-    """``"K/N"`` -> ``(K, N)``; None stays None."""
-    if text is None:
-        return None
-    try:
-        k, n = (int(x) for x in text.split("/"))
-    except ValueError:
-        raise InputError(f"--shard expects K/N (e.g. 2/4), got {text!r}") from None
-    shard_rows([], (k, n))
-    return k, n
 
 
 _PLANNER = None
@@ -140,7 +129,7 @@ def _map(fn, planner, rows: list[ComRow], mass: float | None, jobs: int) -> Iter
     """``fn`` over the rows in row order, in ``jobs`` forked workers that share ``planner``."""
     global _PLANNER, _DEFAULT_MASS
     if jobs < 1:
-        raise InputError(f"--jobs must be >= 1, got {jobs}")
+        raise InputError(f"the number of worker processes must be >= 1, got {jobs}", param="jobs")
     _PLANNER, _DEFAULT_MASS = planner, mass
     try:
         if jobs == 1 or len(rows) < 2:

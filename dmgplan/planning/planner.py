@@ -168,7 +168,7 @@ class Planner:
             raise InputError(f"the objects' mass must be a finite number >= 0 kg, got {mass}")
         if com is None:
             if not self.objects or m_obj == 0:
-                raise InputError("give the COM (--com X Y [Z]) or objects with a mass (--object FILE)")
+                raise InputError("give the COM, or objects with a mass to combine it from", param="com")
             c = combined_com(self.tray.com, m_tray, [o.mass for o in self.objects], [o.com for o in self.objects])
         else:
             c = np.asarray(com, float).reshape(-1)
@@ -188,7 +188,7 @@ class Planner:
         if np.any(c < lo - margin) or np.any(c > hi + margin):
             raise InputError(
                 f"the COM {np.round(c, 4).tolist()} m is far outside the tray (bounds {np.round(lo, 3).tolist()} .. "
-                f"{np.round(hi, 3).tolist()} m); is it in metres in the tray frame? (use --com-mm for millimetres)"
+                f"{np.round(hi, 3).tolist()} m); is it in metres in the tray frame?", param="com"
             )
 
     def problem(self, com: np.ndarray, mass_total: float) -> BalanceProblem:
@@ -213,6 +213,26 @@ class Planner:
                 "normal": d.normals[node].tolist(), "angle": a, "angle_rule": rule}
 
     # ------------------------------------------------------------------ the plan
+    def plan_from_estimate(self, estimate, source: str, mass: float | None = None) -> dict[str, Any]:
+        """Plan for a COM estimated from a force-torque log (WB III-B: the estimate at the start of a
+        task is used for the whole task); the plan gets an ``estimate`` block.
+
+        Parameters
+        ----------
+        estimate : dmgplan.estimation.com.Estimate
+            ``p_com`` (3,) m, ``covariance`` (3, 3) m^2, ``mass_total`` and ``mass_objects`` (kg).
+        source : str
+            Where the log came from (recorded in the block).
+        mass : float, optional
+            Objects' mass (kg); default the estimate's (clipped at 0).
+        """
+        if mass is None:
+            mass = max(float(estimate.mass_objects or 0.0), 0.0)
+        plan = self.plan(estimate.p_com, mass)
+        plan["estimate"] = {"source": str(source), "p_com": estimate.p_com.tolist(),
+                            "covariance": estimate.covariance.tolist(), "mass_total_kg": estimate.mass_total}
+        return plan
+
     def plan(self, com=None, mass: float | None = None) -> dict[str, Any]:
         """Plan one balance manoeuvre; returns the ``dmgplan.plan/1`` dict.
 

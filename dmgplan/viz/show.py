@@ -45,12 +45,12 @@ def show_file(source: str | Path, out: str | Path, *, profile: bool = False, tra
     """
     require_matplotlib()
     if Path(out).suffix.lower() != ".png":
-        raise InputError(f"--out {out}: figures are written as PNG; give a file name ending in .png")
+        raise InputError(f"{out}: figures are written as PNG; give a file name ending in .png", param="out")
     doc = read_json(source)
     kind = file_kind(doc, str(source))
     if kind == "dmg":
         if profile:
-            raise InputError("--profile draws a plan's wrench profile; this file is a DMG")
+            raise InputError("a wrench profile is drawn for a plan or gait; this file is a DMG", param="profile")
         from dmgplan.dmg.graph import DMG
 
         dmg = DMG.from_dict(doc, source=str(source))

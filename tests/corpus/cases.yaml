@@ -66,17 +66,17 @@
   why: a plate in metres loaded with --units mm (0.3 mm across)
   args: build {files}/plate_m.stl --units mm --step 20 --angle-step 20 --out {out}
   exit: 2
-  phrase: is --units right
+  phrase: "--units: "
 - id: stl-mm-declared-metres
   why: a plate in millimetres loaded with --units m (300 m across)
   args: build {files}/plate_mm.stl --units m --step 20 --angle-step 20 --out {out}
   exit: 2
-  phrase: is --units right
+  phrase: "--units: "
 - id: stl-mm-no-unit
   why: a plate in millimetres without --units (300 units across)
   args: build {files}/plate_mm.stl --step 20 --angle-step 20 --out {out}
   exit: 2
-  phrase: pass --units
+  phrase: "--units: "
 - id: stl-metres-no-unit
   why: awkward but valid -- a plate in metres without --units (a warning, metres assumed)
   args: build {files}/plate_m.stl --step 20 --angle-step 20 --out {out}
@@ -327,7 +327,7 @@
   why: a config saying mm for a mesh in metres
   args: build {files}/metres_as_mm.yaml --out {out}
   exit: 2
-  phrase: is --units right
+  phrase: "--units: "
 
 # ---------------------------------------------------------------------------------------- DMG JSON
 - id: dmg-good-info

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -11,33 +10,9 @@ import typer
 
 from dmgplan.errors import InputError
 
-from ..common import emit_json, emit_text, err, handle_errors, progress_callback, setup_logging
-from ..multivalue import numbers_command, parse_numbers
-
-MODES = ["torque", "force", "both"]
-
-
-def _region(text: str | None, name: str):
-    from dmgplan.geometry.polygons import Region
-
-    if text is None:
-        return None
-    v = parse_numbers(text, name, (4,), "XMIN YMIN XMAX YMAX (m)")
-    try:
-        return Region.rectangle(*v)
-    except InputError as exc:
-        raise InputError(f"{name}: {exc}") from None
-
-
-def _objects(files: list[Path], boxes: list[str], masses: list[float]):
-    from dmgplan.model.objects import box_object, load_object
-
-    objs = [load_object(f) for f in files]
-    for i, b in enumerate(boxes):
-        cx, cy, cz, sx, sy, sz = parse_numbers(b, "--object-box", (6,), "CX CY CZ SX SY SZ (m)")
-        m = masses[i] if i < len(masses) else 0.0
-        objs.append(box_object((cx, cy, cz), (sx, sy, sz), m, name=f"box{i + 1}"))
-    return objs
+from .. import options as opt
+from ..common import emit_json, emit_text, err, handle_errors, setup_logging
+from ..multivalue import numbers_command
 
 
 def _summary(plan: dict) -> str:
@@ -107,10 +82,7 @@ def register(app: typer.Typer) -> None:
         """
         setup_logging(quiet)
         from dmgplan.balance.weights import BalanceWeights
-        from dmgplan.dmg.cache import load_or_build
-        from dmgplan.dmg.graph import DMG
         from dmgplan.model.tray import Tray
-        from dmgplan.planning.batch import parse_shard, read_com_file, run_batch_lines, shard_rows
         from dmgplan.planning.planner import Planner, PlanOptions
         from dmgplan.planning.trajectory import MotionLimits
 
@@ -119,78 +91,59 @@ def register(app: typer.Typer) -> None:
             # no COM source is fine with objects: the COM is then combined from the tray's and theirs
             raise InputError("give exactly one of --com X Y [Z], --com-mm X Y [Z], --com-file FILE or --ft-log FILE "
                              "(or objects with a mass, --object FILE, to compute the COM)")
-        if mode not in MODES:
-            raise InputError(f"--mode must be one of {', '.join(MODES)}, got {mode!r}")
+        opt.choice(mode, "--mode", opt.MODES)
         if shard is not None and com_file is None:
             raise InputError("--shard works with --com-file")
-        for opt, v, unit in (("--step", step, "length in mm"), ("--angle-step", angle_step, "angle in degrees")):
-            if v is not None and not (math.isfinite(v) and v > 0):  # 0 must not mean "the default"
-                raise InputError(f"{opt} must be a positive {unit}, got {v:g}")
-        # the COM is checked before the (possibly long) DMG build
-        xyz = None
-        if com_mm is not None:
-            xyz = tuple(v / 1000 for v in parse_numbers(com_mm, "--com-mm", (2, 3), "X Y [Z] (mm)"))
-        elif com is not None:
-            xyz = parse_numbers(com, "--com", (2, 3), "X Y [Z] (m)")
+        shard_k_n = opt.shard(shard)
+        opt.resolution(step, angle_step)
+        xyz = opt.com_point(com, com_mm)  # checked before the (possibly long) DMG build
+        starts = opt.node_ids(start)
         # status lines are printed after success, so that a failure prints its one error line only
-        notes: list[str] = []
         weights = BalanceWeights.preset(mode, **{k: v for k, v in (("alpha", alpha), ("beta", beta), ("gamma", gamma),
                                                                     ("d_min", dmin)) if v is not None}, penalty=penalty)
         t = Tray.load(tray)
         regions = None
-        r1, r2 = _region(region1, "--region1"), _region(region2, "--region2")
+        r1, r2 = opt.region(region1, "--region1"), opt.region(region2, "--region2")
         if r1 is not None or r2 is not None:
             regions = {1: r1 or t.config.regions[1], 2: r2 or t.config.regions[2]}
-        starts = None
-        if start is not None:
-            starts = [int(v) for v in parse_numbers(start, "--start", (2,), "N1 N2 (node ids)")]
-        if dmg_file is not None:
-            dmg = DMG.load(dmg_file)
-        else:
-            cb, close = progress_callback(not quiet, "building DMG")
-            try:
-                dmg, cached = load_or_build(t, step / 1000 if step is not None else None,
-                                            math.radians(angle_step) if angle_step is not None else None,
-                                            use_cache=not no_cache, progress=cb)
-            finally:
-                close()
-            notes.append(f"dmgplan: DMG {'from cache' if cached else 'built'}: {dmg.n_nodes} nodes, {dmg.n_edges} edges")
+        dmg, note = opt.load_dmg(t, dmg_file, step, angle_step, no_cache, quiet)
+        notes = [note] if note else []
         options = PlanOptions(mode=mode, weights=weights, solver=solver, compare=compare, angle_rule=angle_rule,
                               penalty_factor=penalty_factor, block=block, motion=MotionLimits(vmax=vmax, amax=amax, wmax=wmax),
                               strict=strict, regions=regions, all_solvers=all_solvers)
-        planner = Planner(t, dmg, _objects(obj, object_box, object_mass), options, start=starts)
+        planner = Planner(t, dmg, opt.objects(obj, object_box, object_mass), options, start=starts)
         if com_file is not None:
-            rows = shard_rows(read_com_file(com_file), parse_shard(shard))
-            lines = []
-            worst = 0
-            if notes and not quiet:
-                err("\n".join(notes))
-            errors = 0
-            for code, line in run_batch_lines(planner, rows, mass, jobs):
-                worst = max(worst, code)
-                if code:
-                    errors += 1
-                    if not quiet:
-                        rec = json.loads(line)
-                        err(f"dmgplan: error: row {rec['row']}: {rec['error']}")
-                lines.append(line)
-            emit_text("".join(lines), out)
-            if not quiet:
-                err(f"dmgplan: {len(lines)} rows planned, {errors} errors")
-            raise typer.Exit(worst)
-        estimate = None
+            from dmgplan.planning.batch import read_com_file, shard_rows
+
+            rows = shard_rows(read_com_file(com_file), shard_k_n)
+            opt.notes(notes, quiet)
+            raise typer.Exit(_batch(planner, rows, mass, jobs, out, quiet))
         if ft_log is not None:
             from dmgplan.estimation.com import estimate_from_log
 
             estimate = estimate_from_log(ft_log, t)
-            xyz = estimate.p_com
-            if mass is None:
-                mass = max(float(estimate.mass_objects or 0.0), 0.0)
-            notes.append(f"dmgplan: estimated COM {np.round(xyz, 4).tolist()} m, objects {mass:.3f} kg from {ft_log}")
-        plan = planner.plan(xyz, mass)
-        if estimate is not None:
-            plan["estimate"] = {"source": str(ft_log), "p_com": estimate.p_com.tolist(),
-                                "covariance": estimate.covariance.tolist(), "mass_total_kg": estimate.mass_total}
+            plan = planner.plan_from_estimate(estimate, str(ft_log), mass)
+            notes.append(f"dmgplan: estimated COM {np.round(estimate.p_com, 4).tolist()} m, objects "
+                         f"{plan['mass']['objects_kg']:.3f} kg from {ft_log}")
+        else:
+            plan = planner.plan(xyz, mass)
         emit_json(plan, out)
-        if not quiet:
-            err("\n".join(notes + [_summary(plan)]))
+        opt.notes(notes + [_summary(plan)], quiet)
+
+
+def _batch(planner, rows: list, mass, jobs: int, out: Path | None, quiet: bool) -> int:
+    """Plan every row of a COM file as a JSON line; returns the worst exit code of the rows."""
+    from dmgplan.planning.batch import run_batch_lines
+
+    lines, worst, errors = [], 0, 0
+    for code, line in run_batch_lines(planner, rows, mass, jobs):
+        worst = max(worst, code)
+        if code:
+            errors += 1
+            if not quiet:
+                rec = json.loads(line)
+                err(f"dmgplan: error: row {rec['row']}: {rec['error']}")
+        lines.append(line)
+    emit_text("".join(lines), out)
+    opt.notes([f"dmgplan: {len(lines)} rows planned, {errors} errors"], quiet)
+    return worst

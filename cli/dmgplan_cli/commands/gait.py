@@ -9,12 +9,12 @@ import typer
 
 from dmgplan.errors import InputError
 
-from ..common import emit_json, err, handle_errors, progress_callback, setup_logging
-from ..multivalue import numbers_command, parse_numbers
+from .. import options as opt
+from ..common import emit_json, err, handle_errors, setup_logging
+from ..multivalue import numbers_command
 
-MODES = ["torque", "force", "both"]
-GOALS = ["balanced", "targets"]
-SOLVERS = ["astar", "dijkstra", "sarsa"]
+GOALS = ("balanced", "targets")
+SOLVERS = ("astar", "dijkstra", "sarsa")
 
 
 def _summary(g: dict) -> str:
@@ -76,8 +76,6 @@ def register(app: typer.Typer) -> None:
         Example: dmgplan gait --com -0.03 0.03 --mass 0.35 --mode force --goal targets
         """
         setup_logging(quiet)
-        from dmgplan.dmg.cache import load_or_build
-        from dmgplan.dmg.graph import DMG
         from dmgplan.gait.options import GaitOptions, SarsaOptions
         from dmgplan.gait.planner import GaitPlanner
         from dmgplan.model.gripper import Limits
@@ -85,44 +83,24 @@ def register(app: typer.Typer) -> None:
 
         if (com is None) == (com_mm is None):
             raise InputError("give exactly one of --com X Y [Z] (m) or --com-mm X Y [Z] (mm)")
-        if mode not in MODES:
-            raise InputError(f"--mode must be one of {', '.join(MODES)}, got {mode!r}")
-        if goal not in GOALS:
-            raise InputError(f"--goal must be one of {', '.join(GOALS)}, got {goal!r}")
-        if solver not in SOLVERS:
-            raise InputError(f"--solver must be one of {', '.join(SOLVERS)}, got {solver!r}")
-        for name, v in (("--limit-force", limit_force), ("--limit-torque", limit_torque)):
-            if v is not None and not (math.isfinite(v) and v > 0):
-                raise InputError(f"{name} must be a positive number, got {v}")
+        opt.choice(mode, "--mode", opt.MODES)
+        opt.choice(goal, "--goal", GOALS)
+        opt.choice(solver, "--solver", SOLVERS)
+        opt.positive(limit_force, "--limit-force")
+        opt.positive(limit_torque, "--limit-torque")
         if not (math.isfinite(tolerance) and tolerance >= 0):
             raise InputError(f"--tolerance must be a finite number >= 0, got {tolerance}")
         if max_expansions < 1 or episodes < 1:
             raise InputError("--max-expansions and --episodes must be >= 1")
-        if com_mm is not None:
-            xyz = tuple(v / 1000 for v in parse_numbers(com_mm, "--com-mm", (2, 3), "X Y [Z] (mm)"))
-        else:
-            xyz = parse_numbers(com, "--com", (2, 3), "X Y [Z] (m)")
-        starts = None
-        if start is not None:
-            ids = parse_numbers(start, "--start", (2,), "N1 N2 (node ids)")
-            if any(v != int(v) or v < 0 for v in ids):
-                raise InputError(f"--start expects two node ids (integers >= 0), got {start!r}")
-            starts = [int(v) for v in ids]
+        opt.resolution(step, angle_step)
+        xyz = opt.com_point(com, com_mm)
+        starts = opt.node_ids(start)
         t = Tray.load(tray)
         lim = t.config.limits
         limits = Limits(force=limit_force if limit_force is not None else lim.force,
                         torque=limit_torque if limit_torque is not None else lim.torque)
-        if dmg_file is not None:
-            dmg = DMG.load(dmg_file)
-        else:
-            cb, close = progress_callback(not quiet, "building DMG")
-            try:
-                dmg, cached = load_or_build(t, step / 1000 if step else None, math.radians(angle_step) if angle_step else None,
-                                            use_cache=not no_cache, progress=cb)
-            finally:
-                close()
-            if not quiet:
-                err(f"dmgplan: DMG {'from cache' if cached else 'built'}: {dmg.n_nodes} nodes, {dmg.n_edges} edges")
+        dmg, note = opt.load_dmg(t, dmg_file, step, angle_step, no_cache, quiet)
+        opt.notes([note] if note else [], quiet)
         options = GaitOptions(mode=mode, goal=goal, tolerance=tolerance, solver=solver, limits=limits,
                               max_expansions=max_expansions, collisions=not no_collisions, seed=seed,
                               sarsa=SarsaOptions(episodes=episodes), compare_plan=compare_plan)
