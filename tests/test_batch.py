@@ -19,13 +19,13 @@ import jsonschema
 import numpy as np
 import pytest
 from dmgplan_cli.main import app
+from dmgplan_cli.options import shard as parse_shard
 from typer.testing import CliRunner
 
 from dmgplan.dmg.build import build_dmg
 from dmgplan.dmg.graph import DMG
 from dmgplan.errors import InputError
 from dmgplan.planning.batch import ComRow, read_com_file, run_batch, shard_rows
-from dmgplan_cli.options import shard as parse_shard
 from dmgplan.planning.planner import Planner
 
 N_DEFAULT = 200  # rows of the default suite's batch; the 1,000-row batch is marked slow

@@ -37,7 +37,8 @@ from dmgplan.io.jsonio import dumps
 from dmgplan.mechanics.wrench import grasp_wrenches, gravity_force
 from dmgplan.model.gripper import Limits
 from dmgplan.model.tray import Tray
-from dmgplan.planning.planner import Planner, PlanOptions
+from dmgplan.planning.options import PlanOptions
+from dmgplan.planning.planner import Planner
 
 MASS = 0.35  # objects (kg); the paper tray is 0.186 kg: 0.536 kg in all
 FORCE_CASE = {"com": [-0.03, 0.03], "mode": "force"}  # force balancing raises the torque midway (10 mm DMG)
@@ -259,9 +260,10 @@ def test_no_safe_gait_when_every_goal_pair_is_over_a_limit(tray, dmg10):
 
 
 def test_budget_exhausted(tray, dmg10):
-    with pytest.raises(InfeasibleError, match=r"within 3 expanded states .* --max-expansions"):
+    with pytest.raises(InfeasibleError, match=r"within 3 expanded states .* raise the budget") as info:
         GaitPlanner(tray, dmg10, options=GaitOptions(mode="force", goal="targets", max_expansions=3)).plan(
             FORCE_CASE["com"], MASS)
+    assert info.value.param == "max_expansions"
 
 
 # ---------------------------------------------------------------------------- optimality

@@ -21,8 +21,9 @@ from dmgplan.dmg.graph import DMG
 from dmgplan.dmg.obstacles import Obstacle, ObstacleSet, SlideSamples
 from dmgplan.errors import InputError, UnreachableError
 from dmgplan.model.objects import box_object
+from dmgplan.planning.options import PlanOptions
 from dmgplan.planning.ordering import Alternative, GripperPath, find_in_hand_paths, paths
-from dmgplan.planning.planner import Planner, PlanOptions
+from dmgplan.planning.planner import Planner
 
 N_COMS = 16
 

@@ -25,8 +25,9 @@ from dmgplan.dmg.cache import load_or_build
 from dmgplan.dmg.obstacles import Obstacle, ObstacleSet
 from dmgplan.io.jsonio import dumps
 from dmgplan.model.objects import box_object, load_object
+from dmgplan.planning.options import PlanOptions
 from dmgplan.planning.ordering import find_in_hand_paths
-from dmgplan.planning.planner import Planner, PlanOptions
+from dmgplan.planning.planner import Planner
 
 PAPER_TOTAL_KG = 0.6  # tray + grippers + sensors (WB IV; docs/theory.md#paper-figures)
 N_COMS = 40

@@ -19,7 +19,8 @@ from dmgplan.errors import InputError, LimitExceededError
 from dmgplan.geometry.arcs import arc_contains, wrap
 from dmgplan.mechanics.wrench import grasp_wrenches, gravity_force
 from dmgplan.model.tray import Tray
-from dmgplan.planning.planner import Planner, PlanOptions
+from dmgplan.planning.options import PlanOptions
+from dmgplan.planning.planner import Planner
 from dmgplan.planning.trajectory import (
     MotionLimits,
     path_segments,

@@ -22,7 +22,8 @@ from dmgplan.io.jsonio import read_json, write_json
 from dmgplan.model.gripper import Limits
 from dmgplan.model.objects import box_object
 from dmgplan.model.tray import Tray
-from dmgplan.planning.planner import Planner, PlanOptions
+from dmgplan.planning.options import PlanOptions
+from dmgplan.planning.planner import Planner
 
 pytest.importorskip("matplotlib")
 

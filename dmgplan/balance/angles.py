@@ -12,7 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from dmgplan.dmg.collision import tray_object
+from dmgplan.dmg.collision import box_objects, tray_object
 from dmgplan.dmg.graph import DMG
 from dmgplan.errors import InputError
 from dmgplan.geometry.arcs import TWO_PI, arc_length, arc_middle, wrap
@@ -98,14 +98,12 @@ def gripper_clearance(dmg: DMG, node: int, thetas, tray, obstacles=None) -> np.n
     obs = _obstacle_objects(obstacles)
     req = fcl.DistanceRequest()
     out = np.full(len(th), np.inf)
-    shapes = [(b.attach, fcl.Box(*map(float, s)), c) for b, (_, c, s) in zip(gripper.boxes, boxes)]
-    for a, shape, c in shapes:
-        centers = pos + np.einsum("mij,j->mi", R, c)
-        targets = ([tray_obj] if a == "palm" else []) + obs
+    for b, (_, c, s) in zip(gripper.boxes, boxes):
+        targets = ([tray_obj] if b.attach == "palm" else []) + obs
         if not targets:
             continue
         for i in range(len(th)):
-            o = fcl.CollisionObject(shape, fcl.Transform(R[i], centers[i]))
+            (o,) = box_objects([(c, s)], R[i], pos)
             for t in targets:
                 d = fcl.distance(o, t, req, fcl.DistanceResult())
                 if d < out[i]:

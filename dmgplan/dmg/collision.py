@@ -43,11 +43,29 @@ def tray_object(tray_mesh) -> fcl.CollisionObject:
     The BVH is built once per mesh and kept on it, so the builder, the target-angle clearance and
     any later query share it.
     """
-    obj = tray_mesh.__dict__.get("_fcl_object")
+    obj = tray_mesh.derived.get("fcl_object")
     if obj is None:
         m = tray_mesh.mesh
-        obj = tray_mesh.__dict__["_fcl_object"] = fcl.CollisionObject(bvh_model(m.vertices, m.faces), fcl.Transform())
+        obj = tray_mesh.derived["fcl_object"] = fcl.CollisionObject(bvh_model(m.vertices, m.faces), fcl.Transform())
     return obj
+
+
+def box_objects(boxes, rotation, translation) -> list[fcl.CollisionObject]:
+    """Solid FCL boxes placed by one rigid transform: the only place boxes become FCL objects.
+
+    Parameters
+    ----------
+    boxes : iterable of (center, size)
+        Box centres (3,) and full extents (3,) in a local frame (m), e.g. the gripper frame.
+    rotation : array_like, shape (3, 3)
+        Rotation of the local frame in the tray frame.
+    translation : array_like, shape (3,)
+        Origin of the local frame in the tray frame (m).
+    """
+    R = np.asarray(rotation, float)
+    t = np.asarray(translation, float)
+    return [fcl.CollisionObject(fcl.Box(*map(float, s)), fcl.Transform(R, R @ np.asarray(c, float) + t))
+            for c, s in boxes]
 
 
 def box_mesh(center, size, rotation=None) -> trimesh.Trimesh:

@@ -22,7 +22,7 @@ import fcl
 import numpy as np
 import trimesh
 
-from dmgplan.dmg.collision import GripperGeometry, bvh_model
+from dmgplan.dmg.collision import GripperGeometry, box_objects, bvh_model
 from dmgplan.dmg.graph import DMG
 from dmgplan.errors import InputError
 from dmgplan.geometry.arcs import arcs_to_mask
@@ -103,11 +103,11 @@ class Obstacle:
     @classmethod
     def _from_boxes(cls, boxes, R, t, name: str, kind: str, spec: dict) -> Obstacle:
         """Solid FCL boxes ``(center, size)`` given in a frame at rotation R, translation t."""
-        objs, corners = [], []
+        corners = []
         signs = np.array(list(itertools.product((-1, 1), repeat=3)), float)
+        objs = box_objects(boxes, R, t)
         for c, s in boxes:
             wc = R @ np.asarray(c, float) + t
-            objs.append(fcl.CollisionObject(fcl.Box(*map(float, s)), fcl.Transform(R, wc)))
             corners.append(wc + (signs * np.asarray(s, float) / 2) @ R.T)
         plo = np.array([c.min(axis=0) for c in corners])
         phi = np.array([c.max(axis=0) for c in corners])
@@ -275,6 +275,10 @@ class ObstacleSet:
         self._count = np.zeros(dmg.n_edges, dtype=int)
         self._next = 0
         self._memo: dict[str, np.ndarray] = {}
+        self._edge_memo: dict[str, dict[int, bool]] = {}  # per obstacle state: edge -> hit (lazy checks)
+        self._grippers: dict[tuple, Obstacle] = {}  # gripper bodies by (node, angle, name)
+        self.path_memo: dict[tuple, tuple] = {}
+        """Shortest paths under the current obstacle state (:func:`dmgplan.planning.ordering`)."""
 
     @property
     def geometry(self) -> GripperGeometry:
@@ -330,7 +334,7 @@ class ObstacleSet:
             return self.samples.edges_hitting(obstacle, edges)
         if key in self._memo:
             return np.intersect1d(self._memo[key], edges)
-        known = self.__dict__.setdefault("_edge_memo", {}).setdefault(key, {})
+        known = self._edge_memo.setdefault(key, {})
         unknown = [int(e) for e in edges if int(e) not in known]
         if unknown:
             hit = set(self.samples.edges_hitting(obstacle, unknown).tolist())
@@ -374,7 +378,7 @@ class ObstacleSet:
         """The sliding gripper's body standing at DMG ``node`` with angle ``theta``, as an obstacle
         (built once per node, angle and name, then reused: obstacles are never modified)."""
         key = (int(node), float(theta), name)
-        cache = self.__dict__.setdefault("_grippers", {})
+        cache = self._grippers
         if key not in cache:
             d = self.dmg
             cache[key] = Obstacle.gripper(self.geometry, d.positions[node], d.normals[node], d.widths[node], theta, name)

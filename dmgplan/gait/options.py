@@ -6,12 +6,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from dmgplan.balance.tiebreak import DEFAULT_TIE_TOL
-from dmgplan.balance.weights import BalanceWeights
 from dmgplan.errors import InputError
-from dmgplan.geometry.polygons import Region
-from dmgplan.model.config import Limits
-from dmgplan.planning.trajectory import MotionLimits
+from dmgplan.model.gripper import Limits
+from dmgplan.planning.options import BalanceOptions
 
 SOLVERS = ("astar", "dijkstra", "sarsa")
 """Gait solvers: exact A* (default), exact Dijkstra, approximate SARSA(lambda)."""
@@ -64,15 +61,13 @@ class SarsaOptions:
 
 
 @dataclass
-class GaitOptions:
-    """Options of a tray gait.
+class GaitOptions(BalanceOptions):
+    """Options of a tray gait (besides those of :class:`~dmgplan.planning.options.BalanceOptions`,
+    whose ``angle_rule`` here also gives the standing gripper's rest angle for the collision check
+    and the orientation each run of slides starts and ends at).
 
     Attributes
     ----------
-    mode : str
-        Weight preset of Problem 1 for the goal: ``torque`` (default), ``force`` or ``both``.
-    weights : BalanceWeights or None
-        Explicit weights (override ``mode``).
     goal : str
         ``balanced`` (any pair within ``tolerance`` of the optimum) or ``targets`` (the balance plan's).
     tolerance : float
@@ -89,19 +84,8 @@ class GaitOptions:
         neighbours, so a peak between samples is not missed.
     collisions : bool
         Forbid slides whose gripper body hits the other gripper's body.
-    angle_rule : str
-        Rest angle of a gripper at a node (``clearance`` or ``middle``, see
-        :func:`dmgplan.balance.angles.target_angle`): the standing gripper's orientation for the collision
-        check, and the orientation each run of slides starts and ends at.
-    motion : MotionLimits
-    spacing : float
-        Pose sampling of the reported trajectory (m).
-    regions : dict {1: Region, 2: Region} or None
-        Override the tray config's regions (the goal candidates).
     target_solver : str
         Problem 1 solver for ``goal="targets"`` (as ``balance``: ``grid+slsqp``).
-    tie_tol : float or None
-        The least-sliding tie break for ``goal="targets"`` (as ``balance``).
     seed : int
         Seed of the SARSA solver.
     sarsa : SarsaOptions
@@ -109,8 +93,6 @@ class GaitOptions:
         Also run the balance plan (:class:`dmgplan.planning.planner.Planner`) and report its limit violations.
     """
 
-    mode: str = "torque"
-    weights: BalanceWeights | None = None
     goal: str = "balanced"
     tolerance: float = DEFAULT_TOLERANCE
     solver: str = "astar"
@@ -118,12 +100,7 @@ class GaitOptions:
     max_expansions: int | None = DEFAULT_MAX_EXPANSIONS
     check_spacing: float = DEFAULT_CHECK_SPACING
     collisions: bool = True
-    angle_rule: str = "clearance"
-    motion: MotionLimits = field(default_factory=MotionLimits)
-    spacing: float = 0.002
-    regions: dict[int, Region] | None = None
     target_solver: str = "grid+slsqp"
-    tie_tol: float | None = DEFAULT_TIE_TOL
     seed: int = 0
     sarsa: SarsaOptions = field(default_factory=SarsaOptions)
     compare_plan: bool = False

@@ -39,7 +39,8 @@ from dmgplan.mechanics.wrench import grasp_wrenches, gravity_force
 from dmgplan.model.gripper import Limits
 from dmgplan.model.objects import TrayObject
 from dmgplan.model.tray import Tray
-from dmgplan.planning.planner import Planner, PlanOptions, profile_json, provenance, trajectory_json
+from dmgplan.planning.options import PlanOptions
+from dmgplan.planning.planner import Planner, profile_json, provenance, trajectory_json
 from dmgplan.planning.trajectory import path_segments, time_plan, wrench_profile
 
 SCHEMA = schemas.GAIT

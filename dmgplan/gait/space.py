@@ -30,7 +30,7 @@ from dmgplan.dmg.graph import DMG
 from dmgplan.dmg.obstacles import SlideSamples
 from dmgplan.gait.options import DEFAULT_CHECK_SPACING
 from dmgplan.mechanics.wrench import refined_peak, wrench_norms
-from dmgplan.model.config import Limits
+from dmgplan.model.gripper import Limits
 
 CHECK_RTOL = 1e-4
 """Relative margin of the limit check along an edge (both arms must stay within ``(1 - CHECK_RTOL)``

@@ -58,6 +58,9 @@ class TrayMesh:
     repairs: list[str] = field(default_factory=list)
     parts: int = 1
     closed: bool = True
+    derived: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    """Objects derived from the mesh once and reused (e.g. its FCL collision object)."""
+    _hull_cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
     def triangles(self) -> np.ndarray:
@@ -107,7 +110,7 @@ class TrayMesh:
 
     def _hull_planes(self, k: int):
         """Face planes of part k's convex hull if the part is within 2 % of its volume, else None."""
-        cache = self.__dict__.setdefault("_hull_cache", {})
+        cache = self._hull_cache
         if k not in cache:
             part = self.mesh.split(only_watertight=False)[k]
             hull = part.convex_hull

@@ -152,7 +152,7 @@ def _path(obs: ObstacleSet, gripper: int, start: int, goal: int) -> GripperPath:
     is always the one the current costs give.
     """
     key = (obs.state(), gripper, int(start), int(goal))
-    memo = obs.__dict__.setdefault("_path_memo", {})
+    memo = obs.path_memo
     if key not in memo:
         if len(memo) > 100_000:
             memo.clear()

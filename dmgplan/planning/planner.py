@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -18,70 +17,20 @@ import numpy as np
 from dmgplan.balance.angles import target_angle
 from dmgplan.balance.problem import BalanceProblem, combined_com
 from dmgplan.balance.solvers import SolverResult, solve, solve_all
-from dmgplan.balance.tiebreak import DEFAULT_TIE_TOL, least_motion_pair
+from dmgplan.balance.tiebreak import least_motion_pair
 from dmgplan.balance.weights import BalanceWeights
 from dmgplan.dmg.graph import DMG
-from dmgplan.dmg.obstacles import DEFAULT_FACTOR, ObstacleSet, SlideSamples
+from dmgplan.dmg.obstacles import ObstacleSet, SlideSamples
 from dmgplan.errors import InputError, LimitExceededError, UnreachableError
-from dmgplan.geometry.polygons import Region
 from dmgplan.io import schemas
 from dmgplan.mechanics.wrench import gravity_force
 from dmgplan.model.objects import TrayObject
 from dmgplan.model.tray import Tray
+from dmgplan.planning.options import PlanOptions
 from dmgplan.planning.ordering import find_in_hand_paths
 from dmgplan.planning.trajectory import MotionLimits, path_segments, time_plan, wrench_profile
 
 SCHEMA = schemas.PLAN
-
-
-@dataclass
-class PlanOptions:
-    """Options of a balance plan.
-
-    Attributes
-    ----------
-    mode : str
-        Weight preset: ``torque`` (default, the paper's working mode), ``force`` or ``both``.
-    weights : BalanceWeights or None
-        Explicit weights (override ``mode``).
-    solver : str
-        ``grid``, ``slsqp`` or ``grid+slsqp``.
-    compare : str
-        Algorithm 1 comparison: ``cost`` (total length with penalties) or ``size`` (node count).
-    angle_rule : str
-        Target angle rule: ``clearance`` or ``middle``.
-    penalty_factor : float
-        Cost multiplier of edges whose slide hits an obstacle.
-    block : bool
-        Block such edges instead.
-    motion : MotionLimits
-    spacing : float
-        Pose sampling along slides (m).
-    strict : bool
-        Raise :class:`LimitExceededError` when the plan exceeds an arm's limit.
-    regions : dict {1: Region, 2: Region} or None
-        Override the tray config's regions.
-    all_solvers : bool
-        Also run every solver on the problem and report each one's J, errors, iterations and time.
-    tie_tol : float or None
-        Among node pairs within ``tie_tol * (alpha + beta + gamma)`` of the optimum's cost, take the
-        one nearest the start grasps (:func:`dmgplan.balance.tiebreak.least_motion_pair`); None keeps the
-        solver's pair.
-    """
-
-    mode: str = "torque"
-    weights: BalanceWeights | None = None
-    solver: str = "grid+slsqp"
-    compare: str = "cost"
-    angle_rule: str = "clearance"
-    penalty_factor: float = DEFAULT_FACTOR
-    block: bool = False
-    motion: MotionLimits = field(default_factory=MotionLimits)
-    spacing: float = 0.002
-    strict: bool = False
-    regions: dict[int, Region] | None = None
-    tie_tol: float | None = DEFAULT_TIE_TOL
-    all_solvers: bool = False
 
 
 def provenance(tray: Tray, dmg: DMG) -> dict[str, Any]:

@@ -83,7 +83,8 @@ def register(app: typer.Typer) -> None:
         setup_logging(quiet)
         from dmgplan.balance.weights import BalanceWeights
         from dmgplan.model.tray import Tray
-        from dmgplan.planning.planner import Planner, PlanOptions
+        from dmgplan.planning.options import PlanOptions
+        from dmgplan.planning.planner import Planner
         from dmgplan.planning.trajectory import MotionLimits
 
         sources = [s for s in (com, com_mm, com_file, ft_log) if s is not None]
