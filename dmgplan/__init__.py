@@ -1,9 +1,16 @@
 """dmgplan: planning bimanual in-hand sliding on a tray.
 
-Dexterous Manipulation Graphs (:mod:`dmgplan.dmg.graph`, :mod:`dmgplan.dmg.build`), the wrench model and
-wrench balancing (:mod:`dmgplan.mechanics.wrench`, :mod:`dmgplan.balance.solvers`), ordered in-hand paths
-(:mod:`dmgplan.planning.ordering`), COM estimation (:mod:`dmgplan.estimation.kalman`) and manipulation gaits
-(:mod:`dmgplan.control`, :mod:`dmgplan.gait.planner`). SI units and the tray frame throughout.
+The pipeline, one subpackage a step: :mod:`~dmgplan.model` (tray, gripper, objects) ->
+:mod:`~dmgplan.dmg` (the Dexterous Manipulation Graph: build, obstacles) -> :mod:`~dmgplan.mechanics`
+(the wrench model) -> :mod:`~dmgplan.balance` (WB Problem 1) -> :mod:`~dmgplan.planning`
+(Algorithm 1, timing, the plan) -> :mod:`~dmgplan.gait` (limit-keeping gaits, on
+:mod:`~dmgplan.control`); :mod:`~dmgplan.estimation` (the COM Kalman filter), :mod:`~dmgplan.io`
+(JSON documents, schemas, export) and :mod:`~dmgplan.viz` (figures) around it. The math is in
+docs/theory.md. SI units and the tray frame throughout.
+
+The entry points are re-exported here and imported on first use, so ``import dmgplan`` stays
+cheap: :func:`load_tray`, :func:`build_dmg`, :func:`load_dmg`, :class:`Planner` (with
+:class:`PlanOptions`), :class:`GaitPlanner` (with :class:`GaitOptions`) and :func:`estimate_com`.
 """
 
 import logging
@@ -12,10 +19,25 @@ __version__ = "0.1.0"
 
 logging.getLogger("dmgplan").addHandler(logging.NullHandler())
 
-from dmgplan.errors import (  # noqa: E402
-    DmgplanError,
-    InfeasibleError,
-    InputError,
-)
+from dmgplan.api import build_dmg, estimate_com, load_dmg, load_tray  # noqa: E402
+from dmgplan.errors import DmgplanError, InfeasibleError, InputError  # noqa: E402
 
-__all__ = ["DmgplanError", "InfeasibleError", "InputError", "__version__"]
+_LAZY = {
+    "Planner": "dmgplan.planning.planner",
+    "PlanOptions": "dmgplan.planning.options",
+    "GaitPlanner": "dmgplan.gait.planner",
+    "GaitOptions": "dmgplan.gait.options",
+}
+
+
+def __getattr__(name: str):
+    """Import :data:`_LAZY` classes on first access (PEP 562)."""
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'dmgplan' has no attribute {name!r}")
+
+
+__all__ = ["DmgplanError", "GaitOptions", "GaitPlanner", "InfeasibleError", "InputError", "PlanOptions", "Planner",
+           "__version__", "build_dmg", "estimate_com", "load_dmg", "load_tray"]

@@ -12,8 +12,7 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-
-from dmgplan.control.examples import TABLE1, ball_translation_mdp, format_sequence, translation_experiment
+from mg_experiments import TABLE1, ball_translation_mdp, format_sequence, translation_experiment
 
 
 def main(argv=None) -> int:

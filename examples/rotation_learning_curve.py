@@ -11,13 +11,14 @@ from __future__ import annotations
 
 import argparse
 
-from dmgplan.control.examples import (
+from mg_experiments import (
     ball_rotation_mdp,
     format_sequence,
     plot_learning_curve,
     rotation_learning_curve,
     write_learning_curve_csv,
 )
+
 from dmgplan.control.learning import shortest_path
 from dmgplan.errors import InputError
 

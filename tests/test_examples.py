@@ -8,7 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dmgplan.control.examples import (
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))  # the paper's experiments live there
+
+from mg_experiments import (  # noqa: E402
     TABLE1,
     ball_rotation_mdp,
     ball_translation_mdp,
@@ -18,6 +20,7 @@ from dmgplan.control.examples import (
     translation_experiment,
     write_learning_curve_csv,
 )
+
 from dmgplan.control.learning import shortest_path, value_iteration
 from dmgplan.control.mdp import GraspState, keeps_closure, reachable_states
 from dmgplan.errors import InputError

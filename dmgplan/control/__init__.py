@@ -8,7 +8,6 @@
   rule of MG 5.
 - :mod:`~dmgplan.control.learning`: SARSA(lambda) with Dyna-style planning, value iteration,
   shortest paths.
-- :mod:`~dmgplan.control.examples`: the paper's ball translation (Table 1) and rotation (Fig. 5).
 """
 
 from dmgplan.control.composite import (

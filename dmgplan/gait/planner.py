@@ -52,6 +52,10 @@ SCHEMA = schemas.GAIT
 class GaitPlanner:
     """Plans limit-keeping gaits on one tray and DMG (docs/theory.md#tray-gaits).
 
+    :meth:`plan` (COM (2,) or (3,) m in the tray frame, objects' mass kg) returns the
+    ``dmgplan.gait/1`` document (docs/gaits.md): slides, runs, timed trajectory and wrench profile,
+    every pose within the arms' force (N) and torque (N m) limits.
+
     Parameters
     ----------
     tray : Tray

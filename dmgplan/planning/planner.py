@@ -75,7 +75,14 @@ def profile_json(traj, prof, limits) -> dict[str, Any]:
 
 
 class Planner:
-    """Plans balance manoeuvres on one tray and DMG.
+    """Plans balance manoeuvres on one tray and DMG (WB Problem 1 + Algorithm 1, docs/theory.md).
+
+    Set up once (slide samples, obstacles, candidates), then :meth:`plan` one COM after another::
+
+        plan = Planner(tray, dmg).plan([0.05, 0.02], 0.25)   # COM x, y (m, tray frame), objects (kg)
+
+    :meth:`plan` returns the ``dmgplan.plan/1`` document (docs/plan.md): targets, ordered paths,
+    the timed trajectory (s, m, rad) and the wrench profile (N, N m).
 
     Parameters
     ----------
