@@ -140,9 +140,42 @@ def load_authors_dmg(folder: str | Path, name: str | None = None) -> DMG:
         if not p.is_file():
             raise DmgFormatError(f"{p}: missing; the authors' DMG needs all of " + ", ".join(f"{kk}_{name}.txt" for kk in KINDS))
 
-    # ---- component normals
+    normals = _read_normals(paths["component_normal"])
+    keys, positions, comps, angles, angle_where = _read_nodes(paths, normals)
+    index = {k: i for i, k in enumerate(keys)}
+    edges = _read_edges(paths["graph"], index, paths["node_position"].name)
+    # ---- geometry
+    pos = np.array([positions[k] for k in keys]).reshape(-1, 3)
+    comp = np.array([comps[k] for k in keys], dtype=int)
+    nrm = np.array([normals[c] for c in comp]).reshape(-1, 3)
+    lengths = np.linalg.norm(pos[edges[:, 1]] - pos[edges[:, 0]], axis=1) if len(edges) else np.zeros(0)
+
+    arc_start, arc_end, step = _arcs(keys, angles, angle_where, nrm)
+
+    labels = [_label(k) for k in keys]
+    svs = sorted({k[0] for k in keys})
+    point = np.array([svs.index(k[0]) for k in keys], dtype=int)
+    step_m = float(np.round(np.median(lengths), 4)) if len(lengths) else 0.0
+    meta = {
+        "tray": {"source": str(folder), "format": FORMAT, "name": name},
+        "resolution": {"angle_step_rad": math.radians(step), "step_m": step_m},
+        "gripper": {},
+        "build": {"imported": True},
+    }
+    LOG.debug("imported %s: %d nodes on %d supervoxels, %d edges, angle step %d degrees",
+             folder, len(keys), len(svs), len(edges), step)
+    return DMG(
+        positions=pos, normals=nrm, widths=np.zeros(len(keys)), arc_start=arc_start, arc_end=arc_end,
+        component=comp, point=point, edges=edges, lengths=lengths, edge_angles=np.full(len(edges), np.nan),
+        base_costs=lengths.copy(), labels=labels, meta=meta,
+    )
+
+
+
+def _read_normals(path: Path) -> dict[int, np.ndarray]:
+    """Unit normal per component id from ``component_normal_<name>.txt``."""
     normals: dict[int, np.ndarray] = {}
-    for ln in _lines(paths["component_normal"]):
+    for ln in _lines(path):
         _count(ln, 4, "component nx ny nz")
         c = _int(ln, 0, "component")
         v = np.array([_float(ln, i, "normal component") for i in (1, 2, 3)])
@@ -152,8 +185,12 @@ def load_authors_dmg(folder: str | Path, name: str | None = None) -> DMG:
         if c in normals:
             raise DmgFormatError(f"{ln.where()}: component {c} listed twice")
         normals[c] = v / nv
+    return normals
 
-    # ---- node files: positions, components, angles
+
+def _read_nodes(paths: dict[str, Path], normals: dict[int, np.ndarray]):
+    """Positions, components and integer-degree angles per node ``(sv, ac)``, checked against each
+    other; returns ``(keys, positions, comps, angles, angle_where)`` with ``keys`` sorted."""
     positions: dict[NodeKey, np.ndarray] = {}
     for ln in _lines(paths["node_position"]):
         _count(ln, 5, "sv ac x y z")
@@ -190,46 +227,45 @@ def load_authors_dmg(folder: str | Path, name: str | None = None) -> DMG:
             raise DmgFormatError(f"{fname}: node {_label(extra[0])} is not in {paths['node_position'].name}")
     if not keys:
         raise DmgFormatError(f"{paths['node_position']}: no nodes")
-    index = {k: i for i, k in enumerate(keys)}
+    return keys, positions, comps, angles, angle_where
 
-    # ---- adjacency
+
+def _read_edges(path: Path, index: dict, node_file: str) -> np.ndarray:
+    """Undirected edges (E, 2) of node indices from ``graph_<name>.txt`` (made symmetric)."""
     adj: dict[NodeKey, set[NodeKey]] = {}
-    for ln in _lines(paths["graph"]):
+    for ln in _lines(path):
         if len(ln.tokens) < 2 or len(ln.tokens) % 2:
             raise DmgFormatError(f"{ln.where()}: expected 'sv ac (nbr_sv nbr_ac)*' (an even number of fields), got {len(ln.tokens)}")
         key = _key(ln)
         if key not in index:
-            raise DmgFormatError(f"{ln.where()}: node {_label(key)} is not in the node files ({paths['node_position'].name})")
+            raise DmgFormatError(f"{ln.where()}: node {_label(key)} is not in the node files ({node_file})")
         if key in adj:
             raise DmgFormatError(f"{ln.where()}: node {_label(key)} listed twice")
         nbrs: set[NodeKey] = set()
         for j in range(2, len(ln.tokens), 2):
             nb = (_int(ln, j, "neighbour sv"), _int(ln, j + 1, "neighbour ac"))
             if nb not in index:
-                raise DmgFormatError(f"{ln.where()}: neighbour {_label(nb)} of node {_label(key)} is not in the node files ({paths['node_position'].name})")
+                raise DmgFormatError(f"{ln.where()}: neighbour {_label(nb)} of node {_label(key)} is not in the node files ({node_file})")
             if nb == key:
                 raise DmgFormatError(f"{ln.where()}: node {_label(key)} lists itself as a neighbour")
             nbrs.add(nb)
         adj[key] = nbrs
-    lonely = [k for k in keys if k not in adj]
+    lonely = [k for k in index if k not in adj]
     if lonely:
         LOG.warning("%s: %d node(s) without an adjacency line (e.g. %s); they keep only the edges other lines give them",
-                    paths["graph"], len(lonely), _label(lonely[0]))
+                    path, len(lonely), _label(lonely[0]))
     one_way = sorted((a, b) for a, nb in adj.items() for b in nb if a not in adj.get(b, ()))
     if one_way:
         a, b = one_way[0]
         LOG.warning("%s: adjacency is not symmetric for %d pair(s) (e.g. %s lists %s but not the reverse); made symmetric",
-                    paths["graph"], len(one_way), _label(a), _label(b))
+                    path, len(one_way), _label(a), _label(b))
     pairs = sorted({tuple(sorted((index[a], index[b]))) for a, nb in adj.items() for b in nb})
     edges = np.array(pairs, dtype=int).reshape(-1, 2)
+    return edges
 
-    # ---- geometry
-    pos = np.array([positions[k] for k in keys]).reshape(-1, 3)
-    comp = np.array([comps[k] for k in keys], dtype=int)
-    nrm = np.array([normals[c] for c in comp]).reshape(-1, 3)
-    lengths = np.linalg.norm(pos[edges[:, 1]] - pos[edges[:, 0]], axis=1) if len(edges) else np.zeros(0)
 
-    # ---- arcs
+def _arcs(keys, angles, angle_where, nrm: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """Each node's arc ``(arc_start, arc_end)`` (rad, our convention) and the angle step (degrees)."""
     step = angle_step_degrees(angles.values())
     k_samples = 360 // step
     arc_start = np.empty(len(keys))
@@ -254,24 +290,7 @@ def load_authors_dmg(folder: str | Path, name: str | None = None) -> DMG:
             arc_start[i], arc_end[i] = t_first, t_last
         else:
             arc_start[i], arc_end[i] = t_last, t_first
-
-    labels = [_label(k) for k in keys]
-    svs = sorted({k[0] for k in keys})
-    point = np.array([svs.index(k[0]) for k in keys], dtype=int)
-    step_m = float(np.round(np.median(lengths), 4)) if len(lengths) else 0.0
-    meta = {
-        "tray": {"source": str(folder), "format": FORMAT, "name": name},
-        "resolution": {"angle_step_rad": math.radians(step), "step_m": step_m},
-        "gripper": {},
-        "build": {"imported": True},
-    }
-    LOG.debug("imported %s: %d nodes on %d supervoxels, %d edges, angle step %d degrees",
-             folder, len(keys), len(svs), len(edges), step)
-    return DMG(
-        positions=pos, normals=nrm, widths=np.zeros(len(keys)), arc_start=arc_start, arc_end=arc_end,
-        component=comp, point=point, edges=edges, lengths=lengths, edge_angles=np.full(len(edges), np.nan),
-        base_costs=lengths.copy(), labels=labels, meta=meta,
-    )
+    return arc_start, arc_end, step
 
 
 def authors_direction(t_deg) -> np.ndarray:
