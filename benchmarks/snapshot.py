@@ -7,7 +7,8 @@ script before and after, and compare the manifests::
     python benchmarks/snapshot.py after/ --compare before/manifest.json
 
 Every command runs as a fresh ``dmgplan`` process with ``DMGPLAN_DETERMINISTIC=1`` (timing fields
-written as 0) and a private DMG cache. Exit code 1 when any output differs from the manifest.
+written as 0) and a private DMG cache; the checkout's path is replaced by ``<repo>`` in the outputs, so
+that two checkouts can be compared. Exit code 1 when any output differs from the manifest.
 """
 
 from __future__ import annotations
@@ -65,6 +66,7 @@ def run_all(folder: Path) -> dict[str, dict]:
     for name, argv, out in COMMANDS:
         proc = subprocess.run(["dmgplan", *argv], cwd=folder, env=env, capture_output=True)
         data = (folder / out).read_bytes() if out and proc.returncode == 0 else proc.stdout
+        data = data.replace(str(HERE).encode(), b"<repo>")  # the same bytes from any checkout
         (folder / f"{name}.out").write_bytes(data)
         manifest[name] = {"rc": proc.returncode, "sha256": hashlib.sha256(data).hexdigest(), "bytes": len(data)}
         print(f"{name:24s} rc={proc.returncode} {len(data):9d} B {manifest[name]['sha256'][:12]}", file=sys.stderr)

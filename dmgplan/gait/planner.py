@@ -40,7 +40,7 @@ from dmgplan.model.gripper import Limits
 from dmgplan.model.objects import TrayObject
 from dmgplan.model.tray import Tray
 from dmgplan.planning.options import PlanOptions
-from dmgplan.planning.planner import Planner, profile_json, provenance, trajectory_json
+from dmgplan.planning.planner import Planner, document_header, profile_json, trajectory_json
 from dmgplan.planning.trajectory import path_segments, time_plan, wrench_profile
 
 SCHEMA = schemas.GAIT
@@ -252,14 +252,8 @@ class GaitPlanner:
         before, after = prob.evaluate(*start), prob.evaluate(*end)
         conds = {f"{i},g": space.alone(i, start[i - 1]) for i in (1, 2)}
         out = {
-            "schema": SCHEMA,
-            **provenance(self.tray, d),
-            "com": p_com.tolist(),
-            "mass": {"tray_kg": self.tray.config.mass, "objects_kg": m_obj, "total_kg": m_tot},
-            "f_com_N": f_com.tolist(),
-            "weights": pl.weights.to_dict(),
+            **document_header(SCHEMA, self.tray, d, p_com, m_obj, m_tot, f_com, pl.weights, prob.regions),
             "limits": lim.to_dict(),
-            "regions": {str(i): prob.regions[i].to_dict() for i in (1, 2)},
             "objects": [ob.to_dict() for ob in pl.objects],
             "start": {str(g): pl.grasp_json(n) for g, n in starts.items()},
             "goal": {"kind": goal.kind, "tolerance": goal.tolerance, "J_optimum": goal.J_optimum, "J_max": goal.J_max,

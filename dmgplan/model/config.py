@@ -199,14 +199,7 @@ def tray_from_dict(data: dict[str, Any], source: str, base: Path) -> TrayConfig:
             dmg["step"] = dmg_r.number("step", positive=True) * cs
         if dmg_r.has("angle_step"):
             dmg["angle_step"] = math.radians(dmg_r.number("angle_step", positive=True))
-    pose = np.eye(4)
-    if r.has("pose"):
-        pr = r.sub("pose")
-        pr.check_keys({"xyz", "rpy"})
-        from scipy.spatial.transform import Rotation
-
-        pose[:3, :3] = Rotation.from_euler("xyz", pr.vector("rpy", 3, [0, 0, 0]), degrees=True).as_matrix()
-        pose[:3, 3] = pr.vector("xyz", 3, [0, 0, 0]) * cs
+    pose = r.pose("pose", cs)
     com = r.vector("com", 3) * cs if r.has("com") else None
     start_normal = r.vector("start_normal", 3, [0, 0, 1])
     return TrayConfig(

@@ -82,14 +82,7 @@ def load_object(path: str | Path) -> TrayObject:
         from dmgplan.model.mesh import load_mesh
 
         mesh_path = (path.parent / r.string("mesh")).resolve()
-        T = np.eye(4)
-        if r.has("pose"):
-            from scipy.spatial.transform import Rotation
-
-            p = r.sub("pose")
-            p.check_keys({"xyz", "rpy"})
-            T[:3, :3] = Rotation.from_euler("xyz", p.vector("rpy", 3, [0, 0, 0]), degrees=True).as_matrix()
-            T[:3, 3] = p.vector("xyz", 3, [0, 0, 0]) * s
+        T = r.pose("pose", s)
         try:
             tm = load_mesh(mesh_path, units=r.string("units", "m"), transform=T)
         except InputError as exc:

@@ -111,6 +111,19 @@ class ConfigReader:
             raise self.fail(key, "true or false", v)
         return v
 
+    def pose(self, key, length_scale: float) -> np.ndarray:
+        """A rigid pose ``{xyz: [x, y, z], rpy: [r, p, y]}`` (lengths in the file's units, angles in
+        degrees, extrinsic x-y-z) as a 4x4 matrix in metres; the identity when ``key`` is absent."""
+        T = np.eye(4)
+        if self.has(key):
+            from scipy.spatial.transform import Rotation
+
+            p = self.sub(key)
+            p.check_keys({"xyz", "rpy"})
+            T[:3, :3] = Rotation.from_euler("xyz", p.vector("rpy", 3, [0, 0, 0]), degrees=True).as_matrix()
+            T[:3, 3] = p.vector("xyz", 3, [0, 0, 0]) * length_scale
+        return T
+
     def sub(self, key, required=True) -> ConfigReader | None:
         if key not in self.data or self.data[key] is None:
             if required:

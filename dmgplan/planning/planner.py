@@ -44,6 +44,21 @@ def provenance(tray: Tray, dmg: DMG) -> dict[str, Any]:
     }
 
 
+def document_header(schema: str, tray: Tray, dmg: DMG, p_com, m_obj: float, m_tot: float, f_com, weights,
+                    regions) -> dict[str, Any]:
+    """The blocks a plan and a gait document open with: schema, provenance, COM (m), masses (kg),
+    ``f_com`` (N), the Problem 1 weights and the two regions."""
+    return {
+        "schema": schema,
+        **provenance(tray, dmg),
+        "com": np.asarray(p_com).tolist(),
+        "mass": {"tray_kg": tray.config.mass, "objects_kg": m_obj, "total_kg": m_tot},
+        "f_com_N": np.asarray(f_com).tolist(),
+        "weights": weights.to_dict(),
+        "regions": {str(i): regions[i].to_dict() for i in (1, 2)},
+    }
+
+
 def trajectory_json(traj, motion: MotionLimits) -> dict[str, Any]:
     """``trajectory`` block: duration, motion limits and the moving gripper's pose per sample."""
     g = traj.gripper - 1
@@ -230,13 +245,7 @@ class Planner:
         after = prob.evaluate(assigned[1], assigned[2])
         compute = time.perf_counter() - t0
         plan = {
-            "schema": SCHEMA,
-            **provenance(self.tray, d),
-            "com": p_com.tolist(),
-            "mass": {"tray_kg": self.tray.config.mass, "objects_kg": m_obj, "total_kg": m_tot},
-            "f_com_N": f_com.tolist(),
-            "weights": self.weights.to_dict(),
-            "regions": {str(i): prob.regions[i].to_dict() for i in (1, 2)},
+            **document_header(SCHEMA, self.tray, d, p_com, m_obj, m_tot, f_com, self.weights, prob.regions),
             "objects": [ob.to_dict() for ob in self.objects],
             "start": {str(g): self.grasp_json(n) for g, n in starts.items()},
             "targets": {str(g): self.grasp_json(n) for g, n in assigned.items()},
