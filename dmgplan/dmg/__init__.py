@@ -1,1 +1,1 @@
-"""dmg"""
+"""The Dexterous Manipulation Graph: the graph, its build, FCL collision checks, obstacles, cache, summary and import."""

@@ -1,1 +1,1 @@
-"""io"""
+"""Documents in and out: deterministic JSON, schema names, reading plans back, validation, robot-frame export."""
