@@ -41,12 +41,14 @@ def tray_object(tray_mesh) -> fcl.CollisionObject:
     """FCL object of a tray mesh (:class:`dmgplan.model.mesh.TrayMesh`) at the identity pose.
 
     The BVH is built once per mesh and kept on it, so the builder, the target-angle clearance and
-    any later query share it.
+    any later query share it. It holds :meth:`dmgplan.mesh.TrayMesh.collision_triangles`: convex
+    parts by their hull, so that a finely tessellated plate costs as little to test as a coarse one.
     """
     obj = tray_mesh.derived.get("fcl_object")
     if obj is None:
-        m = tray_mesh.mesh
-        obj = tray_mesh.derived["fcl_object"] = fcl.CollisionObject(bvh_model(m.vertices, m.faces), fcl.Transform())
+        tri = tray_mesh.collision_triangles()
+        faces = np.arange(3 * len(tri)).reshape(-1, 3)
+        obj = tray_mesh.derived["fcl_object"] = fcl.CollisionObject(bvh_model(tri.reshape(-1, 3), faces), fcl.Transform())
     return obj
 
 

@@ -19,12 +19,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from dmgplan.geometry.frames import tangent_basis
-from dmgplan.geometry.kernels import (
-    barycentric_2d,
-    point_segment_distance,
-    points_in_triangles_2d,
-    ray_first_hit,
-)
+from dmgplan.geometry.kernels import point_segment_distance, ray_first_hit
 
 PLANAR_TOL = np.radians(0.5)
 """Largest angle (rad) between a face normal and its region's mean normal for a planar region."""
@@ -98,10 +93,14 @@ def smooth_regions(mesh: trimesh.Trimesh, smooth_angle: float = np.radians(10.0)
 
 
 def lattice_points(mesh: trimesh.Trimesh, region: Region, step: float) -> np.ndarray:
-    """Lattice of spacing ``step`` (m) over a planar region, points strictly inside its faces.
+    """Lattice of spacing ``step`` (m) over a planar region: the lattice nodes on its faces.
 
-    The lattice is aligned with the region's tangent basis (t1, t2) and offset by half a step from
-    the region's bounding box, so that for a rectangle it is symmetric and keeps off the rim.
+    The lattice is aligned with the region's tangent basis (t1, t2) and centred in the region's
+    bounding box, so that for a rectangle it is symmetric and keeps off the rim. It is laid on the
+    region, not on its triangles: each node is kept once when it lies on any face of the region,
+    edges and vertices included, so the points depend on the region's shape only, not on how it is
+    triangulated. Each triangle is rasterised over the nodes of its own bounding box, so the cost
+    grows with the region's area, not with the product of nodes and triangles.
 
     Returns
     -------
@@ -117,12 +116,8 @@ def lattice_points(mesh: trimesh.Trimesh, region: Region, step: float) -> np.nda
     # centre the lattice in the bounding box
     span = (n - 1) * step
     start = lo + (hi - lo - span) / 2
-    us = start[0] + step * np.arange(n[0])
-    vs = start[1] + step * np.arange(n[1])
-    U, V = np.meshgrid(us, vs, indexing="ij")
-    q = np.stack([U.ravel(), V.ravel()], axis=1)
-    inside = points_in_triangles_2d(q, uv, margin=-1e-9)
-    q = q[inside]
+    node, f = _raster(uv, start, step, n)
+    q = start + step * np.stack([node // n[1], node % n[1]], axis=1)
     plane_off = float(origin @ region.normal)
     pts = origin + q[:, :1] * t1 + q[:, 1:] * t2
     # project exactly on the plane
@@ -131,22 +126,58 @@ def lattice_points(mesh: trimesh.Trimesh, region: Region, step: float) -> np.nda
     fn /= np.maximum(np.linalg.norm(fn, axis=1, keepdims=True), 1e-300)
     if len(pts) and not np.all(fn @ region.normal > np.cos(1e-6)):
         # nearly coplanar faces: lift each point along the normal onto the face it lies in
-        f = _locate_2d(q, uv)
         t = np.einsum("ij,ij->i", tri[f, 0] - pts, fn[f]) / (fn[f] @ region.normal)
         pts = pts + t[:, None] * region.normal
     return pts
 
 
-def _locate_2d(q: np.ndarray, uv: np.ndarray) -> np.ndarray:
-    """Index of the triangle each 2-D point lies in (the nearest by barycentric excess), shape (N,)."""
-    f = np.empty(len(q), dtype=int)
-    step = max(1, 2_000_000 // max(len(uv), 1))
-    for s in range(0, len(q), step):
-        u, v, valid = barycentric_2d(q[s : s + step], uv)
-        excess = np.maximum(0, -u) + np.maximum(0, -v) + np.maximum(0, u + v - 1)
-        excess = np.where(valid, excess, np.inf)
-        f[s : s + step] = np.argmin(excess, axis=1)
-    return f
+def _raster(uv: np.ndarray, start: np.ndarray, step: float, n: np.ndarray, tol: float = 1e-9):
+    """Lattice nodes covered by 2-D triangles, each once, with a triangle that covers it.
+
+    Parameters
+    ----------
+    uv : ndarray, shape (F, 3, 2)
+        Triangles in the lattice's plane coordinates (m).
+    start : ndarray, shape (2,)
+        Coordinates of node (0, 0); node (i, j) is at ``start + step * (i, j)``.
+    step : float
+    n : ndarray of int, shape (2,)
+        Nodes per axis.
+    tol : float
+        Barycentric tolerance: nodes on an edge or a vertex are covered.
+
+    Returns
+    -------
+    node : ndarray of int, shape (P,)
+        Sorted node numbers ``i * n[1] + j``.
+    face : ndarray of int, shape (P,)
+        Index (into ``uv``) of a triangle covering each node.
+    """
+    lo = np.ceil((uv.min(axis=1) - start) / step - 1e-9).astype(int)
+    hi = np.floor((uv.max(axis=1) - start) / step + 1e-9).astype(int)
+    lo = np.maximum(lo, 0)
+    hi = np.minimum(hi, n - 1)
+    cnt = np.maximum(hi - lo + 1, 0)
+    per = cnt[:, 0] * cnt[:, 1]
+    f = np.repeat(np.arange(len(uv)), per)
+    if len(f) == 0:
+        return np.zeros(0, int), np.zeros(0, int)
+    k = np.arange(len(f)) - np.repeat(np.cumsum(per) - per, per)  # rank inside the triangle's box
+    i = lo[f, 0] + k // np.maximum(cnt[f, 1], 1)
+    j = lo[f, 1] + k % np.maximum(cnt[f, 1], 1)
+    q = start + step * np.stack([i, j], axis=1)
+    a = uv[f, 0]
+    e0, e1 = uv[f, 1] - a, uv[f, 2] - a
+    den = e0[:, 0] * e1[:, 1] - e1[:, 0] * e0[:, 1]
+    good = np.abs(den) > 1e-30
+    den = np.where(good, den, 1.0)
+    d = q - a
+    bu = (d[:, 0] * e1[:, 1] - e1[:, 0] * d[:, 1]) / den
+    bv = (e0[:, 0] * d[:, 1] - d[:, 0] * e0[:, 1]) / den
+    ins = good & (bu >= -tol) & (bv >= -tol) & (bu + bv <= 1 + tol)
+    node = i[ins] * n[1] + j[ins]
+    node, first = np.unique(node, return_index=True)
+    return node, f[ins][first]
 
 
 def even_points(mesh: trimesh.Trimesh, region: Region, step: float, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -231,7 +262,7 @@ def sample_contacts(mesh: trimesh.Trimesh, regions: list[Region], step: float, m
         pts, nrm, rim = pts[ok], nrm[ok], rim[ok]
         if len(pts) == 0:
             continue
-        t, f = ray_first_hit(pts - nrm * 1e-9, -nrm, tri)
+        t, f = ray_first_hit(pts - nrm * 1e-9, -nrm, tri, max_t=max_width)
         hit = f >= 0
         opp = np.zeros(len(pts), dtype=bool)
         opp[hit] = np.einsum("ij,ij->i", fn[f[hit]], nrm[hit]) < -0.5

@@ -53,7 +53,7 @@ def winding_numbers(points, triangles, chunk: int = 20000) -> np.ndarray:
     return out
 
 
-def ray_first_hit(origins, directions, triangles, chunk: int = 20000):
+def ray_first_hit(origins, directions, triangles, chunk: int = 20000, max_t: float | None = None):
     """First intersection of rays with a triangle soup (Moller-Trumbore), vectorised.
 
     Parameters
@@ -61,6 +61,10 @@ def ray_first_hit(origins, directions, triangles, chunk: int = 20000):
     origins, directions : array_like, shape (N, 3)
         Ray origins and (not necessarily unit) directions.
     triangles : array_like, shape (F, 3, 3)
+    max_t : float, optional
+        Only hits with ``t <= max_t`` count (a segment cast). The rays are then grouped by cell of
+        a grid and each group is tested against the triangles whose bounding box meets the group's
+        segments only, so a finely tessellated mesh costs about as much as a coarse one.
 
     Returns
     -------
@@ -72,6 +76,42 @@ def ray_first_hit(origins, directions, triangles, chunk: int = 20000):
     o = np.asarray(origins, dtype=float).reshape(-1, 3)
     d = np.asarray(directions, dtype=float).reshape(-1, 3)
     tri = np.asarray(triangles, dtype=float).reshape(-1, 3, 3)
+    if max_t is not None:
+        return _segment_first_hit(o, d, tri, float(max_t), chunk)
+    return _ray_kernel(o, d, tri, chunk)
+
+
+def _segment_first_hit(o, d, tri, max_t, chunk):
+    """:func:`ray_first_hit` limited to ``t <= max_t``, by grid cells of the origins."""
+    t_out = np.full(len(o), np.inf)
+    f_out = np.full(len(o), -1, dtype=int)
+    if len(o) == 0 or len(tri) == 0:
+        return t_out, f_out
+    ends = o + d * max_t
+    size = float(np.ptp(np.concatenate([o, ends]), axis=0).max())
+    h = max(max_t, size / 16.0, 1e-12)
+    cell = np.floor((o - o.min(axis=0)) / h).astype(np.int64)
+    _, group = np.unique(cell, axis=0, return_inverse=True)
+    group = group.reshape(-1)
+    t_lo, t_hi = tri.min(axis=1), tri.max(axis=1)
+    order = np.argsort(group, kind="stable")
+    bounds = np.searchsorted(group[order], np.arange(group.max() + 2))
+    for g in range(group.max() + 1):
+        sel = order[bounds[g] : bounds[g + 1]]
+        s_lo = np.minimum(o[sel], ends[sel]).min(axis=0) - 1e-9
+        s_hi = np.maximum(o[sel], ends[sel]).max(axis=0) + 1e-9
+        near = np.flatnonzero(np.all((t_lo <= s_hi) & (t_hi >= s_lo), axis=1))
+        if len(near) == 0:
+            continue
+        t, f = _ray_kernel(o[sel], d[sel], tri[near], chunk)
+        hit = t <= max_t
+        t_out[sel[hit]] = t[hit]
+        f_out[sel[hit]] = near[f[hit]]
+    return t_out, f_out
+
+
+def _ray_kernel(o, d, tri, chunk):
+    """Moller-Trumbore first hits of rays ``o + t d`` (N, 3) on triangles (F, 3, 3)."""
     v0 = tri[:, 0]
     e1 = tri[:, 1] - v0
     e2 = tri[:, 2] - v0

@@ -21,6 +21,7 @@ import trimesh
 from dmgplan.errors import MeshError
 from dmgplan.geometry.kernels import winding_numbers
 from dmgplan.model.reader import UNIT_SCALE
+from dmgplan.model.topology import weld_tolerance, weld_vertices
 
 LOG = logging.getLogger("dmgplan")
 
@@ -129,12 +130,40 @@ class TrayMesh:
                 n = np.asarray(b.face_normals)
                 d = np.einsum("ij,ij->i", n, b.triangles[:, 0])
                 # convex (within 1e-6 of its size): every vertex on the inner side of every face plane
+                # (of every distinct plane: a finely tessellated box has six)
                 tol = 1e-6 * float(np.max(b.extents))
-                if b.is_watertight and np.all(np.asarray(b.vertices) @ n.T - d <= tol):
-                    planes = (n, d)
+                if b.is_watertight:
+                    n, d = _distinct_planes(n, d, tol)
+                    if np.all(np.asarray(b.vertices) @ n.T - d <= 2 * tol):
+                        planes = (n, d)
                 parts.append((b.bounds[0], b.bounds[1], planes, np.asarray(b.triangles)))
             self._parts_cache = parts
         return self._parts_cache
+
+    def collision_triangles(self) -> np.ndarray:
+        """Triangles (m) of the surface used for collision checks, shape (C, 3, 3).
+
+        A convex part (see :meth:`contains`) is replaced by its convex hull: the same surface
+        (within 1e-6 of its size) whatever its tessellation, with as few triangles as its shape
+        needs (12 for a box subdivided into 768). Other parts keep their own triangles.
+        """
+        if "collision_triangles" not in self.derived:
+            from scipy.spatial import ConvexHull
+
+            tris = []
+            for _lo, _hi, planes, tri in self._solid_parts():
+                if planes is None:
+                    tris.append(tri)
+                    continue
+                v = np.unique(tri.reshape(-1, 3), axis=0)
+                hull = ConvexHull(v)
+                t = v[hull.simplices]
+                # qhull's facet order is arbitrary: orient each triangle outwards (its own hull normal)
+                flip = np.einsum("ij,ij->i", np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), hull.equations[:, :3]) < 0
+                t[flip] = t[flip][:, [0, 2, 1]]
+                tris.append(t)
+            self.derived["collision_triangles"] = np.concatenate(tris)
+        return self.derived["collision_triangles"]
 
     def center_of_mass(self, resolution: int = 32) -> np.ndarray:
         """Centre of mass (m) of the solid, uniform density, shape (3,).
@@ -189,6 +218,18 @@ class TrayMesh:
             "bounds_m": self.bounds.tolist(),
             "repairs": list(self.repairs),
         }
+
+
+def _distinct_planes(n: np.ndarray, d: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct face planes of a convex part: normals (F, 3), offsets (F,) -> (G, 3), (G,).
+
+    A finely tessellated box has hundreds of faces but six planes; the inside test needs only those.
+    Planes within ``tol`` (m, at the part's size) and 1e-9 rad of one another are the same.
+    """
+    key = np.round(np.concatenate([n / 1e-9, d[:, None] / max(tol, 1e-300)], axis=1)).astype(np.int64)
+    _, first = np.unique(key, axis=0, return_index=True)
+    first = np.sort(first)
+    return n[first], d[first]
 
 
 def _read_geometry(path: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -335,16 +376,18 @@ def load_mesh(path, units: str | None = None, scale: float = 1.0, transform=None
 
 
 def _repair(mesh: trimesh.Trimesh, report_merge: bool = True) -> tuple[trimesh.Trimesh, list[str]]:
-    """Merge duplicate vertices, drop degenerate/duplicate faces, fix winding; report each.
+    """Weld coincident vertices, drop degenerate/duplicate faces, fix winding; report each.
 
-    STL stores every triangle's vertices separately, so merging them is not a repair there
+    Vertices closer than :func:`dmgplan.topology.weld_tolerance` (scaled to the mesh) are welded
+    first, so that the seams of an OBJ export do not split a face. STL stores every triangle's vertices separately, so merging them is not a repair there
     (``report_merge=False``).
     """
     repairs = []
-    nv = len(mesh.vertices)
-    mesh.merge_vertices()
-    if len(mesh.vertices) < nv and report_merge:
-        repairs.append(f"merged {nv - len(mesh.vertices)} duplicate vertices")
+    tol = weld_tolerance(mesh.vertices)
+    verts, faces, merged = weld_vertices(mesh.vertices, mesh.faces, tol)
+    mesh = trimesh.Trimesh(vertices=verts, faces=faces, process=False)
+    if merged and report_merge:
+        repairs.append(f"merged {merged} coincident vertices (welded within {tol * 1e6:.3g} um: seams)")
     nf = len(mesh.faces)
     keep = mesh.nondegenerate_faces(height=1e-12)
     if not keep.all():
