@@ -131,10 +131,11 @@ class TrayMesh:
                 d = np.einsum("ij,ij->i", n, b.triangles[:, 0])
                 # convex (within 1e-6 of its size): every vertex on the inner side of every face plane
                 # (of every distinct plane: a finely tessellated box has six)
-                tol = 1e-6 * float(np.max(b.extents))
+                size = float(np.max(b.extents))
+                tol = 1e-6 * size
                 if b.is_watertight:
-                    n, d = _distinct_planes(n, d, tol)
-                    if np.all(np.asarray(b.vertices) @ n.T - d <= 2 * tol):
+                    n, d = _distinct_planes(n, d, tol, size)
+                    if np.all(np.asarray(b.vertices) @ n.T - d <= 8 * tol):
                         planes = (n, d)
                 parts.append((b.bounds[0], b.bounds[1], planes, np.asarray(b.triangles)))
             self._parts_cache = parts
@@ -143,25 +144,15 @@ class TrayMesh:
     def collision_triangles(self) -> np.ndarray:
         """Triangles (m) of the surface used for collision checks, shape (C, 3, 3).
 
-        A convex part (see :meth:`contains`) is replaced by its convex hull: the same surface
-        (within 1e-6 of its size) whatever its tessellation, with as few triangles as its shape
-        needs (12 for a box subdivided into 768). Other parts keep their own triangles.
+        A convex part (see :meth:`contains`) is replaced by the polytope of its distinct face
+        planes: the same surface (within a few 1e-6 of its size) whatever its tessellation, with as
+        few triangles as its shape needs (12 for a box subdivided into 768, or with jittered
+        vertices). Other parts keep their own triangles.
         """
         if "collision_triangles" not in self.derived:
-            from scipy.spatial import ConvexHull
-
             tris = []
             for _lo, _hi, planes, tri in self._solid_parts():
-                if planes is None:
-                    tris.append(tri)
-                    continue
-                v = np.unique(tri.reshape(-1, 3), axis=0)
-                hull = ConvexHull(v)
-                t = v[hull.simplices]
-                # qhull's facet order is arbitrary: orient each triangle outwards (its own hull normal)
-                flip = np.einsum("ij,ij->i", np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), hull.equations[:, :3]) < 0
-                t[flip] = t[flip][:, [0, 2, 1]]
-                tris.append(t)
+                tris.append(tri if planes is None else _polytope_triangles(*planes, tri.reshape(-1, 3).mean(axis=0)))
             self.derived["collision_triangles"] = np.concatenate(tris)
         return self.derived["collision_triangles"]
 
@@ -220,16 +211,40 @@ class TrayMesh:
         }
 
 
-def _distinct_planes(n: np.ndarray, d: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
-    """The distinct face planes of a convex part: normals (F, 3), offsets (F,) -> (G, 3), (G,).
+def _distinct_planes(n: np.ndarray, d: np.ndarray, tol: float, size: float) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct face planes of a part: normals (F, 3), offsets (F,) -> (G, 3), (G,).
 
-    A finely tessellated box has hundreds of faces but six planes; the inside test needs only those.
-    Planes within ``tol`` (m, at the part's size) and 1e-9 rad of one another are the same.
+    A finely tessellated box has hundreds of faces but six planes; the inside test and the
+    collision hull need only those. Planes whose normals (scaled by the part's ``size``, m) and
+    offsets differ by less than ``4 tol`` (m) are one plane: the mean of the group's planes.
     """
-    key = np.round(np.concatenate([n / 1e-9, d[:, None] / max(tol, 1e-300)], axis=1)).astype(np.int64)
-    _, first = np.unique(key, axis=0, return_index=True)
-    first = np.sort(first)
-    return n[first], d[first]
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    pairs = cKDTree(np.concatenate([n * size, d[:, None]], axis=1)).query_pairs(4 * tol, output_type="ndarray")
+    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(n), len(n)))
+    k, lab = connected_components(g, directed=False)
+    cnt = np.bincount(lab, minlength=k)[:, None]
+    nm = np.zeros((k, 3))
+    np.add.at(nm, lab, n)
+    nm /= np.linalg.norm(nm, axis=1, keepdims=True)
+    dm = np.bincount(lab, weights=d, minlength=k) / cnt[:, 0]
+    return nm, dm
+
+
+def _polytope_triangles(n: np.ndarray, d: np.ndarray, inside: np.ndarray) -> np.ndarray:
+    """Outward triangles (G', 3, 3) of the convex polytope ``n x <= d`` ((G, 3), (G,)) around ``inside``."""
+    from scipy.spatial import ConvexHull, HalfspaceIntersection
+
+    hs = HalfspaceIntersection(np.concatenate([n, -d[:, None]], axis=1), np.asarray(inside, float))
+    v = hs.intersections
+    hull = ConvexHull(v)
+    t = v[hull.simplices]
+    # qhull's facet order is arbitrary: orient each triangle by its own outward hull normal
+    flip = np.einsum("ij,ij->i", np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), hull.equations[:, :3]) < 0
+    t[flip] = t[flip][:, [0, 2, 1]]
+    return t
 
 
 def _read_geometry(path: Path) -> tuple[np.ndarray, np.ndarray]:
