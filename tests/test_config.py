@@ -192,7 +192,9 @@ def test_polygon_region_in_yaml(tmp_path, paper_dict):
         (lambda d: d.update(units="furlong"), "units", "one of m, mm, cm, in"),
         (lambda d: d.update(gravity=[0, 0, 0]), "gravity", "a non-zero vector"),
         (lambda d: d.update(limits=3), "limits", "a mapping"),
-        (lambda d: d["dmg"].update(step=-5), "dmg.step", "a positive number"),
+        (lambda d: d["dmg"].update(step_mm=-5), "dmg.step_mm", "a positive number"),
+        (lambda d: d.update(dmg={"step": "5 furlongs"}), "dmg.step", "a positive length with its unit"),
+        (lambda d: d.update(dmg={"angle_step": "-5 deg"}), "dmg.angle_step", "a positive angle"),
         (lambda d: d.update(pose={"xyz": [0, 0]}), "pose.xyz", "a list of 3 finite numbers"),
     ],
 )
@@ -291,3 +293,58 @@ def test_tray_from_dict_with_relative_mesh(paper_dict):
     d["mesh"] = "meshes/dmg_tray.stl"
     cfg = tray_from_dict(d, "inline", bundled_dir())
     assert cfg.mesh_path == (bundled_dir() / "meshes" / "dmg_tray.stl").resolve()
+
+
+# ---------------------------------------------------------------------- DMG resolution units
+@pytest.mark.parametrize(
+    "dmg, step_m, angle_deg",
+    [
+        ({"step_mm": 5, "angle_step_deg": 5}, 0.005, 5.0),
+        ({"step": "5 mm", "angle_step": "5 deg"}, 0.005, 5.0),
+        ({"step": "0.5cm", "angle_step": 10}, 0.005, 10.0),
+        ({"step": "0.01 m", "angle_step": "0.1745329252 rad"}, 0.01, 10.0),
+        ({"step": "0.25 in", "angle_step": "15\u00b0"}, 0.00635, 15.0),
+    ],
+)
+@pytest.mark.parametrize("units", ["mm", "m"])
+def test_dmg_resolution_carries_its_own_unit(tmp_path, paper_dict, dmg, step_m, angle_deg, units):
+    """The same block means the same resolution whatever the file's units (issue 15)."""
+    d = copy.deepcopy(paper_dict)
+    d["dmg"] = dmg
+    if units == "m":  # the same tray written in metres
+        d["units"] = "m"
+        d["mesh"] = str(PAPER_STL)
+        d["scale"] = 0.001
+        d["regions"] = {1: {"rect": [-0.136, -0.1, -0.101, 0.1]}, 2: {"rect": [0.129, -0.1, 0.164, 0.1]}}
+        d["start"] = {1: [-0.126, 0.0], 2: [0.154, 0.0]}
+    p = tmp_path / "tray.yaml"
+    p.write_text(yaml.safe_dump(d))
+    cfg = load_tray(p)
+    assert cfg.dmg["step"] == pytest.approx(step_m)
+    assert cfg.dmg["angle_step"] == pytest.approx(math.radians(angle_deg))
+
+
+@pytest.mark.parametrize("units", ["mm", "m", None])
+def test_a_bare_step_is_refused_with_how_to_write_it(tmp_path, paper_dict, units):
+    d = copy.deepcopy(paper_dict)
+    d["dmg"] = {"step": 5, "angle_step": 5}
+    if units is None:
+        d.pop("units")
+    else:
+        d["units"] = units
+    msg = _err(tmp_path, d)
+    assert "key 'dmg.step'" in msg and "bare number" in msg
+    assert "step_mm: 5" in msg and "step: 5 mm" in msg  # says how to write it
+
+
+def test_step_and_step_mm_together_are_refused(tmp_path, paper_dict):
+    d = copy.deepcopy(paper_dict)
+    d["dmg"] = {"step": "5 mm", "step_mm": 5}
+    assert "either 'step' or 'step_mm'" in _err(tmp_path, d)
+
+
+def test_bundled_configs_name_their_resolution_unit():
+    for p in bundled_dir().glob("*.yaml"):
+        block = yaml.safe_load(p.read_text()).get("dmg") or {}
+        assert not isinstance(block.get("step"), (int, float)), p.name
+        assert load_tray(p).dmg["step"] in (pytest.approx(0.005), pytest.approx(0.01))

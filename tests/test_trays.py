@@ -195,7 +195,7 @@ def _set(d: dict, path: str, value):
     ("limits.torque", True, "key 'limits.torque': expected a finite number, got True"),
     ("units", "furlong", "key 'units': expected one of m, mm, cm, in"),
     ("gravity", [0, 0, 0], "key 'gravity': expected a non-zero vector"),
-    ("dmg.step", "fine", "key 'dmg.step': expected a finite number"),
+    ("dmg.step_mm", "fine", "key 'dmg.step_mm': expected a finite number"),
     ("masss", 1.0, "unknown key 'masss'"),
     ("limits.payload", 1.0, "unknown key 'limits.payload'"),
 ])

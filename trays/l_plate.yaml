@@ -17,4 +17,4 @@ start:                           # middle of each arm's end
   2: [0, 230]
 limits: {payload_kg: 0.5, torque: 0.3}   # ABB YuMi, per arm
 gripper: yumi
-dmg: {step: 10, angle_step: 10}  # default resolution (5 mm / 5 deg works too, about 5-8 s)
+dmg: {step_mm: 10, angle_step_deg: 10}  # default resolution (5 mm / 5 deg works too, about 5-8 s)

@@ -1,6 +1,6 @@
 # The tray of the wrench-balancing paper: a 300 x 200 x 5 mm aluminium plate, 186 g.
 # The STL is in millimetres and its origin is NOT the plate centre: x -136..164, y -100..100, z 0..5.
-# Lengths in this file are in the file's `units`.
+# Lengths in this file are in the file's `units`, except the DMG resolution, which names its unit.
 name: paper_tray
 description: Wrench-balancing paper tray, 300 x 200 x 5 mm aluminium plate (186 g)
 mesh: meshes/dmg_tray.stl
@@ -17,4 +17,4 @@ limits:                          # per arm: ABB YuMi, 0.5 kg payload
   payload_kg: 0.5
   torque: 0.3                    # N m
 gripper: yumi
-dmg: {step: 5, angle_step: 5}    # default resolution: 5 mm, 5 degrees
+dmg: {step_mm: 5, angle_step_deg: 5}  # default resolution: 5 mm, 5 degrees (the unit is in the key)

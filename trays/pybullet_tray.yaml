@@ -7,7 +7,7 @@
 # on the inner face of a wall, in the 35 mm below its top rim, with the gripper coming from above
 # the rim. The two grasp regions are the two opposite x walls.
 #
-# Lengths in this file (regions, start, com, dmg.step) are in `units` in the tray frame, i.e. AFTER
+# Lengths in this file (regions, start, com) are in `units` in the tray frame, i.e. AFTER
 # the URDF's scale (scale applies to the mesh file only).
 name: pybullet_tray
 description: PyBullet walled serving tray (OBJ at URDF scale 0.5), 0.58 x 0.62 x 0.13 m, ~0.4 kg
@@ -25,4 +25,4 @@ start:                           # x y z of the grasp (the pinch's mid-point in 
   2: [0.2826, 0.0, 0.1152]
 limits: {payload_kg: 0.5, torque: 0.3}
 gripper: yumi
-dmg: {step: 0.01, angle_step: 10}  # 10 mm, 10 deg; 5 mm / 5 deg takes ~10 s
+dmg: {step: 10 mm, angle_step: 10 deg}  # 5 mm / 5 deg takes ~10 s

@@ -101,7 +101,8 @@ class TrayConfig:
     limits : Limits
     gripper : GripperModel
     dmg : dict
-        Default build parameters (``step``, ``angle_step`` in m / rad).
+        Default build parameters (``step``, ``angle_step`` in m / rad), from the YAML ``dmg`` block
+        whose values carry their unit (``step_mm: 5`` or ``step: 5 mm``; ``angle_step_deg: 5``).
     mesh_transform : ndarray (4, 4)
         Pose of the mesh in the tray frame (applied after scaling); YAML ``pose: {xyz: [...] (units),
         rpy: [...] (degrees, extrinsic x-y-z)}``.
@@ -148,6 +149,78 @@ TRAY_KEYS = {
 }
 
 
+LENGTH_UNITS = {**UNIT_SCALE, "um": 1e-6}
+ANGLE_UNITS = {"deg": math.pi / 180.0, "rad": 1.0}
+
+
+def parse_quantity(text: str, units: dict[str, float]) -> float | None:
+    """A positive quantity written with its unit (``"5 mm"``, ``"0.5cm"``, ``"5 deg"``) in SI units.
+
+    Parameters
+    ----------
+    text : str
+    units : dict
+        Unit name -> factor to metres (lengths) or radians (angles).
+
+    Returns
+    -------
+    float or None
+        None when the text is not a finite positive number followed by one of ``units``.
+    """
+    t = text.strip().replace("\u00b0", " deg")
+    for name in sorted(units, key=len, reverse=True):
+        if t.endswith(name):
+            try:
+                v = float(t[: -len(name)].strip())
+            except ValueError:
+                return None
+            return v * units[name] if math.isfinite(v) and v > 0 else None
+    return None
+
+
+def _read_dmg(r: ConfigReader | None, units: str | None) -> dict[str, float]:
+    """The ``dmg`` block: default DMG resolution, each value with an explicit unit.
+
+    ``step_mm: 5`` or ``step: 5 mm`` (also ``m``, ``cm``, ``in``, ``um``); ``angle_step_deg: 5``,
+    ``angle_step: 5`` (degrees) or ``angle_step: 5 deg`` / ``0.087 rad``. A bare ``step: 5`` is
+    refused: it would be read in the file's ``units`` (5 m in a metres config), which is easy to
+    get wrong. Returns ``step`` (m) and ``angle_step`` (rad) where given.
+    """
+    out: dict[str, float] = {}
+    if r is None:
+        return out
+    r.check_keys({"step", "step_mm", "angle_step", "angle_step_deg"})
+    for plain, suffixed in (("step", "step_mm"), ("angle_step", "angle_step_deg")):
+        if r.has(plain) and r.has(suffixed):
+            raise r.fail(suffixed, f"either '{plain}' or '{suffixed}', not both")
+    if r.has("step_mm"):
+        out["step"] = r.number("step_mm", positive=True) * 1e-3
+    elif r.has("step"):
+        v = r.raw("step")
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            raise ConfigError(
+                f"{r.source}: key '{r._where('step')}': a bare number ({v!r}) would be in the file's units "
+                f"({units or 'm, none given'}); give the unit: 'step_mm: {v}' or 'step: {v} mm' (or m, cm, in)"
+            )
+        q = parse_quantity(v, LENGTH_UNITS) if isinstance(v, str) else None
+        if q is None:
+            raise r.fail("step", "a positive length with its unit, e.g. '5 mm' or '0.005 m' (or use step_mm: 5)", v)
+        out["step"] = q
+    if r.has("angle_step_deg"):
+        out["angle_step"] = math.radians(r.number("angle_step_deg", positive=True))
+    elif r.has("angle_step"):
+        v = r.raw("angle_step")
+        if isinstance(v, str):
+            q = parse_quantity(v, ANGLE_UNITS)
+            if q is None:
+                raise r.fail("angle_step", "a positive angle, e.g. 5 (degrees), '5 deg' or '0.087 rad'", v)
+            out["angle_step"] = q
+        else:
+            out["angle_step"] = math.radians(r.number("angle_step", positive=True))
+    return out
+
+
+
 def tray_from_dict(data: dict[str, Any], source: str, base: Path) -> TrayConfig:
     """Validate a tray mapping (YAML content); ``base`` resolves relative paths."""
     r = ConfigReader(data, source)
@@ -157,8 +230,8 @@ def tray_from_dict(data: dict[str, Any], source: str, base: Path) -> TrayConfig:
     if not mesh_path.is_file():
         raise ConfigError(f"{source}: key 'mesh': file not found: {mesh_path}")
     units = r.string("units", "", choices=list(UNIT_SCALE)) or None
-    # lengths in the config itself (regions, start, com, pose, dmg.step) are in the config's units,
-    # in the tray frame: `scale` applies to the mesh file only
+    # lengths in the config itself (regions, start, com, pose) are in the config's units, in the
+    # tray frame: `scale` applies to the mesh file only; the DMG resolution carries its own unit
     cs = UNIT_SCALE[units] if units else 1.0
     scale = r.number("scale", 1.0, positive=True)
     mass = r.number("mass", positive=True)
@@ -191,14 +264,7 @@ def tray_from_dict(data: dict[str, Any], source: str, base: Path) -> TrayConfig:
         gripper = load_gripper(r.string("gripper", "yumi"), base)
     except ConfigError as exc:
         raise ConfigError(f"{source}: key 'gripper': {exc}") from exc
-    dmg_r = r.sub("dmg", required=False)
-    dmg = {}
-    if dmg_r is not None:
-        dmg_r.check_keys({"step", "angle_step"})
-        if dmg_r.has("step"):
-            dmg["step"] = dmg_r.number("step", positive=True) * cs
-        if dmg_r.has("angle_step"):
-            dmg["angle_step"] = math.radians(dmg_r.number("angle_step", positive=True))
+    dmg = _read_dmg(r.sub("dmg", required=False), units)
     pose = r.pose("pose", cs)
     com = r.vector("com", 3) * cs if r.has("com") else None
     start_normal = r.vector("start_normal", 3, [0, 0, 1])

@@ -10,4 +10,4 @@ start:
   2: [154, 0]
 limits: {payload_kg: 0.5, torque: 0.3}
 gripper: yumi
-dmg: {step: 20, angle_step: 20}
+dmg: {step_mm: 20, angle_step_deg: 20}
