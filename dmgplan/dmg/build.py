@@ -26,11 +26,13 @@ from scipy.spatial import cKDTree
 
 import dmgplan
 from dmgplan.dmg.collision import GripperGeometry, tray_object
+from dmgplan.dmg.curved import SmoothSurface
 from dmgplan.dmg.graph import DMG
 from dmgplan.dmg.surface import sample_contacts, smooth_regions
 from dmgplan.errors import EmptyDmgError, InputError
 from dmgplan.geometry.arcs import TWO_PI
 from dmgplan.geometry.frames import gripper_rotation
+from dmgplan.geometry.kernels import ray_first_hit
 from dmgplan.model.tray import Tray
 
 LOG = logging.getLogger("dmgplan")
@@ -232,7 +234,9 @@ def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(
     mesh = tray.mesh.mesh
     regions = smooth_regions(mesh, smooth_angle)
     max_width = g.max_opening - 2 * g.clearance
-    samples = sample_contacts(mesh, regions, step, max_width, g.reach(), up=tray.up, symmetric=g.symmetric)
+    surface = SmoothSurface(mesh, regions, tray.up)
+    samples = sample_contacts(mesh, regions, step, max_width, g.reach(), up=tray.up, symmetric=g.symmetric,
+                              surface=surface)
     if len(samples.points) == 0:
         raise EmptyDmgError(_why_empty(tray, max_width))
     geom = GripperGeometry(g, k)
@@ -253,8 +257,9 @@ def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(
     nrm = samples.normals[pt]
     wid = samples.widths[pt]
     reg = samples.region[pt]
+    follow = _SurfaceFollower(surface, step, max_width)
     edges, lengths, angles, e_stats = _edges(geom, tray_obj, solid, pos, nrm, wid, reg, pt, masks, samples, step,
-                                             slide_step, rotation_weight, first, last)
+                                             slide_step, rotation_weight, first, last, follow)
     n = len(pt)
     if len(edges):
         gmat = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
@@ -289,7 +294,42 @@ def _renumber(comp: np.ndarray) -> np.ndarray:
     return order[inv.reshape(-1)]
 
 
-def _edges(geom, tray_obj, solid, pos, nrm, wid, reg, pt, masks, samples, step, slide_step, rotation_weight, first, last):
+class _SurfaceFollower:
+    """Slide samples of edges on curved regions moved onto the surface (not along the chord)."""
+
+    def __init__(self, surface: SmoothSurface, step: float, max_width: float):
+        self.surface, self.step, self.max_width = surface, step, max_width
+        self.curved = np.array([not r.planar for r in surface.regions], dtype=bool)
+
+    def __call__(self, sp, sn, sw, sreg):
+        """Samples (S, 3), normals (S, 3), widths (S,), regions (S,) -> the same on the surface, bad (S,).
+
+        On a curved region each sample is cast onto the region along its blended normal, takes the
+        surface's normal there, and its pinch width from a new cast along ``-normal``; a sample
+        whose cast misses (off the region, or no opposite face within the opening) is bad.
+        """
+        bad = np.zeros(len(sp), dtype=bool)
+        todo = np.flatnonzero(self.curved[sreg]) if len(sp) else np.zeros(0, int)
+        if len(todo) == 0:
+            return sp, sn, sw, bad
+        sp, sn, sw = sp.copy(), sn.copy(), sw.copy()
+        for r in np.unique(sreg[todo]):
+            sel = todo[sreg[todo] == r]
+            p, n, ok = self.surface.project(sp[sel], sn[sel], int(r), self.step)
+            sp[sel], sn[sel] = p, n
+            bad[sel] = ~ok
+        tri = self.surface.tri
+        t, f = ray_first_hit(sp[todo] - sn[todo] * 1e-9, -sn[todo], tri, max_t=self.max_width)
+        facing = np.zeros(len(todo), dtype=bool)
+        hit = f >= 0
+        facing[hit] = np.einsum("ij,ij->i", self.surface.mesh.face_normals[f[hit]], sn[todo][hit]) < -0.5
+        bad[todo] |= ~facing
+        sw[todo] = np.where(facing, t, sw[todo])
+        return sp, sn, sw, bad
+
+
+def _edges(geom, tray_obj, solid, pos, nrm, wid, reg, pt, masks, samples, step, slide_step, rotation_weight, first, last,
+           follow=None):
     """Candidate neighbour pairs -> intersecting arcs -> collision-free slides."""
     k = geom.k
     tree = cKDTree(samples.points)
@@ -326,8 +366,11 @@ def _edges(geom, tray_obj, solid, pos, nrm, wid, reg, pt, masks, samples, step, 
     sw = wid[uu[e_id]] + s * (wid[vv[e_id]] - wid[uu[e_id]])
     sk = kidx[e_id]
     bad = np.zeros(len(sp), dtype=bool)
+    if follow is not None:
+        sp, sn, sw, bad = follow(sp, sn, sw, reg[uu[e_id]])
     if solid is not None and len(sp):
-        bad = probe_collisions(solid, geom.gripper, sp, gripper_rotation(sn, geom.thetas[sk]), sw)
+        rest = np.flatnonzero(~bad)
+        bad[rest] = probe_collisions(solid, geom.gripper, sp[rest], gripper_rotation(sn[rest], geom.thetas[sk[rest]]), sw[rest])
     rest = np.flatnonzero(~bad)
     if len(rest):
         bad[rest] = geom.poses_collide(sp[rest], sn[rest], sw[rest], sk[rest], tray_obj)

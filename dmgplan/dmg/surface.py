@@ -3,7 +3,9 @@
 A smooth region is a connected set of faces whose adjacent normals differ by less than
 ``smooth_angle``; a finger cannot slide across a sharper edge. Planar regions are sampled on a
 square lattice of spacing ``step`` in the region's tangent basis (aligned with the tray's x axis,
-see :mod:`dmgplan.geometry.frames`); curved regions by an even surface sampling of about that spacing.
+see :mod:`dmgplan.geometry.frames`), laid on the region and not on its triangles; curved regions on a
+lattice along their curvature (cylinder and sphere pieces, :mod:`dmgplan.dmg.curved`) or else by an
+even surface sampling of about that spacing, with the surface's own normals.
 Only points that the gripper can reach are kept: a pinch whose opposite face lies within the
 gripper's opening, and whose distance to the region's rim is at most the reach of the fingers.
 """
@@ -18,6 +20,7 @@ import trimesh
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from dmgplan.dmg.curved import SmoothSurface, revolution_lattice
 from dmgplan.geometry.frames import tangent_basis
 from dmgplan.geometry.kernels import point_segment_distance, ray_first_hit
 
@@ -181,12 +184,13 @@ def _raster(uv: np.ndarray, start: np.ndarray, step: float, n: np.ndarray, tol: 
 
 
 def even_points(mesh: trimesh.Trimesh, region: Region, step: float, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Evenly spread points (about ``step`` apart) on a curved region, with their face normals.
+    """Evenly spread points (about ``step`` apart) on a curved region, with the faces they are on.
 
     Returns
     -------
     points : ndarray, shape (P, 3)
-    normals : ndarray, shape (P, 3)
+    faces : ndarray of int, shape (P,)
+        Mesh face of each point.
     """
     sub = mesh.submesh([region.faces], append=True, repair=False)
     count = max(int(np.ceil(sub.area / (step * step) * 1.5)), 1)
@@ -199,7 +203,24 @@ def even_points(mesh: trimesh.Trimesh, region: Region, step: float, seed: int = 
         pts, fidx = trimesh.sample.sample_surface_even(sub, count, radius=step * 0.9, seed=seed)
     finally:
         tlog.setLevel(level)
-    return np.asarray(pts), np.asarray(sub.face_normals[fidx])
+    return np.asarray(pts), region.faces[np.asarray(fidx, dtype=int)]
+
+
+def curved_points(mesh: trimesh.Trimesh, region: Region, step: float, fit: dict | None, seed: int = 0):
+    """Sample points of a curved region: a lattice along its curvature when it is a piece of a
+    cylinder or a sphere (``fit``, :func:`dmgplan.curved.revolution_lattice`), else :func:`even_points`.
+
+    Returns
+    -------
+    points : ndarray, shape (P, 3)
+    faces : ndarray of int, shape (P,)
+        Mesh face of each point.
+    """
+    f = region.faces
+    if fit is None:
+        return even_points(mesh, region, step, seed)
+    pts, local = revolution_lattice(mesh.triangles[f], fit, step)
+    return pts, f[local]
 
 
 @dataclass
@@ -228,12 +249,16 @@ class ContactSamples:
 
 
 def sample_contacts(mesh: trimesh.Trimesh, regions: list[Region], step: float, max_width: float, reach: float,
-                    up=(0.0, 0.0, 1.0), symmetric: bool = True, seed: int = 0) -> ContactSamples:
+                    up=(0.0, 0.0, 1.0), symmetric: bool = True, seed: int = 0,
+                    surface: SmoothSurface | None = None) -> ContactSamples:
     """Sample reachable contact points on all regions.
 
     A point is kept when a ray from it along ``-normal`` first meets a face facing the other way
-    (the opposite contact) within ``max_width`` (m), and the point lies within ``reach + step`` (m)
-    of its region's rim (farther, the palm would be over the material at every angle).
+    (the opposite contact) within ``max_width`` (m), and, on a planar region, the point lies within
+    ``reach + step`` (m) of the region's rim (farther, the palm would be over the material at every
+    angle; a curved region falls away under the palm, so there the collision checks decide).
+    On curved regions the normal is the surface's interpolated normal (``surface``, built from the
+    mesh when not given), so the opposite contact is the one across the surface.
     With ``symmetric`` (identical fingers) a pinch between regions A and B is kept on one of them
     only: the one whose normal points most along ``up`` (ties: the lower region index).
 
@@ -249,16 +274,18 @@ def sample_contacts(mesh: trimesh.Trimesh, regions: list[Region], step: float, m
     up = np.asarray(up, dtype=float)
     score = np.array([r.normal @ up for r in regions])
     out = {k: [] for k in ("points", "normals", "widths", "region", "rim_distance")}
+    surface = surface if surface is not None else SmoothSurface(mesh, regions, up)
     for r in regions:
         if r.planar:
             pts = lattice_points(mesh, r, step)
             nrm = np.broadcast_to(r.normal, pts.shape).copy()
         else:
-            pts, nrm = even_points(mesh, r, step, seed)
+            pts, fidx = curved_points(mesh, r, step, surface.fits.get(r.index), seed)
+            nrm = surface.normals_at(pts, fidx)
         if len(pts) == 0:
             continue
         rim = point_segment_distance(pts, r.rim_a, r.rim_b)
-        ok = rim <= reach + step
+        ok = rim <= reach + step if r.planar else np.ones(len(pts), dtype=bool)
         pts, nrm, rim = pts[ok], nrm[ok], rim[ok]
         if len(pts) == 0:
             continue
