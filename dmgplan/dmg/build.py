@@ -277,6 +277,7 @@ def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(
             "scale": tray.mesh.scale,
             "sha256": tray.mesh.sha256,
             "bounds_m": tray.mesh.bounds.tolist(),
+            "defects": tray.mesh.defect_summary(),
         },
         "resolution": {"step_m": step, "angle_step_rad": TWO_PI / k, "angle_samples": k, "slide_step_m": slide_step,
                        "smooth_angle_rad": smooth_angle, "rotation_weight_m_per_rad": rotation_weight},

@@ -42,7 +42,8 @@ def dmg_summary(dmg: DMG, source: str | None = None) -> dict[str, Any]:
         the number of arcs (nodes) per contact point, ``points_with_several_arcs``),
         ``edge_length_m`` (min/mean/max or None), ``isolated_nodes``, ``labelled`` (imported
         DMGs carry ``sv:ac`` labels), ``resolution`` (``step_m``, ``angle_step_deg``, ...),
-        ``build`` (``time_s``, ``dmgplan_version``, ...), ``tray`` (name, mesh, units, sha256),
+        ``build`` (``time_s``, ``dmgplan_version``, ...), ``tray`` (name, mesh, units, sha256,
+        ``defects``: holes, open edges, self-intersections of the mesh it was built on, or None),
         ``gripper`` (name, max opening, finger length; None when unknown).
         Lengths in metres, angles in degrees (the keys say which).
     """
@@ -89,6 +90,6 @@ def dmg_summary(dmg: DMG, source: str | None = None) -> dict[str, Any]:
                   "edges_rejected_slide": build.get("edges_rejected_slide")},
         "tray": {"name": tray.get("name"), "mesh": tray.get("source"), "config": tray.get("config"),
                  "units": tray.get("units"), "scale": tray.get("scale"), "sha256": tray.get("sha256"),
-                 "format": tray.get("format")},
+                 "format": tray.get("format"), "defects": tray.get("defects")},
         "gripper": gripper,
     }

@@ -21,7 +21,7 @@ import trimesh
 from dmgplan.errors import MeshError
 from dmgplan.geometry.kernels import winding_numbers
 from dmgplan.model.reader import UNIT_SCALE
-from dmgplan.model.topology import weld_tolerance, weld_vertices
+from dmgplan.model.topology import mesh_defects, weld_tolerance, weld_vertices
 
 LOG = logging.getLogger("dmgplan")
 
@@ -49,6 +49,9 @@ class TrayMesh:
         Number of connected parts.
     closed : bool
         True when every part is watertight (inside tests and volumes are meaningful).
+    defects : dict
+        :func:`dmgplan.topology.mesh_defects` after welding and repair: holes, open edges,
+        self-intersections (the mesh is used as it is; see :meth:`defect_summary`).
     """
 
     mesh: trimesh.Trimesh
@@ -59,6 +62,7 @@ class TrayMesh:
     repairs: list[str] = field(default_factory=list)
     parts: int = 1
     closed: bool = True
+    defects: dict = field(default_factory=dict)
     derived: dict = field(default_factory=dict, init=False, repr=False, compare=False)
     """Objects derived from the mesh once and reused (e.g. its FCL collision object)."""
     _hull_cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
@@ -196,8 +200,13 @@ class TrayMesh:
                 moment -= (extra[:, None] * g).sum(axis=0)
         return moment / total
 
+    def defect_summary(self) -> dict:
+        """Counts of the defects: ``holes``, ``open_edges``, ``self_intersections``."""
+        d = self.defects or {}
+        return {k: int(d.get(k, 0)) for k in ("holes", "open_edges", "self_intersections")}
+
     def describe(self) -> dict:
-        """JSON description: source, units, scale, sha256, faces, parts, repairs."""
+        """JSON description: source, units, scale, sha256, faces, parts, repairs, defects."""
         return {
             "source": str(self.source),
             "units": self.units or "m (assumed)",
@@ -208,6 +217,7 @@ class TrayMesh:
             "closed": self.closed,
             "bounds_m": self.bounds.tolist(),
             "repairs": list(self.repairs),
+            "defects": self.defect_summary(),
         }
 
 
@@ -376,6 +386,11 @@ def load_mesh(path, units: str | None = None, scale: float = 1.0, transform=None
         repairs.append(f"{len(bodies)} separate parts; their union is used (collisions on all parts, mass on the union)")
     if not closed:
         repairs.append("not watertight: inside tests disabled, collision by surface contact only")
+    defects = mesh_defects(mesh.vertices, mesh.faces)
+    if defects["holes"]:
+        repairs.append(f"{defects['holes']} hole(s) left open ({defects['open_edges']} open edges): built on what is there")
+    if defects["self_intersections"]:
+        repairs.append(f"{defects['self_intersections']} pair(s) of faces of one part cross each other: built on what is there")
     for r in repairs:
         LOG.info("%s: %s", path.name, r)
     return TrayMesh(
@@ -387,6 +402,7 @@ def load_mesh(path, units: str | None = None, scale: float = 1.0, transform=None
         repairs=repairs,
         parts=len(bodies),
         closed=closed,
+        defects=defects,
     )
 
 

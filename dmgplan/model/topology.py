@@ -155,3 +155,42 @@ def _edges_cross(t1: np.ndarray, t2: np.ndarray, eps: float = 1e-9) -> np.ndarra
         t = np.einsum("ij,ij->i", qv, e2) * inv
         out |= ok & (u > eps) & (w > eps) & (u + w < 1 - eps) & (t > eps) & (t < 1 - eps)
     return out
+
+
+def mesh_defects(vertices, faces) -> dict:
+    """What is wrong with a mesh after welding and repair (for ``info``, not a refusal).
+
+    Parameters
+    ----------
+    vertices : array_like, shape (V, 3)
+        m.
+    faces : array_like of int, shape (F, 3)
+
+    Returns
+    -------
+    dict
+        ``open_edges`` (edges with one face), ``holes`` (chains of open edges), ``hole_points_m``
+        (the vertices of each hole, lists of [x, y, z]), ``self_intersections`` (crossing face pairs
+        within one connected part; interpenetrating separate parts are not counted) and
+        ``self_intersection_points_m`` (a point of each: the centre of the first face).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    v = np.asarray(vertices, dtype=float).reshape(-1, 3)
+    f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    loops = boundary_loops(f)
+    pairs = self_intersections(v, f)
+    if len(pairs):
+        # faces of one part: connected through shared vertices
+        rows = np.repeat(np.arange(len(f)), 3)
+        g = coo_matrix((np.ones(len(rows)), (rows, f.ravel())), shape=(len(f), len(v)))
+        _, part = connected_components((g @ g.T).tocsr(), directed=False)
+        pairs = pairs[part[pairs[:, 0]] == part[pairs[:, 1]]]
+    return {
+        "open_edges": int(len(open_edges(f))),
+        "holes": len(loops),
+        "hole_points_m": [v[lp].tolist() for lp in loops],
+        "self_intersections": int(len(pairs)),
+        "self_intersection_points_m": v[f[pairs[:, 0]]].mean(axis=1).tolist(),
+    }

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dmgplan.errors import ConfigError
+from dmgplan.errors import ConfigError, MeshError
 from dmgplan.geometry.polygons import Region
 from dmgplan.model.config import STANDARD_GRAVITY, TrayConfig, load_tray, resolve_tray
 from dmgplan.model.gripper import Limits, load_gripper
@@ -59,6 +59,7 @@ class Tray:
             if scale is not None:
                 cfg.scale = scale
             mesh = load_mesh(cfg.mesh_path, units=cfg.units, scale=cfg.scale, transform=cfg.mesh_transform)
+        check_defects(cfg, mesh)
         if gripper is not None:
             cfg.gripper = load_gripper(gripper)
         if mass is not None:
@@ -94,6 +95,30 @@ class Tray:
         d = self.config.to_dict()
         d.update({"mesh": self.mesh.describe(), "com": self.com.tolist()})
         return d
+
+
+def check_defects(cfg: TrayConfig, mesh: TrayMesh) -> None:
+    """Refuse a mesh whose holes or self-intersections cut through a grasp region.
+
+    Elsewhere the builder works on what is there (and ``info`` reports it); inside a grasp region a
+    missing or crossing face would make the pinches there wrong. A defect cuts through region i
+    when one of its points (a hole's vertices, a crossing face's centre) lies in the region's
+    polygon (x, y in the tray frame).
+    """
+    d = mesh.defects or {}
+    found = [("a hole", np.asarray(pts, float)) for pts in d.get("hole_points_m", [])]
+    if d.get("self_intersection_points_m"):
+        found.append(("a crossing of faces", np.asarray(d["self_intersection_points_m"], float)))
+    for what, pts in found:
+        for i, region in cfg.regions.items():
+            inside = region.signed_distance(pts) <= 0.0
+            if inside.any():
+                x, y = pts[inside][0, :2] * 1000.0
+                raise MeshError(
+                    f"{mesh.source.name}: {what} in the mesh cuts through grasp region {i} (near x {x:.1f} mm, "
+                    f"y {y:.1f} mm, tray frame); the pinches there would be wrong: close the mesh there "
+                    "or move the grasp region"
+                )
 
 
 def _default_config(path: Path, mesh: TrayMesh, units: str | None, scale: float) -> TrayConfig:

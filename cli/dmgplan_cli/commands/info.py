@@ -35,6 +35,12 @@ def format_summary(s: dict[str, Any], max_components: int = 20) -> str:
     lines.append(f"tray        {tray.get('name') or '?'}: mesh {mesh}" + (f" ({', '.join(extra)})" if extra else ""))
     if tray.get("format"):
         lines.append(f"format      {tray['format']}")
+    if tray.get("defects") is not None:
+        d = tray["defects"]
+        ok = not any(d.get(k) for k in ("holes", "open_edges", "self_intersections"))
+        lines.append(f"mesh        {d.get('holes', 0)} hole(s), {d.get('open_edges', 0)} open edge(s), "
+                     f"{d.get('self_intersections', 0)} self-intersection(s)"
+                     + (" (closed, clean)" if ok else " (built on what is there)"))
     if s.get("gripper"):
         g = s["gripper"]
         lines.append(f"gripper     {g['name']}: max opening {_mm(g['max_opening_m'])}, finger {_mm(g['finger_length_m'])}, "
