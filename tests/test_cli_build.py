@@ -160,7 +160,7 @@ def test_build_bare_mesh_with_units_matches_the_config(paper):
 def test_build_uses_the_config_resolution(tmp_path):
     cfg = yaml.safe_load((bundled_dir() / "paper_tray.yaml").read_text())
     cfg["mesh"] = str(PAPER_STL)
-    cfg["dmg"] = {"step": 25, "angle_step": 30}
+    cfg["dmg"] = {"step": "25 mm", "angle_step": 30}
     p = tmp_path / "coarse.yaml"
     p.write_text(yaml.safe_dump(cfg))
     r = run("build", p, "--out", "-", "-q")
@@ -169,6 +169,18 @@ def test_build_uses_the_config_resolution(tmp_path):
     assert res["step_m"] == pytest.approx(0.025) and res["angle_samples"] == 12
     r = run("build", p, "--step", "20", "--out", "-", "-q")  # the option wins
     assert json.loads(r.stdout)["resolution"]["step_m"] == pytest.approx(0.02)
+
+
+def test_a_bare_config_step_is_refused_with_how_to_write_it(tmp_path):
+    """In a metres config 'step: 5' would mean 5 m: the CLI refuses it and says how to write it."""
+    cfg = yaml.safe_load((bundled_dir() / "paper_tray.yaml").read_text())
+    cfg["mesh"] = str(PAPER_STL)
+    cfg["dmg"] = {"step": 5}
+    p = tmp_path / "bare.yaml"
+    p.write_text(yaml.safe_dump(cfg))
+    r = run("build", p, "--out", "-", "-q")
+    assert r.exit_code == 2 and r.stdout == ""
+    assert "key 'dmg.step'" in r.stderr and "step_mm: 5" in r.stderr and "Traceback" not in r.stderr
 
 
 def test_build_walled_obj_reports_repairs_and_scale():
