@@ -7,7 +7,7 @@ every triangle's vertices split as an OBJ (seams), irregularly re-triangulated
 their own planes, and a PLY copy. Each is built at 5 mm / 5 deg in a fresh Python process (so no
 cache or warm-up is shared) ``--repeat`` times; the table gives the triangle count after loading,
 nodes, edges, components, the nodes matching the bundled mesh's DMG (same position within 0.1 mm
-and same arc) and the median build time (:func:`dmgplan.build.build_dmg` only), also as a ratio to
+and same arc) and the median build time (:func:`dmgplan.dmg.build.build_dmg` only), also as a ratio to
 the 12-triangle mesh. Run::
 
     python benchmarks/bench_triangulation.py            # markdown table on stdout
@@ -38,7 +38,7 @@ def write_variants(folder: Path) -> dict[str, Path]:
     import trimesh
     import yaml
 
-    from dmgplan.config import bundled_dir
+    from dmgplan.model.reader import bundled_dir
 
     src = bundled_dir() / "meshes" / "dmg_tray.stl"
     base = trimesh.load(src, process=True)
@@ -80,8 +80,8 @@ WORKER = textwrap.dedent(
     import json, math, statistics, sys, time
     import numpy as np
     from scipy.spatial import cKDTree
-    from dmgplan.build import build_dmg
-    from dmgplan.tray import Tray
+    from dmgplan.dmg.build import build_dmg
+    from dmgplan.model.tray import Tray
 
     cfg, ref, repeat = sys.argv[1], sys.argv[2], int(sys.argv[3])
     t = Tray.load(cfg)
@@ -113,8 +113,8 @@ def main(argv: list[str] | None = None) -> int:
     import trimesh
 
     import dmgplan
-    from dmgplan.build import build_dmg
-    from dmgplan.tray import Tray
+    from dmgplan.dmg.build import build_dmg
+    from dmgplan.model.tray import Tray
 
     print(f"dmgplan {dmgplan.__version__}, Python {platform.python_version()}, numpy {np.__version__}, "
           f"trimesh {trimesh.__version__}, {platform.machine()}, {os.cpu_count()} CPU(s); 5 mm / 5 deg\n")

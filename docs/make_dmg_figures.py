@@ -45,7 +45,7 @@ def tray_for(name: str, folder: Path):
     """A tray config around the object (two halves along x as grasp regions), loaded."""
     import yaml
 
-    from dmgplan.tray import Tray
+    from dmgplan.model.tray import Tray
 
     m = make_mesh(name)
     m.export(folder / f"{name}.stl")
@@ -69,7 +69,7 @@ def figure(name: str, tray, dmg):
     with viz.style():
         viz.draw_tray(top, tray)
         viz.draw_dmg(top, dmg)
-        viz._top_view(top, "top view")
+        viz.top_view(top, "top view")
         top.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=1, frameon=False, fontsize=7)
         m = tray.mesh.mesh
         v = np.asarray(m.vertices) * 1e3
@@ -93,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     from dmgplan import viz
-    from dmgplan.build import build_dmg
+    from dmgplan.dmg.build import build_dmg
 
     args.out.mkdir(parents=True, exist_ok=True)
     print("| object | faces | nodes | edges | components | per component: nodes, mean normal, pinch width |")

@@ -20,9 +20,9 @@ import yaml
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from dmgplan.build import build_dmg
-from dmgplan.curved import revolution_fit
-from dmgplan.tray import Tray
+from dmgplan.dmg.build import build_dmg
+from dmgplan.dmg.curved import revolution_fit
+from dmgplan.model.tray import Tray
 
 STEP = 0.005
 

@@ -19,9 +19,9 @@ import trimesh
 import yaml
 from scipy.spatial import cKDTree
 
-from dmgplan.build import build_dmg
-from dmgplan.config import bundled_dir
-from dmgplan.tray import Tray
+from dmgplan.dmg.build import build_dmg
+from dmgplan.model.reader import bundled_dir
+from dmgplan.model.tray import Tray
 
 BOUNDS_MM = np.array([[-136.0, -100.0, 0.0], [164.0, 100.0, 5.0]])
 

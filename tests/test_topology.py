@@ -1,4 +1,4 @@
-"""Welding, holes, open edges and self-intersections (dmgplan.topology) and what the tray does with them.
+"""Welding, holes, open edges and self-intersections (dmgplan.model.topology) and what the tray does with them.
 
 A mesh with real holes after welding is built on and its defects are reported (``info``), unless a
 hole or a crossing cuts through a grasp region: then it is refused. Meshes are made here with
@@ -17,10 +17,10 @@ import yaml
 from dmgplan_cli.main import app
 from typer.testing import CliRunner
 
-from dmgplan.build import build_dmg
-from dmgplan.config import bundled_dir
+from dmgplan.dmg.build import build_dmg
 from dmgplan.errors import MeshError
-from dmgplan.topology import (
+from dmgplan.model.reader import bundled_dir
+from dmgplan.model.topology import (
     boundary_loops,
     mesh_defects,
     open_edges,
@@ -28,7 +28,7 @@ from dmgplan.topology import (
     weld_tolerance,
     weld_vertices,
 )
-from dmgplan.tray import Tray
+from dmgplan.model.tray import Tray
 
 
 # ---------------------------------------------------------------------- kernels, by hand

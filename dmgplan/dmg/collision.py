@@ -41,7 +41,7 @@ def tray_object(tray_mesh) -> fcl.CollisionObject:
     """FCL object of a tray mesh (:class:`dmgplan.model.mesh.TrayMesh`) at the identity pose.
 
     The BVH is built once per mesh and kept on it, so the builder, the target-angle clearance and
-    any later query share it. It holds :meth:`dmgplan.mesh.TrayMesh.collision_triangles`: convex
+    any later query share it. It holds :meth:`dmgplan.model.mesh.TrayMesh.collision_triangles`: convex
     parts by their hull, so that a finely tessellated plate costs as little to test as a coarse one.
     """
     obj = tray_mesh.derived.get("fcl_object")

@@ -33,7 +33,7 @@ class SmoothSurface:
     Parameters
     ----------
     mesh : trimesh.Trimesh
-    regions : list of dmgplan.surface.Region
+    regions : list of dmgplan.dmg.surface.Region
     up : array_like, shape (3,)
         The tray's up (the axis of a sphere's rings).
 

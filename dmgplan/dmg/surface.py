@@ -208,7 +208,7 @@ def even_points(mesh: trimesh.Trimesh, region: Region, step: float, seed: int = 
 
 def curved_points(mesh: trimesh.Trimesh, region: Region, step: float, fit: dict | None, seed: int = 0):
     """Sample points of a curved region: a lattice along its curvature when it is a piece of a
-    cylinder or a sphere (``fit``, :func:`dmgplan.curved.revolution_lattice`), else :func:`even_points`.
+    cylinder or a sphere (``fit``, :func:`dmgplan.dmg.curved.revolution_lattice`), else :func:`even_points`.
 
     Returns
     -------

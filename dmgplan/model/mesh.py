@@ -50,7 +50,7 @@ class TrayMesh:
     closed : bool
         True when every part is watertight (inside tests and volumes are meaningful).
     defects : dict
-        :func:`dmgplan.topology.mesh_defects` after welding and repair: holes, open edges,
+        :func:`dmgplan.model.topology.mesh_defects` after welding and repair: holes, open edges,
         self-intersections (the mesh is used as it is; see :meth:`defect_summary`).
     """
 
@@ -409,7 +409,7 @@ def load_mesh(path, units: str | None = None, scale: float = 1.0, transform=None
 def _repair(mesh: trimesh.Trimesh, report_merge: bool = True) -> tuple[trimesh.Trimesh, list[str]]:
     """Weld coincident vertices, drop degenerate/duplicate faces, fix winding; report each.
 
-    Vertices closer than :func:`dmgplan.topology.weld_tolerance` (scaled to the mesh) are welded
+    Vertices closer than :func:`dmgplan.model.topology.weld_tolerance` (scaled to the mesh) are welded
     first, so that the seams of an OBJ export do not split a face. STL stores every triangle's vertices separately, so merging them is not a repair there
     (``report_merge=False``).
     """
