@@ -5,13 +5,15 @@ lab's export could produce it: subdivided three times (768 triangles, watertight
 every triangle's vertices split as an OBJ (seams), irregularly re-triangulated
 (``trimesh.remesh.subdivide_to_size``, edges <= 17 mm), the subdivided faces randomly moved inside
 their own planes, and a PLY copy. Each is built at 5 mm / 5 deg in a fresh Python process (so no
-cache or warm-up is shared) ``--repeat`` times; the table gives the triangle count after loading,
+cache or warm-up is shared), in ``--repeat`` rounds over all the copies (so that a change of the
+machine's load hits every row alike); the table gives the triangle count after loading,
 nodes, edges, components, the nodes matching the bundled mesh's DMG (same position within 0.1 mm
-and same arc) and the median build time (:func:`dmgplan.dmg.build.build_dmg` only), also as a ratio to
-the 12-triangle mesh. Run::
+and same arc) and the median build time (:func:`dmgplan.dmg.build.build_dmg` only), wall-clock and
+CPU time of the process (on a shared machine the CPU time is the steadier one), the CPU time also as
+a ratio to the 12-triangle mesh. Run::
 
     python benchmarks/bench_triangulation.py            # markdown table on stdout
-    python benchmarks/bench_triangulation.py --repeat 5
+    python benchmarks/bench_triangulation.py --repeat 9
 
 Target (issue 15): every row within 1 % of 1244 nodes, one component, build within 1.5x.
 """
@@ -22,6 +24,7 @@ import argparse
 import json
 import os
 import platform
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -85,11 +88,12 @@ WORKER = textwrap.dedent(
 
     cfg, ref, repeat = sys.argv[1], sys.argv[2], int(sys.argv[3])
     t = Tray.load(cfg)
-    times = []
+    times, cpu = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         d = build_dmg(t, 0.005, math.radians(5))
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
     r = np.load(ref)
     hits = cKDTree(d.positions).query_ball_point(r["positions"], 1e-4)
     def same(a, b):
@@ -98,6 +102,7 @@ WORKER = textwrap.dedent(
                 for h, s, e in zip(hits, r["arc_start"], r["arc_end"]))
     print(json.dumps({"faces": len(t.mesh.mesh.faces), "nodes": d.n_nodes, "edges": d.n_edges,
                       "components": d.n_components(), "time_s": statistics.median(times),
+                      "cpu_s": statistics.median(cpu),
                       "matched": match / len(r["positions"])}))
     """
 )
@@ -105,7 +110,7 @@ WORKER = textwrap.dedent(
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="DMG of differently triangulated copies of the paper tray")
-    ap.add_argument("--repeat", type=int, default=3, help="builds per row (median reported); default 3")
+    ap.add_argument("--repeat", type=int, default=5, help="rounds (one build per row each, median reported); default 5")
     args = ap.parse_args(argv)
 
     import math
@@ -122,18 +127,27 @@ def main(argv: list[str] | None = None) -> int:
         folder = Path(tmp)
         ref = build_dmg(Tray.load("paper_tray"), 0.005, math.radians(5))
         np.savez(folder / "ref.npz", positions=ref.positions, arc_start=ref.arc_start, arc_end=ref.arc_end)
-        print("| mesh | triangles | nodes | edges | components | nodes as the bundled DMG | build | vs 12 triangles |")
-        print("|---|---:|---:|---:|---:|---:|---:|---:|")
+        print("| mesh | triangles | nodes | edges | components | nodes as the bundled DMG | build (wall) | build (CPU) "
+              "| CPU vs 12 triangles |")
+        print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+        rows = write_variants(folder)
+        runs: dict[str, list[dict]] = {label: [] for label in rows}
+        # rounds over all the variants, so that a change of the machine's load hits every row alike
+        for _ in range(args.repeat):
+            for label, cfg in rows.items():
+                p = subprocess.run([sys.executable, "-c", WORKER, str(cfg), str(folder / "ref.npz"), "1"],
+                                   capture_output=True, text=True, timeout=3600)
+                if p.returncode != 0:
+                    raise RuntimeError(f"{label} failed:\n{p.stderr}")
+                runs[label].append(json.loads(p.stdout.strip().splitlines()[-1]))
         base_time = None
-        for label, cfg in write_variants(folder).items():
-            p = subprocess.run([sys.executable, "-c", WORKER, str(cfg), str(folder / "ref.npz"), str(args.repeat)],
-                               capture_output=True, text=True, timeout=3600)
-            if p.returncode != 0:
-                raise RuntimeError(f"{label} failed:\n{p.stderr}")
-            r = json.loads(p.stdout.strip().splitlines()[-1])
-            base_time = base_time or r["time_s"]
+        for label, rs in runs.items():
+            r = rs[0]
+            t = statistics.median(x["time_s"] for x in rs)
+            c = statistics.median(x["cpu_s"] for x in rs)
+            base_time = base_time or c
             print(f"| {label} | {r['faces']} | {r['nodes']} | {r['edges']} | {r['components']} | "
-                  f"{100 * r['matched']:.1f} % | {r['time_s']:.2f} s | {r['time_s'] / base_time:.2f}x |", flush=True)
+                  f"{100 * r['matched']:.1f} % | {t:.2f} s | {c:.2f} s | {c / base_time:.2f}x |", flush=True)
     return 0
 
 

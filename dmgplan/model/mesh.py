@@ -232,9 +232,15 @@ def _distinct_planes(n: np.ndarray, d: np.ndarray, tol: float, size: float) -> t
     from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
 
-    pairs = cKDTree(np.concatenate([n * size, d[:, None]], axis=1)).query_pairs(4 * tol, output_type="ndarray")
-    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(n), len(n)))
-    k, lab = connected_components(g, directed=False)
+    q = np.concatenate([n * size, d[:, None]], axis=1)
+    # equal planes first (bins of tol: a finely tessellated face is thousands of one plane), then
+    # neighbouring bins joined
+    _, first, inv = np.unique(np.round(q / max(tol, 1e-300)).astype(np.int64), axis=0, return_index=True,
+                              return_inverse=True)
+    pairs = cKDTree(q[first]).query_pairs(4 * tol, output_type="ndarray")
+    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(first), len(first)))
+    k, lab_bin = connected_components(g, directed=False)
+    lab = lab_bin[inv.reshape(-1)]
     cnt = np.bincount(lab, minlength=k)[:, None]
     nm = np.zeros((k, 3))
     np.add.at(nm, lab, n)
