@@ -392,7 +392,7 @@ def build_tutorial(out: Path, fast: bool) -> dict:
             V["est_rank"] = str(est["rank"])
 
             # ---------------------------------------------------------------- 3. force vs torque balancing
-            base = "balance --dmg paper_tray.dmg.json --ft-log log.csv --object cup.yaml"
+            base = "balance --dmg paper_tray.dmg.json --ft-log log.csv --no-robust --object cup.yaml"
             V["cmd_force"], _ = R.run(f"{base} --mode force --out force.json")
             V["cmd_torque"], _ = R.run(f"{base} --mode torque --out torque.json")
             V["cmd_show_plan"], _ = R.run("show torque.json --out torque.png")
@@ -544,6 +544,12 @@ def build_tutorial(out: Path, fast: bool) -> dict:
                                 figs / "tutorial_gait.png", sizes)
                 V["gait_figure"] = f"![the plain plan's wrench profile]({fig_gait})"
                 print("make_figures: 'dmgplan gait' is not available: section 5 skipped the gait run", file=sys.stderr)
+
+            # ---------------------------------------------------------------- 7. beyond the paper
+            sys.path.insert(0, str(HERE))
+            from tutorial_beyond import beyond_sections
+
+            V.update(beyond_sections(R, work, figs, sizes, save, plan_pair_figure, tray))
 
             # ---------------------------------------------------------------- 6. robot frame
             V["tray_pose"] = TRAY_POSE

@@ -129,3 +129,15 @@ def notes(lines: list[str], quiet: bool) -> None:
     """Print status lines on stderr unless ``quiet``."""
     if lines and not quiet:
         err("\n".join(lines))
+
+
+def tolerances(torque: float | None, force: float | None):
+    """``--torque-tolerance`` / ``--force-tolerance`` as :class:`dmgplan.planning.tolerance.Tolerances`, or None."""
+    from dmgplan.planning.tolerance import Tolerances
+
+    if torque is None and force is None:
+        return None
+    try:
+        return Tolerances(torque, force)
+    except InputError as exc:
+        raise InputError(f"--torque-tolerance/--force-tolerance: {exc}") from None

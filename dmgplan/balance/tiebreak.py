@@ -25,8 +25,8 @@ DEFAULT_MOTION_WEIGHT = 1e-2
 
 
 def least_motion_pair(problem: BalanceProblem, J_star: float, tol: float = DEFAULT_TIE_TOL,
-                      motion_weight: float = DEFAULT_MOTION_WEIGHT, pair_costs: np.ndarray | None = None
-                      ) -> tuple[int, int, float]:
+                      motion_weight: float = DEFAULT_MOTION_WEIGHT, pair_costs: np.ndarray | None = None,
+                      pair_cost=None) -> tuple[int, int, float]:
     """Among node pairs as balanced as the optimum, the one needing the least sliding.
 
     Torque balancing has a whole family of optimal pairs (every grasp line through the COM), and a
@@ -39,7 +39,8 @@ def least_motion_pair(problem: BalanceProblem, J_star: float, tol: float = DEFAU
     grippers, as Algorithm 1 may swap them). The regularised minimum moves smoothly with the COM.
 
     ``pair_costs`` (shape (n1, n2), e.g. :attr:`SolverResult.pair_costs` of the grid solver on the
-    same problem) saves recomputing the costs.
+    same problem) saves recomputing the costs. ``pair_cost`` (callable ``(P1, P2) -> (n1, n2)``
+    costs, e.g. the expected cost of :mod:`dmgplan.balance.robust`) replaces the cost at the COM.
 
     Returns
     -------
@@ -65,7 +66,12 @@ def least_motion_pair(problem: BalanceProblem, J_star: float, tol: float = DEFAU
         chunks = pair_chunks(len(c1), len(c2))
     for sl in chunks:
         a = sl.start
-        J = pair_costs if pair_costs is not None else pair_cost_matrix(P1[sl], P2, problem.p_com, w)
+        if pair_costs is not None:
+            J = pair_costs
+        elif pair_cost is not None:
+            J = pair_cost(P1[sl], P2)
+        else:
+            J = pair_cost_matrix(P1[sl], P2, problem.p_com, w)
         motion = np.minimum(d1a[sl, None] + d2a[None, :], d1b[sl, None] + d2b[None, :])
         score = np.where(J <= slack, J + lam * motion, np.inf)
         k = int(np.argmin(score))

@@ -91,6 +91,9 @@ class GaitOptions(BalanceOptions):
     sarsa : SarsaOptions
     compare_plan : bool
         Also run the balance plan (:class:`dmgplan.planning.planner.Planner`) and report its limit violations.
+    tolerances : Tolerances or None
+        End in any pair whose torque and force errors are within these
+        (:class:`dmgplan.planning.tolerance.Tolerances`) instead of ``goal``.
     """
 
     goal: str = "balanced"
@@ -104,6 +107,7 @@ class GaitOptions(BalanceOptions):
     seed: int = 0
     sarsa: SarsaOptions = field(default_factory=SarsaOptions)
     compare_plan: bool = False
+    tolerances: object | None = None
 
     def check(self) -> None:
         """Raise :class:`InputError` for an unknown name or a value out of range."""

@@ -237,7 +237,7 @@ class GaitPlanner:
         f_com = gravity_force(m_tot, self.tray.config.gravity)
         starts = dict(prob.start)
         start = (starts[1], starts[2])
-        goal = goal_pairs(prob, o.goal, o.tolerance, o.target_solver, o.tie_tol)
+        goal = goal_pairs(prob, o.goal, o.tolerance, o.target_solver, o.tie_tol, o.tolerances)
         space = self.space(p_com, f_com)
         found = self.search(space, start, goal)
         end = found.states[-1]

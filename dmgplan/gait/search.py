@@ -197,7 +197,7 @@ class GaitGoal:
 
 
 def goal_pairs(problem: BalanceProblem, kind: str = "balanced", tolerance: float = DEFAULT_TOLERANCE,
-               target_solver: str = "grid+slsqp", tie_tol: float | None = DEFAULT_TIE_TOL) -> GaitGoal:
+               target_solver: str = "grid+slsqp", tie_tol: float | None = DEFAULT_TIE_TOL, tolerances=None) -> GaitGoal:
     """The balanced node pairs a gait may end in (docs/theory.md#tray-gaits: "ending in a balanced grasp").
 
     ``balanced``: every pair of candidates (:attr:`BalanceProblem.candidates`) with
@@ -205,6 +205,9 @@ def goal_pairs(problem: BalanceProblem, kind: str = "balanced", tolerance: float
     (WB eq. 10) -- in either assignment of the grippers (``J`` is symmetric; Algorithm 1 may swap the
     targets), provided each node lies in its gripper's component. ``targets``: the pair ``balance``
     picks (``target_solver`` then :func:`dmgplan.balance.tiebreak.least_motion_pair`), in either assignment.
+    With ``tolerances`` (:class:`dmgplan.planning.tolerance.Tolerances`) the goal is every pair whose torque
+    error ``|tau_e|`` and force error ``|f_e|`` at the COM are within them (WB eq. 9), whatever ``kind``
+    says (kind ``tolerance``); the arms' limits are applied by the gait planner.
 
     Raises
     ------
@@ -223,7 +226,10 @@ def goal_pairs(problem: BalanceProblem, kind: str = "balanced", tolerance: float
         raise InfeasibleError("Problem 1 has no finite optimum over the candidate pairs (every pair coincides?)")
     info = {"optimum": res.to_dict()}
     targets = None
-    if kind == "targets":
+    if tolerances is not None:
+        kind, straight, j_max = "tolerance", *_tolerance_pairs(problem, tolerances)
+        info["tolerances"] = tolerances.to_dict()
+    elif kind == "targets":
         tr = solve(problem, target_solver)
         t1, t2 = tr.node1, tr.node2
         info["targets"] = {"solver": target_solver, "nodes": [t1, t2], "J": float(tr.J)}
@@ -248,6 +254,25 @@ def goal_pairs(problem: BalanceProblem, kind: str = "balanced", tolerance: float
     if not pairs:
         raise InfeasibleError(f"no goal pair: no node pair within J <= {j_max:.4g} lies in the grippers' components")
     return GaitGoal(kind, pairs, j_star, j_max, float(tolerance), targets, info)
+
+
+def _tolerance_pairs(problem: BalanceProblem, tolerances) -> tuple[list[tuple[int, int]], float]:
+    """Candidate pairs within balance tolerances at the COM, and the largest ``J`` among them."""
+    from dmgplan.model.gripper import Limits
+    from dmgplan.planning.tolerance import pair_errors, within
+
+    gp = problem.dmg.grasp_points
+    c1, c2 = problem.candidates[1], problem.candidates[2]
+    free = Limits(math.inf, math.inf)
+    out, j_max = [], -math.inf
+    for sl in pair_chunks(len(c1), len(c2)):
+        e = pair_errors(gp[c1[sl]], gp[c2], problem.p_com, problem.f_com, free)
+        ii, jj = np.nonzero(within(e, tolerances))
+        out.extend(zip(c1[sl.start + ii].tolist(), c2[jj].tolist()))
+        if len(ii):
+            J = cost(gp[c1[sl.start + ii]], gp[c2[jj]], problem.p_com, problem.weights)
+            j_max = max(j_max, float(np.max(J)))
+    return out, j_max
 
 
 def goal_heuristic(dmg: DMG, goal: GaitGoal):

@@ -13,13 +13,14 @@ from typing import Any
 from dmgplan.errors import InputError
 from dmgplan.io.schemas import DMG as DMG_SCHEMA
 from dmgplan.io.schemas import GAIT as GAIT_SCHEMA
+from dmgplan.io.schemas import PLACE as PLACE_SCHEMA
 from dmgplan.io.schemas import PLAN as PLAN_SCHEMA
 
 LOG = logging.getLogger("dmgplan")
 
 
 def file_kind(doc: Any, source: str = "file") -> str:
-    """``"dmg"``, ``"plan"`` or ``"gait"`` from a JSON document's ``"schema"`` key.
+    """``"dmg"``, ``"plan"``, ``"gait"`` or ``"place"`` from a JSON document's ``"schema"`` key.
 
     Raises :class:`InputError` for any other document.
     """
@@ -30,8 +31,11 @@ def file_kind(doc: Any, source: str = "file") -> str:
         return "plan"
     if schema == GAIT_SCHEMA:
         return "gait"
+    if schema == PLACE_SCHEMA:
+        return "place"
     raise InputError(f"{source}: cannot use a document of schema {schema!r}; expected a DMG ({DMG_SCHEMA}, "
-                     f"'dmgplan build'), a plan ({PLAN_SCHEMA}, 'dmgplan balance') or a gait ({GAIT_SCHEMA})")
+                     f"'dmgplan build'), a plan ({PLAN_SCHEMA}, 'dmgplan balance'), a gait ({GAIT_SCHEMA}) or a placement "
+                     f"({PLACE_SCHEMA}, 'dmgplan place')")
 
 
 def plan_view(doc: Any, source: str = "plan") -> dict[str, Any]:

@@ -22,3 +22,6 @@ ESTIMATE = "dmgplan.estimate/1"
 
 POSES = "dmgplan.poses/1"
 """Gripper poses in the robot base frame (``dmgplan export``)."""
+
+PLACE = "dmgplan.place/1"
+"""Where to put an object on a held tray (``dmgplan place``, docs/plan.md)."""

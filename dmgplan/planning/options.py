@@ -8,6 +8,7 @@ choose target orientations and time the motion; :class:`BalanceOptions` holds th
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 from dmgplan.balance.tiebreak import DEFAULT_TIE_TOL
 from dmgplan.balance.weights import BalanceWeights
@@ -68,6 +69,12 @@ class PlanOptions(BalanceOptions):
         Raise :class:`LimitExceededError` when the plan exceeds an arm's limit.
     all_solvers : bool
         Also run every solver on the problem and report each one's J, errors, iterations and time.
+    com_cov : ndarray, shape (3, 3), or None
+        COM covariance (m^2): the targets minimise the expected cost over ``N(com, com_cov)``
+        (:mod:`dmgplan.balance.robust`) and the plan reports the errors' rms and 95 % bounds.
+    tolerances : Tolerances or None
+        Take the least-sliding pair within these balance tolerances instead of the optimum
+        (:class:`dmgplan.planning.tolerance.Tolerances`); with ``com_cov`` they apply to the 95 % bounds.
     """
 
     solver: str = "grid+slsqp"
@@ -76,3 +83,5 @@ class PlanOptions(BalanceOptions):
     block: bool = False
     strict: bool = False
     all_solvers: bool = False
+    com_cov: Any = None
+    tolerances: Any = None

@@ -28,6 +28,7 @@ from dmgplan.model.objects import TrayObject
 from dmgplan.model.tray import Tray
 from dmgplan.planning.options import PlanOptions
 from dmgplan.planning.ordering import find_in_hand_paths
+from dmgplan.planning.tolerance import least_sliding_pair
 from dmgplan.planning.trajectory import MotionLimits, path_segments, time_plan, wrench_profile
 
 SCHEMA = schemas.PLAN
@@ -184,7 +185,7 @@ class Planner:
                 "normal": d.normals[node].tolist(), "angle": a, "angle_rule": rule}
 
     # ------------------------------------------------------------------ the plan
-    def plan_from_estimate(self, estimate, source: str, mass: float | None = None) -> dict[str, Any]:
+    def plan_from_estimate(self, estimate, source: str, mass: float | None = None, robust: bool = True) -> dict[str, Any]:
         """Plan for a COM estimated from a force-torque log (WB III-B: the estimate at the start of a
         task is used for the whole task); the plan gets an ``estimate`` block.
 
@@ -196,13 +197,73 @@ class Planner:
             Where the log came from (recorded in the block).
         mass : float, optional
             Objects' mass (kg); default the estimate's (clipped at 0).
+        robust : bool
+            Plan for the estimate's covariance too (targets robust to the COM uncertainty,
+            :mod:`dmgplan.balance.robust`) unless the options already give one; False plans for the
+            mean alone, as the paper.
         """
         if mass is None:
             mass = max(float(estimate.mass_objects or 0.0), 0.0)
-        plan = self.plan(estimate.p_com, mass)
+        before = self.options.com_cov
+        if robust and before is None:  # the targets allow for the estimate's uncertainty
+            self.options.com_cov = np.asarray(estimate.covariance, float)
+        try:
+            plan = self.plan(estimate.p_com, mass)
+        finally:
+            self.options.com_cov = before
         plan["estimate"] = {"source": str(source), "p_com": estimate.p_com.tolist(),
                             "covariance": estimate.covariance.tolist(), "mass_total_kg": estimate.mass_total}
         return plan
+
+    def _targets(self, prob: BalanceProblem):
+        """Solver result, target pair, tie-break block and tolerance choice (or None) of a problem.
+
+        With a COM covariance the solver is the grid over the expected cost; with tolerances the
+        targets are the least-sliding pair within them (the solver's optimum is still reported).
+        """
+        o = self.options
+        if o.com_cov is None:
+            res: SolverResult = solve(prob, o.solver)
+            pair_cost = None
+        else:
+            from dmgplan.balance.robust import robust_pair_cost_matrix, solve_robust
+
+            res = solve_robust(prob, o.com_cov)
+
+            def pair_cost(P1, P2):
+                return robust_pair_cost_matrix(P1, P2, prob.p_com, o.com_cov, prob.f_com, prob.weights)
+        targets = (res.node1, res.node2)
+        tie = choice = None
+        if o.tolerances is not None:
+            choice = least_sliding_pair(prob, self.obstacles, lambda n: self.angle(n)[0], o.tolerances,
+                                        self.tray.config.limits, o.com_cov)
+            return res, choice.nodes, None, choice
+        if o.tie_tol is not None and np.isfinite(res.J):
+            n1, n2, j = least_motion_pair(prob, res.J, o.tie_tol, pair_costs=res.pair_costs, pair_cost=pair_cost)
+            tie = {"tolerance": o.tie_tol, "solver_nodes": [res.node1, res.node2], "nodes": [n1, n2], "J": j,
+                   "rule": "least sliding among pairs within tolerance of the optimum"}
+            targets = (n1, n2)
+        return res, targets, tie, choice
+
+    def _uncertainty_blocks(self, plan: dict, prob: BalanceProblem, starts: dict, assigned: dict, choice) -> None:
+        """Add the ``robust`` (COM covariance) and ``tolerance`` blocks to a plan."""
+        o = self.options
+        if o.com_cov is not None:
+            from dmgplan.balance.robust import pair_spread
+
+            mean_only = solve(prob, o.solver)
+            mo = (mean_only.node1, mean_only.node2)
+            if o.tie_tol is not None and np.isfinite(mean_only.J):
+                mo = least_motion_pair(prob, mean_only.J, o.tie_tol, pair_costs=mean_only.pair_costs)[:2]
+            plan["robust"] = {
+                "covariance": np.asarray(o.com_cov, float).tolist(),
+                "cost": "expected cost over COM ~ N(com, covariance)",
+                "start": pair_spread(prob, starts[1], starts[2], o.com_cov),
+                "targets": pair_spread(prob, assigned[1], assigned[2], o.com_cov),
+                "mean_only_targets": {"nodes": [int(mo[0]), int(mo[1])], **pair_spread(prob, mo[0], mo[1], o.com_cov)},
+            }
+        if choice is not None:
+            plan["tolerance"] = choice.to_dict(o.tolerances)
 
     def plan(self, com=None, mass: float | None = None) -> dict[str, Any]:
         """Plan one balance manoeuvre; returns the ``dmgplan.plan/1`` dict.
@@ -214,15 +275,8 @@ class Planner:
         o = self.options
         p_com, m_obj, m_tot = self.total_com(com, mass)
         prob = self.problem(p_com, m_tot)
-        res: SolverResult = solve(prob, o.solver)
+        res, targets, tie, choice = self._targets(prob)
         starts = dict(prob.start)
-        targets = (res.node1, res.node2)
-        tie = None
-        if o.tie_tol is not None and np.isfinite(res.J):
-            n1, n2, j = least_motion_pair(prob, res.J, o.tie_tol, pair_costs=res.pair_costs)
-            tie = {"tolerance": o.tie_tol, "solver_nodes": [res.node1, res.node2], "nodes": [n1, n2], "J": j,
-                   "rule": "least sliding among pairs within tolerance of the optimum"}
-            targets = (n1, n2)
         angles = {(g, n): self.angle(n)[0] for g in (1, 2) for n in (*starts.values(), *targets)}
         best, alts = find_in_hand_paths(self.obstacles, starts, targets, angles, o.compare)
         if not best.feasible:
@@ -262,6 +316,7 @@ class Planner:
             "limit_violations": prof.violations,
             "compute_time_s": compute,
         }
+        self._uncertainty_blocks(plan, prob, starts, assigned, choice)
         if o.strict and prof.violations:
             v = prof.violations[0]
             raise LimitExceededError(

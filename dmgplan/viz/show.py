@@ -30,7 +30,7 @@ def show_file(source: str | Path, out: str | Path, *, profile: bool = False, tra
     Parameters
     ----------
     source : str or Path
-        A DMG (``dmgplan.dmg/1``) or plan (``dmgplan.plan/1``) JSON file.
+        A DMG (``dmgplan.dmg/1``), plan (``dmgplan.plan/1``), gait or placement (``dmgplan.place/1``) JSON file.
     out : str or Path
         PNG to write (atomically).
     profile : bool
@@ -41,7 +41,7 @@ def show_file(source: str | Path, out: str | Path, *, profile: bool = False, tra
     Returns
     -------
     dict
-        ``kind`` (``dmg``, ``plan`` or ``profile``), ``out``, ``width_px``, ``height_px``, ``bytes``.
+        ``kind`` (``dmg``, ``plan``, ``gait``, ``place`` or ``profile``), ``out``, ``width_px``, ``height_px``, ``bytes``.
     """
     require_matplotlib()
     if Path(out).suffix.lower() != ".png":
@@ -55,6 +55,12 @@ def show_file(source: str | Path, out: str | Path, *, profile: bool = False, tra
 
         dmg = DMG.from_dict(doc, source=str(source))
         fig = dmg_figure(dmg, load_tray_for(doc.get("tray"), tray))
+    elif kind == "place":
+        if profile:
+            raise InputError("--profile draws a plan's wrench profile; this file is a placement map")
+        from dmgplan.viz.place import place_figure
+
+        fig = place_figure(doc, load_tray_for(doc.get("tray"), tray))
     elif profile:
         kind = "profile"
         fig = profile_figure(plan_view(doc, str(source)))

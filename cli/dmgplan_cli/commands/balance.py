@@ -12,7 +12,35 @@ from dmgplan.errors import InputError
 
 from .. import options as opt
 from ..common import emit_json, emit_text, err, handle_errors, setup_logging
-from ..multivalue import numbers_command
+from ..multivalue import numbers_command, parse_numbers
+
+
+def _covariance(text: str | None, no_robust: bool):
+    from dmgplan.balance.robust import as_covariance
+
+    if text is None:
+        return None
+    if no_robust:
+        raise InputError("--no-robust and --com-cov contradict each other; give one")
+    v = parse_numbers(text, "--com-cov", (3,), "SXX SXY SYY (m^2)")
+    try:
+        return as_covariance(v)
+    except InputError as exc:
+        raise InputError(f"--com-cov: {exc}") from None
+
+
+def _uncertainty_summary(plan: dict) -> str:
+    out = ""
+    r = plan.get("robust")
+    if r:
+        s, t, m = r["start"], r["targets"], r["mean_only_targets"]
+        out += (f"; expected |tau_e| rms {s['torque_error_rms_Nm']:.4f} -> {t['torque_error_rms_Nm']:.4f} N m "
+                f"(95 % {t['bound']} {t['torque_error_bound_Nm']:.4f}; mean-only targets {m['torque_error_rms_Nm']:.4f})")
+    tol = plan.get("tolerance")
+    if tol:
+        out += ("; the start grasps are within the tolerances: zero sliding" if tol["zero_sliding"]
+                else f"; least sliding within tolerances: cost {tol['sliding_cost_m'] * 1000:.0f} mm")
+    return out
 
 
 def _summary(plan: dict) -> str:
@@ -26,6 +54,7 @@ def _summary(plan: dict) -> str:
         f"{a['force_error_N']:.3f} N; {plan['trajectory']['duration_s']:.1f} s"
         + ("" if plan["collision_free"] else "; WARNING: a path crosses an obstacle (penalised edges)")
         + (f"; {viol} poses exceed an arm limit" if viol else "")
+        + _uncertainty_summary(plan)
     )
 
 
@@ -33,7 +62,7 @@ def register(app: typer.Typer) -> None:
     """Add the ``balance`` command to ``app``."""
 
     @app.command("balance", cls=numbers_command({"--com": 3, "--com-mm": 3, "--object-box": 6, "--region1": 4,
-                                                  "--region2": 4, "--start": 2}))
+                                                  "--region2": 4, "--start": 2, "--com-cov": 3}))
     @handle_errors
     def balance(
         tray: str | None = typer.Argument(None, help="Tray config (YAML), bundled name or mesh; default the paper tray."),
@@ -42,6 +71,11 @@ def register(app: typer.Typer) -> None:
         com_mm: str | None = typer.Option(None, "--com-mm", metavar="X Y [Z]", help="The same in millimetres."),
         com_file: Path | None = typer.Option(None, "--com-file", help="CSV of COMs (header x,y[,z][,mass][,id], m): one plan per line (JSONL)."),
         ft_log: Path | None = typer.Option(None, "--ft-log", help="Estimate the COM from a force-torque log first (see 'dmgplan estimate')."),
+        com_cov: str | None = typer.Option(None, "--com-cov", metavar="SXX SXY SYY",
+                                           help="COM covariance in the tray's x-y plane (m^2): targets minimise the expected cost."),
+        no_robust: bool = typer.Option(False, "--no-robust", help="With --ft-log: plan for the estimate's mean only (ignore its covariance)."),
+        torque_tol: float | None = typer.Option(None, "--torque-tolerance", help="Least sliding to a pair with torque error <= T (N m) instead of the optimum."),
+        force_tol: float | None = typer.Option(None, "--force-tolerance", help="With --torque-tolerance or alone: force error <= F (N)."),
         mass: float | None = typer.Option(None, "--mass", help="Objects' mass (kg) added to the tray's own (default: the objects' masses, else 0)."),
         mode: str = typer.Option("torque", "--mode", help="Weights preset: torque (alpha=0, beta=100), force (alpha=10, beta=0) or both."),
         alpha: float | None = typer.Option(None, "--alpha", help="Force-balance weight (WB eq. 10)."),
@@ -109,9 +143,11 @@ def register(app: typer.Typer) -> None:
             regions = {1: r1 or t.config.regions[1], 2: r2 or t.config.regions[2]}
         dmg, note = opt.load_dmg(t, dmg_file, step, angle_step, no_cache, quiet)
         notes = [note] if note else []
+        cov = _covariance(com_cov, no_robust)
+        tolerances = opt.tolerances(torque_tol, force_tol)
         options = PlanOptions(mode=mode, weights=weights, solver=solver, compare=compare, angle_rule=angle_rule,
                               penalty_factor=penalty_factor, block=block, motion=MotionLimits(vmax=vmax, amax=amax, wmax=wmax),
-                              strict=strict, regions=regions, all_solvers=all_solvers)
+                              strict=strict, regions=regions, all_solvers=all_solvers, com_cov=cov, tolerances=tolerances)
         planner = Planner(t, dmg, opt.objects(obj, object_box, object_mass), options, start=starts)
         if com_file is not None:
             from dmgplan.planning.batch import read_com_file, shard_rows
@@ -123,7 +159,7 @@ def register(app: typer.Typer) -> None:
             from dmgplan.estimation.com import estimate_from_log
 
             estimate = estimate_from_log(ft_log, t)
-            plan = planner.plan_from_estimate(estimate, str(ft_log), mass)
+            plan = planner.plan_from_estimate(estimate, str(ft_log), mass, robust=not no_robust)
             notes.append(f"dmgplan: estimated COM {np.round(estimate.p_com, 4).tolist()} m, objects "
                          f"{plan['mass']['objects_kg']:.3f} kg from {ft_log}")
         else:

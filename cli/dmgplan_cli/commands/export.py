@@ -66,6 +66,8 @@ def register(app: typer.Typer) -> None:
 
         doc = read_json(file)
         kind = file_kind(doc, str(file))
+        if kind == "place":
+            raise InputError(f"{file}: a placement map has no poses to export; export a plan, a gait or a DMG")
         fmt = _format(fmt, out, kind)
         pose = parse_numbers(tray_pose, "--tray-pose", (7,), "X Y Z QX QY QZ QW (m, unit quaternion scalar last)")
         if kind == "dmg":

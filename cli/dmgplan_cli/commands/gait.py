@@ -52,6 +52,8 @@ def register(app: typer.Typer) -> None:
         mode: str = typer.Option("torque", "--mode", help="Balance of the goal: torque (alpha=0, beta=100), force (alpha=10, beta=0) or both."),
         goal: str = typer.Option("balanced", "--goal", help="balanced: any pair within --tolerance of the Problem 1 optimum; targets: the balance plan's targets."),
         tolerance: float = typer.Option(1e-5, "--tolerance", help="Goal slack per unit weight: J <= J* + tol (alpha + beta)."),
+        torque_tol: float | None = typer.Option(None, "--torque-tolerance", help="Goal: any pair with torque error <= T (N m) (replaces --goal)."),
+        force_tol: float | None = typer.Option(None, "--force-tolerance", help="Goal: any pair with force error <= F (N) (with or without --torque-tolerance)."),
         dmg_file: Path | None = typer.Option(None, "--dmg", help="Use this DMG JSON instead of building (or the cache)."),
         step: float | None = typer.Option(None, "--step", help="DMG step (mm) when building; default the tray's."),
         angle_step: float | None = typer.Option(None, "--angle-step", help="DMG angle step (deg) when building."),
@@ -103,7 +105,8 @@ def register(app: typer.Typer) -> None:
         opt.notes([note] if note else [], quiet)
         options = GaitOptions(mode=mode, goal=goal, tolerance=tolerance, solver=solver, limits=limits,
                               max_expansions=max_expansions, collisions=not no_collisions, seed=seed,
-                              sarsa=SarsaOptions(episodes=episodes), compare_plan=compare_plan)
+                              sarsa=SarsaOptions(episodes=episodes), compare_plan=compare_plan,
+                              tolerances=opt.tolerances(torque_tol, force_tol))
         result = GaitPlanner(t, dmg, (), options, start=starts).plan(xyz, mass)
         emit_json(result, out)
         if not quiet:

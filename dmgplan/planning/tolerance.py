@@ -1,0 +1,246 @@
+"""Slide only as much as needed: the target pair within balance tolerances that needs the least sliding.
+
+The paper always slides to the optimum of Problem 1. A robot's limits leave room: any pair whose
+torque error is at most ``T`` (and force error at most ``F``, and both arms within their limits) is
+good enough. Among those, :func:`least_sliding_pair` takes the pair whose ordered in-hand paths
+(WB Algorithm 1, obstacles included) cost least (docs/theory.md#least-sliding-within-tolerances).
+
+Efficiently and exactly: single-source shortest-path distances from the two start nodes
+(:func:`scipy.sparse.csgraph.dijkstra` on :meth:`dmgplan.dmg.graph.DMG.cost_matrix`, objects already
+attached) give each pair a lower bound of its Algorithm 1 cost (the other gripper's body as an
+obstacle only raises costs), ``min(d1[a] + d2[b], d1[b] + d2[a])``. Pairs are then checked with
+Algorithm 1 in the order of their bounds until the next bound is no better than the best cost found.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from dmgplan.balance.cost import pair_chunks
+from dmgplan.balance.robust import DEFAULT_LEVEL, pair_moments
+from dmgplan.errors import InfeasibleError, InputError
+from dmgplan.planning.ordering import find_in_hand_paths
+
+MAX_CHECKS = 200
+"""Most pairs checked with Algorithm 1 before the best found so far is taken (the report says so)."""
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Balance tolerances of a target pair.
+
+    Attributes
+    ----------
+    torque : float or None
+        Largest torque error ``|tau_e|`` (N m, WB eq. 9); with a COM covariance, of its 95 % bound.
+    force : float or None
+        Largest force error ``|f_e|`` (N); with a COM covariance, of its 95 % bound.
+    """
+
+    torque: float | None = None
+    force: float | None = None
+
+    def __post_init__(self):
+        if self.torque is None and self.force is None:
+            raise InputError("give a torque tolerance, a force tolerance or both")
+        for name, v in (("torque", self.torque), ("force", self.force)):
+            if v is not None and not (math.isfinite(v) and v >= 0):
+                raise InputError(f"the {name} tolerance must be a finite number >= 0, got {v}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"torque_Nm": self.torque, "force_N": self.force}
+
+    def describe(self) -> str:
+        """``torque <= T N m, force <= F N`` (the given ones)."""
+        parts = [f"{n} <= {v:g} {u}" for n, v, u in (("torque", self.torque, "N m"), ("force", self.force, "N")) if v is not None]
+        return ", ".join(parts)
+
+
+@dataclass
+class PairErrors:
+    """Balance errors and limit checks of all candidate pairs, each shape (n1, n2).
+
+    ``torque``/``force`` are the errors at the COM, or their ``level`` bounds under a covariance;
+    ``arm_ok`` is True where both arms are within their payload and torque limits at the COM mean.
+    """
+
+    torque: np.ndarray
+    force: np.ndarray
+    arm_ok: np.ndarray
+
+
+def pair_errors(P1, P2, p_com, f_com, limits, cov=None, level: float = DEFAULT_LEVEL) -> PairErrors:
+    """Torque and force errors (or their bounds) and the arms' limit check of all pairs (WB eq. 2, 9).
+
+    Parameters
+    ----------
+    P1 : array_like, shape (n1, 3)
+    P2 : array_like, shape (n2, 3)
+        Grasp points (m).
+    p_com, f_com : array_like, shape (3,)
+        COM (mean) (m) and force at the COM (N).
+    limits : Limits
+        Per-arm payload force (N) and torque (N m).
+    cov : array_like or None
+        COM covariance (m^2): the errors are then the ``level`` bounds.
+    """
+    m = pair_moments(P1, P2, p_com, np.zeros((3, 3)) if cov is None else cov, f_com, level)
+    at_mean = m if cov is None else pair_moments(P1, P2, p_com, np.zeros((3, 3)), f_com, level)
+    W = float(np.linalg.norm(f_com))
+    from dmgplan.mechanics.wrench import pair_geometry
+
+    r1p = pair_geometry(P1, P2, np.asarray(p_com, float)).r1p
+    with np.errstate(invalid="ignore"):
+        ok = (np.abs(1.0 - r1p) * W <= limits.force) & (np.abs(r1p) * W <= limits.force) \
+            & (at_mean.torque_rms <= limits.torque)
+    return PairErrors(m.torque_bound, m.force_bound, ok)
+
+
+def within(e: PairErrors, tol: Tolerances) -> np.ndarray:
+    """Pairs within the arms' limits and the tolerances, shape (n1, n2) of bool."""
+    ok = e.arm_ok.copy()
+    if tol.torque is not None:
+        ok &= e.torque <= tol.torque
+    if tol.force is not None:
+        ok &= e.force <= tol.force
+    return ok
+
+
+@dataclass
+class SlidingChoice:
+    """The target pair within tolerances that needs the least sliding.
+
+    Attributes
+    ----------
+    nodes : (int, int)
+        Target nodes of grippers 1 and 2 (equal to the starts when ``zero_sliding``).
+    zero_sliding : bool
+        The start grasps already satisfy the tolerances.
+    cost : float
+        Algorithm 1's total path cost (m, penalties included) of the chosen pair.
+    torque_error_Nm, force_error_N : float
+        Its errors (or bounds, with a covariance).
+    pairs_within : int or None
+        Reachable candidate pairs that satisfy the tolerances and the limits.
+    checked : int
+        Pairs checked with Algorithm 1.
+    exhaustive : bool
+        The bound proves the choice least-sliding (False when :data:`MAX_CHECKS` stopped the search).
+    """
+
+    nodes: tuple[int, int]
+    zero_sliding: bool
+    cost: float
+    torque_error_Nm: float
+    force_error_N: float
+    pairs_within: int | None
+    checked: int
+    exhaustive: bool
+    applies_to: str = "error at the COM"
+    extra: dict = field(default_factory=dict)
+
+    def to_dict(self, tol: Tolerances) -> dict[str, Any]:
+        return {"tolerances": tol.to_dict(), "applies_to": self.applies_to, "nodes": list(self.nodes),
+                "zero_sliding": self.zero_sliding, "sliding_cost_m": self.cost,
+                "torque_error_Nm": self.torque_error_Nm, "force_error_N": self.force_error_N,
+                "pairs_within": self.pairs_within, "pairs_checked": self.checked, "exhaustive": self.exhaustive}
+
+
+def start_distances(dmg, starts: dict[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """Shortest-path costs (m, shape (N,)) from each start node on the DMG's current costs."""
+    from scipy.sparse.csgraph import dijkstra
+
+    d = dijkstra(dmg.cost_matrix(), directed=False, indices=[starts[1], starts[2]])
+    return d[0], d[1]
+
+
+def _candidates_within(problem, tol: Tolerances, limits, cov, level, d1, d2):
+    """Pairs within tolerances (node ids, lower bounds, errors) and the best reachable errors."""
+    gp = problem.dmg.grasp_points
+    c1, c2 = problem.candidates[1], problem.candidates[2]
+    P1, P2 = gp[c1], gp[c2]
+    rows, cols, lbs, te, fe = [], [], [], [], []
+    best_t = best_f = math.inf
+    for sl in pair_chunks(len(c1), len(c2)):
+        e = pair_errors(P1[sl], P2, problem.p_com, problem.f_com, limits, cov, level)
+        a, b = c1[sl], c2
+        lb = np.minimum(d1[a][:, None] + d2[b][None, :], d1[b][None, :] + d2[a][:, None])
+        reach = np.isfinite(lb) & e.arm_ok & (a[:, None] != b[None, :])
+        if reach.any():
+            best_t = min(best_t, float(e.torque[reach].min()))
+            best_f = min(best_f, float(e.force[reach].min()))
+        ii, jj = np.nonzero(within(e, tol) & reach)
+        rows.append(a[ii])
+        cols.append(b[jj])
+        lbs.append(lb[ii, jj])
+        te.append(e.torque[ii, jj])
+        fe.append(e.force[ii, jj])
+    cat = np.concatenate
+    return cat(rows), cat(cols), cat(lbs), cat(te), cat(fe), (best_t, best_f)
+
+
+def least_sliding_pair(problem, obstacles, angle: Callable[[int], float], tol: Tolerances, limits, cov=None,
+                       level: float = DEFAULT_LEVEL, max_checks: int = MAX_CHECKS) -> SlidingChoice:
+    """Among target pairs within ``tol`` and the arms' limits, the one Algorithm 1 slides least to.
+
+    Parameters
+    ----------
+    problem : BalanceProblem
+        Candidates, starts, COM (mean) and ``f_com``.
+    obstacles : ObstacleSet
+        The objects on the tray, attached (their penalties are in the DMG's costs).
+    angle : callable
+        ``node -> angle`` (rad) of a gripper standing at a node.
+    tol : Tolerances
+    limits : Limits
+    cov : array_like or None
+        COM covariance (m^2): the tolerances then apply to the ``level`` bounds.
+
+    Raises
+    ------
+    InfeasibleError
+        No reachable pair within the tolerances; the message gives the best reachable errors.
+    """
+    s = dict(problem.start)
+    applies = "error at the COM" if cov is None else f"{level:.0%} bound under the COM covariance"
+    gp = problem.dmg.grasp_points
+    e0 = pair_errors(gp[[s[1]]], gp[[s[2]]], problem.p_com, problem.f_com, limits, cov, level)
+    if within(e0, tol)[0, 0]:
+        return SlidingChoice((s[1], s[2]), True, 0.0, float(e0.torque[0, 0]), float(e0.force[0, 0]), None, 0, True, applies)
+    d1, d2 = start_distances(problem.dmg, s)
+    a, b, lb, te, fe, (bt, bf) = _candidates_within(problem, tol, limits, cov, level, d1, d2)
+    if len(a) == 0:
+        unit = "" if cov is None else f" ({applies})"
+        raise InfeasibleError(
+            f"no reachable target pair within the tolerances ({tol.describe()}) and the "
+            f"arms' limits; the best reachable torque error is {bt:.4g} N m and force error {bf:.4g} N{unit}")
+    order = np.lexsort((te, lb))
+    best = None
+    checked = 0
+    exhaustive = True
+    for k in order:
+        if best is not None and lb[k] >= best[0] - 1e-12:
+            break
+        if checked >= max_checks:
+            exhaustive = False
+            break
+        checked += 1
+        n1, n2 = int(a[k]), int(b[k])
+        angles = {(g, n): angle(n) for g in (1, 2) for n in (s[1], s[2], n1, n2)}
+        alt, _ = find_in_hand_paths(obstacles, s, (n1, n2), angles, "cost")
+        if not alt.feasible:
+            continue
+        c = alt.total_cost
+        if best is None or c < best[0] - 1e-12:
+            best = (c, k)
+    if best is None:
+        raise InfeasibleError(f"none of the {checked} nearest target pairs within the tolerances is reachable by "
+                              "Algorithm 1 (the other gripper blocks every path)")
+    k = best[1]
+    return SlidingChoice((int(a[k]), int(b[k])), False, float(best[0]), float(te[k]), float(fe[k]), len(a), checked,
+                         exhaustive, applies)
