@@ -57,7 +57,7 @@ def show_file(source: str | Path, out: str | Path, *, profile: bool = False, tra
         fig = dmg_figure(dmg, load_tray_for(doc.get("tray"), tray))
     elif kind == "place":
         if profile:
-            raise InputError("--profile draws a plan's wrench profile; this file is a placement map")
+            raise InputError("a wrench profile is drawn for a plan or gait; this file is a placement map", param="profile")
         from dmgplan.viz.place import place_figure
 
         fig = place_figure(doc, load_tray_for(doc.get("tray"), tray))
