@@ -20,7 +20,6 @@ from typing import Any
 import typer
 
 from dmgplan.errors import DmgplanError
-from dmgplan.io.jsonio import atomic_write, dumps
 
 LOG = logging.getLogger("dmgplan")
 
@@ -92,11 +91,15 @@ def emit_text(text: str, out: Path | None = None) -> None:
         sys.stdout.write(text)
         sys.stdout.flush()
     else:
+        from dmgplan.io.jsonio import atomic_write
+
         atomic_write(out, text)
 
 
 def emit_json(obj: Any, out: Path | None = None, indent: int | None = 1) -> None:
     """Write a JSON document to ``out`` (atomically) or to stdout."""
+    from dmgplan.io.jsonio import dumps
+
     emit_text(dumps(obj, indent=indent) + "\n", out)
 
 

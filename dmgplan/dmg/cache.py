@@ -15,7 +15,6 @@ import math
 import os
 from pathlib import Path
 
-from dmgplan.dmg.build import build_dmg
 from dmgplan.dmg.graph import DMG
 from dmgplan.errors import InputError
 from dmgplan.io.jsonio import dumps
@@ -68,6 +67,8 @@ def load_or_build(tray: Tray, step: float | None = None, angle_step: float | Non
             return DMG.load(path), True
         except InputError as exc:  # DmgFormatError, or not JSON at all (a truncated file)
             LOG.warning("ignoring unreadable cache entry %s (%s); rebuilding", path, exc)
+    from dmgplan.dmg.build import build_dmg
+
     dmg = build_dmg(tray, step, angle_step, progress=progress, **build_kwargs)
     # return the graph as the cache holds it: the JSON round trip rounds floats (jsonio.FLOAT_DIGITS),
     # and near-ties (angles, contacts) decided by that round-off would make the first (building)

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import fcl
 import numpy as np
-import trimesh
 
 from dmgplan.geometry.frames import gripper_rotation
 from dmgplan.model.gripper import GripperModel
@@ -70,12 +69,14 @@ def box_objects(boxes, rotation, translation) -> list[fcl.CollisionObject]:
             for c, s in boxes]
 
 
-def box_mesh(center, size, rotation=None) -> trimesh.Trimesh:
+def box_mesh(center, size, rotation=None):
     """A box as a triangle mesh: centre (3,), full extents (3,), optional rotation (3, 3)."""
     T = np.eye(4)
     if rotation is not None:
         T[:3, :3] = rotation
     T[:3, 3] = center
+    import trimesh
+
     return trimesh.creation.box(extents=np.asarray(size, float), transform=T)
 
 
@@ -111,6 +112,8 @@ class GripperGeometry:
         key = self._wkey(width)
         if key not in self._local:
             boxes = [box_mesh(c, s + 2 * TOUCH_TOL) for _, c, s in self.gripper.boxes_at(key)]
+            import trimesh
+
             m = trimesh.util.concatenate(boxes)
             self._local[key] = (np.asarray(m.vertices), np.asarray(m.faces))
         return self._local[key]

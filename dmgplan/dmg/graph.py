@@ -20,7 +20,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import networkx as nx
 import numpy as np
 
 from dmgplan.errors import DmgFormatError, InfeasibleError, InputError, UnreachableError
@@ -182,7 +181,7 @@ class DMG:
         self.edge_angles = np.asarray(self.edge_angles, dtype=float).reshape(e)
         self.base_costs = np.asarray(self.base_costs, dtype=float).reshape(e)
         self.costs = self.base_costs.copy() if self.costs is None else np.asarray(self.costs, float).reshape(e)
-        self._graph: nx.Graph | None = None
+        self._graph = None  # networkx.Graph, built on demand
         self._csr = None
         self._csr_slots: np.ndarray | None = None
         self._edge_index: dict[tuple[int, int], int] | None = None
@@ -239,7 +238,11 @@ class DMG:
 
     def n_components(self) -> int:
         """Number of connected components of the graph."""
-        return nx.number_connected_components(self.graph()) if self.n_nodes else 0
+        if not self.n_nodes:
+            return 0
+        import networkx as nx
+
+        return nx.number_connected_components(self.graph())
 
     def node_id(self, ref: int | str) -> int:
         """Resolve a node reference: an integer id, a string of digits, or a label ``"sv:ac"``.
@@ -296,12 +299,14 @@ class DMG:
         return int(best[np.flatnonzero(arcs >= arcs.max() - 1e-9)[0]])
 
     # ------------------------------------------------------------------ graph
-    def graph(self) -> nx.Graph:
+    def graph(self):
         """The networkx graph with the current costs as edge attribute ``cost`` (cached).
 
         Blocked edges (infinite cost) are left out.
         """
         if self._graph is None:
+            import networkx as nx
+
             g = nx.Graph()
             g.add_nodes_from(range(self.n_nodes))
             for i, (u, v) in enumerate(self.edges):
@@ -346,12 +351,25 @@ class DMG:
         Returns the node list (``[source]`` for a null path) and its total cost.
         Raises :class:`UnreachableError` when the target is not reachable.
         """
-        from scipy.sparse.csgraph import dijkstra
-
         source, target = int(source), int(target)
         if source == target:
             return [source], 0.0
-        dist, pred = dijkstra(self.cost_matrix(), directed=False, indices=source, return_predecessors=True)
+        dist, pred = self.shortest_path_tree(source)
+        return self.tree_path(source, target, dist, pred)
+
+    def shortest_path_tree(self, source: int) -> tuple[np.ndarray, np.ndarray]:
+        """Dijkstra from ``source`` to every node on the current costs: distances (N,) and
+        predecessors (N,) (-9999 where unreachable), as :func:`scipy.sparse.csgraph.dijkstra`."""
+        from scipy.sparse.csgraph import dijkstra
+
+        return dijkstra(self.cost_matrix(), directed=False, indices=int(source), return_predecessors=True)
+
+    def tree_path(self, source: int, target: int, dist: np.ndarray, pred: np.ndarray) -> tuple[list[int], float]:
+        """The path ``source -> target`` read off a shortest-path tree from ``source``
+        (:meth:`shortest_path_tree`) and its cost; :class:`UnreachableError` when unreachable."""
+        source, target = int(source), int(target)
+        if source == target:
+            return [source], 0.0
         if not np.isfinite(dist[target]):
             same = self.component[source] == self.component[target]
             why = (
