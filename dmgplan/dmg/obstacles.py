@@ -20,7 +20,6 @@ from dataclasses import dataclass, field
 
 import fcl
 import numpy as np
-import trimesh
 
 from dmgplan.dmg.collision import GripperGeometry, box_objects, bvh_model
 from dmgplan.dmg.graph import DMG
@@ -82,7 +81,7 @@ class Obstacle:
         return cls._from_boxes([(np.zeros(3), s)], R, c, name, "box", spec)
 
     @classmethod
-    def from_mesh(cls, mesh: trimesh.Trimesh, transform=None, name: str = "mesh") -> Obstacle:
+    def from_mesh(cls, mesh, transform=None, name: str = "mesh") -> Obstacle:
         """A mesh obstacle (m, tray frame), optionally moved by a 4x4 ``transform``."""
         m = mesh.copy()
         if transform is not None:
@@ -111,12 +110,35 @@ class Obstacle:
             corners.append(wc + (signs * np.asarray(s, float) / 2) @ R.T)
         plo = np.array([c.min(axis=0) for c in corners])
         phi = np.array([c.max(axis=0) for c in corners])
-        return cls(name, objs, plo.min(axis=0), phi.max(axis=0), kind, {"name": name, **spec}, plo, phi)
+        ob = cls(name, objs, plo.min(axis=0), phi.max(axis=0), kind, {"name": name, **spec}, plo, phi)
+        ob._recipe = ("_from_boxes", ([(np.asarray(c, float), np.asarray(s, float)) for c, s in boxes],
+                                      np.asarray(R, float), np.asarray(t, float), name, kind, spec))
+        return ob
 
     @classmethod
-    def _from_mesh(cls, m: trimesh.Trimesh, name: str, kind: str, spec: dict) -> Obstacle:
-        obj = fcl.CollisionObject(bvh_model(m.vertices, m.faces), fcl.Transform())
-        return cls(name, [obj], m.bounds[0].copy(), m.bounds[1].copy(), kind, {"name": name, **spec})
+    def _from_mesh(cls, m, name: str, kind: str, spec: dict) -> Obstacle:
+        return cls._from_arrays(np.asarray(m.vertices, float), np.asarray(m.faces), name, kind, spec)
+
+    @classmethod
+    def _from_arrays(cls, vertices: np.ndarray, faces: np.ndarray, name: str, kind: str, spec: dict) -> Obstacle:
+        """A triangle mesh obstacle from vertices (V, 3) (m) and faces (F, 3)."""
+        obj = fcl.CollisionObject(bvh_model(vertices, faces), fcl.Transform())
+        used = vertices[np.unique(faces)] if len(faces) else vertices
+        ob = cls(name, [obj], used.min(axis=0), used.max(axis=0), kind, {"name": name, **spec})
+        ob._recipe = ("_from_arrays", (vertices, faces, name, kind, spec))
+        return ob
+
+    def __reduce__(self):
+        """Pickled as the recipe it was made from (FCL objects cannot be pickled), so that a planner
+        can be sent to other processes (a Dask cluster); the copy is rebuilt with the same geometry."""
+        recipe = getattr(self, "_recipe", None)
+        if recipe is None:
+            raise TypeError(f"obstacle {self.name!r} was not made by Obstacle.box/gripper/from_mesh and cannot be pickled")
+        return (_rebuild_obstacle, recipe)
+
+
+def _rebuild_obstacle(method: str, args: tuple) -> Obstacle:
+    return getattr(Obstacle, method)(*args)
 
 
 class SlideSamples:
@@ -278,6 +300,8 @@ class ObstacleSet:
         self._edge_memo: dict[str, dict[int, bool]] = {}  # per obstacle state: edge -> hit (lazy checks)
         self._grippers: dict[tuple, Obstacle] = {}  # gripper bodies by (node, angle, name)
         self.path_memo: dict[tuple, tuple] = {}
+        self.tree_memo: dict[tuple, tuple] = {}  # shortest-path trees by (cost_key, start)
+        self._keys: dict[int, tuple] = {}  # handle -> geometry key (cost_key)
         """Shortest paths under the current obstacle state (:func:`dmgplan.planning.ordering`)."""
 
     @property
@@ -310,6 +334,7 @@ class ObstacleSet:
         if handle not in self._hits:
             raise KeyError(f"no obstacle with handle {handle}")
         _, hit = self._hits.pop(handle)
+        self._keys.pop(handle, None)
         np.subtract.at(self._count, hit, 1)
         self._apply(hit)
 
@@ -346,6 +371,20 @@ class ObstacleSet:
         """Handles of the attached obstacles: equal states mean equal edge costs (handles are never
         reused)."""
         return tuple(self._hits)
+
+    def cost_key(self, names: bool = False) -> tuple:
+        """What the edge costs depend on: the attached obstacles' geometry keys (a mesh obstacle,
+        which has none, by its handle). Equal keys mean equal edge costs, whatever the handles, so
+        results computed on the costs (shortest-path trees) can be reused when the same obstacles
+        are attached again. ``names``: the obstacles' names too (for results that report them)."""
+        key = self._keys
+        out = []
+        for h, (obstacle, _) in self._hits.items():
+            if h not in key:
+                g = self._key(obstacle)
+                key[h] = ("g", g) if g is not None else ("h", str(h))
+            out.append(key[h] + ((obstacle.name,) if names else ()))
+        return tuple(sorted(set(out)))
 
     def clear(self) -> None:
         """Remove every obstacle."""

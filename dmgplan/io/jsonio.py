@@ -39,13 +39,29 @@ def _is_timing(key: str, value: Any) -> bool:
 def _clean(obj: Any, zero_times: bool = False) -> Any:
     """Convert numpy types to plain Python and round floats to :data:`FLOAT_DIGITS`.
 
-    ``zero_times``: write timings (:func:`_is_timing`) as 0.0.
+    ``zero_times``: write timings (:func:`_is_timing`) as 0.0. Plain dicts, lists and floats (the
+    bulk of a plan) are dispatched on their exact type first; anything else goes through
+    :func:`_clean_other`.
     """
+    t = type(obj)
+    if t is float:
+        return _round(obj)
+    if t is dict:
+        if zero_times:
+            return {str(k): 0.0 if _is_timing(str(k), v) else _clean(v, True) for k, v in obj.items()}
+        return {k if type(k) is str else str(k): _clean(v) for k, v in obj.items()}
+    if t is list or t is tuple:
+        return [_clean(v, zero_times) for v in obj]
+    if t is str or t is int or t is bool or obj is None:
+        return obj
+    return _clean_other(obj, zero_times)
+
+
+def _clean_other(obj: Any, zero_times: bool) -> Any:
+    """:func:`_clean` for subclasses of dict/list/float and numpy types."""
     if isinstance(obj, dict):
         return {str(k): 0.0 if zero_times and _is_timing(str(k), v) else _clean(v, zero_times) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        if obj and all(type(v) is float for v in obj):  # fast path: a vector of plain floats
-            return [_round(v) for v in obj]
         return [_clean(v, zero_times) for v in obj]
     if isinstance(obj, np.ndarray):
         return _clean(obj.tolist(), zero_times)
@@ -58,16 +74,25 @@ def _clean(obj: Any, zero_times: bool = False) -> Any:
     return obj
 
 
+_ROUNDED: dict[float, float] = {}
+"""Memo of :func:`_round` (plans repeat the same coordinates many times); cleared when large."""
+
+
 def _round(x: float) -> float:
     """``x`` rounded to :data:`FLOAT_DIGITS` significant digits (-0.0 becomes 0.0); NaN/inf refused."""
+    r = _ROUNDED.get(x)
+    if r is not None:
+        return r
     if not math.isfinite(x):
         raise ValueError(f"non-finite float {x!r} cannot be written to JSON")
-    if x == 0.0:
-        return 0.0
-    return float(f"{x:.{FLOAT_DIGITS}g}")
+    r = 0.0 if x == 0.0 else float(f"{x:.{FLOAT_DIGITS}g}")
+    if len(_ROUNDED) > 200_000:
+        _ROUNDED.clear()
+    _ROUNDED[x] = r
+    return r
 
 
-def dumps(obj: Any, indent: int | None = None) -> str:
+def dumps(obj: Any, indent: int | None = None, deterministic: bool | None = None) -> str:
     """Encode ``obj`` as deterministic JSON (sorted keys, fixed float precision).
 
     Parameters
@@ -76,13 +101,18 @@ def dumps(obj: Any, indent: int | None = None) -> str:
         Dicts, lists, numbers (numpy included), strings, booleans, None.
     indent : int or None
         Indentation; None gives one compact line (for JSON lines).
-
-    With ``DMGPLAN_DETERMINISTIC=1`` in the environment, timings (``time_s``, ``*_time_s``) are
-    written as 0.0.
+    deterministic : bool, optional
+        Write timings (``time_s``, ``*_time_s``) as 0.0. Default: from the environment variable
+        ``DMGPLAN_DETERMINISTIC=1`` (:func:`deterministic_env`).
     """
     sep = (",", ": ") if indent is not None else (",", ":")
-    zero_times = os.environ.get(DETERMINISTIC_ENV, "") not in ("", "0")
+    zero_times = deterministic_env() if deterministic is None else bool(deterministic)
     return json.dumps(_clean(obj, zero_times), sort_keys=True, indent=indent, separators=sep, allow_nan=False)
+
+
+def deterministic_env() -> bool:
+    """True when ``DMGPLAN_DETERMINISTIC`` is set (and not ``0``): timings are written as 0.0."""
+    return os.environ.get(DETERMINISTIC_ENV, "") not in ("", "0")
 
 
 def atomic_write(path: str | os.PathLike, text: str | bytes) -> Path:

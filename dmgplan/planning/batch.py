@@ -100,16 +100,30 @@ _PLANNER = None
 _DEFAULT_MASS = None
 
 
-def _plan_row(row: ComRow) -> dict:
+def plan_row(planner, row: ComRow, mass: float | None = None) -> dict:
+    """One row planned: the plan with ``row`` and ``id`` added, or an error line (never raises for
+    a :class:`DmgplanError`). ``mass``: objects' mass (kg) when the row has none."""
     if row.error is not None:
         return {"schema": ERROR_SCHEMA, "row": row.row, "id": row.id, "error": row.error, "exit_code": 2}
     try:
-        plan = _PLANNER.plan(row.com, row.mass if row.mass is not None else _DEFAULT_MASS)
+        plan = planner.plan(row.com, row.mass if row.mass is not None else mass)
     except DmgplanError as exc:
         return {"schema": ERROR_SCHEMA, "row": row.row, "id": row.id, "error": str(exc), "exit_code": exc.exit_code}
     plan["row"] = row.row
     plan["id"] = row.id
     return plan
+
+
+def plan_line(planner, row: ComRow, mass: float | None = None, deterministic: bool | None = None) -> tuple[int, str]:
+    """One row as ``(exit code, JSON line)`` (:func:`dmgplan.io.jsonio.dumps`; ``deterministic`` as there)."""
+    from dmgplan.io.jsonio import dumps
+
+    rec = plan_row(planner, row, mass)
+    return int(rec.get("exit_code", 0)), dumps(rec, deterministic=deterministic) + "\n"
+
+
+def _plan_row(row: ComRow) -> dict:
+    return plan_row(_PLANNER, row, _DEFAULT_MASS)
 
 
 def _ignore_sigint() -> None:
@@ -119,10 +133,7 @@ def _ignore_sigint() -> None:
 
 def _plan_line(row: ComRow) -> tuple[int, str]:
     """One row as (exit code, JSON line): serialised in the worker, so only text crosses processes."""
-    from dmgplan.io.jsonio import dumps
-
-    rec = _plan_row(row)
-    return int(rec.get("exit_code", 0)), dumps(rec) + "\n"
+    return plan_line(_PLANNER, row, _DEFAULT_MASS)
 
 
 def _map(fn, planner, rows: list[ComRow], mass: float | None, jobs: int) -> Iterator:
@@ -144,7 +155,7 @@ def _map(fn, planner, rows: list[ComRow], mass: float | None, jobs: int) -> Iter
         _PLANNER = _DEFAULT_MASS = None
 
 
-def run_batch(planner, rows: list[ComRow], mass: float | None = None, jobs: int = 1) -> Iterator[dict]:
+def run_batch(planner, rows: list[ComRow], mass: float | None = None, jobs: int = 1, client=None) -> Iterator[dict]:
     """Plan every row (in row order), in ``jobs`` forked processes sharing ``planner``.
 
     Parameters
@@ -155,16 +166,60 @@ def run_batch(planner, rows: list[ComRow], mass: float | None = None, jobs: int 
         Objects' mass (kg) for rows without a ``mass`` column.
     jobs : int
         Worker processes (1: in this process).
+    client : distributed.Client, optional
+        Plan on this Dask cluster instead (:mod:`dmgplan.planning.cluster`; ``jobs`` is ignored).
 
     Yields
     ------
     dict
         A plan (with ``row``, ``id``) or an error line.
     """
+    if client is not None:
+        from dmgplan.planning.cluster import map_rows
+
+        yield from map_rows(client, planner, rows, mass, lines=False)
+        return
     yield from _map(_plan_row, planner, rows, mass, jobs)
 
 
-def run_batch_lines(planner, rows: list[ComRow], mass: float | None = None, jobs: int = 1) -> Iterator[tuple[int, str]]:
+def run_batch_lines(planner, rows: list[ComRow], mass: float | None = None, jobs: int = 1,
+                    client=None) -> Iterator[tuple[int, str]]:
     """As :func:`run_batch`, but yields ``(exit_code, json_line)`` serialised in the workers
     (deterministic :func:`dmgplan.io.jsonio.dumps`; ``exit_code`` 0 for a plan)."""
+    if client is not None:
+        from dmgplan.planning.cluster import map_rows
+
+        yield from map_rows(client, planner, rows, mass, lines=True)
+        return
     yield from _map(_plan_line, planner, rows, mass, jobs)
+
+
+def plan_many(planner, rows, mass: float | None = None, *, jobs: int = 1, client=None,
+              lines: bool = False) -> Iterator:
+    """Plan many COMs, in row order: here, in ``jobs`` forked processes, or on a Dask cluster.
+
+    Parameters
+    ----------
+    planner : dmgplan.planning.planner.Planner
+    rows : iterable of ComRow or of COMs
+        :class:`ComRow` (from :func:`read_com_file`), or COMs ``(x, y[, z])`` (m), numbered from 1.
+    mass : float, optional
+        Objects' mass (kg) for rows without one.
+    jobs : int
+        Local worker processes (1: in this process); ignored with ``client``.
+    client : distributed.Client, optional
+        A Dask client (the ``dask`` extra): the planner travels once to each worker, rows go in
+        chunks, results come back in row order; a lost worker's chunks are recomputed by Dask.
+    lines : bool
+        Yield ``(exit_code, json_line)`` instead of dicts.
+
+    Yields
+    ------
+    dict or (int, str)
+        Plans (with ``row``, ``id``) or error lines (``dmgplan.plan-error/1``), in row order.
+    """
+    rows = [r if isinstance(r, ComRow) else ComRow(i, tuple(float(v) for v in r)) for i, r in enumerate(rows, start=1)]
+    if lines:
+        yield from run_batch_lines(planner, rows, mass, jobs, client)
+    else:
+        yield from run_batch(planner, rows, mass, jobs, client)

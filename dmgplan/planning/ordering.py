@@ -147,11 +147,12 @@ def _path_avoiding(obs: ObstacleSet, gripper: int, start: int, goal: int, other)
 def _path(obs: ObstacleSet, gripper: int, start: int, goal: int) -> GripperPath:
     """Shortest path on the current costs, memoised per set of attached obstacles.
 
-    Algorithm 1 asks for the same unobstructed path several times (both orders, and every row of
-    a batch); the key is the attached obstacles' handles, which are never reused, so a cached path
-    is always the one the current costs give.
+    Algorithm 1 asks for paths from the same two start nodes again and again (both orders, and
+    every row of a batch), so the whole shortest-path tree from a start is kept per obstacle set
+    (:meth:`ObstacleSet.cost_key`: equal keys mean equal edge costs) and every goal is read off it;
+    the paths themselves are kept per obstacle set and names (they report the obstacles by name).
     """
-    key = (obs.state(), gripper, int(start), int(goal))
+    key = (obs.cost_key(names=True), gripper, int(start), int(goal))
     memo = obs.path_memo
     if key not in memo:
         if len(memo) > 100_000:
@@ -161,10 +162,29 @@ def _path(obs: ObstacleSet, gripper: int, start: int, goal: int) -> GripperPath:
     return GripperPath(p.gripper, list(p.nodes), p.cost, p.length, dict(p.penalised))
 
 
+def _tree(obs: ObstacleSet, start: int) -> tuple[np.ndarray, np.ndarray]:
+    """Shortest-path tree (distances, predecessors) from ``start`` on the current costs, cached per
+    obstacle set (at most :data:`TREE_CACHE` trees are kept)."""
+    key = (obs.cost_key(), int(start))
+    trees = obs.tree_memo
+    if key not in trees:
+        if len(trees) >= TREE_CACHE:
+            trees.clear()
+        trees[key] = obs.dmg.shortest_path_tree(start)
+    return trees[key]
+
+
+TREE_CACHE = 256
+"""Shortest-path trees kept per :class:`ObstacleSet` (each is two arrays of the node count)."""
+
+
 def _dijkstra(obs: ObstacleSet, gripper: int, start: int, goal: int) -> GripperPath:
     dmg = obs.dmg
     try:
-        nodes, cost = dmg.shortest_path(start, goal)
+        if int(start) == int(goal):
+            nodes, cost = [int(start)], 0.0
+        else:
+            nodes, cost = dmg.tree_path(start, goal, *_tree(obs, start))
     except UnreachableError as exc:
         why = str(exc).split(": ", 1)[-1]
         if dmg.component[start] == dmg.component[goal]:
