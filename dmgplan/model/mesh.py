@@ -67,6 +67,10 @@ class TrayMesh:
     """Objects derived from the mesh once and reused (e.g. its FCL collision object)."""
     _hull_cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
+    def __getstate__(self) -> dict:
+        """Pickle without the derived caches (FCL objects cannot be pickled; they are rebuilt on use)."""
+        return {k: v for k, v in self.__dict__.items() if not k.startswith("_")}
+
     @property
     def triangles(self) -> np.ndarray:
         """Triangle vertices (m), shape (F, 3, 3)."""

@@ -118,12 +118,20 @@ class Planner:
         self.options = options or PlanOptions()
         self.weights = self.options.weights or BalanceWeights.preset(self.options.mode)
         self.start = start
+        self._costs = dmg.costs.copy()  # before the objects are attached (for __reduce__)
         self.obstacles = ObstacleSet(dmg, tray.config.gripper, self.options.penalty_factor, self.options.block,
                                      samples=samples)
         for ob in self.objects:
             self.obstacles.add(ob.obstacle)
         self._base: BalanceProblem | None = None
         self._angles: dict[tuple[int, int], tuple[float, str]] = {}
+
+    def __reduce__(self):
+        """Pickled as what it is made from (tray, DMG without the objects' penalties, objects, options,
+        start), so that it can be sent to worker processes of a Dask cluster and rebuilt there once."""
+        dmg = self.dmg.copy()
+        dmg.set_costs(self._costs)
+        return (Planner, (self.tray, dmg, self.objects, self.options, self.start))
 
     # ------------------------------------------------------------------ helpers
     def total_com(self, com=None, mass: float | None = None) -> tuple[np.ndarray, float, float]:

@@ -49,7 +49,7 @@ def register(app: typer.Typer) -> None:
         gamma: float | None = typer.Option(None, "--gamma", help="Separation penalty weight (default 1000)."),
         dmin: float | None = typer.Option(None, "--dmin", help="Minimum gripper distance d_min (m, default 0.15)."),
         penalty: str = typer.Option("continuous", "--penalty", help="Separation penalty: continuous or paper (WB eq. 11 as printed)."),
-        solver: str = typer.Option("grid+slsqp", "--solver", help="grid, slsqp or grid+slsqp."),
+        solver: str = typer.Option("grid", "--solver", help="grid (default), slsqp or grid+slsqp."),
         start: str | None = typer.Option(None, "--start", metavar="N1 N2", help="Start node ids of gripper 1 and 2 (default: the tray's start grasps)."),
         region1: str | None = typer.Option(None, "--region1", metavar="XMIN YMIN XMAX YMAX", help="Region g1 of gripper 1 (m)."),
         region2: str | None = typer.Option(None, "--region2", metavar="XMIN YMIN XMAX YMAX", help="Region g2 of gripper 2 (m)."),
@@ -70,6 +70,8 @@ def register(app: typer.Typer) -> None:
         strict: bool = typer.Option(False, "--strict", help="Exit 1 when the plan exceeds an arm's force or torque limit."),
         all_solvers: bool = typer.Option(False, "--all-solvers", help="Also run grid, slsqp and grid+slsqp and report each (J, errors, iterations, time)."),
         jobs: int = typer.Option(1, "--jobs", "-j", help="Worker processes for --com-file (sharing one loaded DMG)."),
+        scheduler: str | None = typer.Option(None, "--scheduler", metavar="tcp://HOST:PORT",
+                                             help="With --com-file: plan the rows on this Dask cluster (the dask extra) instead of --jobs."),
         shard: str | None = typer.Option(None, "--shard", metavar="K/N", help="With --com-file: plan only the K-th of N slices of the rows."),
         out: Path | None = typer.Option(None, "--out", "-o", help="Write the plan (JSON) or plans (JSONL) here; default stdout."),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary on stderr."),
@@ -95,6 +97,8 @@ def register(app: typer.Typer) -> None:
         opt.choice(mode, "--mode", opt.MODES)
         if shard is not None and com_file is None:
             raise InputError("--shard works with --com-file")
+        if scheduler is not None and com_file is None:
+            raise InputError("--scheduler works with --com-file")
         shard_k_n = opt.shard(shard)
         opt.resolution(step, angle_step)
         xyz = opt.com_point(com, com_mm)  # checked before the (possibly long) DMG build
@@ -118,7 +122,7 @@ def register(app: typer.Typer) -> None:
 
             rows = shard_rows(read_com_file(com_file), shard_k_n)
             opt.notes(notes, quiet)
-            raise typer.Exit(_batch(planner, rows, mass, jobs, out, quiet))
+            raise typer.Exit(_batch(planner, rows, mass, jobs, out, quiet, scheduler))
         if ft_log is not None:
             from dmgplan.estimation.com import estimate_from_log
 
@@ -132,12 +136,23 @@ def register(app: typer.Typer) -> None:
         opt.notes(notes + [_summary(plan)], quiet)
 
 
-def _batch(planner, rows: list, mass, jobs: int, out: Path | None, quiet: bool) -> int:
-    """Plan every row of a COM file as a JSON line; returns the worst exit code of the rows."""
+def _batch(planner, rows: list, mass, jobs: int, out: Path | None, quiet: bool, scheduler: str | None = None) -> int:
+    """Plan every row of a COM file as a JSON line (here, or on the Dask cluster at ``scheduler``);
+    returns the worst exit code of the rows."""
     from dmgplan.planning.batch import run_batch_lines
 
+    client = None
+    if scheduler is not None:
+        from dmgplan.planning.cluster import connect
+
+        client = connect(scheduler)
+    try:
+        results = list(run_batch_lines(planner, rows, mass, jobs, client))
+    finally:
+        if client is not None:
+            client.close()
     lines, worst, errors = [], 0, 0
-    for code, line in run_batch_lines(planner, rows, mass, jobs):
+    for code, line in results:
         worst = max(worst, code)
         if code:
             errors += 1
