@@ -2,14 +2,14 @@
 
 Targets must in the end be DMG nodes (docs/theory.md, Problem 1). Three solvers are offered:
 
-- ``grid``: ``J`` of every pair (candidate node of gripper 1, candidate node of gripper 2),
+- ``grid`` (default): ``J`` of every pair (candidate node of gripper 1, candidate node of gripper 2),
   evaluated vectorised (:func:`dmgplan.balance.cost.pair_grid`) -- the discrete global optimum over
   the graph;
 - ``slsqp``: scipy's SLSQP from the start grasps, as in the paper (WB III-C.1), over the x, y of
   each grasp point (z fixed at the grasp plane), then snapped to the best DMG node pair among the
   ``k`` nearest candidates of each gripper;
-- ``grid+slsqp`` (default): the grid optimum refined by SLSQP, then snapped (never worse than
-  ``grid``).
+- ``grid+slsqp``: the grid optimum refined by SLSQP, then snapped (never worse than ``grid``;
+  on 1,000 COMs it never found another pair, ``benchmarks/bench_solvers.py``, docs/theory.md#solvers).
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from dmgplan.geometry.polygons import Region
 from dmgplan.mechanics.wrench import grasp_wrenches
 
 SOLVERS = ("grid", "slsqp", "grid+slsqp")
-"""Names of the solvers of Problem 1; ``grid+slsqp`` is the default."""
+"""Names of the solvers of Problem 1; ``grid`` is the default."""
 
 DEFAULT_SNAP_K = 9
 """Nearest candidates per gripper considered when snapping a continuous optimum to DMG nodes."""
@@ -310,7 +310,7 @@ def solve_slsqp(dmg: DMG, candidates1, candidates2, p_com, f_com, weights: Balan
 def solve_grid_slsqp(dmg: DMG, candidates1, candidates2, p_com, f_com, weights: BalanceWeights,
                      regions: Sequence[Region], *, k: int = DEFAULT_SNAP_K, maxiter: int = 200,
                      ftol: float = 1e-12) -> SolverResult:
-    """Problem 1 by the grid optimum refined by SLSQP, then snapped (default solver, docs/theory.md#problem-1).
+    """Problem 1 by the grid optimum refined by SLSQP, then snapped (docs/theory.md#solvers).
 
     The grid's node pair is the start of SLSQP; the refined continuous optimum is snapped to the
     best pair among its ``k`` nearest candidates per gripper **and the grid pair**, so that the
@@ -347,7 +347,7 @@ def solve_grid_slsqp(dmg: DMG, candidates1, candidates2, p_com, f_com, weights: 
     )
 
 
-def solve(problem: BalanceProblem, solver: str = "grid+slsqp", *, k: int = DEFAULT_SNAP_K) -> SolverResult:
+def solve(problem: BalanceProblem, solver: str = "grid", *, k: int = DEFAULT_SNAP_K) -> SolverResult:
     """Solve Problem 1 with a named solver (``grid``, ``slsqp`` or ``grid+slsqp``).
 
     Raises :class:`InputError` for an unknown solver name.

@@ -85,7 +85,7 @@ class GaitOptions(BalanceOptions):
     collisions : bool
         Forbid slides whose gripper body hits the other gripper's body.
     target_solver : str
-        Problem 1 solver for ``goal="targets"`` (as ``balance``: ``grid+slsqp``).
+        Problem 1 solver for ``goal="targets"`` (as ``balance``: ``grid``).
     seed : int
         Seed of the SARSA solver.
     sarsa : SarsaOptions
@@ -100,7 +100,7 @@ class GaitOptions(BalanceOptions):
     max_expansions: int | None = DEFAULT_MAX_EXPANSIONS
     check_spacing: float = DEFAULT_CHECK_SPACING
     collisions: bool = True
-    target_solver: str = "grid+slsqp"
+    target_solver: str = "grid"
     seed: int = 0
     sarsa: SarsaOptions = field(default_factory=SarsaOptions)
     compare_plan: bool = False

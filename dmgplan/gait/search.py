@@ -197,7 +197,7 @@ class GaitGoal:
 
 
 def goal_pairs(problem: BalanceProblem, kind: str = "balanced", tolerance: float = DEFAULT_TOLERANCE,
-               target_solver: str = "grid+slsqp", tie_tol: float | None = DEFAULT_TIE_TOL) -> GaitGoal:
+               target_solver: str = "grid", tie_tol: float | None = DEFAULT_TIE_TOL) -> GaitGoal:
     """The balanced node pairs a gait may end in (docs/theory.md#tray-gaits: "ending in a balanced grasp").
 
     ``balanced``: every pair of candidates (:attr:`BalanceProblem.candidates`) with

@@ -70,7 +70,7 @@ class PlanOptions(BalanceOptions):
         Also run every solver on the problem and report each one's J, errors, iterations and time.
     """
 
-    solver: str = "grid+slsqp"
+    solver: str = "grid"
     compare: str = "cost"
     penalty_factor: float = DEFAULT_FACTOR
     block: bool = False
