@@ -101,7 +101,7 @@ def test_info_imports_no_mesh_optimizer_schema_or_plot_library(files):
 
 
 def test_build_imports_no_schema_or_plot_library(files):
-    code, mods = loaded("build", "--step", "20", "--angle-step", "20", "--no-cache", "-q", "--out",
+    code, mods = loaded("build", "--step", "20", "--angle-step", "20", "-q", "--out",
                         files["dir"] / "b.dmg.json")
     assert code == 0
     assert "trimesh" in mods  # it reads the mesh

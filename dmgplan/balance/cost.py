@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from dmgplan.balance.weights import BalanceWeights
-from dmgplan.mechanics.wrench import com_offset, pair_geometry, stick_projections
+from dmgplan.mechanics.wrench import com_offset, pair_distances2, pair_geometry, stick_projections
 
 MAX_PAIRS_PER_CHUNK = 1 << 20
 """Largest number of node pairs whose costs are held in memory at once (about 8 MB per array)."""
@@ -132,8 +132,33 @@ def pair_cost_matrix(P1: np.ndarray, P2: np.ndarray, p_com: np.ndarray, weights:
     """
     P1 = np.asarray(P1, dtype=float)
     P2 = np.asarray(P2, dtype=float)
-    g = pair_geometry(P1, P2, p_com)
-    nn = g.pr2
+    nn, penalty = _static_terms(P1, P2, weights)
+    g = pair_geometry(P1, P2, p_com, pr2=nn)
+    J = penalty.copy()
+    with np.errstate(invalid="ignore"):
+        if weights.alpha:
+            J += weights.alpha * (2.0 * g.r1p - 1.0) ** 2
+        if weights.beta:
+            J += weights.beta * g.ra2
+    J[~(nn > 0) | np.isnan(J)] = np.inf
+    return J
+
+
+_STATIC: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+"""The COM-independent terms of :func:`pair_cost_matrix` for the last few candidate sets."""
+
+
+def _static_terms(P1: np.ndarray, P2: np.ndarray, weights: BalanceWeights) -> tuple[np.ndarray, np.ndarray]:
+    """``|p_r|^2`` and the separation penalty ``gamma * penalty`` of every pair, shapes (n1, n2).
+
+    Neither depends on the COM, so a batch (many COMs, the same candidates) computes them once;
+    they are kept for the 4 most recent (P1, P2, gamma, d_min, penalty).
+    """
+    key = (P1.shape, P2.shape, P1.tobytes(), P2.tobytes(), weights.gamma, weights.d_min, weights.penalty)
+    hit = _STATIC.get(key)
+    if hit is not None:
+        return hit
+    nn = pair_distances2(P1, P2)
     with np.errstate(invalid="ignore"):
         if not weights.gamma:
             J = np.zeros(nn.shape)
@@ -144,12 +169,12 @@ def pair_cost_matrix(P1: np.ndarray, P2: np.ndarray, p_com: np.ndarray, weights:
             d = weights.d_min
             spr = P2.sum(axis=1)[None, :] - P1.sum(axis=1)[:, None]
             J = weights.gamma * np.where(np.sqrt(nn) > d, 0.0, nn - 2 * d * spr + 3 * d * d)
-        if weights.alpha:
-            J += weights.alpha * (2.0 * g.r1p - 1.0) ** 2
-        if weights.beta:
-            J += weights.beta * g.ra2
-    J[~(nn > 0) | np.isnan(J)] = np.inf
-    return J
+    nn.setflags(write=False)
+    J.setflags(write=False)
+    if len(_STATIC) >= 4:
+        _STATIC.pop(next(iter(_STATIC)))
+    _STATIC[key] = (nn, J)
+    return nn, J
 
 
 def pair_grid(P1: np.ndarray, P2: np.ndarray, p_com, weights: BalanceWeights) -> tuple[int, int, float, int, np.ndarray | None]:

@@ -207,7 +207,10 @@ class SlideSamples:
         else:
             e = np.asarray(edges, dtype=int)
             idx = np.repeat(self.first[e], self.count[e]) + (np.arange(self.count[e].sum()) - np.repeat(np.cumsum(self.count[e]) - self.count[e], self.count[e]))
-        near = np.all(self.all_lo[idx] <= obstacle.hi, axis=1) & np.all(self.all_hi[idx] >= obstacle.lo, axis=1)
+        if edges is None:
+            near = np.all(self.all_lo <= obstacle.hi, axis=1) & np.all(self.all_hi >= obstacle.lo, axis=1)
+        else:
+            near = np.all(self.all_lo[idx] <= obstacle.hi, axis=1) & np.all(self.all_hi[idx] >= obstacle.lo, axis=1)
         idx = idx[near]
         lo, hi = self.box_lo[idx][:, :, None, :], self.box_hi[idx][:, :, None, :]
         ov = np.all(lo <= obstacle.part_hi[None, None], axis=3) & np.all(hi >= obstacle.part_lo[None, None], axis=3)

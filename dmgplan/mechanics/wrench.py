@@ -167,7 +167,7 @@ class PairGeometry(NamedTuple):
     ra2: np.ndarray
 
 
-def pair_geometry(P1, P2, p_com) -> PairGeometry:
+def pair_geometry(P1, P2, p_com, pr2: np.ndarray | None = None) -> PairGeometry:
     """:func:`stick_projections` and ``|r_a|^2`` of every pair ``(P1[i], P2[j])``, vectorised.
 
     Computed from (n1, n2) arrays and one matrix product instead of (n1, n2, 3) temporaries: with
@@ -183,19 +183,27 @@ def pair_geometry(P1, P2, p_com) -> PairGeometry:
         Grasp points of gripper 2 (m).
     p_com : array_like, shape (3,)
         Centre of mass (m).
+    pr2 : ndarray, shape (n1, n2), optional
+        ``|p_r|^2`` of the pairs if known (:func:`pair_distances2`; it does not depend on the COM).
     """
     P1 = np.asarray(P1, dtype=float)
     P2 = np.asarray(P2, dtype=float)
-    nn = np.zeros((len(P1), len(P2)))
-    for k in range(3):
-        diff = P2[None, :, k] - P1[:, None, k]
-        nn += diff * diff
+    nn = pair_distances2(P1, P2) if pr2 is None else pr2
     d1 = p_com - P1  # (n1, 3)
     dpr = d1 @ P2.T - np.einsum("ij,ij->i", d1, P1)[:, None]  # d1 . p_r, (n1, n2)
     with np.errstate(invalid="ignore", divide="ignore"):
         r1p = dpr / nn
         ra2 = np.maximum(np.einsum("ij,ij->i", d1, d1)[:, None] - r1p * dpr, 0.0)
     return PairGeometry(nn, dpr, r1p, ra2)
+
+
+def pair_distances2(P1: np.ndarray, P2: np.ndarray) -> np.ndarray:
+    """``|p2 - p1|^2`` of every pair of rows of P1 (n1, 3) and P2 (n2, 3), shape (n1, n2) (m^2)."""
+    nn = np.zeros((len(P1), len(P2)))
+    for k in range(3):
+        diff = P2[None, :, k] - P1[:, None, k]
+        nn += diff * diff
+    return nn
 
 
 def wrench_norms(p1, p2, p_com, f_com) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
