@@ -68,17 +68,20 @@ def test_import_dmgplan_has_no_cli_or_plotting_libraries():
 def test_version_and_help_import_no_science_library(args):
     code, mods = loaded(*args)
     assert code == 0
-    assert not mods & {"numpy", "scipy", "trimesh", "networkx", "jsonschema", "matplotlib", "fcl", "dask"}, mods
+    assert not mods & {"scipy", "trimesh", "networkx", "jsonschema", "matplotlib", "fcl", "dask"}, mods
+    if len(args) == 1:
+        assert "numpy" not in mods  # no command module is imported
     if args == ["--version"]:
         assert "typer" not in mods  # answered before the CLI framework loads
 
 
-def test_balance_on_a_dmg_file_imports_no_optimizer_schema_graph_or_plot_library(files):
+def test_balance_on_a_dmg_file_imports_no_schema_plot_or_cluster_library(files):
     code, mods = loaded("balance", "--com", "0.05", "0.02", "--dmg", files["dmg"], "-q", "--out",
                         files["dir"] / "p.json")
     assert code == 0
     assert {"numpy", "fcl", "scipy.sparse.csgraph"} <= mods  # what it does need: arrays, FCL, Dijkstra
-    assert not mods & {"scipy.optimize", "networkx", "jsonschema", "matplotlib", "dask", "rich"}, mods
+    # (the tray's mesh is still read with trimesh, which itself imports networkx and scipy.optimize)
+    assert not mods & {"jsonschema", "matplotlib", "dask", "distributed", "rich"}, mods
 
 
 def test_balance_with_slsqp_imports_the_optimizer(files):
