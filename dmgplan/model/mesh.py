@@ -69,7 +69,9 @@ class TrayMesh:
 
     def __getstate__(self) -> dict:
         """Pickle without the derived caches (FCL objects cannot be pickled; they are rebuilt on use)."""
-        return {k: v for k, v in self.__dict__.items() if not k.startswith("_")}
+        state = {k: v for k, v in self.__dict__.items() if not k.startswith("_")}
+        state["derived"] = {}
+        return state
 
     @property
     def triangles(self) -> np.ndarray:
