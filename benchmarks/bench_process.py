@@ -10,7 +10,7 @@ shared machine the timings scale with it.
 
 Usage::
 
-    python benchmarks/bench_process.py [--repeat 5] [--quick] [--rows 1000]
+    python benchmarks/bench_process.py [--repeat 5] [--repeat-long N] [--quick] [--rows 1000]
 
 ``--quick`` leaves out the walled tray and the 1,000-row batch. Prints a markdown table (README's
 performance table is this output).
@@ -69,8 +69,11 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--rows", type=int, default=1000)
+    ap.add_argument("--repeat-long", type=int, default=None,
+                    help="fresh processes for the batch and the walled tray (default --repeat)")
     args = ap.parse_args()
     n = args.repeat
+    n_long = args.repeat_long or n
     work = Path(tempfile.mkdtemp(prefix="dmgplan-bench-"))
     env = {**os.environ, "DMGPLAN_CACHE": str(work / "cache")}
     exe = _exe()
@@ -114,17 +117,17 @@ def main() -> None:
         rows = read_com_file(work / "coms.csv")
         batch_planner = Planner(tray, dmg.copy())
         t = _whole([exe, "balance", "--com-file", "coms.csv", "--dmg", "cached.dmg.json", "--jobs", "2", "-q", "--out",
-                    "b.jsonl"], n, work, env)[0]
+                    "b.jsonl"], n_long, work, env)[0]
         inp = _inproc(lambda: sum(1 for _ in run_batch_lines(batch_planner, rows, jobs=2)), 1)
         row(f"`balance --com-file` {args.rows:,} COMs `--jobs 2`", t, inp, "< 4 s")
         walled = Tray.load("pybullet_tray")
         t, mem = _whole([exe, "build", "pybullet_tray", "--step", "5", "--angle-step", "5", "-q", "--out",
-                         "w.dmg.json"], n, work, env)
+                         "w.dmg.json"], n_long, work, env)
         row("`dmgplan build pybullet_tray` 5 mm / 5 deg (walled)", t,
             _inproc(lambda: build_dmg(walled, 0.005, math.radians(5)), 1), "< 3 s, < 250 MB", mem)
 
     load = os.getloadavg()
-    print(f"Median of {n} fresh processes; {os.cpu_count()} cores, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}.")
+    print(f"Median of {n} fresh processes ({n_long} for the batch and the walled tray); {os.cpu_count()} cores, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}.")
     print()
     print("| command | whole process | in process | goal | peak memory |")
     print("|---|---:|---:|---|---:|")

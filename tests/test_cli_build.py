@@ -75,7 +75,8 @@ def test_version():
 
 
 def _command_names() -> list[str]:
-    return sorted(typer.main.get_command(app).commands)
+    group = typer.main.get_command(app)
+    return sorted(group.list_commands(typer.Context(group)))  # commands are imported lazily
 
 
 def test_my_commands_are_registered():
