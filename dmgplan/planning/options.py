@@ -77,7 +77,7 @@ class PlanOptions(BalanceOptions):
         (:class:`dmgplan.planning.tolerance.Tolerances`); with ``com_cov`` they apply to the 95 % bounds.
     """
 
-    solver: str = "grid+slsqp"
+    solver: str = "grid"
     compare: str = "cost"
     penalty_factor: float = DEFAULT_FACTOR
     block: bool = False
