@@ -41,7 +41,7 @@ def random_coms(tray) -> np.ndarray:
     (x0, y0, _), (x1, y1, _) = tray.mesh.bounds
     n = N_COMS
     return np.stack([rng.uniform(x0 + 0.01, x1 - 0.01, n), rng.uniform(y0 + 0.01, y1 - 0.01, n),
-                     tray.mid_z + rng.uniform(0.0, 0.05, n)], axis=1)
+                     tray.mid_plane_z + rng.uniform(0.0, 0.05, n)], axis=1)
 
 
 # ---------------------------------------------------------------------------- scalar reference
@@ -185,7 +185,7 @@ def test_bad_mass_is_input_error(dmg10, tray, mass):
 
 def test_default_problem(dmg10, tray):
     p = BalanceProblem.create(dmg10, tray, [0.05, 0.02])
-    assert p.p_com[2] == pytest.approx(tray.mid_z)
+    assert p.p_com[2] == pytest.approx(tray.mid_plane_z)
     assert p.mass_total == pytest.approx(tray.config.mass)
     np.testing.assert_allclose(p.f_com, [0, 0, -tray.config.mass * 9.80665])
     assert p.weights.mode == "torque"
@@ -246,7 +246,7 @@ def test_grid_equals_brute_force_paper_penalty_close_regions(dmg10, tray):
     for penalty in ("paper", "continuous"):
         w = BalanceWeights.preset("both", penalty=penalty)
         for _ in range(4):
-            com = [rng.uniform(-0.1, 0.1), rng.uniform(-0.08, 0.08), tray.mid_z]
+            com = [rng.uniform(-0.1, 0.1), rng.uniform(-0.08, 0.08), tray.mid_plane_z]
             p = BalanceProblem.create(dmg10, tray, com, weights=w, regions=regs, start=[[-0.12, 0], [0.15, 0]])
             g = solve(p, "grid")
             jb, _, _ = brute_force(dmg10, p.candidates[1], p.candidates[2], p.p_com, w)
@@ -295,7 +295,7 @@ def test_slsqp_alone_can_land_in_a_worse_local_optimum(dmg10, tray):
     y_line = 0.5 * (gp[p0.start[1], 1] + gp[p0.start[2], 1])
     found = []
     for x in (0.16, 0.155, 0.15, -0.13, -0.125):  # deterministic scan; the first one already fails
-        p = p0.with_com([x, y_line, tray.mid_z])
+        p = p0.with_com([x, y_line, tray.mid_plane_z])
         g, s = solve(p, "grid"), solve(p, "slsqp")
         if s.J > g.J + 1.0:
             found.append((x, g, s, solve(p, "grid+slsqp")))

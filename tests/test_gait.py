@@ -189,7 +189,7 @@ def test_torque_limit_between_start_and_plan_peak(tray, dmg10):
 
 
 def test_releases_are_pruned_unless_one_arm_can_carry_the_tray(tray, dmg10):
-    com = np.array([0.05, 0.04, tray.mid_z])
+    com = np.array([0.05, 0.04, tray.mid_plane_z])
     f_com = gravity_force(tray.config.mass + MASS)
     paper = GaitPlanner(tray, dmg10)
     sp = paper.space(com, f_com)
@@ -204,7 +204,7 @@ def test_releases_are_pruned_unless_one_arm_can_carry_the_tray(tray, dmg10):
 
 def test_edge_peaks_match_dense_wrenches(tray, dmg10):
     """The planner's refined peaks (1 mm samples + parabola) agree with 0.25 mm dense sampling."""
-    com = np.array([0.02, 0.07, tray.mid_z])
+    com = np.array([0.02, 0.07, tray.mid_plane_z])
     f_com = gravity_force(tray.config.mass + MASS)
     sp = GaitPlanner(tray, dmg10).space(com, f_com)
     rng = np.random.default_rng(3)
@@ -229,7 +229,7 @@ def test_start_over_a_limit_is_reported(tray, dmg10):
 def _trap(tray, dmg, a, b, com, slack):
     """Limits just above the start's wrench (the start carries almost the limits)."""
     n1, n2 = dmg.nearest_node(a), dmg.nearest_node(b)
-    c = np.array([com[0], com[1], tray.mid_z])
+    c = np.array([com[0], com[1], tray.mid_plane_z])
     w = grasp_wrenches(dmg.grasp_points[n1], dmg.grasp_points[n2], c, gravity_force(tray.config.mass + MASS))
     lim = Limits(float(max(w.force1, w.force2)) * (1 + slack), float(w.torque) * (1 + slack) + 1e-3)
     return [n1, n2], lim

@@ -56,7 +56,7 @@ def random_coms(tray, n: int, seed: int = SEED) -> np.ndarray:
     rng = np.random.default_rng(seed)
     (x0, y0, _), (x1, y1, _) = tray.mesh.bounds
     return np.stack([rng.uniform(x0 + 0.01, x1 - 0.01, n), rng.uniform(y0 + 0.01, y1 - 0.01, n),
-                     tray.mid_z + rng.uniform(0.0, 0.05, n)], axis=1)
+                     tray.mid_plane_z + rng.uniform(0.0, 0.05, n)], axis=1)
 
 
 def strip_timing(plan: dict) -> dict:
@@ -85,7 +85,7 @@ def test_plan_has_the_fields_of_the_issue(tray, dmg10, schema):
     assert doc["dmg"]["identity"] == dmg10.identity() and doc["dmg"]["nodes"] == dmg10.n_nodes
     assert doc["dmg"]["step_m"] == 0.01
     # com [x, y, z] (z defaults to the mid-plane), mass, weights
-    assert doc["com"] == [0.05, 0.02, tray.mid_z]
+    assert doc["com"] == [0.05, 0.02, tray.mid_plane_z]
     assert doc["mass"] == {"tray_kg": 0.186, "objects_kg": 0.25, "total_kg": pytest.approx(0.436)}
     assert doc["f_com_N"] == pytest.approx([0.0, 0.0, -0.436 * 9.80665])
     assert {"alpha", "beta", "gamma", "d_min", "penalty"} <= set(doc["weights"])

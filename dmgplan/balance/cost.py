@@ -1,7 +1,9 @@
 """The cost of WB Problem 1 (eq. 10-11): separation penalties and ``J`` of grasp pairs.
 
-``J(p1, p2) = alpha (r1' - r2')^2 + beta |r_a|^2 + gamma c(p_r)`` with the stick projections
-``r1', r2'`` (dimensionless, WB eq. 3), the COM offset from the grasp line ``r_a`` (m, WB eq. 5),
+``J(p1, p2) = alpha (r1' - r2')^2 + beta |r_a x f_hat|^2 + gamma c(p_r)`` with the stick projections
+``r1', r2'`` (dimensionless, WB eq. 3), the COM offset from the grasp line ``r_a`` (m, WB eq. 5), the
+direction ``f_hat`` of the force at the COM (the torque term generalises WB eq. 10's ``|r_a|^2``,
+docs/theory.md#torque-cost-under-tilted-gravity; without a direction the printed ``|r_a|^2`` is used),
 ``p_r = p2 - p1`` and the separation penalty ``c`` (m^2, WB eq. 11). The paper's weights assume SI
 units. :func:`cost` broadcasts over grasp pairs; :func:`pair_cost_matrix` evaluates all pairs of two
 candidate sets at once and :func:`pair_grid` finds their argmin in bounded memory.
@@ -14,7 +16,7 @@ import math
 import numpy as np
 
 from dmgplan.balance.weights import BalanceWeights
-from dmgplan.mechanics.wrench import com_offset, pair_geometry, stick_projections
+from dmgplan.mechanics.wrench import com_offset, pair_geometry, stick_projections, unit_direction
 
 MAX_PAIRS_PER_CHUNK = 1 << 20
 """Largest number of node pairs whose costs are held in memory at once (about 8 MB per array)."""
@@ -85,10 +87,10 @@ def penalty(p_r, weights: BalanceWeights) -> np.ndarray:
     return fn(p_r, weights.d_min)
 
 
-def cost(p1, p2, p_com, weights: BalanceWeights) -> np.ndarray:
+def cost(p1, p2, p_com, weights: BalanceWeights, f_dir=None) -> np.ndarray:
     """Cost of Problem 1 (WB eq. 10) for grasp pairs, vectorised over leading dimensions.
 
-    ``J = alpha (r1' - r2')^2 + beta |r_a|^2 + gamma c(p_r)``, with ``r1', r2'`` from WB eq. 3,
+    ``J = alpha (r1' - r2')^2 + beta |r_a x f_hat|^2 + gamma c(p_r)``, with ``r1', r2'`` from WB eq. 3,
     ``r_a`` from WB eq. 5 and ``c`` from WB eq. 11 (see :class:`BalanceWeights`).
 
     Parameters
@@ -98,6 +100,10 @@ def cost(p1, p2, p_com, weights: BalanceWeights) -> np.ndarray:
     p_com : array_like, shape (..., 3)
         Centre of mass (m).
     weights : BalanceWeights
+    f_dir : array_like, shape (3,), optional
+        Direction of the force at the COM (``f_com``, any length). Given, the torque term is
+        ``|r_a x f_hat|^2 = |r_a|^2 - (r_a . f_hat)^2``, so that ``beta`` times it is the squared
+        torque per unit ``|f_com|^2`` (WB eq. 6); None: the printed ``|r_a|^2``.
 
     Returns
     -------
@@ -106,9 +112,10 @@ def cost(p1, p2, p_com, weights: BalanceWeights) -> np.ndarray:
 
     Notes
     -----
-    ``r_a`` is the full 3-D offset of the COM from the grasp line, as printed: a COM at height
-    ``dz`` above the grasp plane adds the constant ``beta dz^2`` to every pair (it does not move
-    the optimum), while the torque error ``|r_a x f_com|`` only sees the horizontal part.
+    For a level tray (``f_hat`` along the normal) with the grasps at one height the two forms
+    differ by the constant ``beta dz^2`` of a COM at height ``dz`` above the grasp plane: the
+    optimum is the same. Under tilted gravity only the perpendicular form minimises the torque
+    (docs/theory.md#torque-cost-under-tilted-gravity).
     """
     p1, p2, pc = (np.asarray(a, dtype=float) for a in (p1, p2, p_com))
     r1p, r2p = stick_projections(p1, p2, pc)
@@ -117,22 +124,26 @@ def cost(p1, p2, p_com, weights: BalanceWeights) -> np.ndarray:
         j = j + weights.alpha * (r1p - r2p) ** 2
     if weights.beta:
         ra = com_offset(p1, p2, pc)
-        j = j + weights.beta * np.sum(ra * ra, axis=-1)
+        ra2 = np.sum(ra * ra, axis=-1)
+        if f_dir is not None:
+            ra2 = ra2 - (ra @ unit_direction(f_dir)) ** 2
+        j = j + weights.beta * ra2
     j = np.asarray(j, dtype=float)
     return np.where(np.isnan(j), np.inf, j)
 
 
-def pair_cost_matrix(P1: np.ndarray, P2: np.ndarray, p_com: np.ndarray, weights: BalanceWeights) -> np.ndarray:
+def pair_cost_matrix(P1: np.ndarray, P2: np.ndarray, p_com: np.ndarray, weights: BalanceWeights,
+                     f_dir=None) -> np.ndarray:
     """``J`` of all pairs of rows of P1 (n1, 3) and P2 (n2, 3), shape (n1, n2) (WB eq. 10).
 
     The same quantities as :func:`cost` (WB eq. 3, 5, 11), computed from (n1, n2) arrays and one
     matrix product instead of (n1, n2, 3) temporaries (:func:`dmgplan.mechanics.wrench.pair_geometry`
     gives ``|p_r|^2``, ``r1'`` and ``|r_a|^2``), and the printed penalty's ``|p_r - d_min 1|^2 = |p_r|^2 - 2 d_min sum_k p_rk + 3 d_min^2``.
-    A pair with ``p1 == p2`` costs ``inf``.
+    A pair with ``p1 == p2`` costs ``inf``. ``f_dir`` as in :func:`cost` (``|r_a x f_hat|^2``).
     """
     P1 = np.asarray(P1, dtype=float)
     P2 = np.asarray(P2, dtype=float)
-    g = pair_geometry(P1, P2, p_com)
+    g = pair_geometry(P1, P2, p_com, f_dir)
     nn = g.pr2
     with np.errstate(invalid="ignore"):
         if not weights.gamma:
@@ -147,12 +158,13 @@ def pair_cost_matrix(P1: np.ndarray, P2: np.ndarray, p_com: np.ndarray, weights:
         if weights.alpha:
             J += weights.alpha * (2.0 * g.r1p - 1.0) ** 2
         if weights.beta:
-            J += weights.beta * g.ra2
+            J += weights.beta * (g.ra2 if g.ra2_perp is None else g.ra2_perp)
     J[~(nn > 0) | np.isnan(J)] = np.inf
     return J
 
 
-def pair_grid(P1: np.ndarray, P2: np.ndarray, p_com, weights: BalanceWeights) -> tuple[int, int, float, int, np.ndarray | None]:
+def pair_grid(P1: np.ndarray, P2: np.ndarray, p_com, weights: BalanceWeights,
+              f_dir=None) -> tuple[int, int, float, int, np.ndarray | None]:
     """Argmin of ``J`` over all pairs of rows of P1 (n1, 3) and P2 (n2, 3), chunked by rows.
 
     Returns (i, j, J_min, chunks, J) with ties to the smallest (i, j) in row-major order; ``J`` is
@@ -164,7 +176,7 @@ def pair_grid(P1: np.ndarray, P2: np.ndarray, p_com, weights: BalanceWeights) ->
     pc = np.asarray(p_com, dtype=float)
     full = None
     for sl in pair_chunks(n1, n2):
-        J = pair_cost_matrix(P1[sl], P2, pc, weights)
+        J = pair_cost_matrix(P1[sl], P2, pc, weights, f_dir)
         chunks += 1
         if sl.start == 0 and sl.stop >= n1:
             full = J

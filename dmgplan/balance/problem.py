@@ -191,7 +191,7 @@ class BalanceProblem:
         tray : Tray
         com : array_like, shape (2,) or (3,)
             COM of tray plus objects (m, tray frame); with two numbers z is the tray's mid-plane
-            (:attr:`Tray.mid_z`). See :func:`combined_com`.
+            (:attr:`Tray.mid_plane_z`). See :func:`combined_com`.
         mass_total : float, optional
             Total mass (kg); default the tray's own mass.
         weights : BalanceWeights, optional
@@ -206,7 +206,7 @@ class BalanceProblem:
         """
         c = np.asarray(com, dtype=float).reshape(-1)
         if c.size == 2:
-            c = np.array([c[0], c[1], tray.mid_z])
+            c = np.array([c[0], c[1], tray.mid_plane_z])
         if c.size != 3:
             raise InputError(f"the COM must have 2 or 3 coordinates (m), got {c.size}")
         if not np.all(np.isfinite(c)):
@@ -259,7 +259,7 @@ class BalanceProblem:
         w = grasp_wrenches(p1, p2, self.p_com, self.f_com)
         t = float(w.torque)
         return {
-            "J": float(cost(p1, p2, self.p_com, self.weights)),
+            "J": float(cost(p1, p2, self.p_com, self.weights, self.f_com)),
             "force_error_N": float(w.force_error),
             "torque_error_Nm": float(w.torque_error),
             "force1_N": float(w.force1),

@@ -148,7 +148,7 @@ def solve_grid(dmg: DMG, candidates1, candidates2, p_com, f_com, weights: Balanc
     c1, c2 = _as_candidates(candidates1, 1), _as_candidates(candidates2, 2)
     gp = dmg.grasp_points
     pc = np.asarray(p_com, dtype=float)
-    i, j, jmin, chunks, full = pair_grid(gp[c1], gp[c2], pc, weights)
+    i, j, jmin, chunks, full = pair_grid(gp[c1], gp[c2], pc, weights, f_com)
     n1, n2 = int(c1[i]), int(c2[j])
     fe, te = _errors(gp[n1], gp[n2], pc, f_com)
     return SolverResult(
@@ -187,7 +187,8 @@ def _region_constraint(region: Region, sl: slice) -> dict:
     return {"type": "ineq", "fun": lambda x: np.atleast_1d(-region.signed_distance(x[sl]))}
 
 
-def _slsqp(x0: np.ndarray, z: tuple[float, float], p_com, weights: BalanceWeights, regions, maxiter: int, ftol: float):
+def _slsqp(x0: np.ndarray, z: tuple[float, float], p_com, weights: BalanceWeights, regions, maxiter: int, ftol: float,
+           f_com=None):
     """Run SLSQP on ``x = (x1, y1, x2, y2)``; returns scipy's OptimizeResult."""
     from scipy.optimize import minimize
 
@@ -204,14 +205,14 @@ def _slsqp(x0: np.ndarray, z: tuple[float, float], p_com, weights: BalanceWeight
 
     def fun(x):
         p1, p2 = points(x)
-        v = float(cost(p1, p2, pc, weights)[0])
+        v = float(cost(p1, p2, pc, weights, f_com)[0])
         return v if math.isfinite(v) else 1e12
 
     def jac(x):
         # central differences, one vectorised call of the cost on 8 points
         X = np.concatenate([x + eye, x - eye])
         p1, p2 = points(X)
-        v = cost(p1, p2, pc, weights)
+        v = cost(p1, p2, pc, weights, f_com)
         v = np.where(np.isfinite(v), v, 1e12)
         return (v[:4] - v[4:]) / (2 * h)
 
@@ -221,7 +222,7 @@ def _slsqp(x0: np.ndarray, z: tuple[float, float], p_com, weights: BalanceWeight
 
 
 def _snap(dmg: DMG, c1: np.ndarray, c2: np.ndarray, p1, p2, p_com, weights: BalanceWeights, k: int,
-          extra: tuple[int, int] | None = None) -> tuple[int, int, float, int]:
+          extra: tuple[int, int] | None = None, f_com=None) -> tuple[int, int, float, int]:
     """Best node pair among the ``k`` candidates of each gripper nearest (x, y) to ``p1``, ``p2``
     (plus the ``extra`` pair). Ties go to the pair closest to ``(p1, p2)``.
 
@@ -239,7 +240,7 @@ def _snap(dmg: DMG, c1: np.ndarray, c2: np.ndarray, p1, p2, p_com, weights: Bala
     if extra is not None:
         n1 = np.union1d(n1, [extra[0]])
         n2 = np.union1d(n2, [extra[1]])
-    J = cost(gp[n1][:, None, :], gp[n2][None, :, :], p_com, weights)
+    J = cost(gp[n1][:, None, :], gp[n2][None, :, :], p_com, weights, f_com)
     jmin = J.min()
     ii, jj = np.nonzero(J <= jmin)
     dist = (np.linalg.norm(gp[n1[ii], :2] - np.asarray(p1, float)[:2], axis=1)
@@ -294,12 +295,12 @@ def solve_slsqp(dmg: DMG, candidates1, candidates2, p_com, f_com, weights: Balan
     s1, s2 = int(start[0]), int(start[1])
     x0 = np.concatenate([gp[s1, :2], gp[s2, :2]])
     z = (_plane_z(dmg, c1), _plane_z(dmg, c2))
-    res = _slsqp(x0, z, pc, weights, regions, maxiter, ftol)
+    res = _slsqp(x0, z, pc, weights, regions, maxiter, ftol, f_com)
     p1 = np.array([res.x[0], res.x[1], z[0]])
     p2 = np.array([res.x[2], res.x[3], z[1]])
-    n1, n2, jn, pairs = _snap(dmg, c1, c2, p1, p2, pc, weights, k)
+    n1, n2, jn, pairs = _snap(dmg, c1, c2, p1, p2, pc, weights, k, f_com=f_com)
     fe, te = _errors(gp[n1], gp[n2], pc, f_com)
-    jc = float(cost(p1, p2, pc, weights))
+    jc = float(cost(p1, p2, pc, weights, f_com))
     return SolverResult(
         "slsqp", p1, p2, n1, n2, jn, fe, te, int(res.nit), time.perf_counter() - t0, bool(res.success),
         f"SLSQP from start nodes ({s1}, {s2}): {res.message}; snapped to the best of {pairs} nearby node pairs",
@@ -329,14 +330,14 @@ def solve_grid_slsqp(dmg: DMG, candidates1, candidates2, p_com, f_com, weights: 
     pc = np.asarray(p_com, dtype=float)
     z = (_plane_z(dmg, c1), _plane_z(dmg, c2))
     x0 = np.concatenate([gp[g.node1, :2], gp[g.node2, :2]])
-    res = _slsqp(x0, z, pc, weights, regions, maxiter, ftol)
+    res = _slsqp(x0, z, pc, weights, regions, maxiter, ftol, f_com)
     p1 = np.array([res.x[0], res.x[1], z[0]])
     p2 = np.array([res.x[2], res.x[3], z[1]])
-    jc = float(cost(p1, p2, pc, weights))
+    jc = float(cost(p1, p2, pc, weights, f_com))
     if not (math.isfinite(jc) and jc <= g.J_continuous + 1e-15):
         # SLSQP drifted (e.g. outside the regions): keep the grid's point as the continuous optimum
         p1, p2, jc = g.p1.copy(), g.p2.copy(), g.J_continuous
-    n1, n2, jn, pairs = _snap(dmg, c1, c2, p1, p2, pc, weights, k, extra=(g.node1, g.node2))
+    n1, n2, jn, pairs = _snap(dmg, c1, c2, p1, p2, pc, weights, k, extra=(g.node1, g.node2), f_com=f_com)
     fe, te = _errors(gp[n1], gp[n2], pc, f_com)
     status = "converged" if res.success else "did not converge"
     return SolverResult(

@@ -65,7 +65,7 @@ def least_motion_pair(problem: BalanceProblem, J_star: float, tol: float = DEFAU
         chunks = pair_chunks(len(c1), len(c2))
     for sl in chunks:
         a = sl.start
-        J = pair_costs if pair_costs is not None else pair_cost_matrix(P1[sl], P2, problem.p_com, w)
+        J = pair_costs if pair_costs is not None else pair_cost_matrix(P1[sl], P2, problem.p_com, w, problem.f_com)
         motion = np.minimum(d1a[sl, None] + d2a[None, :], d1b[sl, None] + d2b[None, :])
         score = np.where(J <= slack, J + lam * motion, np.inf)
         k = int(np.argmin(score))

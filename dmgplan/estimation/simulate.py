@@ -174,7 +174,7 @@ def simulate_tray_log(tray, com, mass_objects: float, n_samples: int, *, p1=None
         :class:`dmgplan.model.tray.Tray`; gives its mass, gravity, mid-plane and start grasps.
     com : array_like, shape (2,) or (3,)
         Combined COM of tray plus objects (m); z defaults to the tray's mid-plane
-        (:attr:`Tray.mid_z`). The same meaning as ``balance --com``.
+        (:attr:`Tray.mid_plane_z`). The same meaning as ``balance --com``.
     mass_objects : float
         Mass of the objects on the tray (kg), added to the tray's own mass.
     n_samples : int
@@ -188,7 +188,7 @@ def simulate_tray_log(tray, com, mass_objects: float, n_samples: int, *, p1=None
     if com.shape not in ((2,), (3,)) or not np.all(np.isfinite(com)):
         raise InputError(f"COM: expected 2 or 3 finite numbers x y [z] (m), got {com.tolist()}")
     if com.shape == (2,):
-        com = np.array([com[0], com[1], tray.mid_z])
+        com = np.array([com[0], com[1], tray.mid_plane_z])
     m_obj = _nonneg(mass_objects, "objects' mass")
     if m_obj == 0 and np.linalg.norm(com[:2] - tray.com[:2]) > 1e-3:
         LOG.warning(

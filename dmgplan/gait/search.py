@@ -232,14 +232,14 @@ def goal_pairs(problem: BalanceProblem, kind: str = "balanced", tolerance: float
             info["targets"].update({"tie_break": tie_tol, "nodes": [t1, t2], "J": jt})
         targets = (int(t1), int(t2))
         straight = [targets]
-        j_max = float(cost(dmg.grasp_points[t1], dmg.grasp_points[t2], problem.p_com, w))
+        j_max = float(cost(dmg.grasp_points[t1], dmg.grasp_points[t2], problem.p_com, w, problem.f_com))
     else:
         j_max = j_star + tolerance * (w.alpha + w.beta)
         c1, c2 = problem.candidates[1], problem.candidates[2]
         gp = dmg.grasp_points
         straight = []
         for sl in pair_chunks(len(c1), len(c2)):
-            J = cost(gp[c1[sl]][:, None, :], gp[c2][None, :, :], problem.p_com, w)
+            J = cost(gp[c1[sl]][:, None, :], gp[c2][None, :, :], problem.p_com, w, problem.f_com)
             ii, jj = np.nonzero(J <= j_max)
             straight.extend(zip(c1[sl.start + ii].tolist(), c2[jj].tolist()))
     swapped = [(b, a) for a, b in straight if comp[b] == c1s and comp[a] == c2s and a != b]

@@ -15,6 +15,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from dmgplan.errors import InputError
+
 
 def gravity_force(mass, gravity=(0.0, 0.0, -9.80665)) -> np.ndarray:
     """Force at the COM, ``f_com = m g`` (N), shape (..., 3).
@@ -159,15 +161,19 @@ class PairGeometry(NamedTuple):
         ``r1' = dpr / |p_r|^2`` (dimensionless; ``r2' = 1 - r1'``); NaN or inf where ``p1 == p2``.
     ra2 : ndarray
         ``|r_a|^2`` (m^2), the squared distance of the COM from the grasp line (WB eq. 5).
+    ra2_perp : ndarray or None
+        ``|r_a x f_hat|^2`` (m^2), the part of ``|r_a|^2`` perpendicular to the force direction
+        ``f_hat`` (docs/theory.md#torque-cost-under-tilted-gravity); None when no direction was given.
     """
 
     pr2: np.ndarray
     dpr: np.ndarray
     r1p: np.ndarray
     ra2: np.ndarray
+    ra2_perp: np.ndarray | None = None
 
 
-def pair_geometry(P1, P2, p_com) -> PairGeometry:
+def pair_geometry(P1, P2, p_com, f_dir=None) -> PairGeometry:
     """:func:`stick_projections` and ``|r_a|^2`` of every pair ``(P1[i], P2[j])``, vectorised.
 
     Computed from (n1, n2) arrays and one matrix product instead of (n1, n2, 3) temporaries: with
@@ -183,6 +189,9 @@ def pair_geometry(P1, P2, p_com) -> PairGeometry:
         Grasp points of gripper 2 (m).
     p_com : array_like, shape (3,)
         Centre of mass (m).
+    f_dir : array_like, shape (3,), optional
+        Direction of the force at the COM (any length); with it ``ra2_perp`` is
+        ``|r_a|^2 - (r_a . f_hat)^2`` with ``r_a . f_hat = d1 . f_hat - r1' (p_r . f_hat)``.
     """
     P1 = np.asarray(P1, dtype=float)
     P2 = np.asarray(P2, dtype=float)
@@ -195,7 +204,21 @@ def pair_geometry(P1, P2, p_com) -> PairGeometry:
     with np.errstate(invalid="ignore", divide="ignore"):
         r1p = dpr / nn
         ra2 = np.maximum(np.einsum("ij,ij->i", d1, d1)[:, None] - r1p * dpr, 0.0)
-    return PairGeometry(nn, dpr, r1p, ra2)
+        perp = None
+        if f_dir is not None:
+            u = unit_direction(f_dir)
+            rau = (d1 @ u)[:, None] - r1p * ((P2 @ u)[None, :] - (P1 @ u)[:, None])
+            perp = np.maximum(ra2 - rau * rau, 0.0)
+    return PairGeometry(nn, dpr, r1p, ra2, perp)
+
+
+def unit_direction(f_dir) -> np.ndarray:
+    """``f_dir / |f_dir|`` (shape (3,)); a zero or non-finite direction is an error."""
+    u = np.asarray(f_dir, dtype=float).reshape(3)
+    n = float(np.linalg.norm(u))
+    if not (math.isfinite(n) and n > 0):
+        raise InputError(f"the force direction must be a non-zero finite vector, got {u.tolist()}")
+    return u / n
 
 
 def wrench_norms(p1, p2, p_com, f_com) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -79,15 +79,25 @@ class Tray:
 
     @property
     def mid_z(self) -> float:
-        """Height (m, along the tray's up axis) of the tray's own centre of mass."""
+        """Height (m, along the tray's up axis, i.e. against gravity) of the tray's own centre of
+        mass. A height, not a z coordinate: under tilted gravity it differs from
+        :attr:`mid_plane_z`, which is what a point given by (x, y) gets as its z."""
         return float(self.com @ self.up)
 
+    @property
+    def mid_plane_z(self) -> float:
+        """z (m, tray frame) of the tray's mid-plane: the z of its own centre of mass.
+
+        The z given to COMs and start points given by (x, y) only, whatever the direction of
+        gravity."""
+        return float(self.com[2])
+
     def start_points(self) -> dict[int, np.ndarray]:
-        """Default start grasp points {1: (3,), 2: (3,)} (m): config x, y; z at :attr:`mid_z`
+        """Default start grasp points {1: (3,), 2: (3,)} (m): config x, y; z at :attr:`mid_plane_z`
         when the config gives only x, y."""
         out = {}
         for i, p in self.config.start.items():
-            out[i] = np.asarray(p, float) if p.size == 3 else np.array([p[0], p[1], self.mid_z])
+            out[i] = np.asarray(p, float) if p.size == 3 else np.array([p[0], p[1], self.mid_plane_z])
         return out
 
     def describe(self) -> dict:

@@ -144,7 +144,7 @@ class Planner:
         else:
             c = np.asarray(com, float).reshape(-1)
             if c.size == 2:
-                c = np.array([c[0], c[1], self.tray.mid_z])
+                c = np.array([c[0], c[1], self.tray.mid_plane_z])
             if c.size != 3 or not np.all(np.isfinite(c)):
                 raise InputError(f"the COM must be 2 or 3 finite numbers (m), got {np.asarray(com).tolist()}")
         self._check_com(c)

@@ -73,7 +73,7 @@ def register(app: typer.Typer) -> None:
             t, xyz, mass, samples, p1=p1, p2=p2, rate=rate, noise_force=noise_force, noise_torque=noise_torque,
             bias=bias, slides=_slides(slide, samples), seed=seed,
         )
-        truth = np.array(xyz if len(xyz) == 3 else (*xyz, t.mid_z))
+        truth = np.array(xyz if len(xyz) == 3 else (*xyz, t.mid_plane_z))
         comments = [
             f"dmgplan simulate: tray {t.name}; com {truth.tolist()} m; objects' mass {mass} kg "
             f"(total {t.config.mass + mass:.6g} kg); seed {seed}",
