@@ -47,15 +47,18 @@ def arc_samples(dmg: DMG, node: int) -> np.ndarray:
     s, e = float(dmg.arc_start[node]), float(dmg.arc_end[node])
     L = float(arc_length(s, e))
     step = dmg.resolution.angle_step
-    if dmg.arc_lengths[node] == 0.0 and _full_circle(dmg, node):
+    if _full_circle(dmg, node):
         L = TWO_PI - step
     m = max(int(round(L / step)), 0) + 1
     return wrap(s + np.linspace(0.0, L, m)) if m > 1 else np.array([float(wrap(s))])
 
 
 def _full_circle(dmg: DMG, node: int) -> bool:
-    # an arc (0, 2 pi) wraps to length 0; treat it as the full circle
-    return bool(np.isclose(dmg.arc_end[node] - dmg.arc_start[node], TWO_PI))
+    """Whether the gripper is free at every angle at a node: an arc (0, 2 pi) (which wraps to length
+    0) or the builder's form of it, every sampled angle free, ``(0, (K - 1) step)``."""
+    from dmgplan.planning.trajectory import free_all_round
+
+    return free_all_round(dmg, node)
 
 
 def _obstacle_objects(obstacles) -> list:
@@ -154,3 +157,30 @@ def target_angle(dmg: DMG, node: int, tray=None, obstacles=None, rule: str = "cl
     off = np.abs(wrap(th[ok] - mid + math.pi) - math.pi)
     i = int(ok[np.argmin(off)])
     return TargetAngle(float(th[i]), "clearance", float(clr[i]))
+
+
+def ranked_angles(dmg: DMG, node: int, tray, obstacles=None, rule: str = "clearance", limit: int = 4) -> list[TargetAngle]:
+    """Orientations at a node to try in turn: :func:`target_angle`'s first, then the other angles of
+    the arc that are clear of the tray and the ``obstacles``, by decreasing clearance.
+
+    Parameters
+    ----------
+    limit : int
+        Number of angles returned at most (>= 1).
+
+    Returns
+    -------
+    list of TargetAngle
+    """
+    first = target_angle(dmg, node, tray, obstacles, rule)
+    out = [first]
+    th = arc_samples(dmg, node)
+    if tray is None or len(th) < 2 or limit <= 1:
+        return out
+    clr = gripper_clearance(dmg, node, th, tray, obstacles)
+    for i in np.argsort(-clr, kind="stable"):
+        if len(out) >= limit or not clr[i] > 0:
+            break
+        if abs(float(wrap(th[i] - first.angle + math.pi)) - math.pi) > 1e-9:
+            out.append(TargetAngle(float(th[i]), "clearance", float(clr[i])))
+    return out

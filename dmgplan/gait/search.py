@@ -242,7 +242,12 @@ def goal_pairs(problem: BalanceProblem, kind: str = "balanced", tolerance: float
             J = cost(gp[c1[sl]][:, None, :], gp[c2][None, :, :], problem.p_com, w, problem.f_com)
             ii, jj = np.nonzero(J <= j_max)
             straight.extend(zip(c1[sl.start + ii].tolist(), c2[jj].tolist()))
-    swapped = [(b, a) for a, b in straight if comp[b] == c1s and comp[a] == c2s and a != b]
+    # swapped: gripper 1 takes gripper 2's node and vice versa, only where each node lies in the
+    # region of the gripper that takes it (a gripper never leaves its own region)
+    gpts = dmg.grasp_points
+    in1 = problem.regions[1].contains(gpts[:, :2])
+    in2 = problem.regions[2].contains(gpts[:, :2])
+    swapped = [(b, a) for a, b in straight if comp[b] == c1s and comp[a] == c2s and a != b and in1[b] and in2[a]]
     straight = [(a, b) for a, b in straight if comp[a] == c1s and comp[b] == c2s and a != b]
     pairs = frozenset(straight) | frozenset(swapped)
     if not pairs:

@@ -6,6 +6,10 @@ gripper's whole body as an obstacle at ``m_start``, then the second (m) with the
 as given and swapped: four alternatives in all. They are compared by total cost (path lengths with
 obstacle penalties; the paper compares path size, available as ``compare="size"``). A null path
 (start = goal) is legal. Objects on the tray stay attached to the :class:`ObstacleSet` throughout.
+
+A gripper never leaves its own region: given the regions, an assignment that puts a gripper's
+target outside its region (the swapped one, unless each target lies in the other gripper's region)
+is infeasible and says why.
 """
 
 from __future__ import annotations
@@ -203,8 +207,28 @@ def paths(obs: ObstacleSet, first: int, n_start: int, n_goal: int, m_start: int,
     return [pn, pm]
 
 
-def _alternative(obs, order, starts, targets, angles) -> Alternative:
+def region_error(dmg: DMG, targets: dict[int, int], regions) -> str | None:
+    """Why an assignment puts a gripper's target outside its own region (None when both lie in theirs).
+
+    ``regions`` is ``{1: Region, 2: Region}`` tested on the target's grasp point (x, y), as the
+    candidates of Problem 1 are; None skips the test.
+    """
+    if regions is None:
+        return None
+    for g in (1, 2):
+        n = int(targets[g])
+        xy = dmg.grasp_points[n, :2]
+        if not bool(np.all(regions[g].contains(xy[None, :]))):
+            return (f"gripper {g}'s target node {n} at ({xy[0]:.4f}, {xy[1]:.4f}) m lies outside gripper {g}'s "
+                    f"region {np.round(regions[g].bounds, 4).tolist()}")
+    return None
+
+
+def _alternative(obs, order, starts, targets, angles, regions=None) -> Alternative:
     first, second = order
+    why = region_error(obs.dmg, targets, regions)
+    if why is not None:
+        return Alternative(order, dict(targets), [], why)
     try:
         ps = paths(obs, first, starts[first], targets[first], starts[second], targets[second], angles)
         return Alternative(order, dict(targets), ps)
@@ -213,7 +237,8 @@ def _alternative(obs, order, starts, targets, angles) -> Alternative:
 
 
 def find_in_hand_paths(obs: ObstacleSet, starts: dict[int, int], targets: tuple[int, int],
-                       angles: dict[tuple[int, int], float], compare: str = "cost") -> tuple[Alternative, list[Alternative]]:
+                       angles: dict[tuple[int, int], float], compare: str = "cost",
+                       regions=None) -> tuple[Alternative, list[Alternative]]:
     """WB Algorithm 1: the best of four alternatives (two orders x as-given/swapped targets).
 
     Parameters
@@ -227,6 +252,9 @@ def find_in_hand_paths(obs: ObstacleSet, starts: dict[int, int], targets: tuple[
         ``(gripper, node) -> angle`` (rad) for both grippers at their starts and at both targets.
     compare : {"cost", "size"}
         Total cost (path lengths with penalties; default) or the paper's node count.
+    regions : dict {1: Region, 2: Region}, optional
+        Each gripper's region: an assignment with a target outside its gripper's region is
+        infeasible (:func:`region_error`).
 
     Returns
     -------
@@ -241,6 +269,6 @@ def find_in_hand_paths(obs: ObstacleSet, starts: dict[int, int], targets: tuple[
     alts = []
     for tg in ({1: t1, 2: t2}, {1: t2, 2: t1}):
         for order in ((1, 2), (2, 1)):
-            alts.append(_alternative(obs, order, starts, tg, angles))
+            alts.append(_alternative(obs, order, starts, tg, angles, regions))
     best = min(alts, key=lambda a: a.key(compare))
     return best, alts

@@ -26,9 +26,11 @@ from dmgplan.io import schemas
 from dmgplan.mechanics.wrench import gravity_force
 from dmgplan.model.objects import TrayObject
 from dmgplan.model.tray import Tray
+from dmgplan.planning.motion import Motion, choose_motion
 from dmgplan.planning.options import PlanOptions
-from dmgplan.planning.ordering import find_in_hand_paths
-from dmgplan.planning.trajectory import MotionLimits, path_segments, time_plan, wrench_profile
+from dmgplan.planning.ordering import Alternative, find_in_hand_paths
+from dmgplan.planning.sweep import SWEEP_ANGLE, SWEEP_STEP
+from dmgplan.planning.trajectory import MotionLimits, time_plan, wrench_profile
 
 SCHEMA = schemas.PLAN
 
@@ -176,12 +178,33 @@ class Planner:
             self._angles[node] = (ta.angle, ta.rule)
         return self._angles[node]
 
-    def grasp_json(self, node: int) -> dict:
-        """JSON of a gripper standing at a node: node, contact, grasp point, normal, angle and its rule."""
-        a, rule = self.angle(node)
+    def grasp_json(self, node: int, angle: tuple[float, str] | None = None) -> dict:
+        """JSON of a gripper standing at a node: node, contact, grasp point, normal, angle and its rule
+        (``angle``: the (angle, rule) the motion chose; default :meth:`angle`)."""
+        a, rule = angle if angle is not None else self.angle(node)
         d = self.dmg
         return {"node": int(node), "position": d.positions[node].tolist(), "grasp_point": d.grasp_points[node].tolist(),
                 "normal": d.normals[node].tolist(), "angle": a, "angle_rule": rule}
+
+    def _motion(self, best: Alternative, alts: list[Alternative], starts: dict[int, int]) -> tuple[Alternative, Motion]:
+        """The alternative and motion to execute: the first collision-free one in the order of the
+        alternatives (:func:`dmgplan.planning.motion.choose_motion`).
+
+        When none is collision-free, a motion whose only hits are slides over penalised edges is
+        kept (reported with ``collision_free: false``); a blocked rotation or rest pose raises
+        :class:`UnreachableError` naming the blocker.
+        """
+        feasible = sorted((a for a in alts if a.feasible), key=lambda a: a.key(self.options.compare))
+        cands = [[(p.gripper, p.nodes) for p in a.paths] for a in feasible]
+        objs = [ob.obstacle for ob in self.objects]
+        clean, other = choose_motion(self, cands, starts, objs)
+        m = clean or other
+        if m is None:
+            raise UnreachableError("no alternative of Algorithm 1 is feasible")
+        if clean is None and (m.rotation_blocked or self.options.block):
+            raise UnreachableError(f"every alternative's motion collides: {m.hits[0].describe()}")
+        alt = feasible[cands.index(m.paths)]
+        return alt, m
 
     # ------------------------------------------------------------------ the plan
     def plan_from_estimate(self, estimate, source: str, mass: float | None = None) -> dict[str, Any]:
@@ -224,20 +247,16 @@ class Planner:
                    "rule": "least sliding among pairs within tolerance of the optimum"}
             targets = (n1, n2)
         angles = {(g, n): self.angle(n)[0] for g in (1, 2) for n in (*starts.values(), *targets)}
-        best, alts = find_in_hand_paths(self.obstacles, starts, targets, angles, o.compare)
+        best, alts = find_in_hand_paths(self.obstacles, starts, targets, angles, o.compare, prob.regions)
         if not best.feasible:
             raise UnreachableError(f"no in-hand path reaches the balanced targets {targets}: {best.error}")
         if best.penalised and o.block:
             raise UnreachableError("every alternative crosses a blocked obstacle")
+        best, motion = self._motion(best, alts, starts)
         assigned = best.targets
-        segs = []
-        for p in best.paths:
-            g = p.gripper
-            segs.append((g, path_segments(self.dmg, g, p.nodes, self.angle(starts[g])[0], self.angle(assigned[g])[0],
-                                          self.obstacles.samples.angles)))
         d = self.dmg
         start_pose = {g: (d.positions[n], d.normals[n], d.widths[n], self.angle(n)[0]) for g, n in starts.items()}
-        traj = time_plan(d, segs, start_pose, o.motion, o.spacing)
+        traj = time_plan(d, motion.segments, start_pose, o.motion, o.spacing)
         lim = self.tray.config.limits
         f_com = gravity_force(m_tot, self.tray.config.gravity)
         prof = wrench_profile(traj, p_com, f_com, lim.force, lim.torque)
@@ -248,14 +267,18 @@ class Planner:
             **document_header(SCHEMA, self.tray, d, p_com, m_obj, m_tot, f_com, self.weights, prob.regions),
             "objects": [ob.to_dict() for ob in self.objects],
             "start": {str(g): self.grasp_json(n) for g, n in starts.items()},
-            "targets": {str(g): self.grasp_json(n) for g, n in assigned.items()},
+            "targets": {str(g): self.grasp_json(n, motion.goal_angles[g]) for g, n in assigned.items()},
             "solver": {"used": o.solver, "result": res.to_dict(), "tie_break": tie,
                        **({"all": {k: r.to_dict() for k, r in solve_all(prob).items()}} if o.all_solvers else {})},
             "balance": {"before": before, "after": after},
             "compare": o.compare,
             "order": list(best.order),
             "paths": [p.to_dict(d) for p in best.paths],
-            "collision_free": not best.penalised,
+            "collision_free": motion.clean,
+            "collision_check": {"what": "every slide and in-place rotation of both grippers and the final poses, "
+                                        "against every object and the other gripper's body",
+                                "step_m": SWEEP_STEP, "angle_step_rad": SWEEP_ANGLE,
+                                "hits": [h.to_dict() for h in motion.hits]},
             "alternatives": [a.to_dict(d) for a in alts],
             "trajectory": trajectory_json(traj, o.motion),
             "wrench_profile": profile_json(traj, prof, lim),

@@ -17,7 +17,7 @@ import numpy as np
 
 from dmgplan.dmg.graph import DMG, interpolate_contact
 from dmgplan.errors import InputError
-from dmgplan.geometry.arcs import arc_contains, wrap
+from dmgplan.geometry.arcs import arc_contains, arc_length, wrap
 from dmgplan.mechanics.wrench import grasp_wrenches
 
 
@@ -61,6 +61,23 @@ def trapezoid_duration(distance: float, vmax: float, amax: float) -> float:
     return d / vmax + vmax / amax
 
 
+def trapezoid_time(s, distance: float, vmax: float, amax: float):
+    """Times (s) at which a rest-to-rest trapezoidal move has covered distances ``s``, vectorised
+    (the inverse of :func:`trapezoid_progress`)."""
+    s = np.clip(np.asarray(s, dtype=float), 0.0, abs(distance))
+    d = abs(distance)
+    T = trapezoid_duration(d, vmax, amax)
+    if T == 0:
+        return np.zeros_like(s)
+    vpk = math.sqrt(d * amax) if d <= vmax * vmax / amax else vmax
+    ta = vpk / amax
+    sa = 0.5 * amax * ta * ta
+    acc = np.sqrt(2.0 * s / amax)
+    cruise = ta + (s - sa) / vpk
+    dec = T - np.sqrt(np.maximum(2.0 * (d - s) / amax, 0.0))
+    return np.where(s < sa, acc, np.where(s <= d - sa, cruise, dec))
+
+
 def trapezoid_progress(t, distance: float, vmax: float, amax: float):
     """Distance covered at times ``t`` (s) of a rest-to-rest trapezoidal move, vectorised."""
     t = np.asarray(t, dtype=float)
@@ -96,23 +113,38 @@ class Segment:
     theta0: float
     dtheta: float  # signed rotation (rad)
     duration: float = 0.0
+    node: int | None = None  # the node a rotation turns at
 
 
-def _turn(arc_start: float, arc_end: float, a: float, b: float) -> float:
+def free_all_round(dmg: DMG, node: int) -> bool:
+    """Whether a node's gripper is free at every angle (it may turn either way round).
+
+    True for an arc stored as the full circle (``end - start = 2 pi``) and for the builder's form
+    of it, every sampled angle free: ``(0, (K - 1) step)``.
+    """
+    s, e = float(dmg.arc_start[node]), float(dmg.arc_end[node])
+    if math.isclose(e - s, 2 * math.pi, abs_tol=1e-9):
+        return True
+    step = dmg.resolution.angle_step
+    return float(arc_length(s, e)) >= 2 * math.pi - step * (1 + 1e-6)
+
+
+def _turn(arc_start: float, arc_end: float, a: float, b: float, full: bool = False) -> float:
     """Signed rotation (rad) from angle ``a`` to ``b`` that stays inside the arc ``[arc_start, arc_end]``.
 
     With both angles on the arc, unrolling the arc from its start makes the rotation
-    ``wrap(b - start) - wrap(a - start)``; otherwise the shorter way round is taken.
+    ``wrap(b - start) - wrap(a - start)``; otherwise, and on a node free at every angle (``full``),
+    the shorter way round is taken.
     """
     tol = 1e-9
-    if arc_contains(arc_start, arc_end, a, tol) and arc_contains(arc_start, arc_end, b, tol):
+    if not full and arc_contains(arc_start, arc_end, a, tol) and arc_contains(arc_start, arc_end, b, tol):
         return float(wrap(b - arc_start + tol) - wrap(a - arc_start + tol))
     d = float(wrap(b - a))
     return d - 2 * math.pi if d > math.pi else d
 
 
 def path_segments(dmg: DMG, gripper: int, nodes: list[int], start_angle: float, goal_angle: float,
-                  edge_angles: np.ndarray) -> list[Segment]:
+                  edge_angles: np.ndarray, flips: frozenset[int] = frozenset()) -> list[Segment]:
     """Segments of one gripper's path: rotations at nodes and merged straight slides.
 
     Parameters
@@ -125,16 +157,26 @@ def path_segments(dmg: DMG, gripper: int, nodes: list[int], start_angle: float, 
         Orientation (rad) at the first and last node.
     edge_angles : ndarray, shape (E,)
         Slide angle of each DMG edge (rad).
+    flips : frozenset of int
+        Indices (in path order, among the rotations) of rotations to turn the long way round;
+        honoured only at nodes free at every angle (:func:`free_all_round`), where both ways stay
+        collision-free with the tray.
     """
     segs: list[Segment] = []
     P, N, W = dmg.positions, dmg.normals, dmg.widths
     theta = float(start_angle)
+    count = 0
 
     def rotate(node: int, to: float):
-        nonlocal theta
-        d = _turn(dmg.arc_start[node], dmg.arc_end[node], theta, to)
+        nonlocal theta, count
+        full = free_all_round(dmg, node)
+        d = _turn(dmg.arc_start[node], dmg.arc_end[node], theta, to, full)
         if abs(d) > 1e-12:
-            segs.append(Segment(gripper, "rotate", P[node], P[node], N[node], N[node], W[node], W[node], theta, d))
+            if full and count in flips:
+                d -= math.copysign(2 * math.pi, d)
+            segs.append(Segment(gripper, "rotate", P[node], P[node], N[node], N[node], W[node], W[node], theta, d,
+                                node=int(node)))
+            count += 1
         theta = float(wrap(to))
 
     for a, b in zip(nodes[:-1], nodes[1:]):
@@ -204,7 +246,7 @@ def time_plan(dmg: DMG, segments_by_gripper: list[tuple[int, list[Segment]]], st
         ``gripper -> (position (3,), normal (3,), width, angle)`` before anything moves.
     limits : MotionLimits
     spacing : float
-        Max distance between samples along a slide (m).
+        Max distance between samples along a slide (m): samples are uniform in distance.
     angle_spacing : float
         Max rotation between samples of a rotation (rad).
     """
@@ -234,10 +276,10 @@ def time_plan(dmg: DMG, segments_by_gripper: list[tuple[int, list[Segment]]], st
                 dist = abs(seg.dtheta)
                 seg.duration = trapezoid_duration(dist, limits.wmax, limits.alpha_max)
                 n = max(int(math.ceil(dist / angle_spacing)), 1)
-            # samples uniform in time; progress from the trapezoid
-            tt = np.linspace(0.0, seg.duration, n + 1)[1:]
+            # samples uniform in distance (so that the spacing is a true maximum); times from the trapezoid
+            frac = np.linspace(0.0, 1.0, n + 1)[1:]
             vmax, amax = (limits.vmax, limits.amax) if seg.kind == "slide" else (limits.wmax, limits.alpha_max)
-            frac = trapezoid_progress(tt, dist, vmax, amax) / dist if dist > 0 else np.ones_like(tt)
+            tt = trapezoid_time(frac * dist, dist, vmax, amax) if dist > 0 else np.full(len(frac), seg.duration)
             for tau, f in zip(tt, frac):
                 if seg.kind == "slide":
                     p, nn, w = interpolate_contact(seg.p0, seg.p1, seg.n0, seg.n1, seg.w0, seg.w1, f)

@@ -1,0 +1,147 @@
+"""Choosing a motion that is collision-free in every pose (docs/theory.md#collision-free-motion).
+
+Algorithm 1 gives node paths; the motion also turns each gripper in place at its start, between
+slides and at its target. :func:`choose_motion` tries, in the order of the alternatives, target
+angles chosen with the other gripper and the objects present (the best first, then the next
+clearest angles of the target's arc), and for each blocked rotation at a node free at every angle
+the other direction; every candidate motion is checked as a whole with
+:func:`dmgplan.planning.sweep.motion_hits`. The first candidate without a hit wins.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+from dmgplan.balance.angles import ranked_angles
+from dmgplan.dmg.obstacles import Obstacle
+from dmgplan.planning.sweep import SweepHit, motion_hits
+from dmgplan.planning.trajectory import path_segments
+
+ANGLE_OPTIONS = 3
+"""Target angles tried per gripper and alternative."""
+
+
+@dataclass
+class Motion:
+    """A candidate motion: node paths, target angles, segments and what they hit.
+
+    Attributes
+    ----------
+    paths : list of (gripper, nodes)
+        In execution order.
+    goal_angles : dict {gripper: (angle, rule)}
+    segments : list of (gripper, list of Segment)
+    hits : list of SweepHit
+        Empty when the whole motion is collision-free.
+    """
+
+    paths: list
+    goal_angles: dict
+    segments: list
+    hits: list[SweepHit] = field(default_factory=list)
+
+    @property
+    def clean(self) -> bool:
+        return not self.hits
+
+    @property
+    def rotation_blocked(self) -> bool:
+        """A hit while turning or at rest (not one of the penalised slides)."""
+        return any(h.kind != "slide" for h in self.hits)
+
+
+def _segments(planner, paths, start_angles, goal_angles, flips) -> list:
+    edge_angles = planner.obstacles.samples.angles
+    return [(g, path_segments(planner.dmg, g, nodes, start_angles[g], goal_angles[g][0], edge_angles,
+                              flips.get(g, frozenset())))
+            for g, nodes in paths]
+
+
+def _try(planner, paths, start_angles, goal_angles, start_pose, objects) -> Motion:
+    """Segments for these goal angles; blocked rotations at free-all-round nodes are flipped once."""
+    geom = planner.obstacles.geometry
+    flips: dict[int, frozenset] = {}
+    segs = _segments(planner, paths, start_angles, goal_angles, flips)
+    hits = motion_hits(geom, segs, start_pose, objects)
+    for _ in range(4):
+        new = dict(flips)
+        for h in hits:
+            if h.kind != "rotate":
+                continue
+            g, r = _rotation_index(segs, h.segment)
+            if r is not None and r not in new.get(g, frozenset()):
+                new[g] = new.get(g, frozenset()) | {r}
+        if new == flips:
+            break
+        segs2 = _segments(planner, paths, start_angles, goal_angles, new)
+        hits2 = motion_hits(geom, segs2, start_pose, objects)
+        if len(hits2) >= len(hits):
+            break
+        segs, hits, flips = segs2, hits2, new
+    return Motion(list(paths), dict(goal_angles), segs, hits)
+
+
+def _rotation_index(segs, k: int):
+    """(gripper, index among its rotations) of global segment ``k``."""
+    j = 0
+    for g, ss in segs:
+        r = 0
+        for s in ss:
+            if j == k:
+                return g, (r if s.kind == "rotate" else None)
+            r += s.kind == "rotate"
+            j += 1
+    return None, None
+
+
+def goal_angle_options(planner, paths, starts: dict[int, int], objects) -> list[dict]:
+    """Candidate ``{gripper: (angle, rule)}`` at the grippers' last nodes, best first.
+
+    The first mover's angles are chosen with the other gripper at its start, the second's with
+    the first at its (best) target pose; both with the objects present.
+    """
+    d = planner.dmg
+    geom = planner.obstacles.geometry
+    (g1, nodes1), (g2, nodes2) = paths[0], paths[1]
+    n1, n2 = nodes1[-1], nodes2[-1]
+    s2 = starts[g2]
+    other = Obstacle.gripper(geom, d.positions[s2], d.normals[s2], d.widths[s2], planner.angle(s2)[0], f"gripper {g2}")
+    rule = planner.options.angle_rule
+    first = ranked_angles(d, n1, planner.tray, [*objects, other], rule, ANGLE_OPTIONS)
+    out = []
+    seconds = {}
+    for a1 in first:
+        key = round(a1.angle, 9)
+        if key not in seconds:
+            body = Obstacle.gripper(geom, d.positions[n1], d.normals[n1], d.widths[n1], a1.angle, f"gripper {g1}")
+            seconds[key] = ranked_angles(d, n2, planner.tray, [*objects, body], rule, ANGLE_OPTIONS)
+        for a2 in seconds[key]:
+            out.append({g1: (a1.angle, a1.rule), g2: (a2.angle, a2.rule)})
+    return out
+
+
+def choose_motion(planner, candidates, starts: dict[int, int], objects) -> tuple[Motion | None, Motion | None]:
+    """The first collision-free motion over ``candidates`` (each a list of (gripper, nodes) in
+    execution order) and their goal-angle options; and the first motion tried (for messages).
+
+    Returns
+    -------
+    (clean, first)
+        ``clean`` is None when every candidate hits something.
+    """
+    d = planner.dmg
+    start_angles = {g: planner.angle(n)[0] for g, n in starts.items()}
+    start_pose = {g: (d.positions[n], d.normals[n], d.widths[n], start_angles[g]) for g, n in starts.items()}
+    first_tried = None
+    fallback = None
+    for paths in candidates:
+        for goal_angles in itertools.islice(goal_angle_options(planner, paths, starts, objects), ANGLE_OPTIONS**2):
+            m = _try(planner, paths, start_angles, goal_angles, start_pose, objects)
+            if first_tried is None:
+                first_tried = m
+            if m.clean:
+                return m, first_tried
+            if fallback is None and not m.rotation_blocked:
+                fallback = m
+    return None, fallback or first_tried

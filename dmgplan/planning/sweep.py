@@ -1,0 +1,175 @@
+"""Collision check of a whole two-gripper motion: every slide and every in-place rotation.
+
+The edge costs of a DMG (:mod:`dmgplan.dmg.obstacles`) only check slides at the edge's angle. A
+plan also turns the grippers in place -- from the start angle to the first slide's angle, between
+slides, and from the last slide to the target angle -- and ends with both grippers at rest. This
+module samples every segment of a motion densely (at most :data:`SWEEP_STEP` along a slide and
+:data:`SWEEP_ANGLE` per rotation, both ends included) and checks the moving gripper's whole body
+(the DMG's gripper model, FCL) against every object and against the other gripper's body at its
+pose at that moment; the final rest poses are checked too. A hit names the segment, the gripper,
+the node (rotations) and the obstacle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from dmgplan.dmg.collision import GripperGeometry
+from dmgplan.dmg.graph import interpolate_contact
+from dmgplan.dmg.obstacles import Obstacle
+from dmgplan.geometry.arcs import wrap
+
+SWEEP_STEP = 1e-3
+"""Largest distance (m) between checked poses along a slide."""
+
+SWEEP_ANGLE = math.radians(1.0)
+"""Largest rotation (rad) between checked poses of an in-place rotation."""
+
+
+@dataclass
+class SweepHit:
+    """A pose of a motion where a gripper's body intersects something.
+
+    Attributes
+    ----------
+    segment : int
+        Index of the segment in execution order (-1: the final rest poses).
+    gripper : int
+        The gripper whose body hits.
+    kind : str
+        ``slide``, ``rotate`` or ``rest``.
+    node : int or None
+        The node a rotation turns at.
+    obstacle : str
+        Name of the object or ``gripper k``.
+    position : list of float
+        Contact (m) of the hitting pose.
+    angle : float
+        Orientation (rad) of the hitting pose.
+    """
+
+    segment: int
+    gripper: int
+    kind: str
+    node: int | None
+    obstacle: str
+    position: list
+    angle: float
+
+    def describe(self) -> str:
+        """One line: which gripper, doing what, hits which obstacle."""
+        what = {"slide": "sliding", "rotate": f"turning in place at node {self.node}", "rest": "at rest"}[self.kind]
+        return (f"gripper {self.gripper} {what} hits {self.obstacle} at angle {math.degrees(self.angle):.1f} deg, "
+                f"contact {np.round(self.position, 4).tolist()} m")
+
+    def to_dict(self) -> dict:
+        return {"segment": self.segment, "gripper": self.gripper, "kind": self.kind, "node": self.node,
+                "obstacle": self.obstacle, "position": list(map(float, self.position)), "angle_rad": float(self.angle)}
+
+
+def segment_poses(seg, step: float = SWEEP_STEP, angle_step: float = SWEEP_ANGLE):
+    """Poses along one segment, both ends included, at most ``step`` (m) / ``angle_step`` (rad) apart.
+
+    Parameters
+    ----------
+    seg : dmgplan.planning.trajectory.Segment
+
+    Returns
+    -------
+    points : ndarray, shape (n, 3)
+    normals : ndarray, shape (n, 3)
+    widths : ndarray, shape (n,)
+    thetas : ndarray, shape (n,)
+    """
+    if seg.kind == "slide":
+        n = max(int(math.ceil(float(np.linalg.norm(seg.p1 - seg.p0)) / step)), 1)
+        s = np.linspace(0.0, 1.0, n + 1)
+        p, nn, w = interpolate_contact(seg.p0, seg.p1, seg.n0, seg.n1, seg.w0, seg.w1, s)
+        return p, nn, w, np.full(n + 1, float(seg.theta0))
+    n = max(int(math.ceil(abs(seg.dtheta) / angle_step)), 1)
+    th = wrap(seg.theta0 + np.linspace(0.0, seg.dtheta, n + 1))
+    return (np.repeat(seg.p0[None], n + 1, 0), np.repeat(seg.n0[None], n + 1, 0),
+            np.full(n + 1, float(seg.w0)), np.asarray(th, float))
+
+
+def _reach(geom: GripperGeometry, widths) -> float:
+    """Radius (m) of a sphere about the contact that holds the gripper body at these widths."""
+    r = 0.0
+    for w in np.unique(np.round(np.asarray(widths, float), 6)):
+        for _, c, s in geom.gripper.boxes_at(float(w)):
+            r = max(r, float(np.linalg.norm(c) + 0.5 * np.linalg.norm(s)))
+    return r
+
+
+def first_hit(geom: GripperGeometry, points, normals, widths, thetas, obstacles) -> tuple[int, str] | None:
+    """The first pose (index) whose gripper body intersects one of ``obstacles``, and its name.
+
+    A bounding-sphere broadphase, then FCL on every pose (:meth:`GripperGeometry.poses_collide`
+    with full transforms).
+    """
+    pts = np.asarray(points, float)
+    r = _reach(geom, widths)
+    lo, hi = pts.min(axis=0) - r, pts.max(axis=0) + r
+    best: tuple[int, str] | None = None
+    for ob in obstacles:
+        if np.any(hi < ob.lo) or np.any(lo > ob.hi):
+            continue
+        for o in ob.objs:
+            hits = geom.poses_collide(pts, normals, widths, None, o, thetas=thetas)
+            if hits.any():
+                i = int(np.argmax(hits))
+                if best is None or i < best[0]:
+                    best = (i, ob.name)
+    return best
+
+
+def motion_hits(geom: GripperGeometry, segments_by_gripper, start_pose: dict, objects=(),
+                step: float = SWEEP_STEP, angle_step: float = SWEEP_ANGLE, stop_first: bool = False) -> list[SweepHit]:
+    """Every segment of a two-gripper motion (and the final rest poses) that collides.
+
+    Parameters
+    ----------
+    geom : GripperGeometry
+        The grippers' model (both grippers use the DMG's model).
+    segments_by_gripper : list of (gripper, list of Segment)
+        In execution order (as :func:`dmgplan.planning.trajectory.time_plan` takes them).
+    start_pose : dict
+        ``gripper -> (position (3,), normal (3,), width, angle)`` before anything moves.
+    objects : sequence of Obstacle
+        Objects on the tray.
+    stop_first : bool
+        Return after the first colliding segment.
+
+    Returns
+    -------
+    list of SweepHit
+        At most one per segment (its first colliding pose), in execution order.
+    """
+    pose = {g: (np.asarray(p, float), np.asarray(n, float), float(w), float(a)) for g, (p, n, w, a) in start_pose.items()}
+    objects = list(objects)
+    hits: list[SweepHit] = []
+    k = 0
+    for g, segs in segments_by_gripper:
+        for seg in segs:
+            other = 3 - g
+            body = Obstacle.gripper(geom, *pose[other], name=f"gripper {other}")
+            P, N, W, T = segment_poses(seg, step, angle_step)
+            h = first_hit(geom, P, N, W, T, [*objects, body])
+            if h is not None:
+                i, name = h
+                hits.append(SweepHit(k, g, seg.kind, getattr(seg, "node", None), name, P[i].tolist(), float(T[i])))
+                if stop_first:
+                    return hits
+            pose[g] = (P[-1], N[-1], float(W[-1]), float(T[-1]))
+            k += 1
+    for g in (1, 2):
+        body = Obstacle.gripper(geom, *pose[3 - g], name=f"gripper {3 - g}")
+        p, n, w, a = pose[g]
+        h = first_hit(geom, p[None], n[None], np.array([w]), np.array([a]), [*objects, body])
+        if h is not None:
+            hits.append(SweepHit(-1, g, "rest", None, h[1], p.tolist(), a))
+            break
+    return hits
