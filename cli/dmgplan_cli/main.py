@@ -18,7 +18,7 @@ app = typer.Typer(
 )
 
 # command modules, each with a ``register(app)`` function
-COMMAND_MODULES = ["build", "info", "path", "import_dmg", "balance", "estimate", "simulate", "gait", "show", "export", "validate"]
+COMMAND_MODULES = ["build", "info", "path", "import_dmg", "balance", "estimate", "simulate", "gait", "show", "export", "validate", "verify"]
 
 
 def _version(value: bool) -> None:

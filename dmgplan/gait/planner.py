@@ -41,6 +41,7 @@ from dmgplan.model.objects import TrayObject
 from dmgplan.model.tray import Tray
 from dmgplan.planning.options import PlanOptions
 from dmgplan.planning.planner import Planner, document_header, profile_json, trajectory_json
+from dmgplan.planning.sweep import SWEEP_ANGLE, SWEEP_STEP, motion_hits
 from dmgplan.planning.trajectory import path_segments, time_plan, wrench_profile
 
 SCHEMA = schemas.GAIT
@@ -246,6 +247,10 @@ class GaitPlanner:
         segs = [(g, path_segments(d, g, nodes, pl.angle(nodes[0])[0], pl.angle(nodes[-1])[0], pl.obstacles.samples.angles))
                 for g, nodes, _ in runs]
         start_pose = {g: (d.positions[n], d.normals[n], d.widths[n], pl.angle(n)[0]) for g, n in starts.items()}
+        hits = motion_hits(pl.obstacles.geometry, segs, start_pose, [ob.obstacle for ob in pl.objects])
+        blocked = [h for h in hits if h.kind != "slide"]
+        if blocked:
+            raise InfeasibleError(f"the gait's motion collides: {blocked[0].describe()}")
         traj = time_plan(d, segs, start_pose, o.motion, o.spacing)
         lim = self.limits
         prof = wrench_profile(traj, p_com, f_com, lim.force, lim.torque)
@@ -281,6 +286,10 @@ class GaitPlanner:
                 "length_m": float(sum(d.lengths[s.edge] for s in found.slides)), "cost": found.cost,
                 "states": [list(s) for s in found.states],
             },
+            "collision_free": not hits,
+            "collision_check": {"what": "every slide and in-place rotation of both grippers and the final poses, "
+                                        "against every object and the other gripper's body",
+                                "step_m": SWEEP_STEP, "angle_step_rad": SWEEP_ANGLE, "hits": [h.to_dict() for h in hits]},
             "trajectory": trajectory_json(traj, o.motion),
             "wrench_profile": profile_json(traj, prof, lim),
             "limit_violations": prof.violations,

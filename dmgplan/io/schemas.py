@@ -22,3 +22,6 @@ ESTIMATE = "dmgplan.estimate/1"
 
 POSES = "dmgplan.poses/1"
 """Gripper poses in the robot base frame (``dmgplan export``)."""
+
+VERIFY = "dmgplan.verify/1"
+"""The report of an independent re-check of a plan or gait (``dmgplan verify``, docs/plan.md)."""

@@ -39,7 +39,7 @@ def _summary(g: dict) -> str:
 def register(app: typer.Typer) -> None:
     """Add the ``gait`` command to ``app``."""
 
-    @app.command("gait", cls=numbers_command({"--com": 3, "--com-mm": 3, "--start": 2}))
+    @app.command("gait", cls=numbers_command({"--com": 3, "--com-mm": 3, "--start": 2, "--object-box": 6}))
     @handle_errors
     def gait(
         tray: str | None = typer.Argument(None, help="Tray config (YAML), bundled name or mesh; default the paper tray."),
@@ -62,6 +62,9 @@ def register(app: typer.Typer) -> None:
         episodes: int = typer.Option(100, "--episodes", help="Learning episodes of --solver sarsa."),
         max_expansions: int = typer.Option(500_000, "--max-expansions", help="Search budget (states expanded)."),
         no_collisions: bool = typer.Option(False, "--no-collisions", help="Do not check the sliding gripper against the other gripper's body."),
+        obj: list[Path] = typer.Option([], "--object", help="Object YAML on the tray (obstacle + mass); repeatable."),
+        object_box: list[str] = typer.Option([], "--object-box", metavar="CX CY CZ SX SY SZ", help="A box obstacle on the tray (m); repeatable."),
+        object_mass: list[float] = typer.Option([], "--object-mass", help="Mass (kg) of each --object-box, in order."),
         compare_plan: bool = typer.Option(False, "--compare-plan", help="Also run the balance plan and report its limit violations."),
         out: Path | None = typer.Option(None, "--out", "-o", help="Write the gait (JSON) here; default stdout."),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary on stderr."),
@@ -104,7 +107,8 @@ def register(app: typer.Typer) -> None:
         options = GaitOptions(mode=mode, goal=goal, tolerance=tolerance, solver=solver, limits=limits,
                               max_expansions=max_expansions, collisions=not no_collisions, seed=seed,
                               sarsa=SarsaOptions(episodes=episodes), compare_plan=compare_plan)
-        result = GaitPlanner(t, dmg, (), options, start=starts).plan(xyz, mass)
+        objects = opt.objects(obj, object_box, object_mass)
+        result = GaitPlanner(t, dmg, objects, options, start=starts).plan(xyz, mass)
         emit_json(result, out)
         if not quiet:
             err(_summary(result))
