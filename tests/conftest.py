@@ -36,3 +36,14 @@ def _paper_dmg10() -> DMG:
 def dmg10(_paper_dmg10) -> DMG:
     """The paper tray's DMG at 10 mm / 10 deg (268 nodes), a fresh copy per module."""
     return _paper_dmg10.copy()
+
+
+@pytest.fixture(scope="session")
+def _paper_dmg5() -> DMG:
+    return build_dmg(Tray.load(), 0.005, math.radians(5))
+
+
+@pytest.fixture(scope="module")
+def dmg5(_paper_dmg5) -> DMG:
+    """The paper tray's DMG at 5 mm / 5 deg (the planner's default resolution), a fresh copy per module."""
+    return _paper_dmg5.copy()
