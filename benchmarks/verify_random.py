@@ -21,6 +21,11 @@ import numpy as np
 HERE = Path(__file__).resolve().parent.parent
 
 
+STARTS = np.array([[-0.1285, 0.0], [0.1565, 0.0]])
+"""The paper tray's start contacts (x, y, m): boxes are kept 35 mm away (a box inside a gripper's
+start grasp is not a plannable scene)."""
+
+
 def cases(n: int, seed: int = 11):
     rng = np.random.default_rng(seed)
     out = []
@@ -31,6 +36,9 @@ def cases(n: int, seed: int = 11):
             side = rng.choice([-1.0, 1.0])
             x = side * float(rng.uniform(0.10, 0.16))
             y = float(rng.uniform(-0.10, 0.10))
+            while np.min(np.linalg.norm(STARTS - [x, y], axis=1)) < 0.035:
+                x = side * float(rng.uniform(0.10, 0.16))
+                y = float(rng.uniform(-0.10, 0.10))
             s = rng.uniform(0.004, 0.02, 3)
             boxes.append([x, y, 0.005 + s[2] / 2, *s.tolist()])
         out.append({"com": com, "boxes": boxes})
@@ -64,7 +72,7 @@ def plan_all(cs, pythonpath: str | None):
     if pythonpath:
         env["PYTHONPATH"] = pythonpath
     r = subprocess.run([sys.executable, "-c", PLAN], input="\n".join(json.dumps(c) for c in cs), text=True,
-                       capture_output=True, env=env, check=True)
+                       capture_output=True, env=env, check=True, cwd="/")
     return [json.loads(x) for x in r.stdout.splitlines()]
 
 
@@ -77,6 +85,7 @@ def count(plans):
     tray = Tray.load()
     dmg, _ = load_or_build(tray, 0.005)
     row = {"plans": 0, "exit 1": 0, "claims safe, motion collides": 0, "region violation": 0, "any check fails": 0}
+    fails: dict[str, int] = {}
     for p in plans:
         if "error" in p:
             row["exit 1"] += 1
@@ -88,6 +97,10 @@ def count(plans):
         row["claims safe, motion collides"] += bool(bad_motion)
         row["region violation"] += not ch["targets_in_regions"]["ok"]
         row["any check fails"] += not rep["ok"]
+        for k, c in ch.items():
+            if not c["ok"]:
+                fails[k] = fails.get(k, 0) + 1
+    print("failing checks:", fails, file=sys.stderr)
     return row
 
 

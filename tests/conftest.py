@@ -47,3 +47,43 @@ def _paper_dmg5() -> DMG:
 def dmg5(_paper_dmg5) -> DMG:
     """The paper tray's DMG at 5 mm / 5 deg (the planner's default resolution), a fresh copy per module."""
     return _paper_dmg5.copy()
+
+
+def _checked(plan_method):
+    """Wrap a planner's ``plan`` so that every plan or gait it returns is re-checked by
+    ``dmgplan.io.verify``: every check holds, except that a plan which itself says
+    ``collision_free: false`` must fail exactly the motion check (the claim is what was found)."""
+    import functools
+
+    from dmgplan.errors import InputError
+    from dmgplan.io.verify import verify_plan
+
+    @functools.wraps(plan_method)
+    def plan(self, *args, **kwargs):
+        doc = plan_method(self, *args, **kwargs)
+        try:
+            rep = verify_plan(doc, self.dmg, self.tray)
+        except InputError as exc:
+            if "only box objects" in str(exc):  # mesh objects cannot be rebuilt from a plan
+                return doc
+            raise
+        bad = {k: c["detail"] for k, c in rep["checks"].items() if not c["ok"]}
+        if doc.get("collision_free", True):
+            assert not bad, f"a plan the suite produced fails verify: {bad}"
+        else:
+            assert set(bad) == {"motion_collision_free"}, f"a plan that says collision_free: false: {bad}"
+        return doc
+
+    plan.__wrapped_by_verify__ = True
+    return plan
+
+
+@pytest.fixture(autouse=True)
+def _verify_every_plan(monkeypatch):
+    """Every plan and gait the test suite produces in process is verified (``dmgplan verify``'s checks)."""
+    from dmgplan.gait.planner import GaitPlanner
+    from dmgplan.planning.planner import Planner
+
+    for cls in (Planner, GaitPlanner):
+        if not getattr(cls.plan, "__wrapped_by_verify__", False):
+            monkeypatch.setattr(cls, "plan", _checked(cls.plan))

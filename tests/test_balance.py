@@ -45,8 +45,11 @@ def random_coms(tray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------- scalar reference
-def scalar_cost(p1, p2, pc, w: BalanceWeights) -> float:
-    """WB eq. 10-11 for one pair, in plain Python floats (independent of the vectorised code)."""
+def scalar_cost(p1, p2, pc, w: BalanceWeights, f_dir=None) -> float:
+    """WB eq. 10-11 for one pair, in plain Python floats (independent of the vectorised code).
+
+    With ``f_dir`` the torque term is ``|r_a x f_hat|^2`` (docs/theory.md#torque-cost-under-tilted-gravity),
+    computed here as the squared cross product."""
     p1 = [float(v) for v in p1]
     p2 = [float(v) for v in p2]
     pc = [float(v) for v in pc]
@@ -60,15 +63,22 @@ def scalar_cost(p1, p2, pc, w: BalanceWeights) -> float:
         c = 0.0 if n > w.d_min else sum((v - w.d_min) ** 2 for v in pr)
     else:
         c = (w.d_min - n) ** 2 if n < w.d_min else 0.0
-    return w.alpha * (r1 - r2) ** 2 + w.beta * sum(v * v for v in ra) + w.gamma * c
+    if f_dir is None:
+        torque = sum(v * v for v in ra)
+    else:
+        fn = math.sqrt(sum(float(v) ** 2 for v in f_dir))
+        u = [float(v) / fn for v in f_dir]
+        x = [ra[1] * u[2] - ra[2] * u[1], ra[2] * u[0] - ra[0] * u[2], ra[0] * u[1] - ra[1] * u[0]]
+        torque = sum(v * v for v in x)
+    return w.alpha * (r1 - r2) ** 2 + w.beta * torque + w.gamma * c
 
 
-def brute_force(dmg: DMG, c1, c2, pc, w: BalanceWeights) -> tuple[float, int, int]:
+def brute_force(dmg: DMG, c1, c2, pc, w: BalanceWeights, f_dir=(0.0, 0.0, -1.0)) -> tuple[float, int, int]:
     gp = dmg.grasp_points.tolist()
     best = (math.inf, -1, -1)
     for i in c1.tolist():
         for j in c2.tolist():
-            v = scalar_cost(gp[i], gp[j], pc, w)
+            v = scalar_cost(gp[i], gp[j], pc, w, f_dir)
             if v < best[0]:
                 best = (v, i, j)
     return best
@@ -232,10 +242,12 @@ def test_grid_equals_brute_force(dmg10, tray, random_coms, mode):
         p = BalanceProblem.create(dmg10, tray, com, mass_total=PAPER_TOTAL_KG, weights=w)
         g = solve_grid(dmg10, p.candidates[1], p.candidates[2], p.p_com, p.f_com, w)
         jb, i, j = brute_force(dmg10, p.candidates[1], p.candidates[2], p.p_com, w)
-        assert g.J == pytest.approx(jb, rel=1e-9, abs=1e-15)
+        # |r_a x f_hat|^2 as |r_a|^2 - (r_a . f_hat)^2 (the code) and as a cross product (here) differ
+        # by round-off of order 1e-16 |r_a|^2: abs 1e-12 (a torque arm of 1e-7 m at beta = 100)
+        assert g.J == pytest.approx(jb, rel=1e-9, abs=1e-12)
         # the grid's pair is a brute-force optimum too (ties allowed)
-        assert scalar_cost(dmg10.grasp_points[g.node1], dmg10.grasp_points[g.node2], p.p_com, w) == pytest.approx(
-            jb, rel=1e-9, abs=1e-15)
+        assert scalar_cost(dmg10.grasp_points[g.node1], dmg10.grasp_points[g.node2], p.p_com, w, p.f_com) == pytest.approx(
+            jb, rel=1e-9, abs=1e-12)
         assert g.node1 in p.candidates[1] and g.node2 in p.candidates[2]
 
 

@@ -134,11 +134,12 @@ def test_noise_free_log_gives_the_true_xy_and_keeps_z_from_the_prior(tray):
         prior = np.array([r.uniform(-0.1, 0.1), r.uniform(-0.1, 0.1), r.uniform(0, 0.05)])
         est = estimate(log, prior)
         np.testing.assert_allclose(est.p_com[:2], pc[:2], rtol=0, atol=1e-9)
-        assert est.p_com[2] == prior[2]
+        assert est.p_com[2] == pytest.approx(prior[2], abs=1e-12)  # an isotropic prior: z uncorrelated with x, y
         assert est.rank == 2
         np.testing.assert_array_equal(np.abs(est.unobservable_direction), [0, 0, 1])
         assert est.unobservable_direction[2] == 1.0       # oriented with the tray normal
-        assert est.covariance[2, 2] == pytest.approx(0.01)  # the prior's variance along z
+        # unobserved: the prior's variance grows by Q_zz over the log's duration (the first sample has dt = 0)
+        assert est.covariance[2, 2] == pytest.approx(0.01 + 0.01 * (log.t[-1] - log.t[0]), rel=1e-9)
 
 
 def test_noise_free_through_a_csv_file_and_a_slide(tmp_path, tray):
@@ -232,15 +233,56 @@ def test_gate_rejects_outliers():
     assert len(plain.rejected) == 0  # off by default
 
 
+def reference_filter(z, C, dt, m0, P0, Q, R):
+    """A textbook covariance-form Kalman filter (predict P + Q dt; K = P C^T (C P C^T + R)^-1;
+    P = (I - K C) P), written here independently of dmgplan's Joseph-form one."""
+    m, P = np.array(m0, float), np.array(P0, float)
+    for k in range(len(z)):
+        P = P + Q * dt[k]
+        S = C[k] @ P @ C[k].T + R
+        K = np.linalg.solve(S.T, (P @ C[k].T).T).T
+        m = m + K @ (z[k] - C[k] @ m)
+        P = (np.eye(3) - K @ C[k]) @ P
+    return m, P
+
+
 def test_prior_and_noise_options_are_used():
     log = simulate_log([0.05, -0.04, 0.0025], 0.5, P1, P2, 20, seed=3, **PAPER_NOISE)
+    z, C = observations(log)
+    dt = np.concatenate([[0.0], np.diff(log.t)])
     a = estimate(log, [0, 0, 0.01])
-    assert a.p_com[2] == pytest.approx(0.01, abs=1e-4)
+    m, P = reference_filter(z, C, dt, [0, 0, 0.01], 0.01 * np.eye(3), 0.01 * np.eye(3), 0.1 * np.eye(3))
+    np.testing.assert_allclose(a.p_com, m, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(a.covariance, P, rtol=1e-8, atol=1e-14)
     np.testing.assert_array_equal(a.process_noise, PAPER_PROCESS_NOISE * np.eye(3))
     np.testing.assert_array_equal(a.observation_noise, PAPER_OBSERVATION_NOISE * np.eye(3))
     b = estimate(log, [0, 0, 0.01], prior_cov=[1e-2, 1e-2, 4e-4], process_noise=[0, 0, 0], observation_noise=0.01)
-    assert b.covariance[2, 2] == pytest.approx(4e-4, rel=1e-3)
+    m, P = reference_filter(z, C, dt, [0, 0, 0.01], np.diag([1e-2, 1e-2, 4e-4]), np.zeros((3, 3)), 0.01 * np.eye(3))
+    np.testing.assert_allclose(b.p_com, m, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(b.covariance, P, rtol=1e-8, atol=1e-14)
     assert b.std[0] < a.std[0]
+
+
+@pytest.mark.parametrize("xz", [0.0, 0.008])
+def test_full_filter_grows_and_correlates_the_unobserved_component(xz):
+    """4 s at 100 Hz, default Q and R: along f_com the variance grows with Q dt, and a prior x-z
+    covariance carries what is learnt about x into z (the issue's case); against the reference filter."""
+    log = simulate_log([0.05, -0.04, 0.0025], 0.5, P1, P2, 400, seed=8, **PAPER_NOISE)
+    P0 = 0.01 * np.eye(3)
+    P0[0, 2] = P0[2, 0] = xz
+    est = estimate(log, [0.0, 0.0, 0.0], prior_cov=P0)
+    z, C = observations(log)
+    dt = np.concatenate([[0.0], np.diff(log.t)])
+    m, P = reference_filter(z, C, dt, np.zeros(3), P0, 0.01 * np.eye(3), 0.1 * np.eye(3))
+    np.testing.assert_allclose(est.p_com, m, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(est.covariance, P, rtol=1e-7, atol=1e-13)
+    if xz == 0.0:
+        # along z the variance grows past the prior's 0.01 (the rank-2 shortcut kept it at 0.01), by at
+        # most Q dt over the 3.99 s (the noise tilts f_com a little, so z is weakly observed)
+        assert 0.01 < est.covariance[2, 2] <= 0.01 + 0.01 * (log.t[-1] - log.t[0]) + 1e-12
+    else:
+        # x is learnt, and z moves with it through the prior's correlation: z != its prior mean 0
+        assert abs(est.p_com[2]) > 1e-3
 
 
 @pytest.mark.parametrize("kw, phrase", [
@@ -294,8 +336,9 @@ def test_to_dict_is_json_and_samples_optional(tray):
 
 
 def test_json_validates_against_the_shipped_schema(tray):
-    jsonschema = pytest.importorskip("jsonschema")
     from importlib import resources
+
+    import jsonschema
 
     schema = json.loads((resources.files("dmgplan") / "schemas" / "estimate.schema.json").read_text())
     est = estimate_from_log(simulate_tray_log(tray, [0.04, -0.03], 0.3, 20, seed=2, **PAPER_NOISE), tray, gate=3.0)
@@ -376,7 +419,7 @@ def test_cli_estimate_options(tmp_path, log_csv):
     d = json.loads(out.read_text())
     assert "samples" not in d and d["noise"]["gate"] == 4.0
     assert d["prior"]["mean"] == [0.0, 0.0, 0.01] and d["prior"]["covariance"][0][0] == pytest.approx(0.0025)
-    assert d["p_com"][2] == pytest.approx(0.01, abs=1e-4)
+    assert d["noise"]["process"] == [[0.0] * 3] * 3
 
 
 @pytest.mark.parametrize("args, phrase", [

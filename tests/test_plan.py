@@ -23,6 +23,7 @@ from dmgplan.balance.problem import BalanceProblem, combined_com
 from dmgplan.balance.solvers import solve
 from dmgplan.dmg.cache import load_or_build
 from dmgplan.dmg.obstacles import Obstacle, ObstacleSet
+from dmgplan.errors import UnreachableError
 from dmgplan.io.jsonio import dumps
 from dmgplan.model.objects import box_object, load_object
 from dmgplan.planning.options import PlanOptions
@@ -138,10 +139,16 @@ def test_plans_of_many_kinds_validate(tray, dmg10, schema, tmp_path):
     for com, opt in zip(coms, kinds):
         validate(Planner(tray, dmg10.copy(), options=opt).plan(com, 0.3), schema)
     validate(Planner(tray, dmg10.copy(), options=PlanOptions(tie_tol=None, compare="size")).plan((0.1, 0.05), 0.2), schema)
-    # an object on the tray that every path crosses (penalised edges), and a mesh object
+    # an object that covers the tray, grippers at rest included: no motion is collision-free (exit 1)
     cover = box_object([0.014, 0.0, 0.02], [0.4, 0.3, 0.06], 0.1, name="cover")
-    doc = validate(Planner(tray, dmg10.copy(), [cover]).plan((0.05, 0.04), 0.2), schema)
-    assert doc["collision_free"] is False and doc["paths"][0]["penalised_edges"][0]["obstacles"] == ["cover"]
+    with pytest.raises(UnreachableError, match="cover"):
+        Planner(tray, dmg10.copy(), [cover]).plan((0.05, 0.04), 0.2)
+    # a wall across gripper 1's only way to its target: a penalised slide, reported as not collision-free
+    s1, s2 = dmg10.nearest_node([-0.126, -0.05, tray.mid_plane_z]), dmg10.nearest_node([0.154, 0.0, tray.mid_plane_z])
+    wall = box_object((-0.12, 0.0, 0.02), (0.06, 0.004, 0.03), 0.0, name="wall")
+    doc = validate(Planner(tray, dmg10.copy(), [wall], start=[s1, s2]).plan((0.0, 0.09), 0.3), schema)
+    assert doc["collision_free"] is False and doc["paths"][0]["penalised_edges"][0]["obstacles"] == ["wall"]
+    assert [h["obstacle"] for h in doc["collision_check"]["hits"]] == ["wall"]
     mug = tmp_path / "mug.yaml"
     import trimesh
 
@@ -379,7 +386,8 @@ def test_object_mass_override_and_no_com_without_mass(tray, dmg10, tmp_path):
 
 def test_all_solvers_are_reported_and_validate(tray, dmg10, schema):
     """--all-solvers: every solver's J, errors, iterations and time on the same problem."""
-    jsonschema = pytest.importorskip("jsonschema")
+    import jsonschema
+
     from dmgplan.balance.solvers import SOLVERS
 
     plan = Planner(tray, dmg10.copy(), options=PlanOptions(all_solvers=True)).plan((0.05, 0.02), 0.25)

@@ -46,7 +46,7 @@ def _largest_turn(plan, g):
         while j + 1 < len(s) and s[j + 1]["gripper"] == g and np.allclose(s[j + 1]["position"], s[i]["position"]):
             j += 1
         if s[i]["gripper"] == g and j > i:
-            turn = float(np.sum((np.diff(np.unwrap([x["angle"] for x in s[i:j + 1]])))))
+            turn = float(np.sum(np.diff(np.unwrap([x["angle"] for x in s[i:j + 1]]))))
             if best is None or abs(turn) > abs(best[3]):
                 best = (i, np.asarray(s[i]["position"]), s[i]["angle"], turn)
         i = j + 1

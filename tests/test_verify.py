@@ -7,12 +7,12 @@ import json
 
 import numpy as np
 import pytest
+from dmgplan_cli.main import app
 from typer.testing import CliRunner
 
 from dmgplan.io.validate import validate_document
 from dmgplan.io.verify import verify_plan
 from dmgplan.planning.planner import Planner, PlanOptions
-from dmgplan_cli.main import app
 
 
 @pytest.fixture(scope="module")

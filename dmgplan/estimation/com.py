@@ -6,10 +6,11 @@ result is an :class:`Estimate` (mean, covariance, convergence, the ``dmgplan.est
 This follows from the wrench model of :mod:`dmgplan.mechanics.wrench` (WB eq. 5-6,
 ``tau = r_a x f_com``) in its sign convention: the wrench the tray exerts on each gripper.
 
-``C`` has rank 2: the component of ``p_com`` along ``f_com`` is not observable. When every sample's
-``f_com`` points the same way (to within ``rank_tol``), the filter runs in the observable plane and
-that component is kept from the prior (reported as ``unobservable_direction``); a log whose
-``f_com`` direction varies enough (the tray tilted in several ways) makes all three observable.
+``C`` has rank 2: the component of ``p_com`` along ``f_com`` is not observable. The filter is the full
+3-D one with that rank-2 ``C`` (Joseph-form update): when every sample's ``f_com`` points the same way
+(to within ``rank_tol``), the unobserved component is learnt only through its prior correlations and
+grows with ``Q dt`` (its direction is reported as ``unobservable_direction``); a log whose ``f_com``
+direction varies enough (the tray tilted in several ways) makes all three observable.
 
 Noise. The process noise ``Q`` is a rate (m^2/s), the intensity of the continuous model of WB
 eq. 12, discretised per sample as ``Q dt`` with ``dt`` from the log's ``t`` column; the
@@ -40,7 +41,6 @@ from dmgplan.estimation.observation import (
     DEFAULT_RANK_TOL,
     PAPER_OBSERVATION_NOISE,
     PAPER_PROCESS_NOISE,
-    Observability,
     observability,
     observations,
 )
@@ -59,11 +59,12 @@ class Estimate:
     p_com : ndarray, shape (3,)
         Estimated centre of mass of tray plus objects (m, tray frame).
     covariance : ndarray, shape (3, 3)
-        Its covariance (m^2); along the unobservable direction, the prior's variance.
+        Its covariance (m^2); along the unobservable direction, the prior's variance grown by Q dt (and
+        changed only through the prior's correlations).
     rank : int
         Rank of the observations (2 or 3).
     unobservable_direction : ndarray, shape (3,) or None
-        Unit direction whose component was kept from the prior (rank 2).
+        Unit direction of p_com that the observations do not see (rank 2): along f_com.
     ellipse_axes : ndarray, shape (rank,)
         Semi-axes (m) of the 2-sigma uncertainty ellipse (ellipsoid for rank 3) in the observed
         subspace, largest first.
@@ -173,33 +174,11 @@ class Estimate:
         return d
 
 
-def _conditional_prior(mean0, cov0, obs: Observability):
-    """Prior of the observed coordinates given the unobserved one at its prior mean."""
-    B = obs.basis
-    if obs.unobservable is None:
-        return B.T @ mean0, B.T @ cov0 @ B, 0.0
-    u = obs.unobservable
-    cbu = B.T @ cov0 @ u
-    var_u = float(u @ cov0 @ u)
-    return B.T @ mean0, B.T @ cov0 @ B - np.outer(cbu, cbu) / var_u, var_u
-
-
 def _uncertainty_axes(cov_q: np.ndarray, basis: np.ndarray, k: float = 2.0):
     """k-sigma semi-axes (m) and directions (3,) of a covariance in the observed subspace."""
     lam, V = np.linalg.eigh(cov_q)
     order = np.argsort(lam)[::-1]
     return k * np.sqrt(np.maximum(lam[order], 0.0)), (basis @ V[:, order]).T
-
-
-def _full(means_q, covs_q, obs: Observability, s0: float, var_u: float):
-    """Map subspace means (N, d) / covariances (N, d, d) back to the tray frame (3) / (3, 3)."""
-    B, u = obs.basis, obs.unobservable
-    means = means_q @ B.T
-    covs = np.einsum("ij,kjl,ml->kim", B, covs_q, B)
-    if u is not None:
-        means = means + s0 * u
-        covs = covs + var_u * np.outer(u, u)
-    return means, covs
 
 
 def estimate(
@@ -220,7 +199,7 @@ def estimate(
     log : FtLog
         Wrenches (tray on gripper), grasp points, normals, in the tray frame.
     prior_mean : array_like, shape (3,)
-        Prior COM (m); its component along the unobservable direction is kept.
+        Prior COM (m); its component along the unobservable direction moves only through the prior's correlations.
     prior_cov : float, array_like (3,) or (3, 3)
         Prior covariance (m^2); a number means times I. Default (0.1 m)^2 I.
     process_noise : float, array_like (3,) or (3, 3)
@@ -258,22 +237,23 @@ def estimate(
     Q = noise_matrix(process_noise, "process noise", allow_zero=True)
     z, C = observations(log, max_tilt)
     obs = observability(C, log.n.mean(axis=0), rank_tol)
-    q0, P0q, var_u = _conditional_prior(m0, P0, obs)
     s0 = 0.0 if obs.unobservable is None else float(obs.unobservable @ m0)
-    H = C @ obs.basis
-    zq = z if obs.unobservable is None else z - (C @ obs.unobservable) * s0
     if isinstance(observation_noise, str):
         if observation_noise != AUTO:
             raise InputError(f"observation noise: expected a number, a 3x3 matrix or 'auto', got {observation_noise!r}")
-        R = auto_observation_noise(zq, H)
+        # the batch fit runs in the observed subspace (C has rank 2 when f_com keeps one direction)
+        zq = z if obs.unobservable is None else z - (C @ obs.unobservable) * s0
+        R = auto_observation_noise(zq, C @ obs.basis)
     else:
         R = noise_matrix(observation_noise, "observation noise")
     dt = np.concatenate([[0.0], np.diff(log.t)])
-    run = kalman_filter(zq, H, dt, q0, P0q, obs.basis.T @ Q @ obs.basis, R, gate)
+    # the full 3-D filter with the rank-2 C of WB eq. 13: the unobserved component keeps its
+    # prior correlations and grows with Q dt, as the model says
+    run = kalman_filter(z, C, dt, m0, P0, Q, R, gate)
     if not run.accepted.any():
         raise InputError(f"{log.source}: the gate ({gate} sigma) rejected every sample; raise the gate or check R", param="gate")
-    means, covs = _full(run.means, run.covs, obs, s0, var_u)
-    axes, dirs = _uncertainty_axes(run.covs[-1], obs.basis)
+    means, covs = run.means, run.covs
+    axes, dirs = _uncertainty_axes(obs.basis.T @ covs[-1] @ obs.basis, obs.basis)
     p = means[-1]
     fc = log.f_com
     return Estimate(

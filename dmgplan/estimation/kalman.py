@@ -1,4 +1,4 @@
-"""The Kalman filter of the COM estimate (WB eq. 12): constant state, white process noise, gating.
+"""The Kalman filter of the COM estimate (WB eq. 12): constant state, white process noise, Joseph-form update, gating.
 
 The state is ``p_com`` (3,) in the tray frame with the constant model ``d p_com / dt = 0`` plus
 white process noise of rate ``Q`` (m^2/s; the paper's ``Q = 0.01 I`` is read as a rate, times the
@@ -68,13 +68,6 @@ class FilterRun:
     accepted: np.ndarray
 
 
-def _inv2(M: np.ndarray) -> np.ndarray:
-    """Inverse of a 2x2 matrix (closed form: much faster than ``np.linalg.inv`` in a loop)."""
-    (a, b), (c, d) = M.tolist()
-    det = a * d - b * c
-    return np.array(((d / det, -b / det), (-c / det, a / det)))
-
-
 def _inv3(M: np.ndarray) -> np.ndarray:
     """Inverse of a 3x3 matrix (adjugate over determinant)."""
     (a, b, c), (d, e, f), (g, h, i) = M.tolist()
@@ -88,7 +81,14 @@ def _inv3(M: np.ndarray) -> np.ndarray:
 
 
 def kalman_filter(z, H, dt, mean0, cov0, Q, R, gate: float | None = None) -> FilterRun:
-    """Kalman filter for a constant state with process noise ``Q dt`` (information-form update).
+    """Kalman filter for a constant state with process noise ``Q dt`` (Joseph-form update).
+
+    Every step predicts ``P^- = P + Q dt_k`` and updates with the gain
+    ``K = P^- H^T S^-1``, ``S = H P^- H^T + R``, and the Joseph form
+    ``P = (I - K H) P^- (I - K H)^T + K R K^T``, which stays symmetric positive semi-definite
+    under round-off and is exact for any gain. ``H`` may be rank deficient (the COM's rank-2
+    ``C`` of WB eq. 13): the component of the state that ``H`` does not see then keeps its prior
+    correlations and grows with ``Q dt`` (docs/theory.md#kalman-filter).
 
     Parameters
     ----------
@@ -115,33 +115,31 @@ def kalman_filter(z, H, dt, mean0, cov0, Q, R, gate: float | None = None) -> Fil
     FilterRun
     """
     N, d = len(z), len(mean0)
-    # whiten the observations (R = L L^T): then R = I, H^T R^-1 = Hw^T and S^-1 = I - Hw Pk Hw^T
-    L = np.linalg.cholesky(R)
-    zw = np.linalg.solve(L, z.T).T
-    Hw = np.linalg.solve(L, H.transpose(1, 0, 2).reshape(3, -1)).reshape(3, N, d).transpose(1, 0, 2)
-    b_all = np.ascontiguousarray(Hw.transpose(0, 2, 1))     # (N, d, 3)
-    A_all = b_all @ Hw                                       # (N, d, d)
-    A_all = 0.5 * (A_all + A_all.transpose(0, 2, 1))
+    H = np.asarray(H, dtype=float)
+    R = np.asarray(R, dtype=float)
     Qdt = np.asarray(Q, dtype=float)[None] * np.asarray(dt, dtype=float)[:, None, None]
     means, covs = np.empty((N, d)), np.empty((N, d, d))
     d2s, acc = np.empty(N), np.ones(N, dtype=bool)
     m, P = np.array(mean0, dtype=float), np.array(cov0, dtype=float)
     P = 0.5 * (P + P.T)
+    eye = np.eye(d)
     gate2 = math.inf if gate is None else gate * gate
-    inv = {2: _inv2, 3: _inv3}.get(d, np.linalg.inv)
     for k in range(N):
         Pp = P + Qdt[k]
-        Pk = inv(inv(Pp) + A_all[k])     # posterior covariance (information form)
-        nu = zw[k] - Hw[k] @ m           # whitened innovation
-        bn = b_all[k] @ nu
-        Kn = Pk @ bn                     # K nu, K = Pk H^T R^-1
-        d2 = nu @ nu - bn @ Kn           # nu^T S^-1 nu (Woodbury)
+        Hk = H[k]
+        S = Hk @ Pp @ Hk.T + R
+        Si = _inv3(S)
+        nu = z[k] - Hk @ m
+        d2 = float(nu @ Si @ nu)
         if d2 > gate2:
             acc[k] = False
             P = Pp
         else:
-            m = m + Kn
-            P = Pk
+            K = Pp @ Hk.T @ Si
+            A = eye - K @ Hk
+            P = A @ Pp @ A.T + K @ R @ K.T
+            P = 0.5 * (P + P.T)
+            m = m + K @ nu
         means[k], covs[k], d2s[k] = m, P, d2
     before = np.vstack([np.asarray(mean0, dtype=float)[None], means[:-1]])
     innov = z - np.einsum("kij,kj->ki", H, before)

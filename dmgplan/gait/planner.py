@@ -39,10 +39,11 @@ from dmgplan.mechanics.wrench import grasp_wrenches, gravity_force
 from dmgplan.model.gripper import Limits
 from dmgplan.model.objects import TrayObject
 from dmgplan.model.tray import Tray
+from dmgplan.planning.motion import gait_motion
 from dmgplan.planning.options import PlanOptions
 from dmgplan.planning.planner import Planner, document_header, profile_json, trajectory_json
-from dmgplan.planning.sweep import SWEEP_ANGLE, SWEEP_STEP, motion_hits
-from dmgplan.planning.trajectory import path_segments, time_plan, wrench_profile
+from dmgplan.planning.sweep import SWEEP_ANGLE, SWEEP_STEP
+from dmgplan.planning.trajectory import time_plan, wrench_profile
 
 SCHEMA = schemas.GAIT
 
@@ -244,13 +245,12 @@ class GaitPlanner:
         end = found.states[-1]
         d = self.dmg
         runs = found.runs
-        segs = [(g, path_segments(d, g, nodes, pl.angle(nodes[0])[0], pl.angle(nodes[-1])[0], pl.obstacles.samples.angles))
-                for g, nodes, _ in runs]
-        start_pose = {g: (d.positions[n], d.normals[n], d.widths[n], pl.angle(n)[0]) for g, n in starts.items()}
-        hits = motion_hits(pl.obstacles.geometry, segs, start_pose, [ob.obstacle for ob in pl.objects])
+        motion = gait_motion(pl, [(g, nodes) for g, nodes, _ in runs], starts, [ob.obstacle for ob in pl.objects])
+        hits, segs = motion.hits, motion.segments
         blocked = [h for h in hits if h.kind != "slide"]
         if blocked:
             raise InfeasibleError(f"the gait's motion collides: {blocked[0].describe()}")
+        start_pose = {g: (d.positions[n], d.normals[n], d.widths[n], pl.angle(n)[0]) for g, n in starts.items()}
         traj = time_plan(d, segs, start_pose, o.motion, o.spacing)
         lim = self.limits
         prof = wrench_profile(traj, p_com, f_com, lim.force, lim.torque)
@@ -264,7 +264,7 @@ class GaitPlanner:
             "goal": {"kind": goal.kind, "tolerance": goal.tolerance, "J_optimum": goal.J_optimum, "J_max": goal.J_max,
                      "pairs": len(goal.pairs), "pairs_within_limits": len(found.goal.pairs), "targets": list(goal.targets) if goal.targets else None,
                      "solver": goal.solver},
-            "reached": {"1": pl.grasp_json(end[0]), "2": pl.grasp_json(end[1])},
+            "reached": {str(g): pl.grasp_json(end[g - 1], motion.goal_angles[g]) for g in (1, 2)},
             "balance": {"before": before, "after": after},
             "conditions": {"start": {"1,2": True, "1,g": conds["1,g"]["holds"], "2,g": conds["2,g"]["holds"]},
                            "alone": {str(i): {k: v for k, v in conds[f"{i},g"].items() if k != "holds"} for i in (1, 2)}},

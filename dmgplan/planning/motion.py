@@ -145,3 +145,57 @@ def choose_motion(planner, candidates, starts: dict[int, int], objects) -> tuple
             if fallback is None and not m.rotation_blocked:
                 fallback = m
     return None, fallback or first_tried
+
+
+def gait_motion(planner, runs, starts: dict[int, int], objects) -> Motion:
+    """Segments of a gait's runs (in execution order) whose whole motion is collision-free, if any.
+
+    A run that is not its gripper's last ends at the angle of its last slide (no turn that the next
+    run would undo); each gripper's last run ends at an angle of its final node's arc chosen with
+    the other gripper (at its final node) and the objects present, the clearest first; every
+    combination of these is swept (:func:`dmgplan.planning.sweep.motion_hits`) until one is clean.
+
+    Parameters
+    ----------
+    planner : dmgplan.planning.planner.Planner
+    runs : list of (gripper, nodes)
+    starts : dict {gripper: node}
+
+    Returns
+    -------
+    Motion
+        The first clean one, else the first tried (its ``hits`` say what collides).
+    """
+    d = planner.dmg
+    geom = planner.obstacles.geometry
+    edge_angles = planner.obstacles.samples.angles
+    start_angles = {g: planner.angle(n)[0] for g, n in starts.items()}
+    start_pose = {g: (d.positions[n], d.normals[n], d.widths[n], start_angles[g]) for g, n in starts.items()}
+    final = dict(starts)
+    last_run = {}
+    for i, (g, nodes) in enumerate(runs):
+        final[g] = nodes[-1]
+        last_run[g] = i
+    options = {}
+    for g in (1, 2):
+        if g not in last_run:
+            options[g] = [planner.angle(starts[g])]
+            continue
+        o = final[3 - g]
+        body = Obstacle.gripper(geom, d.positions[o], d.normals[o], d.widths[o], planner.angle(o)[0], f"gripper {3 - g}")
+        options[g] = [(a.angle, a.rule) for a in ranked_angles(d, final[g], planner.tray, [*objects, body],
+                                                               planner.options.angle_rule, ANGLE_OPTIONS)]
+    first = None
+    for a1, a2 in itertools.product(options[1], options[2]):
+        goal = {1: a1, 2: a2}
+        theta = dict(start_angles)
+        segs = []
+        for i, (g, nodes) in enumerate(runs):
+            end = goal[g][0] if i == last_run[g] else float(edge_angles[d.edge_index(nodes[-2], nodes[-1])])
+            segs.append((g, path_segments(d, g, nodes, theta[g], end, edge_angles)))
+            theta[g] = end
+        m = Motion(list(runs), goal, segs, motion_hits(geom, segs, start_pose, objects))
+        if m.clean:
+            return m
+        first = first or m
+    return first

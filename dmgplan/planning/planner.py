@@ -202,7 +202,8 @@ class Planner:
         if m is None:
             raise UnreachableError("no alternative of Algorithm 1 is feasible")
         if clean is None and (m.rotation_blocked or self.options.block):
-            raise UnreachableError(f"every alternative's motion collides: {m.hits[0].describe()}")
+            hit = next((h for h in m.hits if h.kind != "slide"), m.hits[0])
+            raise UnreachableError(f"every alternative's motion collides: {hit.describe()}")
         alt = feasible[cands.index(m.paths)]
         return alt, m
 
