@@ -48,7 +48,7 @@ def random_coms(tray) -> np.ndarray:
 def scalar_cost(p1, p2, pc, w: BalanceWeights, f_dir=None) -> float:
     """WB eq. 10-11 for one pair, in plain Python floats (independent of the vectorised code).
 
-    With ``f_dir`` the torque term is ``|r_a x f_hat|^2`` (docs/theory.md#torque-cost-under-tilted-gravity),
+    With ``f_dir`` the torque term is ``|r_a x f_hat|^2`` (docs/theory.md#torque-cost-tilted-gravity),
     computed here as the squared cross product."""
     p1 = [float(v) for v in p1]
     p2 = [float(v) for v in p2]

@@ -3,7 +3,7 @@
 ``J(p1, p2) = alpha (r1' - r2')^2 + beta |r_a x f_hat|^2 + gamma c(p_r)`` with the stick projections
 ``r1', r2'`` (dimensionless, WB eq. 3), the COM offset from the grasp line ``r_a`` (m, WB eq. 5), the
 direction ``f_hat`` of the force at the COM (the torque term generalises WB eq. 10's ``|r_a|^2``,
-docs/theory.md#torque-cost-under-tilted-gravity; without a direction the printed ``|r_a|^2`` is used),
+docs/theory.md#torque-cost-tilted-gravity; without a direction the printed ``|r_a|^2`` is used),
 ``p_r = p2 - p1`` and the separation penalty ``c`` (m^2, WB eq. 11). The paper's weights assume SI
 units. :func:`cost` broadcasts over grasp pairs; :func:`pair_cost_matrix` evaluates all pairs of two
 candidate sets at once and :func:`pair_grid` finds their argmin in bounded memory.
@@ -115,7 +115,7 @@ def cost(p1, p2, p_com, weights: BalanceWeights, f_dir=None) -> np.ndarray:
     For a level tray (``f_hat`` along the normal) with the grasps at one height the two forms
     differ by the constant ``beta dz^2`` of a COM at height ``dz`` above the grasp plane: the
     optimum is the same. Under tilted gravity only the perpendicular form minimises the torque
-    (docs/theory.md#torque-cost-under-tilted-gravity).
+    (docs/theory.md#torque-cost-tilted-gravity).
     """
     p1, p2, pc = (np.asarray(a, dtype=float) for a in (p1, p2, p_com))
     r1p, r2p = stick_projections(p1, p2, pc)

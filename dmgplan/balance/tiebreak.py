@@ -34,7 +34,7 @@ def least_motion_pair(problem: BalanceProblem, J_star: float, tol: float = DEFAU
     DMG is decided by round-off among near-ties and jumps with millimetre changes of the COM. This
     minimises ``J + motion_weight * (alpha + beta) * D`` over the pairs with
     ``J <= J_star + tol * (alpha + beta)`` (by default ``|r_a|`` within about 1 mm, or
-    ``r1' - r2'`` within about 0.003, of the optimum), where ``D`` (m^2) is the sum of squared
+    ``r1' - r2'`` within about 0.001 in force mode: 10 x^2 <= 1e-6 x 10, of the optimum), where ``D`` (m^2) is the sum of squared
     distances of the grasp points from the start grasps (the smaller of the two assignments of the
     grippers, as Algorithm 1 may swap them). The regularised minimum moves smoothly with the COM.
 

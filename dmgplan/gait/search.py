@@ -248,6 +248,12 @@ def goal_pairs(problem: BalanceProblem, kind: str = "balanced", tolerance: float
     in1 = problem.regions[1].contains(gpts[:, :2])
     in2 = problem.regions[2].contains(gpts[:, :2])
     swapped = [(b, a) for a, b in straight if comp[b] == c1s and comp[a] == c2s and a != b and in1[b] and in2[a]]
+    if swapped:
+        # J is symmetric in the two grasps only with the continuous penalty: a swapped pair is a goal
+        # when its own J is within the bound
+        sw = np.asarray(swapped, dtype=int)
+        js = cost(gpts[sw[:, 0]], gpts[sw[:, 1]], problem.p_com, w, problem.f_com)
+        swapped = [pair for pair, j in zip(swapped, js.tolist()) if j <= j_max]
     straight = [(a, b) for a, b in straight if comp[a] == c1s and comp[b] == c2s and a != b]
     pairs = frozenset(straight) | frozenset(swapped)
     if not pairs:

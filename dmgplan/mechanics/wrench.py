@@ -163,7 +163,7 @@ class PairGeometry(NamedTuple):
         ``|r_a|^2`` (m^2), the squared distance of the COM from the grasp line (WB eq. 5).
     ra2_perp : ndarray or None
         ``|r_a x f_hat|^2`` (m^2), the part of ``|r_a|^2`` perpendicular to the force direction
-        ``f_hat`` (docs/theory.md#torque-cost-under-tilted-gravity); None when no direction was given.
+        ``f_hat`` (docs/theory.md#torque-cost-tilted-gravity); None when no direction was given.
     """
 
     pr2: np.ndarray
