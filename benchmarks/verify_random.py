@@ -84,7 +84,8 @@ def count(plans):
 
     tray = Tray.load()
     dmg, _ = load_or_build(tray, 0.005)
-    row = {"plans": 0, "exit 1": 0, "claims safe, motion collides": 0, "region violation": 0, "any check fails": 0}
+    row = {"plans": 0, "exit 1": 0, "claims safe, motion collides": 0, "rotation collides": 0,
+           "region violation": 0, "rotation or region": 0, "any check fails": 0}
     fails: dict[str, int] = {}
     for p in plans:
         if "error" in p:
@@ -95,7 +96,10 @@ def count(plans):
         ch = rep["checks"]
         bad_motion = p.get("collision_free", True) and not ch["motion_collision_free"]["ok"]
         row["claims safe, motion collides"] += bool(bad_motion)
+        rot = ch["motion_collision_free"].get("while") in ("turning in place", "at rest")
+        row["rotation collides"] += rot
         row["region violation"] += not ch["targets_in_regions"]["ok"]
+        row["rotation or region"] += rot or not ch["targets_in_regions"]["ok"]
         row["any check fails"] += not rep["ok"]
         for k, c in ch.items():
             if not c["ok"]:
@@ -114,9 +118,10 @@ def main(argv):
     rows["after (this checkout)"] = count(plan_all(cs, str(HERE)))
     keys = list(next(iter(rows.values())))
     print(f"{n} random COMs, 0-3 random boxes near the rim")
-    print(f"{'code':34s}" + "".join(f"{k:>30s}" for k in keys))
+    print("| code | " + " | ".join(keys) + " |")
+    print("|---" * (len(keys) + 1) + "|")
     for name, r in rows.items():
-        print(f"{name:34s}" + "".join(f"{r[k]:>30d}" for k in keys))
+        print(f"| {name} | " + " | ".join(str(r[k]) for k in keys) + " |")
 
 
 if __name__ == "__main__":

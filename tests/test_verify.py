@@ -81,3 +81,31 @@ def test_cli_exit_codes(plan, tmp_path, dmg5, dmg10):
     dmg10.save(other)
     r = CliRunner().invoke(app, ["verify", str(good), "--dmg", str(other)])
     assert r.exit_code == 2 and "DMG" in r.output
+
+
+# ---------------------------------------------------------------------------- property: exit 1 or verified
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from dmgplan.errors import DmgplanError  # noqa: E402
+from dmgplan.model.objects import box_object  # noqa: E402
+
+_box = st.tuples(st.sampled_from([-1.0, 1.0]), st.floats(0.09, 0.17), st.floats(-0.11, 0.11),
+                 st.floats(0.003, 0.03), st.floats(0.003, 0.03), st.floats(0.003, 0.03))
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(com=st.tuples(st.floats(-0.12, 0.12), st.floats(-0.09, 0.09)), boxes=st.lists(_box, max_size=3))
+def test_every_plan_exits_1_or_verifies(tray, dmg10, com, boxes):
+    """Random boxes near the rim and in the grasp bands, random COMs: each plan either exits 1 or
+    passes every check of verify (blocking: a plan never crosses an object)."""
+    objs = [box_object((s * x, y, 0.005 + sz / 2), (sx, sy, sz), 0.0, name=f"box{i + 1}")
+            for i, (s, x, y, sx, sy, sz) in enumerate(boxes)]
+    dmg = dmg10.copy()  # objects raise edge costs in place
+    try:
+        plan = Planner(tray, dmg, objs, PlanOptions(block=True)).plan(list(com), 0.1)
+    except DmgplanError as exc:
+        assert exc.exit_code == 1
+        return
+    rep = verify_plan(plan, dmg, tray)
+    assert rep["ok"] and plan["collision_free"], {k: c["detail"] for k, c in rep["checks"].items() if not c["ok"]}

@@ -206,8 +206,13 @@ def check_motion(doc: dict, dmg, tray, widths) -> dict:
                 hit = geom.poses_collide(P, N, W, None, fo, thetas=A)
                 if hit.any():
                     k = int(np.argmax(hit))
-                    return _check(False, f"gripper {g}'s body overlaps {ob.name} between samples {j} and {i} at "
-                                         f"{np.round(P[k], 4).tolist()} m, angle {math.degrees(A[k]) % 360:.1f} deg")
+                    moving = float(np.linalg.norm(P[-1] - P[0])) > 1e-9
+                    turning = abs(float(A[-1] - A[0])) > 1e-9
+                    what = "sliding" if moving else ("turning in place" if turning else "at rest")
+                    out = _check(False, f"gripper {g}'s body overlaps {ob.name} between samples {j} and {i} ({what}) at "
+                                        f"{np.round(P[k], 4).tolist()} m, angle {math.degrees(A[k]) % 360:.1f} deg")
+                    out["while"] = what
+                    return out
         for p in P[[0, -1]]:
             probe.setTranslation(p)
             d = fcl.distance(probe, tray_obj, req, fcl.DistanceResult())
