@@ -348,14 +348,34 @@ def planner(tmp_path_factory):
     return Planner(t, dmg)
 
 
+def _brute_force_J(gp1, gp2, pc, f, w) -> float:
+    """Least WB eq. 10 cost over every pair (the test's own formulas: r1' = (pc - p1).p_r / |p_r|^2,
+    torque term |r_a x f_hat|^2, penalty of WB eq. 11 or its continuous form)."""
+    p1, p2 = gp1[:, None, :], gp2[None, :, :]
+    pr = p2 - p1
+    nn = np.sum(pr * pr, axis=-1)
+    r1 = np.sum((pc - p1) * pr, axis=-1) / nn
+    ra = (pc - p1) - r1[..., None] * pr
+    u = f / np.linalg.norm(f)
+    tq = np.sum(np.cross(ra, u) ** 2, axis=-1)
+    n = np.sqrt(nn)
+    if w.penalty == "paper":
+        c = np.where(n > w.d_min, 0.0, np.sum((pr - w.d_min) ** 2, axis=-1))
+    else:
+        c = np.where(n < w.d_min, (w.d_min - n) ** 2, 0.0)
+    J = w.alpha * (2 * r1 - 1) ** 2 + w.beta * tq + w.gamma * c
+    return float(np.min(np.where(nn > 0, J, np.inf)))
+
+
+
 @settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.floats(-0.12, 0.15), st.floats(-0.09, 0.09), st.floats(0.0, 0.4), st.sampled_from(["torque", "force", "both"]))
-def test_plan_paths_are_walks_and_cost_never_beats_the_grid(planner, x, y, m, mode):
-    from dmgplan.balance.solvers import solve_grid
+def test_plan_paths_are_walks_and_cost_is_the_brute_force_optimum(planner, x, y, m, mode):
     from dmgplan.balance.weights import BalanceWeights
+    from dmgplan.planning.planner import Planner, PlanOptions
 
-    planner.weights = BalanceWeights.preset(mode)
-    planner._base = None
+    planner = Planner(planner.tray, planner.dmg, options=PlanOptions(mode=mode))
+    w = BalanceWeights.preset(mode)
     plan = planner.plan((x, y), m)
     d = planner.dmg
     starts = {int(g): s["node"] for g, s in plan["start"].items()}
@@ -369,11 +389,19 @@ def test_plan_paths_are_walks_and_cost_never_beats_the_grid(planner, x, y, m, mo
             d.edge_index(u, v)  # KeyError if (u, v) is not an edge
         assert p["length_m"] == pytest.approx(d.path_length(nodes), abs=1e-9)
         assert np.allclose(p["positions"], d.positions[nodes])
-    # the plan's cost is never below the discrete optimum of Problem 1
-    p_com, _, m_tot = planner.total_com((x, y), m)
-    prob = planner.problem(p_com, m_tot)
-    grid = solve_grid(d, prob.candidates[1], prob.candidates[2], prob.p_com, prob.f_com, prob.weights)
-    assert plan["balance"]["after"]["J"] >= grid.J - 1e-12
-    assert plan["solver"]["result"]["J"] >= grid.J - 1e-12
+    # against a brute force over every pair of candidates, found here: grasp points in the plan's
+    # (rectangular) regions and in the start nodes' components
+    gp = d.grasp_points
+    cand = {}
+    for g in (1, 2):
+        poly = np.asarray(plan["regions"][str(g)]["polygon"])
+        inside = ((gp[:, 0] >= poly[:, 0].min() - 1e-12) & (gp[:, 0] <= poly[:, 0].max() + 1e-12)
+                  & (gp[:, 1] >= poly[:, 1].min() - 1e-12) & (gp[:, 1] <= poly[:, 1].max() + 1e-12))
+        cand[g] = gp[inside & (d.component == d.component[starts[g]])]
+    jb = _brute_force_J(cand[1], cand[2], np.asarray(plan["com"]), np.asarray(plan["f_com_N"]), w)
+    assert plan["solver"]["result"]["J"] == pytest.approx(jb, rel=1e-9, abs=1e-12)  # the discrete optimum
+    # the tie-break stays within its slack of it
+    tol = plan["solver"]["tie_break"]["tolerance"]
+    assert jb - 1e-12 <= plan["balance"]["after"]["J"] <= jb + tol * (w.alpha + w.beta) + 1e-12
     t = [s["t"] for s in plan["trajectory"]["samples"]]
     assert all(b >= a for a, b in zip(t[:-1], t[1:]))

@@ -67,11 +67,8 @@ def outputs(tmp_path_factory) -> dict[str, Path]:
         out["plans"] = d / "plans.jsonl"
         cli("balance", "--com-file", FILES / "coms_bad_rows.csv", "--dmg", out["dmg"], "--quiet", "--out", out["plans"],
             ok=(2,))
-        if "gait" in {c.name for c in app.registered_commands}:
-            out["gait"] = d / "gait.json"
-            cli("gait", "--com", "-0.03", "0.03", "--mass", "0.35", *COARSE, "--quiet", "--out", out["gait"], ok=(0, 1))
-            if not out["gait"].exists():
-                del out["gait"]
+        out["gait"] = d / "gait.json"  # a gait that regressed to "infeasible" fails here, it does not skip
+        cli("gait", "--com", "-0.03", "0.03", "--mass", "0.35", *COARSE, "--quiet", "--out", out["gait"])
         return out
     finally:
         mp.undo()
@@ -86,8 +83,7 @@ KINDS = {
 
 @pytest.mark.parametrize("name", sorted(KINDS))
 def test_every_cli_json_output_validates(outputs, name):
-    if name not in outputs:
-        pytest.skip(f"{name}: the command is not available in this build")
+    assert name in outputs, f"{name}: no output was made"
     report = validate_file(outputs[name])
     assert dict(report.kinds) == {KINDS[name]: 1}
     assert report.summary().startswith(f"ok: {outputs[name]}: ")
