@@ -127,9 +127,13 @@ def test_normals_from_the_mesh_when_the_faces_differ(files):
     table = export.plan_poses(plan, tray=files["tray"])
     moving1 = table.moving == 1
     np.testing.assert_allclose(table.rotations[moving1, 0][:, :, 2], np.tile([0, 0, 1.0], (moving1.sum(), 1)), atol=1e-12)
-    # samples that record their normal are used as given
-    plan["trajectory"]["samples"] = [dict(s, normal=[0.0, 0.0, 1.0]) for s in plan["trajectory"]["samples"]]
-    export.plan_poses(plan)
+    # samples that record their normal are used as given (a normal no face of the tray has)
+    tilted = [0.0, 0.6, 0.8]
+    plan["trajectory"]["samples"] = [dict(s, normal=tilted) for s in plan["trajectory"]["samples"]]
+    table = export.plan_poses(plan)
+    moving1 = table.moving == 1
+    assert moving1.any()
+    np.testing.assert_allclose(table.rotations[moving1, 0][:, :, 2], np.tile(tilted, (moving1.sum(), 1)), atol=1e-12)
 
 
 # ---------------------------------------------------------------------------- CLI: csv, yaml

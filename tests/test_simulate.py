@@ -20,7 +20,6 @@ from dmgplan.estimation.simulate import (
     simulate_log,
     simulate_tray_log,
 )
-from dmgplan.mechanics.wrench import grasp_wrenches
 
 G = 9.80665
 P1 = np.array([-0.126, 0.0, 0.0025])
@@ -47,19 +46,30 @@ def test_com_off_the_line_by_hand():
     np.testing.assert_allclose(log.tau2[0], log.tau1[0], atol=1e-15)
 
 
+def own_wrenches(p1, p2, pc, f):
+    """WB eq. 2-6 written out here (not dmgplan's code): r1' = (pc - p1).p_r / |p_r|^2,
+    f1 = (1 - r1') f, f2 = r1' f, tau = r_a x f with r_a = pc - (r1' p2 + (1 - r1') p1)."""
+    p1, p2, pc, f = (np.asarray(a, float) for a in (p1, p2, pc, f))
+    pr = p2 - p1
+    r1 = np.sum((pc - p1) * pr, axis=-1) / np.sum(pr * pr, axis=-1)
+    ra = pc - (r1[..., None] * p2 + (1 - r1)[..., None] * p1)
+    return (1 - r1)[..., None] * f, r1[..., None] * f, np.cross(ra, f)
+
+
 def test_lever_effect_com_outside_the_grasps():
     log = simulate_log([0.2, 0, 0], 1.0, [-0.1, 0, 0], [0.1, 0, 0], 1)
     assert log.f1[0, 2] > 0 and -log.f2[0, 2] > G   # one arm pushes up, the other carries more than all
 
 
-def test_forces_sum_to_the_weight_and_match_dmgplan_wrench():
+def test_forces_sum_to_the_weight_and_match_the_wrench_model():
     r = np.random.default_rng(3)
     pc = r.uniform(-0.1, 0.1, 3)
     log = simulate_log(pc, 0.7, P1, P2, 4)
     np.testing.assert_allclose(log.f_com, np.tile([0, 0, -0.7 * G], (4, 1)), atol=1e-14)
-    w = grasp_wrenches(P1, P2, pc, [0, 0, -0.7 * G])
-    np.testing.assert_array_equal(log.f1[0], w.f1)
-    np.testing.assert_array_equal(log.tau2[0], w.tau)
+    f1, f2, tau = own_wrenches(P1, P2, pc, [0, 0, -0.7 * G])
+    np.testing.assert_allclose(log.f1[0], f1, atol=1e-14)
+    np.testing.assert_allclose(log.f2[0], f2, atol=1e-14)
+    np.testing.assert_allclose(log.tau2[0], tau, atol=1e-15)
 
 
 def test_time_axis_follows_the_rate():
@@ -127,8 +137,8 @@ def test_wrench_model_holds_during_a_slide():
     pc = np.array([0.03, -0.02, 0.0025])
     slides = evenly_spaced_slides([(2, [0.14, 0.06, 0.0025])], 30)
     log = simulate_log(pc, 0.5, P1, P2, 30, slides=slides)
-    w = grasp_wrenches(log.p1, log.p2, pc, [0, 0, -0.5 * G])
-    np.testing.assert_allclose(log.tau1, w.tau, atol=1e-15)
+    _, _, tau = own_wrenches(log.p1, log.p2, pc, [0, 0, -0.5 * G])
+    np.testing.assert_allclose(log.tau1, tau, atol=1e-15)
     assert len(np.unique(log.p2[:, 1])) > 5
 
 
@@ -144,8 +154,8 @@ def test_simulate_tray_log_uses_the_tray(tray):
     np.testing.assert_allclose(log.p1[0], [-0.126, 0, 0.0025])
     np.testing.assert_allclose(log.p2[0], [0.154, 0, 0.0025])
     np.testing.assert_allclose(log.f_com[0], [0, 0, -0.486 * G], atol=1e-14)  # 0.186 kg tray + 0.3 kg
-    w = grasp_wrenches(log.p1[0], log.p2[0], [0.04, -0.03, 0.0025], [0, 0, -0.486 * G])
-    np.testing.assert_allclose(log.tau1[0], w.tau, atol=1e-15)
+    _, _, tau = own_wrenches(log.p1[0], log.p2[0], [0.04, -0.03, 0.0025], [0, 0, -0.486 * G])
+    np.testing.assert_allclose(log.tau1[0], tau, atol=1e-15)
 
 
 def test_warnings_for_a_com_off_the_tray_or_without_mass(tray, caplog):
