@@ -5,7 +5,6 @@ from __future__ import annotations
 import ast
 import json
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -404,25 +403,13 @@ def test_target_angle_on_solver_targets_and_obstacles(dmg10, tray, random_coms):
 
 
 # ---------------------------------------------------------------------------- performance & hygiene
-def test_performance_at_5mm_5deg(tray):
+def test_5mm_problem_is_large_and_solved(tray):
+    # the solver and target-angle times are measured in benchmarks/bench_balance.py (wall clock
+    # belongs there, not in tests run under -n 2)
     dmg = build_dmg(tray, 0.005, math.radians(5))
     p = BalanceProblem.create(dmg, tray, [0.04, 0.025], mass_total=PAPER_TOTAL_KG, mode="both")
     assert len(p.candidates[1]) * len(p.candidates[2]) > 50_000
-    best = {}
-    for name in ("grid", "grid+slsqp"):
-        ts = []
-        for _ in range(5):
-            t0 = time.perf_counter()
-            solve(p, name)
-            ts.append(time.perf_counter() - t0)
-        best[name] = min(ts)
-    assert best["grid"] < 0.05
-    ts = []
-    for _ in range(5):
-        t0 = time.perf_counter()
-        target_angle(dmg, p.start[1], tray)
-        ts.append(time.perf_counter() - t0)
-    assert min(ts) < 0.01
+    assert solve(p, "grid+slsqp").J == pytest.approx(solve(p, "grid").J, rel=1e-12, abs=1e-15)
 
 
 def test_library_is_quiet_and_cli_free(dmg10, tray, capsys):

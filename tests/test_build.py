@@ -427,11 +427,11 @@ def test_meta(dmg20, tray):
     assert m["build"]["poses"] == m["build"]["points"] * 18
 
 
-def test_default_resolution_builds_in_reasonable_time(timed_dmg5):
-    dmg, seconds = timed_dmg5
+def test_default_resolution_builds(timed_dmg5):
+    # the build time is measured in benchmarks/bench_build.py, not asserted here (wall clock under -n 2)
+    dmg, _ = timed_dmg5
     assert dmg.meta["resolution"]["angle_samples"] == 72
     assert dmg.n_nodes > 1000  # 1244 nodes, 4444 edges
-    assert seconds < 10.0
 
 
 def test_the_analytic_comparison_is_sensitive(tmp_path):

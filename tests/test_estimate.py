@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import math
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -206,8 +205,12 @@ def test_not_horizontal_enough_is_a_clear_error():
     log = simulate_log([0.02, 0.03, 0.0025], 0.5, P1, P2, 10, normal=[1.0, 0.0, 0.05])
     with pytest.raises(InputError, match="not horizontal enough"):
         estimate(log, [0, 0, 0])
-    # a limit of 89 degrees lets it through
-    estimate(log, [0, 0, 0], max_tilt=math.radians(89.5))
+    # a limit of 89.5 degrees lets it through, and the estimate is still exact in the observed plane
+    # (parallel forces: r1' = f2.n / f_com.n does not depend on n); z, along f_com, stays at the prior's 0
+    # (R tiny: a noise-free log, 10 samples, so that the prior does not pull)
+    est = estimate(log, [0, 0, 0], max_tilt=math.radians(89.5), observation_noise=1e-8)
+    np.testing.assert_allclose(est.p_com[:2], [0.02, 0.03], rtol=0, atol=1e-7)
+    assert est.p_com[2] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_no_load_is_a_clear_error():
@@ -348,15 +351,12 @@ def test_json_validates_against_the_shipped_schema(tray):
     jsonschema.validate(json.loads(dumps(tilted.to_dict())), schema)
 
 
-def test_ten_thousand_samples_under_half_a_second(tmp_path, tray):
+def test_ten_thousand_samples(tmp_path, tray):
+    # the time is measured in benchmarks/bench_estimate.py (wall clock does not belong in tests)
     path = write_log(tmp_path / "big.csv", simulate_tray_log(tray, [0.04, -0.03], 0.3, 10_000, seed=1, **PAPER_NOISE))
-    best = math.inf
-    for _ in range(3):   # CPU time of this process, best of 3: robust to other jobs on the machine
-        t0 = time.process_time()
-        est = estimate_from_log(path, tray)           # reading the CSV and filtering
-        best = min(best, time.process_time() - t0)
+    est = estimate_from_log(path, tray)
     assert len(est.t) == 10_000
-    assert best < 0.5, f"{best:.3f} s"
+    assert np.linalg.norm(est.p_com[:2] - [0.04, -0.03]) < 3 * float(np.max(est.std[:2]))
 
 
 @pytest.fixture(scope="module")
