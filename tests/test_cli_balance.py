@@ -103,11 +103,11 @@ def test_start_regions_and_object_box(dmg_file, tray):
 def test_object_yaml_without_com(dmg_file, tray, tmp_path):
     """--object alone: the COM is the tray's and the object's combined, its mass added."""
     obj = tmp_path / "mug.yaml"
-    obj.write_text("name: mug\nmass: 0.25\nbox: {center: [0.10, 0.0, 0.055], size: [0.08, 0.08, 0.10]}\n")
+    obj.write_text("name: mug\nmass: 0.25\nbox: {center: [0.04, 0.0, 0.055], size: [0.08, 0.08, 0.10]}\n")
     code, out, err = run("--object", str(obj), "--dmg", str(dmg_file))
     assert code == 0, err
     plan = json.loads(out)
-    assert plan["com"] == pytest.approx(combined_com(tray.com, 0.186, [0.25], [[0.10, 0.0, 0.055]]).tolist())
+    assert plan["com"] == pytest.approx(combined_com(tray.com, 0.186, [0.25], [[0.04, 0.0, 0.055]]).tolist())
     assert plan["mass"]["objects_kg"] == 0.25 and plan["objects"][0]["name"] == "mug"
     # an object without mass cannot give the COM
     empty = tmp_path / "empty.yaml"
@@ -197,7 +197,5 @@ def test_strict_with_a_tiny_torque_limit_is_exit_1(dmg_file, tmp_path):
 def test_block_with_a_box_over_the_whole_tray_is_exit_1(dmg_file):
     box = ["--object-box", "0.014", "0", "0.02", "0.4", "0.3", "0.06"]
     assert_one_line_error(*run(*COM, *box, "--block", "--dmg", str(dmg_file)), 1, "gripper ", "target node ", "blocked")
-    # penalised instead of blocked: a plan, with a warning
-    code, out, err = run(*COM, *box, "--dmg", str(dmg_file))
-    assert code == 0 and "WARNING: a path crosses an obstacle" in err
-    assert json.loads(out)["collision_free"] is False
+    # penalised instead of blocked: the grippers stand inside the box, so no motion is collision-free
+    assert_one_line_error(*run(*COM, *box, "--dmg", str(dmg_file)), 1, "motion collides", "box1")

@@ -334,7 +334,10 @@ def test_to_dict_is_json_and_samples_optional(tray):
     d = json.loads(dumps(est.to_dict()))
     assert d["schema"] == "dmgplan.estimate/1" and d["rank"] == 2 and d["tray"] == "paper_tray"
     assert len(d["samples"]["innovation"]) == 30 and len(d["ellipse_2sigma"]["semi_axes"]) == 2
-    assert d["mass"]["objects_kg"] == pytest.approx(0.3, abs=0.02)
+    # the total mass is the mean |f_com| / g: its z noise is sqrt(2) x 0.05 N (two sensors) per sample,
+    # over 30 samples; 4 sigma
+    sigma = math.sqrt(2) * PAPER_NOISE["noise_force"] / math.sqrt(30) / 9.80665
+    assert d["mass"]["objects_kg"] == pytest.approx(0.3, abs=4 * sigma)
     assert "samples" not in est.to_dict(samples=False)
 
 

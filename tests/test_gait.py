@@ -161,7 +161,14 @@ def test_balance_plan_violates_midway_and_the_gait_does_not(force_gait, tray, dm
     assert viol and all(v["exceeds"] == ["torque"] for v in viol)
     tq = plan["wrench_profile"]["torque_Nm"]
     lim = tray.config.limits.torque
-    assert tq[0] < lim and tq[-1] < lim and max(tq) > 0.45  # within the limit at both ends, 0.47 N m midway
+    # within the limit at both ends; midway, with the first mover at its target and the other at its
+    # start, the torque (WB eq. 6, written out here) is over it, and the profile's peak is at least that
+    first = plan["order"][0]
+    mid = {first: plan["targets"][str(first)]["grasp_point"], 3 - first: plan["start"][str(3 - first)]["grasp_point"]}
+    p1, p2, pc, f = (np.asarray(v, float) for v in (mid[1], mid[2], plan["com"], plan["f_com_N"]))
+    r1 = (pc - p1) @ (p2 - p1) / ((p2 - p1) @ (p2 - p1))
+    tau_mid = float(np.linalg.norm(np.cross(pc - p1 - r1 * (p2 - p1), f)))
+    assert tq[0] < lim and tq[-1] < lim and tau_mid > lim and max(tq) >= tau_mid - 1e-9
     targets = {plan["targets"]["1"]["node"], plan["targets"]["2"]["node"]}
     reached = {force_gait["reached"]["1"]["node"], force_gait["reached"]["2"]["node"]}
     assert reached == targets

@@ -474,9 +474,8 @@ def test_box_over_the_whole_tray_with_block_is_unreachable(tray, dmg10_base):
     msg = str(ei.value)
     assert "gripper " in msg and "target node " in msg and "blocked" in msg
     assert "cover" in msg  # names the obstacle that blocks the way
-    # the same with penalties goes through, and says so
+    # with penalties the paths go through, but the grippers stand inside the cover: no motion is
+    # collision-free, and the planner says which gripper hits what
     pl = Planner(tray, dmg10_base.copy(), [cover], PlanOptions(block=False))
-    plan = pl.plan((0.05, 0.04), 0.2)
-    assert plan["collision_free"] is False
-    assert any(p["penalised_edges"] for p in plan["paths"])
-    assert all("cover" in e["obstacles"] for p in plan["paths"] for e in p["penalised_edges"])
+    with pytest.raises(UnreachableError, match="motion collides: gripper . .*cover"):
+        pl.plan((0.05, 0.04), 0.2)

@@ -41,7 +41,7 @@ def files(tmp_path_factory, dmg10):
     pl = Planner(tray, dmg)
     write_json(d / "a.json", pl.plan((0.05, 0.03), 0.25))
     write_json(d / "b.json", pl.plan((-0.04, -0.05), 0.3))
-    obj = box_object((0.15, 0.05, 0.03), (0.04, 0.04, 0.05), 0.2, name="cup")
+    obj = box_object((0.0, 0.05, 0.03), (0.04, 0.04, 0.05), 0.2, name="cup")  # clear of every grasp
     write_json(d / "obj.json", Planner(tray, dmg, [obj]).plan(None))
     light = Tray.load()
     light.config.limits = Limits(force=2.0, torque=0.3)  # a light arm: the plan exceeds its payload
@@ -173,8 +173,8 @@ def test_plan_objects_and_penalised_edges(files):
     assert any(lb.startswith("object cup, 0.2 kg") for lb in labels)
     cup = next(p for p in ax.patches if p.get_label().startswith("object cup"))
     xy = cup.get_xy()[:, :2]
-    np.testing.assert_allclose(xy.min(axis=0), [130, 30], atol=1e-9)
-    np.testing.assert_allclose(xy.max(axis=0), [170, 70], atol=1e-9)
+    np.testing.assert_allclose(xy.min(axis=0), [-20, 30], atol=1e-9)
+    np.testing.assert_allclose(xy.max(axis=0), [20, 70], atol=1e-9)
     # a plan whose path is penalised gets red segments labelled once
     pen = dict(plan)
     p0 = dict(pen["paths"][0])

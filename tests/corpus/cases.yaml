@@ -533,10 +533,10 @@
   args: balance --dmg {files}/two_components.dmg.json --com 0.05 0.02 --out {out}
   exit: 0
 - id: obstacle-whole-tray
-  why: awkward but valid -- a box over the whole tray raises every edge's cost; the plan says so
+  why: infeasible -- a box over the whole tray holds the grippers where they stand; no motion is collision-free
   args: balance --com 0.05 0.02 --object-box 0.014 0 0.05 0.5 0.4 0.09 --step 20 --angle-step 20 --out {out}
-  exit: 0
-  phrase: crosses an obstacle
+  exit: 1
+  phrase: motion collides
 - id: obstacle-whole-tray-blocked
   why: infeasible -- the same box with --block
   args: balance --com 0.05 0.02 --object-box 0.014 0 0.05 0.5 0.4 0.09 --block --step 20 --angle-step 20 --out {out}
