@@ -5,7 +5,6 @@ from __future__ import annotations
 import ast
 import json
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -41,12 +40,15 @@ def random_coms(tray) -> np.ndarray:
     (x0, y0, _), (x1, y1, _) = tray.mesh.bounds
     n = N_COMS
     return np.stack([rng.uniform(x0 + 0.01, x1 - 0.01, n), rng.uniform(y0 + 0.01, y1 - 0.01, n),
-                     tray.mid_z + rng.uniform(0.0, 0.05, n)], axis=1)
+                     tray.mid_plane_z + rng.uniform(0.0, 0.05, n)], axis=1)
 
 
 # ---------------------------------------------------------------------------- scalar reference
-def scalar_cost(p1, p2, pc, w: BalanceWeights) -> float:
-    """WB eq. 10-11 for one pair, in plain Python floats (independent of the vectorised code)."""
+def scalar_cost(p1, p2, pc, w: BalanceWeights, f_dir=None) -> float:
+    """WB eq. 10-11 for one pair, in plain Python floats (independent of the vectorised code).
+
+    With ``f_dir`` the torque term is ``|r_a x f_hat|^2`` (docs/theory.md#torque-cost-tilted-gravity),
+    computed here as the squared cross product."""
     p1 = [float(v) for v in p1]
     p2 = [float(v) for v in p2]
     pc = [float(v) for v in pc]
@@ -60,15 +62,22 @@ def scalar_cost(p1, p2, pc, w: BalanceWeights) -> float:
         c = 0.0 if n > w.d_min else sum((v - w.d_min) ** 2 for v in pr)
     else:
         c = (w.d_min - n) ** 2 if n < w.d_min else 0.0
-    return w.alpha * (r1 - r2) ** 2 + w.beta * sum(v * v for v in ra) + w.gamma * c
+    if f_dir is None:
+        torque = sum(v * v for v in ra)
+    else:
+        fn = math.sqrt(sum(float(v) ** 2 for v in f_dir))
+        u = [float(v) / fn for v in f_dir]
+        x = [ra[1] * u[2] - ra[2] * u[1], ra[2] * u[0] - ra[0] * u[2], ra[0] * u[1] - ra[1] * u[0]]
+        torque = sum(v * v for v in x)
+    return w.alpha * (r1 - r2) ** 2 + w.beta * torque + w.gamma * c
 
 
-def brute_force(dmg: DMG, c1, c2, pc, w: BalanceWeights) -> tuple[float, int, int]:
+def brute_force(dmg: DMG, c1, c2, pc, w: BalanceWeights, f_dir=(0.0, 0.0, -1.0)) -> tuple[float, int, int]:
     gp = dmg.grasp_points.tolist()
     best = (math.inf, -1, -1)
     for i in c1.tolist():
         for j in c2.tolist():
-            v = scalar_cost(gp[i], gp[j], pc, w)
+            v = scalar_cost(gp[i], gp[j], pc, w, f_dir)
             if v < best[0]:
                 best = (v, i, j)
     return best
@@ -185,7 +194,7 @@ def test_bad_mass_is_input_error(dmg10, tray, mass):
 
 def test_default_problem(dmg10, tray):
     p = BalanceProblem.create(dmg10, tray, [0.05, 0.02])
-    assert p.p_com[2] == pytest.approx(tray.mid_z)
+    assert p.p_com[2] == pytest.approx(tray.mid_plane_z)
     assert p.mass_total == pytest.approx(tray.config.mass)
     np.testing.assert_allclose(p.f_com, [0, 0, -tray.config.mass * 9.80665])
     assert p.weights.mode == "torque"
@@ -232,10 +241,12 @@ def test_grid_equals_brute_force(dmg10, tray, random_coms, mode):
         p = BalanceProblem.create(dmg10, tray, com, mass_total=PAPER_TOTAL_KG, weights=w)
         g = solve_grid(dmg10, p.candidates[1], p.candidates[2], p.p_com, p.f_com, w)
         jb, i, j = brute_force(dmg10, p.candidates[1], p.candidates[2], p.p_com, w)
-        assert g.J == pytest.approx(jb, rel=1e-9, abs=1e-15)
+        # |r_a x f_hat|^2 as |r_a|^2 - (r_a . f_hat)^2 (the code) and as a cross product (here) differ
+        # by round-off of order 1e-16 |r_a|^2: abs 1e-12 (a torque arm of 1e-7 m at beta = 100)
+        assert g.J == pytest.approx(jb, rel=1e-9, abs=1e-12)
         # the grid's pair is a brute-force optimum too (ties allowed)
-        assert scalar_cost(dmg10.grasp_points[g.node1], dmg10.grasp_points[g.node2], p.p_com, w) == pytest.approx(
-            jb, rel=1e-9, abs=1e-15)
+        assert scalar_cost(dmg10.grasp_points[g.node1], dmg10.grasp_points[g.node2], p.p_com, w, p.f_com) == pytest.approx(
+            jb, rel=1e-9, abs=1e-12)
         assert g.node1 in p.candidates[1] and g.node2 in p.candidates[2]
 
 
@@ -246,7 +257,7 @@ def test_grid_equals_brute_force_paper_penalty_close_regions(dmg10, tray):
     for penalty in ("paper", "continuous"):
         w = BalanceWeights.preset("both", penalty=penalty)
         for _ in range(4):
-            com = [rng.uniform(-0.1, 0.1), rng.uniform(-0.08, 0.08), tray.mid_z]
+            com = [rng.uniform(-0.1, 0.1), rng.uniform(-0.08, 0.08), tray.mid_plane_z]
             p = BalanceProblem.create(dmg10, tray, com, weights=w, regions=regs, start=[[-0.12, 0], [0.15, 0]])
             g = solve(p, "grid")
             jb, _, _ = brute_force(dmg10, p.candidates[1], p.candidates[2], p.p_com, w)
@@ -295,7 +306,7 @@ def test_slsqp_alone_can_land_in_a_worse_local_optimum(dmg10, tray):
     y_line = 0.5 * (gp[p0.start[1], 1] + gp[p0.start[2], 1])
     found = []
     for x in (0.16, 0.155, 0.15, -0.13, -0.125):  # deterministic scan; the first one already fails
-        p = p0.with_com([x, y_line, tray.mid_z])
+        p = p0.with_com([x, y_line, tray.mid_plane_z])
         g, s = solve(p, "grid"), solve(p, "slsqp")
         if s.J > g.J + 1.0:
             found.append((x, g, s, solve(p, "grid+slsqp")))
@@ -392,25 +403,13 @@ def test_target_angle_on_solver_targets_and_obstacles(dmg10, tray, random_coms):
 
 
 # ---------------------------------------------------------------------------- performance & hygiene
-def test_performance_at_5mm_5deg(tray):
+def test_5mm_problem_is_large_and_solved(tray):
+    # the solver and target-angle times are measured in benchmarks/bench_balance.py (wall clock
+    # belongs there, not in tests run under -n 2)
     dmg = build_dmg(tray, 0.005, math.radians(5))
     p = BalanceProblem.create(dmg, tray, [0.04, 0.025], mass_total=PAPER_TOTAL_KG, mode="both")
     assert len(p.candidates[1]) * len(p.candidates[2]) > 50_000
-    best = {}
-    for name in ("grid", "grid+slsqp"):
-        ts = []
-        for _ in range(5):
-            t0 = time.perf_counter()
-            solve(p, name)
-            ts.append(time.perf_counter() - t0)
-        best[name] = min(ts)
-    assert best["grid"] < 0.05
-    ts = []
-    for _ in range(5):
-        t0 = time.perf_counter()
-        target_angle(dmg, p.start[1], tray)
-        ts.append(time.perf_counter() - t0)
-    assert min(ts) < 0.01
+    assert solve(p, "grid+slsqp").J == pytest.approx(solve(p, "grid").J, rel=1e-12, abs=1e-15)
 
 
 def test_library_is_quiet_and_cli_free(dmg10, tray, capsys):

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import math
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -134,11 +133,12 @@ def test_noise_free_log_gives_the_true_xy_and_keeps_z_from_the_prior(tray):
         prior = np.array([r.uniform(-0.1, 0.1), r.uniform(-0.1, 0.1), r.uniform(0, 0.05)])
         est = estimate(log, prior)
         np.testing.assert_allclose(est.p_com[:2], pc[:2], rtol=0, atol=1e-9)
-        assert est.p_com[2] == prior[2]
+        assert est.p_com[2] == pytest.approx(prior[2], abs=1e-12)  # an isotropic prior: z uncorrelated with x, y
         assert est.rank == 2
         np.testing.assert_array_equal(np.abs(est.unobservable_direction), [0, 0, 1])
         assert est.unobservable_direction[2] == 1.0       # oriented with the tray normal
-        assert est.covariance[2, 2] == pytest.approx(0.01)  # the prior's variance along z
+        # unobserved: the prior's variance grows by Q_zz over the log's duration (the first sample has dt = 0)
+        assert est.covariance[2, 2] == pytest.approx(0.01 + 0.01 * (log.t[-1] - log.t[0]), rel=1e-9)
 
 
 def test_noise_free_through_a_csv_file_and_a_slide(tmp_path, tray):
@@ -205,8 +205,12 @@ def test_not_horizontal_enough_is_a_clear_error():
     log = simulate_log([0.02, 0.03, 0.0025], 0.5, P1, P2, 10, normal=[1.0, 0.0, 0.05])
     with pytest.raises(InputError, match="not horizontal enough"):
         estimate(log, [0, 0, 0])
-    # a limit of 89 degrees lets it through
-    estimate(log, [0, 0, 0], max_tilt=math.radians(89.5))
+    # a limit of 89.5 degrees lets it through, and the estimate is still exact in the observed plane
+    # (parallel forces: r1' = f2.n / f_com.n does not depend on n); z, along f_com, stays at the prior's 0
+    # (R tiny: a noise-free log, 10 samples, so that the prior does not pull)
+    est = estimate(log, [0, 0, 0], max_tilt=math.radians(89.5), observation_noise=1e-8)
+    np.testing.assert_allclose(est.p_com[:2], [0.02, 0.03], rtol=0, atol=1e-7)
+    assert est.p_com[2] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_no_load_is_a_clear_error():
@@ -232,15 +236,56 @@ def test_gate_rejects_outliers():
     assert len(plain.rejected) == 0  # off by default
 
 
+def reference_filter(z, C, dt, m0, P0, Q, R):
+    """A textbook covariance-form Kalman filter (predict P + Q dt; K = P C^T (C P C^T + R)^-1;
+    P = (I - K C) P), written here independently of dmgplan's Joseph-form one."""
+    m, P = np.array(m0, float), np.array(P0, float)
+    for k in range(len(z)):
+        P = P + Q * dt[k]
+        S = C[k] @ P @ C[k].T + R
+        K = np.linalg.solve(S.T, (P @ C[k].T).T).T
+        m = m + K @ (z[k] - C[k] @ m)
+        P = (np.eye(3) - K @ C[k]) @ P
+    return m, P
+
+
 def test_prior_and_noise_options_are_used():
     log = simulate_log([0.05, -0.04, 0.0025], 0.5, P1, P2, 20, seed=3, **PAPER_NOISE)
+    z, C = observations(log)
+    dt = np.concatenate([[0.0], np.diff(log.t)])
     a = estimate(log, [0, 0, 0.01])
-    assert a.p_com[2] == pytest.approx(0.01, abs=1e-4)
+    m, P = reference_filter(z, C, dt, [0, 0, 0.01], 0.01 * np.eye(3), 0.01 * np.eye(3), 0.1 * np.eye(3))
+    np.testing.assert_allclose(a.p_com, m, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(a.covariance, P, rtol=1e-8, atol=1e-14)
     np.testing.assert_array_equal(a.process_noise, PAPER_PROCESS_NOISE * np.eye(3))
     np.testing.assert_array_equal(a.observation_noise, PAPER_OBSERVATION_NOISE * np.eye(3))
     b = estimate(log, [0, 0, 0.01], prior_cov=[1e-2, 1e-2, 4e-4], process_noise=[0, 0, 0], observation_noise=0.01)
-    assert b.covariance[2, 2] == pytest.approx(4e-4, rel=1e-3)
+    m, P = reference_filter(z, C, dt, [0, 0, 0.01], np.diag([1e-2, 1e-2, 4e-4]), np.zeros((3, 3)), 0.01 * np.eye(3))
+    np.testing.assert_allclose(b.p_com, m, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(b.covariance, P, rtol=1e-8, atol=1e-14)
     assert b.std[0] < a.std[0]
+
+
+@pytest.mark.parametrize("xz", [0.0, 0.008])
+def test_full_filter_grows_and_correlates_the_unobserved_component(xz):
+    """4 s at 100 Hz, default Q and R: along f_com the variance grows with Q dt, and a prior x-z
+    covariance carries what is learnt about x into z (the issue's case); against the reference filter."""
+    log = simulate_log([0.05, -0.04, 0.0025], 0.5, P1, P2, 400, seed=8, **PAPER_NOISE)
+    P0 = 0.01 * np.eye(3)
+    P0[0, 2] = P0[2, 0] = xz
+    est = estimate(log, [0.0, 0.0, 0.0], prior_cov=P0)
+    z, C = observations(log)
+    dt = np.concatenate([[0.0], np.diff(log.t)])
+    m, P = reference_filter(z, C, dt, np.zeros(3), P0, 0.01 * np.eye(3), 0.1 * np.eye(3))
+    np.testing.assert_allclose(est.p_com, m, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(est.covariance, P, rtol=1e-7, atol=1e-13)
+    if xz == 0.0:
+        # along z the variance grows past the prior's 0.01 (the rank-2 shortcut kept it at 0.01), by at
+        # most Q dt over the 3.99 s (the noise tilts f_com a little, so z is weakly observed)
+        assert 0.01 < est.covariance[2, 2] <= 0.01 + 0.01 * (log.t[-1] - log.t[0]) + 1e-12
+    else:
+        # x is learnt, and z moves with it through the prior's correlation: z != its prior mean 0
+        assert abs(est.p_com[2]) > 1e-3
 
 
 @pytest.mark.parametrize("kw, phrase", [
@@ -289,13 +334,17 @@ def test_to_dict_is_json_and_samples_optional(tray):
     d = json.loads(dumps(est.to_dict()))
     assert d["schema"] == "dmgplan.estimate/1" and d["rank"] == 2 and d["tray"] == "paper_tray"
     assert len(d["samples"]["innovation"]) == 30 and len(d["ellipse_2sigma"]["semi_axes"]) == 2
-    assert d["mass"]["objects_kg"] == pytest.approx(0.3, abs=0.02)
+    # the total mass is the mean |f_com| / g: its z noise is sqrt(2) x 0.05 N (two sensors) per sample,
+    # over 30 samples; 4 sigma
+    sigma = math.sqrt(2) * PAPER_NOISE["noise_force"] / math.sqrt(30) / 9.80665
+    assert d["mass"]["objects_kg"] == pytest.approx(0.3, abs=4 * sigma)
     assert "samples" not in est.to_dict(samples=False)
 
 
 def test_json_validates_against_the_shipped_schema(tray):
-    jsonschema = pytest.importorskip("jsonschema")
     from importlib import resources
+
+    import jsonschema
 
     schema = json.loads((resources.files("dmgplan") / "schemas" / "estimate.schema.json").read_text())
     est = estimate_from_log(simulate_tray_log(tray, [0.04, -0.03], 0.3, 20, seed=2, **PAPER_NOISE), tray, gate=3.0)
@@ -305,15 +354,12 @@ def test_json_validates_against_the_shipped_schema(tray):
     jsonschema.validate(json.loads(dumps(tilted.to_dict())), schema)
 
 
-def test_ten_thousand_samples_under_half_a_second(tmp_path, tray):
+def test_ten_thousand_samples(tmp_path, tray):
+    # the time is measured in benchmarks/bench_estimate.py (wall clock does not belong in tests)
     path = write_log(tmp_path / "big.csv", simulate_tray_log(tray, [0.04, -0.03], 0.3, 10_000, seed=1, **PAPER_NOISE))
-    best = math.inf
-    for _ in range(3):   # CPU time of this process, best of 3: robust to other jobs on the machine
-        t0 = time.process_time()
-        est = estimate_from_log(path, tray)           # reading the CSV and filtering
-        best = min(best, time.process_time() - t0)
+    est = estimate_from_log(path, tray)
     assert len(est.t) == 10_000
-    assert best < 0.5, f"{best:.3f} s"
+    assert np.linalg.norm(est.p_com[:2] - [0.04, -0.03]) < 3 * float(np.max(est.std[:2]))
 
 
 @pytest.fixture(scope="module")
@@ -376,7 +422,7 @@ def test_cli_estimate_options(tmp_path, log_csv):
     d = json.loads(out.read_text())
     assert "samples" not in d and d["noise"]["gate"] == 4.0
     assert d["prior"]["mean"] == [0.0, 0.0, 0.01] and d["prior"]["covariance"][0][0] == pytest.approx(0.0025)
-    assert d["p_com"][2] == pytest.approx(0.01, abs=1e-4)
+    assert d["noise"]["process"] == [[0.0] * 3] * 3
 
 
 @pytest.mark.parametrize("args, phrase", [

@@ -25,3 +25,6 @@ POSES = "dmgplan.poses/1"
 
 PLACE = "dmgplan.place/1"
 """Where to put an object on a held tray (``dmgplan place``, docs/plan.md)."""
+
+VERIFY = "dmgplan.verify/1"
+"""The report of an independent re-check of a plan or gait (``dmgplan verify``, docs/plan.md)."""

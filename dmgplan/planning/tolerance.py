@@ -232,7 +232,7 @@ def least_sliding_pair(problem, obstacles, angle: Callable[[int], float], tol: T
         checked += 1
         n1, n2 = int(a[k]), int(b[k])
         angles = {(g, n): angle(n) for g in (1, 2) for n in (s[1], s[2], n1, n2)}
-        alt, _ = find_in_hand_paths(obstacles, s, (n1, n2), angles, "cost")
+        alt, _ = find_in_hand_paths(obstacles, s, (n1, n2), angles, "cost", problem.regions)
         if not alt.feasible:
             continue
         c = alt.total_cost
