@@ -70,7 +70,9 @@ def register(app: typer.Typer) -> None:
                                        help="COM of tray + objects (m, tray frame); Z defaults to the tray's mid-plane."),
         com_mm: str | None = typer.Option(None, "--com-mm", metavar="X Y [Z]", help="The same in millimetres."),
         com_file: Path | None = typer.Option(None, "--com-file", help="CSV of COMs (header x,y[,z][,mass][,id], m): one plan per line (JSONL)."),
-        ft_log: Path | None = typer.Option(None, "--ft-log", help="Estimate the COM from a force-torque log first (see 'dmgplan estimate')."),
+        ft_log: Path | None = typer.Option(None, "--ft-log", help="Estimate the COM from a force-torque log (CSV) or ROS bag first (see 'dmgplan estimate')."),
+        topics: tuple[str, str] | None = typer.Option(
+            None, "--topics", metavar="T1 T2", help="With a bag --ft-log: WrenchStamped topics of gripper 1 and 2."),
         com_cov: str | None = typer.Option(None, "--com-cov", metavar="SXX SXY SYY",
                                            help="COM covariance in the tray's x-y plane (m^2): targets minimise the expected cost."),
         no_robust: bool = typer.Option(False, "--no-robust", help="With --ft-log: plan for the estimate's mean only (ignore its covariance)."),
@@ -160,10 +162,12 @@ def register(app: typer.Typer) -> None:
             opt.notes(notes, quiet)
             raise typer.Exit(_batch(planner, rows, mass, jobs, out, quiet, scheduler))
         if ft_log is not None:
-            from dmgplan.estimation.com import estimate_from_log
+            from dmgplan.estimation.readings import estimate_from_readings
 
-            estimate = estimate_from_log(ft_log, t)
+            estimate, source = estimate_from_readings(ft_log, t, reading={"topics": topics, "start": starts, "dmg": dmg})
             plan = planner.plan_from_estimate(estimate, str(ft_log), mass, robust=not no_robust)
+            if source is not None:
+                plan["estimate"]["bag"] = source
             notes.append(f"dmgplan: estimated COM {np.round(estimate.p_com, 4).tolist()} m, objects "
                          f"{plan['mass']['objects_kg']:.3f} kg from {ft_log}")
         else:

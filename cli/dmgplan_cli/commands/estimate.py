@@ -18,7 +18,7 @@ from ..multivalue import numbers_command, parse_numbers
 VIZ_HINT = "pip install dmgplan[viz]"
 
 
-def _sensor_rotations(specs: list[str]) -> dict[int, np.ndarray]:
+def sensor_rotations(specs: list[str]) -> dict[int, np.ndarray]:
     """``ARM ROLL PITCH YAW`` (degrees, extrinsic x-y-z as in a tray config's pose) -> {arm: R}."""
     from scipy.spatial.transform import Rotation
 
@@ -31,6 +31,38 @@ def _sensor_rotations(specs: list[str]) -> dict[int, np.ndarray]:
             raise InputError(f"--sensor-frame: arm {int(arm)} given twice")
         out[int(arm)] = Rotation.from_euler("xyz", rpy, degrees=True).as_matrix()
     return out
+
+
+def sensor_offsets(specs: list[str]) -> dict[int, np.ndarray]:
+    """``ARM X Y Z`` (sensor origin minus grasp point, tray frame, m) -> {arm: (3,)}."""
+    out: dict[int, np.ndarray] = {}
+    for s in specs:
+        arm, *xyz = parse_numbers(s, "--sensor-offset", (4,), "ARM X Y Z (arm 1 or 2, metres)")
+        if arm not in (1.0, 2.0):
+            raise InputError(f"--sensor-offset: arm must be 1 or 2, got {arm:g}")
+        if int(arm) in out:
+            raise InputError(f"--sensor-offset: arm {int(arm)} given twice")
+        out[int(arm)] = np.array(xyz)
+    return out
+
+
+def reading_options(tray, topics, max_skew: float, time_range: str | None, sensor_frame: list[str], sensor_offset: list[str],
+                    start: str | None, dmg_file: Path | None) -> dict:
+    """Keyword arguments of :func:`dmgplan.estimation.readings.load_readings` from the shared options."""
+    if not (math.isfinite(max_skew) and max_skew >= 0):
+        raise InputError(f"--max-skew must be a number of seconds >= 0, got {max_skew:g}")
+    time_range = parse_numbers(time_range, "--time-range", (2,), "T0 T1 (s)")
+    if time_range is not None and not time_range[0] <= time_range[1]:
+        raise InputError(f"--time-range: expected T0 <= T1 (s), got {time_range[0]:g} {time_range[1]:g}")
+    opts = {"topics": topics, "max_skew": max_skew, "time_range": time_range,
+            "rotations": sensor_rotations(sensor_frame) or None, "offsets": sensor_offsets(sensor_offset) or None}
+    if start is not None:
+        from dmgplan.dmg.cache import load_or_build
+        from dmgplan.dmg.graph import DMG
+
+        opts["start"] = [int(v) for v in parse_numbers(start, "--start", (2,), "N1 N2 (node ids)")]
+        opts["dmg"] = DMG.load(dmg_file) if dmg_file is not None else load_or_build(tray)[0]
+    return opts
 
 
 def _observation_noise(text: str):
@@ -86,6 +118,15 @@ def plot_convergence(est, path: Path, plt) -> None:
     atomic_write(path, buf.getvalue())
 
 
+def _source_line(src: dict | None) -> str:
+    if src is None:
+        return ""
+    m, u, sk = src["messages"], src["unpaired"], src["skew_s"]
+    return (f"dmgplan: {src['storage']} bag: {src['topics']['gripper1']} ({m['gripper1']} messages, "
+            f"{u['gripper1']} unpaired) + {src['topics']['gripper2']} ({m['gripper2']}, {u['gripper2']} unpaired) "
+            f"-> {src['pairs']} pairs, skew {sk['mean'] * 1e3:.3f} ms mean, {sk['max_abs'] * 1e3:.3f} ms max")
+
+
 def _summary(est) -> str:
     p = np.round(est.p_com * 1e3, 2).tolist()
     ax = np.round(est.ellipse_axes * 1e3, 2).tolist()
@@ -100,10 +141,11 @@ def _summary(est) -> str:
 def register(app: typer.Typer) -> None:
     """Add the ``estimate`` command to ``app``."""
 
-    @app.command("estimate", cls=numbers_command({"--sensor-frame": 4}))
+    @app.command("estimate", cls=numbers_command({"--sensor-frame": 4, "--sensor-offset": 4, "--start": 2, "--time-range": 2}))
     @handle_errors
     def estimate(
-        log: Path = typer.Argument(..., help="Force-torque log (CSV, columns t, f1x..tau2z, p1x..p2z [, nx, ny, nz])."),
+        log: Path = typer.Argument(..., help="Force-torque log: CSV (columns t, f1x..tau2z, p1x..p2z [, nx, ny, nz]), "
+                                             "ROS 1 .bag file or ROS 2 bag folder (sqlite3 or mcap; the ros extra)."),
         tray: str | None = typer.Option(None, "--tray", help="Tray config (YAML or bundled name); default the paper tray."),
         prior: tuple[float, float, float] | None = typer.Option(
             None, "--prior", metavar="X Y Z", help="Prior COM (m); default the tray's own COM."),
@@ -117,6 +159,17 @@ def register(app: typer.Typer) -> None:
         sensor_frame: list[str] = typer.Option(
             [], "--sensor-frame", metavar="ARM R P Y",
             help="Sensor frame orientation of an arm in the tray frame, roll pitch yaw in degrees; repeatable."),
+        sensor_offset: list[str] = typer.Option(
+            [], "--sensor-offset", metavar="ARM X Y Z",
+            help="Sensor origin minus grasp point of an arm (tray frame, m): moves its torques to the grasp point; repeatable."),
+        topics: tuple[str, str] | None = typer.Option(
+            None, "--topics", metavar="T1 T2", help="Bag: WrenchStamped topics of gripper 1 and 2 (default: the bag's two)."),
+        max_skew: float = typer.Option(0.005, "--max-skew", help="Bag: largest header stamp difference of a pair (s)."),
+        time_range: str | None = typer.Option(
+            None, "--time-range", metavar="T0 T1", help="Use the samples with T0 <= t <= T1 (s; a bag's header stamps)."),
+        start: str | None = typer.Option(
+            None, "--start", metavar="N1 N2", help="Bag: grasp node ids of gripper 1 and 2 (default: the tray's start grasps)."),
+        dmg_file: Path | None = typer.Option(None, "--dmg", help="With --start: the DMG JSON of the node ids (default: built/cached)."),
         out: Path | None = typer.Option(None, "--out", "-o", help="Write the JSON here (default: stdout)."),
         plot: Path | None = typer.Option(None, "--plot", help="Convergence plot (PNG); needs the viz extra."),
         summary_only: bool = typer.Option(False, "--summary", help="Leave the per-sample arrays out of the JSON."),
@@ -131,17 +184,22 @@ def register(app: typer.Typer) -> None:
         plt = _require_matplotlib() if plot is not None else None
         if plot is not None and not (plot.parent if str(plot.parent) else Path(".")).is_dir():
             raise InputError(f"cannot write the plot {plot}: folder {plot.parent} does not exist")
-        from dmgplan.estimation.com import estimate_from_log
+        from dmgplan.estimation.readings import estimate_from_readings
+        from dmgplan.model.tray import Tray
 
         if not (math.isfinite(max_tilt) and 0 < max_tilt < 90):
             raise InputError(f"--max-tilt must be between 0 and 90 degrees, got {max_tilt}")
-        est = estimate_from_log(
-            log, tray, prior_mean=prior, prior_std=prior_std, sensor_rotations=_sensor_rotations(sensor_frame) or None,
-            process_noise=process_noise, observation_noise=_observation_noise(observation_noise), gate=gate,
-            max_tilt=math.radians(max_tilt),
+        t = Tray.load(tray)
+        reading = reading_options(t, topics, max_skew, time_range, sensor_frame, sensor_offset, start, dmg_file)
+        est, source = estimate_from_readings(
+            log, t, reading=reading, prior_mean=prior, prior_std=prior_std, process_noise=process_noise,
+            observation_noise=_observation_noise(observation_noise), gate=gate, max_tilt=math.radians(max_tilt),
         )
-        emit_json(est.to_dict(samples=not summary_only), out)
+        doc = est.to_dict(samples=not summary_only)
+        if source is not None:
+            doc["source"] = source
+        emit_json(doc, out)
         if plt is not None:
             plot_convergence(est, plot, plt)
         if not quiet:
-            err(_summary(est))
+            err("\n".join(x for x in (_source_line(source), _summary(est)) if x))

@@ -1,4 +1,4 @@
-"""``dmgplan simulate``: a synthetic force-torque log (CSV) that follows the wrench model."""
+"""``dmgplan simulate``: a synthetic force-torque log (CSV or ROS bag) that follows the wrench model."""
 
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ def _slides(specs: list[str], n_samples: int):
 def register(app: typer.Typer) -> None:
     """Add the ``simulate`` command to ``app``."""
 
-    @app.command("simulate", cls=numbers_command({"--com": 3, "--slide": 4}))
+    @app.command("simulate", cls=numbers_command({"--com": 3, "--slide": 4, "--sensor-frame": 4, "--sensor-offset": 4}))
     @handle_errors
     def simulate(
         com: str = typer.Option(..., "--com", metavar="X Y [Z]", help=COM_HELP),
@@ -51,7 +51,14 @@ def register(app: typer.Typer) -> None:
             help="Gripper G slides to (X, Y, Z) m during the log; repeatable (slides one after another)."),
         seed: int | None = typer.Option(None, "--seed", help="Random seed (numpy Generator); same seed, same log."),
         tray: str | None = typer.Option(None, "--tray", help="Tray config (YAML or bundled name); default the paper tray."),
-        out: Path | None = typer.Option(None, "--out", "-o", help="Write the CSV here (default: stdout)."),
+        fmt: str = typer.Option("csv", "--format", help="csv, or a ROS bag: bag1 (ROS 1 .bag), bag2 (ROS 2, sqlite3), mcap (ROS 2)."),
+        topics: tuple[str, str] | None = typer.Option(
+            None, "--topics", metavar="T1 T2", help="Bag: topics of gripper 1 and 2 (default /gripper1/ft_sensor/wrench ...)."),
+        sensor_frame: list[str] = typer.Option(
+            [], "--sensor-frame", metavar="ARM R P Y", help="Bag: the sensor of an arm is turned by roll pitch yaw (deg) in the tray frame."),
+        sensor_offset: list[str] = typer.Option(
+            [], "--sensor-offset", metavar="ARM X Y Z", help="Bag: sensor origin minus grasp point of an arm (tray frame, m)."),
+        out: Path | None = typer.Option(None, "--out", "-o", help="Write the CSV here (default: stdout); the bag file or folder (required)."),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary line; warnings only."),
     ) -> None:
         """Write a synthetic force-torque log (CSV) for a COM and mass at given grasps.
@@ -61,9 +68,19 @@ def register(app: typer.Typer) -> None:
         dmgplan simulate --com 0.04 -0.03 --mass 0.3 --samples 200 --noise-force 0.05 --noise-torque 0.005 --seed 1 --out log.csv
         """
         setup_logging(quiet)
+        from dmgplan.estimation.bags import FORMATS
         from dmgplan.estimation.simulate import simulate_tray_log
         from dmgplan.model.tray import Tray
 
+        if fmt != "csv" and fmt not in FORMATS:
+            raise InputError(f"--format must be csv, {', '.join(FORMATS)}; got {fmt!r}")
+        if fmt != "csv" and (out is None or str(out) == "-"):
+            raise InputError(f"--format {fmt} writes a bag {'file' if fmt == 'bag1' else 'folder'}: give --out")
+        if fmt == "csv" and (sensor_frame or sensor_offset or topics):
+            raise InputError("--sensor-frame, --sensor-offset and --topics are for bags (--format bag1, bag2 or mcap); "
+                             "a CSV log holds tray-frame wrenches about the grasp points")
+        if fmt == "bag1" and out is not None and out.suffix != ".bag":
+            raise InputError(f"--out {out}: a ROS 1 bag is a file ending in .bag")
         xyz = parse_numbers(com, "--com", (2, 3), "X Y [Z] (m)")
         t = Tray.load(tray)
         bias = None
@@ -80,7 +97,16 @@ def register(app: typer.Typer) -> None:
             f"noise: force {noise_force} N, torque {noise_torque} N m; rate {rate} Hz; "
             "wrench = the tray on each gripper, tray frame",
         ]
-        emit_text(format_log(log, comments), out)
+        if fmt == "csv":
+            emit_text(format_log(log, comments), out)
+        else:
+            from dmgplan.estimation.bags import DEFAULT_TOPICS, require_rosbags, write_bag
+
+            from .estimate import sensor_offsets, sensor_rotations
+
+            require_rosbags()
+            write_bag(out, log, FORMATS[fmt], topics=topics or DEFAULT_TOPICS, rotations=sensor_rotations(sensor_frame),
+                      offsets=sensor_offsets(sensor_offset))
         if not quiet:
             dest = f" -> {out}" if out is not None and str(out) != "-" else ""
             err(f"dmgplan: simulated {len(log)} samples, COM {np.round(truth, 6).tolist()} m, "
