@@ -1,10 +1,13 @@
-"""``dmgplan show FILE``: draw a DMG, a plan or a plan's wrench profile as a PNG (the viz extra)."""
+"""``dmgplan show FILE``: draw a DMG, a plan or a plan's wrench profile as a PNG, or animate a plan as a
+GIF or MP4 (the viz extra)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import typer
+
+from dmgplan.errors import InputError
 
 from ..common import err, handle_errors, setup_logging
 
@@ -24,10 +27,13 @@ def register(app: typer.Typer) -> None:
         file: Path = typer.Argument(..., metavar="FILE",
                                     help="A DMG JSON (dmgplan build / import-dmg) or a plan JSON (dmgplan balance)."),
         out: Path | None = typer.Option(None, "--out", "-o",
-                                        help="PNG to write (default: FILE's name with .png, .profile.png with --profile)."),
+                                        help="PNG to write (default: FILE's name with .png, .profile.png with --profile); "
+                                             ".gif or .mp4 (needs ffmpeg): an animation of a plan or gait."),
         profile: bool = typer.Option(False, "--profile", help="For a plan: per-arm force and torque against time."),
         tray: str | None = typer.Option(None, "--tray",
                                         help="Tray config, bundled name or mesh to draw (default: the one FILE records)."),
+        fps: float = typer.Option(20.0, "--fps", help="Animation: frames per second of plan time."),
+        max_frames: int = typer.Option(400, "--max-frames", help="Animation: at most this many frames (spread over the plan)."),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary line; warnings only."),
     ) -> None:
         """Draw a DMG or a plan as a 150 dpi PNG (needs matplotlib: pip install 'dmgplan\\[viz]').
@@ -37,7 +43,12 @@ def register(app: typer.Typer) -> None:
         grasps, both paths numbered in execution order, penalised edges. --profile: the forces and torques each arm
         carries along the plan, the limits and the poses over them. The same input gives the same bytes.
 
-        Examples: dmgplan show paper_tray.dmg.json --out dmg.png; dmgplan show plan.json --profile --out wrench.png
+        --out plan.gif (or .mp4): the plan's or gait's motion, frame by frame from its own trajectory: both grippers'
+        bodies moving and turning, the paths so far, a time cursor on the wrench profile; --fps frames per second of
+        plan time (default 20), at most --max-frames (400); 150 dpi.
+
+        Examples: dmgplan show paper_tray.dmg.json --out dmg.png; dmgplan show plan.json --profile --out wrench.png;
+        dmgplan show plan.json --out plan.gif
         """
         setup_logging(quiet)
         from dmgplan.viz.show import show_file
@@ -45,6 +56,17 @@ def register(app: typer.Typer) -> None:
 
         require_matplotlib()
         dest = out if out is not None else _default_out(file, profile)
+        if dest.suffix.lower() in (".gif", ".mp4"):
+            if profile:
+                raise InputError("--profile draws a PNG; an animation (.gif, .mp4) always shows the profile below")
+            from dmgplan.animate import animate_file
+
+            info = animate_file(file, dest, tray=tray, fps=fps, max_frames=max_frames)
+            if not quiet:
+                err(f"dmgplan: animated {file} ({info['kind']}) -> {info['out']} ({info['frames']} frames, "
+                    f"{info['fps']:.1f} fps over {info['duration_s']:.2f} s, {info['width_px']} x {info['height_px']} px, "
+                    f"{info['bytes'] / 1024:.0f} KiB)")
+            return
         info = show_file(file, dest, profile=profile, tray=tray)
         if not quiet:
             err(f"dmgplan: drew {file} ({info['kind']}) -> {info['out']} ({info['width_px']} x {info['height_px']} px, "
