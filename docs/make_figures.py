@@ -138,6 +138,17 @@ def copy_figure(src: Path, figs: Path, name: str, sizes: dict) -> str:
     return f"figures/{name}"
 
 
+def copy_animation(src: Path, figs: Path, name: str, sizes: dict) -> tuple[str, int]:
+    """Copy a GIF into the figures folder; returns its page path and frame count."""
+    from PIL import Image
+
+    dst = figs / name
+    shutil.copyfile(src, dst)
+    with Image.open(dst) as im:
+        sizes[name] = (im.size[0], im.size[1], dst.stat().st_size)
+        return f"figures/{name}", im.n_frames
+
+
 def dmg_pair_figure(dmgs, titles, tray):
     from dmgplan import viz
 
@@ -441,6 +452,9 @@ def build_tutorial(out: Path, fast: bool) -> dict:
             # ---------------------------------------------------------------- 4. wrench profile, Fig. 4
             V["cmd_profile"], _ = R.run("show torque.json --profile --out wrench.png")
             V["fig_profile"] = copy_figure(work / "wrench.png", figs, "tutorial_wrench.png", sizes)
+            V["cmd_animate"], _ = R.run("show torque.json --out torque.gif --fps 10")
+            V["fig_animation"], n_frames = copy_animation(work / "torque.gif", figs, "tutorial_plan.gif", sizes)
+            V["anim_frames"] = str(n_frames)
             rng = np.random.default_rng(2024)
             objs = []
             lines = ["id,x,y,z,mass"]

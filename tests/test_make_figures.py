@@ -39,6 +39,8 @@ def test_fast_mode_regenerates_the_tutorial(tmp_path, monkeypatch, capsys):
         data = (tmp_path / f).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, f
     assert (tmp_path / "figures" / "gripper_frame.png").is_file()     # used by docs/frames.md
+    assert "![the torque-balancing plan, animated](figures/tutorial_plan.gif)" in text    # one animation
+    assert (tmp_path / "figures" / "tutorial_plan.gif").read_bytes()[:6] == b"GIF89a"
     # the Fig. 4 table: torque balancing lowers the torque error on every object
     rows = [r for r in text.splitlines() if re.match(r"\| \d+ \| 0\.\d{3} \|", r)]
     assert len(rows) == 5
