@@ -56,6 +56,8 @@ def reading_options(tray, topics, max_skew: float, time_range: str | None, senso
         raise InputError(f"--time-range: expected T0 <= T1 (s), got {time_range[0]:g} {time_range[1]:g}")
     opts = {"topics": topics, "max_skew": max_skew, "time_range": time_range,
             "rotations": sensor_rotations(sensor_frame) or None, "offsets": sensor_offsets(sensor_offset) or None}
+    if dmg_file is not None and start is None:
+        raise InputError("--dmg gives the DMG of --start N1 N2; give --start too (or leave --dmg out)")
     if start is not None:
         from dmgplan.dmg.cache import load_or_build
         from dmgplan.dmg.graph import DMG

@@ -28,6 +28,21 @@ def _slides(specs: list[str], n_samples: int):
     return evenly_spaced_slides(moves, n_samples) if moves else []
 
 
+def _check_format(fmt: str, out: Path | None, sensor_options: bool) -> None:
+    """``--format`` is csv or a bag kind; a bag needs ``--out`` (a .bag file for bag1); sensor options need a bag."""
+    from dmgplan.bags import FORMATS
+
+    if fmt != "csv" and fmt not in FORMATS:
+        raise InputError(f"--format must be csv, {', '.join(FORMATS)}; got {fmt!r}")
+    if fmt != "csv" and (out is None or str(out) == "-"):
+        raise InputError(f"--format {fmt} writes a bag {'file' if fmt == 'bag1' else 'folder'}: give --out")
+    if fmt == "csv" and sensor_options:
+        raise InputError("--sensor-frame, --sensor-offset and --topics are for bags (--format bag1, bag2 or mcap); "
+                         "a CSV log holds tray-frame wrenches about the grasp points")
+    if fmt == "bag1" and out is not None and out.suffix != ".bag":
+        raise InputError(f"--out {out}: a ROS 1 bag is a file ending in .bag")
+
+
 def register(app: typer.Typer) -> None:
     """Add the ``simulate`` command to ``app``."""
 
@@ -72,15 +87,7 @@ def register(app: typer.Typer) -> None:
         from dmgplan.estimation.simulate import simulate_tray_log
         from dmgplan.model.tray import Tray
 
-        if fmt != "csv" and fmt not in FORMATS:
-            raise InputError(f"--format must be csv, {', '.join(FORMATS)}; got {fmt!r}")
-        if fmt != "csv" and (out is None or str(out) == "-"):
-            raise InputError(f"--format {fmt} writes a bag {'file' if fmt == 'bag1' else 'folder'}: give --out")
-        if fmt == "csv" and (sensor_frame or sensor_offset or topics):
-            raise InputError("--sensor-frame, --sensor-offset and --topics are for bags (--format bag1, bag2 or mcap); "
-                             "a CSV log holds tray-frame wrenches about the grasp points")
-        if fmt == "bag1" and out is not None and out.suffix != ".bag":
-            raise InputError(f"--out {out}: a ROS 1 bag is a file ending in .bag")
+        _check_format(fmt, out, bool(sensor_frame or sensor_offset or topics))
         xyz = parse_numbers(com, "--com", (2, 3), "X Y [Z] (m)")
         t = Tray.load(tray)
         bias = None
