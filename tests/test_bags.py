@@ -214,6 +214,11 @@ def test_unpaired_messages_are_counted_and_skew_reported(tmp_path, tray):
     # the pairs carry the right partners: gripper 2's forces of the same instants
     got, _ = read_bag_log(p, log.p1[0], log.p2[0])
     np.testing.assert_allclose(got.f2, log.f2[keep1], atol=1e-12)
+    # in a time window, a pair counts by gripper 1's stamp; a message counts as unpaired only when it has no partner
+    res = run(["estimate", p, "--summary", "-q", "--time-range", "0.5", "0.9"])
+    src = json.loads(res.stdout)["source"]
+    assert src["messages"] == {"gripper1": 41, "gripper2": 40}   # gripper 2's stamps: t + 1 ms, t = 0.50 .. 0.89 s
+    assert src["pairs"] == 41 and src["unpaired"] == {"gripper1": 0, "gripper2": 0}
     # a max skew below 1 ms pairs nothing
     res = run(["estimate", p, "--max-skew", "0.0005", "-q"])
     assert res.exit_code == 2 and "no message" in res.stderr and "Traceback" not in res.output

@@ -275,8 +275,11 @@ class BagSource:
     topics: tuple[str, str]
     wrench_topics: dict[str, int]
     messages: tuple[int, int]
+    """Messages of each topic whose stamp is in the time range."""
     pairs: int
+    """Pairs whose time (gripper 1's stamp) is in the time range."""
     unpaired: tuple[int, int]
+    """Messages of each topic in the time range that have no partner."""
     skew: dict[str, float]
     max_skew: float
     time_range: tuple[float, float] | None
@@ -353,20 +356,23 @@ def read_bag_log(path: str | os.PathLike, p1, p2, *, topics: Sequence[str] | Non
     time_range = _check_options(float(max_skew), time_range)
     storage, found, chosen, (w1, w2) = read_wrench_topics(path, topics)
     ia, ib = pair_by_stamp(w1.stamp, w2.stamp, int(round(max_skew * 1e9)))
-    s1, s2 = w1.stamp * 1e-9, w2.stamp * 1e-9
-    keep = _window(s1[ia], time_range)
+    s1, s2 = w1.stamp / 1e9, w2.stamp / 1e9     # division: 500000000 ns is 0.5 s exactly
+    in1, in2 = _window(s1, time_range), _window(s2, time_range)
+    lone1, lone2 = in1.copy(), in2.copy()       # messages in the window without a partner at all
+    lone1[ia], lone2[ib] = False, False
+    keep = in1[ia]
     ia, ib = ia[keep], ib[keep]
-    n1, n2 = int(_window(s1, time_range).sum()), int(_window(s2, time_range).sum())
+    n1, n2 = int(in1.sum()), int(in2.sum())
     if len(ia) == 0:
         raise InputError(f"{path}: no message of {chosen[0]} has one of {chosen[1]} within {max_skew * 1e3:g} ms"
                          + ("" if time_range is None else f" in the time range {time_range[0]:g}..{time_range[1]:g} s")
                          + f" ({n1} and {n2} messages); raise the max skew or check the stamps")
-    skew = (w2.stamp[ib] - w1.stamp[ia]) * 1e-9
+    skew = (w2.stamp[ib] - w1.stamp[ia]) / 1e9
     P1, P2 = (np.asarray(p, float).reshape(3) for p in (p1, p2))
     raw = make_log(s1[ia], w1.force[ia], w1.torque[ia], w2.force[ib], w2.torque[ib], P1, P2, source=str(path))
     info = BagSource(
         path=str(path), storage=storage, topics=chosen, wrench_topics=found, messages=(n1, n2), pairs=len(ia),
-        unpaired=(n1 - len(ia), n2 - len(ia)),
+        unpaired=(int(lone1.sum()), int(lone2.sum())),
         skew={"mean": float(skew.mean()), "std": float(skew.std()), "max_abs": float(np.abs(skew).max())},
         max_skew=float(max_skew), time_range=time_range, frame_ids=(w1.frame_ids, w2.frame_ids),
         grasp_points=(P1.tolist(), P2.tolist()),
