@@ -3,7 +3,7 @@
 Makes the tutorial's torque-balancing plan the way docs/make_figures.py does (paper tray at the
 resolution of ``--step``, a 0.3 kg cup, the COM estimated from a simulated log), then times:
 
-- rendering the frames (``dmgplan.animate.render_frames``) and encoding the GIF, in process;
+- rendering the frames (``dmgplan.viz.animate.render_frames``) and encoding the GIF, in process;
 - ``dmgplan show torque.json --out torque.gif --fps 10`` (the tutorial's command) as a subprocess, end
   to end, and with the default 20 fps; an MP4 too when ffmpeg is on the PATH.
 
@@ -45,8 +45,8 @@ def _cli() -> list[str]:
 
 def make_plan(work: Path, step: float) -> Path:
     """The tutorial's torque.json (section 3), through the CLI."""
-    from dmgplan.balance import combined_com
-    from dmgplan.tray import Tray
+    from dmgplan.balance.problem import combined_com
+    from dmgplan.model.tray import Tray
 
     mf = _tutorial_constants()
     tray = Tray.load()
@@ -79,9 +79,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--step", type=float, default=5.0, help="DMG step (mm) and angle step (deg); the tutorial's is 5")
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args(argv)
-    from dmgplan import animate
-    from dmgplan.jsonio import read_json
-    from dmgplan.viz import load_tray_for
+    from dmgplan.io.documents import load_tray_for
+    from dmgplan.io.jsonio import read_json
+    from dmgplan.viz import animate
 
     print(f"# Animations (load average {os.getloadavg()[0]:.2f}, {os.cpu_count()} CPUs)\n")
     with tempfile.TemporaryDirectory() as tmp:

@@ -3,11 +3,11 @@
 1. **Estimation error**: 10 simulated bags of each kind (ROS 1 ``.bag``, ROS 2 sqlite3, ROS 2 mcap),
    each with its own random COM (footprint of the paper tray), objects' mass (0.2-0.35 kg), sensor
    orientation and offset (up to 6 cm) per arm, 200 samples at 100 Hz with the paper's noise (0.05 N,
-   0.005 N m). Written by ``dmgplan.bags.write_bag`` (rosbags' writers), read back and estimated by
-   ``dmgplan.readings.estimate_from_readings`` with the same sensor frames and offsets; the error is
+   0.005 N m). Written by ``dmgplan.estimation.bags.write_bag`` (rosbags' writers), read back and estimated by
+   ``dmgplan.estimation.readings.estimate_from_readings`` with the same sensor frames and offsets; the error is
    the distance in x-y (mm) to the COM the simulator was given (z is unobservable on a level tray).
 2. **Read time** of a 60 s, 1 kHz two-topic bag (120,000 WrenchStamped messages) of each kind:
-   ``dmgplan.bags.read_bag_log`` (open, decode, pair, move to the grasp points), best and median of
+   ``dmgplan.estimation.bags.read_bag_log`` (open, decode, pair, move to the grasp points), best and median of
    ``--repeat`` runs; target < 2 s. For comparison, rosbags' own per-message deserializer over the
    same messages.
 
@@ -40,10 +40,10 @@ def _path(d: Path, kind: str, name: str) -> Path:
 def errors_table(d: Path, n_bags: int) -> str:
     from scipy.spatial.transform import Rotation
 
-    from dmgplan.bags import write_bag
-    from dmgplan.readings import estimate_from_readings
-    from dmgplan.simulate import simulate_tray_log
-    from dmgplan.tray import Tray
+    from dmgplan.estimation.bags import write_bag
+    from dmgplan.estimation.readings import estimate_from_readings
+    from dmgplan.estimation.simulate import simulate_tray_log
+    from dmgplan.model.tray import Tray
 
     tray = Tray.load()
     rows = []
@@ -105,7 +105,7 @@ def big_bag(d: Path, kind: str, seconds: float = 60.0, rate: float = 1000.0) -> 
 def read_table(d: Path, repeat: int) -> str:
     from rosbags.highlevel import AnyReader
 
-    from dmgplan.bags import read_bag_log
+    from dmgplan.estimation.bags import read_bag_log
 
     rows = []
     for kind in KINDS:

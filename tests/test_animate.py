@@ -1,4 +1,4 @@
-"""Animations of plans and gaits (dmgplan.animate, ``dmgplan show PLAN --out plan.gif``).
+"""Animations of plans and gaits (dmgplan.viz.animate, ``dmgplan show PLAN --out plan.gif``).
 
 The poses drawn are read back from the figure's artists and compared with the test's own
 interpolation of the plan's trajectory samples.
@@ -18,13 +18,14 @@ from typer.testing import CliRunner
 pytest.importorskip("matplotlib")
 from PIL import Image  # noqa: E402 - a matplotlib dependency
 
-from dmgplan import animate  # noqa: E402
 from dmgplan.errors import InputError  # noqa: E402
-from dmgplan.gait import GaitOptions, GaitPlanner  # noqa: E402
-from dmgplan.jsonio import write_json  # noqa: E402
-from dmgplan.plan import Planner  # noqa: E402
-from dmgplan.tray import Tray  # noqa: E402
-from dmgplan.viz import gripper_footprint  # noqa: E402
+from dmgplan.gait.options import GaitOptions  # noqa: E402
+from dmgplan.gait.planner import GaitPlanner  # noqa: E402
+from dmgplan.io.jsonio import write_json  # noqa: E402
+from dmgplan.model.tray import Tray  # noqa: E402
+from dmgplan.planning.planner import Planner  # noqa: E402
+from dmgplan.viz import animate  # noqa: E402
+from dmgplan.viz.plan import gripper_footprint  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""COM estimation from ROS bags (dmgplan.bags, dmgplan.sensors, dmgplan.readings; ``estimate BAG``).
+"""COM estimation from ROS bags (dmgplan.estimation.bags, dmgplan.estimation.sensors, dmgplan.estimation.readings; ``estimate BAG``).
 
 The bags are written here with rosbags' own writers (ROS 1, ROS 2 sqlite3, ROS 2 mcap) from the
 simulator's wrenches, turned into what sensors mounted at a known pose read with the test's own
@@ -31,11 +31,11 @@ from rosbags.rosbag2 import StoragePlugin  # noqa: E402
 from rosbags.rosbag2 import Writer as Writer2
 from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
-from dmgplan.bags import bag_storage, pair_by_stamp, read_bag_log, read_wrench_topics, write_bag  # noqa: E402
 from dmgplan.errors import InputError, LogFormatError  # noqa: E402
-from dmgplan.ftlog import make_log, read_log, write_log  # noqa: E402
-from dmgplan.sensors import to_grasp  # noqa: E402
-from dmgplan.simulate import simulate_tray_log  # noqa: E402
+from dmgplan.estimation.bags import bag_storage, pair_by_stamp, read_bag_log, read_wrench_topics, write_bag  # noqa: E402
+from dmgplan.estimation.ftlog import make_log, read_log, write_log  # noqa: E402
+from dmgplan.estimation.sensors import to_grasp  # noqa: E402
+from dmgplan.estimation.simulate import simulate_tray_log  # noqa: E402
 
 KINDS = ("rosbag1", "sqlite3", "mcap")
 WS = "geometry_msgs/msg/WrenchStamped"
@@ -387,7 +387,7 @@ def test_balance_ft_log_from_a_bag(tmp_path, tray, dmg10):
     plan = json.loads(res.stdout)
     assert np.linalg.norm(np.array(plan["estimate"]["p_com"][:2]) - TRUTH) < 0.005
     assert plan["estimate"]["bag"]["pairs"] == 200
-    from dmgplan.validate import validate_document
+    from dmgplan.io.validate import validate_document
 
     validate_document(plan)
 
@@ -405,6 +405,6 @@ def test_cli_bag_as_subprocess(tmp_path):
     d = json.loads(est.stdout)
     assert np.linalg.norm(np.array(d["p_com"][:2]) - TRUTH) < 0.005 and d["source"]["storage"] == "rosbag1"
     assert "150 pairs" in est.stderr
-    from dmgplan.validate import validate_document
+    from dmgplan.io.validate import validate_document
 
     validate_document(d)

@@ -59,7 +59,7 @@ def register(app: typer.Typer) -> None:
         if dest.suffix.lower() in (".gif", ".mp4"):
             if profile:
                 raise InputError("--profile draws a PNG; an animation (.gif, .mp4) always shows the profile below")
-            from dmgplan.animate import animate_file
+            from dmgplan.viz.animate import animate_file
 
             info = animate_file(file, dest, tray=tray, fps=fps, max_frames=max_frames)
             if not quiet:

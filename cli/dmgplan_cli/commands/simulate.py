@@ -30,7 +30,7 @@ def _slides(specs: list[str], n_samples: int):
 
 def _check_format(fmt: str, out: Path | None, sensor_options: bool) -> None:
     """``--format`` is csv or a bag kind; a bag needs ``--out`` (a .bag file for bag1); sensor options need a bag."""
-    from dmgplan.bags import FORMATS
+    from dmgplan.estimation.bags import FORMATS
 
     if fmt != "csv" and fmt not in FORMATS:
         raise InputError(f"--format must be csv, {', '.join(FORMATS)}; got {fmt!r}")

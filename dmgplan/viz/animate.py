@@ -1,8 +1,8 @@
 """Animations of timed plans and gaits: ``dmgplan show PLAN --out plan.gif`` (or ``.mp4``).
 
-Every frame is a figure in the style of :mod:`dmgplan.viz`: on top the tray, its regions, the
+Every frame is a figure in the style of :mod:`dmgplan.viz.theme`: on top the tray, its regions, the
 objects, the COM, the start and target grasps, **both grippers' bodies at that instant** (their
-footprints, :func:`dmgplan.viz.gripper_footprint`) and the paths travelled so far; below, the
+footprints, :func:`dmgplan.viz.plan.gripper_footprint`) and the paths travelled so far; below, the
 wrench profile (per-arm force with the force error and the payload limit, the torque each arm
 carries, which is the torque error ``|tau_e|``, with the torque limit) with a time cursor.
 
@@ -33,22 +33,12 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InputError
-from .jsonio import atomic_write, read_json
-from .viz import (
-    DPI,
-    GRIPPER_COLORS,
-    draw_plan,
-    draw_profile,
-    file_kind,
-    gripper_footprint,
-    load_tray_for,
-    new_figure,
-    plan_title,
-    plan_view,
-    require_matplotlib,
-    style,
-)
+from dmgplan.errors import InputError
+from dmgplan.io.documents import file_kind, load_tray_for, plan_view
+from dmgplan.io.jsonio import atomic_write, read_json
+from dmgplan.viz.plan import draw_plan, gripper_footprint, plan_title
+from dmgplan.viz.profile import draw_profile
+from dmgplan.viz.theme import DPI, GRIPPER_COLORS, new_figure, require_matplotlib, style
 
 DEFAULT_FPS = 20.0
 DEFAULT_MAX_FRAMES = 400
