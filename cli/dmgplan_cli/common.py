@@ -27,7 +27,8 @@ FLAGS = {
     "units": "--units", "shard": "--shard", "jobs": "--jobs", "com": "--com", "start": "--start",
     "tolerance": "--tolerance", "solver": "--solver", "max_expansions": "--max-expansions", "name": "--name",
     "step": "--step", "out": "--out", "profile": "--profile", "gate": "--gate", "tray": "--tray",
-    "mode": "--mode",
+    "mode": "--mode", "topics": "--topics", "max_skew": "--max-skew", "time_range": "--time-range", "fps": "--fps",
+    "max_frames": "--max-frames",
 }
 """Library parameter -> the CLI flag that sets it."""
 

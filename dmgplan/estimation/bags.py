@@ -167,15 +167,15 @@ def _choose_topics(found: dict[str, int], topics: Sequence[str] | None, source: 
     if topics is not None:
         topics = tuple(topics)
         if len(topics) != 2 or topics[0] == topics[1]:
-            raise InputError(f"topics: expected two different topics (gripper 1, gripper 2), got {list(topics)}")
+            raise InputError(f"expected two different topics (gripper 1, gripper 2), got {list(topics)}", param="topics")
         missing = [t for t in topics if t not in found]
         if missing:
             raise InputError(f"{source}: topic {missing[0]} is not a {WRENCH_TYPE} topic of the bag; "
-                             f"its WrenchStamped topics: {listing}")
+                             f"its WrenchStamped topics: {listing}", param="topics")
         return topics[0], topics[1]
     if len(found) != 2:
         raise InputError(f"{source}: the bag has {len(found)} {WRENCH_TYPE} topics ({listing}); "
-                         "name gripper 1's and gripper 2's")
+                         "name gripper 1's and gripper 2's", param="topics")
     a, b = sorted(found)
     return a, b
 
@@ -311,12 +311,12 @@ def _window(t: np.ndarray, time_range) -> np.ndarray:
 
 def _check_options(max_skew: float, time_range) -> tuple[float, float] | None:
     if not (math.isfinite(max_skew) and max_skew >= 0):
-        raise InputError(f"max skew must be a finite number of seconds >= 0, got {max_skew}")
+        raise InputError(f"max skew must be a finite number of seconds >= 0, got {max_skew}", param="max_skew")
     if time_range is None:
         return None
     t0, t1 = (float(v) for v in time_range)
     if not (math.isfinite(t0) and math.isfinite(t1) and t0 <= t1):
-        raise InputError(f"time range: expected T0 <= T1 (s), got {t0:g} {t1:g}")
+        raise InputError(f"time range: expected T0 <= T1 (s), got {t0:g} {t1:g}", param="time_range")
     return t0, t1
 
 
@@ -366,7 +366,7 @@ def read_bag_log(path: str | os.PathLike, p1, p2, *, topics: Sequence[str] | Non
     if len(ia) == 0:
         raise InputError(f"{path}: no message of {chosen[0]} has one of {chosen[1]} within {max_skew * 1e3:g} ms"
                          + ("" if time_range is None else f" in the time range {time_range[0]:g}..{time_range[1]:g} s")
-                         + f" ({n1} and {n2} messages); raise the max skew or check the stamps")
+                         + f" ({n1} and {n2} messages); raise the max skew or check the stamps", param="max_skew")
     skew = (w2.stamp[ib] - w1.stamp[ia]) / 1e9
     P1, P2 = (np.asarray(p, float).reshape(3) for p in (p1, p2))
     raw = make_log(s1[ia], w1.force[ia], w1.torque[ia], w2.force[ib], w2.torque[ib], P1, P2, source=str(path))

@@ -43,10 +43,10 @@ def grasp_points(tray, start: Sequence[int] | None = None, dmg=None) -> tuple[np
         pts = tray.start_points()
         return pts[1], pts[2]
     if dmg is None:
-        raise InputError("start nodes need the tray's DMG")
+        raise InputError("start nodes need the tray's DMG", param="start")
     ids = [dmg.node_id(int(n)) for n in start]
     if len(ids) != 2 or ids[0] == ids[1]:
-        raise InputError(f"start: expected two different node ids, got {list(start)}")
+        raise InputError(f"expected two different node ids, got {list(start)}", param="start")
     return dmg.grasp_points[ids[0]].copy(), dmg.grasp_points[ids[1]].copy()
 
 
@@ -56,11 +56,12 @@ def select_time(log: FtLog, time_range: tuple[float, float] | None) -> FtLog:
         return log
     t0, t1 = (float(v) for v in time_range)
     if not t0 <= t1:
-        raise InputError(f"time range: expected T0 <= T1 (s), got {t0:g} {t1:g}")
+        raise InputError(f"time range: expected T0 <= T1 (s), got {t0:g} {t1:g}", param="time_range")
     keep = (log.t >= t0) & (log.t <= t1)
     if not keep.any():
         span = f"{log.t[0]:g}..{log.t[-1]:g} s" if len(log) else "no samples"
-        raise InputError(f"{log.source}: no sample in the time range {t0:g}..{t1:g} s (the log spans {span})")
+        raise InputError(f"{log.source}: no sample in the time range {t0:g}..{t1:g} s (the log spans {span})",
+                         param="time_range")
     idx = np.flatnonzero(keep)
     return log.rows(int(idx[0]), int(idx[-1]) + 1) if np.all(np.diff(idx) == 1) else replace(
         log, **{k: getattr(log, k)[keep] for k in ("t", "f1", "tau1", "f2", "tau2", "p1", "p2", "n")})
@@ -89,7 +90,7 @@ def load_readings(path: str | os.PathLike, tray, *, topics: Sequence[str] | None
     """
     if bag_storage(path) is None:
         if topics is not None:
-            raise InputError(f"{path}: topics are for ROS bags; this is a CSV log")
+            raise InputError(f"{path}: topics are for ROS bags; this is a CSV log", param="topics")
         log = read_log(path)
         if rotations or offsets:
             log = to_grasp(log, rotations, offsets)

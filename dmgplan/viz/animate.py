@@ -146,9 +146,9 @@ def frame_times(duration: float, fps: float = DEFAULT_FPS, max_frames: int = DEF
     (one frame when nothing moves).
     """
     if not (math.isfinite(fps) and fps > 0):
-        raise InputError(f"frames per second must be > 0, got {fps:g}")
+        raise InputError(f"frames per second must be > 0, got {fps:g}", param="fps")
     if int(max_frames) != max_frames or max_frames < 2:
-        raise InputError(f"the largest number of frames must be an integer >= 2, got {max_frames}")
+        raise InputError(f"the largest number of frames must be an integer >= 2, got {max_frames}", param="max_frames")
     if duration <= 0:
         return np.zeros(1)
     n = int(min(int(max_frames), math.floor(duration * fps + 1e-9) + 1))
@@ -393,7 +393,7 @@ def animate_file(source: str | Path, out: str | Path, *, tray: str | Path | None
     require_matplotlib()
     suffix = Path(out).suffix.lower()
     if suffix not in FORMATS:
-        raise InputError(f"{out}: animations are written as {' or '.join(FORMATS)}")
+        raise InputError(f"{out}: animations are written as {' or '.join(FORMATS)}", param="out")
     if suffix == ".mp4" and shutil.which("ffmpeg") is None:
         raise InputError("writing an .mp4 needs ffmpeg on the PATH (e.g. apt-get install ffmpeg); write a .gif instead")
     doc = read_json(source)
