@@ -12,6 +12,7 @@ import typer
 from dmgplan.errors import InputError
 from dmgplan.io.jsonio import atomic_write
 
+from .. import options as opt
 from ..common import emit_json, err, handle_errors, setup_logging
 from ..multivalue import numbers_command, parse_numbers
 
@@ -62,7 +63,7 @@ def reading_options(tray, topics, max_skew: float, time_range: str | None, senso
         from dmgplan.dmg.cache import load_or_build
         from dmgplan.dmg.graph import DMG
 
-        opts["start"] = [int(v) for v in parse_numbers(start, "--start", (2,), "N1 N2 (node ids)")]
+        opts["start"] = opt.node_ids(start)
         opts["dmg"] = DMG.load(dmg_file) if dmg_file is not None else load_or_build(tray)[0]
     return opts
 
