@@ -7,7 +7,9 @@ their metadata, so that the same input gives the same bytes:
 - :func:`dmg_figure` (:mod:`~dmgplan.viz.dmg`): nodes by component, arcs as fans, edges;
 - :func:`plan_figure` (:mod:`~dmgplan.viz.plan`): regions, objects, COM, grasps, ordered paths;
 - :func:`profile_figure` (:mod:`~dmgplan.viz.profile`): per-arm force and torque against time;
-- :func:`show_file` (:mod:`~dmgplan.viz.show`): any of these from a JSON file (``dmgplan show``).
+- :func:`show_file` (:mod:`~dmgplan.viz.show`): any of these from a JSON file (``dmgplan show``);
+- :func:`~dmgplan.viz.animate.animate_file` (:mod:`~dmgplan.viz.animate`): a plan or gait as a GIF
+  or MP4, frame by frame from its own trajectory (``dmgplan show PLAN --out plan.gif``).
 
 The ``draw_*`` functions draw on a given matplotlib ``Axes`` so that figures can be composed
 (docs/make_figures.py puts several side by side). Importing this package does not import
