@@ -161,7 +161,10 @@ def test_analytic_model_by_hand():
 def test_node_count_spacing_band_vs_authors(dmg20, authors_xy, tray):
     n_ref = len(authors_xy)
     assert n_ref == 84
-    assert 0.5 * n_ref <= dmg20.n_nodes <= 1.5 * n_ref  # 66 nodes here
+    # the node count follows from the test's own analytic model: one node per run of free angles
+    # at each lattice point (66 here, against the authors' 84 supervoxel nodes)
+    _, _, free, *_ = _compare_with_analytic(dmg20, 0.020, 20)
+    assert dmg20.n_nodes == sum(cyclic_run_count(m) for m in free)
     assert dmg20.n_components() == 1  # as theirs
     # grasps on the top face (one face for the symmetric gripper), pinching 5 mm
     assert np.allclose(dmg20.normals, [0, 0, 1]) and np.allclose(dmg20.positions[:, 2], Z1)
