@@ -250,7 +250,7 @@ def robust_pair_cost_matrix(P1, P2, mean, cov, f_com, weights: BalanceWeights) -
     does not depend on the COM. A pair with ``p1 == p2`` costs ``inf``.
     """
     P1, P2 = np.asarray(P1, float), np.asarray(P2, float)
-    J = pair_cost_matrix(P1, P2, np.asarray(mean, float), weights)
+    J = pair_cost_matrix(P1, P2, np.asarray(mean, float), weights, f_com)
     if not (weights.alpha or weights.beta):
         return J
     m = pair_moments(P1, P2, mean, cov, f_com, bounds=False)

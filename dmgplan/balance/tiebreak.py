@@ -59,6 +59,9 @@ def least_motion_pair(problem: BalanceProblem, J_star: float, tol: float = DEFAU
     d1b = np.sum((P1 - s2) ** 2, axis=1)
     d2a = np.sum((P2 - s2) ** 2, axis=1)
     d2b = np.sum((P2 - s1) ** 2, axis=1)
+    if pair_cost is None:
+        def pair_cost(A, B):
+            return pair_cost_matrix(A, B, problem.p_com, w, problem.f_com)
     if pair_costs is not None and pair_costs.shape == (len(c1), len(c2)):
         chunks = [slice(0, len(c1))]
     else:
@@ -66,12 +69,7 @@ def least_motion_pair(problem: BalanceProblem, J_star: float, tol: float = DEFAU
         chunks = pair_chunks(len(c1), len(c2))
     for sl in chunks:
         a = sl.start
-        if pair_costs is not None:
-            J = pair_costs
-        elif pair_cost is not None:
-            J = pair_cost(P1[sl], P2)
-        else:
-            J = pair_cost_matrix(P1[sl], P2, problem.p_com, w, problem.f_com)
+        J = pair_costs if pair_costs is not None else pair_cost(P1[sl], P2)
         motion = np.minimum(d1a[sl, None] + d2a[None, :], d1b[sl, None] + d2b[None, :])
         score = np.where(J <= slack, J + lam * motion, np.inf)
         k = int(np.argmin(score))

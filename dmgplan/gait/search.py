@@ -281,7 +281,7 @@ def _tolerance_pairs(problem: BalanceProblem, tolerances) -> tuple[list[tuple[in
         ii, jj = np.nonzero(within(e, tolerances))
         out.extend(zip(c1[sl.start + ii].tolist(), c2[jj].tolist()))
         if len(ii):
-            J = cost(gp[c1[sl.start + ii]], gp[c2[jj]], problem.p_com, problem.weights)
+            J = cost(gp[c1[sl.start + ii]], gp[c2[jj]], problem.p_com, problem.weights, problem.f_com)
             j_max = max(j_max, float(np.max(J)))
     return out, j_max
 

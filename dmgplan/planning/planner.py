@@ -236,39 +236,34 @@ class Planner:
         """
         if mass is None:
             mass = max(float(estimate.mass_objects or 0.0), 0.0)
-        before = self.options.com_cov
-        if robust and before is None:  # the targets allow for the estimate's uncertainty
-            self.options.com_cov = np.asarray(estimate.covariance, float)
-        try:
-            plan = self.plan(estimate.p_com, mass)
-        finally:
-            self.options.com_cov = before
+        cov = np.asarray(estimate.covariance, float) if robust and self.options.com_cov is None else None
+        plan = self.plan(estimate.p_com, mass, com_cov=cov)
         plan["estimate"] = {"source": str(source), "p_com": estimate.p_com.tolist(),
                             "covariance": estimate.covariance.tolist(), "mass_total_kg": estimate.mass_total}
         return plan
 
-    def _targets(self, prob: BalanceProblem):
+    def _targets(self, prob: BalanceProblem, cov):
         """Solver result, target pair, tie-break block and tolerance choice (or None) of a problem.
 
         With a COM covariance the solver is the grid over the expected cost; with tolerances the
         targets are the least-sliding pair within them (the solver's optimum is still reported).
         """
         o = self.options
-        if o.com_cov is None:
+        if cov is None:
             res: SolverResult = solve(prob, o.solver)
             pair_cost = None
         else:
             from dmgplan.balance.robust import robust_pair_cost_matrix, solve_robust
 
-            res = solve_robust(prob, o.com_cov)
+            res = solve_robust(prob, cov)
 
             def pair_cost(P1, P2):
-                return robust_pair_cost_matrix(P1, P2, prob.p_com, o.com_cov, prob.f_com, prob.weights)
+                return robust_pair_cost_matrix(P1, P2, prob.p_com, cov, prob.f_com, prob.weights)
         targets = (res.node1, res.node2)
         tie = choice = None
         if o.tolerances is not None:
             choice = least_sliding_pair(prob, self.obstacles, lambda n: self.angle(n)[0], o.tolerances,
-                                        self.tray.config.limits, o.com_cov)
+                                        self.tray.config.limits, cov)
             return res, choice.nodes, None, choice
         if o.tie_tol is not None and np.isfinite(res.J):
             n1, n2, j = least_motion_pair(prob, res.J, o.tie_tol, pair_costs=res.pair_costs, pair_cost=pair_cost)
@@ -277,10 +272,11 @@ class Planner:
             targets = (n1, n2)
         return res, targets, tie, choice
 
-    def _uncertainty_blocks(self, plan: dict, prob: BalanceProblem, starts: dict, assigned: dict, choice) -> None:
-        """Add the ``robust`` (COM covariance) and ``tolerance`` blocks to a plan."""
+    def _uncertainty_blocks(self, plan: dict, prob: BalanceProblem, starts: dict, assigned: dict, choice,
+                            cov) -> None:
+        """Add the ``robust`` (COM covariance ``cov``, m^2) and ``tolerance`` blocks to a plan."""
         o = self.options
-        if o.com_cov is not None:
+        if cov is not None:
             from dmgplan.balance.robust import pair_spread
 
             mean_only = solve(prob, o.solver)
@@ -288,17 +284,20 @@ class Planner:
             if o.tie_tol is not None and np.isfinite(mean_only.J):
                 mo = least_motion_pair(prob, mean_only.J, o.tie_tol, pair_costs=mean_only.pair_costs)[:2]
             plan["robust"] = {
-                "covariance": np.asarray(o.com_cov, float).tolist(),
+                "covariance": np.asarray(cov, float).tolist(),
                 "cost": "expected cost over COM ~ N(com, covariance)",
-                "start": pair_spread(prob, starts[1], starts[2], o.com_cov),
-                "targets": pair_spread(prob, assigned[1], assigned[2], o.com_cov),
-                "mean_only_targets": {"nodes": [int(mo[0]), int(mo[1])], **pair_spread(prob, mo[0], mo[1], o.com_cov)},
+                "start": pair_spread(prob, starts[1], starts[2], cov),
+                "targets": pair_spread(prob, assigned[1], assigned[2], cov),
+                "mean_only_targets": {"nodes": [int(mo[0]), int(mo[1])], **pair_spread(prob, mo[0], mo[1], cov)},
             }
         if choice is not None:
             plan["tolerance"] = choice.to_dict(o.tolerances)
 
-    def plan(self, com=None, mass: float | None = None) -> dict[str, Any]:
+    def plan(self, com=None, mass: float | None = None, com_cov=None) -> dict[str, Any]:
         """Plan one balance manoeuvre; returns the ``dmgplan.plan/1`` dict.
+
+        ``com_cov`` (m^2, any form of :func:`dmgplan.balance.robust.as_covariance`), if given, is the COM
+        covariance to be robust to instead of the options' ``com_cov``.
 
         Raises :class:`UnreachableError` when no alternative of Algorithm 1 reaches the targets and
         :class:`LimitExceededError` (with ``strict``) when the plan exceeds an arm's limit.
@@ -307,7 +306,8 @@ class Planner:
         o = self.options
         p_com, m_obj, m_tot = self.total_com(com, mass)
         prob = self.problem(p_com, m_tot)
-        res, targets, tie, choice = self._targets(prob)
+        cov = o.com_cov if com_cov is None else com_cov
+        res, targets, tie, choice = self._targets(prob, cov)
         starts = dict(prob.start)
         angles = {(g, n): self.angle(n)[0] for g in (1, 2) for n in (*starts.values(), *targets)}
         best, alts = find_in_hand_paths(self.obstacles, starts, targets, angles, o.compare, prob.regions)
@@ -348,7 +348,7 @@ class Planner:
             "limit_violations": prof.violations,
             "compute_time_s": compute,
         }
-        self._uncertainty_blocks(plan, prob, starts, assigned, choice)
+        self._uncertainty_blocks(plan, prob, starts, assigned, choice, cov)
         if o.strict and prof.violations:
             v = prof.violations[0]
             raise LimitExceededError(

@@ -24,6 +24,7 @@ import numpy as np
 from dmgplan.balance.cost import pair_chunks
 from dmgplan.balance.robust import DEFAULT_LEVEL, pair_moments
 from dmgplan.errors import InfeasibleError, InputError
+from dmgplan.mechanics.wrench import pair_geometry
 from dmgplan.planning.ordering import find_in_hand_paths
 
 MAX_CHECKS = 200
@@ -92,8 +93,6 @@ def pair_errors(P1, P2, p_com, f_com, limits, cov=None, level: float = DEFAULT_L
     m = pair_moments(P1, P2, p_com, np.zeros((3, 3)) if cov is None else cov, f_com, level)
     at_mean = m if cov is None else pair_moments(P1, P2, p_com, np.zeros((3, 3)), f_com, level)
     W = float(np.linalg.norm(f_com))
-    from dmgplan.mechanics.wrench import pair_geometry
-
     r1p = pair_geometry(P1, P2, np.asarray(p_com, float)).r1p
     with np.errstate(invalid="ignore"):
         ok = (np.abs(1.0 - r1p) * W <= limits.force) & (np.abs(r1p) * W <= limits.force) \
