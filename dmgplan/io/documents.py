@@ -10,6 +10,8 @@ import logging
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from dmgplan.errors import InputError
 from dmgplan.io.schemas import DMG as DMG_SCHEMA
 from dmgplan.io.schemas import GAIT as GAIT_SCHEMA
@@ -107,3 +109,64 @@ def load_tray_for(meta: dict[str, Any] | None, override: str | Path | None = Non
     LOG.warning("cannot find the tray of this file (%s); drawing without the tray outline (give the tray explicitly)",
                 ", ".join(map(str, refs)) or "no tray recorded")
     return None
+
+
+def both_grippers(plan: dict[str, Any], normals=None, source: str = "plan"):
+    """Both grippers' poses at every sample of a plan's (or gait's) ``trajectory.samples``.
+
+    A sample holds the pose of the gripper that moved (``gripper``); the other keeps its last pose,
+    or its start grasp (``start``) before its first sample.
+
+    Parameters
+    ----------
+    plan : dict
+        A ``dmgplan.plan/1`` or ``dmgplan.gait/1`` document (through :func:`plan_view`).
+    normals : sequence of ndarray (3,), optional
+        The moving gripper's contact normal per sample; default the sample's ``normal`` (else the
+        gripper's previous one).
+    source : str
+        Named in errors.
+
+    Returns
+    -------
+    t : ndarray, shape (T,)
+        Sample times (s).
+    moving : ndarray of int, shape (T,)
+        The gripper that moved at each sample (1 or 2).
+    positions, normals : ndarray, shape (T, 2, 3)
+        Contact points (m, tray frame) and unit normals of grippers 1 and 2.
+    angles : ndarray, shape (T, 2)
+        Orientation angles (rad).
+
+    Raises
+    ------
+    InputError
+        A sample without ``t``, ``gripper``, ``position`` or ``angle``, or naming another gripper.
+    """
+    samples = plan["trajectory"]["samples"]
+    try:
+        cur = {g: [np.asarray(plan["start"][str(g)][k], float) for k in ("position", "normal")]
+               + [float(plan["start"][str(g)]["angle"])] for g in (1, 2)}
+    except (KeyError, TypeError, ValueError):
+        raise InputError(f"{source}: the start grasps need position, normal and angle; re-run dmgplan") from None
+    T = len(samples)
+    t, moving = np.empty(T), np.empty(T, int)
+    pos, nrm, ang = np.empty((T, 2, 3)), np.empty((T, 2, 3)), np.empty((T, 2))
+    for i, s in enumerate(samples):
+        try:
+            g = int(s["gripper"])
+            if g not in (1, 2):
+                raise InputError(f"{source}: trajectory sample {i} names gripper {g}; expected 1 or 2")
+            cur[g][0] = np.asarray(s["position"], float)
+            if normals is not None:
+                cur[g][1] = normals[i]
+            elif "normal" in s:
+                cur[g][1] = np.asarray(s["normal"], float)
+            cur[g][2] = float(s["angle"])
+            t[i], moving[i] = float(s["t"]), g
+        except (KeyError, TypeError, ValueError):
+            raise InputError(f"{source}: trajectory sample {i}: expected t, gripper, position, angle; "
+                             "re-run dmgplan") from None
+        for k in (1, 2):
+            pos[i, k - 1], nrm[i, k - 1], ang[i, k - 1] = cur[k]
+    return t, moving, pos, nrm, ang

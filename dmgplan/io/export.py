@@ -38,6 +38,7 @@ from dmgplan.errors import InputError
 from dmgplan.geometry.arcs import arc_length
 from dmgplan.geometry.frames import approach_direction, gripper_rotation, quaternion_from_matrix
 from dmgplan.io import schemas
+from dmgplan.io.documents import both_grippers
 from dmgplan.io.jsonio import atomic_write, read_json
 
 POSES_SCHEMA = schemas.POSES
@@ -219,24 +220,8 @@ def plan_poses(plan: dict[str, Any] | str | Path, tray_pose: Sequence[float] | N
     pose = np.asarray(IDENTITY_POSE if tray_pose is None else tray_pose, float)
     T = pose_matrix(pose)
     pose[3:] /= np.linalg.norm(pose[3:])
-    samples = plan["trajectory"]["samples"]
     normals = _sample_normals(plan, tray)
-    state = {g: (np.asarray(plan["start"][str(g)]["position"], float), np.asarray(plan["start"][str(g)]["normal"], float),
-                 float(plan["start"][str(g)]["angle"])) for g in (1, 2)}
-    n_s = len(samples)
-    t = np.zeros(n_s)
-    moving = np.zeros(n_s, int)
-    pos = np.zeros((n_s, 2, 3))
-    nrm = np.zeros((n_s, 2, 3))
-    ang = np.zeros((n_s, 2))
-    for i, s in enumerate(samples):
-        g = int(s["gripper"])
-        if g not in (1, 2):
-            raise InputError(f"{source}: trajectory sample {i} names gripper {g}; expected 1 or 2")
-        state[g] = (np.asarray(s["position"], float), normals[i], float(s["angle"]))
-        t[i], moving[i] = float(s["t"]), g
-        for k in (1, 2):
-            pos[i, k - 1], nrm[i, k - 1], ang[i, k - 1] = state[k]
+    t, moving, pos, nrm, ang = both_grippers(plan, normals, source)
     R_tray = gripper_rotation(nrm, ang)                      # (T, 2, 3, 3)
     R = np.einsum("ij,tkjl->tkil", T[:3, :3], R_tray)
     P = pos @ T[:3, :3].T + T[:3, 3]

@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from dmgplan.errors import InputError
-from dmgplan.io.documents import file_kind, load_tray_for, plan_view
+from dmgplan.io.documents import both_grippers, file_kind, load_tray_for, plan_view
 from dmgplan.io.jsonio import atomic_write, read_json
 from dmgplan.viz.plan import draw_plan, gripper_footprint, plan_title
 from dmgplan.viz.profile import draw_profile
@@ -101,21 +101,7 @@ def plan_track(plan: dict[str, Any]) -> Track:
     samples = (plan.get("trajectory") or {}).get("samples")
     if not samples:
         raise InputError("the plan has no 'trajectory.samples' to animate; re-run 'dmgplan balance'")
-    cur = {g: list(_grasp(plan, "start", g)) for g in (1, 2)}
-    T = len(samples)
-    t, moving = np.empty(T), np.empty(T, int)
-    pos, nrm, ang = np.empty((T, 2, 3)), np.empty((T, 2, 3)), np.empty((T, 2))
-    for i, s in enumerate(samples):
-        try:
-            g = int(s["gripper"])
-            cur[g][0] = np.asarray(s["position"], float)
-            cur[g][1] = np.asarray(s.get("normal", cur[g][1]), float)
-            cur[g][2] = float(s["angle"])
-            t[i], moving[i] = float(s["t"]), g
-        except (KeyError, TypeError, ValueError):
-            raise InputError(f"trajectory sample {i}: expected t, gripper, position, angle; re-run dmgplan") from None
-        for k in (1, 2):
-            pos[i, k - 1], nrm[i, k - 1], ang[i, k - 1] = cur[k][0], cur[k][1], cur[k][2]
+    t, moving, pos, nrm, ang = both_grippers(plan)
     if np.any(np.diff(t) < 0):
         raise InputError("trajectory samples are not in time order")
     widths = np.array([_grasp(plan, "start", g)[3] for g in (1, 2)])
