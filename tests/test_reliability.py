@@ -109,7 +109,11 @@ def test_sigint_during_a_build_exits_130_and_leaves_no_file(tmp_path):
     assert p.returncode == 130, stderr
     assert "Traceback" not in stderr
     assert stderr.strip().splitlines()[-1] == "dmgplan: interrupted; no output file was written"
-    assert sorted(f.name for f in tmp_path.iterdir()) == []  # no output, no temporary file, no cache
+    # no output, no temporary file, no DMG in the cache: only the prepared mesh, complete, which the
+    # build had read before the signal came
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["cache"]
+    cached = sorted(str(f.relative_to(tmp_path / "cache")) for f in (tmp_path / "cache").rglob("*") if f.is_file())
+    assert len(cached) == 1 and cached[0].startswith("meshes/") and cached[0].endswith(".npz"), cached
 
 
 # ---------------------------------------------------------------------------------------- the DMG cache
@@ -127,8 +131,11 @@ def test_two_processes_fill_one_fresh_cache(tmp_path):
     for rc, stderr in results:
         assert rc == 0, stderr
         assert "Traceback" not in stderr
-    entries = sorted(cache.iterdir())
+    entries = sorted(e for e in cache.iterdir() if e.is_file())
     assert [e.name.endswith(".dmg.json") for e in entries] == [True], [e.name for e in entries]
+    # and one prepared mesh, which both wrote (atomically: whole files only)
+    assert sorted(e.name for e in cache.iterdir() if e.is_dir()) == ["meshes"]
+    assert [e.suffix for e in (cache / "meshes").iterdir()] == [".npz"]
     dmg = DMG.load(entries[0])
     assert dmg.n_nodes > 0 and dmg.n_edges > 0
     assert (tmp_path / "plan1.json").read_bytes() == (tmp_path / "plan2.json").read_bytes()

@@ -1,6 +1,6 @@
 """On-disk cache of built DMGs, keyed by mesh hash, units, gripper and resolution.
 
-The cache folder is ``$DMGPLAN_CACHE`` or ``~/.cache/dmgplan``. Entries are DMG JSON files
+The cache folder is :func:`dmgplan.io.cachedir.cache_dir` (``$DMGPLAN_CACHE`` or ``~/.cache/dmgplan``). Entries are DMG JSON files
 written atomically (temp file + rename), so concurrent processes never see half a file: two
 processes building the same key at once both build, and the last rename wins with identical
 content.
@@ -12,21 +12,14 @@ import hashlib
 import json
 import logging
 import math
-import os
-from pathlib import Path
 
 from dmgplan.dmg.graph import DMG
 from dmgplan.errors import InputError
+from dmgplan.io.cachedir import cache_dir
 from dmgplan.io.jsonio import dumps
 from dmgplan.model.tray import Tray
 
 LOG = logging.getLogger("dmgplan")
-
-
-def cache_dir() -> Path:
-    """The cache folder (created on demand)."""
-    d = Path(os.environ.get("DMGPLAN_CACHE") or Path.home() / ".cache" / "dmgplan")
-    return d
 
 
 def cache_key(tray: Tray, step: float, angle_step: float, **build_kwargs) -> str:

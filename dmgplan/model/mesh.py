@@ -1,9 +1,13 @@
-"""Loading tray meshes (STL, OBJ, PLY, OFF) with explicit units, and repairing them.
+"""Tray meshes (STL, OBJ, PLY, OFF) in metres: loading them with explicit units, and what is asked of them.
 
-Mesh files carry no unit. :func:`load_mesh` takes ``units`` (``mm``, ``m``, ``cm``, ``in``) and an
+:class:`TrayMesh` holds the repaired mesh as plain arrays and answers the build's questions
+(face normals, areas, adjacency, inside tests, collision surface) in numpy; a
+:class:`trimesh.Trimesh` is made only when something asks for one. Mesh files carry no unit. :func:`load_mesh` takes ``units`` (``mm``, ``m``, ``cm``, ``in``) and an
 extra ``scale``; without units a mesh whose extents exceed 5 m or stay under 5 mm is rejected (pass
 ``units``), otherwise metres are assumed with a warning. Textured OBJ files load without Pillow
-(materials are skipped). Repairs (merged vertices, removed degenerate or duplicate faces, fixed
+(materials are skipped). Reading and repairing a file (:mod:`dmgplan.model.meshfile`) happens
+once per file: the result is kept in the store of prepared meshes (:mod:`dmgplan.model.prepared`).
+Repairs (merged vertices, removed degenerate or duplicate faces, fixed
 winding) are logged on the ``dmgplan`` logger and listed in :attr:`TrayMesh.repairs`; a mesh that
 cannot be used (empty, no faces, NaN vertices, zero thickness) raises :class:`MeshError`.
 """
@@ -14,14 +18,18 @@ import hashlib
 import logging
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from dmgplan.errors import MeshError
+from dmgplan.geometry import triangles as tri_ops
 from dmgplan.geometry.kernels import winding_numbers
+from dmgplan.model import prepared
 from dmgplan.model.reader import UNIT_SCALE
-from dmgplan.model.topology import mesh_defects, weld_tolerance, weld_vertices
+
+if TYPE_CHECKING:
+    import trimesh
 
 LOG = logging.getLogger("dmgplan")
 
@@ -34,8 +42,10 @@ class TrayMesh:
 
     Attributes
     ----------
-    mesh : trimesh.Trimesh
-        Vertices in metres (tray frame).
+    vertices : ndarray, shape (V, 3)
+        Vertices in metres (tray frame), after the repairs.
+    faces : ndarray of int, shape (F, 3)
+        Triangles as vertex indices, outward winding where the part is closed.
     source : Path
     units : str or None
         Declared unit of the file (None: not given, metres assumed).
@@ -52,9 +62,13 @@ class TrayMesh:
     defects : dict
         :func:`dmgplan.model.topology.mesh_defects` after welding and repair: holes, open edges,
         self-intersections (the mesh is used as it is; see :meth:`defect_summary`).
+    prepared_key : str or None
+        Key of this mesh in the store of prepared meshes (:mod:`dmgplan.model.prepared`), where
+        results derived from it once (its centre of mass) are kept for later processes.
     """
 
-    mesh: trimesh.Trimesh
+    vertices: np.ndarray
+    faces: np.ndarray
     source: Path
     units: str | None
     scale: float
@@ -63,6 +77,9 @@ class TrayMesh:
     parts: int = 1
     closed: bool = True
     defects: dict = field(default_factory=dict)
+    prepared_key: str | None = None
+    com: np.ndarray | None = None
+    """The solid's centre of mass (m, shape (3,)) once known (see :meth:`center_of_mass`)."""
     derived: dict = field(default_factory=dict, init=False, repr=False, compare=False)
     """Objects derived from the mesh once and reused (e.g. its FCL collision object)."""
     _hull_cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
@@ -74,14 +91,75 @@ class TrayMesh:
         return state
 
     @property
+    def mesh(self) -> trimesh.Trimesh:
+        """The mesh as a :class:`trimesh.Trimesh` (built on first use: importing trimesh is costly)."""
+        if "trimesh" not in self.derived:
+            import trimesh
+
+            self.derived["trimesh"] = trimesh.Trimesh(vertices=self.vertices, faces=self.faces, process=False)
+        return self.derived["trimesh"]
+
+    def _cached(self, name: str, compute):
+        if name not in self.derived:
+            self.derived[name] = compute()
+        return self.derived[name]
+
+    @property
     def triangles(self) -> np.ndarray:
         """Triangle vertices (m), shape (F, 3, 3)."""
-        return self.mesh.triangles
+        return self._cached("triangles", lambda: self.vertices[self.faces])
+
+    @property
+    def face_normals(self) -> np.ndarray:
+        """Unit outward face normals, shape (F, 3) (zero for a degenerate face)."""
+        return self._cached("face_normals", lambda: tri_ops.face_normals(self.triangles))
+
+    @property
+    def area_faces(self) -> np.ndarray:
+        """Face areas (m^2), shape (F,)."""
+        return self._cached("area_faces", lambda: tri_ops.face_areas(self.triangles))
+
+    @property
+    def triangles_center(self) -> np.ndarray:
+        """Face centroids (m), shape (F, 3)."""
+        return self._cached("triangles_center", lambda: self.triangles.mean(axis=1))
+
+    @property
+    def face_angles(self) -> np.ndarray:
+        """Interior angles (rad) at each face's three corners, shape (F, 3)."""
+        return self._cached("face_angles", lambda: tri_ops.corner_angles(self.triangles))
+
+    @property
+    def edges_sorted(self) -> np.ndarray:
+        """Each face's three edges, smaller vertex first, shape (3 F, 2)."""
+        return self._cached("edges_sorted", lambda: tri_ops.edges_sorted(self.faces))
+
+    @property
+    def face_adjacency(self) -> np.ndarray:
+        """Pairs of faces sharing a (manifold) edge, shape (A, 2)."""
+        return self._cached("face_adjacency", lambda: tri_ops.face_adjacency(self.faces))
+
+    @property
+    def face_adjacency_angles(self) -> np.ndarray:
+        """Angles (rad) between the normals of the :attr:`face_adjacency` pairs, shape (A,)."""
+        return self._cached("face_adjacency_angles", lambda: tri_ops.adjacency_angles(self.face_normals, self.face_adjacency))
 
     @property
     def bounds(self) -> np.ndarray:
-        """``[[xmin, ymin, zmin], [xmax, ymax, zmax]]`` (m)."""
-        return self.mesh.bounds
+        """``[[xmin, ymin, zmin], [xmax, ymax, zmax]]`` (m) of the vertices."""
+        return np.array([self.vertices.min(axis=0), self.vertices.max(axis=0)])
+
+    @property
+    def volume(self) -> float:
+        """Signed volume (m^3) enclosed by the faces (positive for outward winding; meaningful when closed)."""
+        t = self.triangles
+        return float(np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2])).sum() / 6.0)
+
+    @property
+    def extents(self) -> np.ndarray:
+        """Size of the bounding box (m), shape (3,)."""
+        lo, hi = self.bounds
+        return hi - lo
 
     def contains(self, points) -> np.ndarray:
         """Inside test for points (m), shape (N, 3) -> (N,) bool (union of closed parts).
@@ -133,23 +211,25 @@ class TrayMesh:
 
     def _solid_parts(self):
         """Per part: AABB, face planes (normals (F, 3), offsets (F,)) if convex else None, triangles."""
-        if getattr(self, "_parts_cache", None) is None:
-            parts = []
-            for b in self.mesh.split(only_watertight=False):
-                planes = None
-                n = np.asarray(b.face_normals)
-                d = np.einsum("ij,ij->i", n, b.triangles[:, 0])
-                # convex (within 1e-6 of its size): every vertex on the inner side of every face plane
-                # (of every distinct plane: a finely tessellated box has six)
-                size = float(np.max(b.extents))
-                tol = 1e-6 * size
-                if b.is_watertight:
-                    n, d = _distinct_planes(n, d, tol, size)
-                    if np.all(np.asarray(b.vertices) @ n.T - d <= 8 * tol):
-                        planes = (n, d)
-                parts.append((b.bounds[0], b.bounds[1], planes, np.asarray(b.triangles)))
-            self._parts_cache = parts
-        return self._parts_cache
+        return self._cached("solid_parts", lambda: _unpack_parts(self._stored("solid_parts", self._split_parts)))
+
+    def _split_parts(self) -> dict:
+        """:meth:`_solid_parts` computed from the mesh (in the packed form of :func:`_pack_parts`)."""
+        parts = []
+        for b in self.mesh.split(only_watertight=False):
+            planes = None
+            n = np.asarray(b.face_normals)
+            d = np.einsum("ij,ij->i", n, b.triangles[:, 0])
+            # convex (within 1e-6 of its size): every vertex on the inner side of every face plane
+            # (of every distinct plane: a finely tessellated box has six)
+            size = float(np.max(b.extents))
+            tol = 1e-6 * size
+            if b.is_watertight:
+                n, d = _distinct_planes(n, d, tol, size)
+                if np.all(np.asarray(b.vertices) @ n.T - d <= 8 * tol):
+                    planes = (n, d)
+            parts.append((b.bounds[0], b.bounds[1], planes, np.asarray(b.triangles)))
+        return _pack_parts(parts)
 
     def collision_triangles(self) -> np.ndarray:
         """Triangles (m) of the surface used for collision checks, shape (C, 3, 3).
@@ -160,14 +240,45 @@ class TrayMesh:
         vertices). Other parts keep their own triangles.
         """
         if "collision_triangles" not in self.derived:
-            tris = []
-            for _lo, _hi, planes, tri in self._solid_parts():
-                tris.append(tri if planes is None else _polytope_triangles(*planes, tri.reshape(-1, 3).mean(axis=0)))
-            self.derived["collision_triangles"] = np.concatenate(tris)
+            self.derived["collision_triangles"] = self._stored("collision_triangles", self._collision_triangles)
         return self.derived["collision_triangles"]
 
-    def center_of_mass(self, resolution: int = 32) -> np.ndarray:
+    def _collision_triangles(self) -> np.ndarray:
+        tris = []
+        for _lo, _hi, planes, tri in self._solid_parts():
+            tris.append(tri if planes is None else _polytope_triangles(*planes, tri.reshape(-1, 3).mean(axis=0)))
+        return np.concatenate(tris)
+
+    def _stored(self, name: str, compute):
+        """What ``compute()`` derives from the mesh (an array, or a dict of arrays), read from the
+        prepared-mesh store when it holds it, else computed and stored there for later processes."""
+        if self.prepared_key is None:
+            return compute()
+        entry = self._cached("prepared_entry", lambda: prepared.read_entry(self.prepared_key))
+        if entry is not None and name in entry:
+            return entry[name]
+        if entry is not None and f"{name}.keys" in entry:
+            return {k: entry[f"{name}.{k}"] for k in entry[f"{name}.keys"].tolist()}
+        value = compute()
+        arrays = {name: value} if not isinstance(value, dict) else {
+            f"{name}.keys": np.array(sorted(value)), **{f"{name}.{k}": v for k, v in value.items()}}
+        self.derived["prepared_entry"] = prepared.update_entry(self.prepared_key, arrays=arrays)
+        return value
+
+    def center_of_mass(self) -> np.ndarray:
         """Centre of mass (m) of the solid, uniform density, shape (3,).
+
+        Computed once per mesh (:meth:`solid_center_of_mass`) and kept with the prepared mesh, so
+        later processes loading the same file read it back.
+        """
+        if self.com is None:
+            self.com = self.solid_center_of_mass()
+            if self.prepared_key is not None:
+                self.derived["prepared_entry"] = prepared.update_entry(self.prepared_key, com=self.com.tolist())
+        return np.array(self.com, dtype=float)
+
+    def solid_center_of_mass(self, resolution: int = 32) -> np.ndarray:
+        """Centre of mass (m) of the solid, uniform density, shape (3,), computed from the mesh.
 
         Closed parts use trimesh's exact mass properties. Overlapping parts (interpenetrating boxes
         of a modelled tray) would count their shared volume twice, so the sum is corrected by
@@ -218,13 +329,40 @@ class TrayMesh:
             "units": self.units or "m (assumed)",
             "scale": self.scale,
             "sha256": self.sha256,
-            "faces": int(len(self.mesh.faces)),
+            "faces": int(len(self.faces)),
             "parts": self.parts,
             "closed": self.closed,
             "bounds_m": self.bounds.tolist(),
             "repairs": list(self.repairs),
             "defects": self.defect_summary(),
         }
+
+
+def _pack_parts(parts: list) -> dict:
+    """:meth:`TrayMesh._solid_parts` as flat arrays: ``box`` (P, 2, 3), ``tri`` (T, 3, 3) with
+    ``tri_end`` (P,), ``normal`` (G, 3) and ``offset`` (G,) with ``plane_end`` (P,), ``convex`` (P,)."""
+    empty = np.zeros((0, 3))
+    return {
+        "box": np.array([[lo, hi] for lo, hi, _, _ in parts], dtype=float).reshape(-1, 2, 3),
+        "tri": np.concatenate([t for *_, t in parts]).reshape(-1, 3, 3) if parts else np.zeros((0, 3, 3)),
+        "tri_end": np.cumsum([len(t) for *_, t in parts]).astype(np.int64),
+        "normal": np.concatenate([empty] + [p[0] for _, _, p, _ in parts if p is not None]),
+        "offset": np.concatenate([np.zeros(0)] + [p[1] for _, _, p, _ in parts if p is not None]),
+        "plane_end": np.cumsum([0 if p is None else len(p[1]) for _, _, p, _ in parts]).astype(np.int64),
+        "convex": np.array([p is not None for _, _, p, _ in parts], dtype=bool),
+    }
+
+
+def _unpack_parts(packed: dict) -> list:
+    """The per-part tuples ``(lo, hi, planes or None, triangles)`` of :func:`_pack_parts`'s arrays."""
+    parts = []
+    t0 = p0 = 0
+    for k in range(len(packed["box"])):
+        t1, p1 = int(packed["tri_end"][k]), int(packed["plane_end"][k])
+        planes = (packed["normal"][p0:p1], packed["offset"][p0:p1]) if packed["convex"][k] else None
+        parts.append((packed["box"][k, 0], packed["box"][k, 1], planes, packed["tri"][t0:t1]))
+        t0, p0 = t1, p1
+    return parts
 
 
 def _distinct_planes(n: np.ndarray, d: np.ndarray, tol: float, size: float) -> tuple[np.ndarray, np.ndarray]:
@@ -269,62 +407,12 @@ def _polytope_triangles(n: np.ndarray, d: np.ndarray, inside: np.ndarray) -> np.
     return t
 
 
-def _read_geometry(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices and faces from a file, without processing; OBJ materials are skipped."""
-    ext = path.suffix.lower()
-    try:
-        if ext == ".obj":
-            from trimesh.exchange.obj import load_obj
-
-            with open(path, "rb") as fh:
-                res = load_obj(fh, skip_materials=True)
-            geoms = res.get("geometry", {res.get("name", "mesh"): res}) if "geometry" in res else {"mesh": res}
-            vs, fs, off = [], [], 0
-            for g in geoms.values():
-                v = np.asarray(g.get("vertices", np.zeros((0, 3))), dtype=float).reshape(-1, 3)
-                f = np.asarray(g.get("faces", np.zeros((0, 3), int)), dtype=np.int64).reshape(-1, 3)
-                vs.append(v)
-                fs.append(f + off)
-                off += len(v)
-            return (np.concatenate(vs) if vs else np.zeros((0, 3))), (np.concatenate(fs) if fs else np.zeros((0, 3), int))
-        with np.errstate(all="ignore"):  # an 'inf' vertex must not print numpy RuntimeWarnings
-            loaded = trimesh.load(str(path), force="mesh", process=False)
-    except MeshError:
-        raise
-    except Exception as exc:  # trimesh raises many kinds of errors on bad files
-        raise MeshError(f"cannot read mesh {path}: {type(exc).__name__}: {exc}; is it a valid {ext[1:].upper()} file?") from exc
-    if isinstance(loaded, trimesh.Scene):
-        parts = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh)]
-        if not parts:
-            raise MeshError(f"{path}: no triangle mesh in the file")
-        loaded = trimesh.util.concatenate(parts)
-    if not isinstance(loaded, trimesh.Trimesh):
-        raise MeshError(f"{path}: not a triangle mesh (got {type(loaded).__name__}: no faces?)")
-    return np.asarray(loaded.vertices, dtype=float), np.asarray(loaded.faces, dtype=np.int64)
-
-
-def _check_stl(path: Path, raw: bytes) -> None:
-    """Refuse an STL that is neither a binary STL of consistent length nor ASCII STL text.
-
-    trimesh reads a binary STL only when its length matches the triangle count of its header, and
-    otherwise tries ASCII, whose failure on binary bytes says nothing useful (or asks for an optional
-    text-encoding package); this names the problem instead.
-    """
-    count = int.from_bytes(raw[80:84], "little") if len(raw) >= 84 else None
-    if count is not None and len(raw) == 84 + 50 * count:
-        return
-    if raw.lstrip()[:5].lower() == b"solid" and b"\x00" not in raw:  # ASCII STL (binary data has NULs)
-        return
-    if count is None:
-        raise MeshError(f"{path}: not a valid STL file ({len(raw)} bytes: too short for a binary STL, and not ASCII STL text)")
-    raise MeshError(
-        f"{path}: not a valid STL file: as a binary STL its header announces {count} triangles ({84 + 50 * count} bytes) "
-        f"but the file has {len(raw)} bytes (truncated or corrupt?), and it is not ASCII STL text"
-    )
-
-
 def load_mesh(path, units: str | None = None, scale: float = 1.0, transform=None) -> TrayMesh:
     """Load a tray mesh, convert it to metres and repair what can be repaired.
+
+    A mesh prepared once is read back from the store of prepared meshes
+    (:mod:`dmgplan.model.prepared`, keyed by the file's bytes and these parameters) without
+    parsing or repairing it again; what was logged while preparing it is logged again.
 
     Parameters
     ----------
@@ -357,109 +445,31 @@ def load_mesh(path, units: str | None = None, scale: float = 1.0, transform=None
         raise MeshError(f"unknown unit {units!r}; use one of {', '.join(UNIT_SCALE)}")
     if not (np.isfinite(scale) and scale > 0):
         raise MeshError(f"scale must be a positive number, got {scale}")
-    if ext == ".stl":
-        _check_stl(path, raw)
-    verts, faces = _read_geometry(path)
-    if len(faces) == 0 or len(verts) == 0:
-        raise MeshError(f"{path} has no faces; a tray mesh needs triangles")
-    if faces.min() < 0 or faces.max() >= len(verts):
-        raise MeshError(f"{path}: faces refer to vertices that do not exist")
-    if not np.all(np.isfinite(verts)):
-        raise MeshError(f"{path} has NaN or infinite vertex coordinates; fix the file")
-    ext_raw = float(np.ptp(verts[np.unique(faces)], axis=0).max())
-    if units is None:
-        if ext_raw > 5.0 or ext_raw < 0.005:
-            raise MeshError(
-                f"{path}: no unit given and the mesh is {ext_raw:g} units across; "
-                "give the units (mm or m), or set 'units' in the tray config", param="units"
-            )
-        LOG.warning("%s: no unit given; assuming metres (%.3g m across). Give the units to be explicit.", path.name, ext_raw)
-        factor = 1.0
+    key = prepared.prepared_key(raw, ext, units, scale, transform)
+    entry = prepared.read_entry(key)
+    if entry is None:
+        from dmgplan.model.meshfile import prepare
+
+        verts, faces, meta = prepare(path, raw, units, scale, transform)
+        prepared.write_entry(key, verts, faces, meta)
     else:
-        factor = UNIT_SCALE[units]
-    verts = verts * factor * scale
-    size = ext_raw * factor * scale
-    if size > 5.0:
-        raise MeshError(f"{path}: the mesh is {size:g} m across in the declared units; are the units right (mm vs m)?", param="units")
-    if size < 0.005:
-        raise MeshError(f"{path}: the mesh is only {size * 1000:g} mm across in the declared units; are the units right (m vs mm)?", param="units")
-    if transform is not None:
-        T = np.asarray(transform, dtype=float)
-        verts = verts @ T[:3, :3].T + T[:3, 3]
-    mesh, repairs = _repair(trimesh.Trimesh(vertices=verts, faces=faces, process=False), report_merge=ext != ".stl")
-    if len(mesh.faces) == 0:
-        raise MeshError(f"{path}: every face is degenerate (zero area)")
-    thickness = float(np.min(mesh.extents))
-    if thickness < 1e-6:
-        raise MeshError(f"{path}: the mesh is flat (zero thickness); a tray must be a solid plate")
-    bodies = mesh.split(only_watertight=False)
-    closed = all(b.is_watertight for b in bodies)
-    if len(bodies) > 1:
-        repairs.append(f"{len(bodies)} separate parts; their union is used (collisions on all parts, mass on the union)")
-    if not closed:
-        repairs.append("not watertight: inside tests disabled, collision by surface contact only")
-    defects = mesh_defects(mesh.vertices, mesh.faces)
-    if defects["holes"]:
-        repairs.append(f"{defects['holes']} hole(s) left open ({defects['open_edges']} open edges): built on what is there")
-    if defects["self_intersections"]:
-        repairs.append(f"{defects['self_intersections']} pair(s) of faces of one part cross each other: built on what is there")
-    for r in repairs:
+        verts, faces, meta = entry["vertices"], entry["faces"], entry["meta"]
+        for w in meta["warnings"]:
+            LOG.warning("%s: %s", path.name, w)
+    for r in meta["repairs"]:
         LOG.info("%s: %s", path.name, r)
+    com = meta.get("com")
     return TrayMesh(
-        mesh=mesh,
+        vertices=verts,
+        faces=faces,
         source=path,
         units=units,
         scale=float(scale),
         sha256=hashlib.sha256(raw).hexdigest(),
-        repairs=repairs,
-        parts=len(bodies),
-        closed=closed,
-        defects=defects,
+        repairs=list(meta["repairs"]),
+        parts=int(meta["parts"]),
+        closed=bool(meta["closed"]),
+        defects=meta["defects"],
+        prepared_key=key,
+        com=None if com is None else np.asarray(com, dtype=float),
     )
-
-
-def _repair(mesh: trimesh.Trimesh, report_merge: bool = True) -> tuple[trimesh.Trimesh, list[str]]:
-    """Weld coincident vertices, drop degenerate/duplicate faces, fix winding; report each.
-
-    Vertices closer than :func:`dmgplan.model.topology.weld_tolerance` (scaled to the mesh) are welded
-    first, so that the seams of an OBJ export do not split a face. STL stores every triangle's vertices separately, so merging them is not a repair there
-    (``report_merge=False``).
-    """
-    repairs = []
-    tol = weld_tolerance(mesh.vertices)
-    verts, faces, merged = weld_vertices(mesh.vertices, mesh.faces, tol)
-    mesh = trimesh.Trimesh(vertices=verts, faces=faces, process=False)
-    if merged and report_merge:
-        repairs.append(f"merged {merged} coincident vertices (welded within {tol * 1e6:.3g} um: seams)")
-    nf = len(mesh.faces)
-    keep = mesh.nondegenerate_faces(height=1e-12)
-    if not keep.all():
-        mesh.update_faces(keep)
-    uniq = mesh.unique_faces()
-    if not uniq.all():
-        mesh.update_faces(uniq)
-    if len(mesh.faces) < nf:
-        repairs.append(f"removed {nf - len(mesh.faces)} degenerate or duplicate faces")
-    mesh.remove_unreferenced_vertices()
-    bodies = mesh.split(only_watertight=False)  # trimesh's split also fills simple holes (repair=True)
-    added = sum(len(b.faces) for b in bodies) - len(mesh.faces)
-    if added > 0:
-        repairs.append(f"not watertight: filled holes with {added} faces")
-    fixed = 0
-    parts = []
-    for b in bodies:
-        before = b.faces.copy()
-        trimesh.repair.fix_normals(b)
-        if b.is_watertight and b.volume < 0:
-            b.invert()
-        fixed += int(not np.array_equal(before, b.faces))
-        parts.append(b)
-    if fixed:
-        repairs.append(f"re-oriented faces of {fixed} part(s) to outward normals")
-    if len(parts) > 1:
-        mesh = trimesh.util.concatenate(parts)
-    elif parts:
-        mesh = parts[0]
-    # a fresh mesh: fix_normals/invert leave trimesh's cached face normals stale (inward-wound files
-    # were re-oriented but kept inward normals, and the DMG found no pinch)
-    return trimesh.Trimesh(vertices=mesh.vertices, faces=mesh.faces, process=False), repairs

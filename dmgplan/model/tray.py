@@ -142,7 +142,7 @@ def _default_config(path: Path, mesh: TrayMesh, units: str | None, scale: float)
         mesh_path=path.resolve(),
         units=units,
         scale=scale,
-        mass=float(max(mesh.mesh.volume, 0.0) * 2700.0) if mesh.closed and mesh.parts == 1 else 0.2,
+        mass=float(max(mesh.volume, 0.0) * 2700.0) if mesh.closed and mesh.parts == 1 else 0.2,
         com=None,
         gravity=np.array([0.0, 0.0, -STANDARD_GRAVITY]),
         regions={1: Region.rectangle(x0, y0, min(x0 + band, (x0 + x1) / 2), y1),
