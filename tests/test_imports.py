@@ -75,13 +75,18 @@ def test_version_and_help_import_no_science_library(args):
         assert "typer" not in mods  # answered before the CLI framework loads
 
 
-def test_balance_on_a_dmg_file_imports_no_schema_plot_or_cluster_library(files):
+def test_balance_on_a_dmg_file_imports_no_mesh_schema_plot_or_cluster_library(files):
+    # the first process to load the tray prepares its mesh (trimesh) and keeps it in the cache ...
+    code, mods = loaded("balance", "--com", "0.05", "0.02", "--dmg", files["dmg"], "-q", "--out",
+                        files["dir"] / "p0.json")
+    assert code == 0 and "trimesh" in mods
+    # ... so that every later one plans on arrays alone: no mesh library, no scipy at all
     code, mods = loaded("balance", "--com", "0.05", "0.02", "--dmg", files["dmg"], "-q", "--out",
                         files["dir"] / "p.json")
     assert code == 0
-    assert {"numpy", "fcl", "scipy.sparse.csgraph"} <= mods  # what it does need: arrays, FCL, Dijkstra
-    # (the tray's mesh is still read with trimesh, which itself imports networkx and scipy.optimize)
-    assert not mods & {"jsonschema", "matplotlib", "dask", "distributed", "rich"}, mods
+    assert {"numpy", "fcl"} <= mods  # what it does need: arrays, FCL
+    assert not mods & {"trimesh", "scipy", "networkx", "jsonschema", "matplotlib", "dask", "distributed", "rich"}, mods
+    assert (files["dir"] / "p.json").read_bytes() != b""
 
 
 def test_balance_with_slsqp_imports_the_optimizer(files):
@@ -103,12 +108,26 @@ def test_info_imports_no_mesh_optimizer_schema_or_plot_library(files):
     assert not mods & {"trimesh", "scipy.optimize", "jsonschema", "matplotlib"}, mods
 
 
-def test_build_imports_no_schema_or_plot_library(files):
-    code, mods = loaded("build", "--step", "20", "--angle-step", "20", "-q", "--out",
-                        files["dir"] / "b.dmg.json")
+def test_build_imports_no_schema_or_plot_library_and_no_mesh_library_once_the_mesh_is_prepared(files):
+    args = ("build", "--step", "20", "--angle-step", "20", "-q", "--out", files["dir"] / "b.dmg.json")
+    code, mods = loaded(*args)
     assert code == 0
-    assert "trimesh" in mods  # it reads the mesh
+    assert "trimesh" in mods  # it reads the mesh file
     assert not mods & {"jsonschema", "matplotlib", "dask"}, mods
+    first = (files["dir"] / "b.dmg.json").read_bytes()
+    code, mods = loaded(*args)
+    assert code == 0
+    assert not mods & {"trimesh", "scipy", "networkx", "jsonschema", "matplotlib", "dask"}, mods
+    assert _untimed(json.loads(first)) == _untimed(json.loads((files["dir"] / "b.dmg.json").read_text()))
+
+
+def _untimed(obj):
+    """A JSON document without its timing fields (``time_s``, ``*_time_s``)."""
+    if isinstance(obj, dict):
+        return {k: _untimed(v) for k, v in obj.items() if not (k == "time_s" or k.endswith("_time_s"))}
+    if isinstance(obj, list):
+        return [_untimed(v) for v in obj]
+    return obj
 
 
 def test_show_imports_matplotlib(files):

@@ -20,9 +20,6 @@ import time
 from collections.abc import Callable
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
-from scipy.spatial import cKDTree
 
 import dmgplan
 from dmgplan.dmg.collision import GripperGeometry, tray_object
@@ -32,6 +29,7 @@ from dmgplan.dmg.surface import sample_contacts, smooth_regions
 from dmgplan.errors import EmptyDmgError, InputError
 from dmgplan.geometry.arcs import TWO_PI
 from dmgplan.geometry.frames import gripper_rotation
+from dmgplan.geometry.graphs import connected_components, radius_pairs
 from dmgplan.geometry.kernels import ray_first_hit
 from dmgplan.model.tray import Tray
 
@@ -219,7 +217,7 @@ def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(
     """
     if not (math.isfinite(step) and step > 0):
         raise InputError(f"step must be a positive length (m), got {step}")
-    size = float(np.max(tray.mesh.mesh.extents))
+    size = float(np.max(tray.mesh.extents))
     if step > size / 2:
         raise InputError(f"step {step * 1000:g} mm is coarser than half the tray ({size * 1000:g} mm across); use a smaller step", param="step")
     if not (math.isfinite(slide_step) and slide_step > 0):
@@ -231,7 +229,7 @@ def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(
     k = angle_samples(angle_step)
     t0 = time.perf_counter()
     g = tray.config.gripper
-    mesh = tray.mesh.mesh
+    mesh = tray.mesh
     regions = smooth_regions(mesh, smooth_angle)
     max_width = g.max_opening - 2 * g.clearance
     surface = SmoothSurface(mesh, regions, tray.up)
@@ -262,8 +260,7 @@ def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(
                                              slide_step, rotation_weight, first, last, follow)
     n = len(pt)
     if len(edges):
-        gmat = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
-        _, comp = connected_components(gmat, directed=False)
+        _, comp = connected_components(n, edges[:, 0], edges[:, 1])
     else:
         comp = np.arange(n)
     comp = _renumber(comp)
@@ -333,8 +330,7 @@ def _edges(geom, tray_obj, solid, pos, nrm, wid, reg, pt, masks, samples, step, 
            follow=None):
     """Candidate neighbour pairs -> intersecting arcs -> collision-free slides."""
     k = geom.k
-    tree = cKDTree(samples.points)
-    pairs = tree.query_pairs(step * math.sqrt(2) * 1.05, output_type="ndarray")
+    pairs = radius_pairs(samples.points, step * math.sqrt(2) * 1.05)
     if len(pairs) == 0:
         return np.zeros((0, 2), int), np.zeros(0), np.zeros(0), {"edge_candidates": 0, "edges_rejected_slide": 0}
     pairs = pairs[samples.region[pairs[:, 0]] == samples.region[pairs[:, 1]]]
@@ -394,7 +390,7 @@ def _edges(geom, tray_obj, solid, pos, nrm, wid, reg, pt, masks, samples, step, 
 
 def _why_empty(tray: Tray, max_width: float) -> str:
     """Explain why no contact point was kept (the most likely cause first)."""
-    ext = tray.mesh.mesh.extents
+    ext = tray.mesh.extents
     thin = float(np.min(ext))
     g = tray.config.gripper
     if thin > max_width:

@@ -69,15 +69,28 @@ def box_objects(boxes, rotation, translation) -> list[fcl.CollisionObject]:
             for c, s in boxes]
 
 
-def box_mesh(center, size, rotation=None):
-    """A box as a triangle mesh: centre (3,), full extents (3,), optional rotation (3, 3)."""
-    T = np.eye(4)
-    if rotation is not None:
-        T[:3, :3] = rotation
-    T[:3, 3] = center
-    import trimesh
+_BOX_CORNERS = np.array([[-1, -1, -1], [-1, -1, 1], [-1, 1, -1], [-1, 1, 1],
+                         [1, -1, -1], [1, -1, 1], [1, 1, -1], [1, 1, 1]], dtype=float) / 2.0
+_BOX_FACES = np.array([[1, 3, 0], [4, 1, 0], [0, 3, 2], [2, 4, 0], [1, 7, 3], [5, 1, 4],
+                       [5, 7, 1], [3, 7, 2], [6, 4, 2], [2, 7, 6], [6, 5, 4], [7, 5, 6]], dtype=np.int64)
+"""The unit box's 8 corners and 12 outward triangles (trimesh's vertex and face order)."""
 
-    return trimesh.creation.box(extents=np.asarray(size, float), transform=T)
+
+def box_mesh(center, size, rotation=None) -> tuple[np.ndarray, np.ndarray]:
+    """A box as a triangle mesh: vertices (8, 3) m and outward faces (12, 3).
+
+    Parameters
+    ----------
+    center : array_like, shape (3,)
+        m.
+    size : array_like, shape (3,)
+        Full extents (m).
+    rotation : array_like, shape (3, 3), optional
+    """
+    v = _BOX_CORNERS * np.asarray(size, float)
+    if rotation is not None:
+        v = v @ np.asarray(rotation, float).T
+    return v + np.asarray(center, float), _BOX_FACES.copy()
 
 
 class GripperGeometry:
@@ -112,10 +125,8 @@ class GripperGeometry:
         key = self._wkey(width)
         if key not in self._local:
             boxes = [box_mesh(c, s + 2 * TOUCH_TOL) for _, c, s in self.gripper.boxes_at(key)]
-            import trimesh
-
-            m = trimesh.util.concatenate(boxes)
-            self._local[key] = (np.asarray(m.vertices), np.asarray(m.faces))
+            self._local[key] = (np.concatenate([v for v, _ in boxes]),
+                                np.concatenate([f + 8 * i for i, (_, f) in enumerate(boxes)]))
         return self._local[key]
 
     def fan(self, normal, width: float) -> list[fcl.CollisionObject]:

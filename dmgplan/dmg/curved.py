@@ -32,7 +32,7 @@ class SmoothSurface:
 
     Parameters
     ----------
-    mesh : trimesh.Trimesh
+    mesh : dmgplan.model.mesh.TrayMesh
     regions : list of dmgplan.dmg.surface.Region
     up : array_like, shape (3,)
         The tray's up (the axis of a sphere's rings).

@@ -182,8 +182,8 @@ class DMG:
         self.base_costs = np.asarray(self.base_costs, dtype=float).reshape(e)
         self.costs = self.base_costs.copy() if self.costs is None else np.asarray(self.costs, float).reshape(e)
         self._graph = None  # networkx.Graph, built on demand
-        self._csr = None
-        self._csr_slots: np.ndarray | None = None
+        self._adj: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # (indptr, indices, arc_edge)
+        self._arc_weights: list[float] | None = None
         self._edge_index: dict[tuple[int, int], int] | None = None
 
     # ------------------------------------------------------------------ basic queries
@@ -318,32 +318,22 @@ class DMG:
     def set_costs(self, costs: np.ndarray) -> None:
         """Replace the current edge costs (shape (E,)).
 
-        The sparse cost matrix used by :meth:`shortest_path` is updated in place (its structure is
-        fixed: every edge, blocked ones with an infinite weight); the networkx view is rebuilt on
-        demand.
+        The arc weights used by :meth:`shortest_path` and the networkx view are rebuilt on demand.
         """
         self.costs = np.asarray(costs, dtype=float).copy()
         self._graph = None
-        if self._csr is not None:
-            self._csr.data[self._csr_slots] = np.tile(np.maximum(self.costs, 1e-300), 2)
+        self._arc_weights = None
 
-    def cost_matrix(self):
-        """Symmetric sparse matrix of the current costs (cached; an infinite cost blocks an edge)."""
-        if self._csr is None:
-            from scipy.sparse import csr_matrix
+    def _arcs(self) -> tuple[np.ndarray, np.ndarray, list[float]]:
+        """The compressed adjacency (:func:`dmgplan.geometry.graphs.adjacency`, cached: its structure
+        is fixed) and the current arc weights (blocked edges infinite, zero costs raised to 1e-300)."""
+        from dmgplan.geometry.graphs import adjacency
 
-            u, v = self.edges[:, 0], self.edges[:, 1]
-            n, e = self.n_nodes, self.n_edges
-            # entry k of the data holds edge k mod E; record where each lands in the CSR layout
-            tag = np.arange(2 * e, dtype=float) + 1.0
-            m = csr_matrix((tag, (np.r_[u, v], np.r_[v, u])), shape=(n, n))
-            m.sort_indices()
-            slots = np.empty(2 * e, dtype=np.int64)
-            slots[(m.data - 1).astype(np.int64)] = np.arange(2 * e)
-            self._csr_slots = slots
-            m.data = np.tile(np.maximum(self.costs, 1e-300), 2)[np.argsort(slots)]
-            self._csr = m
-        return self._csr
+        if self._adj is None:
+            self._adj = adjacency(self.n_nodes, self.edges)
+        if self._arc_weights is None:
+            self._arc_weights = np.maximum(self.costs, 1e-300)[self._adj[2]].tolist()
+        return self._adj[0], self._adj[1], self._arc_weights
 
     def shortest_path(self, source: int, target: int) -> tuple[list[int], float]:
         """Dijkstra shortest path on the current costs (blocked edges left out).
@@ -359,10 +349,12 @@ class DMG:
 
     def shortest_path_tree(self, source: int) -> tuple[np.ndarray, np.ndarray]:
         """Dijkstra from ``source`` to every node on the current costs: distances (N,) and
-        predecessors (N,) (-9999 where unreachable), as :func:`scipy.sparse.csgraph.dijkstra`."""
-        from scipy.sparse.csgraph import dijkstra
+        predecessors (N,) (-9999 for the source and where unreachable;
+        :func:`dmgplan.geometry.graphs.dijkstra`)."""
+        from dmgplan.geometry.graphs import dijkstra
 
-        return dijkstra(self.cost_matrix(), directed=False, indices=int(source), return_predecessors=True)
+        indptr, indices, w = self._arcs()
+        return dijkstra(indptr, indices, w, int(source))
 
     def tree_path(self, source: int, target: int, dist: np.ndarray, pred: np.ndarray) -> tuple[list[int], float]:
         """The path ``source -> target`` read off a shortest-path tree from ``source``

@@ -14,15 +14,17 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from dmgplan.dmg.curved import SmoothSurface, revolution_lattice
 from dmgplan.geometry.frames import tangent_basis
+from dmgplan.geometry.graphs import connected_components
 from dmgplan.geometry.kernels import point_segment_distance, ray_first_hit
+
+if TYPE_CHECKING:
+    from dmgplan.model.mesh import TrayMesh
 
 PLANAR_TOL = np.radians(0.5)
 """Largest angle (rad) between a face normal and its region's mean normal for a planar region."""
@@ -54,12 +56,12 @@ class Region:
     rim_b: np.ndarray
 
 
-def smooth_regions(mesh: trimesh.Trimesh, smooth_angle: float = np.radians(10.0)) -> list[Region]:
+def smooth_regions(mesh: TrayMesh, smooth_angle: float = np.radians(10.0)) -> list[Region]:
     """Split a mesh's faces into smooth regions.
 
     Parameters
     ----------
-    mesh : trimesh.Trimesh
+    mesh : TrayMesh
     smooth_angle : float
         Largest angle (rad) between adjacent face normals inside one region.
     """
@@ -68,8 +70,7 @@ def smooth_regions(mesh: trimesh.Trimesh, smooth_angle: float = np.radians(10.0)
     ang = mesh.face_adjacency_angles
     keep = ang < smooth_angle
     a, b = adj[keep, 0], adj[keep, 1]
-    g = coo_matrix((np.ones(len(a)), (a, b)), shape=(nf, nf))
-    _, labels = connected_components(g, directed=False)
+    _, labels = connected_components(nf, a, b)
     # rim of each region: edges with only one of their faces in the region (shared with another
     # region, or open)
     face_of_edge = np.repeat(np.arange(nf), 3)
@@ -95,7 +96,7 @@ def smooth_regions(mesh: trimesh.Trimesh, smooth_angle: float = np.radians(10.0)
     return regions
 
 
-def lattice_points(mesh: trimesh.Trimesh, region: Region, step: float) -> np.ndarray:
+def lattice_points(mesh: TrayMesh, region: Region, step: float) -> np.ndarray:
     """Lattice of spacing ``step`` (m) over a planar region: the lattice nodes on its faces.
 
     The lattice is aligned with the region's tangent basis (t1, t2) and centred in the region's
@@ -183,7 +184,7 @@ def _raster(uv: np.ndarray, start: np.ndarray, step: float, n: np.ndarray, tol: 
     return node, f[ins][first]
 
 
-def even_points(mesh: trimesh.Trimesh, region: Region, step: float, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+def even_points(mesh: TrayMesh, region: Region, step: float, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Evenly spread points (about ``step`` apart) on a curved region, with the faces they are on.
 
     Returns
@@ -192,7 +193,9 @@ def even_points(mesh: trimesh.Trimesh, region: Region, step: float, seed: int = 
     faces : ndarray of int, shape (P,)
         Mesh face of each point.
     """
-    sub = mesh.submesh([region.faces], append=True, repair=False)
+    import trimesh
+
+    sub = mesh.mesh.submesh([region.faces], append=True, repair=False)
     count = max(int(np.ceil(sub.area / (step * step) * 1.5)), 1)
     # trimesh warns "only got N/M samples!" whenever the rejection sampling keeps fewer points than
     # asked for, which is the normal case here (count is an over-estimate): keep it off stderr
@@ -206,7 +209,7 @@ def even_points(mesh: trimesh.Trimesh, region: Region, step: float, seed: int = 
     return np.asarray(pts), region.faces[np.asarray(fidx, dtype=int)]
 
 
-def curved_points(mesh: trimesh.Trimesh, region: Region, step: float, fit: dict | None, seed: int = 0):
+def curved_points(mesh: TrayMesh, region: Region, step: float, fit: dict | None, seed: int = 0):
     """Sample points of a curved region: a lattice along its curvature when it is a piece of a
     cylinder or a sphere (``fit``, :func:`dmgplan.dmg.curved.revolution_lattice`), else :func:`even_points`.
 
@@ -248,7 +251,7 @@ class ContactSamples:
     rim_distance: np.ndarray
 
 
-def sample_contacts(mesh: trimesh.Trimesh, regions: list[Region], step: float, max_width: float, reach: float,
+def sample_contacts(mesh: TrayMesh, regions: list[Region], step: float, max_width: float, reach: float,
                     up=(0.0, 0.0, 1.0), symmetric: bool = True, seed: int = 0,
                     surface: SmoothSurface | None = None) -> ContactSamples:
     """Sample reachable contact points on all regions.

@@ -6,7 +6,7 @@ good enough. Among those, :func:`least_sliding_pair` takes the pair whose ordere
 (WB Algorithm 1, obstacles included) cost least (docs/theory.md#least-sliding-within-tolerances).
 
 Efficiently and exactly: single-source shortest-path distances from the two start nodes
-(:func:`scipy.sparse.csgraph.dijkstra` on :meth:`dmgplan.dmg.graph.DMG.cost_matrix`, objects already
+(:meth:`dmgplan.dmg.graph.DMG.shortest_path_tree`, objects already
 attached) give each pair a lower bound of its Algorithm 1 cost (the other gripper's body as an
 obstacle only raises costs), ``min(d1[a] + d2[b], d1[b] + d2[a])``. Pairs are then checked with
 Algorithm 1 in the order of their bounds until the next bound is no better than the best cost found.
@@ -152,10 +152,7 @@ class SlidingChoice:
 
 def start_distances(dmg, starts: dict[int, int]) -> tuple[np.ndarray, np.ndarray]:
     """Shortest-path costs (m, shape (N,)) from each start node on the DMG's current costs."""
-    from scipy.sparse.csgraph import dijkstra
-
-    d = dijkstra(dmg.cost_matrix(), directed=False, indices=[starts[1], starts[2]])
-    return d[0], d[1]
+    return dmg.shortest_path_tree(starts[1])[0], dmg.shortest_path_tree(starts[2])[0]
 
 
 def _candidates_within(problem, tol: Tolerances, limits, cov, level, d1, d2):
