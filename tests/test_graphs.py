@@ -118,3 +118,15 @@ def test_adjacency_lists_both_directions_of_every_edge_by_source():
     assert indptr.tolist() == [0, 2, 4, 5, 6]
     assert indices.tolist() == [1, 3, 0, 2, 1, 0]
     assert arc_edge.tolist() == [0, 2, 0, 1, 1, 2]
+
+
+def test_radius_pairs_with_a_radius_far_below_the_extent_finds_the_coincident_points():
+    # welding: a tolerance of 1e-9 m over a 2 m cloud (more cells per axis than an int64 key could
+    # number); the near-duplicates are the pairs
+    rng = np.random.default_rng(4)
+    p = rng.uniform(-1.0, 1.0, (500, 3))
+    p = np.concatenate([p, p[:40] + 3e-10, p[:5]])
+    got = radius_pairs(p, 1e-9)
+    dist = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=-1)
+    a, b = np.nonzero(np.triu(dist <= 1e-9, k=1))
+    assert len(got) == 40 + 5 + 5 and np.array_equal(got, np.stack([a, b], axis=1))

@@ -77,7 +77,11 @@ def radius_pairs(points, r: float) -> np.ndarray:
         return np.zeros((0, 2), dtype=np.int64)
     p = p.reshape(n, -1)
     d = p.shape[1]
-    cell = np.floor((p - p.min(axis=0)) / r).astype(np.int64) + 1  # a border of empty cells around
+    # cells of side r, or coarser where a tiny radius would need more than 2^20 cells along an axis
+    # (a cell at least r wide still holds every neighbour in the 3^d cells around it)
+    lo = p.min(axis=0)
+    h = np.maximum(float(r), (p.max(axis=0) - lo) / 2.0**20)
+    cell = np.floor((p - lo) / h).astype(np.int64) + 1  # a border of empty cells around
     dims = cell.max(axis=0) + 2
     stride = np.cumprod(np.r_[1, dims[1:][::-1]])[::-1]  # row-major strides of the cell grid
     key = cell @ stride

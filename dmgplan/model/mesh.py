@@ -372,18 +372,15 @@ def _distinct_planes(n: np.ndarray, d: np.ndarray, tol: float, size: float) -> t
     collision hull need only those. Planes whose normals (scaled by the part's ``size``, m) and
     offsets differ by less than ``4 tol`` (m) are one plane: the mean of the group's planes.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
+    from dmgplan.geometry.graphs import connected_components, radius_pairs
 
     q = np.concatenate([n * size, d[:, None]], axis=1)
     # equal planes first (bins of tol: a finely tessellated face is thousands of one plane), then
     # neighbouring bins joined
     _, first, inv = np.unique(np.round(q / max(tol, 1e-300)).astype(np.int64), axis=0, return_index=True,
                               return_inverse=True)
-    pairs = cKDTree(q[first]).query_pairs(4 * tol, output_type="ndarray")
-    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(first), len(first)))
-    k, lab_bin = connected_components(g, directed=False)
+    pairs = radius_pairs(q[first], 4 * tol)
+    k, lab_bin = connected_components(len(first), pairs[:, 0], pairs[:, 1])
     lab = lab_bin[inv.reshape(-1)]
     cnt = np.bincount(lab, minlength=k)[:, None]
     nm = np.zeros((k, 3))

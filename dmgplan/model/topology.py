@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from dmgplan.geometry.graphs import connected_components, radius_pairs
+
 WELD_RELATIVE = 1e-6
 """Weld tolerance as a fraction of the mesh's bounding-box diagonal (0.36 um on a 300 x 200 mm plate)."""
 
@@ -45,19 +47,14 @@ def weld_vertices(vertices, faces, tol: float | None = None) -> tuple[np.ndarray
     merged : int
         Number of referenced vertices that were joined to another one.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
-
     v = np.asarray(vertices, dtype=float).reshape(-1, 3)
     f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     used = np.unique(f)
     vu = v[used]
     tol = weld_tolerance(vu) if tol is None else float(tol)
-    pairs = cKDTree(vu).query_pairs(tol, output_type="ndarray") if tol > 0 else np.zeros((0, 2), int)
+    pairs = radius_pairs(vu, tol) if tol > 0 else np.zeros((0, 2), int)
     n = len(vu)
-    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-    _, label = connected_components(g, directed=False)
+    _, label = connected_components(n, pairs[:, 0], pairs[:, 1])
     # representative of each cluster: its first member; clusters numbered by first appearance
     first = np.full(label.max() + 1 if n else 0, n, dtype=np.int64)
     np.minimum.at(first, label, np.arange(n))
@@ -87,13 +84,9 @@ def boundary_loops(faces) -> list[np.ndarray]:
     e = open_edges(faces)
     if len(e) == 0:
         return []
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     nodes, inv = np.unique(e, return_inverse=True)
     inv = inv.reshape(-1, 2)
-    g = coo_matrix((np.ones(len(inv)), (inv[:, 0], inv[:, 1])), shape=(len(nodes), len(nodes)))
-    k, lab = connected_components(g, directed=False)
+    k, lab = connected_components(len(nodes), inv[:, 0], inv[:, 1])
     return [nodes[lab == i] for i in range(k)]
 
 
@@ -174,18 +167,16 @@ def mesh_defects(vertices, faces) -> dict:
         within one connected part; interpenetrating separate parts are not counted) and
         ``self_intersection_points_m`` (a point of each: the centre of the first face).
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     v = np.asarray(vertices, dtype=float).reshape(-1, 3)
     f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     loops = boundary_loops(f)
     pairs = self_intersections(v, f)
     if len(pairs):
-        # faces of one part: connected through shared vertices
+        # faces of one part: connected through shared vertices (faces and vertices as the nodes of
+        # one graph, each face joined to its three vertices)
         rows = np.repeat(np.arange(len(f)), 3)
-        g = coo_matrix((np.ones(len(rows)), (rows, f.ravel())), shape=(len(f), len(v)))
-        _, part = connected_components((g @ g.T).tocsr(), directed=False)
+        _, lab = connected_components(len(f) + len(v), rows, len(f) + f.ravel())
+        part = lab[: len(f)]
         pairs = pairs[part[pairs[:, 0]] == part[pairs[:, 1]]]
     return {
         "open_edges": int(len(open_edges(f))),
