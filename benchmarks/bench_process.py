@@ -2,7 +2,9 @@
 
 Users call ``dmgplan`` from batch scripts, one process per call, so what they pay is the whole
 process: interpreter start, imports, compute, output. Each row is the median of ``--repeat``
-fresh processes (default 5) and, where it has one, the in-process compute of the same job
+fresh processes (default 5), with the mesh already prepared in the cache folder as after any
+earlier command on the same tray (the rows "on a new machine" give each process an empty cache
+folder instead), and, where it has one, the in-process compute of the same job
 (median of the same count, after one warm-up), with the goal of issue 12. The floor rows are what
 any Python process on this machine costs (``python -c pass``, ``python -c "import numpy"``). Peak
 memory (max RSS of the process) is printed for the builds. The load average is printed: on a
@@ -52,6 +54,17 @@ def _run(cmd: list[str], cwd: Path, env: dict) -> tuple[float, float]:
 def _whole(cmd: list[str], n: int, cwd: Path, env: dict) -> tuple[float, float]:
     runs = [_run(cmd, cwd, env) for _ in range(n)]
     return statistics.median(t for t, _ in runs), max(m for _, m in runs)
+
+
+def _whole_cold(cmd: list[str], n: int, cwd: Path, env: dict) -> float:
+    """Median wall time of ``n`` fresh processes, each with an empty cache folder (the mesh file is
+    read and repaired, as on a new machine)."""
+    runs = []
+    for i in range(n):
+        cold = {**env, "DMGPLAN_CACHE": str(cwd / f"cold-cache-{i}")}
+        runs.append(_run(cmd, cwd, cold)[0])
+        shutil.rmtree(cwd / f"cold-cache-{i}", ignore_errors=True)
+    return statistics.median(runs)
 
 
 def _inproc(fn, n: int) -> float:
@@ -107,12 +120,16 @@ def main() -> None:
     row("`dmgplan balance --com 0.05 0.02 --dmg cached.dmg.json`",
         _whole([exe, "balance", "--com", "0.05", "0.02", "--dmg", "cached.dmg.json", "-q", "--out", "p.json"], n, work,
                env)[0], _inproc(lambda: planner.plan((0.05, 0.02)), n), "< 0.5 s")
+    row("- the same on a new machine (empty cache: the mesh file is read and repaired)",
+        _whole_cold([exe, "balance", "--com", "0.05", "0.02", "--dmg", "cached.dmg.json", "-q", "--out", "p.json"], n,
+                    work, env), None, "")
     for step, goal in ((5, "< 1.0 s"), (20, "< 0.5 s")):
         a = math.radians(step)
-        t, mem = _whole([exe, "build", "--step", str(step), "--angle-step", str(step), "-q", "--out",
-                         "b.dmg.json"], n, work, env)
+        cmd = [exe, "build", "--step", str(step), "--angle-step", str(step), "-q", "--out", "b.dmg.json"]
+        t, mem = _whole(cmd, n, work, env)
         row(f"`dmgplan build` paper tray {step} mm / {step} deg", t, _inproc(lambda s=step, a=a: build_dmg(tray, s / 1000, a), n),
             goal, mem)
+        row("- the same on a new machine (empty cache)", _whole_cold(cmd, n, work, env), None, "")
     if not args.quick:
         rows = read_com_file(work / "coms.csv")
         batch_planner = Planner(tray, dmg.copy())

@@ -109,11 +109,16 @@ def test_sigint_during_a_build_exits_130_and_leaves_no_file(tmp_path):
     assert p.returncode == 130, stderr
     assert "Traceback" not in stderr
     assert stderr.strip().splitlines()[-1] == "dmgplan: interrupted; no output file was written"
-    # no output, no temporary file, no DMG in the cache: only the prepared mesh, complete, which the
-    # build had read before the signal came
-    assert sorted(f.name for f in tmp_path.iterdir()) == ["cache"]
-    cached = sorted(str(f.relative_to(tmp_path / "cache")) for f in (tmp_path / "cache").rglob("*") if f.is_file())
-    assert len(cached) == 1 and cached[0].startswith("meshes/") and cached[0].endswith(".npz"), cached
+    # no output, no temporary file, no DMG in the cache: at most the prepared mesh, complete (the
+    # signal may come before or after the tray's mesh was prepared)
+    assert sorted(f.name for f in tmp_path.iterdir()) in ([], ["cache"])
+    cached = sorted(str(f.relative_to(tmp_path)) for f in tmp_path.rglob("*") if f.is_file())
+    assert len(cached) <= 1 and all(c.startswith("cache/meshes/") and c.endswith(".npz") for c in cached), cached
+    if cached:
+        import numpy as np
+
+        with np.load(tmp_path / cached[0]) as z:
+            assert {"vertices", "faces", "meta"} <= set(z.files)
 
 
 # ---------------------------------------------------------------------------------------- the DMG cache
