@@ -25,6 +25,7 @@ import dmgplan
 from dmgplan.dmg.collision import GripperGeometry, tray_object
 from dmgplan.dmg.curved import SmoothSurface
 from dmgplan.dmg.graph import DMG
+from dmgplan.dmg.precheck import PoseCheck
 from dmgplan.dmg.surface import sample_contacts, smooth_regions
 from dmgplan.errors import EmptyDmgError, InputError
 from dmgplan.geometry.arcs import TWO_PI
@@ -103,7 +104,7 @@ def probe_collisions(solid, gripper, points, rotations, widths) -> np.ndarray:
 
 
 def feasibility(geom: GripperGeometry, tray_obj, points, normals, widths, solid=None,
-                progress: Progress | None = None) -> tuple[np.ndarray, dict]:
+                progress: Progress | None = None, precheck: PoseCheck | None = None) -> tuple[np.ndarray, dict]:
     """Collision-free orientations at each contact point.
 
     Parameters
@@ -115,32 +116,72 @@ def feasibility(geom: GripperGeometry, tray_obj, points, normals, widths, solid=
     solid : callable or None
         ``solid(points (M, 3)) -> bool (M,)`` inside test of the tray's material; None skips the
         probe shortcut (open meshes).
+    precheck : PoseCheck, optional
+        Certain verdicts before FCL (closed meshes); FCL decides only the rest.
 
     Returns
     -------
     free : ndarray of bool, shape (P, K)
     stats : dict
-        ``poses``, ``probe_rejected``, ``fcl_checks``.
+        ``poses``, ``probe_rejected``, ``precheck_free``, ``precheck_hit`` and ``fcl_checks`` (the
+        poses FCL decided).
     """
     P, K = len(points), geom.k
+    rotations = _Rotations(normals, geom.thetas)
     certain = np.zeros((P, K), dtype=bool)
     if solid is not None:
-        Rs = gripper_rotation(normals[:, None, :], geom.thetas[None, :]).reshape(-1, 3, 3)
-        certain = probe_collisions(
-            solid, geom.gripper, np.repeat(points, K, axis=0), Rs, np.repeat(widths, K)
-        ).reshape(P, K)
+        # points in blocks, so that the (block x K) rotations and probes stay small
+        block = max(1, 16384 // K)
+        for b in range(0, P, block):
+            pb = np.arange(b, min(b + block, P))
+            certain[pb] = probe_collisions(solid, geom.gripper, np.repeat(points[pb], K, axis=0),
+                                           rotations.of_points(pb).reshape(-1, 3, 3), np.repeat(widths[pb], K)).reshape(-1, K)
     todo = np.argwhere(~certain)
-    hit = np.zeros((P, K), dtype=bool)
-    hit[certain] = True
-    chunk = 4096
+    hit = certain.copy()
+    stats = {"poses": P * K, "probe_rejected": int(certain.sum()), "precheck_free": 0, "precheck_hit": 0, "fcl_checks": 0}
+    known = None
+    if precheck is not None:
+        i, k = todo[:, 0], todo[:, 1]
+        known = precheck.classify(points[i], rotations.of_poses(i, k), widths[i])
+        stats["precheck_free"], stats["precheck_hit"] = int(np.sum(known == 0)), int(np.sum(known == 1))
+    chunk = 4096  # FCL groups poses by normal and width within a chunk (see poses_collide)
     for s in range(0, len(todo), chunk):
         part = todo[s : s + chunk]
-        hit[part[:, 0], part[:, 1]] = geom.poses_collide(
-            points[part[:, 0]], normals[part[:, 0]], widths[part[:, 0]], part[:, 1], tray_obj
-        )
+        i, k = part[:, 0], part[:, 1]
+        kn = None if known is None else known[s : s + chunk]
+        hit[i, k] = geom.poses_collide(points[i], normals[i], widths[i], k, tray_obj, known=kn)
+        stats["fcl_checks"] += int(len(part) if kn is None else np.sum(kn < 0))
         if progress:
             progress(min(s + chunk, len(todo)), len(todo))
-    return ~hit, {"poses": P * K, "probe_rejected": int(certain.sum()), "fcl_checks": int(len(todo))}
+    return ~hit, stats
+
+
+class _Rotations:
+    """Gripper frames ``gripper_rotation(normal, theta_k)`` of points (P, 3) at the K sampled angles.
+
+    Points of a planar region share their normal: when the points have few distinct normals, the
+    frames are computed once per (normal, angle) and looked up (the same floats: the function works
+    element by element); otherwise per call.
+    """
+
+    def __init__(self, normals: np.ndarray, thetas: np.ndarray, max_table: int = 1 << 18):
+        self.normals, self.thetas = normals, thetas
+        self.table = None
+        uniq, inv = np.unique(normals, axis=0, return_inverse=True)
+        if len(uniq) * len(thetas) <= max_table:
+            self.table, self.inv = gripper_rotation(uniq[:, None, :], thetas[None, :]), inv.reshape(-1)
+
+    def of_points(self, idx: np.ndarray) -> np.ndarray:
+        """Frames of points ``idx`` (n,) at every angle, shape (n, K, 3, 3)."""
+        if self.table is None:
+            return gripper_rotation(self.normals[idx, None, :], self.thetas[None, :])
+        return self.table[self.inv[idx]]
+
+    def of_poses(self, idx: np.ndarray, k: np.ndarray) -> np.ndarray:
+        """Frames of the poses (point ``idx``, angle ``k``), shape (n, 3, 3)."""
+        if self.table is None:
+            return gripper_rotation(self.normals[idx], self.thetas[k])
+        return self.table[self.inv[idx], k]
 
 
 def cyclic_runs(masks: np.ndarray):
@@ -240,7 +281,9 @@ def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(
     geom = GripperGeometry(g, k)
     tray_obj = tray_object(tray.mesh)
     solid = tray.mesh.contains if tray.mesh.closed else None
-    free, stats = feasibility(geom, tray_obj, samples.points, samples.normals, samples.widths, solid, progress)
+    precheck = PoseCheck(g, tray.mesh.solids()) if tray.mesh.closed else None
+    free, stats = feasibility(geom, tray_obj, samples.points, samples.normals, samples.widths, solid, progress,
+                              precheck)
     pt, first, last = cyclic_runs(free)
     if len(pt) == 0:
         raise EmptyDmgError(
@@ -257,7 +300,7 @@ def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(
     reg = samples.region[pt]
     follow = _SurfaceFollower(surface, step, max_width)
     edges, lengths, angles, e_stats = _edges(geom, tray_obj, solid, pos, nrm, wid, reg, pt, masks, samples, step,
-                                             slide_step, rotation_weight, first, last, follow)
+                                             slide_step, rotation_weight, first, last, follow, precheck)
     n = len(pt)
     if len(edges):
         _, comp = connected_components(n, edges[:, 0], edges[:, 1])
@@ -327,7 +370,7 @@ class _SurfaceFollower:
 
 
 def _edges(geom, tray_obj, solid, pos, nrm, wid, reg, pt, masks, samples, step, slide_step, rotation_weight, first, last,
-           follow=None):
+           follow=None, precheck=None):
     """Candidate neighbour pairs -> intersecting arcs -> collision-free slides."""
     k = geom.k
     pairs = radius_pairs(samples.points, step * math.sqrt(2) * 1.05)
@@ -338,14 +381,7 @@ def _edges(geom, tray_obj, solid, pos, nrm, wid, reg, pt, masks, samples, step, 
     order = np.argsort(pt, kind="stable")
     starts = np.searchsorted(pt[order], np.arange(len(samples.points)))
     ends = np.searchsorted(pt[order], np.arange(len(samples.points)), side="right")
-    uu, vv = [], []
-    for a, b in pairs:
-        for i in order[starts[a] : ends[a]]:
-            for j in order[starts[b] : ends[b]]:
-                uu.append(i)
-                vv.append(j)
-    uu = np.array(uu, int)
-    vv = np.array(vv, int)
+    uu, vv = _node_pairs(pairs, order, starts, ends)
     if len(uu) == 0:
         return np.zeros((0, 2), int), np.zeros(0), np.zeros(0), {"edge_candidates": 0, "edges_rejected_slide": 0}
     inter = masks[uu] & masks[vv]
@@ -370,7 +406,9 @@ def _edges(geom, tray_obj, solid, pos, nrm, wid, reg, pt, masks, samples, step, 
         bad[rest] = probe_collisions(solid, geom.gripper, sp[rest], gripper_rotation(sn[rest], geom.thetas[sk[rest]]), sw[rest])
     rest = np.flatnonzero(~bad)
     if len(rest):
-        bad[rest] = geom.poses_collide(sp[rest], sn[rest], sw[rest], sk[rest], tray_obj)
+        known = None if precheck is None else \
+            precheck.classify(sp[rest], gripper_rotation(sn[rest], geom.thetas[sk[rest]]), sw[rest])
+        bad[rest] = geom.poses_collide(sp[rest], sn[rest], sw[rest], sk[rest], tray_obj, known=known)
     edge_bad = np.zeros(len(uu), dtype=bool)
     np.logical_or.at(edge_bad, e_id, bad)
     keep = ~edge_bad
@@ -386,6 +424,20 @@ def _edges(geom, tray_obj, solid, pos, nrm, wid, reg, pt, masks, samples, step, 
     order = np.lexsort((e[:, 1], e[:, 0]))
     stats = {"edge_candidates": int(len(keep)), "edges_rejected_slide": int(edge_bad.sum()), "slide_samples": int(len(sp))}
     return e[order], lengths[order], geom.thetas[kidx][order], stats
+
+
+def _node_pairs(pairs, order, starts, ends) -> tuple[np.ndarray, np.ndarray]:
+    """Every (node of point a, node of point b) for the point pairs (E, 2), pair by pair.
+
+    The nodes of point p are ``order[starts[p]:ends[p]]``; within a pair, a's nodes vary slowest
+    (the order of two nested loops). Returns node indices uu, vv, shape (M,) each.
+    """
+    a, b = pairs[:, 0], pairs[:, 1]
+    na, nb = ends[a] - starts[a], ends[b] - starts[b]
+    cnt = na * nb
+    pid = np.repeat(np.arange(len(pairs)), cnt)
+    r = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    return order[starts[a][pid] + r // nb[pid]].astype(int), order[starts[b][pid] + r % nb[pid]].astype(int)
 
 
 def _why_empty(tray: Tray, max_width: float) -> str:

@@ -93,6 +93,34 @@ def box_mesh(center, size, rotation=None) -> tuple[np.ndarray, np.ndarray]:
     return v + np.asarray(center, float), _BOX_FACES.copy()
 
 
+def _row_groups(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(keys, axis=0, return_inverse=True)`` (rows sorted lexicographically, compared as
+    floats) by one lexsort, several times faster: distinct rows (G, C) and each row's group (N,)."""
+    order = np.lexsort(keys.T[::-1])
+    s = keys[order]
+    new = np.r_[True, np.any(s[1:] != s[:-1], axis=1)]
+    inv = np.empty(len(keys), dtype=np.intp)
+    inv[order] = np.cumsum(new) - 1
+    return s[new], inv
+
+
+class _Fan:
+    """The gripper pre-rotated to each of K sampled angles: one BVH per angle, built when first used."""
+
+    def __init__(self, vertices, faces, rotations):
+        self.v, self.f, self.R = vertices, faces, rotations
+        self.objects: dict[int, fcl.CollisionObject] = {}
+
+    def __getitem__(self, k: int) -> fcl.CollisionObject:
+        o = self.objects.get(k)
+        if o is None:
+            o = self.objects[k] = fcl.CollisionObject(bvh_model(self.v @ self.R[k].T, self.f), fcl.Transform())
+        return o
+
+    def __len__(self) -> int:
+        return len(self.R)
+
+
 class GripperGeometry:
     """FCL geometry of a gripper model, cached per pinch width and face normal.
 
@@ -108,7 +136,7 @@ class GripperGeometry:
         self.k = int(angle_samples)
         self.thetas = 2.0 * np.pi * np.arange(self.k) / self.k
         self._local: dict[float, tuple[np.ndarray, np.ndarray]] = {}
-        self._fans: dict[tuple, list[fcl.CollisionObject]] = {}
+        self._fans: dict[tuple, _Fan] = {}
         self._free: dict[float, fcl.CollisionObject] = {}
 
     @staticmethod
@@ -129,13 +157,16 @@ class GripperGeometry:
                                 np.concatenate([f + 8 * i for i, (_, f) in enumerate(boxes)]))
         return self._local[key]
 
-    def fan(self, normal, width: float) -> list[fcl.CollisionObject]:
-        """K FCL objects of the gripper pre-rotated to each sampled angle about ``normal``."""
+    def fan(self, normal, width: float) -> _Fan:
+        """K FCL objects of the gripper pre-rotated to each sampled angle about ``normal``.
+
+        Indexed by the angle; each BVH is built the first time its angle is asked for (a pose
+        decided without FCL costs none).
+        """
         key = (tuple(np.round(np.asarray(normal, float), 9)), self._wkey(width))
         if key not in self._fans:
             v, f = self.local_mesh(width)
-            Rs = gripper_rotation(np.asarray(normal, float), self.thetas)  # (K, 3, 3)
-            self._fans[key] = [fcl.CollisionObject(bvh_model(v @ R.T, f), fcl.Transform()) for R in Rs]
+            self._fans[key] = _Fan(v, f, gripper_rotation(np.asarray(normal, float), self.thetas))  # (K, 3, 3)
         return self._fans[key]
 
     def free_object(self, width: float) -> fcl.CollisionObject:
@@ -147,7 +178,7 @@ class GripperGeometry:
         return self._free[key]
 
     def poses_collide(self, points, normals, widths, angle_index, target: fcl.CollisionObject,
-                      thetas=None, group_min: int = 8) -> np.ndarray:
+                      thetas=None, group_min: int = 8, known=None) -> np.ndarray:
         """Whether the gripper at each pose hits ``target``.
 
         Parameters
@@ -165,6 +196,10 @@ class GripperGeometry:
             Poses sharing a normal and width use a pre-rotated fan when at least this many, and
             more than K (a fan costs K BVHs: for the poses of a single point it only costs time
             and memory, e.g. on meshes whose pinch width varies from point to point).
+        known : array_like of int, shape (N,), optional
+            Verdicts already certain (1 collides, 0 free, -1 unknown), e.g. from
+            :class:`dmgplan.dmg.precheck.PoseCheck`: only the unknown poses go to FCL, each by the same
+            path (fan or full transform) as without it, so the verdicts are the same.
 
         Returns
         -------
@@ -176,16 +211,29 @@ class GripperGeometry:
         out = np.zeros(len(pts), dtype=bool)
         if len(pts) == 0:
             return out
+        todo = np.ones(len(pts), dtype=bool)
+        if known is not None:
+            known = np.asarray(known).reshape(-1)
+            out[:] = known == 1
+            todo = known < 0
+        if not todo.any():
+            return out
         if thetas is not None:
-            self._free_loop(pts, nrm, wid, np.asarray(thetas, float).reshape(-1), np.arange(len(pts)), target, out)
+            sel = np.flatnonzero(todo)
+            self._free_loop(pts, nrm, wid, np.asarray(thetas, float).reshape(-1), sel, target, out)
             return out
         kidx = np.asarray(angle_index, dtype=int).reshape(-1)
         keys = np.concatenate([np.round(nrm, 9), np.round(wid, 6)[:, None]], axis=1)
-        uniq, inv = np.unique(keys, axis=0, return_inverse=True)
-        inv = inv.reshape(-1)
-        for g in range(len(uniq)):
-            sel = np.flatnonzero(inv == g)
-            if len(sel) >= max(group_min, self.k + 1):
+        uniq, inv = _row_groups(keys)
+        size = np.bincount(inv, minlength=len(uniq))
+        # the poses to check, by group (in their own order within a group)
+        need = np.flatnonzero(todo)
+        need = need[np.argsort(inv[need], kind="stable")]
+        cut = np.flatnonzero(np.r_[True, inv[need][1:] != inv[need][:-1], True])
+        for a, b in zip(cut[:-1].tolist(), cut[1:].tolist()):
+            sel = need[a:b]
+            g = inv[sel[0]]
+            if size[g] >= max(group_min, self.k + 1):
                 fan = self.fan(uniq[g, :3], uniq[g, 3])
                 res = fcl.CollisionResult()
                 hits = []
@@ -203,6 +251,8 @@ class GripperGeometry:
         return out
 
     def _free_loop(self, pts, nrm, wid, th, sel, target, out) -> None:
+        if len(sel) == 0:
+            return
         Rs = gripper_rotation(nrm[sel], th[sel])
         for j, i in enumerate(sel):
             o = self.free_object(wid[i])

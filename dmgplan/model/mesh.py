@@ -24,7 +24,6 @@ import numpy as np
 
 from dmgplan.errors import MeshError
 from dmgplan.geometry import triangles as tri_ops
-from dmgplan.geometry.kernels import winding_numbers
 from dmgplan.model import prepared
 from dmgplan.model.reader import UNIT_SCALE
 
@@ -164,16 +163,14 @@ class TrayMesh:
     def contains(self, points) -> np.ndarray:
         """Inside test for points (m), shape (N, 3) -> (N,) bool (union of closed parts).
 
-        Each part is tested only for the points in its bounding box: a convex part by its face
-        planes, any other by its winding number (> 0.5 is inside).
+        Each part is tested only for the points in its bounding box, exactly: a convex part by its
+        face planes, a star-shaped one by its tetrahedra about its centre, any other by its winding
+        number (> 0.5 is inside); see :class:`dmgplan.geometry.solids.SolidPart`.
         """
         pts = np.asarray(points, dtype=float).reshape(-1, 3)
         inside = np.zeros(len(pts), dtype=bool)
-        for k in range(len(self._solid_parts())):
-            todo = np.flatnonzero(~inside)
-            if len(todo) == 0:
-                break
-            inside[todo] = self._part_contains(k, pts[todo])
+        for part in self.solids():
+            inside |= part.contains(pts)
         return inside
 
     def _part_contains(self, k: int, pts: np.ndarray, nearly_convex: bool = False) -> np.ndarray:
@@ -183,19 +180,27 @@ class TrayMesh:
         quads were split into slightly non-coplanar triangles) is tested against the hull's planes
         (for integration, where that difference is negligible; not for collision probes).
         """
-        lo, hi, planes, tri = self._solid_parts()[k]
-        if planes is None and nearly_convex:
-            planes = self._hull_planes(k)
+        lo, hi, planes, _tri = self._solid_parts()[k]
+        hull = self._hull_planes(k) if planes is None and nearly_convex else None
+        if hull is None:
+            return self.solids()[k].contains(pts)
         out = np.zeros(len(pts), dtype=bool)
         sel = np.flatnonzero(np.all((pts >= lo) & (pts <= hi), axis=1))
         if len(sel):
-            q = pts[sel]
-            if planes is not None:
-                n, d = planes
-                out[sel] = np.all(q @ n.T - d < 0.0, axis=1)
-            else:
-                out[sel] = winding_numbers(q, tri) > 0.5
+            n, d = hull
+            out[sel] = np.all(pts[sel] @ n.T - d < 0.0, axis=1)
         return out
+
+    def solids(self) -> list:
+        """Per part, its :class:`dmgplan.geometry.solids.SolidPart` on the collision surface."""
+        if "solids" not in self.derived:
+            from dmgplan.geometry.solids import SolidPart
+
+            sizes = self._stored("collision_part_sizes", lambda: np.array([len(t) for t in self._collision_parts()]))
+            tris = np.split(self.collision_triangles(), np.cumsum(sizes)[:-1])
+            self.derived["solids"] = [SolidPart.build(tri, planes, (lo, hi))
+                                      for (lo, hi, planes, _), tri in zip(self._solid_parts(), tris)]
+        return self.derived["solids"]
 
     def _hull_planes(self, k: int):
         """Face planes of part k's convex hull if the part is within 2 % of its volume, else None."""
@@ -244,10 +249,13 @@ class TrayMesh:
         return self.derived["collision_triangles"]
 
     def _collision_triangles(self) -> np.ndarray:
-        tris = []
-        for _lo, _hi, planes, tri in self._solid_parts():
-            tris.append(tri if planes is None else _polytope_triangles(*planes, tri.reshape(-1, 3).mean(axis=0)))
-        return np.concatenate(tris)
+        return np.concatenate(self._collision_parts())
+
+    def _collision_parts(self) -> list[np.ndarray]:
+        """:meth:`collision_triangles` per part, each (C_k, 3, 3)."""
+        return self._cached("collision_parts", lambda: [
+            tri if planes is None else _polytope_triangles(*planes, tri.reshape(-1, 3).mean(axis=0))
+            for _lo, _hi, planes, tri in self._solid_parts()])
 
     def _stored(self, name: str, compute):
         """What ``compute()`` derives from the mesh (an array, or a dict of arrays), read from the
