@@ -6,7 +6,8 @@ walls was a winding number and every pose past the palm probes went to FCL. Now 
 of the tetrahedra from its centre to its triangles (:mod:`dmgplan.geometry.solids`) and the
 pre-check (:mod:`dmgplan.dmg.precheck`) proves most poses free or colliding before FCL.
 
-Each mode runs in a fresh process and builds the DMG once (in-process time: wall and CPU of
+Each mode runs in a fresh process (twice: the second is reported, the first prepares the mesh's
+derived data in the cache folder) and builds the DMG once (in-process time: wall and CPU of
 :func:`dmgplan.dmg.build.build_dmg`, and the process's peak memory):
 
 - ``before``: the inside test by winding numbers and no pre-check (FCL on every pose past the
@@ -78,9 +79,13 @@ def main() -> None:
     ap.add_argument("--angle-step", type=float, default=5.0, help="deg")
     args = ap.parse_args()
     rows = {}
+    env = {**os.environ, "DMGPLAN_DETERMINISTIC": "1"}
     for mode in ("before", "after"):
-        out = subprocess.run([sys.executable, "-c", WORKER, mode, args.tray, str(args.step), str(args.angle_step)],
-                             check=True, capture_output=True, text=True, env={**os.environ, "DMGPLAN_DETERMINISTIC": "1"})
+        # the first run of a mode prepares what it derives from the mesh once (kept in the cache
+        # folder for later processes): report the second
+        for _ in range(2):
+            out = subprocess.run([sys.executable, "-c", WORKER, mode, args.tray, str(args.step), str(args.angle_step)],
+                                 check=True, capture_output=True, text=True, env=env)
         rows[mode] = json.loads(out.stdout.strip().splitlines()[-1])
     load = os.getloadavg()
     print(f"`{args.tray}` {args.step:g} mm / {args.angle_step:g} deg, in-process build; {os.cpu_count()} cores, "
