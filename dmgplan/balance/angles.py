@@ -12,7 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from dmgplan.dmg.collision import box_objects, tray_object
+from dmgplan.balance.clearance import gripper_clearance
 from dmgplan.dmg.graph import DMG
 from dmgplan.errors import InputError
 from dmgplan.geometry.arcs import TWO_PI, arc_length, arc_middle, wrap
@@ -61,59 +61,6 @@ def _full_circle(dmg: DMG, node: int) -> bool:
     return free_all_round(dmg, node)
 
 
-def _obstacle_objects(obstacles) -> list:
-    """FCL objects of obstacles: :class:`dmgplan.dmg.obstacles.Obstacle` (its ``objs``) or bare
-    ``fcl.CollisionObject``."""
-    out = []
-    for ob in obstacles or ():
-        objs = getattr(ob, "objs", None)
-        out.extend(objs if objs is not None else [ob])
-    return out
-
-
-def gripper_clearance(dmg: DMG, node: int, thetas, tray, obstacles=None) -> np.ndarray:
-    """Clearance (m) of the gripper at a node for several angles, shape (m,).
-
-    The distance from the palm-attached boxes (palm and body) to the tray mesh, and from every box
-    of the gripper (fingers included) to each obstacle, minimised; FCL distance queries on box
-    primitives (a few microseconds each). Negative values mean a collision.
-
-    Parameters
-    ----------
-    dmg : DMG
-    node : int
-    thetas : array_like, shape (m,)
-        Orientation angles (rad).
-    tray : Tray
-        Its mesh and gripper model (``tray.config.gripper``).
-    obstacles : sequence of Obstacle or fcl.CollisionObject, optional
-    """
-    import fcl
-
-    from dmgplan.geometry.frames import gripper_rotation
-
-    th = np.atleast_1d(np.asarray(thetas, dtype=float))
-    gripper = tray.config.gripper
-    boxes = gripper.boxes_at(float(dmg.widths[node]))
-    R = gripper_rotation(dmg.normals[node], th)  # (m, 3, 3)
-    pos = dmg.positions[node]
-    tray_obj = tray_object(tray.mesh)
-    obs = _obstacle_objects(obstacles)
-    req = fcl.DistanceRequest()
-    out = np.full(len(th), np.inf)
-    for b, (_, c, s) in zip(gripper.boxes, boxes):
-        targets = ([tray_obj] if b.attach == "palm" else []) + obs
-        if not targets:
-            continue
-        for i in range(len(th)):
-            (o,) = box_objects([(c, s)], R[i], pos)
-            for t in targets:
-                d = fcl.distance(o, t, req, fcl.DistanceResult())
-                if d < out[i]:
-                    out[i] = d
-    return out
-
-
 def target_angle(dmg: DMG, node: int, tray=None, obstacles=None, rule: str = "clearance") -> TargetAngle:
     """Gripper orientation at a target node (WB III-C.1; docs/theory.md#target-angle).
 
@@ -142,6 +89,13 @@ def target_angle(dmg: DMG, node: int, tray=None, obstacles=None, rule: str = "cl
     TargetAngle
         ``(angle, rule, clearance_m)``; ``rule`` says which rule was actually applied.
     """
+    first, _, _ = _first_angle(dmg, node, tray, obstacles, rule)
+    return first
+
+
+def _first_angle(dmg: DMG, node: int, tray, obstacles, rule: str):
+    """:func:`target_angle`'s choice, with the arc samples (m,) and their clearances (m,) when
+    the ``clearance`` rule computed them (else None)."""
     if rule not in ANGLE_RULES:
         raise InputError(f"unknown target-angle rule {rule!r}; choose one of {', '.join(ANGLE_RULES)}")
     node = dmg.node_id(node)
@@ -150,13 +104,13 @@ def target_angle(dmg: DMG, node: int, tray=None, obstacles=None, rule: str = "cl
     th = arc_samples(dmg, node)
     if rule == "middle" or tray is None or len(th) < 2:
         clr = float(gripper_clearance(dmg, node, [mid], tray, obstacles)[0]) if tray is not None else math.nan
-        return TargetAngle(mid, "middle", clr)
+        return TargetAngle(mid, "middle", clr), th, None
     clr = gripper_clearance(dmg, node, th, tray, obstacles)
     best = np.nanmax(clr)
     ok = np.flatnonzero(clr >= best - 1e-6)
     off = np.abs(wrap(th[ok] - mid + math.pi) - math.pi)
     i = int(ok[np.argmin(off)])
-    return TargetAngle(float(th[i]), "clearance", float(clr[i]))
+    return TargetAngle(float(th[i]), "clearance", float(clr[i])), th, clr
 
 
 def ranked_angles(dmg: DMG, node: int, tray, obstacles=None, rule: str = "clearance", limit: int = 4) -> list[TargetAngle]:
@@ -172,12 +126,12 @@ def ranked_angles(dmg: DMG, node: int, tray, obstacles=None, rule: str = "cleara
     -------
     list of TargetAngle
     """
-    first = target_angle(dmg, node, tray, obstacles, rule)
+    first, th, clr = _first_angle(dmg, node, tray, obstacles, rule)
     out = [first]
-    th = arc_samples(dmg, node)
     if tray is None or len(th) < 2 or limit <= 1:
         return out
-    clr = gripper_clearance(dmg, node, th, tray, obstacles)
+    if clr is None:  # the middle rule: the other angles still go by clearance
+        clr = gripper_clearance(dmg, dmg.node_id(node), th, tray, obstacles)
     for i in np.argsort(-clr, kind="stable"):
         if len(out) >= limit or not clr[i] > 0:
             break

@@ -11,10 +11,10 @@ the other direction; every candidate motion is checked as a whole with
 from __future__ import annotations
 
 import itertools
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 from dmgplan.balance.angles import ranked_angles
-from dmgplan.dmg.obstacles import Obstacle
 from dmgplan.planning.sweep import SweepHit, motion_hits
 from dmgplan.planning.trajectory import path_segments
 
@@ -95,30 +95,30 @@ def _rotation_index(segs, k: int):
     return None, None
 
 
-def goal_angle_options(planner, paths, starts: dict[int, int], objects) -> list[dict]:
+def goal_angle_options(planner, paths, starts: dict[int, int], objects) -> Iterator[dict]:
     """Candidate ``{gripper: (angle, rule)}`` at the grippers' last nodes, best first.
 
     The first mover's angles are chosen with the other gripper at its start, the second's with
-    the first at its (best) target pose; both with the objects present.
+    the first at its (best) target pose; both with the objects present. A generator: the second
+    mover's angles for a first-mover angle are ranked only when the options reach it (a batch
+    row usually takes the first option).
     """
     d = planner.dmg
-    geom = planner.obstacles.geometry
+    obstacles = planner.obstacles
     (g1, nodes1), (g2, nodes2) = paths[0], paths[1]
     n1, n2 = nodes1[-1], nodes2[-1]
     s2 = starts[g2]
-    other = Obstacle.gripper(geom, d.positions[s2], d.normals[s2], d.widths[s2], planner.angle(s2)[0], f"gripper {g2}")
+    other = obstacles.gripper_obstacle(s2, planner.angle(s2)[0], f"gripper {g2}")
     rule = planner.options.angle_rule
     first = ranked_angles(d, n1, planner.tray, [*objects, other], rule, ANGLE_OPTIONS)
-    out = []
     seconds = {}
     for a1 in first:
         key = round(a1.angle, 9)
         if key not in seconds:
-            body = Obstacle.gripper(geom, d.positions[n1], d.normals[n1], d.widths[n1], a1.angle, f"gripper {g1}")
+            body = obstacles.gripper_obstacle(n1, a1.angle, f"gripper {g1}")
             seconds[key] = ranked_angles(d, n2, planner.tray, [*objects, body], rule, ANGLE_OPTIONS)
         for a2 in seconds[key]:
-            out.append({g1: (a1.angle, a1.rule), g2: (a2.angle, a2.rule)})
-    return out
+            yield {g1: (a1.angle, a1.rule), g2: (a2.angle, a2.rule)}
 
 
 def choose_motion(planner, candidates, starts: dict[int, int], objects) -> tuple[Motion | None, Motion | None]:
@@ -182,7 +182,7 @@ def gait_motion(planner, runs, starts: dict[int, int], objects) -> Motion:
             options[g] = [planner.angle(starts[g])]
             continue
         o = final[3 - g]
-        body = Obstacle.gripper(geom, d.positions[o], d.normals[o], d.widths[o], planner.angle(o)[0], f"gripper {3 - g}")
+        body = planner.obstacles.gripper_obstacle(o, planner.angle(o)[0], f"gripper {3 - g}")
         options[g] = [(a.angle, a.rule) for a in ranked_angles(d, final[g], planner.tray, [*objects, body],
                                                                planner.options.angle_rule, ANGLE_OPTIONS)]
     first = None
