@@ -13,6 +13,7 @@ the node (rotations) and the obstacle.
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -95,13 +96,47 @@ def segment_poses(seg, step: float = SWEEP_STEP, angle_step: float = SWEEP_ANGLE
             np.full(n + 1, float(seg.w0)), np.asarray(th, float))
 
 
+_MEMO: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""Per gripper geometry: its reach per width and its bodies at poses (obstacles are never modified)."""
+
+_MEMO_MAX = 20_000
+
+
+def _memo(geom: GripperGeometry) -> dict:
+    m = _MEMO.get(geom)
+    if m is None:
+        m = _MEMO[geom] = {"reach": {}, "body": {}}
+    return m
+
+
 def _reach(geom: GripperGeometry, widths) -> float:
     """Radius (m) of a sphere about the contact that holds the gripper body at these widths."""
+    memo = _memo(geom)["reach"]
     r = 0.0
-    for w in np.unique(np.round(np.asarray(widths, float), 6)):
-        for _, c, s in geom.gripper.boxes_at(float(w)):
-            r = max(r, float(np.linalg.norm(c) + 0.5 * np.linalg.norm(s)))
+    for w in np.unique(np.round(np.asarray(widths, float), 6)).tolist():
+        rw = memo.get(w)
+        if rw is None:
+            rw = 0.0
+            for _, c, s in geom.gripper.boxes_at(float(w)):
+                rw = max(rw, float(np.linalg.norm(c) + 0.5 * np.linalg.norm(s)))
+            memo[w] = rw
+        r = max(r, rw)
     return r
+
+
+def gripper_body(geom: GripperGeometry, position, normal, width: float, theta: float, name: str) -> Obstacle:
+    """:meth:`Obstacle.gripper` at a pose, built once per pose and name and then shared (a motion
+    check asks for the other gripper's body at every segment, a batch at the same start poses)."""
+    p = np.asarray(position, float)
+    n = np.asarray(normal, float)
+    key = (p.tobytes(), n.tobytes(), float(width), float(theta), name)
+    bodies = _memo(geom)["body"]
+    ob = bodies.get(key)
+    if ob is None:
+        if len(bodies) >= _MEMO_MAX:
+            bodies.clear()
+        ob = bodies[key] = Obstacle.gripper(geom, p, n, width, theta, name)
+    return ob
 
 
 def first_hit(geom: GripperGeometry, points, normals, widths, thetas, obstacles) -> tuple[int, str] | None:
@@ -155,7 +190,7 @@ def motion_hits(geom: GripperGeometry, segments_by_gripper, start_pose: dict, ob
     for g, segs in segments_by_gripper:
         for seg in segs:
             other = 3 - g
-            body = Obstacle.gripper(geom, *pose[other], name=f"gripper {other}")
+            body = gripper_body(geom, *pose[other], name=f"gripper {other}")
             P, N, W, T = segment_poses(seg, step, angle_step)
             h = first_hit(geom, P, N, W, T, [*objects, body])
             if h is not None:
@@ -166,7 +201,7 @@ def motion_hits(geom: GripperGeometry, segments_by_gripper, start_pose: dict, ob
             pose[g] = (P[-1], N[-1], float(W[-1]), float(T[-1]))
             k += 1
     for g in (1, 2):
-        body = Obstacle.gripper(geom, *pose[3 - g], name=f"gripper {3 - g}")
+        body = gripper_body(geom, *pose[3 - g], name=f"gripper {3 - g}")
         p, n, w, a = pose[g]
         h = first_hit(geom, p[None], n[None], np.array([w]), np.array([a]), [*objects, body])
         if h is not None:

@@ -143,6 +143,26 @@ def _turn(arc_start: float, arc_end: float, a: float, b: float, full: bool = Fal
     return d - 2 * math.pi if d > math.pi else d
 
 
+def _isclose(x: float, y: float, atol: float = 1e-8, rtol: float = 1e-5) -> bool:
+    """``numpy.isclose`` of two floats, in plain floats (the same operations, so the same answer)."""
+    return (abs(x - y) <= atol + rtol * abs(y) and math.isfinite(y)) or x == y
+
+
+def _continues(last: Segment, pa, pb) -> bool:
+    """Whether the slide ``pa -> pb`` (m) goes straight on from slide ``last``: it starts at its end
+    (``numpy.allclose``), and its direction is parallel (cross product within 1e-12 m^2 of 0) and
+    forward. Plain floats for three coordinates, with numpy's operations."""
+    e, q, a, b = last.p1.tolist(), last.p0.tolist(), pa.tolist(), pb.tolist()
+    if not all(_isclose(e[k], a[k]) for k in range(3)):
+        return False
+    u0, u1, u2 = e[0] - q[0], e[1] - q[1], e[2] - q[2]
+    v0, v1, v2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    cross = (u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0)
+    if not all(_isclose(c, 0.0, atol=1e-12) for c in cross):
+        return False
+    return float(np.dot(last.p1 - last.p0, pb - pa)) > 0
+
+
 def path_segments(dmg: DMG, gripper: int, nodes: list[int], start_angle: float, goal_angle: float,
                   edge_angles: np.ndarray, flips: frozenset[int] = frozenset()) -> list[Segment]:
     """Segments of one gripper's path: rotations at nodes and merged straight slides.
@@ -183,12 +203,7 @@ def path_segments(dmg: DMG, gripper: int, nodes: list[int], start_angle: float, 
         ang = float(edge_angles[dmg.edge_index(a, b)])
         rotate(a, ang)
         last = segs[-1] if segs else None
-        direction = P[b] - P[a]
-        if (
-            last is not None and last.kind == "slide" and np.allclose(last.p1, P[a])
-            and abs(last.theta0 - ang) < 1e-12 and np.allclose(np.cross(last.p1 - last.p0, direction), 0, atol=1e-12)
-            and float(np.dot(last.p1 - last.p0, direction)) > 0
-        ):
+        if last is not None and last.kind == "slide" and abs(last.theta0 - ang) < 1e-12 and _continues(last, P[a], P[b]):
             last.p1, last.n1, last.w1 = P[b], N[b], W[b]
         else:
             segs.append(Segment(gripper, "slide", P[a], P[b], N[a], N[b], W[a], W[b], ang, 0.0))
