@@ -40,21 +40,53 @@ def _clean(obj: Any, zero_times: bool = False) -> Any:
     """Convert numpy types to plain Python and round floats to :data:`FLOAT_DIGITS`.
 
     ``zero_times``: write timings (:func:`_is_timing`) as 0.0. Plain dicts, lists and floats (the
-    bulk of a plan) are dispatched on their exact type first; anything else goes through
-    :func:`_clean_other`.
+    bulk of a plan) are dispatched on their exact type first (:func:`_clean_dict`,
+    :func:`_clean_list`); anything else goes through :func:`_clean_other`.
     """
     t = type(obj)
     if t is float:
         return _round(obj)
     if t is dict:
-        if zero_times:
-            return {str(k): 0.0 if _is_timing(str(k), v) else _clean(v, True) for k, v in obj.items()}
-        return {k if type(k) is str else str(k): _clean(v) for k, v in obj.items()}
+        return _clean_dict(obj, zero_times)
     if t is list or t is tuple:
-        return [_clean(v, zero_times) for v in obj]
+        return _clean_list(obj, zero_times)
     if t is str or t is int or t is bool or obj is None:
         return obj
     return _clean_other(obj, zero_times)
+
+
+def _clean_dict(obj: dict, zero_times: bool) -> dict:
+    """:func:`_clean` of a plain dict: keys as strings, values cleaned (timings zeroed if asked).
+
+    The common value types are handled inline (a plan has some 1,500 values); a timing is a
+    number under a key ending in ``time_s`` (:func:`_is_timing` decides).
+    """
+    out = {}
+    get = _ROUNDED.get
+    for k, v in obj.items():
+        if type(k) is not str:
+            k = str(k)
+        t = type(v)
+        if t is float:
+            out[k] = 0.0 if zero_times and k.endswith("time_s") and _is_timing(k, v) else (get(v) or _round(v))
+        elif t is str or v is None or t is bool:
+            out[k] = v
+        elif t is list or t is tuple:
+            out[k] = _clean_list(v, zero_times)
+        elif t is dict:
+            out[k] = _clean_dict(v, zero_times)
+        elif zero_times and _is_timing(k, v):
+            out[k] = 0.0
+        else:
+            out[k] = _clean(v, zero_times)
+    return out
+
+
+def _clean_list(obj, zero_times: bool) -> list:
+    """:func:`_clean` of a plain list or tuple (floats rounded through the memo of :func:`_round`;
+    a memo hit of 0.0 falls through to :func:`_round`, which gives 0.0 again)."""
+    get = _ROUNDED.get
+    return [(get(v) or _round(v)) if type(v) is float else _clean(v, zero_times) for v in obj]
 
 
 def _clean_other(obj: Any, zero_times: bool) -> Any:
