@@ -151,14 +151,40 @@ def pair_cost_matrix(P1: np.ndarray, P2: np.ndarray, p_com: np.ndarray, weights:
     P2 = np.asarray(P2, dtype=float)
     nn, penalty = _static_terms(P1, P2, weights)
     g = pair_geometry(P1, P2, p_com, f_dir, pr2=nn)
-    J = penalty.copy()
+    J = None
     with np.errstate(invalid="ignore"):
+        # in place (out=), the same operations as J = penalty + alpha (2 r1' - 1)^2 + beta |r_a|^2
         if weights.alpha:
-            J += weights.alpha * (2.0 * g.r1p - 1.0) ** 2
+            t = np.multiply(2.0, g.r1p)
+            t -= 1.0
+            np.multiply(t, t, out=t)
+            np.multiply(weights.alpha, t, out=t)
+            J = np.add(penalty, t, out=t)
+        if J is None:
+            J = penalty.copy()
         if weights.beta:
-            J += weights.beta * (g.ra2 if g.ra2_perp is None else g.ra2_perp)
-    J[~(nn > 0) | np.isnan(J)] = np.inf
+            t = g.ra2 if g.ra2_perp is None else g.ra2_perp  # g is this function's own: reused
+            np.multiply(weights.beta, t, out=t)
+            J += t
+    J[_degenerate(nn)] = np.inf
+    J[np.isnan(J)] = np.inf
     return J
+
+
+_DEGENERATE: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _degenerate(nn: np.ndarray) -> np.ndarray:
+    """``~(nn > 0)``: the pairs with ``p1 == p2`` (or NaN), kept with the static terms' read-only arrays."""
+    hit = _DEGENERATE.get(id(nn))
+    if hit is not None and hit[0] is nn:
+        return hit[1]
+    bad = ~(nn > 0)
+    if not nn.flags.writeable:
+        if len(_DEGENERATE) >= 4:
+            _DEGENERATE.pop(next(iter(_DEGENERATE)))
+        _DEGENERATE[id(nn)] = (nn, bad)
+    return bad
 
 
 _STATIC: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}

@@ -170,8 +170,7 @@ class BalanceProblem:
             if i not in self.start:
                 raise InputError(f"no start node for gripper {i}")
         self.start = {i: self.dmg.node_id(self.start[i]) for i in (1, 2)}
-        gp = self.dmg.grasp_points
-        if np.linalg.norm(gp[self.start[1]] - gp[self.start[2]]) < 1e-9:
+        if np.linalg.norm(self.dmg.grasp_point(self.start[1]) - self.dmg.grasp_point(self.start[2])) < 1e-9:
             raise InputError(f"grippers 1 and 2 start at the same grasp point (nodes {self.start[1]} and {self.start[2]}); "
                              "give two distinct start grasps")
         if reuse_candidates is not None:  # same DMG, regions and starts (with_com): they do not depend on the COM
@@ -254,8 +253,7 @@ class BalanceProblem:
             ``J``, ``force_error_N`` (|f_e|), ``torque_error_Nm`` (|tau_e|), ``force1_N``,
             ``force2_N`` (|f1|, |f2|), ``torque1_Nm``, ``torque2_Nm`` (|tau| carried by each arm).
         """
-        gp = self.dmg.grasp_points
-        p1, p2 = gp[int(node1)], gp[int(node2)]
+        p1, p2 = self.dmg.grasp_point(int(node1)), self.dmg.grasp_point(int(node2))
         w = grasp_wrenches(p1, p2, self.p_com, self.f_com)
         t = float(w.torque)
         return {

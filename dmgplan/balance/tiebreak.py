@@ -70,12 +70,16 @@ def least_motion_pair(problem: BalanceProblem, J_star: float, tol: float = DEFAU
     for sl in chunks:
         a = sl.start
         J = pair_costs if pair_costs is not None else pair_cost(P1[sl], P2)
-        motion = np.minimum(d1a[sl, None] + d2a[None, :], d1b[sl, None] + d2b[None, :])
-        score = np.where(J <= slack, J + lam * motion, np.inf)
+        # only the pairs within the slack (few), in row-major order so that ties go as over the
+        # whole matrix: to the first pair
+        ii, jj = np.nonzero(J <= slack)
+        if len(ii) == 0:
+            continue
+        motion = np.minimum(d1a[a + ii] + d2a[jj], d1b[a + ii] + d2b[jj])
+        score = J[ii, jj] + lam * motion
         k = int(np.argmin(score))
-        i, j = divmod(k, len(c2))
-        if score[i, j] < best[0]:
-            best = (float(score[i, j]), a + i, j, float(J[i, j]))
+        if score[k] < best[0]:
+            best = (float(score[k]), a + int(ii[k]), int(jj[k]), float(J[ii[k], jj[k]]))
     if best[1] < 0:
         raise InfeasibleError("no node pair reaches the optimum's cost; the optimum is not a DMG node pair")
     return int(c1[best[1]]), int(c2[best[2]]), best[3]

@@ -231,6 +231,11 @@ class DMG:
         """Grasp points (m), shape (N, 3): the middle of each pinch, ``p - n w / 2``."""
         return self.positions - self.normals * self.widths[:, None] / 2.0
 
+    def grasp_point(self, node: int) -> np.ndarray:
+        """The grasp point (m), shape (3,), of one node: :attr:`grasp_points` ``[node]`` (the same
+        operations) without computing every node's."""
+        return self.positions[node] - self.normals[node] * self.widths[node] / 2.0
+
     @property
     def arc_lengths(self) -> np.ndarray:
         """Arc lengths (rad), shape (N,)."""

@@ -199,15 +199,24 @@ def pair_geometry(P1, P2, p_com, f_dir=None, pr2: np.ndarray | None = None) -> P
     P2 = np.asarray(P2, dtype=float)
     nn = pair_distances2(P1, P2) if pr2 is None else pr2
     d1 = p_com - P1  # (n1, 3)
-    dpr = d1 @ P2.T - np.einsum("ij,ij->i", d1, P1)[:, None]  # d1 . p_r, (n1, n2)
+    # the (n1, n2) arrays are updated in place (out=): the same operations in the same order as
+    # the formulas in the docstring, without a fresh temporary per step
+    dpr = d1 @ P2.T
+    dpr -= np.einsum("ij,ij->i", d1, P1)[:, None]  # d1 . p_r, (n1, n2)
     with np.errstate(invalid="ignore", divide="ignore"):
         r1p = dpr / nn
-        ra2 = np.maximum(np.einsum("ij,ij->i", d1, d1)[:, None] - r1p * dpr, 0.0)
+        ra2 = np.multiply(r1p, dpr)
+        np.subtract(np.einsum("ij,ij->i", d1, d1)[:, None], ra2, out=ra2)
+        np.maximum(ra2, 0.0, out=ra2)
         perp = None
         if f_dir is not None:
             u = unit_direction(f_dir)
-            rau = (d1 @ u)[:, None] - r1p * ((P2 @ u)[None, :] - (P1 @ u)[:, None])
-            perp = np.maximum(ra2 - rau * rau, 0.0)
+            rau = np.subtract((P2 @ u)[None, :], (P1 @ u)[:, None])
+            np.multiply(r1p, rau, out=rau)
+            np.subtract((d1 @ u)[:, None], rau, out=rau)
+            np.multiply(rau, rau, out=rau)
+            perp = np.subtract(ra2, rau, out=rau)
+            np.maximum(perp, 0.0, out=perp)
     return PairGeometry(nn, dpr, r1p, ra2, perp)
 
 

@@ -237,7 +237,7 @@ def region_error(dmg: DMG, targets: dict[int, int], regions) -> str | None:
         return None
     for g in (1, 2):
         n = int(targets[g])
-        xy = dmg.grasp_points[n, :2]
+        xy = dmg.grasp_point(n)[:2]
         if not bool(np.all(regions[g].contains(xy[None, :]))):
             return (f"gripper {g}'s target node {n} at ({xy[0]:.4f}, {xy[1]:.4f}) m lies outside gripper {g}'s "
                     f"region {np.round(regions[g].bounds, 4).tolist()}")

@@ -36,24 +36,25 @@ from dmgplan.planning.trajectory import MotionLimits, time_plan, wrench_profile
 SCHEMA = schemas.PLAN
 
 
-def provenance(tray: Tray, dmg: DMG) -> dict[str, Any]:
-    """``tray`` and ``dmg`` identity blocks of a plan or gait document."""
+def provenance(tray: Tray, dmg: DMG, identity: str | None = None) -> dict[str, Any]:
+    """``tray`` and ``dmg`` identity blocks of a plan or gait document (``identity``: the DMG's
+    :meth:`DMG.identity` when already known)."""
     res = dmg.resolution
     return {
         "tray": {"name": tray.name, "config": tray.config.source, "mesh_sha256": tray.mesh.sha256,
                  "mass_kg": tray.config.mass, "com": tray.com.tolist()},
-        "dmg": {"identity": dmg.identity(), "nodes": dmg.n_nodes, "edges": dmg.n_edges,
+        "dmg": {"identity": dmg.identity() if identity is None else identity, "nodes": dmg.n_nodes, "edges": dmg.n_edges,
                 "step_m": res.step_m, "angle_step_rad": res.angle_step_rad},
     }
 
 
 def document_header(schema: str, tray: Tray, dmg: DMG, p_com, m_obj: float, m_tot: float, f_com, weights,
-                    regions) -> dict[str, Any]:
+                    regions, identity: str | None = None) -> dict[str, Any]:
     """The blocks a plan and a gait document open with: schema, provenance, COM (m), masses (kg),
-    ``f_com`` (N), the Problem 1 weights and the two regions."""
+    ``f_com`` (N), the Problem 1 weights and the two regions (``identity`` as in :func:`provenance`)."""
     return {
         "schema": schema,
-        **provenance(tray, dmg),
+        **provenance(tray, dmg, identity),
         "com": np.asarray(p_com).tolist(),
         "mass": {"tray_kg": tray.config.mass, "objects_kg": m_obj, "total_kg": m_tot},
         "f_com_N": np.asarray(f_com).tolist(),
@@ -128,6 +129,7 @@ class Planner:
             self.obstacles.add(ob.obstacle)
         self._base: BalanceProblem | None = None
         self._angles: dict[tuple[int, int], tuple[float, str]] = {}
+        self._dmg_identity: str | None = None
 
     def __reduce__(self):
         """Pickled as what it is made from (tray, DMG without the objects' penalties, objects, options,
@@ -137,6 +139,13 @@ class Planner:
         return (Planner, (self.tray, dmg, self.objects, self.options, self.start))
 
     # ------------------------------------------------------------------ helpers
+    def _identity(self) -> str:
+        """The DMG's :meth:`DMG.identity`, hashed once per planner (its graph is fixed; obstacles
+        change the costs, which the identity does not cover)."""
+        if self._dmg_identity is None:
+            self._dmg_identity = self.dmg.identity()
+        return self._dmg_identity
+
     def total_com(self, com=None, mass: float | None = None) -> tuple[np.ndarray, float, float]:
         """COM (m, (3,)), objects' mass (kg) and total mass (kg) of tray plus objects.
 
@@ -192,7 +201,7 @@ class Planner:
         (``angle``: the (angle, rule) the motion chose; default :meth:`angle`)."""
         a, rule = angle if angle is not None else self.angle(node)
         d = self.dmg
-        return {"node": int(node), "position": d.positions[node].tolist(), "grasp_point": d.grasp_points[node].tolist(),
+        return {"node": int(node), "position": d.positions[node].tolist(), "grasp_point": d.grasp_point(node).tolist(),
                 "normal": d.normals[node].tolist(), "angle": a, "angle_rule": rule}
 
     def _motion(self, best: Alternative, alts: list[Alternative], starts: dict[int, int]) -> tuple[Alternative, Motion]:
@@ -327,7 +336,8 @@ class Planner:
         after = prob.evaluate(assigned[1], assigned[2])
         compute = time.perf_counter() - t0
         plan = {
-            **document_header(SCHEMA, self.tray, d, p_com, m_obj, m_tot, f_com, self.weights, prob.regions),
+            **document_header(SCHEMA, self.tray, d, p_com, m_obj, m_tot, f_com, self.weights, prob.regions,
+                              self._identity()),
             "objects": [ob.to_dict() for ob in self.objects],
             "start": {str(g): self.grasp_json(n) for g, n in starts.items()},
             "targets": {str(g): self.grasp_json(n, motion.goal_angles[g]) for g, n in assigned.items()},
