@@ -266,20 +266,9 @@ def time_plan(dmg: DMG, segments_by_gripper: list[tuple[int, list[Segment]]], st
         Max rotation between samples of a rotation (rad).
     """
     pose = {g: [np.asarray(p, float), np.asarray(n, float), float(w), float(a)] for g, (p, n, w, a) in start_pose.items()}
-    ts, gs, pos, nrm, wid, ang, sid = [], [], [], [], [], [], []
-
-    def record(t, g, seg_i):
-        ts.append(t)
-        gs.append(g)
-        pos.append([pose[1][0].copy(), pose[2][0].copy()])
-        nrm.append([pose[1][1].copy(), pose[2][1].copy()])
-        wid.append([pose[1][2], pose[2][2]])
-        ang.append([pose[1][3], pose[2][3]])
-        sid.append(seg_i)
-
     t = 0.0
     first_g = segments_by_gripper[0][0] if segments_by_gripper else 1
-    record(0.0, first_g, -1)
+    blocks = [_samples(pose, np.zeros(1), first_g, -1)]
     k = 0
     for g, segs in segments_by_gripper:
         for seg in segs:
@@ -295,17 +284,33 @@ def time_plan(dmg: DMG, segments_by_gripper: list[tuple[int, list[Segment]]], st
             frac = np.linspace(0.0, 1.0, n + 1)[1:]
             vmax, amax = (limits.vmax, limits.amax) if seg.kind == "slide" else (limits.wmax, limits.alpha_max)
             tt = trapezoid_time(frac * dist, dist, vmax, amax) if dist > 0 else np.full(len(frac), seg.duration)
-            for tau, f in zip(tt, frac):
-                if seg.kind == "slide":
-                    p, nn, w = interpolate_contact(seg.p0, seg.p1, seg.n0, seg.n1, seg.w0, seg.w1, f)
-                    pose[g] = [p, nn, float(w), seg.theta0]
-                else:
-                    pose[g][3] = float(wrap(seg.theta0 + f * seg.dtheta))
-                record(t + tau, g, k)
+            if seg.kind == "slide":
+                P, N, W = interpolate_contact(seg.p0, seg.p1, seg.n0, seg.n1, seg.w0, seg.w1, frac)
+                blocks.append(_samples(pose, t + tt, g, k, (P, N, W, np.full(len(frac), float(seg.theta0)))))
+                pose[g] = [P[-1], N[-1], float(W[-1]), seg.theta0]
+            else:
+                A = wrap(seg.theta0 + frac * seg.dtheta)
+                blocks.append(_samples(pose, t + tt, g, k, (None, None, None, A)))
+                pose[g][3] = float(A[-1])
             t += seg.duration
             k += 1
-    return Trajectory(np.array(ts), np.array(gs, int), np.array(pos), np.array(nrm), np.array(wid), np.array(ang),
-                      np.array(sid, int))
+    return Trajectory(*(np.concatenate(parts) for parts in zip(*blocks)))
+
+
+def _samples(pose: dict, times: np.ndarray, g: int, seg_i: int, moving=None) -> tuple:
+    """Trajectory arrays of ``len(times)`` samples: both grippers at ``pose``, gripper ``g``'s
+    contacts (n, 3), normals (n, 3), widths (n,) and angles (n,) replaced by ``moving`` (None
+    entries keep its pose)."""
+    n = len(times)
+    pos, nrm, wid, ang = np.empty((n, 2, 3)), np.empty((n, 2, 3)), np.empty((n, 2)), np.empty((n, 2))
+    for h in (1, 2):
+        p, nn, w, a = pose[h]
+        pos[:, h - 1], nrm[:, h - 1], wid[:, h - 1], ang[:, h - 1] = p, nn, w, a
+    if moving is not None:
+        for arr, value in zip((pos, nrm, wid, ang), moving):
+            if value is not None:
+                arr[:, g - 1] = value
+    return (np.asarray(times, float), np.full(n, g, dtype=int), pos, nrm, wid, ang, np.full(n, seg_i, dtype=int))
 
 
 @dataclass
