@@ -185,3 +185,14 @@ def test_plain_float_isclose_is_numpy_isclose():
     for x, y in itertools.product(vals[::7] + vals[-10:], repeat=2):
         for atol in (1e-8, 1e-12):
             assert _isclose(x, y, atol=atol) == bool(np.isclose(x, y, atol=atol)), (x, y, atol)
+
+
+def test_plain_float_wrap_is_arcs_wrap():
+    from dmgplan.geometry.arcs import wrap
+    from dmgplan.planning.trajectory import _wrap
+
+    rng = np.random.default_rng(9)
+    vals = list(rng.uniform(-20, 20, 500)) + [0.0, -0.0, -1e-18, 2 * math.pi, -2 * math.pi, 4 * math.pi, math.pi, 1e-300]
+    for x in vals:
+        assert _wrap(float(x)) == wrap(float(x)) and type(_wrap(float(x))) is float, x
+    assert math.isnan(_wrap(math.nan))

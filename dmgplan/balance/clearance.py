@@ -88,6 +88,25 @@ def _box_distances(box, R, pos, target, req) -> np.ndarray:
     return out
 
 
+_ROTATIONS: dict[tuple[bytes, bytes], np.ndarray] = {}
+
+
+def _rotations(normal, thetas: np.ndarray) -> np.ndarray:
+    """:func:`dmgplan.geometry.frames.gripper_rotation` (m, 3, 3) of one normal and the angles,
+    kept per (normal, angles): a node's arc samples are asked for at every row (read-only)."""
+    from dmgplan.geometry.frames import gripper_rotation
+
+    n = np.asarray(normal, float)
+    key = (n.tobytes(), thetas.tobytes())
+    R = _ROTATIONS.get(key)
+    if R is None:
+        if len(_ROTATIONS) >= _CACHE_MAX:
+            _ROTATIONS.clear()
+        R = _ROTATIONS[key] = gripper_rotation(n, thetas)
+        R.setflags(write=False)
+    return R
+
+
 def _gripper_key(gripper, width: float) -> tuple:
     return (gripper.clearance, float(width), tuple((b.attach, b.center.tobytes(), b.size.tobytes()) for b in gripper.boxes))
 
@@ -113,8 +132,6 @@ def tray_clearance(tray, position, normal, width: float, thetas, rotations=None)
     """
     import fcl
 
-    from dmgplan.geometry.frames import gripper_rotation
-
     th = np.atleast_1d(np.asarray(thetas, dtype=float))
     p = np.asarray(position, float)
     n = np.asarray(normal, float)
@@ -125,7 +142,7 @@ def tray_clearance(tray, position, normal, width: float, thetas, rotations=None)
     hit = cache.get(key)
     if hit is not None:
         return hit.copy()
-    R = gripper_rotation(n, th) if rotations is None else rotations
+    R = _rotations(n, th) if rotations is None else rotations
     tray_obj = tray_object(tray.mesh)
     req = fcl.DistanceRequest()
     out = np.full(len(th), np.inf)
@@ -160,13 +177,11 @@ def gripper_clearance(dmg, node: int, thetas, tray, obstacles=None) -> np.ndarra
     """
     import fcl
 
-    from dmgplan.geometry.frames import gripper_rotation
-
     th = np.atleast_1d(np.asarray(thetas, dtype=float))
     gripper = tray.config.gripper
     width = float(dmg.widths[node])
     pos = dmg.positions[node]
-    R = gripper_rotation(dmg.normals[node], th)  # (m, 3, 3)
+    R = _rotations(dmg.normals[node], th)  # (m, 3, 3)
     out = tray_clearance(tray, pos, dmg.normals[node], width, th, R)
     objs, olo, ohi = _obstacle_parts(obstacles)
     if not objs:

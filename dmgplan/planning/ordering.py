@@ -238,10 +238,25 @@ def region_error(dmg: DMG, targets: dict[int, int], regions) -> str | None:
     for g in (1, 2):
         n = int(targets[g])
         xy = dmg.grasp_point(n)[:2]
-        if not bool(np.all(regions[g].contains(xy[None, :]))):
+        if not _inside(regions[g], xy):
             return (f"gripper {g}'s target node {n} at ({xy[0]:.4f}, {xy[1]:.4f}) m lies outside gripper {g}'s "
                     f"region {np.round(regions[g].bounds, 4).tolist()}")
     return None
+
+
+_INSIDE: dict[tuple[bytes, bytes], bool] = {}
+
+
+def _inside(region, xy: np.ndarray) -> bool:
+    """``region.contains(xy)``, remembered per polygon and point (every row of a batch asks about
+    the same target nodes)."""
+    key = (np.asarray(region.polygon, float).tobytes(), xy.tobytes())
+    hit = _INSIDE.get(key)
+    if hit is None:
+        if len(_INSIDE) >= 100_000:
+            _INSIDE.clear()
+        hit = _INSIDE[key] = bool(np.all(region.contains(xy[None, :])))
+    return hit
 
 
 def _alternative(obs, order, starts, targets, angles, regions=None) -> Alternative:

@@ -113,7 +113,9 @@ def _reach(geom: GripperGeometry, widths) -> float:
     """Radius (m) of a sphere about the contact that holds the gripper body at these widths."""
     memo = _memo(geom)["reach"]
     r = 0.0
-    for w in np.unique(np.round(np.asarray(widths, float), 6)).tolist():
+    wr = np.round(np.asarray(widths, float), 6)
+    lo, hi = float(wr.min()), float(wr.max())
+    for w in ([lo] if lo == hi else np.unique(wr).tolist()):
         rw = memo.get(w)
         if rw is None:
             rw = 0.0

@@ -17,7 +17,7 @@ import numpy as np
 
 from dmgplan.dmg.graph import DMG, interpolate_contact
 from dmgplan.errors import InputError
-from dmgplan.geometry.arcs import arc_contains, arc_length, wrap
+from dmgplan.geometry.arcs import TWO_PI, wrap
 from dmgplan.mechanics.wrench import grasp_wrenches
 
 
@@ -126,7 +126,14 @@ def free_all_round(dmg: DMG, node: int) -> bool:
     if math.isclose(e - s, 2 * math.pi, abs_tol=1e-9):
         return True
     step = dmg.resolution.angle_step
-    return float(arc_length(s, e)) >= 2 * math.pi - step * (1 + 1e-6)
+    return _wrap(e - s) >= 2 * math.pi - step * (1 + 1e-6)
+
+
+def _wrap(x: float) -> float:
+    """:func:`dmgplan.geometry.arcs.wrap` of one float, in plain floats (Python's ``%`` is numpy's
+    ``mod``: fmod, then the divisor added when the signs differ)."""
+    out = x % TWO_PI
+    return 0.0 if out >= TWO_PI else out
 
 
 def _turn(arc_start: float, arc_end: float, a: float, b: float, full: bool = False) -> float:
@@ -137,9 +144,11 @@ def _turn(arc_start: float, arc_end: float, a: float, b: float, full: bool = Fal
     the shorter way round is taken.
     """
     tol = 1e-9
-    if not full and arc_contains(arc_start, arc_end, a, tol) and arc_contains(arc_start, arc_end, b, tol):
-        return float(wrap(b - arc_start + tol) - wrap(a - arc_start + tol))
-    d = float(wrap(b - a))
+    s, e, a, b = float(arc_start), float(arc_end), float(a), float(b)
+    span = _wrap(e - s) + 2 * tol  # arc_contains, in plain floats
+    if not full and _wrap(a - s + tol) <= span and _wrap(b - s + tol) <= span:
+        return _wrap(b - s + tol) - _wrap(a - s + tol)
+    d = _wrap(b - a)
     return d - 2 * math.pi if d > math.pi else d
 
 
