@@ -131,6 +131,40 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+def _worker_init() -> None:
+    """Set up a forked pool worker: Ctrl-C left to the parent, the allocator tuned for plans."""
+    _ignore_sigint()
+    tune_allocator()
+
+
+MMAP_THRESHOLD = 16 << 20
+"""Allocations (bytes) at least this large are mapped from the OS by glibc (:func:`tune_allocator`)."""
+
+TRIM_THRESHOLD = 128 << 20
+"""Free memory (bytes) glibc keeps at the top of the heap before giving it back (:func:`tune_allocator`)."""
+
+
+def tune_allocator() -> bool:
+    """Let glibc's malloc keep and reuse freed memory instead of mapping it afresh for every plan.
+
+    A plan allocates and frees the same few arrays of about 0.7 MB (the grid's pair-cost matrices)
+    at every row; above glibc's mmap threshold each is mapped and unmapped again, and every page
+    of it faults on first touch (half of a worker's system time and a tenth of its CPU). Raising
+    the mmap threshold to :data:`MMAP_THRESHOLD` and the trim threshold to
+    :data:`TRIM_THRESHOLD` (``mallopt``) keeps them in the heap. Process-wide: the batch workers
+    call it, and the CLI for its own process; a library caller may. Returns False (and changes
+    nothing) where the C library has no ``mallopt`` (not glibc).
+    """
+    try:
+        import ctypes
+
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError, TypeError):
+        return False
+    m_trim_threshold, m_mmap_threshold = -1, -3  # glibc's malloc.h
+    return bool(mallopt(m_mmap_threshold, MMAP_THRESHOLD)) and bool(mallopt(m_trim_threshold, TRIM_THRESHOLD))
+
+
 def _plan_line(row: ComRow) -> tuple[int, str]:
     """One row as (exit code, JSON line): serialised in the worker, so only text crosses processes."""
     return plan_line(_PLANNER, row, _DEFAULT_MASS)
@@ -148,7 +182,7 @@ def _map(fn, planner, rows: list[ComRow], mass: float | None, jobs: int) -> Iter
                 yield fn(r)
             return
         ctx = multiprocessing.get_context("fork")
-        with ctx.Pool(jobs, initializer=_ignore_sigint) as pool:
+        with ctx.Pool(jobs, initializer=_worker_init) as pool:
             chunk = max(1, min(16, len(rows) // (4 * jobs)))
             yield from pool.imap(fn, rows, chunksize=chunk)
     finally:

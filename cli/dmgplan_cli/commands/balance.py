@@ -179,8 +179,9 @@ def register(app: typer.Typer) -> None:
 def _batch(planner, rows: list, mass, jobs: int, out: Path | None, quiet: bool, scheduler: str | None = None) -> int:
     """Plan every row of a COM file as a JSON line (here, or on the Dask cluster at ``scheduler``);
     returns the worst exit code of the rows."""
-    from dmgplan.planning.batch import run_batch_lines
+    from dmgplan.planning.batch import run_batch_lines, tune_allocator
 
+    tune_allocator()  # this process plans the rows itself with --jobs 1 (the workers tune their own)
     client = None
     if scheduler is not None:
         from dmgplan.planning.cluster import connect
