@@ -285,3 +285,30 @@ def test_jobs_use_worker_processes_sharing_the_loaded_dmg(tray, data):
     assert [untimed(r) for r in serial] == [untimed({k: v for k, v in r.items() if k not in ("pid", "dmg_id")}) for r in recs]
     with pytest.raises(InputError, match="worker processes"):
         list(run_batch(pl, rows, jobs=0))
+
+
+_FAULTS = """
+import resource, sys
+import numpy as np
+from dmgplan.planning.batch import tune_allocator
+print(tune_allocator())
+a = np.random.default_rng(0).random((300, 300)); b = a + 1.0
+def work():  # the grid solver's pattern: a few fresh ~0.7 MB temporaries per row
+    c = a / b; d = c * a; e = np.maximum(d - a, 0.0); return float((e + c).sum())
+work()
+f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+for _ in range(200):
+    work()
+print(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0)
+"""
+
+
+def test_tuned_allocator_reuses_large_temporaries_without_page_faults():
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _FAULTS], capture_output=True, text=True, check=True).stdout.split()
+    if out[0] != "True":
+        pytest.skip("the C library has no mallopt (not glibc)")
+    # untuned, glibc maps and unmaps such arrays: ~100,000 minor faults for these 200 rounds
+    assert int(out[1]) < 1000
