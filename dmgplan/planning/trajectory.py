@@ -17,7 +17,7 @@ import numpy as np
 
 from dmgplan.dmg.graph import DMG, interpolate_contact
 from dmgplan.errors import InputError
-from dmgplan.geometry.arcs import arc_contains, arc_length, wrap
+from dmgplan.geometry.arcs import TWO_PI, wrap
 from dmgplan.mechanics.wrench import grasp_wrenches
 
 
@@ -126,7 +126,14 @@ def free_all_round(dmg: DMG, node: int) -> bool:
     if math.isclose(e - s, 2 * math.pi, abs_tol=1e-9):
         return True
     step = dmg.resolution.angle_step
-    return float(arc_length(s, e)) >= 2 * math.pi - step * (1 + 1e-6)
+    return _wrap(e - s) >= 2 * math.pi - step * (1 + 1e-6)
+
+
+def _wrap(x: float) -> float:
+    """:func:`dmgplan.geometry.arcs.wrap` of one float, in plain floats (Python's ``%`` is numpy's
+    ``mod``: fmod, then the divisor added when the signs differ)."""
+    out = x % TWO_PI
+    return 0.0 if out >= TWO_PI else out
 
 
 def _turn(arc_start: float, arc_end: float, a: float, b: float, full: bool = False) -> float:
@@ -137,10 +144,32 @@ def _turn(arc_start: float, arc_end: float, a: float, b: float, full: bool = Fal
     the shorter way round is taken.
     """
     tol = 1e-9
-    if not full and arc_contains(arc_start, arc_end, a, tol) and arc_contains(arc_start, arc_end, b, tol):
-        return float(wrap(b - arc_start + tol) - wrap(a - arc_start + tol))
-    d = float(wrap(b - a))
+    s, e, a, b = float(arc_start), float(arc_end), float(a), float(b)
+    span = _wrap(e - s) + 2 * tol  # arc_contains, in plain floats
+    if not full and _wrap(a - s + tol) <= span and _wrap(b - s + tol) <= span:
+        return _wrap(b - s + tol) - _wrap(a - s + tol)
+    d = _wrap(b - a)
     return d - 2 * math.pi if d > math.pi else d
+
+
+def _isclose(x: float, y: float, atol: float = 1e-8, rtol: float = 1e-5) -> bool:
+    """``numpy.isclose`` of two floats, in plain floats (the same operations, so the same answer)."""
+    return (abs(x - y) <= atol + rtol * abs(y) and math.isfinite(y)) or x == y
+
+
+def _continues(last: Segment, pa, pb) -> bool:
+    """Whether the slide ``pa -> pb`` (m) goes straight on from slide ``last``: it starts at its end
+    (``numpy.allclose``), and its direction is parallel (cross product within 1e-12 m^2 of 0) and
+    forward. Plain floats for three coordinates, with numpy's operations."""
+    e, q, a, b = last.p1.tolist(), last.p0.tolist(), pa.tolist(), pb.tolist()
+    if not all(_isclose(e[k], a[k]) for k in range(3)):
+        return False
+    u0, u1, u2 = e[0] - q[0], e[1] - q[1], e[2] - q[2]
+    v0, v1, v2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    cross = (u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0)
+    if not all(_isclose(c, 0.0, atol=1e-12) for c in cross):
+        return False
+    return float(np.dot(last.p1 - last.p0, pb - pa)) > 0
 
 
 def path_segments(dmg: DMG, gripper: int, nodes: list[int], start_angle: float, goal_angle: float,
@@ -183,12 +212,7 @@ def path_segments(dmg: DMG, gripper: int, nodes: list[int], start_angle: float, 
         ang = float(edge_angles[dmg.edge_index(a, b)])
         rotate(a, ang)
         last = segs[-1] if segs else None
-        direction = P[b] - P[a]
-        if (
-            last is not None and last.kind == "slide" and np.allclose(last.p1, P[a])
-            and abs(last.theta0 - ang) < 1e-12 and np.allclose(np.cross(last.p1 - last.p0, direction), 0, atol=1e-12)
-            and float(np.dot(last.p1 - last.p0, direction)) > 0
-        ):
+        if last is not None and last.kind == "slide" and abs(last.theta0 - ang) < 1e-12 and _continues(last, P[a], P[b]):
             last.p1, last.n1, last.w1 = P[b], N[b], W[b]
         else:
             segs.append(Segment(gripper, "slide", P[a], P[b], N[a], N[b], W[a], W[b], ang, 0.0))
@@ -251,20 +275,9 @@ def time_plan(dmg: DMG, segments_by_gripper: list[tuple[int, list[Segment]]], st
         Max rotation between samples of a rotation (rad).
     """
     pose = {g: [np.asarray(p, float), np.asarray(n, float), float(w), float(a)] for g, (p, n, w, a) in start_pose.items()}
-    ts, gs, pos, nrm, wid, ang, sid = [], [], [], [], [], [], []
-
-    def record(t, g, seg_i):
-        ts.append(t)
-        gs.append(g)
-        pos.append([pose[1][0].copy(), pose[2][0].copy()])
-        nrm.append([pose[1][1].copy(), pose[2][1].copy()])
-        wid.append([pose[1][2], pose[2][2]])
-        ang.append([pose[1][3], pose[2][3]])
-        sid.append(seg_i)
-
     t = 0.0
     first_g = segments_by_gripper[0][0] if segments_by_gripper else 1
-    record(0.0, first_g, -1)
+    blocks = [_samples(pose, np.zeros(1), first_g, -1)]
     k = 0
     for g, segs in segments_by_gripper:
         for seg in segs:
@@ -280,17 +293,33 @@ def time_plan(dmg: DMG, segments_by_gripper: list[tuple[int, list[Segment]]], st
             frac = np.linspace(0.0, 1.0, n + 1)[1:]
             vmax, amax = (limits.vmax, limits.amax) if seg.kind == "slide" else (limits.wmax, limits.alpha_max)
             tt = trapezoid_time(frac * dist, dist, vmax, amax) if dist > 0 else np.full(len(frac), seg.duration)
-            for tau, f in zip(tt, frac):
-                if seg.kind == "slide":
-                    p, nn, w = interpolate_contact(seg.p0, seg.p1, seg.n0, seg.n1, seg.w0, seg.w1, f)
-                    pose[g] = [p, nn, float(w), seg.theta0]
-                else:
-                    pose[g][3] = float(wrap(seg.theta0 + f * seg.dtheta))
-                record(t + tau, g, k)
+            if seg.kind == "slide":
+                P, N, W = interpolate_contact(seg.p0, seg.p1, seg.n0, seg.n1, seg.w0, seg.w1, frac)
+                blocks.append(_samples(pose, t + tt, g, k, (P, N, W, np.full(len(frac), float(seg.theta0)))))
+                pose[g] = [P[-1], N[-1], float(W[-1]), seg.theta0]
+            else:
+                A = wrap(seg.theta0 + frac * seg.dtheta)
+                blocks.append(_samples(pose, t + tt, g, k, (None, None, None, A)))
+                pose[g][3] = float(A[-1])
             t += seg.duration
             k += 1
-    return Trajectory(np.array(ts), np.array(gs, int), np.array(pos), np.array(nrm), np.array(wid), np.array(ang),
-                      np.array(sid, int))
+    return Trajectory(*(np.concatenate(parts) for parts in zip(*blocks)))
+
+
+def _samples(pose: dict, times: np.ndarray, g: int, seg_i: int, moving=None) -> tuple:
+    """Trajectory arrays of ``len(times)`` samples: both grippers at ``pose``, gripper ``g``'s
+    contacts (n, 3), normals (n, 3), widths (n,) and angles (n,) replaced by ``moving`` (None
+    entries keep its pose)."""
+    n = len(times)
+    pos, nrm, wid, ang = np.empty((n, 2, 3)), np.empty((n, 2, 3)), np.empty((n, 2)), np.empty((n, 2))
+    for h in (1, 2):
+        p, nn, w, a = pose[h]
+        pos[:, h - 1], nrm[:, h - 1], wid[:, h - 1], ang[:, h - 1] = p, nn, w, a
+    if moving is not None:
+        for arr, value in zip((pos, nrm, wid, ang), moving):
+            if value is not None:
+                arr[:, g - 1] = value
+    return (np.asarray(times, float), np.full(n, g, dtype=int), pos, nrm, wid, ang, np.full(n, seg_i, dtype=int))
 
 
 @dataclass
