@@ -114,6 +114,7 @@ def main() -> None:
     ap.add_argument("--compare", default=None, help="another checkout's root, run from source (A/B)")
     args = ap.parse_args()
     from bench_balance import _write_coms
+    from tables import print_table
 
     work = Path(tempfile.mkdtemp(prefix="dmgplan-bench-batch-"))
     env = {**os.environ, "DMGPLAN_CACHE": str(work / "cache"), "DMGPLAN_DETERMINISTIC": "1"}
@@ -121,14 +122,9 @@ def main() -> None:
                    check=True)
     _write_coms(work / "coms.csv", args.rows)
     rows = _whole_rows(args, work, env) + _in_process_rows(args, work)
-    load = os.getloadavg()
-    print(f"{args.rows:,} COMs; median of {args.repeat} fresh processes; {os.cpu_count()} cores, load average "
-          f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}. CPU = user + sys of the process and its workers.")
-    print()
-    print("| measurement | wall | CPU | minor page faults | notes |")
-    print("|---|---:|---:|---:|---|")
-    for r in rows:
-        print("| " + " | ".join(r) + " |")
+    print("CPU = user + sys of the process and its workers.")
+    print_table(f"{args.rows:,} COMs; median of {args.repeat} fresh processes",
+                ["measurement", "wall", "CPU", "minor page faults", "notes"], rows, align="lrrrl")
     shutil.rmtree(work, ignore_errors=True)
 
 

@@ -94,6 +94,7 @@ def main() -> None:
 
     import numpy  # noqa: F401  (the in-process rows below run after the imports)
     from bench_balance import _write_coms
+    from tables import print_table
 
     from dmgplan.dmg.build import build_dmg
     from dmgplan.dmg.graph import DMG
@@ -143,13 +144,8 @@ def main() -> None:
         row("`dmgplan build pybullet_tray` 5 mm / 5 deg (walled)", t,
             _inproc(lambda: build_dmg(walled, 0.005, math.radians(5)), 1), "< 3 s, < 250 MB", mem)
 
-    load = os.getloadavg()
-    print(f"Median of {n} fresh processes ({n_long} for the batch and the walled tray); {os.cpu_count()} cores, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}.")
-    print()
-    print("| command | whole process | in process | goal | peak memory |")
-    print("|---|---:|---:|---|---:|")
-    for r in rows_out:
-        print("| " + " | ".join(r) + " |")
+    print_table(f"Median of {n} fresh processes ({n_long} for the batch and the walled tray)",
+                ["command", "whole process", "in process", "goal", "peak memory"], rows_out, align="lrrlr")
     shutil.rmtree(work, ignore_errors=True)
 
 
