@@ -256,17 +256,7 @@ def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(
     DMG
         Raises :class:`EmptyDmgError` when the gripper can grasp the tray nowhere.
     """
-    if not (math.isfinite(step) and step > 0):
-        raise InputError(f"step must be a positive length (m), got {step}")
-    size = float(np.max(tray.mesh.extents))
-    if step > size / 2:
-        raise InputError(f"step {step * 1000:g} mm is coarser than half the tray ({size * 1000:g} mm across); use a smaller step", param="step")
-    if not (math.isfinite(slide_step) and slide_step > 0):
-        raise InputError(f"slide step must be positive, got {slide_step}")
-    if not (0 < smooth_angle < math.pi):
-        raise InputError(f"smooth angle must be between 0 and 180 degrees, got {math.degrees(smooth_angle):g}")
-    if not (math.isfinite(rotation_weight) and rotation_weight >= 0):
-        raise InputError(f"rotation weight must be a finite number >= 0 (m/rad), got {rotation_weight}")
+    _check_parameters(tray, step, slide_step, smooth_angle, rotation_weight)
     k = angle_samples(angle_step)
     t0 = time.perf_counter()
     g = tray.config.gripper
@@ -308,7 +298,31 @@ def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(
         comp = np.arange(n)
     comp = _renumber(comp)
     build_time = time.perf_counter() - t0
-    meta = {
+    meta = _meta(tray, step, k, slide_step, smooth_angle, rotation_weight, build_time, len(samples.points),
+                 {**stats, **e_stats})
+    return DMG(pos, nrm, wid, thetas[first], thetas[last], comp, pt, edges, lengths, angles, lengths.copy(), None, None, meta)
+
+
+def _check_parameters(tray: Tray, step: float, slide_step: float, smooth_angle: float, rotation_weight: float) -> None:
+    """Refuse build parameters that cannot make a graph (see :func:`build_dmg`)."""
+    size = float(np.max(tray.mesh.extents))
+    if not (math.isfinite(step) and step > 0):
+        raise InputError(f"step must be a positive length (m), got {step}")
+    if step > size / 2:
+        raise InputError(f"step {step * 1000:g} mm is coarser than half the tray ({size * 1000:g} mm across); use a smaller step", param="step")
+    if not (math.isfinite(slide_step) and slide_step > 0):
+        raise InputError(f"slide step must be positive, got {slide_step}")
+    if not (0 < smooth_angle < math.pi):
+        raise InputError(f"smooth angle must be between 0 and 180 degrees, got {math.degrees(smooth_angle):g}")
+    if not (math.isfinite(rotation_weight) and rotation_weight >= 0):
+        raise InputError(f"rotation weight must be a finite number >= 0 (m/rad), got {rotation_weight}")
+
+
+def _meta(tray: Tray, step: float, k: int, slide_step: float, smooth_angle: float, rotation_weight: float,
+          build_time: float, points: int, stats: dict) -> dict:
+    """The DMG's ``meta``: the tray's provenance, the resolution, the gripper and the build's counts."""
+    g = tray.config.gripper
+    return {
         "tray": {
             "name": tray.name,
             "source": str(tray.mesh.source.name),
@@ -322,10 +336,9 @@ def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(
         "resolution": {"step_m": step, "angle_step_rad": TWO_PI / k, "angle_samples": k, "slide_step_m": slide_step,
                        "smooth_angle_rad": smooth_angle, "rotation_weight_m_per_rad": rotation_weight},
         "gripper": g.to_dict(),
-        "build": {"time_s": build_time, "dmgplan_version": dmgplan.__version__, "points": int(len(samples.points)),
-                  **stats, **e_stats},
+        "build": {"time_s": build_time, "dmgplan_version": dmgplan.__version__, "points": int(points),
+                  **stats},
     }
-    return DMG(pos, nrm, wid, thetas[first], thetas[last], comp, pt, edges, lengths, angles, lengths.copy(), None, None, meta)
 
 
 def _renumber(comp: np.ndarray) -> np.ndarray:
