@@ -103,19 +103,36 @@ def draw_plan(ax, plan: dict[str, Any], tray=None, *, footprints: bool = True, l
     max_paths_legend : int
         Paths listed one by one in the legend at most.
     """
-    from matplotlib.patches import Polygon
-
     plan = plan_view(plan)
     if tray is not None:
         draw_tray(ax, tray)
     if show_regions:
-        for g in (1, 2):
-            reg = plan.get("regions", {}).get(str(g))
-            if reg:
-                poly = np.asarray(reg["polygon"], float) * 1e3
-                ax.add_patch(Polygon(poly, closed=True, facecolor=GRIPPER_COLORS[g], alpha=0.10,
-                                     edgecolor=GRIPPER_COLORS[g], linestyle="--", linewidth=0.8, zorder=1,
-                                     label=f"region g{g} (gripper {g})"))
+        _draw_regions(ax, plan)
+    _draw_objects(ax, plan)
+    _draw_paths(ax, plan, max_paths_legend)
+    _draw_grasps(ax, plan, tray if footprints else None)
+    _draw_com(ax, plan)
+    if legend:
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, frameon=False)
+
+
+def _draw_regions(ax, plan: dict) -> None:
+    """The grasp regions g1, g2 (dashed, tinted)."""
+    from matplotlib.patches import Polygon
+
+    for g in (1, 2):
+        reg = plan.get("regions", {}).get(str(g))
+        if reg:
+            poly = np.asarray(reg["polygon"], float) * 1e3
+            ax.add_patch(Polygon(poly, closed=True, facecolor=GRIPPER_COLORS[g], alpha=0.10,
+                                 edgecolor=GRIPPER_COLORS[g], linestyle="--", linewidth=0.8, zorder=1,
+                                 label=f"region g{g} (gripper {g})"))
+
+
+def _draw_objects(ax, plan: dict) -> None:
+    """The objects' footprints (hatched) or COMs, with their names."""
+    from matplotlib.patches import Polygon
+
     for k, ob in enumerate(plan.get("objects", [])):
         geom = ob.get("geometry", {})
         fp = _object_footprint(geom)
@@ -129,7 +146,10 @@ def draw_plan(ax, plan: dict[str, Any], tray=None, *, footprints: bool = True, l
             ax.plot(com[0] * 1e3, com[1] * 1e3, marker="s" if fp is None else "+", color="#333333", ms=6,
                     ls="none", zorder=6, label=lab if fp is None else None)
             ax.annotate(name, (com[0] * 1e3, com[1] * 1e3), xytext=(4, 4), textcoords="offset points", fontsize=7)
-    # paths, in execution order
+
+
+def _draw_paths(ax, plan: dict, max_paths_legend: int) -> None:
+    """Both grippers' paths in execution order: line, arrow, step number, penalised edges."""
     pen_label = "penalised edge (crosses an obstacle)"
     seen: dict[int, int] = {}
     for k, path in enumerate(plan["paths"], start=1):
@@ -163,7 +183,13 @@ def draw_plan(ax, plan: dict[str, Any], tray=None, *, footprints: bool = True, l
             ax.plot(P[[a, b], 0], P[[a, b], 1], "-", color=PENALISED_COLOR, lw=4.0, alpha=0.8, zorder=6.5,
                     solid_capstyle="round", label=pen_label)
             pen_label = None
-    # grasps
+
+
+def _draw_grasps(ax, plan: dict, tray=None) -> None:
+    """Start grasps (hollow circles) and targets (filled squares), with the gripper's footprints
+    (dashed at the start, solid at the targets) when ``tray`` is given."""
+    from matplotlib.patches import Polygon
+
     for which, mk, fill, ls in (("start", "o", "none", "--"), ("targets", "s", None, "-")):
         for g in (1, 2):
             gr = plan[which].get(str(g))
@@ -173,17 +199,19 @@ def draw_plan(ax, plan: dict[str, Any], tray=None, *, footprints: bool = True, l
             col = GRIPPER_COLORS[g]
             ax.plot(p[0] * 1e3, p[1] * 1e3, marker=mk, ms=7, mfc=fill or col, mec=col, mew=1.5, ls="none", zorder=10,
                     label=f"{'start' if which == 'start' else 'target'} of gripper {g} (node {gr['node']})")
-            if footprints and tray is not None:
+            if tray is not None:
                 width = 2.0 * float(np.dot(np.asarray(gr["position"]) - np.asarray(gr.get("grasp_point", gr["position"])),
                                            np.asarray(gr["normal"])))
                 for poly in gripper_footprint(tray, gr["position"], gr["normal"], gr["angle"], width):
                     ax.add_patch(Polygon(poly * 1e3, closed=True, fill=False, edgecolor=col, linestyle=ls,
                                          linewidth=0.7, alpha=0.7, zorder=5))
+
+
+def _draw_com(ax, plan: dict) -> None:
+    """The combined COM (a star) with its coordinates in the legend."""
     c = np.asarray(plan["com"], float)
     ax.plot(c[0] * 1e3, c[1] * 1e3, marker="*", ms=13, color="black", mec="white", mew=0.8, ls="none", zorder=11,
             label=f"COM ({c[0] * 1e3:.1f}, {c[1] * 1e3:.1f}) mm")
-    if legend:
-        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, frameon=False)
 
 
 def plan_title(plan: dict[str, Any]) -> str:
