@@ -166,8 +166,8 @@ def pair_cost_matrix(P1: np.ndarray, P2: np.ndarray, p_com: np.ndarray, weights:
             t = g.ra2 if g.ra2_perp is None else g.ra2_perp  # g is this function's own: reused
             np.multiply(weights.beta, t, out=t)
             J += t
-    J[_degenerate(nn)] = np.inf
-    J[np.isnan(J)] = np.inf
+    np.copyto(J, np.inf, where=_degenerate(nn))  # as J[mask] = inf, without the index arrays
+    np.copyto(J, np.inf, where=np.isnan(J))
     return J
 
 

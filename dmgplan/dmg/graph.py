@@ -185,12 +185,23 @@ class DMG:
         self._adj: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # (indptr, indices, arc_edge)
         self._arc_weights: list[float] | None = None
         self._edge_index: dict[tuple[int, int], int] | None = None
+        self._resolution: tuple[Any, Any, Resolution] | None = None  # (meta's entry, its copy, parsed)
 
     # ------------------------------------------------------------------ basic queries
     @property
     def resolution(self) -> Resolution:
-        """The sampling resolution recorded in ``meta`` (:class:`Resolution`)."""
-        return Resolution.from_meta(self.meta)
+        """The sampling resolution recorded in ``meta`` (:class:`Resolution`).
+
+        Parsed once and kept while ``meta["resolution"]`` is the same object with the same
+        contents (the planner asks for it thousands of times per batch).
+        """
+        res = self.meta.get("resolution") if isinstance(self.meta, dict) else None
+        hit = getattr(self, "_resolution", None)
+        if hit is not None and hit[0] is res and hit[1] == res:
+            return hit[2]
+        parsed = Resolution.from_meta(self.meta)
+        self._resolution = (res, dict(res) if isinstance(res, dict) else res, parsed)
+        return parsed
 
     @property
     def node_spacing(self) -> float:

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from dmgplan.geometry.vectors import cross3
+
 
 def _normalize(v, axis=-1):
     n = np.linalg.norm(v, axis=axis, keepdims=True)
@@ -45,7 +47,7 @@ def tangent_basis(normal):
     """Tangent basis ``(t1, t2)`` with ``t2 = n x t1``; shapes (..., 3) each."""
     n = np.asarray(normal, dtype=float)
     t1 = reference_tangent(n)
-    return t1, np.cross(n, t1)
+    return t1, cross3(n, t1)
 
 
 def approach_direction(normal, theta):
@@ -91,7 +93,7 @@ def gripper_rotation(normal, theta):
     n = np.asarray(normal, dtype=float)
     x = approach_direction(n, theta)
     n = np.broadcast_to(n, x.shape)
-    y = np.cross(n, x)
+    y = cross3(n, x)
     return np.stack([x, y, n], axis=-1)
 
 

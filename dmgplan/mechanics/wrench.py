@@ -16,6 +16,7 @@ from typing import NamedTuple
 import numpy as np
 
 from dmgplan.errors import InputError
+from dmgplan.geometry.vectors import cross3
 
 
 def gravity_force(mass, gravity=(0.0, 0.0, -9.80665)) -> np.ndarray:
@@ -144,7 +145,7 @@ def grasp_wrenches(p1, p2, p_com, f_com) -> GraspWrenches:
     ra = com_offset(p1, p2, p_com)
     f1 = (1.0 - r1p)[..., None] * fc
     f2 = (1.0 - r2p)[..., None] * fc
-    tau = np.cross(ra, fc)
+    tau = cross3(ra, fc)  # bit-identical to np.cross, without its argument handling
     return GraspWrenches(r1p, r2p, f1, f2, tau, ra, f2 - f1, tau)
 
 

@@ -67,15 +67,16 @@ def trajectory_json(traj, motion: MotionLimits) -> dict[str, Any]:
     """``trajectory`` block: duration, motion limits and the moving gripper's pose per sample."""
     g = traj.gripper - 1
     i = np.arange(len(traj.t))
-    pos, nrm, ang = traj.positions[i, g], traj.normals[i, g], traj.angles[i, g]
+    # whole arrays to lists once (the same Python floats and ints as per-sample indexing)
+    pos, nrm, ang = traj.positions[i, g].tolist(), traj.normals[i, g].tolist(), traj.angles[i, g].tolist()
+    t, grip = traj.t.tolist(), traj.gripper.tolist()
     return {
         "duration_s": traj.duration,
         "motion_limits": {"vmax_m_s": motion.vmax, "amax_m_s2": motion.amax,
                           "wmax_rad_s": motion.wmax, "alpha_max_rad_s2": motion.alpha_max},
         "samples": [
-            {"t": float(traj.t[k]), "gripper": int(traj.gripper[k]), "position": pos[k].tolist(),
-             "normal": nrm[k].tolist(), "angle": float(ang[k])}
-            for k in range(len(traj.t))
+            {"t": t[k], "gripper": grip[k], "position": pos[k], "normal": nrm[k], "angle": ang[k]}
+            for k in range(len(t))
         ],
     }
 

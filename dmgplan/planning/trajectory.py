@@ -374,11 +374,14 @@ def wrench_profile(traj: Trajectory, p_com, f_com, force_limit: float, torque_li
     force = np.stack([w.force1, w.force2], axis=1)
     torque = w.torque
     viol = []
-    for i in np.flatnonzero((force > force_limit).any(axis=1) | (torque > torque_limit)):
-        arms = [a + 1 for a in range(2) if force[i, a] > force_limit or torque[i] > torque_limit]
+    over = np.flatnonzero((force > force_limit).any(axis=1) | (torque > torque_limit)).tolist()
+    if over:  # Python floats (the same values) for the per-sample tests and the records
+        fl, tq, t, grip = force.tolist(), torque.tolist(), traj.t.tolist(), traj.gripper.tolist()
+    for i in over:
+        f, q = fl[i], tq[i]
+        arms = [a + 1 for a in range(2) if f[a] > force_limit or q > torque_limit]
         viol.append({
-            "index": int(i), "t": float(traj.t[i]), "moving_gripper": int(traj.gripper[i]), "arms": arms,
-            "force_N": force[i].tolist(), "torque_Nm": float(torque[i]),
-            "exceeds": sorted({"force" for a in range(2) if force[i, a] > force_limit} | ({"torque"} if torque[i] > torque_limit else set())),
+            "index": i, "t": t[i], "moving_gripper": grip[i], "arms": arms, "force_N": f, "torque_Nm": q,
+            "exceeds": sorted({"force" for a in range(2) if f[a] > force_limit} | ({"torque"} if q > torque_limit else set())),
         })
     return WrenchProfile(force, torque, w.force_error, w.torque_error, viol)

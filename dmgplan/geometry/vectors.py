@@ -1,0 +1,37 @@
+"""Small-vector arithmetic with less call overhead than the general numpy routines.
+
+The planner takes cross products of a few 3-vectors at a time, thousands of times per batch;
+:func:`numpy.cross` spends most of that time on argument handling (axis moves, broadcasting
+checks). :func:`cross3` computes the same components with the same floating-point operations
+(``a1 b2 - a2 b1``, ``a2 b0 - a0 b2``, ``a0 b1 - a1 b0``: one product, one product, one
+difference each), so its results are bit-identical to :func:`numpy.cross`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def cross3(a, b) -> np.ndarray:
+    """Cross product ``a x b`` of 3-vectors along the last axis, broadcasting leading axes.
+
+    Parameters
+    ----------
+    a, b : array_like, shape (..., 3)
+        Vectors (any unit); the leading shapes broadcast together.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        ``(a1 b2 - a2 b1, a2 b0 - a0 b2, a0 b1 - a1 b0)``, float, equal bit for bit to
+        ``numpy.cross(a, b)``.
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    np.subtract(a1 * b2, a2 * b1, out=out[..., 0])
+    np.subtract(a2 * b0, a0 * b2, out=out[..., 1])
+    np.subtract(a0 * b1, a1 * b0, out=out[..., 2])
+    return out
