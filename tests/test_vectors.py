@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from dmgplan.geometry.vectors import cross3
+from dmgplan.geometry.vectors import cross3, row_norms
 
 
 @pytest.mark.parametrize("sa, sb", [((3,), (3,)), ((50, 3), (50, 3)), ((50, 3), (3,)), ((3,), (7, 3)),
@@ -24,3 +24,21 @@ def test_cross3_hand_values_and_integer_input():
     assert cross3([0, 0, 1], [1, 0, 0]).tolist() == [0.0, 1.0, 0.0]
     assert cross3([2.0, 3.0, 4.0], [5.0, 6.0, 7.0]).tolist() == [3 * 7 - 4 * 6, 4 * 5 - 2 * 7, 2 * 6 - 3 * 5]
     assert cross3([1, 2, 3], [4, 5, 6]).dtype == float
+
+
+@pytest.mark.parametrize("shape", [(3,), (40, 3), (5, 7, 3), (0, 3), (6, 2)])
+@pytest.mark.parametrize("keepdims", [False, True])
+def test_row_norms_equal_numpy_bitwise(shape, keepdims):
+    rng = np.random.default_rng(5)
+    for scale in (1e-8, 1.0, 1e9):
+        x = rng.normal(size=shape) * scale
+        got = row_norms(x, keepdims=keepdims)
+        want = np.linalg.norm(x, axis=-1, keepdims=keepdims)
+        assert np.shape(got) == np.shape(want)
+        assert np.asarray(got).tobytes() == np.asarray(want).tobytes()
+
+
+def test_row_norms_hand_values():
+    assert row_norms([3, 4]) == 5.0
+    assert row_norms([[1.0, 2.0, 2.0], [0.0, 0.0, 0.0]]).tolist() == [3.0, 0.0]
+    assert row_norms([[-0.0, 0.0, 0.0]], keepdims=True).tolist() == [[0.0]]

@@ -24,6 +24,7 @@ import numpy as np
 
 from dmgplan.errors import DmgFormatError, InfeasibleError, InputError, UnreachableError
 from dmgplan.geometry.arcs import arc_length
+from dmgplan.geometry.vectors import row_norms
 from dmgplan.io import schemas
 from dmgplan.io.jsonio import read_json, write_json
 
@@ -111,7 +112,7 @@ def interpolate_contact(p0, p1, n0, n1, w0, w1, s):
     s = np.asarray(s, dtype=float)
     points = p0 + s[..., None] * (p1 - p0)
     nn = n0 + s[..., None] * (n1 - n0)
-    normals = nn / np.linalg.norm(nn, axis=-1, keepdims=True)
+    normals = nn / row_norms(nn, keepdims=True)  # = np.linalg.norm(nn, axis=-1, keepdims=True)
     widths = w0 + s * (w1 - w0)
     return points, normals, widths
 

@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from dmgplan.geometry.vectors import cross3
+from dmgplan.geometry.vectors import cross3, row_norms
 
 
 def _normalize(v, axis=-1):
-    n = np.linalg.norm(v, axis=axis, keepdims=True)
+    n = row_norms(v, keepdims=True) if axis == -1 else np.linalg.norm(v, axis=axis, keepdims=True)
     return v / np.where(n == 0, 1.0, n)
 
 

@@ -35,3 +35,25 @@ def cross3(a, b) -> np.ndarray:
     np.subtract(a2 * b0, a0 * b2, out=out[..., 1])
     np.subtract(a0 * b1, a1 * b0, out=out[..., 2])
     return out
+
+
+def row_norms(x, keepdims: bool = False) -> np.ndarray:
+    """Euclidean norms along the last axis, ``sqrt(sum_k x_k^2)``, shape (...) (or (..., 1)).
+
+    The formula :func:`numpy.linalg.norm` uses for ``axis=-1`` on real arrays (the squares summed
+    by ``numpy.add.reduce``, then ``numpy.sqrt``), without its argument handling: bit-identical to
+    ``numpy.linalg.norm(x, axis=-1, keepdims=keepdims)``.
+
+    Parameters
+    ----------
+    x : array_like, shape (..., k)
+        Real vectors (any unit).
+    keepdims : bool
+        Keep the last axis with length 1.
+    """
+    x = np.asarray(x)
+    if x.dtype.kind not in "fc":
+        x = x.astype(float)
+    if x.dtype.kind == "c":  # not used for complex vectors here: numpy's own routine
+        return np.linalg.norm(x, axis=-1, keepdims=keepdims)
+    return np.sqrt(np.add.reduce(x * x, axis=-1, keepdims=keepdims))

@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 
 from dmgplan.errors import InputError
-from dmgplan.geometry.vectors import cross3
+from dmgplan.geometry.vectors import cross3, row_norms
 
 
 def gravity_force(mass, gravity=(0.0, 0.0, -9.80665)) -> np.ndarray:
@@ -99,27 +99,27 @@ class GraspWrenches:
     @property
     def force1(self) -> np.ndarray:
         """``|f1|`` (N), shape (...)."""
-        return np.linalg.norm(self.f1, axis=-1)
+        return row_norms(self.f1)
 
     @property
     def force2(self) -> np.ndarray:
         """``|f2|`` (N), shape (...)."""
-        return np.linalg.norm(self.f2, axis=-1)
+        return row_norms(self.f2)
 
     @property
     def torque(self) -> np.ndarray:
         """``|tau|`` (N m) carried by each arm, shape (...)."""
-        return np.linalg.norm(self.tau, axis=-1)
+        return row_norms(self.tau)
 
     @property
     def force_error(self) -> np.ndarray:
         """``|f_e|`` (N), shape (...)."""
-        return np.linalg.norm(self.f_e, axis=-1)
+        return row_norms(self.f_e)
 
     @property
     def torque_error(self) -> np.ndarray:
         """``|tau_e|`` (N m), shape (...)."""
-        return np.linalg.norm(self.tau_e, axis=-1)
+        return row_norms(self.tau_e)
 
 
 def grasp_wrenches(p1, p2, p_com, f_com) -> GraspWrenches:
@@ -141,8 +141,9 @@ def grasp_wrenches(p1, p2, p_com, f_com) -> GraspWrenches:
         ``f_e = f2 - f1 = (r1' - r2') f_com``, ``tau_e = tau`` (eq. 7).
     """
     fc = np.asarray(f_com, dtype=float)
-    r1p, r2p = stick_projections(p1, p2, p_com)
-    ra = com_offset(p1, p2, p_com)
+    p1, p2, pc = (np.asarray(a, dtype=float) for a in (p1, p2, p_com))
+    r1p, r2p = stick_projections(p1, p2, pc)
+    ra = pc - (r1p[..., None] * p2 + r2p[..., None] * p1)  # com_offset, from the projections just computed
     f1 = (1.0 - r1p)[..., None] * fc
     f2 = (1.0 - r2p)[..., None] * fc
     tau = cross3(ra, fc)  # bit-identical to np.cross, without its argument handling
