@@ -42,3 +42,17 @@ def test_row_norms_hand_values():
     assert row_norms([3, 4]) == 5.0
     assert row_norms([[1.0, 2.0, 2.0], [0.0, 0.0, 0.0]]).tolist() == [3.0, 0.0]
     assert row_norms([[-0.0, 0.0, 0.0]], keepdims=True).tolist() == [[0.0]]
+
+
+def test_wrap_of_a_python_float_equals_numpy_mod_bitwise():
+    from dmgplan.geometry.arcs import TWO_PI, wrap
+
+    rng = np.random.default_rng(3)
+    values = np.concatenate([rng.normal(size=2000) * 20.0, [-1e-18, -0.0, 0.0, TWO_PI, -TWO_PI, 1e-300, -5e-324]])
+    for v in values.tolist():
+        want = np.mod(v, TWO_PI)
+        want = 0.0 if want >= TWO_PI else float(want)
+        got = wrap(v)
+        assert type(got) is float
+        assert np.float64(got).tobytes() == np.float64(want).tobytes(), v
+    assert wrap(-1e-18) == 0.0  # the float mod gives 2 pi, wrapped to 0

@@ -21,6 +21,9 @@ def wrap(theta):
     theta : float or array_like
         Angles in radians.
     """
+    if type(theta) is float:  # Python's float % is numpy's mod (fmod, then the divisor's sign)
+        r = theta % TWO_PI
+        return 0.0 if r >= TWO_PI else r
     out = np.mod(theta, TWO_PI)
     # mod can return 2 pi for tiny negative inputs
     return np.where(out >= TWO_PI, 0.0, out) if np.ndim(out) else (0.0 if out >= TWO_PI else float(out))
