@@ -72,7 +72,9 @@ def least_motion_pair(problem: BalanceProblem, J_star: float, tol: float = DEFAU
         J = pair_costs if pair_costs is not None else pair_cost(P1[sl], P2)
         # only the pairs within the slack (few), in row-major order so that ties go as over the
         # whole matrix: to the first pair
-        ii, jj = np.nonzero(J <= slack)
+        # (flat indices split by divmod: the same (i, j) in the same order as np.nonzero of the 2-D
+        # mask, several times faster)
+        ii, jj = np.divmod(np.flatnonzero(J <= slack), J.shape[1])
         if len(ii) == 0:
             continue
         motion = np.minimum(d1a[a + ii] + d2a[jj], d1b[a + ii] + d2b[jj])

@@ -68,7 +68,8 @@ def _clean_dict(obj: dict, zero_times: bool) -> dict:
             k = str(k)
         t = type(v)
         if t is float:
-            out[k] = 0.0 if zero_times and k.endswith("time_s") and _is_timing(k, v) else (get(v) or _round(v))
+            out[k] = 0.0 if zero_times and k.endswith("time_s") and _is_timing(k, v) else (
+                r if (r := get(v)) is not None else _round(v))
         elif t is str or v is None or t is bool:
             out[k] = v
         elif t is int:  # a timing (as _is_timing decides for an int) or the int itself
@@ -85,11 +86,11 @@ def _clean_dict(obj: dict, zero_times: bool) -> dict:
 
 
 def _clean_list(obj, zero_times: bool) -> list:
-    """:func:`_clean` of a plain list or tuple (floats rounded through the memo of :func:`_round`;
-    a memo hit of 0.0 falls through to :func:`_round`, which gives 0.0 again). Nested plain lists
+    """:func:`_clean` of a plain list or tuple (floats rounded through the memo of :func:`_round`,
+    looked up inline; a miss calls :func:`_round`). Nested plain lists
     (points, force pairs) and dicts (trajectory samples) go straight to their cleaners."""
     get = _ROUNDED.get
-    return [(get(v) or _round(v)) if type(v) is float else
+    return [(r if (r := get(v)) is not None else _round(v)) if type(v) is float else
             _clean_list(v, zero_times) if type(v) is list else
             _clean_dict(v, zero_times) if type(v) is dict else _clean(v, zero_times) for v in obj]
 
