@@ -56,3 +56,16 @@ def test_wrap_of_a_python_float_equals_numpy_mod_bitwise():
         assert type(got) is float
         assert np.float64(got).tobytes() == np.float64(want).tobytes(), v
     assert wrap(-1e-18) == 0.0  # the float mod gives 2 pi, wrapped to 0
+
+
+def test_unit_fractions_are_linspace_and_read_only():
+    from dmgplan.geometry.vectors import unit_fractions
+
+    for n in (1, 2, 3, 7, 10, 33, 250):
+        f = unit_fractions(n)
+        assert f.tobytes() == np.linspace(0.0, 1.0, n + 1).tobytes()
+        assert f[0] == 0.0 and f[-1] == 1.0 and len(f) == n + 1
+        assert unit_fractions(n) is f
+        with pytest.raises(ValueError):
+            f[0] = 1.0
+    assert unit_fractions(4).tolist() == [0.0, 0.25, 0.5, 0.75, 1.0]

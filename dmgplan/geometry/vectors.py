@@ -1,4 +1,4 @@
-"""Small-vector arithmetic with less call overhead than the general numpy routines.
+"""Small-array helpers with less call overhead than the general numpy routines.
 
 The planner takes cross products of a few 3-vectors at a time, thousands of times per batch;
 :func:`numpy.cross` spends most of that time on argument handling (axis moves, broadcasting
@@ -57,3 +57,22 @@ def row_norms(x, keepdims: bool = False) -> np.ndarray:
     if x.dtype.kind == "c":  # not used for complex vectors here: numpy's own routine
         return np.linalg.norm(x, axis=-1, keepdims=keepdims)
     return np.sqrt(np.add.reduce(x * x, axis=-1, keepdims=keepdims))
+
+
+_FRACTIONS: dict[int, np.ndarray] = {}
+
+
+def unit_fractions(n: int) -> np.ndarray:
+    """``numpy.linspace(0.0, 1.0, n + 1)``: the fractions ``0, 1/n, ..., 1`` of ``n`` equal steps,
+    shape (n + 1,).
+
+    Kept per ``n`` and read-only (slides and rotations are sampled with the same few counts at
+    every row of a batch); the values are numpy's own.
+    """
+    f = _FRACTIONS.get(n)
+    if f is None:
+        f = np.linspace(0.0, 1.0, n + 1)
+        f.setflags(write=False)
+        if len(_FRACTIONS) < 4096:
+            _FRACTIONS[n] = f
+    return f

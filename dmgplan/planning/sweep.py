@@ -22,6 +22,7 @@ from dmgplan.dmg.collision import GripperGeometry
 from dmgplan.dmg.graph import interpolate_contact
 from dmgplan.dmg.obstacles import Obstacle
 from dmgplan.geometry.arcs import wrap
+from dmgplan.geometry.vectors import unit_fractions
 
 SWEEP_STEP = 1e-3
 """Largest distance (m) between checked poses along a slide."""
@@ -87,7 +88,7 @@ def segment_poses(seg, step: float = SWEEP_STEP, angle_step: float = SWEEP_ANGLE
     """
     if seg.kind == "slide":
         n = max(int(math.ceil(float(np.linalg.norm(seg.p1 - seg.p0)) / step)), 1)
-        s = np.linspace(0.0, 1.0, n + 1)
+        s = unit_fractions(n)
         p, nn, w = interpolate_contact(seg.p0, seg.p1, seg.n0, seg.n1, seg.w0, seg.w1, s)
         return p, nn, w, np.full(n + 1, float(seg.theta0))
     n = max(int(math.ceil(abs(seg.dtheta) / angle_step)), 1)

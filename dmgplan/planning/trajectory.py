@@ -18,6 +18,7 @@ import numpy as np
 from dmgplan.dmg.graph import DMG, interpolate_contact
 from dmgplan.errors import InputError
 from dmgplan.geometry.arcs import TWO_PI, wrap
+from dmgplan.geometry.vectors import unit_fractions
 from dmgplan.mechanics.wrench import grasp_wrenches
 
 
@@ -290,7 +291,7 @@ def time_plan(dmg: DMG, segments_by_gripper: list[tuple[int, list[Segment]]], st
                 seg.duration = trapezoid_duration(dist, limits.wmax, limits.alpha_max)
                 n = max(int(math.ceil(dist / angle_spacing)), 1)
             # samples uniform in distance (so that the spacing is a true maximum); times from the trapezoid
-            frac = np.linspace(0.0, 1.0, n + 1)[1:]
+            frac = unit_fractions(n)[1:]
             vmax, amax = (limits.vmax, limits.amax) if seg.kind == "slide" else (limits.wmax, limits.alpha_max)
             tt = trapezoid_time(frac * dist, dist, vmax, amax) if dist > 0 else np.full(len(frac), seg.duration)
             if seg.kind == "slide":
