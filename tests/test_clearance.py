@@ -196,3 +196,12 @@ def test_plain_float_wrap_is_arcs_wrap():
     for x in vals:
         assert _wrap(float(x)) == wrap(float(x)) and type(_wrap(float(x))) is float, x
     assert math.isnan(_wrap(math.nan))
+
+
+def test_kept_arc_samples_equal_fresh_ones_on_every_node(dmg10):
+    from dmgplan.balance.angles import _arc_samples_kept, _full_circle, arc_samples
+
+    for n in range(dmg10.n_nodes):
+        kept = _arc_samples_kept(dmg10, n, _full_circle(dmg10, n))
+        assert kept.tobytes() == arc_samples(dmg10, n).tobytes()
+        assert not kept.flags.writeable

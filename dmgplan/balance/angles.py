@@ -53,6 +53,23 @@ def arc_samples(dmg: DMG, node: int) -> np.ndarray:
     return wrap(s + np.linspace(0.0, L, m)) if m > 1 else np.array([float(wrap(s))])
 
 
+_SAMPLES: dict[tuple[float, float, float, bool], np.ndarray] = {}
+
+
+def _arc_samples_kept(dmg: DMG, node: int, full: bool) -> np.ndarray:
+    """:func:`arc_samples` (read-only), kept per (arc start, arc end, angle step, full circle): the
+    same arcs are sampled at every row of a batch. ``full``: :func:`_full_circle` of the node."""
+    key = (float(dmg.arc_start[node]), float(dmg.arc_end[node]), dmg.resolution.angle_step, full)
+    th = _SAMPLES.get(key)
+    if th is None:
+        th = arc_samples(dmg, node)
+        th.setflags(write=False)
+        if len(_SAMPLES) >= 50_000:
+            _SAMPLES.clear()
+        _SAMPLES[key] = th
+    return th
+
+
 def _full_circle(dmg: DMG, node: int) -> bool:
     """Whether the gripper is free at every angle at a node: an arc (0, 2 pi) (which wraps to length
     0) or the builder's form of it, every sampled angle free, ``(0, (K - 1) step)``."""
@@ -101,7 +118,7 @@ def _first_angle(dmg: DMG, node: int, tray, obstacles, rule: str):
     node = dmg.node_id(node)
     full = _full_circle(dmg, node)
     mid = float(arc_middle(dmg.arc_start[node], dmg.arc_end[node])) if not full else float(wrap(dmg.arc_start[node] + math.pi))
-    th = arc_samples(dmg, node)
+    th = _arc_samples_kept(dmg, node, full)
     if rule == "middle" or tray is None or len(th) < 2:
         clr = float(gripper_clearance(dmg, node, [mid], tray, obstacles)[0]) if tray is not None else math.nan
         return TargetAngle(mid, "middle", clr), th, None
