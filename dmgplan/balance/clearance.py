@@ -43,7 +43,7 @@ def aabb_gap(lo1, hi1, lo2, hi2) -> np.ndarray:
     ndarray, shape (...)
     """
     gap = np.maximum(np.maximum(np.asarray(lo2) - hi1, np.asarray(lo1) - hi2), 0.0)
-    return np.sqrt(np.sum(gap * gap, axis=-1))
+    return np.sqrt(np.add.reduce(gap * gap, axis=-1))  # np.sum's own reduction, called directly
 
 
 def _obstacle_parts(obstacles) -> tuple[list, np.ndarray, np.ndarray]:
