@@ -18,6 +18,7 @@ import numpy as np
 from dmgplan.dmg.graph import DMG, interpolate_contact
 from dmgplan.errors import InputError
 from dmgplan.geometry.arcs import TWO_PI, wrap
+from dmgplan.geometry.vectors import unit_fractions
 from dmgplan.mechanics.wrench import grasp_wrenches
 
 
@@ -290,7 +291,7 @@ def time_plan(dmg: DMG, segments_by_gripper: list[tuple[int, list[Segment]]], st
                 seg.duration = trapezoid_duration(dist, limits.wmax, limits.alpha_max)
                 n = max(int(math.ceil(dist / angle_spacing)), 1)
             # samples uniform in distance (so that the spacing is a true maximum); times from the trapezoid
-            frac = np.linspace(0.0, 1.0, n + 1)[1:]
+            frac = unit_fractions(n)[1:]
             vmax, amax = (limits.vmax, limits.amax) if seg.kind == "slide" else (limits.wmax, limits.alpha_max)
             tt = trapezoid_time(frac * dist, dist, vmax, amax) if dist > 0 else np.full(len(frac), seg.duration)
             if seg.kind == "slide":
@@ -374,11 +375,14 @@ def wrench_profile(traj: Trajectory, p_com, f_com, force_limit: float, torque_li
     force = np.stack([w.force1, w.force2], axis=1)
     torque = w.torque
     viol = []
-    for i in np.flatnonzero((force > force_limit).any(axis=1) | (torque > torque_limit)):
-        arms = [a + 1 for a in range(2) if force[i, a] > force_limit or torque[i] > torque_limit]
+    over = np.flatnonzero((force > force_limit).any(axis=1) | (torque > torque_limit)).tolist()
+    if over:  # Python floats (the same values) for the per-sample tests and the records
+        fl, tq, t, grip = force.tolist(), torque.tolist(), traj.t.tolist(), traj.gripper.tolist()
+    for i in over:
+        f, q = fl[i], tq[i]
+        arms = [a + 1 for a in range(2) if f[a] > force_limit or q > torque_limit]
         viol.append({
-            "index": int(i), "t": float(traj.t[i]), "moving_gripper": int(traj.gripper[i]), "arms": arms,
-            "force_N": force[i].tolist(), "torque_Nm": float(torque[i]),
-            "exceeds": sorted({"force" for a in range(2) if force[i, a] > force_limit} | ({"torque"} if torque[i] > torque_limit else set())),
+            "index": i, "t": t[i], "moving_gripper": grip[i], "arms": arms, "force_N": f, "torque_Nm": q,
+            "exceeds": sorted({"force" for a in range(2) if f[a] > force_limit} | ({"torque"} if q > torque_limit else set())),
         })
     return WrenchProfile(force, torque, w.force_error, w.torque_error, viol)
