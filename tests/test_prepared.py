@@ -3,6 +3,7 @@ later loads read the arrays back, and say and compute the same."""
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import os
 import subprocess
@@ -38,6 +39,7 @@ def test_a_second_load_reads_the_prepared_mesh_and_says_the_same(tmp_path, path,
     assert len(_entries(cache)) == 1
     b = load_mesh(path, units=units)
     assert "trimesh" not in b.derived  # no Trimesh was made for it
+    assert b.sha256 == hashlib.sha256(path.read_bytes()).hexdigest()
     _same(a, b)
     assert b.describe() == a.describe()
     # what is derived from the mesh once is kept and read back: the centre of mass, the inside test's
@@ -77,15 +79,17 @@ def test_a_new_process_plans_on_the_prepared_mesh_without_trimesh(tmp_path):
 
 def test_the_key_follows_what_the_preparation_reads(tmp_path):
     raw = PAPER.read_bytes()
-    k = prepared.prepared_key(raw, ".stl", "mm", 1.0, None)
+    digest = hashlib.sha256(raw).hexdigest()
+    k = prepared.prepared_key(digest, ".stl", "mm", 1.0, None)
     T = np.eye(4)
     T[0, 3] = 0.01
-    others = {prepared.prepared_key(raw, ".stl", "m", 1.0, None), prepared.prepared_key(raw, ".stl", "mm", 2.0, None),
-              prepared.prepared_key(raw, ".stl", "mm", 1.0, T), prepared.prepared_key(raw + b" ", ".stl", "mm", 1.0, None),
-              prepared.prepared_key(raw, ".obj", "mm", 1.0, None)}
+    others = {prepared.prepared_key(digest, ".stl", "m", 1.0, None), prepared.prepared_key(digest, ".stl", "mm", 2.0, None),
+              prepared.prepared_key(digest, ".stl", "mm", 1.0, T),
+              prepared.prepared_key(hashlib.sha256(raw + b" ").hexdigest(), ".stl", "mm", 1.0, None),
+              prepared.prepared_key(digest, ".obj", "mm", 1.0, None)}
     assert k not in others and len(others) == 5
-    assert prepared.prepared_key(raw, ".STL", "mm", 1.0, np.eye(4) * 1.0) != k  # an identity pose is still a pose
-    assert prepared.prepared_key(raw, ".STL", "mm", 1.0, None) == k
+    assert prepared.prepared_key(digest, ".STL", "mm", 1.0, np.eye(4) * 1.0) != k  # an identity pose is still a pose
+    assert prepared.prepared_key(digest, ".STL", "mm", 1.0, None) == k
     # the same bytes under another name share the entry, and say where they came from
     copy = tmp_path / "copy.stl"
     copy.write_bytes(raw)

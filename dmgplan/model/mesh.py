@@ -450,13 +450,15 @@ def load_mesh(path, units: str | None = None, scale: float = 1.0, transform=None
         raise MeshError(f"unknown unit {units!r}; use one of {', '.join(UNIT_SCALE)}")
     if not (np.isfinite(scale) and scale > 0):
         raise MeshError(f"scale must be a positive number, got {scale}")
-    key = prepared.prepared_key(raw, ext, units, scale, transform)
+    digest = hashlib.sha256(raw).hexdigest()
+    key = prepared.prepared_key(digest, ext, units, scale, transform)
     entry = prepared.read_entry(key)
     if entry is None:
         from dmgplan.model.meshfile import prepare
 
         verts, faces, meta = prepare(path, raw, units, scale, transform)
         prepared.write_entry(key, verts, faces, meta)
+        entry = {"vertices": verts, "faces": faces, "meta": meta}
     else:
         verts, faces, meta = entry["vertices"], entry["faces"], entry["meta"]
         for w in meta["warnings"]:
@@ -464,13 +466,13 @@ def load_mesh(path, units: str | None = None, scale: float = 1.0, transform=None
     for r in meta["repairs"]:
         LOG.info("%s: %s", path.name, r)
     com = meta.get("com")
-    return TrayMesh(
+    mesh = TrayMesh(
         vertices=verts,
         faces=faces,
         source=path,
         units=units,
         scale=float(scale),
-        sha256=hashlib.sha256(raw).hexdigest(),
+        sha256=digest,
         repairs=list(meta["repairs"]),
         parts=int(meta["parts"]),
         closed=bool(meta["closed"]),
@@ -478,3 +480,5 @@ def load_mesh(path, units: str | None = None, scale: float = 1.0, transform=None
         prepared_key=key,
         com=None if com is None else np.asarray(com, dtype=float),
     )
+    mesh.derived["prepared_entry"] = entry  # what the store holds: read once per process
+    return mesh

@@ -63,13 +63,13 @@ def _code_digest() -> str:
     return h.hexdigest()
 
 
-def prepared_key(raw: bytes, ext: str, units: str | None, scale: float, transform) -> str:
+def prepared_key(digest: str, ext: str, units: str | None, scale: float, transform) -> str:
     """Hex key of a prepared mesh: what the preparation reads, and the versions of its code.
 
     Parameters
     ----------
-    raw : bytes
-        The mesh file's bytes.
+    digest : str
+        sha256 (hex) of the mesh file's bytes.
     ext : str
         The file's extension (``.stl``, ...): it decides the parser.
     units : str or None
@@ -84,7 +84,7 @@ def prepared_key(raw: bytes, ext: str, units: str | None, scale: float, transfor
                        "transform": T, "dmgplan": dmgplan.__version__, "code": _code_digest(),
                        "trimesh": _trimesh_version()},
                       sort_keys=True).encode()
-    return hashlib.sha256(head + b"\0" + hashlib.sha256(raw).digest()).hexdigest()[:32]
+    return hashlib.sha256(head + b"\0" + digest.encode()).hexdigest()[:32]
 
 
 def entry_path(key: str) -> Path:
