@@ -193,14 +193,14 @@ class TrayMesh:
 
     def solids(self) -> list:
         """Per part, its :class:`dmgplan.geometry.solids.SolidPart` on the collision surface."""
-        if "solids" not in self.derived:
-            from dmgplan.geometry.solids import SolidPart
+        return self._cached("solids", self._build_solids)
 
-            sizes = self._stored("collision_part_sizes", lambda: np.array([len(t) for t in self._collision_parts()]))
-            tris = np.split(self.collision_triangles(), np.cumsum(sizes)[:-1])
-            self.derived["solids"] = [SolidPart.build(tri, planes, (lo, hi))
-                                      for (lo, hi, planes, _), tri in zip(self._solid_parts(), tris)]
-        return self.derived["solids"]
+    def _build_solids(self) -> list:
+        from dmgplan.geometry.solids import SolidPart
+
+        sizes = self._stored("collision_part_sizes", lambda: np.array([len(t) for t in self._collision_parts()]))
+        tris = np.split(self.collision_triangles(), np.cumsum(sizes)[:-1])
+        return [SolidPart.build(tri, planes, (lo, hi)) for (lo, hi, planes, _), tri in zip(self._solid_parts(), tris)]
 
     def _hull_planes(self, k: int):
         """Face planes of part k's convex hull if the part is within 2 % of its volume, else None."""
@@ -244,12 +244,8 @@ class TrayMesh:
         few triangles as its shape needs (12 for a box subdivided into 768, or with jittered
         vertices). Other parts keep their own triangles.
         """
-        if "collision_triangles" not in self.derived:
-            self.derived["collision_triangles"] = self._stored("collision_triangles", self._collision_triangles)
-        return self.derived["collision_triangles"]
-
-    def _collision_triangles(self) -> np.ndarray:
-        return np.concatenate(self._collision_parts())
+        return self._cached("collision_triangles",
+                            lambda: self._stored("collision_triangles", lambda: np.concatenate(self._collision_parts())))
 
     def _collision_parts(self) -> list[np.ndarray]:
         """:meth:`collision_triangles` per part, each (C_k, 3, 3)."""
