@@ -287,3 +287,21 @@ def test_constructor_shapes():
         DMG(np.zeros((2, 3)), np.zeros((2, 3)), np.zeros(3), np.zeros(2), np.zeros(2), [0, 0], [0, 1],
             np.zeros((0, 2)), [], [], [])
     _ = copy.deepcopy(d.meta)
+
+
+def test_component_count_leaves_blocked_edges_out_as_networkx_counts_them(dmg10):
+    import networkx as nx
+
+    d = dmg10.copy()
+    assert d.n_components() == nx.number_connected_components(d.graph()) == 1
+    # block the edges crossing x = -50 mm, and the first 7 edges: the graph falls apart
+    costs = d.costs.copy()
+    x = d.grasp_points[:, 0]
+    cut = (x[d.edges[:, 0]] < -0.05) != (x[d.edges[:, 1]] < -0.05)
+    costs[cut] = np.inf
+    costs[:7] = np.inf
+    d.set_costs(costs)
+    g = nx.Graph()
+    g.add_nodes_from(range(d.n_nodes))
+    g.add_edges_from(map(tuple, d.edges[np.isfinite(costs)].tolist()))
+    assert d.n_components() == nx.number_connected_components(g) >= 2

@@ -115,7 +115,7 @@ def test_build_imports_no_schema_or_plot_library_and_no_mesh_library_once_the_me
     assert "trimesh" in mods  # it reads the mesh file
     assert not mods & {"jsonschema", "matplotlib", "dask"}, mods
     first = (files["dir"] / "b.dmg.json").read_bytes()
-    code, mods = loaded(*args)
+    code, mods = loaded(*[a for a in args if a != "-q"])  # with its summary line (component count)
     assert code == 0
     assert not mods & {"trimesh", "scipy", "networkx", "jsonschema", "matplotlib", "dask"}, mods
     assert _untimed(json.loads(first)) == _untimed(json.loads((files["dir"] / "b.dmg.json").read_text()))

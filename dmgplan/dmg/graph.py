@@ -254,12 +254,13 @@ class DMG:
         return arc_length(self.arc_start, self.arc_end)
 
     def n_components(self) -> int:
-        """Number of connected components of the graph."""
+        """Number of connected components of the graph (blocked edges left out, as in :meth:`graph`)."""
         if not self.n_nodes:
             return 0
-        import networkx as nx
+        from dmgplan.geometry.graphs import connected_components
 
-        return nx.number_connected_components(self.graph())
+        open_ = np.isfinite(self.costs)
+        return connected_components(self.n_nodes, self.edges[open_, 0], self.edges[open_, 1])[0]
 
     def node_id(self, ref: int | str) -> int:
         """Resolve a node reference: an integer id, a string of digits, or a label ``"sv:ac"``.
