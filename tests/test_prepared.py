@@ -77,6 +77,18 @@ def test_a_new_process_plans_on_the_prepared_mesh_without_trimesh(tmp_path):
     assert again.stdout.split() == ["False", "False"]
 
 
+def test_what_one_command_derived_serves_the_next_one_whole(tmp_path):
+    # a balance derives the collision surface only; a build after it also needs the inside test of
+    # each part of that surface, which must come from the store too, not from scipy's hulls again
+    env = dict(os.environ)
+    first = ("import sys; from dmgplan.model.mesh import load_mesh; load_mesh(sys.argv[1], units='mm').collision_triangles()")
+    then = ("import sys; from dmgplan.model.mesh import load_mesh; m = load_mesh(sys.argv[1], units='mm'); "
+            "print(m.contains([[0.0, 0.0, 0.001], [0.0, 0.0, 0.01]]).tolist(), 'trimesh' in sys.modules, 'scipy' in sys.modules)")
+    subprocess.run([sys.executable, "-c", first, str(PAPER)], env=env, check=True)
+    r = subprocess.run([sys.executable, "-c", then, str(PAPER)], env=env, capture_output=True, text=True, check=True)
+    assert r.stdout.split() == ["[True,", "False]", "False", "False"]
+
+
 def test_the_key_follows_what_the_preparation_reads(tmp_path):
     raw = PAPER.read_bytes()
     digest = hashlib.sha256(raw).hexdigest()

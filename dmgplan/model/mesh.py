@@ -198,8 +198,8 @@ class TrayMesh:
     def _build_solids(self) -> list:
         from dmgplan.geometry.solids import SolidPart
 
-        sizes = self._stored("collision_part_sizes", lambda: np.array([len(t) for t in self._collision_parts()]))
-        tris = np.split(self.collision_triangles(), np.cumsum(sizes)[:-1])
+        surface = self._collision_surface()
+        tris = np.split(surface["triangles"], np.cumsum(surface["part_sizes"])[:-1])
         return [SolidPart.build(tri, planes, (lo, hi)) for (lo, hi, planes, _), tri in zip(self._solid_parts(), tris)]
 
     def _hull_planes(self, k: int):
@@ -244,14 +244,17 @@ class TrayMesh:
         few triangles as its shape needs (12 for a box subdivided into 768, or with jittered
         vertices). Other parts keep their own triangles.
         """
-        return self._cached("collision_triangles",
-                            lambda: self._stored("collision_triangles", lambda: np.concatenate(self._collision_parts())))
+        return self._collision_surface()["triangles"]
 
-    def _collision_parts(self) -> list[np.ndarray]:
-        """:meth:`collision_triangles` per part, each (C_k, 3, 3)."""
-        return self._cached("collision_parts", lambda: [
-            tri if planes is None else _polytope_triangles(*planes, tri.reshape(-1, 3).mean(axis=0))
-            for _lo, _hi, planes, tri in self._solid_parts()])
+    def _collision_surface(self) -> dict:
+        """:meth:`collision_triangles` (``triangles``, (C, 3, 3)) and how many of them each part has
+        (``part_sizes``, (P,)), derived and stored together: one is no use without the other."""
+        return self._cached("collision_surface", lambda: self._stored("collision_surface", self._surface_arrays))
+
+    def _surface_arrays(self) -> dict:
+        parts = [tri if planes is None else _polytope_triangles(*planes, tri.reshape(-1, 3).mean(axis=0))
+                 for _lo, _hi, planes, tri in self._solid_parts()]
+        return {"triangles": np.concatenate(parts), "part_sizes": np.array([len(t) for t in parts], dtype=np.int64)}
 
     def _stored(self, name: str, compute):
         """What ``compute()`` derives from the mesh (an array, or a dict of arrays), read from the
