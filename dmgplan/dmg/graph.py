@@ -183,7 +183,7 @@ class DMG:
         self.base_costs = np.asarray(self.base_costs, dtype=float).reshape(e)
         self.costs = self.base_costs.copy() if self.costs is None else np.asarray(self.costs, float).reshape(e)
         self._graph = None  # networkx.Graph, built on demand
-        self._adj: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # (indptr, indices, arc_edge)
+        self._adj: tuple[list[int], list[int], np.ndarray] | None = None  # (indptr, indices, arc_edge)
         self._arc_weights: list[float] | None = None
         self._edge_index: dict[tuple[int, int], int] | None = None
         self._resolution: tuple[Any, Any, Resolution] | None = None  # (meta's entry, its copy, parsed)
@@ -342,13 +342,14 @@ class DMG:
         self._graph = None
         self._arc_weights = None
 
-    def _arcs(self) -> tuple[np.ndarray, np.ndarray, list[float]]:
+    def _arcs(self) -> tuple[list[int], list[int], list[float]]:
         """The compressed adjacency (:func:`dmgplan.geometry.graphs.adjacency`, cached: its structure
         is fixed) and the current arc weights (blocked edges infinite, zero costs raised to 1e-300)."""
         from dmgplan.geometry.graphs import adjacency
 
         if self._adj is None:
-            self._adj = adjacency(self.n_nodes, self.edges)
+            indptr, indices, arc_edge = adjacency(self.n_nodes, self.edges)
+            self._adj = (indptr.tolist(), indices.tolist(), arc_edge)  # lists: what the heap loop reads
         if self._arc_weights is None:
             self._arc_weights = np.maximum(self.costs, 1e-300)[self._adj[2]].tolist()
         return self._adj[0], self._adj[1], self._arc_weights

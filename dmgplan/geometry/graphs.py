@@ -153,9 +153,9 @@ def dijkstra(indptr, indices, weights, source: int) -> tuple[np.ndarray, np.ndar
 
     Parameters
     ----------
-    indptr, indices : array_like of int
+    indptr, indices : list or array_like of int
         The compressed adjacency (:func:`adjacency`).
-    weights : sequence of float, shape (len(indices),)
+    weights : list or array_like of float, shape (len(indices),)
         Weight of each arc.
     source : int
 
@@ -167,9 +167,9 @@ def dijkstra(indptr, indices, weights, source: int) -> tuple[np.ndarray, np.ndar
         Predecessor on a shortest path (:data:`UNREACHABLE` for the source and unreachable nodes).
         Of equal-cost predecessors the one settled first is kept.
     """
-    ptr = indptr.tolist() if isinstance(indptr, np.ndarray) else list(indptr)
-    head = indices.tolist() if isinstance(indices, np.ndarray) else list(indices)
-    w = weights.tolist() if isinstance(weights, np.ndarray) else list(weights)
+    # plain lists (what the loop indexes fastest) are used as they are: a caller running many
+    # searches on one graph converts once
+    ptr, head, w = (a if isinstance(a, list) else np.asarray(a).tolist() for a in (indptr, indices, weights))
     n = len(ptr) - 1
     inf = float("inf")
     dist = [inf] * n
