@@ -79,8 +79,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--step", type=float, default=5.0, help="DMG step (mm) and angle step (deg); the tutorial's is 5")
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args(argv)
+    from dmgplan.core.jsonio import read_json
     from dmgplan.io.documents import load_tray_for
-    from dmgplan.io.jsonio import read_json
     from dmgplan.viz import animate
 
     print(f"# Animations (load average {os.getloadavg()[0]:.2f}, {os.cpu_count()} CPUs)\n")

@@ -37,7 +37,7 @@ WORKER = textwrap.dedent(
     import numpy as np
     import dmgplan.dmg.build as build
     from dmgplan.geometry.kernels import winding_numbers
-    from dmgplan.io.jsonio import dumps
+    from dmgplan.core.jsonio import dumps
     from dmgplan.model.mesh import TrayMesh
     from dmgplan.model.tray import Tray
 

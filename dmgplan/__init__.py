@@ -15,7 +15,7 @@ cheap: :func:`load_tray`, :func:`build_dmg`, :func:`load_dmg`, :class:`Planner` 
 
 import logging
 
-__version__ = "0.1.0"
+from dmgplan.core.version import __version__
 
 logging.getLogger("dmgplan").addHandler(logging.NullHandler())
 

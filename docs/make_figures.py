@@ -318,12 +318,12 @@ def f3(x, d=3):
 def build_tutorial(out: Path, fast: bool) -> dict:
     from dmgplan import viz
     from dmgplan.balance.problem import combined_com
+    from dmgplan.core.jsonio import read_json
     from dmgplan.dmg.authors import load_authors_dmg
     from dmgplan.dmg.graph import DMG
     from dmgplan.estimation.com import estimate_from_log
     from dmgplan.estimation.simulate import simulate_tray_log
     from dmgplan.io.export import plan_poses
-    from dmgplan.io.jsonio import read_json
     from dmgplan.model.tray import Tray
 
     t_start = time.perf_counter()
@@ -583,7 +583,7 @@ def build_tutorial(out: Path, fast: bool) -> dict:
                 os.environ["DMGPLAN_CACHE"] = old_cache
 
     text = fill(TEMPLATE.read_text(), V)
-    from dmgplan.io.jsonio import atomic_write
+    from dmgplan.core.jsonio import atomic_write
 
     atomic_write(out / "tutorial.md", text)
     return {"sizes": sizes, "seconds": time.perf_counter() - t_start, "values": V}

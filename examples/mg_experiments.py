@@ -48,8 +48,8 @@ import numpy as np
 from dmgplan.control.composite import Composite, Controller
 from dmgplan.control.learning import LearningResult, greedy_policy, rollout, sarsa_lambda, shortest_path
 from dmgplan.control.mdp import GraspMDP, GraspState, PrunedMDP, condition, keeps_closure, prune_closure
+from dmgplan.core.jsonio import atomic_write
 from dmgplan.errors import InputError
-from dmgplan.io.jsonio import atomic_write
 
 RESOURCES = ("l", "r", "g")
 LR, LG, RG = condition("l", "r"), condition("l", "g"), condition("r", "g")

@@ -18,10 +18,10 @@ from typer.testing import CliRunner
 pytest.importorskip("matplotlib")
 from PIL import Image  # noqa: E402 - a matplotlib dependency
 
+from dmgplan.core.jsonio import write_json  # noqa: E402
 from dmgplan.errors import InputError  # noqa: E402
 from dmgplan.gait.options import GaitOptions  # noqa: E402
 from dmgplan.gait.planner import GaitPlanner  # noqa: E402
-from dmgplan.io.jsonio import write_json  # noqa: E402
 from dmgplan.model.tray import Tray  # noqa: E402
 from dmgplan.planning.planner import Planner  # noqa: E402
 from dmgplan.viz import animate  # noqa: E402

@@ -96,12 +96,12 @@ def test_corrupted_entry_is_rebuilt_with_a_warning(tray, cache, caplog, damage):
 
 def test_unwritable_cache_still_returns_the_dmg(tray, cache, caplog, monkeypatch):
     """A cache folder that cannot be written (read-only home, full disk) only costs a warning."""
-    import dmgplan.io.jsonio
+    import dmgplan.core.jsonio
 
     def refuse(*a, **k):
         raise PermissionError(13, "Permission denied")
 
-    monkeypatch.setattr(dmgplan.io.jsonio.tempfile, "mkstemp", refuse)
+    monkeypatch.setattr(dmgplan.core.jsonio.tempfile, "mkstemp", refuse)
     with caplog.at_level(logging.WARNING, logger="dmgplan"):
         dmg, hit = load_or_build(tray, STEP, ANGLE)
     assert not hit and dmg.n_nodes > 0

@@ -15,7 +15,7 @@ pytest.importorskip("distributed")
 
 from test_corpus import dmgplan_exe  # noqa: E402
 
-from dmgplan.io.jsonio import dumps  # noqa: E402
+from dmgplan.core.jsonio import dumps  # noqa: E402
 from dmgplan.model.objects import box_object  # noqa: E402
 from dmgplan.planning.batch import plan_many, read_com_file, run_batch_lines  # noqa: E402
 from dmgplan.planning.planner import Planner  # noqa: E402

@@ -12,11 +12,11 @@ import pytest
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from dmgplan.core.jsonio import dumps
 from dmgplan.dmg.authors import load_authors_dmg
 from dmgplan.dmg.build import build_dmg
 from dmgplan.dmg.graph import DMG, SCHEMA
 from dmgplan.errors import DmgFormatError, InputError, UnreachableError
-from dmgplan.io.jsonio import dumps
 from dmgplan.model.tray import Tray
 
 REF = Path(__file__).resolve().parent / "data" / "dmg_tray_13_20"

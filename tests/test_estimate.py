@@ -11,13 +11,13 @@ import pytest
 from dmgplan_cli.main import app
 from typer.testing import CliRunner
 
+from dmgplan.core.jsonio import dumps
 from dmgplan.errors import InputError
 from dmgplan.estimation.com import estimate, estimate_from_log
 from dmgplan.estimation.ftlog import make_log, write_log
 from dmgplan.estimation.kalman import kalman_filter, noise_matrix
 from dmgplan.estimation.observation import PAPER_OBSERVATION_NOISE, PAPER_PROCESS_NOISE, observations, skew
 from dmgplan.estimation.simulate import evenly_spaced_slides, simulate_log, simulate_tray_log
-from dmgplan.io.jsonio import dumps
 
 G = 9.80665
 P1 = np.array([-0.126, 0.0, 0.0025])

@@ -17,9 +17,9 @@ from dmgplan_cli.main import app
 from scipy.spatial.transform import Rotation
 from typer.testing import CliRunner
 
+from dmgplan.core.jsonio import read_json, write_json
 from dmgplan.errors import InputError
 from dmgplan.io import export
-from dmgplan.io.jsonio import read_json, write_json
 from dmgplan.model.tray import Tray
 from dmgplan.planning.planner import Planner
 

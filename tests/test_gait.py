@@ -27,6 +27,7 @@ from dmgplan.balance.problem import BalanceProblem
 from dmgplan.balance.solvers import solve
 from dmgplan.balance.weights import BalanceWeights
 from dmgplan.control.learning import shortest_path
+from dmgplan.core.jsonio import dumps
 from dmgplan.dmg.build import build_dmg
 from dmgplan.dmg.graph import DMG
 from dmgplan.errors import InfeasibleError, InputError
@@ -34,7 +35,6 @@ from dmgplan.gait.options import GaitOptions, SarsaOptions
 from dmgplan.gait.planner import GaitPlanner
 from dmgplan.gait.search import goal_pairs
 from dmgplan.gait.space import C1G, C12, CHECK_RTOL, Release, Slide, TrayGaitMDP, pruned_mdp
-from dmgplan.io.jsonio import dumps
 from dmgplan.mechanics.wrench import grasp_wrenches, gravity_force
 from dmgplan.model.gripper import Limits
 from dmgplan.model.tray import Tray

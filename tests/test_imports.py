@@ -49,7 +49,7 @@ def files(tmp_path_factory, _paper_dmg10) -> dict[str, Path]:
     d = tmp_path_factory.mktemp("imports")
     dmg = d / "paper10.dmg.json"
     _paper_dmg10.save(dmg)
-    from dmgplan.io.jsonio import write_json
+    from dmgplan.core.jsonio import write_json
     from dmgplan.model.tray import Tray
     from dmgplan.planning.planner import Planner
 

@@ -21,10 +21,10 @@ import pytest
 
 from dmgplan.balance.problem import BalanceProblem, combined_com
 from dmgplan.balance.solvers import solve
+from dmgplan.core.jsonio import dumps
 from dmgplan.dmg.cache import load_or_build
 from dmgplan.dmg.obstacles import Obstacle, ObstacleSet
 from dmgplan.errors import UnreachableError
-from dmgplan.io.jsonio import dumps
 from dmgplan.model.objects import box_object, load_object
 from dmgplan.planning.options import PlanOptions
 from dmgplan.planning.ordering import find_in_hand_paths
@@ -46,7 +46,7 @@ def error_schema() -> dict:
 
 
 def validate(plan: dict, schema: dict) -> dict:
-    """Validate the plan as written (through dmgplan.io.jsonio.dumps); returns the parsed JSON."""
+    """Validate the plan as written (through dmgplan.core.jsonio.dumps); returns the parsed JSON."""
     doc = json.loads(dumps(plan))
     jsonschema.Draft202012Validator(schema).validate(doc)
     return doc

@@ -20,6 +20,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from dmgplan.core.jsonio import dumps
 from dmgplan.dmg.graph import DMG
 from dmgplan.geometry.arcs import (
     TWO_PI,
@@ -32,7 +33,6 @@ from dmgplan.geometry.arcs import (
     runs_on_circle,
     wrap,
 )
-from dmgplan.io.jsonio import dumps
 from dmgplan.mechanics.wrench import com_offset, grasp_wrenches, gravity_force, stick_projections
 
 FAST = settings(max_examples=150, deadline=None, derandomize=True)

@@ -1,6 +1,6 @@
 """Failure behaviour as a feature: atomic outputs, Ctrl-C, a shared DMG cache, byte-identical output.
 
-- every output file goes through :func:`dmgplan.io.jsonio.atomic_write` (a static audit of the sources,
+- every output file goes through :func:`dmgplan.core.jsonio.atomic_write` (a static audit of the sources,
   and the write itself interrupted);
 - SIGINT during a long ``dmgplan build`` exits 130 with a message and leaves no file;
 - two ``dmgplan balance`` processes filling the same fresh cache at once both succeed;
@@ -23,8 +23,8 @@ from pathlib import Path
 import pytest
 from test_corpus import dmgplan_exe
 
+from dmgplan.core.jsonio import atomic_write, dumps
 from dmgplan.dmg.graph import DMG
-from dmgplan.io.jsonio import atomic_write, dumps
 
 ROOT = Path(__file__).resolve().parents[1]
 COARSE = ["--step", "20", "--angle-step", "20"]

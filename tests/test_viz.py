@@ -15,10 +15,10 @@ from dmgplan_cli.main import app
 from typer.testing import CliRunner
 
 from dmgplan import viz
+from dmgplan.core.jsonio import read_json, write_json
 from dmgplan.dmg.authors import load_authors_dmg
 from dmgplan.errors import InputError
 from dmgplan.geometry.frames import approach_direction
-from dmgplan.io.jsonio import read_json, write_json
 from dmgplan.model.gripper import Limits
 from dmgplan.model.objects import box_object
 from dmgplan.model.tray import Tray

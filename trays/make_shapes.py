@@ -14,7 +14,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from dmgplan.io.jsonio import atomic_write
+from dmgplan.core.jsonio import atomic_write
 from dmgplan.geometry.shapes import l_plate_with_hole
 
 HERE = Path(__file__).resolve().parent

@@ -92,14 +92,14 @@ def emit_text(text: str, out: Path | None = None) -> None:
         sys.stdout.write(text)
         sys.stdout.flush()
     else:
-        from dmgplan.io.jsonio import atomic_write
+        from dmgplan.core.jsonio import atomic_write
 
         atomic_write(out, text)
 
 
 def emit_json(obj: Any, out: Path | None = None, indent: int | None = 1) -> None:
     """Write a JSON document to ``out`` (atomically) or to stdout."""
-    from dmgplan.io.jsonio import dumps
+    from dmgplan.core.jsonio import dumps
 
     emit_text(dumps(obj, indent=indent) + "\n", out)
 

@@ -21,7 +21,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-import dmgplan
+from dmgplan.core.version import __version__
 from dmgplan.dmg.collision import GripperGeometry, tray_object
 from dmgplan.dmg.curved import SmoothSurface
 from dmgplan.dmg.graph import DMG
@@ -336,7 +336,7 @@ def _meta(tray: Tray, step: float, k: int, slide_step: float, smooth_angle: floa
         "resolution": {"step_m": step, "angle_step_rad": TWO_PI / k, "angle_samples": k, "slide_step_m": slide_step,
                        "smooth_angle_rad": smooth_angle, "rotation_weight_m_per_rad": rotation_weight},
         "gripper": g.to_dict(),
-        "build": {"time_s": build_time, "dmgplan_version": dmgplan.__version__, "points": int(points),
+        "build": {"time_s": build_time, "dmgplan_version": __version__, "points": int(points),
                   **stats},
     }
 

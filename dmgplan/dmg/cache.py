@@ -1,6 +1,6 @@
 """On-disk cache of built DMGs, keyed by mesh hash, units, gripper and resolution.
 
-The cache folder is :func:`dmgplan.io.cachedir.cache_dir` (``$DMGPLAN_CACHE`` or ``~/.cache/dmgplan``). Entries are DMG JSON files
+The cache folder is :func:`dmgplan.core.cachedir.cache_dir` (``$DMGPLAN_CACHE`` or ``~/.cache/dmgplan``). Entries are DMG JSON files
 written atomically (temp file + rename), so concurrent processes never see half a file: two
 processes building the same key at once both build, and the last rename wins with identical
 content.
@@ -13,10 +13,10 @@ import json
 import logging
 import math
 
+from dmgplan.core.cachedir import cache_dir
+from dmgplan.core.jsonio import dumps
 from dmgplan.dmg.graph import DMG
 from dmgplan.errors import InputError
-from dmgplan.io.cachedir import cache_dir
-from dmgplan.io.jsonio import dumps
 from dmgplan.model.tray import Tray
 
 LOG = logging.getLogger("dmgplan")

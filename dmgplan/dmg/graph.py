@@ -22,11 +22,11 @@ from typing import Any
 
 import numpy as np
 
+from dmgplan.core import schemas
+from dmgplan.core.jsonio import read_json, write_json
 from dmgplan.errors import DmgFormatError, InfeasibleError, InputError, UnreachableError
 from dmgplan.geometry.arcs import arc_length
 from dmgplan.geometry.vectors import row_norms
-from dmgplan.io import schemas
-from dmgplan.io.jsonio import read_json, write_json
 
 SCHEMA = schemas.DMG
 

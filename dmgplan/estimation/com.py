@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from dmgplan.core import schemas
 from dmgplan.errors import InputError
 from dmgplan.estimation.ftlog import FtLog, read_log, to_tray_frame
 from dmgplan.estimation.kalman import auto_observation_noise, kalman_filter, noise_matrix
@@ -44,7 +45,6 @@ from dmgplan.estimation.observation import (
     observability,
     observations,
 )
-from dmgplan.io import schemas
 
 LOG = logging.getLogger("dmgplan")
 

@@ -31,8 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+from dmgplan.core.jsonio import atomic_write
 from dmgplan.errors import InputError, LogFormatError
-from dmgplan.io.jsonio import atomic_write
 
 LOG = logging.getLogger("dmgplan")
 
@@ -351,5 +351,5 @@ def format_log(log: FtLog, comments: list[str] | None = None) -> str:
 
 
 def write_log(path: str | os.PathLike, log: FtLog, comments: list[str] | None = None) -> Path:
-    """Write a log as CSV, atomically (:func:`dmgplan.io.jsonio.atomic_write`); returns the path."""
+    """Write a log as CSV, atomically (:func:`dmgplan.core.jsonio.atomic_write`); returns the path."""
     return atomic_write(path, format_log(log, comments))

@@ -18,6 +18,7 @@ import numpy as np
 
 from dmgplan.control.learning import sarsa_lambda
 from dmgplan.control.mdp import closure_pruning_rule
+from dmgplan.core import schemas
 from dmgplan.dmg.graph import DMG
 from dmgplan.dmg.obstacles import SlideSamples
 from dmgplan.errors import InfeasibleError
@@ -34,7 +35,6 @@ from dmgplan.gait.search import (
     lazy_astar,
 )
 from dmgplan.gait.space import GaitSpace, TrayGaitMDP, pruned_mdp
-from dmgplan.io import schemas
 from dmgplan.mechanics.wrench import grasp_wrenches, gravity_force
 from dmgplan.model.gripper import Limits
 from dmgplan.model.objects import TrayObject

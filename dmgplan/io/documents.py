@@ -12,11 +12,11 @@ from typing import Any
 
 import numpy as np
 
+from dmgplan.core.schemas import DMG as DMG_SCHEMA
+from dmgplan.core.schemas import GAIT as GAIT_SCHEMA
+from dmgplan.core.schemas import PLACE as PLACE_SCHEMA
+from dmgplan.core.schemas import PLAN as PLAN_SCHEMA
 from dmgplan.errors import InputError
-from dmgplan.io.schemas import DMG as DMG_SCHEMA
-from dmgplan.io.schemas import GAIT as GAIT_SCHEMA
-from dmgplan.io.schemas import PLACE as PLACE_SCHEMA
-from dmgplan.io.schemas import PLAN as PLAN_SCHEMA
 
 LOG = logging.getLogger("dmgplan")
 

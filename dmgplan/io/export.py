@@ -34,12 +34,12 @@ from typing import Any
 
 import numpy as np
 
+from dmgplan.core import schemas
+from dmgplan.core.jsonio import atomic_write, read_json
 from dmgplan.errors import InputError
 from dmgplan.geometry.arcs import arc_length
 from dmgplan.geometry.frames import approach_direction, gripper_rotation, quaternion_from_matrix
-from dmgplan.io import schemas
 from dmgplan.io.documents import both_grippers
-from dmgplan.io.jsonio import atomic_write, read_json
 
 POSES_SCHEMA = schemas.POSES
 DMG_SCHEMA = schemas.DMG

@@ -24,8 +24,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from dmgplan.core import schemas as tags
 from dmgplan.errors import InputError
-from dmgplan.io import schemas as tags
 
 MAX_MESSAGE = 240
 """Longest problem description kept in a message (jsonschema quotes whole instances)."""

@@ -26,8 +26,8 @@ from typing import Any
 
 import numpy as np
 
+from dmgplan.core import schemas
 from dmgplan.errors import InputError
-from dmgplan.io import schemas
 
 SCHEMA = schemas.VERIFY
 ON_PATH_TOL = 5e-4

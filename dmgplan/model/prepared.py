@@ -5,7 +5,7 @@ needs trimesh, whose import alone costs more than half a second; a command that 
 cached DMG needs none of it. The prepared mesh (vertices and faces in metres, tray frame, after the
 repairs) is a pure function of the file's bytes, its extension, the units, the scale, the pose and
 the versions of dmgplan and trimesh, so it is stored under a hash of exactly those, in
-``<cache folder>/meshes/<key>.npz`` (:func:`dmgplan.io.cachedir.cache_dir`), with its report
+``<cache folder>/meshes/<key>.npz`` (:func:`dmgplan.core.cachedir.cache_dir`), with its report
 (repairs, parts, defects, the messages logged while preparing it) and, once computed, the solid's
 centre of mass. Entries are written atomically; an unreadable or foreign entry is ignored and
 rewritten. Nothing here is needed for correctness: with the cache folder unwritable, meshes are
@@ -77,11 +77,11 @@ def prepared_key(digest: str, ext: str, units: str | None, scale: float, transfo
     transform : array_like, shape (4, 4), or None
         Pose of the mesh in the tray frame.
     """
-    import dmgplan
+    from dmgplan.core.version import __version__
 
     T = None if transform is None else np.asarray(transform, dtype=float).round(12).ravel().tolist()
     head = json.dumps({"format": FORMAT, "ext": ext.lower(), "units": units, "scale": round(float(scale), 12),
-                       "transform": T, "dmgplan": dmgplan.__version__, "code": _code_digest(),
+                       "transform": T, "dmgplan": __version__, "code": _code_digest(),
                        "trimesh": _trimesh_version()},
                       sort_keys=True).encode()
     return hashlib.sha256(head + b"\0" + digest.encode()).hexdigest()[:32]
@@ -89,7 +89,7 @@ def prepared_key(digest: str, ext: str, units: str | None, scale: float, transfo
 
 def entry_path(key: str) -> Path:
     """The file of the entry ``key`` in the cache folder."""
-    from dmgplan.io.cachedir import cache_dir
+    from dmgplan.core.cachedir import cache_dir
 
     return cache_dir() / "meshes" / f"{key}.npz"
 
@@ -125,8 +125,8 @@ def write_entry(key: str, vertices: np.ndarray, faces: np.ndarray, meta: dict, *
     A folder that cannot be written is logged at debug level and skipped: the cache is an
     optimisation only.
     """
+    from dmgplan.core.jsonio import atomic_write
     from dmgplan.errors import InputError
-    from dmgplan.io.jsonio import atomic_write
 
     buf = io.BytesIO()
     meta = {**meta, "format": FORMAT}

@@ -24,8 +24,8 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
+from dmgplan.core import schemas
 from dmgplan.errors import DmgplanError, InputError
-from dmgplan.io import schemas
 
 ERROR_SCHEMA = schemas.PLAN_ERROR
 
@@ -115,8 +115,8 @@ def plan_row(planner, row: ComRow, mass: float | None = None) -> dict:
 
 
 def plan_line(planner, row: ComRow, mass: float | None = None, deterministic: bool | None = None) -> tuple[int, str]:
-    """One row as ``(exit code, JSON line)`` (:func:`dmgplan.io.jsonio.dumps`; ``deterministic`` as there)."""
-    from dmgplan.io.jsonio import dumps
+    """One row as ``(exit code, JSON line)`` (:func:`dmgplan.core.jsonio.dumps`; ``deterministic`` as there)."""
+    from dmgplan.core.jsonio import dumps
 
     rec = plan_row(planner, row, mass)
     return int(rec.get("exit_code", 0)), dumps(rec, deterministic=deterministic) + "\n"
@@ -219,7 +219,7 @@ def run_batch(planner, rows: list[ComRow], mass: float | None = None, jobs: int 
 def run_batch_lines(planner, rows: list[ComRow], mass: float | None = None, jobs: int = 1,
                     client=None) -> Iterator[tuple[int, str]]:
     """As :func:`run_batch`, but yields ``(exit_code, json_line)`` serialised in the workers
-    (deterministic :func:`dmgplan.io.jsonio.dumps`; ``exit_code`` 0 for a plan)."""
+    (deterministic :func:`dmgplan.core.jsonio.dumps`; ``exit_code`` 0 for a plan)."""
     if client is not None:
         from dmgplan.planning.cluster import map_rows
 

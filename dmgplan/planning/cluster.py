@@ -81,7 +81,7 @@ def map_rows(client, planner, rows: Sequence, mass: float | None = None, *, line
     retries : int
         Retries of a chunk whose task raised (a lost worker's chunks are recomputed anyway).
     """
-    from dmgplan.io.jsonio import deterministic_env
+    from dmgplan.core.jsonio import deterministic_env
 
     if chunk < 1:
         raise InputError(f"chunk must be >= 1, got {chunk}")

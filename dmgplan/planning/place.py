@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from dmgplan.core import schemas
 from dmgplan.errors import InfeasibleError, InputError
-from dmgplan.io import schemas
 from dmgplan.mechanics.wrench import grasp_wrenches, gravity_force
 
 SCHEMA = schemas.PLACE

@@ -19,10 +19,10 @@ from dmgplan.balance.problem import BalanceProblem, combined_com
 from dmgplan.balance.solvers import SolverResult, solve, solve_all
 from dmgplan.balance.tiebreak import least_motion_pair
 from dmgplan.balance.weights import BalanceWeights
+from dmgplan.core import schemas
 from dmgplan.dmg.graph import DMG
 from dmgplan.dmg.obstacles import ObstacleSet, SlideSamples
 from dmgplan.errors import InputError, LimitExceededError, UnreachableError
-from dmgplan.io import schemas
 from dmgplan.mechanics.wrench import gravity_force
 from dmgplan.model.objects import TrayObject
 from dmgplan.model.tray import Tray

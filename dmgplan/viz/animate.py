@@ -33,9 +33,9 @@ from typing import Any
 
 import numpy as np
 
+from dmgplan.core.jsonio import atomic_write, read_json
 from dmgplan.errors import InputError
 from dmgplan.io.documents import both_grippers, file_kind, load_tray_for, plan_view
-from dmgplan.io.jsonio import atomic_write, read_json
 from dmgplan.viz.plan import draw_plan, gripper_footprint, plan_title
 from dmgplan.viz.profile import draw_profile
 from dmgplan.viz.theme import DPI, GRIPPER_COLORS, new_figure, require_matplotlib, style

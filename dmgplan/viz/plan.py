@@ -9,9 +9,9 @@ from typing import Any
 
 import numpy as np
 
+from dmgplan.core.schemas import GAIT as GAIT_SCHEMA
 from dmgplan.geometry.frames import gripper_rotation
 from dmgplan.io.documents import plan_view
-from dmgplan.io.schemas import GAIT as GAIT_SCHEMA
 from dmgplan.viz.theme import (
     GRIPPER_COLORS,
     LABEL_OFFSETS,

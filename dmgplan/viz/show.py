@@ -13,9 +13,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from dmgplan.core.jsonio import atomic_write, read_json
 from dmgplan.errors import InputError
 from dmgplan.io.documents import file_kind, load_tray_for, plan_view
-from dmgplan.io.jsonio import atomic_write, read_json
 from dmgplan.viz.dmg import dmg_figure
 from dmgplan.viz.plan import plan_figure
 from dmgplan.viz.profile import profile_figure

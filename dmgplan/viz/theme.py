@@ -10,8 +10,8 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from dmgplan.core.jsonio import atomic_write
 from dmgplan.errors import InputError
-from dmgplan.io.jsonio import atomic_write
 
 LOG = logging.getLogger("dmgplan")
 

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import typer
 
+from dmgplan.core.jsonio import atomic_write
 from dmgplan.errors import InputError
-from dmgplan.io.jsonio import atomic_write
 
 from .. import options as opt
 from ..common import emit_json, err, handle_errors, setup_logging

@@ -60,9 +60,9 @@ def register(app: typer.Typer) -> None:
         dmgplan export paper_tray.dmg.json --format glb --out dmg.glb
         """
         setup_logging(quiet)
+        from dmgplan.core.jsonio import read_json
         from dmgplan.io.documents import file_kind, load_tray_for
         from dmgplan.io.export import export_glb, export_plan
-        from dmgplan.io.jsonio import read_json
 
         doc = read_json(file)
         kind = file_kind(doc, str(file))

@@ -31,11 +31,11 @@ def register(app: typer.Typer) -> None:
         Example: dmgplan verify plan.json --dmg paper.dmg.json
         """
         setup_logging(quiet)
+        from dmgplan.core.jsonio import read_json
         from dmgplan.dmg.cache import load_or_build
         from dmgplan.dmg.graph import DMG
         from dmgplan.errors import InputError
         from dmgplan.io.documents import load_tray_for
-        from dmgplan.io.jsonio import read_json
         from dmgplan.io.verify import verify_plan
 
         doc = read_json(plan)
