@@ -1,6 +1,6 @@
 """Regenerate the curved-surface DMG figures of docs/dmg.md (docs/figures/dmg_*.png).
 
-The three test objects of tests/test_curved.py, made with ``trimesh.creation`` (mm) and built with
+The three test objects of tests/dmg/test_curved.py, made with ``trimesh.creation`` (mm) and built with
 the bundled YuMi gripper at 5 mm / 5 deg: a round plate (cylinder r 150, h 6, 96 sections), a thick
 disc (r 20, h 20) and a 40 mm sphere. Each figure has a top view drawn by :mod:`dmgplan.viz`
 (nodes coloured by component, arcs as fans) and a side view (x-z) of the nodes and edges. The

@@ -3,12 +3,12 @@
 import csv
 import runpy
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from support import EXAMPLES
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))  # the paper's experiments live there
+sys.path.insert(0, str(EXAMPLES))  # the paper's experiments live there
 
 from mg_experiments import (  # noqa: E402
     TABLE1,
@@ -143,7 +143,6 @@ def test_learning_curve_png_without_matplotlib(curve, tmp_path, monkeypatch):
 
 
 # -- the example scripts ----------------------------------------------------------------------------
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def test_example_scripts_run(tmp_path, capsys):

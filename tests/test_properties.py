@@ -2,7 +2,7 @@
 
 Each property is stated against an independent model: the wrench model against the geometry of the
 grasp line (distances, the lever rule), arcs against a densely sampled circle and against rotations
-of the whole configuration (tests/test_arcs.py checks grid arcs against a brute-force set model;
+of the whole configuration (tests/geometry/test_arcs.py checks grid arcs against a brute-force set model;
 here the arcs have arbitrary float end points), DMG JSON against a second round trip, and the
 planner against the DMG's edges and the discrete optimum of Problem 1. Runs are derandomized.
 """

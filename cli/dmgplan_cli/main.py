@@ -3,7 +3,7 @@
 Commands are registered lazily: ``dmgplan --help`` lists them from :data:`COMMANDS` (name ->
 module, one-line help) without importing any, and ``dmgplan CMD`` imports only ``CMD``'s module,
 so that a command pays only for the libraries it uses (``tests/test_imports.py`` checks which
-heavy modules each command loads; ``tests/test_cli_lazy.py`` that the table matches the commands).
+heavy modules each command loads, and that the table matches the commands).
 """
 
 from __future__ import annotations

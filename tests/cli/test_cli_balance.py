@@ -17,6 +17,7 @@ from pathlib import Path
 import jsonschema
 import pytest
 from dmgplan_cli.main import app
+from support import DMGPLAN
 from typer.testing import CliRunner
 
 from dmgplan.balance.problem import combined_com
@@ -116,7 +117,7 @@ def test_object_yaml_without_com(dmg_file, tray, tmp_path):
 
 
 def test_console_script_as_a_subprocess(dmg_file, tmp_path, schema):
-    exe = Path(sys.executable).parent / "dmgplan"
+    exe = Path(DMGPLAN)
     assert exe.is_file(), f"console script not found next to {sys.executable}"
     env = {"DMGPLAN_CACHE": str(tmp_path / "cache"), "PATH": str(exe.parent), "HOME": str(tmp_path)}
     p = subprocess.run([str(exe), "balance", *COM, "--dmg", str(dmg_file)], capture_output=True, text=True, env=env, timeout=120)

@@ -6,7 +6,6 @@ import json
 import math
 import os
 import re
-import shutil
 import stat
 import subprocess
 import sys
@@ -17,6 +16,7 @@ import pytest
 import typer
 import yaml
 from dmgplan_cli.main import app
+from support import AUTHORS_DMG, DMGPLAN
 from typer.testing import CliRunner
 
 import dmgplan
@@ -26,17 +26,12 @@ from dmgplan.model.reader import bundled_dir
 MESHES = bundled_dir() / "meshes"
 PAPER_STL = MESHES / "dmg_tray.stl"
 WALLED_OBJ = MESHES / "pybullet_tray" / "tray_textured4.obj"
-_REF = Path(__file__).resolve().parent / "data" / "dmg_tray_13_20"
+_REF = AUTHORS_DMG
 COARSE = ["--step", "20", "--angle-step", "20"]
 
 
 def run(*args: str):
     return CliRunner().invoke(app, [str(a) for a in args])
-
-
-def _exe() -> str:
-    exe = Path(sys.executable).parent / "dmgplan"
-    return str(exe) if exe.exists() else (shutil.which("dmgplan") or "dmgplan")
 
 
 def _one_error_line(r, code: int = 2) -> str:
@@ -439,7 +434,7 @@ def test_path_bad_input(paper, args, needle):
 
 # ---------------------------------------------------------------------------- as a real process
 def test_build_info_path_as_subprocesses(tmp_path):
-    exe = _exe()
+    exe = DMGPLAN
     out = tmp_path / "p.json"
     p = subprocess.run([exe, "build", *COARSE, "--out", str(out)], capture_output=True, text=True, timeout=180)
     assert p.returncode == 0, p.stderr

@@ -11,24 +11,17 @@ from __future__ import annotations
 
 import os
 import shlex
-import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 import yaml
+from support import CORPUS, DMGPLAN, check_one_error_line
 
-CORPUS = Path(__file__).resolve().parent / "corpus"
 FILES = CORPUS / "files"
 CASES = yaml.safe_load((CORPUS / "cases.yaml").read_text())
 SLOW = {c["id"] for c in CASES if c.get("slow")}
-
-
-def dmgplan_exe() -> str:
-    """The console script installed next to this interpreter (or on PATH)."""
-    exe = Path(sys.executable).parent / "dmgplan"
-    return str(exe) if exe.exists() else (shutil.which("dmgplan") or "dmgplan")
 
 
 @pytest.fixture(scope="session")
@@ -46,7 +39,7 @@ def run_case(case: dict, tmp: Path, cache: Path) -> subprocess.CompletedProcess:
         args.append(word)
     env = dict(os.environ, DMGPLAN_CACHE=str(cache), COLUMNS="100")
     env.pop("DMGPLAN_DEBUG", None)
-    return subprocess.run([dmgplan_exe(), *args], cwd=tmp, env=env, capture_output=True, text=True, timeout=120)
+    return subprocess.run([DMGPLAN, *args], cwd=tmp, env=env, capture_output=True, text=True, timeout=120)
 
 
 def check_case(case: dict, r: subprocess.CompletedProcess, tmp: Path) -> None:
@@ -64,18 +57,6 @@ def check_case(case: dict, r: subprocess.CompletedProcess, tmp: Path) -> None:
         assert case.get("output") or not written, f"a failed command left files {written}: {where}"
         if case.get("lines", "one") == "one":
             check_one_error_line(r.stderr, r.returncode, where)
-
-
-def check_one_error_line(stderr: str, code: int, where: str = "") -> None:
-    """stderr ends with the only ``dmgplan: error:`` line; before it only ``dmgplan: warning:`` lines,
-    and for an infeasible problem (exit 1, found after work began) also ``dmgplan:`` status lines."""
-    lines = stderr.strip().splitlines()
-    assert lines and lines[-1].startswith("dmgplan: error: "), f"the last line is not the error: {where}"
-    before = lines[:-1]
-    assert not any(ln.startswith("dmgplan: error:") for ln in before), f"more than one error line: {where}"
-    allowed = "dmgplan: warning: " if code == 2 else "dmgplan: "
-    stray = [ln for ln in before if not ln.startswith(allowed)]
-    assert not stray, f"lines other than warnings before the error: {stray}: {where}"
 
 
 @pytest.mark.parametrize(

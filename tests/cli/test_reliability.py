@@ -21,12 +21,11 @@ import time
 from pathlib import Path
 
 import pytest
-from test_corpus import dmgplan_exe
+from support import DMGPLAN, PACKAGE, ROOT
 
 from dmgplan.core.jsonio import atomic_write, dumps
 from dmgplan.dmg.graph import DMG
 
-ROOT = Path(__file__).resolve().parents[1]
 COARSE = ["--step", "20", "--angle-step", "20"]
 
 
@@ -95,7 +94,7 @@ def _loaded(pid: int, name: str) -> bool:
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 def test_sigint_during_a_build_exits_130_and_leaves_no_file(tmp_path):
     out = tmp_path / "fine.dmg.json"
-    p = subprocess.Popen([dmgplan_exe(), "build", "--step", "2", "--angle-step", "5", "--out", str(out)],
+    p = subprocess.Popen([DMGPLAN, "build", "--step", "2", "--angle-step", "5", "--out", str(out)],
                          cwd=tmp_path, env=_env(tmp_path / "cache"), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                          text=True, preexec_fn=_default_sigint)
     # wait until the build is under way (python-fcl is imported by the build itself), then ~1 s more
@@ -125,7 +124,7 @@ def test_sigint_during_a_build_exits_130_and_leaves_no_file(tmp_path):
 def test_two_processes_fill_one_fresh_cache(tmp_path):
     cache = tmp_path / "cache"
     # the default 5 mm / 5 deg: long enough a build that both processes miss the cache and build
-    args = [dmgplan_exe(), "balance", "--com", "0.05", "0.02", "--step", "5", "--angle-step", "5"]
+    args = [DMGPLAN, "balance", "--com", "0.05", "0.02", "--step", "5", "--angle-step", "5"]
     env = _env(cache, DMGPLAN_DETERMINISTIC="1")
     procs = [subprocess.Popen([*args, "--out", str(tmp_path / f"plan{i}.json")], env=env, stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True) for i in (1, 2)]
@@ -180,7 +179,7 @@ def _run_all(work: Path, cache: Path, env_extra: dict, outputs=tuple(RUNS)) -> d
     env = _env(cache, **env_extra)
     for name in outputs:
         args = [*RUNS[name], "--quiet", "--out", name]
-        r = subprocess.run([dmgplan_exe(), *args], cwd=work, env=env, capture_output=True, text=True, timeout=300)
+        r = subprocess.run([DMGPLAN, *args], cwd=work, env=env, capture_output=True, text=True, timeout=300)
         assert r.returncode == 0, (args, r.stderr)
     return {p.name: p.read_bytes() for p in sorted(work.iterdir())}
 
@@ -236,7 +235,7 @@ def test_library_error_messages_name_no_cli_flag():
     import ast
     import re
 
-    root = Path(__file__).resolve().parents[1] / "dmgplan"
+    root = PACKAGE
     flag = re.compile(r"(?<![\w-])--[a-z][a-z-]+")
     offenders = []
     for path in sorted(root.rglob("*.py")):

@@ -1,4 +1,4 @@
-# The bad-input corpus: every case runs `dmgplan ARGS` as a subprocess (tests/test_corpus.py).
+# The bad-input corpus: every case runs `dmgplan ARGS` as a subprocess (tests/cli/test_corpus.py).
 #
 #   id:      unique name
 #   args:    the command line after `dmgplan` (shell words). Placeholders: {files} = tests/corpus/files,

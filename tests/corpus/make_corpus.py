@@ -1,4 +1,4 @@
-"""Write the bad-input corpus (tests/corpus/files/) used by tests/test_corpus.py.
+"""Write the bad-input corpus (tests/corpus/files/) used by tests/cli/test_corpus.py.
 
 Every file is generated here, deterministically (fixed seeds, no timestamps), so that the corpus
 can be regenerated and reviewed: ``python tests/corpus/make_corpus.py``. The expected outcome of each

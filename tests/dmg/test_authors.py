@@ -8,12 +8,12 @@ import logging
 import math
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from dmgplan_cli.main import app
+from support import AUTHORS_DMG, DMGPLAN
 from typer.testing import CliRunner
 
 from dmgplan.dmg.authors import angle_step_degrees, detect_name, load_authors_dmg
@@ -22,8 +22,7 @@ from dmgplan.errors import DmgFormatError
 from dmgplan.geometry.arcs import arc_contains, arc_intersection, arc_length, arc_middle
 from dmgplan.geometry.frames import approach_direction
 
-_HERE = Path(__file__).resolve().parent
-REF = _HERE / "data" / "dmg_tray_13_20"  # the authors' DMG of the paper's tray, shipped with the tests
+REF = AUTHORS_DMG  # the authors' DMG of the paper's tray, shipped with the tests
 
 NAME = "tray_13_20"
 STEP = math.radians(20.0)
@@ -395,21 +394,16 @@ def test_cli_bad_folder(tmp_path):
     assert len(lines) == 1 and lines[0].startswith("dmgplan: error: ") and "999:0" in lines[0]
 
 
-def _exe() -> str:
-    exe = Path(sys.executable).parent / "dmgplan"
-    return str(exe) if exe.exists() else (shutil.which("dmgplan") or "dmgplan")
-
-
 def test_cli_subprocess(tmp_path, dmg):
     out = tmp_path / "ref.dmg.json"
-    p = subprocess.run([_exe(), "import-dmg", str(REF), "--out", str(out)], capture_output=True, text=True, timeout=120)
+    p = subprocess.run([DMGPLAN, "import-dmg", str(REF), "--out", str(out)], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
     assert len(p.stderr.strip().splitlines()) == 1 and "84 nodes" in p.stderr
     assert DMG.load(out).equals(dmg)
 
     bad = _copy(tmp_path)
     (bad / f"node_position_{NAME}.txt").unlink()
-    p = subprocess.run([_exe(), "import-dmg", str(bad), "--out", str(tmp_path / "x.json")], capture_output=True, text=True, timeout=120)
+    p = subprocess.run([DMGPLAN, "import-dmg", str(bad), "--out", str(tmp_path / "x.json")], capture_output=True, text=True, timeout=120)
     assert p.returncode == 2
     assert p.stdout == ""
     assert len(p.stderr.strip().splitlines()) == 1

@@ -15,19 +15,19 @@ from __future__ import annotations
 
 import math
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 from scipy.spatial import cKDTree
+from support import AUTHORS_DMG, TRAYS
 
 from dmgplan.dmg.build import build_dmg
 from dmgplan.errors import EmptyDmgError, InputError
 from dmgplan.geometry.arcs import arc_contains, arc_middle, arcs_to_mask
 from dmgplan.model.tray import Tray
 
-REF = Path(__file__).resolve().parent / "data" / "dmg_tray_13_20"
+REF = AUTHORS_DMG
 X0, X1, Y0, Y1, Z0, Z1 = -0.136, 0.164, -0.100, 0.100, 0.0, 0.005
 CLEAR = 1e-4
 WIDTH = 0.005
@@ -304,7 +304,7 @@ def test_corner_splits_5mm(dmg5):
 
 # ---------------------------------------------------------------------- the tall tray and grippers
 def _gripper_file(tmp_path, max_opening):
-    src = Path(__file__).resolve().parents[1] / "trays" / "grippers" / "yumi.yaml"
+    src = TRAYS / "grippers" / "yumi.yaml"
     d = yaml.safe_load(src.read_text())
     d["name"] = f"narrow{round(max_opening * 1000)}"
     d["max_opening"] = max_opening
@@ -439,7 +439,7 @@ def test_default_resolution_builds(timed_dmg5):
 
 def test_the_analytic_comparison_is_sensitive(tmp_path):
     """A palm 4 mm wider than the model's (64 mm instead of 60) must show up as disagreements."""
-    src = Path(__file__).resolve().parents[1] / "trays" / "grippers" / "yumi.yaml"
+    src = TRAYS / "grippers" / "yumi.yaml"
     d = yaml.safe_load(src.read_text())
     d["boxes"][2]["size"][1] = 0.064
     p = tmp_path / "wide_palm.yaml"

@@ -5,12 +5,12 @@ from __future__ import annotations
 import copy
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
+from support import AUTHORS_DMG
 
 from dmgplan.core.jsonio import dumps
 from dmgplan.dmg.authors import load_authors_dmg
@@ -19,7 +19,7 @@ from dmgplan.dmg.graph import DMG, SCHEMA
 from dmgplan.errors import DmgFormatError, InputError, UnreachableError
 from dmgplan.model.tray import Tray
 
-REF = Path(__file__).resolve().parent / "data" / "dmg_tray_13_20"
+REF = AUTHORS_DMG
 
 
 @pytest.fixture(scope="module")

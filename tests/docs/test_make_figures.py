@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import importlib.util
 import re
-from pathlib import Path
 
 import pytest
+from support import DOCS
 
 pytest.importorskip("matplotlib")
 
-SCRIPT = Path(__file__).resolve().parents[1] / "docs" / "make_figures.py"
+SCRIPT = DOCS / "make_figures.py"
 
 
 def _load():

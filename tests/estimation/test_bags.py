@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import subprocess
 import sys
 from dataclasses import replace
@@ -18,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from dmgplan_cli.main import app
+from support import DMGPLAN
 from typer.testing import CliRunner
 
 if os.environ.get("DMGPLAN_REQUIRE_ROS"):
@@ -393,8 +393,7 @@ def test_balance_ft_log_from_a_bag(tmp_path, tray, dmg10):
 
 
 def test_cli_bag_as_subprocess(tmp_path):
-    exe = shutil.which("dmgplan")
-    cmd = [exe] if exe else [sys.executable, "-m", "dmgplan_cli.main"]
+    cmd = [DMGPLAN]
     out = tmp_path / "sim.bag"
     sim = subprocess.run(cmd + ["simulate", "--com", "0.04", "-0.03", "--mass", "0.3", "--samples", "150",
                                 "--seed", "1", "--format", "bag1", "--out", str(out), "-q"],

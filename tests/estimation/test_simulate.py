@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import logging
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
 from dmgplan_cli.main import app
+from support import DMGPLAN
 from typer.testing import CliRunner
 
 from dmgplan.errors import InputError
@@ -236,8 +236,7 @@ def test_cli_simulate_bad_input_exit_2(args, phrase):
 
 
 def test_cli_simulate_then_estimate_as_subprocesses(tmp_path):
-    exe = Path("/tmp/venv/bin/dmgplan")
-    cmd = [str(exe)] if exe.exists() else ["dmgplan"]
+    cmd = [DMGPLAN]
     log = tmp_path / "log.csv"
     sim = subprocess.run(cmd + ["simulate", "--com", "0.04", "-0.03", "--mass", "0.3", "--samples", "200",
                                 "--seed", "1", "--out", str(log), "-q"], capture_output=True, text=True, timeout=60)

@@ -9,9 +9,7 @@ from __future__ import annotations
 
 import json
 import math
-import shutil
 import subprocess
-import sys
 from importlib import resources
 from pathlib import Path
 
@@ -20,6 +18,7 @@ import pytest
 from dmgplan_cli.main import app
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
+from support import DMGPLAN
 from typer.testing import CliRunner
 
 from dmgplan.balance.cost import cost
@@ -491,19 +490,14 @@ def test_cli_bad_input_exits_2_with_one_line(args, dmg10_file):
     assert len(lines) == 1 and lines[0].startswith("dmgplan: error: ") and "Traceback" not in r.stderr
 
 
-def _exe() -> str:
-    exe = Path(sys.executable).parent / "dmgplan"
-    return str(exe) if exe.exists() else (shutil.which("dmgplan") or "dmgplan")
-
-
 def test_cli_subprocess(tmp_path, dmg10_file):
     out = tmp_path / "g.json"
-    p = subprocess.run([_exe(), "gait", "--com", "0.05", "0.04", "--mass", "0.35", "--dmg", str(dmg10_file),
+    p = subprocess.run([DMGPLAN, "gait", "--com", "0.05", "0.04", "--mass", "0.35", "--dmg", str(dmg10_file),
                         "--out", str(out)], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
     assert p.stdout == "" and len(p.stderr.strip().splitlines()) == 1
     g = json.loads(out.read_text())
     assert g["schema"] == "dmgplan.gait/1" and g["search"]["optimal"]
-    p = subprocess.run([_exe(), "gait", "--com", "0.05", "0.04", "--solver", "bfs", "--dmg", str(dmg10_file)],
+    p = subprocess.run([DMGPLAN, "gait", "--com", "0.05", "0.04", "--solver", "bfs", "--dmg", str(dmg10_file)],
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 2 and p.stdout == "" and len(p.stderr.strip().splitlines()) == 1

@@ -7,16 +7,15 @@ point by point.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
+from support import MESHES
 
 from dmgplan.geometry.kernels import winding_numbers
 from dmgplan.geometry.solids import SolidPart
 from dmgplan.model.mesh import load_mesh
 
-WALLED = Path(__file__).resolve().parents[1] / "trays" / "meshes" / "pybullet_tray" / "tray_textured4.obj"
+WALLED = MESHES / "pybullet_tray" / "tray_textured4.obj"
 
 # a hexahedron's 12 outward triangles: corners indexed by (x, y, z) bits
 _HEX_FACES = np.array([[0, 2, 3], [0, 3, 1], [4, 5, 7], [4, 7, 6], [0, 1, 5], [0, 5, 4],

@@ -5,16 +5,14 @@ from __future__ import annotations
 import csv
 import io
 import math
-import shutil
 import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 from dmgplan_cli.main import app
 from scipy.spatial.transform import Rotation
+from support import AUTHORS_DMG, DMGPLAN
 from typer.testing import CliRunner
 
 from dmgplan.core.jsonio import read_json, write_json
@@ -229,7 +227,7 @@ def test_glb_components_get_their_own_mesh(files, tmp_path):
 
     from dmgplan.dmg.authors import load_authors_dmg
 
-    ref = load_authors_dmg(Path(__file__).resolve().parent / "data" / "dmg_tray_13_20")
+    ref = load_authors_dmg(AUTHORS_DMG)
     info = export.export_glb(ref, tmp_path / "ref.glb", files["tray"], fans=False, edges=False)
     assert info["geometries"] == sorted(["tray"] + [f"nodes_component_{c}" for c in np.unique(ref.component)])
     scene = trimesh.load(tmp_path / "ref.glb")
@@ -238,8 +236,7 @@ def test_glb_components_get_their_own_mesh(files, tmp_path):
 
 
 def test_export_subprocess(files, tmp_path):
-    exe = Path(sys.executable).parent / "dmgplan"
-    cmd = [str(exe) if exe.exists() else (shutil.which("dmgplan") or "dmgplan"), "export", str(files["plan_json"]),
+    cmd = [DMGPLAN, "export", str(files["plan_json"]),
            "--format", "yaml", "--tray-pose", *map(str, POSE), "--out", str(tmp_path / "p.yaml")]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr

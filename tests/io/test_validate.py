@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 from dmgplan_cli.main import app
-from test_corpus import FILES, check_one_error_line, dmgplan_exe
+from support import AUTHORS_DMG, CORPUS, DMGPLAN, check_one_error_line
 from typer.testing import CliRunner
 
 from dmgplan.io.validate import (
@@ -25,7 +25,8 @@ from dmgplan.io.validate import (
 )
 
 COARSE = ["--step", "20", "--angle-step", "20"]
-REF = Path(__file__).resolve().parent / "data" / "dmg_tray_13_20"
+REF = AUTHORS_DMG
+FILES = CORPUS / "files"
 
 
 def cli(*args, ok=(0,)):
@@ -179,7 +180,7 @@ def test_json_path_formatting():
 
 # ---------------------------------------------------------------------------------------- the command
 def test_validate_command_exit_codes(outputs, tmp_path):
-    exe = dmgplan_exe()
+    exe = DMGPLAN
     good = [str(outputs[k]) for k in ("dmg", "plan", "estimate", "plans")]
     r = subprocess.run([exe, "validate", *good], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from support import MESHES
 
 from dmgplan.errors import ConfigError, InputError
 from dmgplan.geometry.polygons import Region
@@ -16,7 +17,7 @@ from dmgplan.model.config import STANDARD_GRAVITY, load_tray, tray_from_dict
 from dmgplan.model.gripper import GripperModel, load_gripper
 from dmgplan.model.reader import bundled_dir
 
-PAPER_STL = Path(__file__).resolve().parents[1] / "trays" / "meshes" / "dmg_tray.stl"
+PAPER_STL = MESHES / "dmg_tray.stl"
 
 
 @pytest.fixture

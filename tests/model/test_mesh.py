@@ -12,12 +12,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
+from support import MESHES
 
 from dmgplan.errors import InputError, MeshError
 from dmgplan.geometry.kernels import winding_numbers
 from dmgplan.model.mesh import load_mesh
 
-TRAYS = Path(__file__).resolve().parents[1] / "trays" / "meshes"
+TRAYS = MESHES
 PAPER = TRAYS / "dmg_tray.stl"
 TALL = TRAYS / "dmg_tray_tall.stl"
 WALLED = TRAYS / "pybullet_tray" / "tray_textured4.obj"

@@ -13,7 +13,7 @@ import pytest
 
 pytest.importorskip("distributed")
 
-from test_corpus import dmgplan_exe  # noqa: E402
+from support import DMGPLAN  # noqa: E402
 
 from dmgplan.core.jsonio import dumps  # noqa: E402
 from dmgplan.model.objects import box_object  # noqa: E402
@@ -87,7 +87,7 @@ def test_plan_many_takes_plain_coms_and_yields_dicts_in_order(cluster, tray, _pa
 def test_cli_scheduler_equals_jobs_1(cluster, data):
     """``dmgplan balance --com-file --scheduler ADDRESS`` as a subprocess, against ``--jobs 1``."""
     lc, _ = cluster
-    base = [dmgplan_exe(), "balance", "--com-file", str(data / "coms.csv"),
+    base = [DMGPLAN, "balance", "--com-file", str(data / "coms.csv"),
             "--dmg", str(data / "d10.json"), "--mass", "0.1", "-q"]
     full_env = {**os.environ, "DMGPLAN_DETERMINISTIC": "1"}
     a = subprocess.run(base + ["--jobs", "1"], capture_output=True, text=True, env=full_env, timeout=600)
@@ -98,7 +98,7 @@ def test_cli_scheduler_equals_jobs_1(cluster, data):
 
 
 def test_cli_scheduler_errors_are_one_line(data):
-    base = [dmgplan_exe(), "balance", "--dmg", str(data / "d10.json")]
+    base = [DMGPLAN, "balance", "--dmg", str(data / "d10.json")]
     r = subprocess.run(base + ["--com", "0.05", "0.02", "--scheduler", "tcp://127.0.0.1:9"], capture_output=True,
                        text=True, timeout=300)
     assert r.returncode == 2 and r.stderr.strip().splitlines() == ["dmgplan: error: --scheduler works with --com-file"]

@@ -11,12 +11,12 @@ from __future__ import annotations
 import json
 import math
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from dmgplan_cli.main import app
+from support import DMGPLAN
 from typer.testing import CliRunner
 
 from dmgplan.dmg.build import build_dmg
@@ -205,7 +205,7 @@ def test_cli_place_exit_codes(dmg_file):
 
 
 def test_cli_place_as_a_subprocess(dmg_file, tmp_path):
-    exe = Path(sys.executable).with_name("dmgplan")
+    exe = DMGPLAN
     out = tmp_path / "p.json"
     r = subprocess.run([str(exe), "place", "--size", "0.06", "0.05", "0.08", "--mass", "0.3", "--dmg", str(dmg_file),
                         "--step", "10", "--out", str(out)], capture_output=True, text=True, timeout=300)

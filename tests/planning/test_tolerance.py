@@ -10,12 +10,12 @@ from __future__ import annotations
 import json
 import math
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from dmgplan_cli.main import app
+from support import DMGPLAN
 from typer.testing import CliRunner
 
 from dmgplan.dmg.build import build_dmg
@@ -196,7 +196,7 @@ def test_cli_gait_tolerance_goal(dmg_file):
 
 def test_cli_tolerance_as_a_subprocess(dmg_file, tmp_path):
     out = tmp_path / "p.json"
-    exe = Path(sys.executable).with_name("dmgplan")
+    exe = DMGPLAN
     r = subprocess.run([str(exe), "balance", "--com", "0.05", "0.02", "--mass", str(MASS), "--dmg", str(dmg_file),
                         "--torque-tolerance", "0.02", "--out", str(out)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr

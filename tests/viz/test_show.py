@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import builtins
 import math
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -12,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from dmgplan_cli.main import app
+from support import AUTHORS_DMG, DMGPLAN
 from typer.testing import CliRunner
 
 from dmgplan import viz
@@ -27,7 +27,7 @@ from dmgplan.planning.planner import Planner
 
 pytest.importorskip("matplotlib")
 
-REF = Path(__file__).resolve().parent / "data" / "dmg_tray_13_20"
+REF = AUTHORS_DMG
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
@@ -307,8 +307,7 @@ def test_default_out_name(files, tmp_path, monkeypatch):
 
 
 def test_show_subprocess(files, pngs, tmp_path):
-    exe = Path(sys.executable).parent / "dmgplan"
-    cmd = [str(exe) if exe.exists() else (shutil.which("dmgplan") or "dmgplan"), "show", str(files["b"]),
+    cmd = [DMGPLAN, "show", str(files["b"]),
            "--out", str(tmp_path / "b.png")]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
