@@ -15,7 +15,7 @@ import numpy as np
 from dmgplan.balance.clearance import gripper_clearance
 from dmgplan.dmg.graph import DMG
 from dmgplan.errors import InputError
-from dmgplan.geometry.arcs import TWO_PI, arc_length, arc_middle, wrap
+from dmgplan.geometry.arcs import TWO_PI, arc_length, arc_middle, full_circle, wrap
 
 ANGLE_RULES = ("clearance", "middle")
 """Rules of :func:`target_angle`."""
@@ -73,9 +73,7 @@ def _arc_samples_kept(dmg: DMG, node: int, full: bool) -> np.ndarray:
 def _full_circle(dmg: DMG, node: int) -> bool:
     """Whether the gripper is free at every angle at a node: an arc (0, 2 pi) (which wraps to length
     0) or the builder's form of it, every sampled angle free, ``(0, (K - 1) step)``."""
-    from dmgplan.planning.trajectory import free_all_round
-
-    return free_all_round(dmg, node)
+    return full_circle(dmg.arc_start[node], dmg.arc_end[node], dmg.resolution.angle_step)
 
 
 def target_angle(dmg: DMG, node: int, tray=None, obstacles=None, rule: str = "clearance") -> TargetAngle:

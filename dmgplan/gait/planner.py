@@ -20,6 +20,7 @@ from dmgplan.control.learning import sarsa_lambda
 from dmgplan.control.mdp import closure_pruning_rule
 from dmgplan.core import schemas
 from dmgplan.dmg.graph import DMG
+from dmgplan.dmg.objects import object_obstacle
 from dmgplan.dmg.obstacles import SlideSamples
 from dmgplan.errors import InfeasibleError
 from dmgplan.gait.options import GaitOptions
@@ -245,7 +246,7 @@ class GaitPlanner:
         end = found.states[-1]
         d = self.dmg
         runs = found.runs
-        motion = gait_motion(pl, [(g, nodes) for g, nodes, _ in runs], starts, [ob.obstacle for ob in pl.objects])
+        motion = gait_motion(pl, [(g, nodes) for g, nodes, _ in runs], starts, [object_obstacle(ob) for ob in pl.objects])
         hits, segs = motion.hits, motion.segments
         blocked = [h for h in hits if h.kind != "slide"]
         if blocked:

@@ -8,6 +8,8 @@ sample has zero length. Angles are normalised to ``[0, 2 pi)``.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 TWO_PI = 2.0 * np.pi
@@ -32,6 +34,25 @@ def wrap(theta):
 def arc_length(start, end):
     """Counter-clockwise length of the arc from ``start`` to ``end`` (radians, in ``[0, 2 pi)``)."""
     return wrap(np.asarray(end, dtype=float) - np.asarray(start, dtype=float))
+
+
+def full_circle(start: float, end: float, step: float) -> bool:
+    """Whether a node's arc of sampled angles is the whole circle (the gripper may turn either way round).
+
+    True for an arc stored as the full circle (``end - start = 2 pi``) and for a builder's form of
+    it, every sample free: ``(0, (K - 1) step)``.
+
+    Parameters
+    ----------
+    start, end : float
+        The arc (radians).
+    step : float
+        The angle step of the samples (radians).
+    """
+    s, e = float(start), float(end)
+    if math.isclose(e - s, 2 * math.pi, abs_tol=1e-9):
+        return True
+    return wrap(e - s) >= 2 * math.pi - step * (1 + 1e-6)
 
 
 def arc_contains(start, end, theta, tol: float = 1e-9):

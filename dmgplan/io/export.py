@@ -359,7 +359,7 @@ def dmg_scene(dmg, tray=None, *, node_radius: float | None = None, fans: bool = 
     """
     import trimesh
 
-    from dmgplan.viz.theme import COMPONENT_COLORS
+    from dmgplan.core.palette import COMPONENT_COLORS
 
     spacing = dmg.node_spacing
     r = node_radius if node_radius is not None else max(0.2 * spacing, 0.0005)

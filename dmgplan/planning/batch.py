@@ -21,24 +21,10 @@ import multiprocessing
 import os
 import signal
 from collections.abc import Iterator
-from dataclasses import dataclass
 from pathlib import Path
 
-from dmgplan.core import schemas
-from dmgplan.errors import DmgplanError, InputError
-
-ERROR_SCHEMA = schemas.PLAN_ERROR
-
-
-@dataclass(frozen=True)
-class ComRow:
-    """One row of a COM file: 1-based ``row`` number (data rows), values or the parse error."""
-
-    row: int
-    com: tuple[float, ...] | None = None
-    mass: float | None = None
-    id: str | None = None
-    error: str | None = None
+from dmgplan.errors import InputError
+from dmgplan.planning.rows import ComRow, plan_line, plan_row
 
 
 def read_com_file(path: str | os.PathLike, mm: bool = False) -> list[ComRow]:
@@ -98,28 +84,6 @@ def shard_rows(rows: list, shard: tuple[int, int] | None) -> list:
 
 _PLANNER = None
 _DEFAULT_MASS = None
-
-
-def plan_row(planner, row: ComRow, mass: float | None = None) -> dict:
-    """One row planned: the plan with ``row`` and ``id`` added, or an error line (never raises for
-    a :class:`DmgplanError`). ``mass``: objects' mass (kg) when the row has none."""
-    if row.error is not None:
-        return {"schema": ERROR_SCHEMA, "row": row.row, "id": row.id, "error": row.error, "exit_code": 2}
-    try:
-        plan = planner.plan(row.com, row.mass if row.mass is not None else mass)
-    except DmgplanError as exc:
-        return {"schema": ERROR_SCHEMA, "row": row.row, "id": row.id, "error": str(exc), "exit_code": exc.exit_code}
-    plan["row"] = row.row
-    plan["id"] = row.id
-    return plan
-
-
-def plan_line(planner, row: ComRow, mass: float | None = None, deterministic: bool | None = None) -> tuple[int, str]:
-    """One row as ``(exit code, JSON line)`` (:func:`dmgplan.core.jsonio.dumps`; ``deterministic`` as there)."""
-    from dmgplan.core.jsonio import dumps
-
-    rec = plan_row(planner, row, mass)
-    return int(rec.get("exit_code", 0)), dumps(rec, deterministic=deterministic) + "\n"
 
 
 def _plan_row(row: ComRow) -> dict:

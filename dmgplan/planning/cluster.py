@@ -36,7 +36,7 @@ def _lock_for(planner) -> threading.Lock:
 
 def _plan_chunk(planner, rows: Sequence, mass: float | None, lines: bool, deterministic: bool) -> list:
     """Plan rows on a worker, one chunk at a time per planner (its DMG costs are mutable state)."""
-    from dmgplan.planning.batch import plan_line, plan_row
+    from dmgplan.planning.rows import plan_line, plan_row
 
     with _lock_for(planner):
         if lines:

@@ -170,6 +170,7 @@ class PlaceProblem:
         (:func:`dmgplan.balance.angles.target_angle`)."""
         from dmgplan.balance.angles import target_angle
         from dmgplan.balance.problem import resolve_start
+        from dmgplan.dmg.objects import object_obstacle
 
         refs = list(tray.start_points().values()) if start is None else list(start)
         if len(refs) != 2:
@@ -177,7 +178,7 @@ class PlaceProblem:
         nodes = tuple(resolve_start(dmg, r, gripper=g) for g, r in enumerate(refs, start=1))
         if nodes[0] == nodes[1]:
             raise InputError(f"grippers 1 and 2 hold the same node ({nodes[0]}); give two distinct grasps")
-        obs = [o.obstacle for o in objects]
+        obs = [object_obstacle(o) for o in objects]
         angles = tuple(float(target_angle(dmg, n, tray, obs, angle_rule).angle) for n in nodes)
         return cls(tray, dmg, nodes, angles, size, float(mass), list(objects), float(step))
 
@@ -215,9 +216,11 @@ def _hits(box_lo: np.ndarray, box_hi: np.ndarray, obstacle) -> bool:
 
 def _geometry_status(p: PlaceProblem, tris, top, xs, ys) -> np.ndarray:
     """Per-cell status (ny, nx) of int: 0 ok so far, 1 off the face, 2 hits a gripper, 3 hits an object."""
+    from dmgplan.dmg.objects import object_obstacle
+
     half = p.size / 2
     grippers = _gripper_obstacles(p)
-    objs = [o.obstacle for o in p.objects]
+    objs = [object_obstacle(o) for o in p.objects]
     st = np.zeros((len(ys), len(xs)), dtype=int)
     z = top + half[2]
     X, Y = np.meshgrid(xs, ys)

@@ -21,6 +21,7 @@ from dmgplan.balance.tiebreak import least_motion_pair
 from dmgplan.balance.weights import BalanceWeights
 from dmgplan.core import schemas
 from dmgplan.dmg.graph import DMG
+from dmgplan.dmg.objects import object_obstacle
 from dmgplan.dmg.obstacles import ObstacleSet, SlideSamples
 from dmgplan.errors import InputError, LimitExceededError, UnreachableError
 from dmgplan.mechanics.wrench import gravity_force
@@ -127,7 +128,7 @@ class Planner:
         self.obstacles = ObstacleSet(dmg, tray.config.gripper, self.options.penalty_factor, self.options.block,
                                      samples=samples)
         for ob in self.objects:
-            self.obstacles.add(ob.obstacle)
+            self.obstacles.add(object_obstacle(ob))
         self._base: BalanceProblem | None = None
         self._angles: dict[tuple[int, int], tuple[float, str]] = {}
         self._dmg_identity: str | None = None
@@ -193,7 +194,7 @@ class Planner:
     def angle(self, node: int) -> tuple[float, str]:
         """Orientation (rad) of a gripper standing at a node, and the rule that chose it."""
         if node not in self._angles:
-            ta = target_angle(self.dmg, node, self.tray, [o.obstacle for o in self.objects], self.options.angle_rule)
+            ta = target_angle(self.dmg, node, self.tray, [object_obstacle(o) for o in self.objects], self.options.angle_rule)
             self._angles[node] = (ta.angle, ta.rule)
         return self._angles[node]
 
@@ -215,7 +216,7 @@ class Planner:
         """
         feasible = sorted((a for a in alts if a.feasible), key=lambda a: a.key(self.options.compare))
         cands = [[(p.gripper, p.nodes) for p in a.paths] for a in feasible]
-        objs = [ob.obstacle for ob in self.objects]
+        objs = [object_obstacle(ob) for ob in self.objects]
         clean, other = choose_motion(self, cands, starts, objs)
         m = clean or other
         if m is None:

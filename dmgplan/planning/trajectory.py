@@ -17,7 +17,7 @@ import numpy as np
 
 from dmgplan.dmg.graph import DMG, interpolate_contact
 from dmgplan.errors import InputError
-from dmgplan.geometry.arcs import TWO_PI, wrap
+from dmgplan.geometry.arcs import TWO_PI, full_circle, wrap
 from dmgplan.geometry.vectors import unit_fractions
 from dmgplan.mechanics.wrench import grasp_wrenches
 
@@ -121,13 +121,9 @@ def free_all_round(dmg: DMG, node: int) -> bool:
     """Whether a node's gripper is free at every angle (it may turn either way round).
 
     True for an arc stored as the full circle (``end - start = 2 pi``) and for the builder's form
-    of it, every sampled angle free: ``(0, (K - 1) step)``.
+    of it, every sampled angle free: ``(0, (K - 1) step)`` (:func:`dmgplan.geometry.arcs.full_circle`).
     """
-    s, e = float(dmg.arc_start[node]), float(dmg.arc_end[node])
-    if math.isclose(e - s, 2 * math.pi, abs_tol=1e-9):
-        return True
-    step = dmg.resolution.angle_step
-    return _wrap(e - s) >= 2 * math.pi - step * (1 + 1e-6)
+    return full_circle(dmg.arc_start[node], dmg.arc_end[node], dmg.resolution.angle_step)
 
 
 def _wrap(x: float) -> float:

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from dmgplan.core.jsonio import atomic_write
+from dmgplan.core.palette import COMPONENT_COLORS, GRIPPER_COLORS, PENALISED_COLOR, VIOLATION_COLOR  # noqa: F401
 from dmgplan.errors import InputError
 
 LOG = logging.getLogger("dmgplan")
@@ -22,12 +23,7 @@ DPI = 150
 """Resolution of every PNG written by this module."""
 
 
-GRIPPER_COLORS = {1: "#1f77b4", 2: "#ff7f0e"}
-COMPONENT_COLORS = ["#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f", "#d62728",
-                    "#1f77b4", "#ff7f0e"]
-VIOLATION_COLOR = "#d62728"
 LABEL_OFFSETS = [(-14, 8), (14, -10), (-14, -10), (14, 8)]
-PENALISED_COLOR = "#d62728"
 
 STYLE: dict[str, Any] = {
     "font.family": "DejaVu Sans",

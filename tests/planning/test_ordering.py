@@ -18,6 +18,7 @@ import pytest
 from dmgplan.balance.angles import target_angle
 from dmgplan.balance.solvers import solve
 from dmgplan.dmg.graph import DMG
+from dmgplan.dmg.objects import object_obstacle
 from dmgplan.dmg.obstacles import Obstacle, ObstacleSet, SlideSamples
 from dmgplan.errors import InputError, UnreachableError
 from dmgplan.model.objects import box_object
@@ -322,7 +323,7 @@ def test_routes_around_a_box_on_the_tray(dmg, tray, samples):
     assert crossing, "the straight path along the inner row must cross the box"
 
     obs = obstacle_set(dmg, tray, samples)
-    h = obs.add(box_object(*LOW_BOX, name="low box").obstacle)
+    h = obs.add(object_obstacle(box_object(*LOW_BOX, name="low box")))
     hit = set(obs.penalised())
     assert {dmg.edge_index(a, b) for a, b in crossing} <= hit
     nodes, cost = dmg.shortest_path(s, t)

@@ -20,6 +20,7 @@ from support import DMGPLAN
 from typer.testing import CliRunner
 
 from dmgplan.dmg.build import build_dmg
+from dmgplan.dmg.objects import object_obstacle
 from dmgplan.errors import InfeasibleError
 from dmgplan.geometry.frames import gripper_rotation
 from dmgplan.io.validate import validate_document
@@ -72,8 +73,8 @@ def brute_force(tray, dmg, nodes, angles, size, mass, objects, step):
                 continue
             c = np.array([x, y, top + half[2]])
             seps = [separation(c, np.eye(3), half, gc, gR, gh) for gc, gR, gh in grip]
-            seps += [separation(c, np.eye(3), half, np.asarray(o.obstacle.spec["center"]), np.eye(3),
-                                np.asarray(o.obstacle.spec["size"]) / 2) for o in objects]
+            seps += [separation(c, np.eye(3), half, np.asarray(object_obstacle(o).spec["center"]), np.eye(3),
+                                np.asarray(object_obstacle(o).spec["size"]) / 2) for o in objects]
             if any(abs(s) < 1e-7 for s in seps):
                 near_touch += 1
                 continue
