@@ -10,17 +10,39 @@ docs/theory.md. SI units and the tray frame throughout.
 
 The entry points are re-exported here and imported on first use, so ``import dmgplan`` stays
 cheap: :func:`load_tray`, :func:`build_dmg`, :func:`load_dmg`, :class:`Planner` (with
-:class:`PlanOptions`), :class:`GaitPlanner` (with :class:`GaitOptions`) and :func:`estimate_com`.
+:class:`PlanOptions`), :class:`GaitPlanner` (with :class:`GaitOptions`) and :func:`estimate_com`;
+every error class of :mod:`dmgplan.errors` is exported too.
 """
 
+from __future__ import annotations
+
 import logging
+from typing import TYPE_CHECKING
 
 from dmgplan.core.version import __version__
 
 logging.getLogger("dmgplan").addHandler(logging.NullHandler())
 
 from dmgplan.api import build_dmg, estimate_com, load_dmg, load_tray  # noqa: E402
-from dmgplan.errors import DmgplanError, InfeasibleError, InputError  # noqa: E402
+from dmgplan.errors import (  # noqa: E402
+    ConfigError,
+    DmgFormatError,
+    DmgplanError,
+    DocumentError,
+    EmptyDmgError,
+    InfeasibleError,
+    InputError,
+    LimitExceededError,
+    LogFormatError,
+    MeshError,
+    UnreachableError,
+)
+
+if TYPE_CHECKING:  # what a type checker sees of the classes imported on first use
+    from dmgplan.gait.options import GaitOptions
+    from dmgplan.gait.planner import GaitPlanner
+    from dmgplan.planning.options import PlanOptions
+    from dmgplan.planning.planner import Planner
 
 _LAZY = {
     "Planner": "dmgplan.planning.planner",
@@ -39,5 +61,12 @@ def __getattr__(name: str):
     raise AttributeError(f"module 'dmgplan' has no attribute {name!r}")
 
 
-__all__ = ["DmgplanError", "GaitOptions", "GaitPlanner", "InfeasibleError", "InputError", "PlanOptions", "Planner",
-           "__version__", "build_dmg", "estimate_com", "load_dmg", "load_tray"]
+def __dir__() -> list[str]:
+    """The public names, the lazily imported classes included (PEP 562)."""
+    return sorted(set(globals()) | set(__all__))
+
+
+__all__ = ["ConfigError", "DmgFormatError", "DmgplanError", "DocumentError", "EmptyDmgError", "GaitOptions",
+           "GaitPlanner", "InfeasibleError", "InputError", "LimitExceededError", "LogFormatError", "MeshError",
+           "PlanOptions", "Planner", "UnreachableError", "__version__", "build_dmg", "estimate_com", "load_dmg",
+           "load_tray"]

@@ -12,10 +12,18 @@ Every quantity is in SI units in the tray frame (m, rad, kg, N, N m, s).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from dmgplan.dmg.graph import DMG
+    from dmgplan.estimation.com import Estimate
+    from dmgplan.estimation.ftlog import FtLog
+    from dmgplan.model.tray import Tray
 
 
-def load_tray(ref: str | Path | None = None, units: str | None = None, **overrides):
+def load_tray(ref: str | Path | None = None, units: str | None = None, **overrides: Any) -> Tray:
     """Load a tray: a config (YAML), a bundled name (``paper_tray``, ...) or a bare mesh file.
 
     Parameters
@@ -37,8 +45,8 @@ def load_tray(ref: str | Path | None = None, units: str | None = None, **overrid
     return Tray.load(ref, units=units, **overrides)
 
 
-def build_dmg(tray, step: float | None = None, angle_step: float | None = None, *, use_cache: bool = True,
-              progress=None):
+def build_dmg(tray: Tray, step: float | None = None, angle_step: float | None = None, *, use_cache: bool = True,
+              progress: Callable[[int, int], object] | None = None) -> DMG:
     """The Dexterous Manipulation Graph of a tray for its gripper, from the disk cache or built.
 
     Parameters
@@ -64,7 +72,7 @@ def build_dmg(tray, step: float | None = None, angle_step: float | None = None, 
     return dmg
 
 
-def load_dmg(path: str | Path):
+def load_dmg(path: str | Path) -> DMG:
     """Read a DMG JSON file (``dmgplan.dmg/1``, as ``dmgplan build`` writes it).
 
     Returns
@@ -76,7 +84,7 @@ def load_dmg(path: str | Path):
     return DMG.load(path)
 
 
-def estimate_com(log, tray=None, **options):
+def estimate_com(log: FtLog | str | Path, tray: Tray | str | None = None, **options: Any) -> Estimate:
     """Estimate the COM of tray plus objects from two wrist force-torque sensors (WB eq. 12-14).
 
     Parameters

@@ -12,6 +12,9 @@ Messages say what was wrong and what to do, in one line.
 
 from __future__ import annotations
 
+__all__ = ["ConfigError", "DmgFormatError", "DmgplanError", "DocumentError", "EmptyDmgError", "InfeasibleError",
+           "InputError", "LimitExceededError", "LogFormatError", "MeshError", "UnreachableError"]
+
 
 class DmgplanError(Exception):
     """Root of all dmgplan errors.
@@ -52,6 +55,10 @@ class DmgFormatError(InputError):
 
 class LogFormatError(InputError):
     """A force-torque log (CSV) is malformed."""
+
+
+class DocumentError(InputError):
+    """A dmgplan document does not validate (wrong schema, wrong structure, inconsistent content)."""
 
 
 class InfeasibleError(DmgplanError):

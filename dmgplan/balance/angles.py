@@ -8,7 +8,7 @@ the gripper and the edge of the tray"), or the arc's middle.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Literal, NamedTuple, get_args
 
 import numpy as np
 
@@ -17,7 +17,9 @@ from dmgplan.dmg.graph import DMG
 from dmgplan.errors import InputError
 from dmgplan.geometry.arcs import TWO_PI, arc_length, arc_middle, full_circle, wrap
 
-ANGLE_RULES = ("clearance", "middle")
+AngleRule = Literal["clearance", "middle"]
+"""A rule of :func:`target_angle`."""
+ANGLE_RULES: tuple[str, ...] = get_args(AngleRule)
 """Rules of :func:`target_angle`."""
 
 

@@ -18,7 +18,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal, get_args
 
 import numpy as np
 
@@ -30,7 +30,9 @@ from dmgplan.errors import InfeasibleError, InputError
 from dmgplan.geometry.polygons import Region
 from dmgplan.mechanics.wrench import grasp_wrenches
 
-SOLVERS = ("grid", "slsqp", "grid+slsqp")
+SolverName = Literal["grid", "slsqp", "grid+slsqp"]
+"""A solver of Problem 1."""
+SOLVERS: tuple[str, ...] = get_args(SolverName)
 """Names of the solvers of Problem 1; ``grid`` is the default."""
 
 DEFAULT_SNAP_K = 9

@@ -5,16 +5,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal, get_args
 
 import numpy as np
 
 from dmgplan.errors import InputError
 
-PENALTIES = ("continuous", "paper")
+Penalty = Literal["continuous", "paper"]
+"""A separation penalty ``c(p_r)`` (WB eq. 11)."""
+PENALTIES: tuple[str, ...] = get_args(Penalty)
 """Names of the separation penalties ``c(p_r)`` (WB eq. 11)."""
 
-MODES = ("force", "torque", "both")
+Mode = Literal["force", "torque", "both"]
+"""A weight preset (WB VI: force and torque balancing experiments)."""
+MODES: tuple[str, ...] = get_args(Mode)
 """Names of the weight presets (WB VI: force and torque balancing experiments)."""
 
 

@@ -5,15 +5,21 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Literal, get_args
 
+from dmgplan.balance.solvers import SolverName
 from dmgplan.errors import InputError
 from dmgplan.model.gripper import Limits
 from dmgplan.planning.options import BalanceOptions
 
-SOLVERS = ("astar", "dijkstra", "sarsa")
+GaitSolver = Literal["astar", "dijkstra", "sarsa"]
+"""A gait solver."""
+SOLVERS: tuple[str, ...] = get_args(GaitSolver)
 """Gait solvers: exact A* (default), exact Dijkstra, approximate SARSA(lambda)."""
 
-GOALS = ("balanced", "targets")
+GaitGoalKind = Literal["balanced", "targets"]
+"""A goal kind of the gait search."""
+GOALS: tuple[str, ...] = get_args(GaitGoalKind)
 """Goal kinds: any pair within the tolerance of the Problem 1 optimum, or the balance plan's targets."""
 
 DEFAULT_TOLERANCE = 1e-5
@@ -96,14 +102,14 @@ class GaitOptions(BalanceOptions):
         (:class:`dmgplan.planning.tolerance.Tolerances`) instead of ``goal``.
     """
 
-    goal: str = "balanced"
+    goal: GaitGoalKind = "balanced"
     tolerance: float = DEFAULT_TOLERANCE
-    solver: str = "astar"
+    solver: GaitSolver = "astar"
     limits: Limits | None = None
     max_expansions: int | None = DEFAULT_MAX_EXPANSIONS
     check_spacing: float = DEFAULT_CHECK_SPACING
     collisions: bool = True
-    target_solver: str = "grid"
+    target_solver: SolverName = "grid"
     seed: int = 0
     sarsa: SarsaOptions = field(default_factory=SarsaOptions)
     compare_plan: bool = False
@@ -111,6 +117,7 @@ class GaitOptions(BalanceOptions):
 
     def check(self) -> None:
         """Raise :class:`InputError` for an unknown name or a value out of range."""
+        super().check()
         if self.goal not in GOALS:
             raise InputError(f"goal must be one of {', '.join(GOALS)}, got {self.goal!r}")
         if self.solver not in SOLVERS:

@@ -25,14 +25,10 @@ from pathlib import Path
 from typing import Any
 
 from dmgplan.core import schemas as tags
-from dmgplan.errors import InputError
+from dmgplan.errors import DocumentError, InputError
 
 MAX_MESSAGE = 240
 """Longest problem description kept in a message (jsonschema quotes whole instances)."""
-
-
-class DocumentError(InputError):
-    """A dmgplan document does not validate (wrong schema, wrong structure, inconsistent content)."""
 
 
 @dataclass

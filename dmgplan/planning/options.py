@@ -7,14 +7,24 @@ choose target orientations and time the motion; :class:`BalanceOptions` holds th
 
 from __future__ import annotations
 
+import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Any
 
+from dmgplan.balance.angles import ANGLE_RULES, AngleRule
+from dmgplan.balance.solvers import SOLVERS, SolverName
 from dmgplan.balance.tiebreak import DEFAULT_TIE_TOL
-from dmgplan.balance.weights import BalanceWeights
+from dmgplan.balance.weights import MODES, BalanceWeights, Mode
 from dmgplan.dmg.obstacles import DEFAULT_FACTOR
+from dmgplan.errors import InputError
 from dmgplan.geometry.polygons import Region
+from dmgplan.planning.ordering import COMPARES, Compare
 from dmgplan.planning.trajectory import MotionLimits
+
+
+def _finite(x: Any) -> bool:
+    return isinstance(x, numbers.Real) and not isinstance(x, bool) and math.isfinite(x)
 
 
 @dataclass
@@ -42,13 +52,24 @@ class BalanceOptions:
         solver's pair.
     """
 
-    mode: str = "torque"
+    mode: Mode = "torque"
     weights: BalanceWeights | None = None
-    angle_rule: str = "clearance"
+    angle_rule: AngleRule = "clearance"
     motion: MotionLimits = field(default_factory=MotionLimits)
     spacing: float = 0.002
     regions: dict[int, Region] | None = None
     tie_tol: float | None = DEFAULT_TIE_TOL
+
+    def check(self) -> None:
+        """Raise :class:`InputError` for an unknown name or a value out of range."""
+        if self.weights is None and self.mode not in MODES:
+            raise InputError(f"unknown balancing mode {self.mode!r}; choose one of {', '.join(MODES)}")
+        if self.angle_rule not in ANGLE_RULES:
+            raise InputError(f"unknown target-angle rule {self.angle_rule!r}; choose one of {', '.join(ANGLE_RULES)}")
+        if not (_finite(self.spacing) and self.spacing > 0):
+            raise InputError(f"the trajectory spacing must be a positive number of metres, got {self.spacing!r}")
+        if self.tie_tol is not None and not (_finite(self.tie_tol) and self.tie_tol >= 0):
+            raise InputError(f"the tie-break tolerance must be a finite number >= 0 or None, got {self.tie_tol!r}")
 
 
 @dataclass
@@ -77,11 +98,22 @@ class PlanOptions(BalanceOptions):
         (:class:`dmgplan.planning.tolerance.Tolerances`); with ``com_cov`` they apply to the 95 % bounds.
     """
 
-    solver: str = "grid"
-    compare: str = "cost"
+    solver: SolverName = "grid"
+    compare: Compare = "cost"
     penalty_factor: float = DEFAULT_FACTOR
     block: bool = False
     strict: bool = False
     all_solvers: bool = False
     com_cov: Any = None
     tolerances: Any = None
+
+    def check(self) -> None:
+        """Raise :class:`InputError` for an unknown name or a value out of range (as
+        :meth:`dmgplan.gait.options.GaitOptions.check`); :class:`~dmgplan.planning.planner.Planner` calls it."""
+        super().check()
+        if self.solver not in SOLVERS:
+            raise InputError(f"unknown solver {self.solver!r}; choose one of {', '.join(SOLVERS)}")
+        if self.compare not in COMPARES:
+            raise InputError(f"compare must be 'cost' or 'size', got {self.compare!r}")
+        if not (_finite(self.penalty_factor) and self.penalty_factor >= 1.0):
+            raise InputError(f"penalty factor must be a number >= 1, got {self.penalty_factor}")

@@ -15,12 +15,18 @@ is infeasible and says why.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal, get_args
 
 import numpy as np
 
 from dmgplan.dmg.graph import DMG
 from dmgplan.dmg.obstacles import ObstacleSet
 from dmgplan.errors import InputError, UnreachableError
+
+Compare = Literal["cost", "size"]
+"""How Algorithm 1 compares alternatives: total cost (lengths with penalties) or size (node count)."""
+COMPARES: tuple[str, ...] = get_args(Compare)
+"""Names of the comparisons of Algorithm 1."""
 
 
 @dataclass
@@ -298,7 +304,7 @@ def find_in_hand_paths(obs: ObstacleSet, starts: dict[int, int], targets: tuple[
         All four, in the order (1,2) as given, (2,1) as given, (1,2) swapped, (2,1) swapped.
         When none is feasible, ``best.feasible`` is False and ``best.error`` says why.
     """
-    if compare not in ("cost", "size"):
+    if compare not in COMPARES:
         raise InputError(f"compare must be 'cost' or 'size', got {compare!r}")
     t1, t2 = targets
     alts = []

@@ -122,6 +122,7 @@ class Planner:
         self.dmg = dmg
         self.objects = list(objects)
         self.options = options or PlanOptions()
+        self.options.check()
         self.weights = self.options.weights or BalanceWeights.preset(self.options.mode)
         self.start = start
         self._costs = dmg.costs.copy()  # before the objects are attached (for __reduce__)
