@@ -1,4 +1,4 @@
-"""Benchmark of ``dmgplan show PLAN --out plan.gif`` (issue 14) on the tutorial's plan, printed as markdown.
+"""Benchmark of ``dmgplan show PLAN --out plan.gif`` on the tutorial's plan, printed as markdown.
 
 Makes the tutorial's torque-balancing plan the way docs/make_figures.py does (paper tray at the
 resolution of ``--step``, a 0.3 kg cup, the COM estimated from a simulated log), then times:

@@ -1,4 +1,4 @@
-"""Benchmark of the ROS bag input of ``dmgplan estimate`` (issue 14), printed as markdown.
+"""Benchmark of the ROS bag input of ``dmgplan estimate``, printed as markdown.
 
 1. **Estimation error**: 10 simulated bags of each kind (ROS 1 ``.bag``, ROS 2 sqlite3, ROS 2 mcap),
    each with its own random COM (footprint of the paper tray), objects' mass (0.2-0.35 kg), sensor

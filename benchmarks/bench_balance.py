@@ -10,7 +10,7 @@ Measures, with a warm DMG cache:
   interpreter start + imports alone, so that the command's own compute can be read off;
 - a batch of 1,000 COMs from a CSV with ``--jobs 2`` (wall time; ``--jobs 1`` too with ``--full``).
 
-Targets (issue 3): balance under 0.1 s of compute, a batch of 1,000 under 10 s on 2 cores.
+Targets: balance under 0.1 s of compute, a batch of 1,000 under 10 s on 2 cores.
 
 Usage::
 

@@ -1,4 +1,4 @@
-"""The 1,000-COM batch of issue 12 in detail: whole process and in process, CPU beside wall time.
+"""The 1,000-COM batch in detail: whole process and in process, CPU beside wall time.
 
 On a shared 2-core machine the wall time of ``dmgplan balance --com-file rows.csv --jobs 2`` follows
 the load, so this prints the CPU time (user + sys, the workers included) and the page faults next

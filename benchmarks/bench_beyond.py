@@ -1,4 +1,4 @@
-"""Benchmark of the beyond-the-paper features (issue 13) on the paper tray's default DMG, as markdown.
+"""Benchmark of the beyond-the-paper features on the paper tray's default DMG, as markdown.
 
 1. Robust targets: for 5 anisotropic COM covariances (fixed COMs and seeds), the rms torque error of
    the robust targets (``balance --com-cov``) and of the mean-only targets (``balance``), measured by

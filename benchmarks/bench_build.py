@@ -9,7 +9,7 @@ wall-clock time of :func:`dmgplan.dmg.build.build_dmg` only (no import, no mesh 
     python benchmarks/bench_build.py            # all cases, markdown table on stdout
     python benchmarks/bench_build.py --quick    # skip the slow 5 mm builds of the walled and L trays
 
-Target (issue 2): the paper tray at 5 mm / 5 deg under 1 s on a 2-core machine and under 200 MB.
+Target: the paper tray at 5 mm / 5 deg under 1 s on a 2-core machine and under 200 MB.
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ two-slide balance plan that exceed a limit. Run::
     python benchmarks/bench_gait.py            # markdown table on stdout
     python benchmarks/bench_gait.py --quick    # 10 mm / 20 mm cases only
 
-Target (issue 5): the paper tray at 10 mm DMG resolution in under 2 s (the command, end to end).
+Target: the paper tray at 10 mm DMG resolution in under 2 s (the command, end to end).
 """
 
 from __future__ import annotations

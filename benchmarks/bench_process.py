@@ -1,11 +1,11 @@
-"""Whole-process times of the commands (issue 12), beside the in-process compute and the machine's floor.
+"""Whole-process times of the commands, beside the in-process compute and the machine's floor.
 
 Users call ``dmgplan`` from batch scripts, one process per call, so what they pay is the whole
 process: interpreter start, imports, compute, output. Each row is the median of ``--repeat``
 fresh processes (default 5), with the mesh already prepared in the cache folder as after any
 earlier command on the same tray (the rows "on a new machine" give each process an empty cache
 folder instead), and, where it has one, the in-process compute of the same job
-(median of the same count, after one warm-up), with the goal of issue 12. The floor rows are what
+(median of the same count, after one warm-up), with its goal. The floor rows are what
 any Python process on this machine costs (``python -c pass``, ``python -c "import numpy"``). Peak
 memory (max RSS of the process) is printed for the builds. The load average is printed: on a
 shared machine the timings scale with it.

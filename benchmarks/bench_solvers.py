@@ -1,4 +1,4 @@
-"""How often ``grid+slsqp`` differs from ``grid`` on Problem 1 (the default-solver question of issue 12).
+"""How often ``grid+slsqp`` differs from ``grid`` on Problem 1 (which solver is the default).
 
 For N COMs (fixed seed, the distribution of ``bench_balance.py``: the paper tray's reachable box,
 COM height 2.5-52.5 mm, objects 0-0.4 kg) it solves Problem 1 with both solvers on the paper

@@ -15,7 +15,7 @@ a ratio to the 12-triangle mesh. Run::
     python benchmarks/bench_triangulation.py            # markdown table on stdout
     python benchmarks/bench_triangulation.py --repeat 9
 
-Target (issue 15): every row within 1 % of 1244 nodes, one component, build within 1.5x.
+Target: every row within 1 % of 1244 nodes, one component, build within 1.5x.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The walled tray's DMG build with and without the exact pre-check (issue 12, "big trays").
+"""The walled tray's DMG build with and without the exact pre-check ("big trays").
 
 PyBullet's walled tray is six interpenetrating boxes, four of whose walls are not exactly convex
 (their quads were split into two slightly non-coplanar triangles). Before, the inside test of those

@@ -1,4 +1,4 @@
-"""Each command imports only the heavy libraries it uses (issue 12), checked in fresh processes.
+"""Each command imports only the heavy libraries it uses, checked in fresh processes.
 
 A command runs in a subprocess through the console-script entry point (``dmgplan_cli.main.run``);
 when it has finished, the subprocess prints which of the heavy modules are in ``sys.modules``.

@@ -34,7 +34,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "validate": ("validate", "Validate dmgplan JSON files against the shipped JSON Schemas (dmgplan/schemas/)."),
 }
 
-# kept for callers that list the modules
+# every command's module, in the order of COMMANDS
 COMMAND_MODULES = [mod for mod, _ in COMMANDS.values()]
 
 

@@ -1,7 +1,7 @@
 """Closed polyhedral parts as unions of convex pieces: exact inside tests and margin tests.
 
-A tray part is a closed, outward-oriented triangle surface. Its inside test used to be the
-generalised winding number unless the part was convex. A part that is *star-shaped* about a
+A tray part is a closed, outward-oriented triangle surface. A convex part is the intersection
+of its face half-spaces; one that is not convex may still be *star-shaped* about a
 centre ``o`` (every face plane has ``o`` strictly on its inner side) is instead the union of the
 tetrahedra ``conv(o, triangle)``, one per triangle: the cones from ``o`` through the triangles
 tile space, and a point lies inside the part exactly when it lies on the inner side of the face

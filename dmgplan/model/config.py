@@ -2,7 +2,7 @@
 
 A tray config names a mesh (path relative to the YAML file), its units, the tray's mass, the two
 grasp regions, the default start grasps, the arms' limits and the gripper model. See
-``trays/paper_tray.yaml`` for a commented example and docs/trays.md for every key.
+``trays/paper_tray.yaml`` for a commented example of every key.
 
 Validation reports the first wrong key with its path (``regions.1.rect``) and the expected type.
 """

@@ -166,7 +166,7 @@ def test_robust_grid_is_the_brute_force_minimum_of_the_sampled_expected_cost(tra
 
 
 def test_robust_targets_beat_mean_only_under_a_diagonal_uncertainty(tray, dmg10):
-    """The issue's case: COM known to 20 mm along a diagonal and 1.5 mm across (sampled truth).
+    """A COM known to 20 mm along a diagonal and 1.5 mm across (sampled truth).
 
     Mean-only targets: the grid optimum, and what ``balance`` plans (optimum + least-sliding tie-break).
     """

@@ -1,4 +1,4 @@
-"""DMGs of curved surfaces (issue 15): one component per pinchable smooth region, edges along the curvature.
+"""DMGs of curved surfaces: one component per pinchable smooth region, edges along the curvature.
 
 Test objects from trimesh.creation (millimetres), with the bundled YuMi gripper (50 mm opening,
 35 mm reach, symmetric fingers): a round plate (r 150, h 6, 96 sections), a thick disc (r 20,

@@ -1,4 +1,4 @@
-"""The DMG depends on the geometry, not on how the mesh is triangulated (issue 15).
+"""The DMG depends on the geometry, not on how the mesh is triangulated.
 
 The paper tray (dmg_tray.stl: the box x -136..164, y -100..100, z 0..5 mm) is re-written here with
 trimesh in five ways a lab's export could produce: subdivided three times (768 triangles), the same

@@ -22,7 +22,7 @@ from dmgplan.estimation.simulate import evenly_spaced_slides, simulate_log, simu
 G = 9.80665
 P1 = np.array([-0.126, 0.0, 0.0025])
 P2 = np.array([0.154, 0.0, 0.0025])
-PAPER_NOISE = dict(noise_force=0.05, noise_torque=0.005)  # the issue's example sensor noise
+PAPER_NOISE = dict(noise_force=0.05, noise_torque=0.005)  # the example sensor noise of docs/estimation.md
 CHI2_2_95 = 5.991  # 95 % quantile of chi-square with 2 degrees of freedom
 
 
@@ -124,7 +124,7 @@ def test_without_process_noise_the_filter_is_the_batch_bayes_solution():
     np.testing.assert_allclose(est.p_com[:2], np.linalg.solve(info, rhs), atol=2e-6)  # u tilts by noise ~1e-3
 
 
-# ---------------------------------------------------------------------------- theory.md#kalman-filter and the issue
+# ---------------------------------------------------------------------------- theory.md#kalman-filter and docs/estimation.md
 def test_noise_free_log_gives_the_true_xy_and_keeps_z_from_the_prior(tray):
     r = np.random.default_rng(5)
     for i in range(10):
@@ -269,7 +269,7 @@ def test_prior_and_noise_options_are_used():
 @pytest.mark.parametrize("xz", [0.0, 0.008])
 def test_full_filter_grows_and_correlates_the_unobserved_component(xz):
     """4 s at 100 Hz, default Q and R: along f_com the variance grows with Q dt, and a prior x-z
-    covariance carries what is learnt about x into z (the issue's case); against the reference filter."""
+    covariance carries what is learnt about x into z (the docs' case); against the reference filter."""
     log = simulate_log([0.05, -0.04, 0.0025], 0.5, P1, P2, 400, seed=8, **PAPER_NOISE)
     P0 = 0.01 * np.eye(3)
     P0[0, 2] = P0[2, 0] = xz

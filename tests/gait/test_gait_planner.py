@@ -230,7 +230,7 @@ def test_edge_peaks_match_dense_wrenches(tray, dmg10):
 # ---------------------------------------------------------------------------- no safe gait
 def test_start_over_a_limit_is_reported(tray, dmg10):
     with pytest.raises(InfeasibleError, match=r"start grasps .* already exceed the torque limit"):
-        GaitPlanner(tray, dmg10).plan([0.10, 0.06], MASS)  # the example: 0.342 N m at the start
+        GaitPlanner(tray, dmg10).plan([0.10, 0.06], MASS)  # docs/gaits.md's example: 0.342 N m at the start
 
 
 def _trap(tray, dmg, a, b, com, slack):

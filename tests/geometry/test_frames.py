@@ -1,6 +1,6 @@
 """Gripper frame and orientation-angle convention (dmgplan.geometry.frames).
 
-Convention (issue 2, docs/dmg.md): z = outward normal n, x = from the contact towards the palm,
+Convention (docs/dmg.md): z = outward normal n, x = from the contact towards the palm,
 y = z x x, and x = cos(theta) t1 + sin(theta) (n x t1) with t1 = tray +x projected on the tangent
 plane (tray +y when n is along x). Every expected value below is written out by hand.
 """

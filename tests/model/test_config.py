@@ -309,7 +309,7 @@ def test_tray_from_dict_with_relative_mesh(paper_dict):
 )
 @pytest.mark.parametrize("units", ["mm", "m"])
 def test_dmg_resolution_carries_its_own_unit(tmp_path, paper_dict, dmg, step_m, angle_deg, units):
-    """The same block means the same resolution whatever the file's units (issue 15)."""
+    """The same block means the same resolution whatever the file's units."""
     d = copy.deepcopy(paper_dict)
     d["dmg"] = dmg
     if units == "m":  # the same tray written in metres

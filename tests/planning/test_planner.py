@@ -1,6 +1,6 @@
 """The balance plan (dmgplan.planning.planner.Planner) and its JSON (dmgplan.plan/1, dmgplan/schemas/plan.schema.json).
 
-Fields of the issue's "Plan JSON" section and validation against the shipped JSON Schema; errors
+The fields of docs/plan.md and validation against the shipped JSON Schema; errors
 before and after balancing over random COMs on the paper tray (torque and force modes, WB IV);
 byte-identical output for the same inputs (timing fields aside); objects from a YAML file as mass
 and obstacle. Most tests use a 10 mm / 10 deg DMG built once for the module; one uses the default

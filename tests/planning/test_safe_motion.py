@@ -1,4 +1,4 @@
-"""Plans are safe in every motion (issue reproductions): regions, in-place rotations, tilted gravity."""
+"""Plans are safe in every motion (reproduced failures): regions, in-place rotations, tilted gravity."""
 
 from __future__ import annotations
 
@@ -57,7 +57,7 @@ def test_rotation_is_collision_checked(tray, dmg5):
     com = [0.1097, -0.0596]
     plan = Planner(tray, dmg5, [], PlanOptions()).plan(com)
     _, pos, a0, turn = _largest_turn(plan, 2)
-    assert abs(math.degrees(turn)) > 60  # gripper 2 turns ~80 deg in place (issue)
+    assert abs(math.degrees(turn)) > 60  # gripper 2 turns ~80 deg in place
     mid = a0 + turn / 2
     node = dmg5.nearest_node(pos)
     c = pos + 0.028 * np.asarray(approach_direction(dmg5.normals[node], mid)).reshape(3)
