@@ -28,12 +28,6 @@ N_COMS = 32
 
 # ---------------------------------------------------------------------------- fixtures
 @pytest.fixture(scope="module")
-def dmg10(tray) -> DMG:
-    """The paper tray's DMG at 10 mm / 10 deg, built once for the module (~0.15 s)."""
-    return build_dmg(tray, 0.010, math.radians(10))
-
-
-@pytest.fixture(scope="module")
 def random_coms(tray) -> np.ndarray:
     """32 COMs over the plate (m): x, y inside the footprint, z from the mid-plane up to 5 cm."""
     rng = np.random.default_rng(20240611)

@@ -8,7 +8,6 @@ The DMG is the paper tray's at 10 mm / 10 deg, built once for the module and pas
 from __future__ import annotations
 
 import json
-import math
 import subprocess
 import sys
 from importlib import resources
@@ -21,16 +20,15 @@ from support import DMGPLAN
 from typer.testing import CliRunner
 
 from dmgplan.balance.problem import combined_com
-from dmgplan.dmg.build import build_dmg
 from dmgplan.model.tray import Tray
 
 COM = ["--com", "0.05", "0.02"]
 
 
 @pytest.fixture(scope="module")
-def dmg_file(tmp_path_factory, tray) -> Path:
+def dmg_file(tmp_path_factory, dmg10) -> Path:
     p = tmp_path_factory.mktemp("cli") / "d10.json"
-    build_dmg(tray, 0.010, math.radians(10)).save(p)
+    dmg10.save(p)
     return p
 
 
@@ -85,8 +83,8 @@ def test_out_file_and_options(dmg_file, tmp_path):
     assert plan["trajectory"]["motion_limits"]["vmax_m_s"] == 0.01
 
 
-def test_start_regions_and_object_box(dmg_file, tray):
-    d = build_dmg(tray, 0.010, math.radians(10))
+def test_start_regions_and_object_box(dmg_file, tray, dmg10):
+    d = dmg10.copy()
     code, out, err = run("--com", "0.0", "-0.02", "0.03", "--start", "9", "257", "--region1", "-0.136", "-0.1", "-0.111", "0.1",
                          "--object-box", "0.1", "0.05", "0.015", "0.04", "0.04", "0.02", "--object-mass", "0.2",
                          "--dmg", str(dmg_file), "-q")

@@ -21,7 +21,6 @@ from support import CORPUS, DMGPLAN, check_one_error_line
 
 FILES = CORPUS / "files"
 CASES = yaml.safe_load((CORPUS / "cases.yaml").read_text())
-SLOW = {c["id"] for c in CASES if c.get("slow")}
 
 
 @pytest.fixture(scope="session")
@@ -59,9 +58,8 @@ def check_case(case: dict, r: subprocess.CompletedProcess, tmp: Path) -> None:
             check_one_error_line(r.stderr, r.returncode, where)
 
 
-@pytest.mark.parametrize(
-    "case", [pytest.param(c, id=c["id"], marks=[pytest.mark.slow] if c["id"] in SLOW else []) for c in CASES]
-)
+@pytest.mark.slow  # a fresh process per case; .ci/run runs the slow tests
+@pytest.mark.parametrize("case", [pytest.param(c, id=c["id"]) for c in CASES])
 def test_corpus_case(case, tmp_path, corpus_cache):
     work = tmp_path / "work"
     work.mkdir()
@@ -74,7 +72,7 @@ def test_corpus_is_well_formed():
     ids = [c["id"] for c in CASES]
     assert len(ids) == len(set(ids)), [i for i in ids if ids.count(i) > 1]
     assert len(CASES) >= 50
-    allowed = {"id", "why", "args", "exit", "phrase", "lines", "output", "slow"}
+    allowed = {"id", "why", "args", "exit", "phrase", "lines", "output"}
     for c in CASES:
         assert set(c) <= allowed, (c["id"], set(c) - allowed)
         assert c["exit"] in (0, 1, 2), c["id"]

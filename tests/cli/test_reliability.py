@@ -184,6 +184,7 @@ def _run_all(work: Path, cache: Path, env_extra: dict, outputs=tuple(RUNS)) -> d
     return {p.name: p.read_bytes() for p in sorted(work.iterdir())}
 
 
+@pytest.mark.slow  # two full pipelines of fresh processes; .ci/run runs the slow tests
 def test_same_inputs_same_bytes(tmp_path):
     """Two runs in fresh folders and caches, with different hash seeds: identical bytes; and the plan
     from a cached DMG equals the plan from the freshly built one."""

@@ -9,12 +9,11 @@
 #            the only `dmgplan: error:` line; before it only `dmgplan: warning:` lines -- and, for an
 #            infeasible problem (exit 1, found after work began), `dmgplan:` status lines
 #   output:  true when a failing command still writes its output (a batch writes every good row)
-#   slow:    true to leave a case out of the default run (`pytest -m slow` runs it). Each case is a
-#            fresh interpreter (about 1 s of CPU); the whole corpus takes about 80 s with -n 2 on two
-#            cores, so no case is marked slow yet
 #   why:     what the case is about
 #
 # Every case: no "Traceback" on stderr or stdout; an error leaves no {out} and no temporary file.
+# Each case is a fresh interpreter (about 1 s of CPU), so the cases are marked slow: `pytest -m slow`
+# (and .ci/run) runs them.
 # The files are written by tests/corpus/make_corpus.py. DMGs are built at 20 mm / 20 deg (fast).
 
 # ---------------------------------------------------------------------------------------- meshes

@@ -106,11 +106,6 @@ def cyclic_run_count(mask):
 
 # ---------------------------------------------------------------------- fixtures
 @pytest.fixture(scope="module")
-def tray():
-    return Tray.load("paper_tray")
-
-
-@pytest.fixture(scope="module")
 def dmg20(tray):
     return build_dmg(tray, 0.020, math.radians(20))
 

@@ -20,11 +20,6 @@ from dmgplan.model.tray import Tray
 STEP, ANGLE = 0.02, math.radians(20)
 
 
-@pytest.fixture(scope="module")
-def tray():
-    return Tray.load("paper_tray")
-
-
 @pytest.fixture
 def cache(tmp_path, monkeypatch):
     d = tmp_path / "cache"

@@ -14,17 +14,10 @@ from support import AUTHORS_DMG
 
 from dmgplan.core.jsonio import dumps
 from dmgplan.dmg.authors import load_authors_dmg
-from dmgplan.dmg.build import build_dmg
 from dmgplan.dmg.graph import DMG, SCHEMA
 from dmgplan.errors import DmgFormatError, InputError, UnreachableError
-from dmgplan.model.tray import Tray
 
 REF = AUTHORS_DMG
-
-
-@pytest.fixture(scope="module")
-def dmg10():
-    return build_dmg(Tray.load("paper_tray"), 0.010, math.radians(10))
 
 
 @pytest.fixture(scope="module")

@@ -17,7 +17,6 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial.transform import Rotation
 
-from dmgplan.dmg.build import build_dmg
 from dmgplan.dmg.obstacles import DEFAULT_FACTOR, Obstacle, ObstacleSet
 from dmgplan.errors import InputError
 from dmgplan.model.tray import Tray
@@ -99,13 +98,8 @@ def edges_hit_by(dmg, slide_step, obstacle_boxes, gripper_boxes=BOXES):
 
 # ---------------------------------------------------------------------- fixtures
 @pytest.fixture(scope="module")
-def tray():
-    return Tray.load("paper_tray")
-
-
-@pytest.fixture(scope="module")
-def base(tray):
-    return build_dmg(tray, 0.010, math.radians(10))
+def base(dmg10):
+    return dmg10
 
 
 @pytest.fixture

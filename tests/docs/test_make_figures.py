@@ -20,6 +20,7 @@ def _load():
     return mod
 
 
+@pytest.mark.slow  # renders every figure of the tutorial; .ci/run runs the slow tests
 def test_fast_mode_regenerates_the_tutorial(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("DMGPLAN_CACHE", str(tmp_path / "cache"))
     mf = _load()

@@ -363,11 +363,10 @@ def test_ten_thousand_samples(tmp_path, tray):
 
 
 @pytest.fixture(scope="module")
-def planner(tray):
-    from dmgplan.dmg.build import build_dmg
+def planner(tray, dmg10):
     from dmgplan.planning.planner import Planner
 
-    return Planner(tray, build_dmg(tray, 0.01, math.radians(10)))
+    return Planner(tray, dmg10)
 
 
 def test_estimate_then_balance_lands_the_same_targets(tray, planner):

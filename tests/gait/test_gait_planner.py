@@ -55,16 +55,6 @@ def _cache(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def tray() -> Tray:
-    return Tray.load()
-
-
-@pytest.fixture(scope="module")
-def dmg10(tray):
-    return build_dmg(tray, 0.010, math.radians(10))
-
-
-@pytest.fixture(scope="module")
 def dmg20(tray):
     return build_dmg(tray, 0.020, math.radians(20))
 

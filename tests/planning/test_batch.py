@@ -22,7 +22,6 @@ from dmgplan_cli.main import app
 from dmgplan_cli.options import shard as parse_shard
 from typer.testing import CliRunner
 
-from dmgplan.dmg.build import build_dmg
 from dmgplan.dmg.graph import DMG
 from dmgplan.errors import InputError
 from dmgplan.planning.batch import ComRow, read_com_file, run_batch, shard_rows
@@ -34,10 +33,10 @@ SEED = 31
 
 
 @pytest.fixture(scope="module")
-def data(tmp_path_factory, tray) -> Path:
+def data(tmp_path_factory, dmg10) -> Path:
     """A folder with the 10 mm DMG (d10.json) and COM files."""
     d = tmp_path_factory.mktemp("batch")
-    build_dmg(tray, 0.010, math.radians(10)).save(d / "d10.json")
+    dmg10.save(d / "d10.json")
     return d
 
 

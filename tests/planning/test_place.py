@@ -19,7 +19,6 @@ from dmgplan_cli.main import app
 from support import DMGPLAN
 from typer.testing import CliRunner
 
-from dmgplan.dmg.build import build_dmg
 from dmgplan.dmg.objects import object_obstacle
 from dmgplan.errors import InfeasibleError
 from dmgplan.geometry.frames import gripper_rotation
@@ -95,8 +94,8 @@ def brute_force(tray, dmg, nodes, angles, size, mass, objects, step):
 
 
 @pytest.fixture(scope="module")
-def dmg(tray):
-    return build_dmg(tray, 0.010, math.radians(10))
+def dmg(dmg10):
+    return dmg10
 
 
 @pytest.mark.parametrize("objects", [[], [box_object((0.08, 0.04, 0.03), (0.05, 0.04, 0.05), 0.15, "cup")]])

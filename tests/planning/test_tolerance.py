@@ -18,7 +18,6 @@ from dmgplan_cli.main import app
 from support import DMGPLAN
 from typer.testing import CliRunner
 
-from dmgplan.dmg.build import build_dmg
 from dmgplan.errors import InfeasibleError, InputError
 from dmgplan.io.validate import validate_document
 from dmgplan.planning.ordering import find_in_hand_paths
@@ -134,9 +133,9 @@ def test_tolerance_under_uncertainty_applies_to_the_95_bound(tray, dmg10):
 
 # ---------------------------------------------------------------------------- CLI
 @pytest.fixture(scope="module")
-def dmg_file(tmp_path_factory, tray) -> Path:
+def dmg_file(tmp_path_factory, dmg10) -> Path:
     p = tmp_path_factory.mktemp("tol") / "d10.json"
-    build_dmg(tray, 0.010, math.radians(10)).save(p)
+    dmg10.save(p)
     return p
 
 
