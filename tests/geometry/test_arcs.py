@@ -274,3 +274,17 @@ def test_arcs_to_mask_float_noise_and_coarser_grid():
     assert not arcs_to_mask([0.01], [0.02], 8).any()
     # the DMG's full arc (first sample to last) holds every sample
     assert arcs_to_mask([0.0], [TWO_PI - step], k).all()
+
+
+def test_full_circle_by_hand():
+    """The stored full circle, the builder's form of it (every one of K samples free: (0, (K - 1) step))
+    and one sample short of it."""
+    from dmgplan.geometry.arcs import full_circle
+
+    step = 2 * np.pi / 36
+    assert full_circle(0.0, 2 * np.pi, step)
+    assert full_circle(1.0, 1.0 + 2 * np.pi, step)
+    assert full_circle(0.0, 35 * step, step)
+    assert not full_circle(0.0, 34 * step, step)
+    assert full_circle(10 * step, 9 * step, step)  # wraps through 0: all 36 samples
+    assert not full_circle(10 * step, 8 * step, step)
