@@ -5,8 +5,9 @@ The pipeline, one subpackage a step: :mod:`~dmgplan.model` (tray, gripper, objec
 (the wrench model) -> :mod:`~dmgplan.balance` (WB Problem 1) -> :mod:`~dmgplan.planning`
 (Algorithm 1, timing, the plan) -> :mod:`~dmgplan.gait` (limit-keeping gaits, on
 :mod:`~dmgplan.control`); :mod:`~dmgplan.estimation` (the COM Kalman filter), :mod:`~dmgplan.io`
-(JSON documents, schemas, export) and :mod:`~dmgplan.viz` (figures) around it. The math is in
-docs/theory.md. SI units and the tray frame throughout.
+(documents, validation, export) and :mod:`~dmgplan.viz` (figures) around it, on the plumbing of
+:mod:`~dmgplan.core` (JSON, schema names, cache folder). The layer order is docs/architecture.md.
+The math is in docs/theory.md. SI units and the tray frame throughout.
 
 The entry points are re-exported here and imported on first use, so ``import dmgplan`` stays
 cheap: :func:`load_tray`, :func:`build_dmg`, :func:`load_dmg`, :class:`Planner` (with
