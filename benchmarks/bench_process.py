@@ -117,7 +117,7 @@ def main() -> None:
     row("floor: `python -c 'import numpy'`", _whole([py, "-c", "import numpy"], n, work, env)[0], None, "")
     row("`dmgplan --version`", _whole([exe, "--version"], n, work, env)[0], None, "< 0.15 s")
     row("`dmgplan --help`", _whole([exe, "--help"], n, work, env)[0], None, "< 0.15 s")
-    planner = Planner(tray, dmg.copy())
+    planner = Planner(tray, dmg)
     row("`dmgplan balance --com 0.05 0.02 --dmg cached.dmg.json`",
         _whole([exe, "balance", "--com", "0.05", "0.02", "--dmg", "cached.dmg.json", "-q", "--out", "p.json"], n, work,
                env)[0], _inproc(lambda: planner.plan((0.05, 0.02)), n), "< 0.5 s")
@@ -133,7 +133,7 @@ def main() -> None:
         row("- the same on a new machine (empty cache)", _whole_cold(cmd, n, work, env), None, "")
     if not args.quick:
         rows = read_com_file(work / "coms.csv")
-        batch_planner = Planner(tray, dmg.copy())
+        batch_planner = Planner(tray, dmg)
         t = _whole([exe, "balance", "--com-file", "coms.csv", "--dmg", "cached.dmg.json", "--jobs", "2", "-q", "--out",
                     "b.jsonl"], n_long, work, env)[0]
         inp = _inproc(lambda: sum(1 for _ in run_batch_lines(batch_planner, rows, jobs=2)), 1)

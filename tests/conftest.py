@@ -1,7 +1,7 @@
 """Shared fixtures: an isolated DMG cache for every test, the paper tray and its coarse DMGs.
 
-DMGs are built once per session (pristine) and handed to each module as a copy, so that a module
-attaching obstacles (which change edge costs) cannot affect another.
+DMGs are built once per session and shared: a DMG is immutable (obstacles raise costs in an
+overlay of the planner's), so no test can change one for another.
 """
 
 from __future__ import annotations
@@ -34,8 +34,8 @@ def _paper_dmg10() -> DMG:
 
 @pytest.fixture(scope="module")
 def dmg10(_paper_dmg10) -> DMG:
-    """The paper tray's DMG at 10 mm / 10 deg (268 nodes), a fresh copy per module."""
-    return _paper_dmg10.copy()
+    """The paper tray's DMG at 10 mm / 10 deg (268 nodes)."""
+    return _paper_dmg10
 
 
 @pytest.fixture(scope="session")
@@ -45,8 +45,8 @@ def _paper_dmg5() -> DMG:
 
 @pytest.fixture(scope="module")
 def dmg5(_paper_dmg5) -> DMG:
-    """The paper tray's DMG at 5 mm / 5 deg (the planner's default resolution), a fresh copy per module."""
-    return _paper_dmg5.copy()
+    """The paper tray's DMG at 5 mm / 5 deg (the planner's default resolution)."""
+    return _paper_dmg5
 
 
 def _checked(plan_method):

@@ -18,6 +18,7 @@ from typer.testing import CliRunner
 
 from dmgplan.dmg.authors import angle_step_degrees, detect_name, load_authors_dmg
 from dmgplan.dmg.graph import DMG
+from dmgplan.dmg.search import PathSearch
 from dmgplan.errors import DmgFormatError
 from dmgplan.geometry.arcs import arc_contains, arc_intersection, arc_length, arc_middle
 from dmgplan.geometry.frames import approach_direction
@@ -87,7 +88,7 @@ def test_nodes_edges_meta(dmg):
     assert len({tuple(e) for e in dmg.edges.tolist()}) == dmg.n_edges
     d = np.linalg.norm(dmg.positions[dmg.edges[:, 0]] - dmg.positions[dmg.edges[:, 1]], axis=1)
     assert np.array_equal(dmg.lengths, d)
-    assert np.array_equal(dmg.base_costs, dmg.lengths) and np.array_equal(dmg.costs, dmg.lengths)
+    assert np.array_equal(dmg.base_costs, dmg.lengths)
     assert np.all(np.isnan(dmg.edge_angles))
     assert dmg.meta["tray"]["format"] == "authors-13-20"
     assert dmg.meta["tray"]["source"] == str(REF)
@@ -232,7 +233,7 @@ def _dijkstra_raw(src: str, dst: str) -> float:
 
 def test_shortest_path_matches_independent_dijkstra(dmg):
     s, t = dmg.node_id("1:0"), dmg.node_id("795:0")
-    path, cost = dmg.shortest_path(s, t)
+    path, cost = PathSearch(dmg).shortest_path(s, t)
     expected = _dijkstra_raw("1:0", "795:0")
     assert cost == pytest.approx(expected, abs=1e-12)
     assert cost == pytest.approx(0.4430341031128968, abs=1e-12)

@@ -370,7 +370,7 @@ def test_edges(name, step, deg, request):
     d = np.linalg.norm(p[e[:, 1]] - p[e[:, 0]], axis=1)
     # neighbours only: 1 or sqrt(2) lattice steps
     assert np.all(d <= step * math.sqrt(2) + 1e-9) and np.all(d >= step - 1e-9)
-    assert np.allclose(dmg.lengths, d, atol=1e-12) and np.array_equal(dmg.costs, dmg.lengths)
+    assert np.allclose(dmg.lengths, d, atol=1e-12) and np.array_equal(dmg.base_costs, dmg.lengths)
     assert np.array_equal(dmg.component[e[:, 0]], dmg.component[e[:, 1]])
     assert np.allclose(dmg.normals[e[:, 0]], dmg.normals[e[:, 1]])
     # the edge's angle is a sampled angle on both arcs

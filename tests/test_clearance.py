@@ -74,7 +74,7 @@ def _random_obstacles(rng, dmg, geom, node, k: int) -> list:
 
 def test_clearance_prefilter_equals_brute_force_fcl(dmg10, tray, monkeypatch):
     rng = np.random.default_rng(7)
-    planner = Planner(tray, dmg10.copy())
+    planner = Planner(tray, dmg10)
     geom = planner.obstacles.geometry
     close = False
     queried = []  # names of the functions that called fcl.distance
@@ -143,7 +143,7 @@ def test_aabb_gap_is_the_distance_of_axis_aligned_boxes():
 
 
 def test_lazy_goal_angle_options_are_the_eager_product(dmg10, tray):
-    planner = Planner(tray, dmg10.copy())
+    planner = Planner(tray, dmg10)
     prob = planner.problem(np.array([0.03, -0.02, tray.mid_plane_z]), 0.5)
     starts = dict(prob.start)
     res = solve(prob, "grid")

@@ -49,7 +49,7 @@ def data(tmp_path_factory, _paper_dmg10):
 def test_planner_pickles_to_an_equal_planner(tray, _paper_dmg10, monkeypatch):
     monkeypatch.setenv("DMGPLAN_DETERMINISTIC", "1")
     box = box_object((0.0, 0.0, 0.02), (0.03, 0.03, 0.03), 0.1, name="cup")
-    p = Planner(tray, _paper_dmg10.copy(), [box])
+    p = Planner(tray, _paper_dmg10, [box])
     first = dumps(p.plan((0.05, 0.02), 0.2))
     q = pickle.loads(pickle.dumps(p))
     assert q is not p and q.obstacles is not p.obstacles
@@ -62,8 +62,8 @@ def test_cluster_batch_equals_jobs_1_byte_for_byte(cluster, data, tray, _paper_d
     _, client = cluster
     rows = read_com_file(data / "coms.csv")
     box = box_object((0.0, 0.0, 0.02), (0.03, 0.03, 0.03), 0.1, name="cup")
-    local = list(run_batch_lines(Planner(tray, _paper_dmg10.copy(), [box]), rows, 0.1, jobs=1))
-    remote = list(plan_many(Planner(tray, _paper_dmg10.copy(), [box]), rows, 0.1, client=client, lines=True))
+    local = list(run_batch_lines(Planner(tray, _paper_dmg10, [box]), rows, 0.1, jobs=1))
+    remote = list(plan_many(Planner(tray, _paper_dmg10, [box]), rows, 0.1, client=client, lines=True))
     assert "".join(line for _, line in remote) == "".join(line for _, line in local)
     codes = [c for c, _ in remote]
     assert len(codes) == ROWS + 2 and codes.count(2) == 2  # the unparsable row and the far COM
@@ -75,7 +75,7 @@ def test_cluster_batch_equals_jobs_1_byte_for_byte(cluster, data, tray, _paper_d
 def test_plan_many_takes_plain_coms_and_yields_dicts_in_order(cluster, tray, _paper_dmg10):
     _, client = cluster
     coms = [(0.05, 0.02), (-0.05, 0.01), (0.0, -0.03)]
-    planner = Planner(tray, _paper_dmg10.copy())
+    planner = Planner(tray, _paper_dmg10)
     got = list(plan_many(planner, coms, 0.2, client=client))
     assert [g["row"] for g in got] == [1, 2, 3]
     for g, c in zip(got, coms):

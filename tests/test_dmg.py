@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import math
+import pickle
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +16,9 @@ from scipy.sparse.csgraph import dijkstra
 
 from dmgplan.dmg.authors import load_authors_dmg
 from dmgplan.dmg.build import build_dmg
-from dmgplan.dmg.graph import DMG, SCHEMA
+from dmgplan.dmg.graph import DMG
+from dmgplan.dmg.search import PathSearch
+from dmgplan.dmg.serial import SCHEMA
 from dmgplan.errors import DmgFormatError, InputError, UnreachableError
 from dmgplan.io.jsonio import dumps
 from dmgplan.model.tray import Tray
@@ -56,7 +60,7 @@ def test_round_trip_built(dmg10, tmp_path):
     again = DMG.load(f)
     assert again.equals(dmg10) and dmg10.equals(again)
     assert np.array_equal(again.point, dmg10.point)
-    assert np.allclose(again.costs, dmg10.costs, rtol=1e-11, atol=0)  # 12 significant digits in JSON
+    assert np.allclose(again.base_costs, dmg10.base_costs, rtol=1e-11, atol=0)  # 12 significant digits in JSON
     # the JSON form is a fixed point: save(load(save(d))) is byte-identical and to_dict equal
     g = again.save(tmp_path / "b.dmg.json")
     assert f.read_bytes() == g.read_bytes()
@@ -90,22 +94,30 @@ def test_round_trip_labels_and_nan_angles(authors, tmp_path):
 
 def test_round_trip_infinite_cost(tmp_path):
     d = small_dmg()
-    d.base_costs[1] = math.inf
-    d.costs[1] = math.inf
-    f = d.save(tmp_path / "inf.dmg.json")
+    f = _with_base_costs(d, _blocked(d.base_costs, [1])).save(tmp_path / "inf.dmg.json")
     assert json.loads(f.read_text())["edges"][1]["cost"] == "inf"
     again = DMG.load(f)
-    assert again.equals(d) and math.isinf(again.base_costs[1])
+    assert math.isinf(again.base_costs[1]) and again.equals(_with_base_costs(d, _blocked(d.base_costs, [1])))
+
+
+def _blocked(costs, rows):
+    c = np.array(costs)
+    c[rows] = math.inf
+    return c
+
+
+def _with_base_costs(d, costs):
+    return dataclasses.replace(d, base_costs=costs)
 
 
 def test_equals_detects_differences(dmg10):
-    other = dmg10.copy()
-    assert other.equals(dmg10)
-    other.arc_end[3] += 1e-6
-    assert not other.equals(dmg10)
-    other = dmg10.copy()
-    other.component[0] += 1
-    assert not other.equals(dmg10)
+    assert dataclasses.replace(dmg10).equals(dmg10)
+    arc_end = np.array(dmg10.arc_end)
+    arc_end[3] += 1e-6
+    assert not dataclasses.replace(dmg10, arc_end=arc_end).equals(dmg10)
+    comp = np.array(dmg10.component)
+    comp[0] += 1
+    assert not dataclasses.replace(dmg10, component=comp).equals(dmg10)
 
 
 # ---------------------------------------------------------------------- format errors
@@ -181,83 +193,83 @@ def test_node_id(authors):
 
 
 # ---------------------------------------------------------------------- shortest paths
-def _scipy_dist(dmg):
+def _scipy_dist(dmg, costs=None):
     e = dmg.edges
-    ok = np.isfinite(dmg.costs)
-    m = coo_matrix((dmg.costs[ok], (e[ok, 0], e[ok, 1])), shape=(dmg.n_nodes, dmg.n_nodes)).tocsr()
+    costs = dmg.base_costs if costs is None else costs
+    ok = np.isfinite(costs)
+    m = coo_matrix((costs[ok], (e[ok, 0], e[ok, 1])), shape=(dmg.n_nodes, dmg.n_nodes)).tocsr()
     return dijkstra(m, directed=False)
 
 
-def _check_path(dmg, path, cost, s, t):
+def _check_path(dmg, path, cost, s, t, costs=None):
+    costs = dmg.base_costs if costs is None else costs
     assert path[0] == s and path[-1] == t
     rows = dmg.path_edges(path)  # KeyError if a step is not an edge
-    assert cost == pytest.approx(float(dmg.costs[rows].sum()), rel=1e-12)
+    assert cost == pytest.approx(float(costs[rows].sum()), rel=1e-12)
     assert len(set(path)) == len(path)
 
 
 def test_shortest_path_vs_scipy(dmg10):
     dist = _scipy_dist(dmg10)
     rng = np.random.default_rng(99)
+    search = PathSearch(dmg10)
     for s, t in rng.integers(0, dmg10.n_nodes, size=(60, 2)):
         s, t = int(s), int(t)
-        path, cost = dmg10.shortest_path(s, t)
+        path, cost = search.shortest_path(s, t)
         assert cost == pytest.approx(dist[s, t], rel=1e-12, abs=1e-15)
         _check_path(dmg10, path, cost, s, t)
         assert dmg10.path_length(path) == pytest.approx(cost)
 
 
 def test_shortest_path_with_changed_costs_vs_scipy(dmg10):
-    d = dmg10.copy()
-    d.graph()  # build the cached graph first: set_costs must update it in place
+    d = dmg10
+    PathSearch(d).graph()  # a search on the base costs first: another cost array is another search
     rng = np.random.default_rng(5)
     costs = d.base_costs * rng.uniform(1, 50, d.n_edges)
     costs[rng.random(d.n_edges) < 0.05] = np.inf
-    d.set_costs(costs)
-    dist = _scipy_dist(d)
+    search = PathSearch(d, costs)
+    dist = _scipy_dist(d, costs)
     for s, t in rng.integers(0, d.n_nodes, size=(40, 2)):
         s, t = int(s), int(t)
         if not np.isfinite(dist[s, t]):
             with pytest.raises(UnreachableError):
-                d.shortest_path(s, t)
+                search.shortest_path(s, t)
             continue
-        path, cost = d.shortest_path(s, t)
+        path, cost = search.shortest_path(s, t)
         assert cost == pytest.approx(dist[s, t], rel=1e-12)
-        _check_path(d, path, cost, s, t)
-    # restoring the costs restores the answers
-    d.set_costs(d.base_costs)
-    assert d.shortest_path(0, d.n_nodes - 1)[1] == pytest.approx(_scipy_dist(dmg10)[0, d.n_nodes - 1])
+        _check_path(d, path, cost, s, t, costs)
+    # the DMG's own costs give the answers of the base costs
+    assert PathSearch(d).shortest_path(0, d.n_nodes - 1)[1] == pytest.approx(_scipy_dist(dmg10)[0, d.n_nodes - 1])
 
 
 def test_shortest_path_by_hand():
     d = small_dmg()
-    path, cost = d.shortest_path(0, 2)
+    path, cost = PathSearch(d).shortest_path(0, 2)
     assert path == [0, 2] and cost == pytest.approx(math.sqrt(2))
     # make the diagonal expensive: around the square (length 2)
     c = d.base_costs.copy()
     c[4] = 10.0
-    d.set_costs(c)
-    path, cost = d.shortest_path(0, 2)
+    path, cost = PathSearch(d, c).shortest_path(0, 2)
     assert cost == pytest.approx(2.0) and path in ([0, 1, 2], [0, 3, 2])
 
 
 def test_null_path():
     d = small_dmg()
-    assert d.shortest_path(3, 3) == ([3], 0.0)
+    assert PathSearch(d).shortest_path(3, 3) == ([3], 0.0)
     assert d.path_length([3]) == 0.0
 
 
 def test_unreachable():
     d = small_dmg()
     with pytest.raises(UnreachableError, match="component 1") as exc:
-        d.shortest_path(0, 5)
+        PathSearch(d).shortest_path(0, 5)
     assert "node 5" in str(exc.value) and "node 0" in str(exc.value)
     # same component, but every edge of node 3 blocked
-    c = d.base_costs.copy()
-    c[[2, 3]] = np.inf
-    d.set_costs(c)
+    c = _blocked(d.base_costs, [2, 3])
     with pytest.raises(UnreachableError, match="blocked"):
-        d.shortest_path(0, 3)
-    assert d.n_components() == 3  # blocked edges are left out of the graph
+        PathSearch(d, c).shortest_path(0, 3)
+    assert PathSearch(d, c).n_components() == 3  # blocked edges are left out of the graph
+    assert d.n_components(c) == 3 and d.n_components() == 2
 
 
 def test_queries(dmg10):
@@ -269,14 +281,28 @@ def test_queries(dmg10):
     summary = dmg10.components_summary()
     assert len(summary) == 1 and summary[0]["nodes"] == dmg10.n_nodes
     assert np.allclose(summary[0]["normal"], [0, 0, 1])
-    assert len(dmg10.identity()) == 16 and dmg10.identity() == dmg10.copy().identity()
+    assert len(dmg10.identity()) == 16 and dmg10.identity() == pickle.loads(pickle.dumps(dmg10)).identity()
 
 
-def test_copy_is_deep(dmg10):
-    c = dmg10.copy()
-    c.costs[0] = 123.0
-    c.meta["tray"]["name"] = "changed"
-    assert dmg10.costs[0] != 123.0 and dmg10.meta["tray"]["name"] != "changed"
+def test_a_dmg_cannot_be_changed_and_keeps_no_reference_to_what_it_was_made_from(dmg10):
+    arrays = {f.name: getattr(dmg10, f.name) for f in dataclasses.fields(DMG) if f.name not in ("labels", "meta")}
+    for name, a in arrays.items():
+        assert not a.flags.writeable, name
+        with pytest.raises(ValueError, match="read-only"):
+            a[0] = a[0]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        dmg10.base_costs = np.zeros(dmg10.n_edges)
+    # the caller's arrays and meta are copied, not frozen or shared
+    lengths = np.array([1.0, 2.0])
+    meta = {"tray": {"name": "hand"}}
+    d = DMG(np.zeros((2, 3)), np.tile([0, 0, 1.0], (2, 1)), [0, 0], [0, 0], [1, 1], [0, 0], [0, 1], [[0, 1]], lengths[:1],
+            [0.0], lengths[:1], None, meta)
+    assert lengths.flags.writeable and d.meta == meta and d.meta is not meta and d.meta["tray"] is not meta["tray"]
+    lengths[0] = 5.0
+    assert d.lengths[0] == 1.0 and d.base_costs[0] == 1.0
+    # a pickled DMG comes back read-only too (worker processes)
+    again = pickle.loads(pickle.dumps(dmg10))
+    assert again.equals(dmg10) and not again.base_costs.flags.writeable
 
 
 def test_constructor_shapes():
@@ -292,16 +318,16 @@ def test_constructor_shapes():
 def test_component_count_leaves_blocked_edges_out_as_networkx_counts_them(dmg10):
     import networkx as nx
 
-    d = dmg10.copy()
-    assert d.n_components() == nx.number_connected_components(d.graph()) == 1
+    d = dmg10
+    assert d.n_components() == nx.number_connected_components(PathSearch(d).graph()) == 1
     # block the edges crossing x = -50 mm, and the first 7 edges: the graph falls apart
-    costs = d.costs.copy()
+    costs = d.base_costs.copy()
     x = d.grasp_points[:, 0]
     cut = (x[d.edges[:, 0]] < -0.05) != (x[d.edges[:, 1]] < -0.05)
     costs[cut] = np.inf
     costs[:7] = np.inf
-    d.set_costs(costs)
     g = nx.Graph()
     g.add_nodes_from(range(d.n_nodes))
     g.add_edges_from(map(tuple, d.edges[np.isfinite(costs)].tolist()))
-    assert d.n_components() == nx.number_connected_components(g) >= 2
+    search = PathSearch(d, costs)
+    assert search.n_components() == nx.number_connected_components(g) == nx.number_connected_components(search.graph()) >= 2

@@ -302,9 +302,9 @@ def brute_force_cost(tray, dmg, planner: GaitPlanner, com, mode, limits, toleran
     for e, (u, v) in enumerate(dmg.edges):
         for a, b in ((u, v), (v, u)):
             ok1 = others[safe[1][e] & ~hit[e]]  # gripper 1 slides a -> b, gripper 2 holds at m
-            rows.append(a * N + ok1), cols.append(b * N + ok1), vals.append(np.full(len(ok1), dmg.costs[e]))
+            rows.append(a * N + ok1), cols.append(b * N + ok1), vals.append(np.full(len(ok1), obs.costs[e]))
             ok2 = others[safe[2][e] & ~hit[e]]  # gripper 2 slides a -> b, gripper 1 holds at m
-            rows.append(ok2 * N + a), cols.append(ok2 * N + b), vals.append(np.full(len(ok2), dmg.costs[e]))
+            rows.append(ok2 * N + a), cols.append(ok2 * N + b), vals.append(np.full(len(ok2), obs.costs[e]))
     rows, cols, vals = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
     G = csr_matrix((vals, (rows, cols)), shape=(N * N, N * N))
     # goal pairs, independently of dmgplan.gait.planner

@@ -53,7 +53,7 @@ def files(tmp_path_factory, _paper_dmg10) -> dict[str, Path]:
     from dmgplan.model.tray import Tray
     from dmgplan.planning.planner import Planner
 
-    plan = Planner(Tray.load(), _paper_dmg10.copy()).plan((0.05, 0.02), 0.25)
+    plan = Planner(Tray.load(), _paper_dmg10).plan((0.05, 0.02), 0.25)
     write_json(d / "plan.json", plan)
     return {"dmg": dmg, "plan": d / "plan.json", "dir": d}
 

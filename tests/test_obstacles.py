@@ -18,8 +18,11 @@ from scipy.sparse.csgraph import dijkstra
 from scipy.spatial.transform import Rotation
 
 from dmgplan.dmg.build import build_dmg
-from dmgplan.dmg.obstacles import DEFAULT_FACTOR, Obstacle, ObstacleSet
+from dmgplan.dmg.obstacles import Obstacle
+from dmgplan.dmg.overlay import DEFAULT_FACTOR, ObstacleSet
+from dmgplan.dmg.search import PathSearch
 from dmgplan.errors import InputError
+from dmgplan.io.jsonio import dumps
 from dmgplan.model.tray import Tray
 
 CLEAR, WIDTH = 1e-4, 0.005
@@ -110,7 +113,7 @@ def base(tray):
 
 @pytest.fixture
 def dmg(base):
-    return base.copy()
+    return base
 
 
 @pytest.fixture(scope="module")
@@ -170,10 +173,10 @@ def test_box_raises_exactly_the_edges_whose_slide_passes_through_it(dmg, slide_s
     assert 0 < len(expected) < dmg.n_edges
     assert all(v == [key] for v in obs.penalised().values())
     # and the costs say so
-    raised = np.flatnonzero(dmg.costs != dmg.base_costs)
+    raised = np.flatnonzero(obs.costs != dmg.base_costs)
     assert set(raised.tolist()) == got
     obs.remove(h)
-    assert np.array_equal(dmg.costs, dmg.base_costs)
+    assert np.array_equal(obs.costs, dmg.base_costs)
 
 
 def test_under_plate_box_only_hits_finger_two(dmg, slide_step):
@@ -214,7 +217,7 @@ def test_far_obstacle_penalises_nothing(dmg, tray):
     # just beyond the farthest reach of a gripper at the right rim (body ends 125 mm out)
     obs.add(Obstacle.box((0.164 + 0.126 + 0.05, 0.0, 0.0), (0.1, 0.1, 0.1)))
     assert obs.penalised() == {}
-    assert np.array_equal(dmg.costs, dmg.base_costs)
+    assert np.array_equal(obs.costs, dmg.base_costs)
 
 
 def test_box_covering_the_whole_tray_penalises_every_edge(dmg, slide_step, tray):
@@ -227,34 +230,39 @@ def test_box_covering_the_whole_tray_penalises_every_edge(dmg, slide_step, tray)
 
 
 # ---------------------------------------------------------------------- costs
-def _scipy_cost(dmg, s, t):
-    ok = np.isfinite(dmg.costs)
+def _scipy_cost(dmg, costs, s, t):
+    ok = np.isfinite(costs)
     e = dmg.edges[ok]
-    m = coo_matrix((dmg.costs[ok], (e[:, 0], e[:, 1])), shape=(dmg.n_nodes,) * 2).tocsr()
+    m = coo_matrix((costs[ok], (e[:, 0], e[:, 1])), shape=(dmg.n_nodes,) * 2).tocsr()
     return dijkstra(m, directed=False, indices=s)[t]
 
 
 def test_add_remove_restores_costs_exactly(dmg, tray):
-    before = dmg.costs.copy()
-    path0 = dmg.shortest_path(0, dmg.n_nodes - 1)
+    before = dmg.base_costs.copy()
+    dmg_bytes = dumps(dmg.to_dict())
+    path0 = PathSearch(dmg).shortest_path(0, dmg.n_nodes - 1)
     obs = ObstacleSet(dmg, tray.config.gripper, factor=37.5)
+    assert np.array_equal(obs.costs, before)
     names = ["on_top_left", "across_right_rim", "under_bottom"]
     handles = [obs.add(Obstacle.box(OBSTACLES[k][0], OBSTACLES[k][2], rotation=OBSTACLES[k][1], name=k)) for k in names]
     # a second box overlapping the first's edges
     handles.append(obs.add(Obstacle.box((-0.118, 0.03, 0.02), (0.03, 0.03, 0.03), name="again")))
-    assert not np.array_equal(dmg.costs, before)
+    assert not np.array_equal(obs.costs, before)
+    assert np.array_equal(dmg.base_costs, before) and dumps(dmg.to_dict()) == dmg_bytes  # the DMG is only read
     both = set(obs._hits[handles[0]][1].tolist()) & set(obs._hits[handles[-1]][1].tolist())
     assert both  # shared edges stay penalised until the last obstacle on them goes
     obs.remove(handles[0])
-    assert all(dmg.costs[e] == dmg.base_costs[e] * 37.5 for e in both)
+    assert all(obs.costs[e] == dmg.base_costs[e] * 37.5 for e in both)
     for h in (handles[2], handles[-1], handles[1]):
         obs.remove(h)
-    assert np.array_equal(dmg.costs, before)  # bit for bit
-    assert dmg.shortest_path(0, dmg.n_nodes - 1) == path0
+    assert np.array_equal(obs.costs, before)  # bit for bit
+    assert obs.search.shortest_path(0, dmg.n_nodes - 1) == path0
     # clear() as well
     obs.add(Obstacle.box(*OBSTACLES["on_top_left"][::2]))
     obs.clear()
-    assert np.array_equal(dmg.costs, before) and obs.obstacles() == []
+    assert np.array_equal(obs.costs, before) and obs.obstacles() == []
+    with pytest.raises(ValueError, match="read-only"):
+        obs.costs[0] = 0.0  # the overlay's costs change only through add and remove
     with pytest.raises(KeyError):
         obs.remove(handles[0])
 
@@ -262,14 +270,14 @@ def test_add_remove_restores_costs_exactly(dmg, tray):
 def test_penalty_factor(dmg, tray):
     c, R, s = OBSTACLES["on_top_left"]
     for factor in (DEFAULT_FACTOR, 3.0, 1.0):
-        d = dmg.copy()
+        d = dmg
         obs = ObstacleSet(d, tray.config.gripper, factor=factor)
         obs.add(Obstacle.box(c, s, rotation=R))
         pen = np.array(sorted(obs.penalised()))
         assert len(pen)
-        assert np.array_equal(d.costs[pen], d.base_costs[pen] * factor)
+        assert np.array_equal(obs.costs[pen], d.base_costs[pen] * factor)
         rest = np.setdiff1d(np.arange(d.n_edges), pen)
-        assert np.array_equal(d.costs[rest], d.base_costs[rest])
+        assert np.array_equal(obs.costs[rest], d.base_costs[rest])
     assert DEFAULT_FACTOR == 1000.0
     for bad in (0.5, float("nan"), float("inf")):
         with pytest.raises(InputError):
@@ -281,23 +289,22 @@ def test_block_and_route_around(dmg, tray):
     # a start and a goal on the left band, on either side of the obstacle
     a = int(np.argmin(np.linalg.norm(dmg.positions[:, :2] - [-0.121, -0.035], axis=1)))
     b = int(np.argmin(np.linalg.norm(dmg.positions[:, :2] - [-0.121, 0.075], axis=1)))
-    free_path, free_cost = dmg.shortest_path(a, b)
+    free_path, free_cost = PathSearch(dmg).shortest_path(a, b)
     obs = ObstacleSet(dmg, tray.config.gripper, block=True)
     obs.add(Obstacle.box(c, s, rotation=R))
     pen = set(obs.penalised())
     assert set(dmg.path_edges(free_path).tolist()) & pen  # the free path crosses the obstacle
-    assert np.all(np.isinf(dmg.costs[list(pen)]))
-    path, cost = dmg.shortest_path(a, b)
+    assert np.all(np.isinf(obs.costs[list(pen)]))
+    path, cost = obs.search.shortest_path(a, b)
     assert not set(dmg.path_edges(path).tolist()) & pen
     assert cost > free_cost
-    assert cost == pytest.approx(_scipy_cost(dmg, a, b), rel=1e-12)
+    assert cost == pytest.approx(_scipy_cost(dmg, obs.costs, a, b), rel=1e-12)
     # penalised instead of blocked: the detour is still cheaper than 1000 x a crossing edge
-    d2 = dmg.copy()
-    d2.set_costs(d2.base_costs)
+    d2 = dmg
     obs2 = ObstacleSet(d2, tray.config.gripper)
     obs2.add(Obstacle.box(c, s, rotation=R))
-    p2, c2 = d2.shortest_path(a, b)
-    assert c2 == pytest.approx(_scipy_cost(d2, a, b), rel=1e-12)
+    p2, c2 = obs2.search.shortest_path(a, b)
+    assert c2 == pytest.approx(_scipy_cost(d2, obs2.costs, a, b), rel=1e-12)
     assert c2 == pytest.approx(cost, rel=1e-12)
     assert obs2.penalised(edges=dmg.path_edges(free_path)) != {}
     assert obs2.penalised(edges=d2.path_edges(p2)) == {}

@@ -18,11 +18,15 @@ import pytest
 from dmgplan.balance.angles import target_angle
 from dmgplan.balance.solvers import solve
 from dmgplan.dmg.graph import DMG
-from dmgplan.dmg.obstacles import Obstacle, ObstacleSet, SlideSamples
+from dmgplan.dmg.obstacles import Obstacle
+from dmgplan.dmg.overlay import ObstacleSet
+from dmgplan.dmg.samples import SlideSamples
+from dmgplan.dmg.search import PathSearch
 from dmgplan.errors import InputError, UnreachableError
 from dmgplan.model.objects import box_object
 from dmgplan.planning.options import PlanOptions
-from dmgplan.planning.ordering import Alternative, GripperPath, find_in_hand_paths, paths
+from dmgplan.planning.ordering import Alternative, find_in_hand_paths, paths
+from dmgplan.planning.paths import GripperPath, PathFinder
 from dmgplan.planning.planner import Planner
 
 N_COMS = 16
@@ -42,8 +46,8 @@ def samples(dmg10_base, tray) -> SlideSamples:
 
 @pytest.fixture
 def dmg(dmg10_base) -> DMG:
-    """A fresh copy per test: obstacle sets change a DMG's costs in place."""
-    return dmg10_base.copy()
+    """The shared DMG (immutable: obstacle sets keep their own costs)."""
+    return dmg10_base
 
 
 def obstacle_set(dmg, tray, samples, block=False) -> ObstacleSet:
@@ -157,7 +161,7 @@ def aabb(center, size):
 @pytest.fixture(scope="module")
 def planned(tray, dmg10_base):
     """Plans for random COMs (fixed seed), with the DMG they were made on."""
-    d = dmg10_base.copy()
+    d = dmg10_base
     pl = Planner(tray, d)
     rng = np.random.default_rng(7)
     out = []
@@ -234,19 +238,19 @@ def test_path_costs_are_dijkstra_optimal_with_the_other_gripper_as_obstacle(dmg,
     for _ in range(6):
         starts, (t1, t2) = _random_case(rng, dmg, tray)
         angles = angles_for(dmg, tray, {*starts.values(), t1, t2})
-        base = dmg.costs.copy()
-        pn, pm = paths(obs, 1, starts[1], t1, starts[2], t2, angles)
-        assert np.array_equal(dmg.costs, base), "PATHS must remove the gripper obstacles it added"
+        base = obs.costs.copy()
+        pn, pm = paths(PathFinder(obs), 1, starts[1], t1, starts[2], t2, angles)
+        assert np.array_equal(obs.costs, base), "PATHS must remove the gripper obstacles it added"
         assert (pn.gripper, pm.gripper) == (1, 2)
         for p, other, pose in ((pn, 2, starts[2]), (pm, 1, t1)):
             h = obs.add(obs.gripper_obstacle(pose, angles[(other, pose)], "check"))
             g = nx.Graph()
             for i, (u, v) in enumerate(dmg.edges):
-                if np.isfinite(dmg.costs[i]):
-                    g.add_edge(int(u), int(v), w=float(dmg.costs[i]))
+                if np.isfinite(obs.costs[i]):
+                    g.add_edge(int(u), int(v), w=float(obs.costs[i]))
             ref = nx.dijkstra_path_length(g, p.nodes[0], p.nodes[-1], weight="w")
             assert p.cost == pytest.approx(ref, rel=1e-12, abs=1e-15)
-            assert p.cost == pytest.approx(float(dmg.costs[dmg.path_edges(p.nodes)].sum()) if p.size > 1 else 0.0)
+            assert p.cost == pytest.approx(float(obs.costs[dmg.path_edges(p.nodes)].sum()) if p.size > 1 else 0.0)
             obs.remove(h)
 
 
@@ -256,8 +260,8 @@ def test_compare_size_picks_the_smallest_node_count(dmg, tray, samples):
     for _ in range(12):
         starts, targets = _random_case(rng, dmg, tray)
         angles = angles_for(dmg, tray, {*starts.values(), *targets})
-        best_c, alts_c = find_in_hand_paths(obs, starts, targets, angles, "cost")
-        best_s, alts_s = find_in_hand_paths(obs, starts, targets, angles, "size")
+        best_c, alts_c = find_in_hand_paths(PathFinder(obs), starts, targets, angles, "cost")
+        best_s, alts_s = find_in_hand_paths(PathFinder(obs), starts, targets, angles, "size")
         clean = [a for a in alts_s if a.feasible and not a.penalised]
         assert clean, "this random case should have a collision-free alternative"
         assert best_s.total_size == min(a.total_size for a in clean)
@@ -265,7 +269,7 @@ def test_compare_size_picks_the_smallest_node_count(dmg, tray, samples):
         # same four alternatives whatever the comparison
         assert [(a.order, a.targets, a.total_cost) for a in alts_c] == [(a.order, a.targets, a.total_cost) for a in alts_s]
     with pytest.raises(InputError, match="compare"):
-        find_in_hand_paths(obs, starts, targets, angles, "length")
+        find_in_hand_paths(PathFinder(obs), starts, targets, angles, "length")
 
 
 def test_compare_rule_cost_versus_size():
@@ -289,7 +293,7 @@ def test_null_paths_are_legal(dmg, tray, samples):
     obs = obstacle_set(dmg, tray, samples)
     a, b = node_at(dmg, -0.131, 0.005), node_at(dmg, 0.159, 0.005)
     angles = angles_for(dmg, tray, (a, b))
-    best, alts = find_in_hand_paths(obs, {1: a, 2: b}, (a, b), angles)
+    best, alts = find_in_hand_paths(PathFinder(obs), {1: a, 2: b}, (a, b), angles)
     assert best.feasible and not best.penalised
     assert best.targets == {1: a, 2: b}
     assert [p.nodes for p in best.paths] in ([[a], [b]], [[b], [a]])
@@ -297,7 +301,7 @@ def test_null_paths_are_legal(dmg, tray, samples):
     # one null path, one real one
     c = node_at(dmg, 0.159, 0.055)
     angles = angles_for(dmg, tray, (a, b, c))
-    best, _ = find_in_hand_paths(obs, {1: a, 2: b}, (a, c), angles)
+    best, _ = find_in_hand_paths(PathFinder(obs), {1: a, 2: b}, (a, c), angles)
     by_g = {p.gripper: p for p in best.paths}
     assert by_g[1].nodes == [a] and by_g[1].cost == 0.0
     assert_walk(dmg, by_g[2].nodes, b, c)
@@ -316,7 +320,7 @@ def test_routes_around_a_box_on_the_tray(dmg, tray, samples):
     s, t = node_at(dmg, -0.061, ROW_IN), node_at(dmg, 0.059, ROW_IN)
     gripper = tray.config.gripper
     box = [aabb(*LOW_BOX)]
-    straight, _ = dmg.shortest_path(s, t)
+    straight, _ = PathSearch(dmg).shortest_path(s, t)
     assert straight == [node_at(dmg, x, ROW_IN) for x in np.arange(-0.061, 0.0591, 0.01)]
     crossing = path_hits(dmg, gripper, straight, box)
     assert crossing, "the straight path along the inner row must cross the box"
@@ -325,7 +329,7 @@ def test_routes_around_a_box_on_the_tray(dmg, tray, samples):
     h = obs.add(box_object(*LOW_BOX, name="low box").obstacle)
     hit = set(obs.penalised())
     assert {dmg.edge_index(a, b) for a, b in crossing} <= hit
-    nodes, cost = dmg.shortest_path(s, t)
+    nodes, cost = obs.search.shortest_path(s, t)
     assert_walk(dmg, nodes, s, t)
     assert not obs.penalised(dmg.path_edges(nodes)), "the chosen path has a penalised edge"
     assert path_hits(dmg, gripper, nodes, box) == [], "independent check: the chosen path crosses the box"
@@ -336,7 +340,7 @@ def test_routes_around_a_box_on_the_tray(dmg, tray, samples):
         u, v = dmg.edges[e]
         assert edge_hits(dmg, gripper, int(u), int(v), box)
     obs.remove(h)
-    assert np.array_equal(dmg.costs, dmg.base_costs)
+    assert np.array_equal(obs.costs, dmg.base_costs)
 
 
 def test_routes_around_the_other_gripper(dmg, tray, samples):
@@ -346,11 +350,11 @@ def test_routes_around_the_other_gripper(dmg, tray, samples):
     angles = angles_for(dmg, tray, (a, b, t))
     gripper = tray.config.gripper
     other = gripper_boxes(gripper, dmg.positions[b], angles[(2, b)], dmg.widths[b])
-    direct, direct_cost = dmg.shortest_path(a, t)
+    direct, direct_cost = PathSearch(dmg).shortest_path(a, t)
     assert path_hits(dmg, gripper, direct, other), "the direct path must sweep through gripper 2"
 
     obs = obstacle_set(dmg, tray, samples)
-    pn, pm = paths(obs, 1, a, t, b, b, angles)
+    pn, pm = paths(PathFinder(obs), 1, a, t, b, b, angles)
     assert pm.nodes == [b]
     assert_walk(dmg, pn.nodes, a, t)
     assert pn.penalised == {}
@@ -379,7 +383,7 @@ def _order_case(dmg, tray, samples, wall=True):
 
 def test_order_1_2_blocked_only_2_1_works(dmg, tray, samples):
     (A, B, T1, T2), obs, angles = _order_case(dmg, tray, samples)
-    best, alts = find_in_hand_paths(obs, {1: A, 2: B}, (T1, T2), angles)
+    best, alts = find_in_hand_paths(PathFinder(obs), {1: A, 2: B}, (T1, T2), angles)
     by = {(a.order, a.targets[1]): a for a in alts}
     # order (1, 2): gripper 1 would have to slide through gripper 2 standing at B
     a12 = by[((1, 2), T1)]
@@ -410,7 +414,7 @@ def test_order_1_2_blocked_only_2_1_works(dmg, tray, samples):
 def test_order_case_without_the_wall_goes_round(dmg, tray, samples):
     """Control: without the wall, order (1, 2) is possible the long way round the rim."""
     (A, B, T1, T2), obs, angles = _order_case(dmg, tray, samples, wall=False)
-    _, alts = find_in_hand_paths(obs, {1: A, 2: B}, (T1, T2), angles)
+    _, alts = find_in_hand_paths(PathFinder(obs), {1: A, 2: B}, (T1, T2), angles)
     a12 = next(a for a in alts if a.order == (1, 2) and a.targets[1] == T1)
     a21 = next(a for a in alts if a.order == (2, 1) and a.targets[1] == T1)
     assert a12.feasible and not a12.penalised
@@ -423,7 +427,7 @@ def test_order_case_with_penalties_prefers_the_collision_free_order(dmg, tray, s
     obs = obstacle_set(dmg, tray, samples, block=False)
     obs.add(Obstacle.box(*WALL, name="wall"))
     angles = angles_for(dmg, tray, (A, B, T1, T2))
-    best, alts = find_in_hand_paths(obs, {1: A, 2: B}, (T1, T2), angles)
+    best, alts = find_in_hand_paths(PathFinder(obs), {1: A, 2: B}, (T1, T2), angles)
     a12 = next(a for a in alts if a.order == (1, 2) and a.targets[1] == T1)
     assert a12.feasible and a12.penalised
     names = {n for p in a12.paths for ns in p.penalised.values() for n in ns}
@@ -438,7 +442,7 @@ def _split(d: DMG) -> DMG:
     left = P[:, 0] < 0.014
     keep = left[d.edges[:, 0]] == left[d.edges[:, 1]]
     return DMG(P, d.normals, d.widths, d.arc_start, d.arc_end, np.where(left, 0, 1), d.point, d.edges[keep],
-               d.lengths[keep], d.edge_angles[keep], d.base_costs[keep], None, None, d.meta)
+               d.lengths[keep], d.edge_angles[keep], d.base_costs[keep], None, d.meta)
 
 
 def test_target_in_another_component_is_unreachable(dmg, tray):
@@ -450,17 +454,17 @@ def test_target_in_another_component_is_unreachable(dmg, tray):
     near = node_at(d, -0.131, 0.055)
     angles = angles_for(d, tray, (a, b, far, near))
     with pytest.raises(UnreachableError, match=rf"gripper 1: target node {far} unreachable from node {a}.*component"):
-        paths(obs, 1, a, far, b, b, angles)
+        paths(PathFinder(obs), 1, a, far, b, b, angles)
     with pytest.raises(UnreachableError, match=rf"gripper 2: target node {near} unreachable from node {b}.*component"):
-        paths(obs, 1, a, a, b, near, angles)
+        paths(PathFinder(obs), 1, a, a, b, near, angles)
     # targets given as (far, near): only the swapped assignment keeps each gripper on its side
-    best, alts = find_in_hand_paths(obs, {1: a, 2: b}, (far, near), angles)
+    best, alts = find_in_hand_paths(PathFinder(obs), {1: a, 2: b}, (far, near), angles)
     assert best.feasible and best.targets == {1: near, 2: far}
     assert [x.feasible for x in alts] == [False, False, True, True]
     # both targets on the right: gripper 1 reaches neither, all four alternatives fail, with reasons
     far2 = node_at(d, 0.159, -0.045)
     angles.update(angles_for(d, tray, (far2,)))
-    best, alts = find_in_hand_paths(obs, {1: a, 2: b}, (far, far2), angles)
+    best, alts = find_in_hand_paths(PathFinder(obs), {1: a, 2: b}, (far, far2), angles)
     assert not best.feasible and all(not x.feasible for x in alts)
     assert all("unreachable" in x.error and "component" in x.error for x in alts)
     assert best.to_dict(d)["total_cost"] == "inf" and best.to_dict(d)["paths"] == []
@@ -468,7 +472,7 @@ def test_target_in_another_component_is_unreachable(dmg, tray):
 
 def test_box_over_the_whole_tray_with_block_is_unreachable(tray, dmg10_base):
     cover = box_object([0.014, 0.0, 0.02], [0.4, 0.3, 0.06], name="cover")
-    pl = Planner(tray, dmg10_base.copy(), [cover], PlanOptions(block=True))
+    pl = Planner(tray, dmg10_base, [cover], PlanOptions(block=True))
     with pytest.raises(UnreachableError) as ei:
         pl.plan((0.05, 0.04), 0.2)
     msg = str(ei.value)
@@ -476,6 +480,6 @@ def test_box_over_the_whole_tray_with_block_is_unreachable(tray, dmg10_base):
     assert "cover" in msg  # names the obstacle that blocks the way
     # with penalties the paths go through, but the grippers stand inside the cover: no motion is
     # collision-free, and the planner says which gripper hits what
-    pl = Planner(tray, dmg10_base.copy(), [cover], PlanOptions(block=False))
+    pl = Planner(tray, dmg10_base, [cover], PlanOptions(block=False))
     with pytest.raises(UnreachableError, match="motion collides: gripper . .*cover"):
         pl.plan((0.05, 0.04), 0.2)

@@ -22,12 +22,14 @@ import pytest
 from dmgplan.balance.problem import BalanceProblem, combined_com
 from dmgplan.balance.solvers import solve
 from dmgplan.dmg.cache import load_or_build
-from dmgplan.dmg.obstacles import Obstacle, ObstacleSet
+from dmgplan.dmg.obstacles import Obstacle
+from dmgplan.dmg.overlay import ObstacleSet
 from dmgplan.errors import UnreachableError
 from dmgplan.io.jsonio import dumps
 from dmgplan.model.objects import box_object, load_object
 from dmgplan.planning.options import PlanOptions
 from dmgplan.planning.ordering import find_in_hand_paths
+from dmgplan.planning.paths import PathFinder
 from dmgplan.planning.planner import Planner
 
 PAPER_TOTAL_KG = 0.6  # tray + grippers + sensors (WB IV; docs/theory.md#paper-figures)
@@ -78,7 +80,7 @@ def test_schemas_are_valid_draft_2020_12(schema, error_schema):
 
 
 def test_plan_has_the_fields_of_the_issue(tray, dmg10, schema):
-    plan = Planner(tray, dmg10.copy()).plan((0.05, 0.02), 0.25)
+    plan = Planner(tray, dmg10).plan((0.05, 0.02), 0.25)
     doc = validate(plan, schema)
     assert doc["schema"] == "dmgplan.plan/1"
     # tray and DMG identity
@@ -114,7 +116,7 @@ def test_plan_has_the_fields_of_the_issue(tray, dmg10, schema):
 
 
 def test_schema_is_strict(tray, dmg10, schema):
-    doc = json.loads(dumps(Planner(tray, dmg10.copy()).plan((0.0, -0.03), 0.1)))
+    doc = json.loads(dumps(Planner(tray, dmg10).plan((0.0, -0.03), 0.1)))
     v = jsonschema.Draft202012Validator(schema)
     bad = [
         ("unknown top-level field", lambda d: d.update(extra=1)),
@@ -137,16 +139,16 @@ def test_plans_of_many_kinds_validate(tray, dmg10, schema, tmp_path):
     coms = random_coms(tray, 9, seed=5)
     kinds = [PlanOptions(solver=s, mode=m) for s in ("grid", "slsqp", "grid+slsqp") for m in ("torque", "force", "both")]
     for com, opt in zip(coms, kinds):
-        validate(Planner(tray, dmg10.copy(), options=opt).plan(com, 0.3), schema)
-    validate(Planner(tray, dmg10.copy(), options=PlanOptions(tie_tol=None, compare="size")).plan((0.1, 0.05), 0.2), schema)
+        validate(Planner(tray, dmg10, options=opt).plan(com, 0.3), schema)
+    validate(Planner(tray, dmg10, options=PlanOptions(tie_tol=None, compare="size")).plan((0.1, 0.05), 0.2), schema)
     # an object that covers the tray, grippers at rest included: no motion is collision-free (exit 1)
     cover = box_object([0.014, 0.0, 0.02], [0.4, 0.3, 0.06], 0.1, name="cover")
     with pytest.raises(UnreachableError, match="cover"):
-        Planner(tray, dmg10.copy(), [cover]).plan((0.05, 0.04), 0.2)
+        Planner(tray, dmg10, [cover]).plan((0.05, 0.04), 0.2)
     # a wall across gripper 1's only way to its target: a penalised slide, reported as not collision-free
     s1, s2 = dmg10.nearest_node([-0.126, -0.05, tray.mid_plane_z]), dmg10.nearest_node([0.154, 0.0, tray.mid_plane_z])
     wall = box_object((-0.12, 0.0, 0.02), (0.06, 0.004, 0.03), 0.0, name="wall")
-    doc = validate(Planner(tray, dmg10.copy(), [wall], start=[s1, s2]).plan((0.0, 0.09), 0.3), schema)
+    doc = validate(Planner(tray, dmg10, [wall], start=[s1, s2]).plan((0.0, 0.09), 0.3), schema)
     assert doc["collision_free"] is False and doc["paths"][0]["penalised_edges"][0]["obstacles"] == ["wall"]
     assert [h["obstacle"] for h in doc["collision_check"]["hits"]] == ["wall"]
     mug = tmp_path / "mug.yaml"
@@ -154,15 +156,15 @@ def test_plans_of_many_kinds_validate(tray, dmg10, schema, tmp_path):
 
     trimesh.creation.cylinder(radius=0.04, height=0.1).export(tmp_path / "mug.stl")
     mug.write_text("name: mug\nmass: 0.25\nmesh: mug.stl\npose: {xyz: [0.02, 0.0, 0.055]}\n")
-    doc = validate(Planner(tray, dmg10.copy(), [load_object(mug)]).plan(None), schema)
+    doc = validate(Planner(tray, dmg10, [load_object(mug)]).plan(None), schema)
     assert doc["objects"][0]["geometry"]["type"] == "mesh"
     # limits exceeded
-    doc = validate(Planner(tray, dmg10.copy()).plan((0.16, 0.09), 2.0), schema)
+    doc = validate(Planner(tray, dmg10).plan((0.16, 0.09), 2.0), schema)
     assert doc["limit_violations"] and {"force"} <= set(doc["limit_violations"][0]["exceeds"])
     # an infeasible alternative, as Algorithm 1 reports it, in a plan's alternatives
-    obs = ObstacleSet(dmg10.copy(), tray.config.gripper, block=True)
+    obs = ObstacleSet(dmg10, tray.config.gripper, block=True)
     obs.add(Obstacle.box([0.014, 0.0, 0.02], [0.4, 0.3, 0.06], name="cover"))
-    _, alts = find_in_hand_paths(obs, {1: 9, 2: 257}, (13, 250), {(g, n): 0.0 for g in (1, 2) for n in (9, 257, 13, 250)})
+    _, alts = find_in_hand_paths(PathFinder(obs), {1: 9, 2: 257}, (13, 250), {(g, n): 0.0 for g in (1, 2) for n in (9, 257, 13, 250)})
     assert not alts[0].feasible
     doc["alternatives"][0] = alts[0].to_dict(obs.dmg)
     out = validate(doc, schema)
@@ -184,13 +186,13 @@ def _errors(planner, coms, mass_obj):
 @pytest.fixture(scope="module")
 def torque_mode(tray, dmg10):
     coms = random_coms(tray, N_COMS)
-    return _errors(Planner(tray, dmg10.copy()), coms, PAPER_TOTAL_KG - tray.config.mass)
+    return _errors(Planner(tray, dmg10), coms, PAPER_TOTAL_KG - tray.config.mass)
 
 
 @pytest.fixture(scope="module")
 def force_mode(tray, dmg10):
     coms = random_coms(tray, N_COMS)
-    return _errors(Planner(tray, dmg10.copy(), options=PlanOptions(mode="force")), coms, PAPER_TOTAL_KG - tray.config.mass)
+    return _errors(Planner(tray, dmg10, options=PlanOptions(mode="force")), coms, PAPER_TOTAL_KG - tray.config.mass)
 
 
 def test_torque_balancing_reduces_the_torque_error(torque_mode):
@@ -224,7 +226,7 @@ def test_force_balancing_reduces_the_force_error(force_mode):
 
 def test_force_balancing_is_exact_when_the_com_allows_it(tray, dmg10):
     """A COM whose x lies midway between two reachable grasp lines' ends: |f_e| ~ 0."""
-    pl = Planner(tray, dmg10.copy(), options=PlanOptions(mode="force"))
+    pl = Planner(tray, dmg10, options=PlanOptions(mode="force"))
     rng = np.random.default_rng(9)
     for _ in range(8):
         com = (rng.uniform(0.0, 0.025), rng.uniform(-0.08, 0.08))
@@ -250,7 +252,7 @@ def test_balancing_at_the_default_5mm_dmg(tray, dmg5_built_and_cached):
 
 def test_targets_are_the_grid_optimum_or_a_near_tie(tray, dmg10):
     """The plan's balanced pair costs no more than the discrete optimum plus the tie-break's slack."""
-    pl = Planner(tray, dmg10.copy())
+    pl = Planner(tray, dmg10)
     for c in random_coms(tray, 10, seed=77):
         p = pl.plan(c, 0.3)
         prob = BalanceProblem.create(dmg10, tray, c, mass_total=0.486)
@@ -263,8 +265,8 @@ def test_targets_are_the_grid_optimum_or_a_near_tie(tray, dmg10):
 # ---------------------------------------------------------------------------- determinism
 def test_same_inputs_give_byte_identical_plans(tray, dmg10):
     coms = random_coms(tray, 6, seed=3)
-    a = Planner(tray, dmg10.copy())
-    b = Planner(tray, dmg10.copy())
+    a = Planner(tray, dmg10)
+    b = Planner(tray, dmg10)
     for c in coms:
         pa, pb = a.plan(c, 0.2), b.plan(c, 0.2)
         assert dumps(strip_timing(pa)) == dumps(strip_timing(pb))
@@ -280,13 +282,13 @@ def test_a_plan_does_not_depend_on_the_planner_s_history(tray, dmg10):
     not even the last bit of a float."""
     coms = random_coms(tray, 8, seed=4)
     masses = np.linspace(0.05, 0.45, 8)
-    warm = Planner(tray, dmg10.copy())
+    warm = Planner(tray, dmg10)
     # first a mass whose m g / m is not g to the last bit (0.186 + 0.2419 kg), then the others
     warm.plan(coms[-1], 0.2419)
     for c, m in zip(coms[::-1], masses):
         warm.plan(c, float(m))
     for c, m in zip(coms, masses):
-        fresh = strip_timing(Planner(tray, dmg10.copy()).plan(c, float(m)))
+        fresh = strip_timing(Planner(tray, dmg10).plan(c, float(m)))
         again = strip_timing(warm.plan(c, float(m)))
         assert again == fresh  # exact floats, not only the 12 printed digits
         assert dumps(again) == dumps(fresh)
@@ -350,7 +352,7 @@ def test_object_yaml_adds_its_mass_and_is_an_obstacle(tray, dmg10, tmp_path, sch
     by_hand = (0.186 * np.array([0.014, 0.0, 0.0025]) + 0.1 * np.array(RULER["center"])) / 0.286
     assert com == pytest.approx(by_hand)
 
-    with_obj = Planner(tray, dmg10.copy(), [obj], start=STARTS).plan()
+    with_obj = Planner(tray, dmg10, [obj], start=STARTS).plan()
     doc = validate(with_obj, schema)
     assert doc["com"] == pytest.approx(by_hand.tolist(), abs=1e-12)
     assert doc["mass"] == {"tray_kg": 0.186, "objects_kg": 0.1, "total_kg": pytest.approx(0.286)}
@@ -358,7 +360,7 @@ def test_object_yaml_adds_its_mass_and_is_an_obstacle(tray, dmg10, tmp_path, sch
     assert doc["objects"][0]["geometry"]["center"] == pytest.approx(RULER["center"])
 
     # the same COM and mass without the object on the tray: same targets, but a path through the ruler
-    without = Planner(tray, dmg10.copy(), start=STARTS).plan(by_hand, RULER["mass"])
+    without = Planner(tray, dmg10, start=STARTS).plan(by_hand, RULER["mass"])
     assert {g: v["node"] for g, v in without["targets"].items()} == {g: v["node"] for g, v in with_obj["targets"].items()}
     box = [aabb(RULER["center"], RULER["size"])]
     g = tray.config.gripper
@@ -377,11 +379,11 @@ def test_object_mass_override_and_no_com_without_mass(tray, dmg10, tmp_path):
 
     obj = load_object(_ruler_yaml(tmp_path))
     # --mass overrides the objects' masses; with --com given, the COM is the user's
-    p = Planner(tray, dmg10.copy(), [obj]).plan((0.02, 0.01), 0.5)
+    p = Planner(tray, dmg10, [obj]).plan((0.02, 0.01), 0.5)
     assert p["mass"]["objects_kg"] == 0.5 and p["com"][:2] == [0.02, 0.01]
     light = box_object([0.0, 0.0, 0.01], [0.02, 0.02, 0.01], 0.0, name="light")
     with pytest.raises(InputError, match="give the COM"):
-        Planner(tray, dmg10.copy(), [light]).plan()
+        Planner(tray, dmg10, [light]).plan()
 
 
 def test_all_solvers_are_reported_and_validate(tray, dmg10, schema):
@@ -390,7 +392,7 @@ def test_all_solvers_are_reported_and_validate(tray, dmg10, schema):
 
     from dmgplan.balance.solvers import SOLVERS
 
-    plan = Planner(tray, dmg10.copy(), options=PlanOptions(all_solvers=True)).plan((0.05, 0.02), 0.25)
+    plan = Planner(tray, dmg10, options=PlanOptions(all_solvers=True)).plan((0.05, 0.02), 0.25)
     jsonschema.validate(json.loads(dumps(plan)), schema)
     allr = plan["solver"]["all"]
     assert sorted(allr) == sorted(SOLVERS)
@@ -398,4 +400,4 @@ def test_all_solvers_are_reported_and_validate(tray, dmg10, schema):
         assert {"J", "force_error_N", "torque_error_Nm", "iterations", "time_s"} <= set(r)
     # the discrete global optimum is never beaten by the other solvers' snapped pairs
     assert allr["grid"]["J"] <= min(r["J"] for r in allr.values()) + 1e-12
-    assert "all" not in Planner(tray, dmg10.copy()).plan((0.05, 0.02), 0.25)["solver"]
+    assert "all" not in Planner(tray, dmg10).plan((0.05, 0.02), 0.25)["solver"]

@@ -267,7 +267,7 @@ def dmgs(draw):
     meta = {"tray": {"name": "prop", "units": "mm"}, "resolution": {"step_m": 0.01}, "gripper": {},
             "build": {"time_s": draw(st.floats(0, 10))}}
     return DMG(pos, nrm, widths, arcs[:, 0], arcs[:, 1], comp, np.arange(n), edges, lengths, angles, costs,
-               None, labels, meta)
+               labels, meta)
 
 
 @settings(max_examples=120, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])

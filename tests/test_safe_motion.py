@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 
 import numpy as np
@@ -120,10 +121,11 @@ def test_torque_mode_minimises_torque_under_tilted_gravity(dmg10):
 def test_turn_on_free_node_goes_the_short_way(dmg10):
     from dmgplan.planning.trajectory import free_all_round, path_segments
 
-    d = dmg10.copy()
     n = 0
-    k = d.resolution.angle_samples
-    d.arc_start[n], d.arc_end[n] = 0.0, 2 * math.pi * (k - 1) / k  # the builder's "free at every angle"
+    k = dmg10.resolution.angle_samples
+    start, end = np.array(dmg10.arc_start), np.array(dmg10.arc_end)
+    start[n], end[n] = 0.0, 2 * math.pi * (k - 1) / k  # the builder's "free at every angle"
+    d = dataclasses.replace(dmg10, arc_start=start, arc_end=end)
     assert free_all_round(d, n)
     dmg10 = d
     segs = path_segments(dmg10, 1, [n], math.radians(350), math.radians(10), dmg10.edge_angles)

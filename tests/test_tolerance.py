@@ -57,7 +57,7 @@ def brute_force(planner, prob, tol):
                 continue
             within += 1
             angles = {(g, n): planner.angle(n)[0] for g in (1, 2) for n in (s[1], s[2], a, b)}
-            alt, _ = find_in_hand_paths(planner.obstacles, s, (int(a), int(b)), angles, "cost")
+            alt, _ = find_in_hand_paths(planner.finder, s, (int(a), int(b)), angles, "cost")
             if alt.feasible and alt.total_cost < best[0] - 1e-12:
                 best = (alt.total_cost, (int(a), int(b)))
     return best, within
@@ -67,7 +67,7 @@ def test_least_sliding_matches_brute_force_algorithm_1(planner):
     com, m_obj, m_tot = planner.total_com([0.05, 0.02], MASS)
     prob = planner.problem(com, m_tot)
     tol = Tolerances(torque=0.004)
-    ch = least_sliding_pair(prob, planner.obstacles, lambda n: planner.angle(n)[0], tol, planner.tray.config.limits)
+    ch = least_sliding_pair(prob, planner.finder, lambda n: planner.angle(n)[0], tol, planner.tray.config.limits)
     (cost, pair), within = brute_force(planner, prob, tol)
     assert 0 < within < 400  # a real selection, not one pair
     assert ch.cost == pytest.approx(cost, abs=1e-9)
@@ -82,10 +82,10 @@ def test_zero_sliding_when_the_start_is_good_enough(planner):
     prob = planner.problem(com, m_tot)
     gp = planner.dmg.grasp_points
     t0 = errors_here(gp[prob.start[1]], gp[prob.start[2]], prob.p_com, prob.f_com)[0]
-    ch = least_sliding_pair(prob, planner.obstacles, lambda n: planner.angle(n)[0], Tolerances(t0 * 1.001),
+    ch = least_sliding_pair(prob, planner.finder, lambda n: planner.angle(n)[0], Tolerances(t0 * 1.001),
                             planner.tray.config.limits)
     assert ch.zero_sliding and ch.cost == 0 and ch.nodes == (prob.start[1], prob.start[2])
-    ch = least_sliding_pair(prob, planner.obstacles, lambda n: planner.angle(n)[0], Tolerances(t0 * 0.999),
+    ch = least_sliding_pair(prob, planner.finder, lambda n: planner.angle(n)[0], Tolerances(t0 * 0.999),
                             planner.tray.config.limits)
     assert not ch.zero_sliding and ch.cost > 0
 
@@ -102,7 +102,7 @@ def test_infeasible_reports_the_best_reachable_errors(planner):
     best_t = min(e[0] for e in errs if max(e[2], e[3]) <= lim.force and e[0] <= lim.torque)
     assert best_t > 1e-6
     with pytest.raises(InfeasibleError, match="best reachable torque error is") as ei:
-        least_sliding_pair(prob, planner.obstacles, lambda n: planner.angle(n)[0], Tolerances(best_t * 0.5),
+        least_sliding_pair(prob, planner.finder, lambda n: planner.angle(n)[0], Tolerances(best_t * 0.5),
                            planner.tray.config.limits)
     reported = float(re.search(r"torque error is ([0-9.e+-]+) N m", str(ei.value)).group(1))
     assert reported == pytest.approx(best_t, rel=1e-3)

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from dmgplan.dmg.search import PathSearch
 from dmgplan.errors import InputError, LimitExceededError
 from dmgplan.geometry.arcs import arc_contains, wrap
 from dmgplan.mechanics.wrench import grasp_wrenches, gravity_force
@@ -36,7 +37,7 @@ ARC_TOL = 1e-6  # rad
 
 @pytest.fixture(scope="module")
 def planner(tray, dmg10) -> Planner:
-    return Planner(tray, dmg10.copy())
+    return Planner(tray, dmg10)
 
 
 def node_at(dmg, x, y) -> int:
@@ -140,7 +141,7 @@ def test_collinear_edges_merge_into_one_slide(dmg10):
 def test_a_turn_splits_the_slides(dmg10):
     d = dmg10
     # along the bottom rim to the corner, then up the right short edge
-    nodes, _ = d.shortest_path(node_at(d, 0.049, -0.095), node_at(d, 0.159, -0.005))
+    nodes, _ = PathSearch(d).shortest_path(node_at(d, 0.049, -0.095), node_at(d, 0.159, -0.005))
     turn = np.diff(d.positions[nodes], axis=0)
     assert (np.abs(turn[:, 0]) > 1e-9).any() and (np.abs(turn[:, 1]) > 1e-9).any()
     segs = path_segments(d, 1, nodes, d.edge_angles[d.edge_index(nodes[0], nodes[1])],
@@ -425,7 +426,7 @@ def test_plan_flags_poses_over_low_limits_and_strict_refuses(tmp_path, dmg10):
     t = Tray.load(_low_limit_tray(tmp_path, 0.02, 0.3))
     assert t.config.limits.torque == 0.02 and t.config.limits.force == pytest.approx(0.3 * 9.80665)
     com, mass = (0.08, 0.06), 0.3
-    plan = Planner(t, dmg10.copy()).plan(com, mass)
+    plan = Planner(t, dmg10).plan(com, mass)
     wp = plan["wrench_profile"]
     assert wp["limits"] == {"force_N": pytest.approx(0.3 * 9.80665), "torque_Nm": 0.02}
     F, Tq = np.array(wp["force_N"]), np.array(wp["torque_Nm"])
@@ -433,4 +434,4 @@ def test_plan_flags_poses_over_low_limits_and_strict_refuses(tmp_path, dmg10):
     assert len(expect) > 0
     assert [v["index"] for v in plan["limit_violations"]] == expect.tolist()
     with pytest.raises(LimitExceededError, match="exceeds arm limits"):
-        Planner(t, dmg10.copy(), options=PlanOptions(strict=True)).plan(com, mass)
+        Planner(t, dmg10, options=PlanOptions(strict=True)).plan(com, mass)

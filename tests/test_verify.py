@@ -101,7 +101,7 @@ def test_every_plan_exits_1_or_verifies(tray, dmg10, com, boxes):
     passes every check of verify (blocking: a plan never crosses an object)."""
     objs = [box_object((s * x, y, 0.005 + sz / 2), (sx, sy, sz), 0.0, name=f"box{i + 1}")
             for i, (s, x, y, sx, sy, sz) in enumerate(boxes)]
-    dmg = dmg10.copy()  # objects raise edge costs in place
+    dmg = dmg10
     try:
         plan = Planner(tray, dmg, objs, PlanOptions(block=True)).plan(list(com), 0.1)
     except DmgplanError as exc:

@@ -300,7 +300,7 @@ def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(
     build_time = time.perf_counter() - t0
     meta = _meta(tray, step, k, slide_step, smooth_angle, rotation_weight, build_time, len(samples.points),
                  {**stats, **e_stats})
-    return DMG(pos, nrm, wid, thetas[first], thetas[last], comp, pt, edges, lengths, angles, lengths.copy(), None, None, meta)
+    return DMG(pos, nrm, wid, thetas[first], thetas[last], comp, pt, edges, lengths, angles, lengths, None, meta)
 
 
 def _check_parameters(tray: Tray, step: float, slide_step: float, smooth_angle: float, rotation_weight: float) -> None:

@@ -1,4 +1,4 @@
-"""The Dexterous Manipulation Graph: data, graph queries, JSON round trip.
+"""The Dexterous Manipulation Graph: its data and the queries on it.
 
 A node is ``<p_n, A_n>``: a contact point on the tray surface with its outward normal, the local
 width of the pinch (distance to the opposite contact, for the other finger) and one contiguous arc
@@ -8,11 +8,15 @@ intersect, when the straight slide between them is collision-free at a common an
 (the edge's ``angle``). Its ``length`` is the translation (m) plus ``rotation_weight`` times the
 rotation (rad) if a weight was chosen; its ``cost`` equals the length unless obstacles raised it.
 
-This module holds the data; :mod:`dmgplan.dmg.build` builds it, :mod:`dmgplan.dmg.obstacles` raises costs.
+A DMG is immutable: its arrays are read-only, and nothing that uses it writes to it. Obstacles raise
+edge costs in an overlay (:class:`dmgplan.dmg.overlay.ObstacleSet`) that is handed to the path search
+(:class:`dmgplan.dmg.search.PathSearch`). :mod:`dmgplan.dmg.build` builds a DMG,
+:mod:`dmgplan.dmg.serial` reads and writes it as JSON.
 """
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import hashlib
 import math
@@ -22,13 +26,10 @@ from typing import Any
 
 import numpy as np
 
-from dmgplan.errors import DmgFormatError, InfeasibleError, InputError, UnreachableError
+from dmgplan.dmg import serial
+from dmgplan.errors import InfeasibleError, InputError
 from dmgplan.geometry.arcs import arc_length
 from dmgplan.geometry.vectors import row_norms
-from dmgplan.io import schemas
-from dmgplan.io.jsonio import read_json, write_json
-
-SCHEMA = schemas.DMG
 
 DEFAULT_ANGLE_STEP = math.radians(5.0)
 """Angle step (rad) assumed for a DMG whose file records none."""
@@ -117,9 +118,19 @@ def interpolate_contact(p0, p1, n0, n1, w0, w1, s):
     return points, normals, widths
 
 
-@dataclass
+_FLOAT_FIELDS = ("positions", "normals", "widths", "arc_start", "arc_end", "lengths", "edge_angles", "base_costs")
+
+
+def _frozen(a, dtype, shape) -> np.ndarray:
+    """A read-only copy of ``a`` with ``dtype`` and ``shape`` (the caller's array is left as it is)."""
+    out = np.array(a, dtype=dtype).reshape(shape)
+    out.setflags(write=False)
+    return out
+
+
+@dataclass(frozen=True, eq=False)
 class DMG:
-    """A Dexterous Manipulation Graph.
+    """A Dexterous Manipulation Graph (immutable: every array is read-only).
 
     Attributes
     ----------
@@ -143,13 +154,13 @@ class DMG:
     edge_angles : ndarray, shape (E,)
         Angle (rad) at which the slide was checked; NaN when unknown (imported DMGs).
     base_costs : ndarray, shape (E,)
-        Costs without obstacles (normally equal to ``lengths``).
-    costs : ndarray, shape (E,)
-        Current costs (raised by obstacles; ``inf`` = blocked).
+        Edge costs without obstacles (normally equal to ``lengths``; ``inf`` = blocked). Obstacles
+        raise costs in an :class:`dmgplan.dmg.overlay.ObstacleSet`, never here.
     labels : list of str or None
         Per-node labels (``"sv:ac"`` for imported DMGs).
     meta : dict
-        ``tray``, ``resolution``, ``gripper``, ``build``, ``components`` descriptions.
+        ``tray``, ``resolution``, ``gripper``, ``build``, ``components`` descriptions (a private copy
+        of the one given; read it, do not change it).
     """
 
     positions: np.ndarray
@@ -163,46 +174,33 @@ class DMG:
     lengths: np.ndarray
     edge_angles: np.ndarray
     base_costs: np.ndarray
-    costs: np.ndarray | None = None
     labels: list[str] | None = None
     meta: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self):
-        self.positions = np.asarray(self.positions, dtype=float).reshape(-1, 3)
-        self.normals = np.asarray(self.normals, dtype=float).reshape(-1, 3)
-        n = len(self.positions)
-        self.widths = np.asarray(self.widths, dtype=float).reshape(n)
-        self.arc_start = np.asarray(self.arc_start, dtype=float).reshape(n)
-        self.arc_end = np.asarray(self.arc_end, dtype=float).reshape(n)
-        self.component = np.asarray(self.component, dtype=int).reshape(n)
-        self.point = np.asarray(self.point, dtype=int).reshape(n)
-        self.edges = np.asarray(self.edges, dtype=int).reshape(-1, 2)
-        e = len(self.edges)
-        self.lengths = np.asarray(self.lengths, dtype=float).reshape(e)
-        self.edge_angles = np.asarray(self.edge_angles, dtype=float).reshape(e)
-        self.base_costs = np.asarray(self.base_costs, dtype=float).reshape(e)
-        self.costs = self.base_costs.copy() if self.costs is None else np.asarray(self.costs, float).reshape(e)
-        self._graph = None  # networkx.Graph, built on demand
-        self._adj: tuple[list[int], list[int], np.ndarray] | None = None  # (indptr, indices, arc_edge)
-        self._arc_weights: list[float] | None = None
-        self._edge_index: dict[tuple[int, int], int] | None = None
-        self._resolution: tuple[Any, Any, Resolution] | None = None  # (meta's entry, its copy, parsed)
+        put = object.__setattr__
+        n = len(np.asarray(self.positions).reshape(-1, 3))
+        e = len(np.asarray(self.edges).reshape(-1, 2))
+        shapes = {"positions": (n, 3), "normals": (n, 3), "widths": (n,), "arc_start": (n,), "arc_end": (n,),
+                  "component": (n,), "point": (n,), "edges": (e, 2), "lengths": (e,), "edge_angles": (e,),
+                  "base_costs": (e,)}
+        for name, shape in shapes.items():
+            put(self, name, _frozen(getattr(self, name), float if name in _FLOAT_FIELDS else int, shape))
+        put(self, "labels", list(self.labels) if self.labels is not None else None)
+        put(self, "meta", copy.deepcopy(self.meta) if isinstance(self.meta, dict) else {})
+        put(self, "_resolution", Resolution.from_meta(self.meta))
+        put(self, "_adj", None)  # (indptr, indices, arc_edge), built on demand
+        put(self, "_edge_index", None)
+
+    def __reduce__(self):
+        """Pickled as its fields (rebuilt read-only; caches are not sent)."""
+        return (DMG, tuple(getattr(self, f.name) for f in dataclasses.fields(self)))
 
     # ------------------------------------------------------------------ basic queries
     @property
     def resolution(self) -> Resolution:
-        """The sampling resolution recorded in ``meta`` (:class:`Resolution`).
-
-        Parsed once and kept while ``meta["resolution"]`` is the same object with the same
-        contents (the planner asks for it thousands of times per batch).
-        """
-        res = self.meta.get("resolution") if isinstance(self.meta, dict) else None
-        hit = getattr(self, "_resolution", None)
-        if hit is not None and hit[0] is res and hit[1] == res:
-            return hit[2]
-        parsed = Resolution.from_meta(self.meta)
-        self._resolution = (res, dict(res) if isinstance(res, dict) else res, parsed)
-        return parsed
+        """The sampling resolution recorded in ``meta`` (:class:`Resolution`), parsed once."""
+        return self._resolution
 
     @property
     def node_spacing(self) -> float:
@@ -253,13 +251,16 @@ class DMG:
         """Arc lengths (rad), shape (N,)."""
         return arc_length(self.arc_start, self.arc_end)
 
-    def n_components(self) -> int:
-        """Number of connected components of the graph (blocked edges left out, as in :meth:`graph`)."""
+    def n_components(self, costs=None) -> int:
+        """Number of connected components of the graph, blocked edges (infinite cost) left out.
+
+        ``costs`` (shape (E,)): edge costs to count with, default :attr:`base_costs`.
+        """
         if not self.n_nodes:
             return 0
         from dmgplan.geometry.graphs import connected_components
 
-        open_ = np.isfinite(self.costs)
+        open_ = np.isfinite(self.base_costs if costs is None else costs)
         return connected_components(self.n_nodes, self.edges[open_, 0], self.edges[open_, 1])[0]
 
     def node_id(self, ref: int | str) -> int:
@@ -282,9 +283,19 @@ class DMG:
     def edge_index(self, u: int, v: int) -> int:
         """Row of edge ``(u, v)`` in :attr:`edges` (either order); KeyError if absent."""
         if self._edge_index is None:
-            self._edge_index = {(int(a), int(b)): i for i, (a, b) in enumerate(self.edges)}
+            object.__setattr__(self, "_edge_index", {(int(a), int(b)): i for i, (a, b) in enumerate(self.edges)})
         a, b = (u, v) if u < v else (v, u)
         return self._edge_index[(int(a), int(b))]
+
+    def adjacency(self) -> tuple[list[int], list[int], np.ndarray]:
+        """The compressed adjacency (:func:`dmgplan.geometry.graphs.adjacency`; built once): ``indptr``
+        and ``indices`` as lists (what the Dijkstra loop reads) and ``arc_edge`` (2E,), the edge of each arc."""
+        if self._adj is None:
+            from dmgplan.geometry.graphs import adjacency
+
+            indptr, indices, arc_edge = adjacency(self.n_nodes, self.edges)
+            object.__setattr__(self, "_adj", (indptr.tolist(), indices.tolist(), arc_edge))
+        return self._adj
 
     def nearest_node(self, position, normal=None, candidates=None) -> int:
         """Node whose contact point (or grasp point) is closest to ``position`` (m).
@@ -316,84 +327,7 @@ class DMG:
         arcs = self.arc_lengths[best]
         return int(best[np.flatnonzero(arcs >= arcs.max() - 1e-9)[0]])
 
-    # ------------------------------------------------------------------ graph
-    def graph(self):
-        """The networkx graph with the current costs as edge attribute ``cost`` (cached).
-
-        Blocked edges (infinite cost) are left out.
-        """
-        if self._graph is None:
-            import networkx as nx
-
-            g = nx.Graph()
-            g.add_nodes_from(range(self.n_nodes))
-            for i, (u, v) in enumerate(self.edges):
-                if np.isfinite(self.costs[i]):
-                    g.add_edge(int(u), int(v), cost=float(self.costs[i]), index=i)
-            self._graph = g
-        return self._graph
-
-    def set_costs(self, costs: np.ndarray) -> None:
-        """Replace the current edge costs (shape (E,)).
-
-        The arc weights used by :meth:`shortest_path` and the networkx view are rebuilt on demand.
-        """
-        self.costs = np.asarray(costs, dtype=float).copy()
-        self._graph = None
-        self._arc_weights = None
-
-    def _arcs(self) -> tuple[list[int], list[int], list[float]]:
-        """The compressed adjacency (:func:`dmgplan.geometry.graphs.adjacency`, cached: its structure
-        is fixed) and the current arc weights (blocked edges infinite, zero costs raised to 1e-300)."""
-        from dmgplan.geometry.graphs import adjacency
-
-        if self._adj is None:
-            indptr, indices, arc_edge = adjacency(self.n_nodes, self.edges)
-            self._adj = (indptr.tolist(), indices.tolist(), arc_edge)  # lists: what the heap loop reads
-        if self._arc_weights is None:
-            self._arc_weights = np.maximum(self.costs, 1e-300)[self._adj[2]].tolist()
-        return self._adj[0], self._adj[1], self._arc_weights
-
-    def shortest_path(self, source: int, target: int) -> tuple[list[int], float]:
-        """Dijkstra shortest path on the current costs (blocked edges left out).
-
-        Returns the node list (``[source]`` for a null path) and its total cost.
-        Raises :class:`UnreachableError` when the target is not reachable.
-        """
-        source, target = int(source), int(target)
-        if source == target:
-            return [source], 0.0
-        dist, pred = self.shortest_path_tree(source)
-        return self.tree_path(source, target, dist, pred)
-
-    def shortest_path_tree(self, source: int) -> tuple[np.ndarray, np.ndarray]:
-        """Dijkstra from ``source`` to every node on the current costs: distances (N,) and
-        predecessors (N,) (-9999 for the source and where unreachable;
-        :func:`dmgplan.geometry.graphs.dijkstra`)."""
-        from dmgplan.geometry.graphs import dijkstra
-
-        indptr, indices, w = self._arcs()
-        return dijkstra(indptr, indices, w, int(source))
-
-    def tree_path(self, source: int, target: int, dist: np.ndarray, pred: np.ndarray) -> tuple[list[int], float]:
-        """The path ``source -> target`` read off a shortest-path tree from ``source``
-        (:meth:`shortest_path_tree`) and its cost; :class:`UnreachableError` when unreachable."""
-        source, target = int(source), int(target)
-        if source == target:
-            return [source], 0.0
-        if not np.isfinite(dist[target]):
-            same = self.component[source] == self.component[target]
-            why = (
-                "every path is blocked by obstacles" if same
-                else f"it lies in component {self.component[target]}, the start in component {self.component[source]}"
-            )
-            raise UnreachableError(f"node {target} cannot be reached from node {source}: {why}")
-        path = [target]
-        while path[-1] != source:
-            path.append(int(pred[path[-1]]))
-        path.reverse()
-        return path, float(dist[target])
-
+    # ------------------------------------------------------------------ paths
     def path_edges(self, path: list[int]) -> np.ndarray:
         """Edge rows of consecutive node pairs of a path, shape (len(path) - 1,)."""
         return np.array([self.edge_index(a, b) for a, b in zip(path[:-1], path[1:])], dtype=int)
@@ -419,121 +353,6 @@ class DMG:
             h.update(np.ascontiguousarray(np.round(a, 9)).tobytes())
         return h.hexdigest()[:16]
 
-    def copy(self) -> DMG:
-        """A deep copy (obstacle state included in :attr:`costs`)."""
-        fields = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
-        fields = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in fields.items()}
-        fields["labels"] = list(self.labels) if self.labels is not None else None
-        fields["meta"] = _deepcopy_meta(self.meta)
-        return DMG(**fields)
-
-    # ------------------------------------------------------------------ JSON
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict in the ``dmgplan.dmg/1`` format (see docs/dmg.md)."""
-        nodes = []
-        for i in range(self.n_nodes):
-            nd = {
-                "id": i,
-                "position": self.positions[i].tolist(),
-                "normal": self.normals[i].tolist(),
-                "width": float(self.widths[i]),
-                "arcs": [[float(self.arc_start[i]), float(self.arc_end[i])]],
-                "component": int(self.component[i]),
-                "point": int(self.point[i]),
-            }
-            if self.labels is not None:
-                nd["label"] = self.labels[i]
-            nodes.append(nd)
-        edges = []
-        for i, (u, v) in enumerate(self.edges):
-            ed = {"u": int(u), "v": int(v), "length": float(self.lengths[i]), "cost": _cost_json(self.base_costs[i])}
-            if np.isfinite(self.edge_angles[i]):
-                ed["angle"] = float(self.edge_angles[i])
-            edges.append(ed)
-        meta = _deepcopy_meta(self.meta)
-        return {
-            "schema": SCHEMA,
-            "tray": meta.get("tray", {}),
-            "resolution": meta.get("resolution", {}),
-            "gripper": meta.get("gripper", {}),
-            "build": meta.get("build", {}),
-            "components": self.components_summary(),
-            "nodes": nodes,
-            "edges": edges,
-        }
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any], source: str = "DMG") -> DMG:
-        """Build a DMG from a ``dmgplan.dmg/1`` dict, checking its consistency.
-
-        Raises :class:`DmgFormatError` naming the first problem found.
-        """
-        if not isinstance(d, dict) or "schema" not in d:
-            raise DmgFormatError(f"{source}: not a dmgplan DMG (no 'schema' key); build one with 'dmgplan build'")
-        if d["schema"] != SCHEMA:
-            raise DmgFormatError(f"{source}: unknown schema {d['schema']!r}, this dmgplan reads {SCHEMA!r}; rebuild the DMG")
-        try:
-            nodes = d["nodes"]
-            edges = d["edges"]
-            n = len(nodes)
-            ids = [int(nd["id"]) for nd in nodes]
-            if ids != list(range(n)):
-                raise DmgFormatError(f"{source}: node ids must be 0..{n - 1} in order")
-            for nd in nodes:
-                if not isinstance(nd["arcs"], list):
-                    raise DmgFormatError(f"{source}: node {nd['id']}: 'arcs' must be a list of [start, end] pairs (rad), "
-                                         f"got {type(nd['arcs']).__name__}")
-                if len(nd["arcs"]) != 1:
-                    raise DmgFormatError(f"{source}: node {nd['id']} has {len(nd['arcs'])} arcs; dmgplan nodes carry one arc each")
-            pos = np.array([nd["position"] for nd in nodes], dtype=float).reshape(n, 3)
-            nrm = np.array([nd["normal"] for nd in nodes], dtype=float).reshape(n, 3)
-            wid = np.array([nd.get("width", 0.0) for nd in nodes], dtype=float)
-            arcs = np.array([nd["arcs"][0] for nd in nodes], dtype=float).reshape(n, 2)
-            comp = np.array([nd["component"] for nd in nodes], dtype=int)
-            point = np.array([nd.get("point", nd["id"]) for nd in nodes], dtype=int)
-            labels = [str(nd["label"]) for nd in nodes] if nodes and all("label" in nd for nd in nodes) else None
-            uv = np.array([[e["u"], e["v"]] for e in edges], dtype=int).reshape(-1, 2)
-            length = np.array([e["length"] for e in edges], dtype=float)
-            cost = np.array([_cost_from_json(e.get("cost", e["length"])) for e in edges], dtype=float)
-            ang = np.array([e.get("angle", math.nan) for e in edges], dtype=float)
-        except DmgFormatError:
-            raise
-        except (KeyError, TypeError, ValueError) as exc:
-            raise DmgFormatError(f"{source}: malformed DMG ({type(exc).__name__}: {exc}); rebuild it with 'dmgplan build'") from exc
-        for name, arr in (("position", pos), ("normal", nrm), ("arcs", arcs), ("edge length", length)):
-            if not np.all(np.isfinite(arr)):
-                raise DmgFormatError(f"{source}: non-finite {name} values")
-        if len(uv):
-            bad = np.flatnonzero((uv < 0).any(axis=1) | (uv >= n).any(axis=1))
-            if bad.size:
-                e = edges[int(bad[0])]
-                raise DmgFormatError(f"{source}: edge {int(bad[0])} ({e['u']}-{e['v']}) names a node that does not exist (nodes 0..{n - 1})")
-            if np.any(uv[:, 0] == uv[:, 1]):
-                raise DmgFormatError(f"{source}: edge {int(np.flatnonzero(uv[:, 0] == uv[:, 1])[0])} is a self-loop")
-            if np.any(length < 0):
-                raise DmgFormatError(f"{source}: negative edge length")
-            if np.any(cost < 0) or np.any(np.isnan(cost)):
-                k = int(np.flatnonzero(~(cost >= 0))[0])
-                raise DmgFormatError(f"{source}: edge {k}: edge cost {edges[k].get('cost')!r} must be >= 0 (or \"inf\": blocked)")
-            uv = np.sort(uv, axis=1)
-        bad_n = np.flatnonzero(np.abs(np.linalg.norm(nrm, axis=1) - 1.0) > 1e-6)
-        if bad_n.size:
-            raise DmgFormatError(f"{source}: node {int(bad_n[0])}: normal {nrm[bad_n[0]].tolist()} is not a unit vector")
-        if np.any(~(wid >= 0)):
-            k = int(np.flatnonzero(~(wid >= 0))[0])
-            raise DmgFormatError(f"{source}: node {k}: width {wid[k]!r} must be a finite number >= 0 (m)")
-        meta = {k: d.get(k, {}) for k in ("tray", "resolution", "gripper", "build")}
-        return cls(pos, nrm, wid, arcs[:, 0], arcs[:, 1], comp, point, uv, length, ang, cost, None, labels, meta)
-
-    def save(self, path: str | Path) -> Path:
-        """Write the DMG as JSON (atomically)."""
-        return write_json(path, self.to_dict())
-
-    @classmethod
-    def load(cls, path: str | Path) -> DMG:
-        """Read a DMG JSON file written by :meth:`save`."""
-        return cls.from_dict(read_json(path), source=str(path))
-
     def equals(self, other: DMG, tol: float = 1e-9) -> bool:
         """Structural equality within ``tol`` (used by round-trip tests)."""
         if self.n_nodes != other.n_nodes or self.n_edges != other.n_edges:
@@ -548,18 +367,24 @@ class DMG:
         ok &= np.allclose(self.edge_angles, other.edge_angles, atol=tol, equal_nan=True)
         return bool(ok and self.labels == other.labels)
 
+    # ------------------------------------------------------------------ JSON (dmgplan.dmg.serial)
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict in the ``dmgplan.dmg/1`` format (:func:`dmgplan.dmg.serial.dmg_to_dict`)."""
+        return serial.dmg_to_dict(self)
 
-def _cost_json(c: float):
-    return float(c) if np.isfinite(c) else "inf"
+    @classmethod
+    def from_dict(cls, d: dict[str, Any], source: str = "DMG") -> DMG:
+        """A DMG from a ``dmgplan.dmg/1`` dict, checked (:func:`dmgplan.dmg.serial.dmg_fields`).
 
+        Raises :class:`~dmgplan.errors.DmgFormatError` naming the first problem found.
+        """
+        return cls(**serial.dmg_fields(d, source))
 
-def _cost_from_json(c) -> float:
-    if c == "inf":
-        return math.inf
-    return float(c)
+    def save(self, path: str | Path) -> Path:
+        """Write the DMG as JSON (atomically)."""
+        return serial.write_dmg(path, self.to_dict())
 
-
-def _deepcopy_meta(meta):
-    import copy
-
-    return copy.deepcopy(meta)
+    @classmethod
+    def load(cls, path: str | Path) -> DMG:
+        """Read a DMG JSON file written by :meth:`save`."""
+        return cls(**serial.read_dmg_fields(path))

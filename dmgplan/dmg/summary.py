@@ -12,7 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from dmgplan.dmg.graph import DMG, SCHEMA
+from dmgplan.dmg.graph import DMG
+from dmgplan.dmg.serial import SCHEMA
 
 __all__ = ["dmg_summary"]
 

@@ -19,7 +19,7 @@ import numpy as np
 from dmgplan.control.learning import sarsa_lambda
 from dmgplan.control.mdp import closure_pruning_rule
 from dmgplan.dmg.graph import DMG
-from dmgplan.dmg.obstacles import SlideSamples
+from dmgplan.dmg.samples import SlideSamples
 from dmgplan.errors import InfeasibleError
 from dmgplan.gait.options import GaitOptions
 from dmgplan.gait.search import (
@@ -88,7 +88,7 @@ class GaitPlanner:
     def space(self, p_com, f_com) -> GaitSpace:
         """A fresh :class:`GaitSpace` for a COM (m) and force (N)."""
         obs = self.planner.obstacles
-        return GaitSpace(self.dmg, p_com, f_com, self.limits, obs.samples, lambda n: self.planner.angle(n)[0],
+        return GaitSpace(self.dmg, p_com, f_com, self.limits, obs, lambda n: self.planner.angle(n)[0],
                          lambda n, a: obs.gripper_obstacle(n, a, f"the other gripper at node {n}"),
                          self.options.check_spacing, self.options.collisions)
 
@@ -112,7 +112,7 @@ class GaitPlanner:
                 f"the start grasps (nodes {start[0]}, {start[1]}) already exceed {_describe(bad, w, self.limits)}; "
                 "no gait can keep the limits from there (start elsewhere, or lighten the tray)", param="start")
         goal = self._safe_goals(space, goal)
-        h, tables = goal_heuristic(self.dmg, goal)
+        h, tables = goal_heuristic(self.dmg, goal, self.planner.obstacles.costs)
         if o.solver in ("astar", "dijkstra"):
             rule = closure_pruning_rule(space.held, space.maintained, keep_when_none_hold=False)
             res = lazy_astar(space, rule, start, goal.pairs, h if o.solver == "astar" else None, o.max_expansions)
@@ -150,7 +150,7 @@ class GaitPlanner:
     def _sarsa(self, space, mdp, start, goal, h, tables, t0) -> GaitSearch:
         o = self.options
         so = o.sarsa
-        csr = cost_matrix(self.dmg)
+        csr = cost_matrix(self.dmg, self.planner.obstacles.costs)
         from scipy.sparse.csgraph import dijkstra
 
         allowed = []

@@ -156,12 +156,14 @@ class NeighbourhoodMDP(FiniteMDP):
 # --------------------------------------------------------------------------------------------------
 # goals and heuristic
 # --------------------------------------------------------------------------------------------------
-def cost_matrix(dmg: DMG):
+def cost_matrix(dmg: DMG, costs: np.ndarray):
+    """The symmetric sparse matrix (N, N) of the edge costs (m; blocked edges left out, zero costs
+    raised to 1e-300)."""
     from scipy.sparse import csr_matrix
 
-    ok = np.isfinite(dmg.costs)
+    ok = np.isfinite(costs)
     u, v = dmg.edges[ok, 0], dmg.edges[ok, 1]
-    c = np.maximum(dmg.costs[ok], 1e-300)
+    c = np.maximum(costs[ok], 1e-300)
     n = dmg.n_nodes
     return csr_matrix((np.r_[c, c], (np.r_[u, v], np.r_[v, u])), shape=(n, n))
 
@@ -286,11 +288,11 @@ def _tolerance_pairs(problem: BalanceProblem, tolerances) -> tuple[list[tuple[in
     return out, j_max
 
 
-def goal_heuristic(dmg: DMG, goal: GaitGoal):
+def goal_heuristic(dmg: DMG, goal: GaitGoal, costs: np.ndarray):
     """Admissible, consistent A* heuristic over node pairs (m): the exact cost without limits.
 
     ``h(n1, n2) = min over goal pairs (a, b) of d(n1, a) + d(n2, b)``, with ``d`` the single-gripper
-    shortest-path distance on the DMG's current costs (:func:`scipy.sparse.csgraph.dijkstra` from the
+    shortest-path distance under the edge ``costs`` (:func:`scipy.sparse.csgraph.dijkstra` from the
     goal nodes). Without the limits and collisions, the product graph's distance from ``(n1, n2)`` to
     ``(a, b)`` is exactly ``d(n1, a) + d(n2, b)``; pruning only removes actions, so ``h`` never
     overestimates. Each term changes by at most an edge's cost along that edge, so ``h`` (a minimum of
@@ -306,7 +308,7 @@ def goal_heuristic(dmg: DMG, goal: GaitGoal):
     """
     from scipy.sparse.csgraph import dijkstra
 
-    csr = cost_matrix(dmg)
+    csr = cost_matrix(dmg, costs)
     A = sorted({a for a, _ in goal.pairs})
     B = sorted({b for _, b in goal.pairs})
     DA = np.atleast_2d(dijkstra(csr, directed=False, indices=A))  # (|A|, N)

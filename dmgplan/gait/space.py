@@ -14,7 +14,7 @@ slide when it maintains ``(1,2)`` -- both arms within their limits at every inte
 the edge, not only at its ends -- and a release when the arm left holding satisfies ``(i,g)``.
 A slide whose gripper body would hit the other gripper's body (standing at its node, at its rest
 angle) is not allowed either; this collision check uses the obstacle machinery
-(:meth:`dmgplan.dmg.obstacles.SlideSamples.edges_hitting`), runs lazily (in the search: on the edge a
+(:meth:`dmgplan.dmg.samples.SlideSamples.edges_hitting`), runs lazily (in the search: on the edge a
 state is reached by, when that state is popped) and is cached per (edge, other node).
 """
 
@@ -27,7 +27,7 @@ import numpy as np
 
 from dmgplan.control.mdp import FiniteMDP, Outcome, closure_pruning_rule, condition, prune
 from dmgplan.dmg.graph import DMG
-from dmgplan.dmg.obstacles import SlideSamples
+from dmgplan.dmg.overlay import ObstacleSet
 from dmgplan.gait.options import DEFAULT_CHECK_SPACING
 from dmgplan.mechanics.wrench import refined_peak, wrench_norms
 from dmgplan.model.gripper import Limits
@@ -120,15 +120,17 @@ class GaitSpace:
     Parameters
     ----------
     dmg : DMG
-        Its current :attr:`DMG.costs` are the slide costs (m; obstacle penalties included).
+        Only read.
     p_com : array_like, shape (3,)
         COM of tray plus objects (m, tray frame).
     f_com : array_like, shape (3,)
         Force at the COM (N).
     limits : Limits
         Per-arm force (N) and torque (N m) limits.
-    samples : SlideSamples
-        Gripper poses along every edge, for the collision check.
+    obstacles : ObstacleSet
+        The objects on the tray: its :attr:`~ObstacleSet.costs` are the slide costs (m; obstacle
+        penalties included) and its :attr:`~ObstacleSet.samples` the gripper poses along every
+        edge, for the collision check.
     rest_angle : callable
         ``node -> angle`` (rad) of a gripper standing at a node.
     gripper_obstacle : callable
@@ -149,21 +151,22 @@ class GaitSpace:
         (edge, other node) pairs checked with FCL (the rest came from the cache).
     """
 
-    def __init__(self, dmg: DMG, p_com, f_com, limits: Limits, samples: SlideSamples, rest_angle,
+    def __init__(self, dmg: DMG, p_com, f_com, limits: Limits, obstacles: ObstacleSet, rest_angle,
                  gripper_obstacle, check_spacing: float = DEFAULT_CHECK_SPACING, collisions: bool = True):
         self.dmg = dmg
         self.p_com = np.asarray(p_com, float).reshape(3)
         self.f_com = np.asarray(f_com, float).reshape(3)
         self.weight = float(np.linalg.norm(self.f_com))
         self.limits = limits
-        self.samples = samples
+        self.samples = obstacles.samples
+        self.costs = obstacles.costs
         self.rest_angle = rest_angle
         self._gripper_obstacle = gripper_obstacle
         self.check_spacing = float(check_spacing)
         self.collisions = bool(collisions)
         self.gp = dmg.grasp_points
         self.edge_points = _edge_grasp_points(dmg, check_spacing)  # (E, K, 3)
-        ok = np.isfinite(dmg.costs)
+        ok = np.isfinite(self.costs)
         self._incident: list[tuple[np.ndarray, np.ndarray]] = []
         inc: list[list[tuple[int, int]]] = [[] for _ in range(dmg.n_nodes)]
         for e in np.flatnonzero(ok).tolist():
@@ -233,7 +236,7 @@ class GaitSpace:
         got = self._slides.get(key)
         if got is None:
             es, vs = self._incident[node]
-            c = self.dmg.costs
+            c = self.costs
             got = tuple(Slide(gripper, int(e), int(node), int(v), float(c[e])) for e, v in zip(es.tolist(), vs.tolist()))
             self._slides[key] = got
         return got

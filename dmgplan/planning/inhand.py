@@ -1,11 +1,11 @@
 """One gripper's in-hand path on a DMG, around obstacles (the building block of WB Algorithm 1).
 
-:func:`plan_inhand_path` attaches the obstacles to the DMG (:class:`~dmgplan.dmg.obstacles.ObstacleSet`:
-edges whose slide sweeps the gripper body through an obstacle are penalised or blocked), runs
-Dijkstra from one node to another on the resulting costs, reports which edges of the path were
-penalised and by which obstacle, and detaches the obstacles again (the DMG's costs are restored
-exactly). The gripper whose body is checked is the one the DMG was built for (its ``meta``), unless
-one is given.
+:func:`plan_inhand_path` puts the obstacles in a cost overlay of the DMG
+(:class:`~dmgplan.dmg.overlay.ObstacleSet`: edges whose slide sweeps the gripper body through an
+obstacle are penalised or blocked), runs Dijkstra from one node to another on the overlay's costs
+and reports which edges of the path were penalised and by which obstacle. The DMG is only read.
+The gripper whose body is checked is the one the DMG was built for (its ``meta``), unless one is
+given.
 """
 
 from __future__ import annotations
@@ -19,7 +19,9 @@ from typing import Any
 import numpy as np
 
 from dmgplan.dmg.graph import DMG
-from dmgplan.dmg.obstacles import DEFAULT_FACTOR, Obstacle, ObstacleSet
+from dmgplan.dmg.obstacles import Obstacle
+from dmgplan.dmg.overlay import DEFAULT_FACTOR, ObstacleSet
+from dmgplan.dmg.search import PathSearch
 from dmgplan.errors import InputError
 from dmgplan.model.gripper import GripperModel, load_gripper
 
@@ -126,7 +128,7 @@ def plan_inhand_path(dmg: DMG, source: int | str, target: int | str, obstacles: 
     Parameters
     ----------
     dmg : DMG
-        Left unchanged (obstacles are detached before returning, also on error).
+        Only read (the obstacles' costs are an overlay of this call's).
     source, target : int or str
         Node ids or labels (``"sv:ac"``), see :meth:`DMG.node_id`.
     obstacles : iterable of Obstacle
@@ -155,20 +157,17 @@ def plan_inhand_path(dmg: DMG, source: int | str, target: int | str, obstacles: 
     obstacles = list(obstacles)
     oset = None
     model = None
+    search = PathSearch(dmg)
     if obstacles:
         model = dmg_gripper(dmg, gripper)
         oset = ObstacleSet(dmg, model, factor=factor, block=block)
-    try:
-        if oset is not None:
-            for ob in obstacles:
-                oset.add(ob)
-        nodes, cost = dmg.shortest_path(s, t)
-        rows = dmg.path_edges(nodes) if len(nodes) > 1 else np.zeros(0, dtype=int)
-        costs = dmg.costs[rows].copy()
-        penal = oset.penalised(rows) if oset is not None else {}
-    finally:
-        if oset is not None:
-            oset.clear()
+        for ob in obstacles:
+            oset.add(ob)
+        search = oset.search
+    nodes, cost = search.shortest_path(s, t)
+    rows = dmg.path_edges(nodes) if len(nodes) > 1 else np.zeros(0, dtype=int)
+    costs = search.costs[rows].copy()
+    penal = oset.penalised(rows) if oset is not None else {}
     return InHandPath(
         nodes=nodes, edges=rows, cost=cost, length=dmg.path_length(nodes), penalised=penal, costs=costs,
         obstacles=[ob.spec for ob in obstacles], factor=float(factor), block=bool(block),

@@ -12,7 +12,7 @@ from typing import Any
 
 from dmgplan.balance.tiebreak import DEFAULT_TIE_TOL
 from dmgplan.balance.weights import BalanceWeights
-from dmgplan.dmg.obstacles import DEFAULT_FACTOR
+from dmgplan.dmg.overlay import DEFAULT_FACTOR
 from dmgplan.geometry.polygons import Region
 from dmgplan.planning.trajectory import MotionLimits
 

@@ -5,7 +5,8 @@ gripper's whole body as an obstacle at ``m_start``, then the second (m) with the
 ``n_goal``. ``ORDERED`` tries both orders, and the result is the best of ``ORDERED`` on the targets
 as given and swapped: four alternatives in all. They are compared by total cost (path lengths with
 obstacle penalties; the paper compares path size, available as ``compare="size"``). A null path
-(start = goal) is legal. Objects on the tray stay attached to the :class:`ObstacleSet` throughout.
+(start = goal) is legal. Objects on the tray stay attached to the obstacle set of the
+:class:`~dmgplan.planning.paths.PathFinder` throughout.
 
 A gripper never leaves its own region: given the regions, an assignment that puts a gripper's
 target outside its region (the swapped one, unless each target lies in the other gripper's region)
@@ -14,58 +15,13 @@ is infeasible and says why.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from dmgplan.dmg.graph import DMG
-from dmgplan.dmg.obstacles import ObstacleSet
 from dmgplan.errors import InputError, UnreachableError
-
-
-@dataclass
-class GripperPath:
-    """One gripper's in-hand path.
-
-    Attributes
-    ----------
-    gripper : int
-        1 or 2.
-    nodes : list of int
-        DMG node ids, start to goal (one node for a null path).
-    cost : float
-        Sum of edge costs (m, penalties included; inf when unreachable).
-    length : float
-        Sum of edge lengths (m, no penalties).
-    penalised : dict
-        Edge id -> names of the obstacles it hits.
-    """
-
-    gripper: int
-    nodes: list[int]
-    cost: float
-    length: float
-    penalised: dict[int, list[str]] = field(default_factory=dict)
-
-    @property
-    def size(self) -> int:
-        """Number of nodes (the paper's path SIZE)."""
-        return len(self.nodes)
-
-    def to_dict(self, dmg: DMG) -> dict:
-        """JSON form: gripper, nodes, positions (m), length_m, cost, size, penalised_edges."""
-        return {
-            "gripper": self.gripper,
-            "nodes": list(self.nodes),
-            "positions": dmg.positions[self.nodes].tolist() if self.nodes else [],
-            "length_m": self.length,
-            "cost": self.cost if np.isfinite(self.cost) else "inf",
-            "size": self.size,
-            "penalised_edges": [
-                {"edge": e, "u": int(dmg.edges[e, 0]), "v": int(dmg.edges[e, 1]), "obstacles": names}
-                for e, names in self.penalised.items()
-            ],
-        }
+from dmgplan.planning.paths import GripperPath, PathFinder
 
 
 @dataclass
@@ -130,84 +86,34 @@ class Alternative:
         }
 
 
-def _path_avoiding(obs: ObstacleSet, gripper: int, start: int, goal: int, other) -> GripperPath:
+def _path_avoiding(finder: PathFinder, gripper: int, start: int, goal: int, other) -> GripperPath:
     """Shortest path with the ``other`` gripper's body as an obstacle, checked lazily.
 
     Penalties only raise costs, so when the shortest path without the obstacle has no edge that
     hits it, that path is also shortest with it; only otherwise is the obstacle attached to the
     whole graph (every nearby edge rechecked) and the path planned again.
     """
-    p = _path(obs, gripper, start, goal)
+    obs = finder.obstacles
+    p = finder.path(gripper, start, goal)
     edges = obs.dmg.path_edges(p.nodes) if len(p.nodes) > 1 else np.zeros(0, int)
     if len(edges) == 0 or len(obs.hits_among(other, edges)) == 0:
         return p
     h = obs.add(other)
     try:
-        return _path(obs, gripper, start, goal)
+        return finder.path(gripper, start, goal)
     finally:
         obs.remove(h)
 
 
-def _path(obs: ObstacleSet, gripper: int, start: int, goal: int) -> GripperPath:
-    """Shortest path on the current costs, memoised per set of attached obstacles.
-
-    Algorithm 1 asks for paths from the same two start nodes again and again (both orders, and
-    every row of a batch), so the whole shortest-path tree from a start is kept per obstacle set
-    (:meth:`ObstacleSet.cost_key`: equal keys mean equal edge costs) and every goal is read off it;
-    the paths themselves are kept per obstacle set and names (they report the obstacles by name).
-    """
-    key = (obs.cost_key(names=True), gripper, int(start), int(goal))
-    memo = obs.path_memo
-    if key not in memo:
-        if len(memo) > 100_000:
-            memo.clear()
-        memo[key] = _dijkstra(obs, gripper, start, goal)
-    p = memo[key]
-    return GripperPath(p.gripper, list(p.nodes), p.cost, p.length, dict(p.penalised))
-
-
-def _tree(obs: ObstacleSet, start: int) -> tuple[np.ndarray, np.ndarray]:
-    """Shortest-path tree (distances, predecessors) from ``start`` on the current costs, cached per
-    obstacle set (at most :data:`TREE_CACHE` trees are kept)."""
-    key = (obs.cost_key(), int(start))
-    trees = obs.tree_memo
-    if key not in trees:
-        if len(trees) >= TREE_CACHE:
-            trees.clear()
-        trees[key] = obs.dmg.shortest_path_tree(start)
-    return trees[key]
-
-
-TREE_CACHE = 256
-"""Shortest-path trees kept per :class:`ObstacleSet` (each is two arrays of the node count)."""
-
-
-def _dijkstra(obs: ObstacleSet, gripper: int, start: int, goal: int) -> GripperPath:
-    dmg = obs.dmg
-    try:
-        if int(start) == int(goal):
-            nodes, cost = [int(start)], 0.0
-        else:
-            nodes, cost = dmg.tree_path(start, goal, *_tree(obs, start))
-    except UnreachableError as exc:
-        why = str(exc).split(": ", 1)[-1]
-        if dmg.component[start] == dmg.component[goal]:
-            names = sorted({n for ns in obs.penalised().values() for n in ns})
-            if names:
-                why += f" ({', '.join(names)})"
-        raise UnreachableError(f"gripper {gripper}: target node {goal} unreachable from node {start}: {why}") from None
-    edges = dmg.path_edges(nodes) if len(nodes) > 1 else np.zeros(0, int)
-    return GripperPath(gripper, nodes, cost, dmg.path_length(nodes), obs.penalised(edges))
-
-
-def paths(obs: ObstacleSet, first: int, n_start: int, n_goal: int, m_start: int, m_goal: int,
+def paths(finder: PathFinder, first: int, n_start: int, n_goal: int, m_start: int, m_goal: int,
           angles: dict[tuple[int, int], float]) -> list[GripperPath]:
     """``PATHS`` of WB Algorithm 1: the first gripper's path, then the second's.
 
     Parameters
     ----------
-    obs : ObstacleSet
-        Objects on the tray are attached already; the other gripper is added and removed here.
+    finder : PathFinder
+        Objects on the tray are attached to its obstacle set already; the other gripper is added
+        and removed here.
     first : int
         The gripper (1 or 2) that moves first; it goes ``n_start -> n_goal``, the other
         ``m_start -> m_goal``.
@@ -220,10 +126,11 @@ def paths(obs: ObstacleSet, first: int, n_start: int, n_goal: int, m_start: int,
         In execution order. Raises :class:`UnreachableError` naming the gripper and the target.
     """
     second = 3 - first
+    obs = finder.obstacles
     other = obs.gripper_obstacle(m_start, angles[(second, m_start)], f"gripper {second} at node {m_start}")
-    pn = _path_avoiding(obs, first, n_start, n_goal, other)
+    pn = _path_avoiding(finder, first, n_start, n_goal, other)
     other = obs.gripper_obstacle(n_goal, angles[(first, n_goal)], f"gripper {first} at node {n_goal}")
-    pm = _path_avoiding(obs, second, m_start, m_goal, other)
+    pm = _path_avoiding(finder, second, m_start, m_goal, other)
     return [pn, pm]
 
 
@@ -259,26 +166,27 @@ def _inside(region, xy: np.ndarray) -> bool:
     return hit
 
 
-def _alternative(obs, order, starts, targets, angles, regions=None) -> Alternative:
+def _alternative(finder: PathFinder, order, starts, targets, angles, regions=None) -> Alternative:
     first, second = order
-    why = region_error(obs.dmg, targets, regions)
+    why = region_error(finder.dmg, targets, regions)
     if why is not None:
         return Alternative(order, dict(targets), [], why)
     try:
-        ps = paths(obs, first, starts[first], targets[first], starts[second], targets[second], angles)
+        ps = paths(finder, first, starts[first], targets[first], starts[second], targets[second], angles)
         return Alternative(order, dict(targets), ps)
     except UnreachableError as exc:
         return Alternative(order, dict(targets), [], str(exc))
 
 
-def find_in_hand_paths(obs: ObstacleSet, starts: dict[int, int], targets: tuple[int, int],
+def find_in_hand_paths(finder: PathFinder, starts: dict[int, int], targets: tuple[int, int],
                        angles: dict[tuple[int, int], float], compare: str = "cost",
                        regions=None) -> tuple[Alternative, list[Alternative]]:
     """WB Algorithm 1: the best of four alternatives (two orders x as-given/swapped targets).
 
     Parameters
     ----------
-    obs : ObstacleSet
+    finder : PathFinder
+        The path search on the costs of the objects on the tray (and its memos).
     starts : dict {1: int, 2: int}
         Start node of each gripper.
     targets : (int, int)
@@ -304,6 +212,6 @@ def find_in_hand_paths(obs: ObstacleSet, starts: dict[int, int], targets: tuple[
     alts = []
     for tg in ({1: t1, 2: t2}, {1: t2, 2: t1}):
         for order in ((1, 2), (2, 1)):
-            alts.append(_alternative(obs, order, starts, tg, angles, regions))
+            alts.append(_alternative(finder, order, starts, tg, angles, regions))
     best = min(alts, key=lambda a: a.key(compare))
     return best, alts

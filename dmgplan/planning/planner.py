@@ -20,7 +20,8 @@ from dmgplan.balance.solvers import SolverResult, solve, solve_all
 from dmgplan.balance.tiebreak import least_motion_pair
 from dmgplan.balance.weights import BalanceWeights
 from dmgplan.dmg.graph import DMG
-from dmgplan.dmg.obstacles import ObstacleSet, SlideSamples
+from dmgplan.dmg.overlay import ObstacleSet
+from dmgplan.dmg.samples import SlideSamples
 from dmgplan.errors import InputError, LimitExceededError, UnreachableError
 from dmgplan.io import schemas
 from dmgplan.mechanics.wrench import gravity_force
@@ -29,6 +30,7 @@ from dmgplan.model.tray import Tray
 from dmgplan.planning.motion import Motion, choose_motion
 from dmgplan.planning.options import PlanOptions
 from dmgplan.planning.ordering import Alternative, find_in_hand_paths
+from dmgplan.planning.paths import PathFinder
 from dmgplan.planning.sweep import SWEEP_ANGLE, SWEEP_STEP
 from dmgplan.planning.tolerance import least_sliding_pair
 from dmgplan.planning.trajectory import MotionLimits, time_plan, wrench_profile
@@ -123,26 +125,24 @@ class Planner:
         self.options = options or PlanOptions()
         self.weights = self.options.weights or BalanceWeights.preset(self.options.mode)
         self.start = start
-        self._costs = dmg.costs.copy()  # before the objects are attached (for __reduce__)
+        # the objects' costs: an overlay of this planner's, the DMG is only read
         self.obstacles = ObstacleSet(dmg, tray.config.gripper, self.options.penalty_factor, self.options.block,
                                      samples=samples)
         for ob in self.objects:
             self.obstacles.add(ob.obstacle)
+        self.finder = PathFinder(self.obstacles)
         self._base: BalanceProblem | None = None
         self._angles: dict[tuple[int, int], tuple[float, str]] = {}
         self._dmg_identity: str | None = None
 
     def __reduce__(self):
-        """Pickled as what it is made from (tray, DMG without the objects' penalties, objects, options,
-        start), so that it can be sent to worker processes of a Dask cluster and rebuilt there once."""
-        dmg = self.dmg.copy()
-        dmg.set_costs(self._costs)
-        return (Planner, (self.tray, dmg, self.objects, self.options, self.start))
+        """Pickled as what it is made from (tray, DMG, objects, options, start), so that it can be sent
+        to worker processes of a Dask cluster and rebuilt there once."""
+        return (Planner, (self.tray, self.dmg, self.objects, self.options, self.start))
 
     # ------------------------------------------------------------------ helpers
     def _identity(self) -> str:
-        """The DMG's :meth:`DMG.identity`, hashed once per planner (its graph is fixed; obstacles
-        change the costs, which the identity does not cover)."""
+        """The DMG's :meth:`DMG.identity`, hashed once per planner (a DMG never changes)."""
         if self._dmg_identity is None:
             self._dmg_identity = self.dmg.identity()
         return self._dmg_identity
@@ -272,7 +272,7 @@ class Planner:
         targets = (res.node1, res.node2)
         tie = choice = None
         if o.tolerances is not None:
-            choice = least_sliding_pair(prob, self.obstacles, lambda n: self.angle(n)[0], o.tolerances,
+            choice = least_sliding_pair(prob, self.finder, lambda n: self.angle(n)[0], o.tolerances,
                                         self.tray.config.limits, cov)
             return res, choice.nodes, None, choice
         if o.tie_tol is not None and np.isfinite(res.J):
@@ -320,7 +320,7 @@ class Planner:
         res, targets, tie, choice = self._targets(prob, cov)
         starts = dict(prob.start)
         angles = {(g, n): self.angle(n)[0] for g in (1, 2) for n in (*starts.values(), *targets)}
-        best, alts = find_in_hand_paths(self.obstacles, starts, targets, angles, o.compare, prob.regions)
+        best, alts = find_in_hand_paths(self.finder, starts, targets, angles, o.compare, prob.regions)
         if not best.feasible:
             raise UnreachableError(f"no in-hand path reaches the balanced targets {targets}: {best.error}")
         if best.penalised and o.block:

@@ -6,8 +6,8 @@ good enough. Among those, :func:`least_sliding_pair` takes the pair whose ordere
 (WB Algorithm 1, obstacles included) cost least (docs/theory.md#least-sliding-within-tolerances).
 
 Efficiently and exactly: single-source shortest-path distances from the two start nodes
-(:meth:`dmgplan.dmg.graph.DMG.shortest_path_tree`, objects already
-attached) give each pair a lower bound of its Algorithm 1 cost (the other gripper's body as an
+(:meth:`dmgplan.dmg.search.PathSearch.shortest_path_tree` on the costs of the objects
+on the tray) give each pair a lower bound of its Algorithm 1 cost (the other gripper's body as an
 obstacle only raises costs), ``min(d1[a] + d2[b], d1[b] + d2[a])``. Pairs are then checked with
 Algorithm 1 in the order of their bounds until the next bound is no better than the best cost found.
 """
@@ -150,9 +150,10 @@ class SlidingChoice:
                 "pairs_within": self.pairs_within, "pairs_checked": self.checked, "exhaustive": self.exhaustive}
 
 
-def start_distances(dmg, starts: dict[int, int]) -> tuple[np.ndarray, np.ndarray]:
-    """Shortest-path costs (m, shape (N,)) from each start node on the DMG's current costs."""
-    return dmg.shortest_path_tree(starts[1])[0], dmg.shortest_path_tree(starts[2])[0]
+def start_distances(search, starts: dict[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """Shortest-path costs (m, shape (N,)) from each start node under the costs of a
+    :class:`~dmgplan.dmg.search.PathSearch`."""
+    return search.shortest_path_tree(starts[1])[0], search.shortest_path_tree(starts[2])[0]
 
 
 def _candidates_within(problem, tol: Tolerances, limits, cov, level, d1, d2):
@@ -180,7 +181,7 @@ def _candidates_within(problem, tol: Tolerances, limits, cov, level, d1, d2):
     return cat(rows), cat(cols), cat(lbs), cat(te), cat(fe), (best_t, best_f)
 
 
-def least_sliding_pair(problem, obstacles, angle: Callable[[int], float], tol: Tolerances, limits, cov=None,
+def least_sliding_pair(problem, finder, angle: Callable[[int], float], tol: Tolerances, limits, cov=None,
                        level: float = DEFAULT_LEVEL, max_checks: int = MAX_CHECKS) -> SlidingChoice:
     """Among target pairs within ``tol`` and the arms' limits, the one Algorithm 1 slides least to.
 
@@ -188,8 +189,8 @@ def least_sliding_pair(problem, obstacles, angle: Callable[[int], float], tol: T
     ----------
     problem : BalanceProblem
         Candidates, starts, COM (mean) and ``f_com``.
-    obstacles : ObstacleSet
-        The objects on the tray, attached (their penalties are in the DMG's costs).
+    finder : PathFinder
+        Algorithm 1's path search, with the objects on the tray attached to its obstacle set.
     angle : callable
         ``node -> angle`` (rad) of a gripper standing at a node.
     tol : Tolerances
@@ -208,7 +209,7 @@ def least_sliding_pair(problem, obstacles, angle: Callable[[int], float], tol: T
     e0 = pair_errors(gp[[s[1]]], gp[[s[2]]], problem.p_com, problem.f_com, limits, cov, level)
     if within(e0, tol)[0, 0]:
         return SlidingChoice((s[1], s[2]), True, 0.0, float(e0.torque[0, 0]), float(e0.force[0, 0]), None, 0, True, applies)
-    d1, d2 = start_distances(problem.dmg, s)
+    d1, d2 = start_distances(finder.obstacles.search, s)
     a, b, lb, te, fe, (bt, bf) = _candidates_within(problem, tol, limits, cov, level, d1, d2)
     if len(a) == 0:
         unit = "" if cov is None else f" ({applies})"
@@ -228,7 +229,7 @@ def least_sliding_pair(problem, obstacles, angle: Callable[[int], float], tol: T
         checked += 1
         n1, n2 = int(a[k]), int(b[k])
         angles = {(g, n): angle(n) for g in (1, 2) for n in (s[1], s[2], n1, n2)}
-        alt, _ = find_in_hand_paths(obstacles, s, (n1, n2), angles, "cost", problem.regions)
+        alt, _ = find_in_hand_paths(finder, s, (n1, n2), angles, "cost", problem.regions)
         if not alt.feasible:
             continue
         c = alt.total_cost
