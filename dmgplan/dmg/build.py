@@ -18,6 +18,8 @@ import logging
 import math
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -284,13 +286,11 @@ def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(
     masks = np.zeros((len(pt), k), dtype=bool)
     for i in range(len(pt)):
         masks[i, (np.arange(k) - first[i]) % k <= (last[i] - first[i]) % k] = True
-    pos = samples.points[pt]
-    nrm = samples.normals[pt]
-    wid = samples.widths[pt]
-    reg = samples.region[pt]
-    follow = _SurfaceFollower(surface, step, max_width)
-    edges, lengths, angles, e_stats = _edges(geom, tray_obj, solid, pos, nrm, wid, reg, pt, masks, samples, step,
-                                             slide_step, rotation_weight, first, last, follow, precheck)
+    nodes = _Nodes(samples.points[pt], samples.normals[pt], samples.widths[pt], samples.region[pt], pt, masks,
+                   first, last)
+    checks = _SlideChecks(geom, tray_obj, solid, precheck, _SurfaceFollower(surface, step, max_width))
+    edges, lengths, angles, e_stats = _edges(checks, nodes, samples, _Spacing(step, slide_step, rotation_weight))
+    pos, nrm, wid = nodes.positions, nodes.normals, nodes.widths
     n = len(pt)
     if len(edges):
         _, comp = connected_components(n, edges[:, 0], edges[:, 1])
@@ -382,13 +382,53 @@ class _SurfaceFollower:
         return sp, sn, sw, bad
 
 
-def _edges(geom, tray_obj, solid, pos, nrm, wid, reg, pt, masks, samples, step, slide_step, rotation_weight, first, last,
-           follow=None, precheck=None):
-    """Candidate neighbour pairs -> intersecting arcs -> collision-free slides."""
-    k = geom.k
+@dataclass(frozen=True)
+class _Nodes:
+    """The DMG's nodes while it is built: contact (N, 3) m, normal (N, 3), width (N,) m, smooth region
+    (N,), sampled point (N,), feasible orientations (N, K) bool and the arcs' first/last samples (N,)."""
+
+    positions: np.ndarray
+    normals: np.ndarray
+    widths: np.ndarray
+    region: np.ndarray
+    point: np.ndarray
+    masks: np.ndarray
+    first: np.ndarray
+    last: np.ndarray
+
+
+@dataclass(frozen=True)
+class _SlideChecks:
+    """What decides whether a gripper pose collides with the tray: the FCL geometry and tray object,
+    the solid's inside test (closed meshes), the analytic pre-check and the curved-surface follower."""
+
+    geom: GripperGeometry
+    tray_obj: Any
+    solid: Callable | None = None
+    precheck: PoseCheck | None = None
+    follow: Callable | None = None
+
+
+@dataclass(frozen=True)
+class _Spacing:
+    """Lattice step (m), slide-sample spacing (m) and rotation weight (m/rad) of the build."""
+
+    step: float
+    slide_step: float
+    rotation_weight: float
+
+
+def _no_edges() -> tuple:
+    return np.zeros((0, 2), int), np.zeros(0), np.zeros(0), {"edge_candidates": 0, "edges_rejected_slide": 0}
+
+
+def _candidates(nodes: _Nodes, samples, step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Node pairs (u, v) of neighbouring points of one region whose arcs intersect, and the index of the
+    middle of their largest common run of orientations; None when there is none."""
+    pt = nodes.point
     pairs = radius_pairs(samples.points, step * math.sqrt(2) * 1.05)
     if len(pairs) == 0:
-        return np.zeros((0, 2), int), np.zeros(0), np.zeros(0), {"edge_candidates": 0, "edges_rejected_slide": 0}
+        return None
     pairs = pairs[samples.region[pairs[:, 0]] == samples.region[pairs[:, 1]]]
     # nodes of each point
     order = np.argsort(pt, kind="stable")
@@ -396,13 +436,18 @@ def _edges(geom, tray_obj, solid, pos, nrm, wid, reg, pt, masks, samples, step, 
     ends = np.searchsorted(pt[order], np.arange(len(samples.points)), side="right")
     uu, vv = _node_pairs(pairs, order, starts, ends)
     if len(uu) == 0:
-        return np.zeros((0, 2), int), np.zeros(0), np.zeros(0), {"edge_candidates": 0, "edges_rejected_slide": 0}
-    inter = masks[uu] & masks[vv]
+        return None
+    inter = nodes.masks[uu] & nodes.masks[vv]
     ok = inter.any(axis=1)
     uu, vv, inter = uu[ok], vv[ok], inter[ok]
-    kidx = largest_run_middle(inter)
-    # interior slide samples
-    d = np.linalg.norm(pos[vv] - pos[uu], axis=1)
+    return uu, vv, largest_run_middle(inter)
+
+
+def _slides_collide(checks: _SlideChecks, nodes: _Nodes, uu, vv, kidx, d, slide_step: float):
+    """Which candidate edges' straight slides collide at an interior sample (bool (M,)) and the number
+    of interior samples checked."""
+    geom = checks.geom
+    pos, nrm, wid = nodes.positions, nodes.normals, nodes.widths
     nint = np.maximum(np.ceil(d / slide_step - 1e-9).astype(int) - 1, 0)
     e_id = np.repeat(np.arange(len(uu)), nint)
     s = (np.concatenate([np.arange(1, m + 1) / (m + 1) for m in nint]) if nint.sum() else np.zeros(0))
@@ -412,30 +457,50 @@ def _edges(geom, tray_obj, solid, pos, nrm, wid, reg, pt, masks, samples, step, 
     sw = wid[uu[e_id]] + s * (wid[vv[e_id]] - wid[uu[e_id]])
     sk = kidx[e_id]
     bad = np.zeros(len(sp), dtype=bool)
-    if follow is not None:
-        sp, sn, sw, bad = follow(sp, sn, sw, reg[uu[e_id]])
-    if solid is not None and len(sp):
+    if checks.follow is not None:
+        sp, sn, sw, bad = checks.follow(sp, sn, sw, nodes.region[uu[e_id]])
+    if checks.solid is not None and len(sp):
         rest = np.flatnonzero(~bad)
-        bad[rest] = probe_collisions(solid, geom.gripper, sp[rest], gripper_rotation(sn[rest], geom.thetas[sk[rest]]), sw[rest])
+        bad[rest] = probe_collisions(checks.solid, geom.gripper, sp[rest],
+                                     gripper_rotation(sn[rest], geom.thetas[sk[rest]]), sw[rest])
     rest = np.flatnonzero(~bad)
     if len(rest):
-        known = None if precheck is None else \
-            precheck.classify(sp[rest], gripper_rotation(sn[rest], geom.thetas[sk[rest]]), sw[rest])
-        bad[rest] = geom.poses_collide(sp[rest], sn[rest], sw[rest], sk[rest], tray_obj, known=known)
+        known = None if checks.precheck is None else \
+            checks.precheck.classify(sp[rest], gripper_rotation(sn[rest], geom.thetas[sk[rest]]), sw[rest])
+        bad[rest] = geom.poses_collide(sp[rest], sn[rest], sw[rest], sk[rest], checks.tray_obj, known=known)
     edge_bad = np.zeros(len(uu), dtype=bool)
     np.logical_or.at(edge_bad, e_id, bad)
+    return edge_bad, len(sp)
+
+
+def _edges(checks: _SlideChecks, nodes: _Nodes, samples, spacing: _Spacing):
+    """Candidate neighbour pairs -> intersecting arcs -> collision-free slides.
+
+    Returns the edges (E, 2) (``u < v``, sorted), their lengths (E,) (m, plus the rotation term),
+    their slide angles (E,) (rad) and the build's edge counts.
+    """
+    geom = checks.geom
+    k = geom.k
+    cand = _candidates(nodes, samples, spacing.step)
+    if cand is None:
+        return _no_edges()
+    uu, vv, kidx = cand
+    d = np.linalg.norm(nodes.positions[vv] - nodes.positions[uu], axis=1)
+    edge_bad, n_samples = _slides_collide(checks, nodes, uu, vv, kidx, d, spacing.slide_step)
     keep = ~edge_bad
     uu, vv, d, kidx = uu[keep], vv[keep], d[keep], kidx[keep]
     lengths = d.copy()
-    if rotation_weight:
+    if spacing.rotation_weight:
+        first, last = nodes.first, nodes.last
+
         def mid(f, e):
             return geom.thetas[(f + ((e - f) % k) // 2) % k]
 
         dm = np.abs((mid(first[vv], last[vv]) - mid(first[uu], last[uu]) + np.pi) % TWO_PI - np.pi)
-        lengths = lengths + rotation_weight * dm
+        lengths = lengths + spacing.rotation_weight * dm
     e = np.sort(np.stack([uu, vv], axis=1), axis=1)
     order = np.lexsort((e[:, 1], e[:, 0]))
-    stats = {"edge_candidates": int(len(keep)), "edges_rejected_slide": int(edge_bad.sum()), "slide_samples": int(len(sp))}
+    stats = {"edge_candidates": int(len(keep)), "edges_rejected_slide": int(edge_bad.sum()), "slide_samples": int(n_samples)}
     return e[order], lengths[order], geom.thetas[kidx][order], stats
 
 
