@@ -258,11 +258,12 @@ def check_timing(doc: dict) -> dict:
     return _check(not bad, "largest between samples: " + detail)
 
 
-def check_wrenches(doc, pc, f, wp, widths) -> dict:
+def check_wrenches(doc, pc, f, wp, widths, start_widths) -> dict:
     """Forces and torques recomputed at every sample (WB eq. 2-6, written out here) match the
-    plan's within 1 %, and the limit flags agree."""
+    plan's within 1 %, and the limit flags agree (``start_widths``: gripper -> pinch width at its
+    start node, m)."""
     t, gs, P, N, A = _samples(doc)
-    Pp, Nn, Ww, _ = _poses_nodmg(doc, widths)
+    Pp, Nn, Ww, _ = _poses_nodmg(doc, widths, start_widths)
     gp = Pp - Nn * Ww[..., None] / 2
     p1, p2 = gp[:, 0], gp[:, 1]
     pr = p2 - p1
@@ -292,10 +293,10 @@ def check_wrenches(doc, pc, f, wp, widths) -> dict:
     return _check(True, f"{len(t)} samples within {WRENCH_RTOL:.0%} of the recomputed wrenches; {len(theirs)} limit violations agree")
 
 
-def _poses_nodmg(doc, widths):
+def _poses_nodmg(doc, widths, start_widths):
     t, gs, P, N, A = _samples(doc)
     cur = {g: [np.asarray(doc["start"][str(g)]["position"], float), np.asarray(doc["start"][str(g)]["normal"], float),
-               float(doc["_start_width"][g])] for g in (1, 2)}
+               float(start_widths[g])] for g in (1, 2)}
     pp, nn, ww = [], [], []
     for i in range(len(t)):
         cur[int(gs[i])] = [P[i], N[i], float(widths[i])]
@@ -328,11 +329,11 @@ def verify_plan(doc: dict, dmg, tray) -> dict[str, Any]:
         skipped = _check(False, "not checked: the samples do not lie on their paths")
         checks.update({"motion_collision_free": skipped, "timing": check_timing(doc), "wrench_profile": skipped})
     else:
-        doc = {**doc, "_start_width": {g: float(dmg.widths[int(doc["start"][str(g)]["node"])]) for g in (1, 2)}}
+        start_widths = {g: float(dmg.widths[int(doc["start"][str(g)]["node"])]) for g in (1, 2)}
         checks["motion_collision_free"] = check_motion(doc, dmg, tray, widths)
         checks["timing"] = check_timing(doc)
         checks["wrench_profile"] = check_wrenches(doc, np.asarray(doc["com"], float), np.asarray(doc["f_com_N"], float),
-                                             doc["wrench_profile"], widths)
+                                             doc["wrench_profile"], widths, start_widths)
     claims = bool(doc.get("collision_free", True))
     return {"schema": SCHEMA, "ok": all(c["ok"] for c in checks.values()), "kind": kind,
             "dmg_identity": dmg.identity(), "claims_collision_free": claims, "checks": checks}
