@@ -58,7 +58,7 @@ for line in sys.stdin:
     c = json.loads(line)
     objs = [box_object(b[:3], b[3:], 0.0, name=f"box{i + 1}") for i, b in enumerate(c["boxes"])]
     try:
-        print(json.dumps(Planner(tray, dmg, objs, PlanOptions()).plan(c["com"], 0.0)))
+        print(json.dumps(Planner(tray, dmg, objs, PlanOptions()).plan(c["com"], 0.0).to_dict()))
     except DmgplanError as e:
         print(json.dumps({"error": str(e)}))
     sys.stdout.flush()

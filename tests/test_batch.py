@@ -77,7 +77,7 @@ def lines_of(text: str) -> list[dict]:
 
 def untimed(rec: dict) -> dict:
     """A JSON line without its run-to-run timing fields."""
-    r = copy.deepcopy(rec)
+    r = copy.deepcopy(dict(rec))
     r.pop("compute_time_s", None)
     if "solver" in r:
         r["solver"]["result"].pop("time_s", None)
@@ -265,10 +265,7 @@ class _PidPlanner(Planner):
     """Records which process planned each row."""
 
     def plan(self, com=None, mass=None):
-        p = super().plan(com, mass)
-        p["pid"] = os.getpid()
-        p["dmg_id"] = id(self.dmg)
-        return p
+        return super().plan(com, mass).with_blocks(pid=os.getpid(), dmg_id=id(self.dmg))
 
 
 def test_jobs_use_worker_processes_sharing_the_loaded_dmg(tray, data):

@@ -64,7 +64,7 @@ def random_coms(tray, n: int, seed: int = SEED) -> np.ndarray:
 
 def strip_timing(plan: dict) -> dict:
     """The plan without its run-to-run timing fields (compute_time_s, the solver's time_s)."""
-    p = copy.deepcopy(plan)
+    p = copy.deepcopy(dict(plan))
     p.pop("compute_time_s")
     p["solver"]["result"].pop("time_s")
     return p

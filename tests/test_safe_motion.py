@@ -64,7 +64,7 @@ def test_rotation_is_collision_checked(tray, dmg5):
     c = pos + 0.028 * np.asarray(approach_direction(dmg5.normals[node], mid)).reshape(3)
     cube = box_object(c, (0.004, 0.004, 0.004), 0.0, name="cube")
     # the old motion with the cube: the independent check sees the palm sweep through it
-    tampered = copy.deepcopy(plan)
+    tampered = copy.deepcopy(plan.to_dict())
     tampered["objects"] = [cube.to_dict()]
     rep = verify_plan(tampered, dmg5, tray)
     assert not rep["ok"] and "cube" in rep["checks"]["motion_collision_free"]["detail"]

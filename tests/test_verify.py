@@ -35,7 +35,7 @@ def _fails(doc, tray, dmg, check):
 
 
 def test_path_jump_is_caught(plan, tray, dmg5):
-    d = copy.deepcopy(plan)
+    d = copy.deepcopy(plan.to_dict())
     p = max(d["paths"], key=lambda q: len(q["nodes"]))
     nodes = p["nodes"]
     adj = {int(v) for u, v in dmg5.edges if u == nodes[0]} | {int(u) for u, v in dmg5.edges if v == nodes[0]}
@@ -45,7 +45,7 @@ def test_path_jump_is_caught(plan, tray, dmg5):
 
 
 def test_sample_off_path_is_caught(plan, tray, dmg5):
-    d = copy.deepcopy(plan)
+    d = copy.deepcopy(plan.to_dict())
     s = d["trajectory"]["samples"]
     i = len(s) // 2
     s[i]["position"] = (np.asarray(s[i]["position"]) + [0.0, 0.02, 0.0]).tolist()
@@ -53,26 +53,26 @@ def test_sample_off_path_is_caught(plan, tray, dmg5):
 
 
 def test_halved_torques_are_caught(plan, tray, dmg5):
-    d = copy.deepcopy(plan)
+    d = copy.deepcopy(plan.to_dict())
     d["wrench_profile"]["torque_Nm"] = [v / 2 for v in d["wrench_profile"]["torque_Nm"]]
     _fails(d, tray, dmg5, "wrench_profile")
 
 
 def test_swapped_regions_are_caught(plan, tray, dmg5):
-    d = copy.deepcopy(plan)
+    d = copy.deepcopy(plan.to_dict())
     d["regions"] = {"1": plan["regions"]["2"], "2": plan["regions"]["1"]}
     _fails(d, tray, dmg5, "targets_in_regions")
 
 
 def test_cli_exit_codes(plan, tmp_path, dmg5, dmg10):
     good = tmp_path / "plan.json"
-    good.write_text(json.dumps(plan))
+    good.write_text(json.dumps(plan.to_dict()))
     dmg_file = tmp_path / "d5.json"
     dmg5.save(dmg_file)
     r = CliRunner().invoke(app, ["verify", str(good), "--dmg", str(dmg_file), "-q"])
     assert r.exit_code == 0, r.output
     assert json.loads(r.stdout)["ok"] is True
-    bad = copy.deepcopy(plan)
+    bad = copy.deepcopy(plan.to_dict())
     bad["wrench_profile"]["torque_Nm"] = [v / 2 for v in bad["wrench_profile"]["torque_Nm"]]
     badf = tmp_path / "bad.json"
     badf.write_text(json.dumps(bad))

@@ -22,6 +22,7 @@ from dmgplan.dmg.graph import DMG
 from dmgplan.dmg.samples import SlideSamples
 from dmgplan.errors import InfeasibleError
 from dmgplan.gait.options import GaitOptions
+from dmgplan.gait.result import GaitPlan
 from dmgplan.gait.search import (
     HEURISTIC,
     GaitGoal,
@@ -213,8 +214,9 @@ class GaitPlanner:
                 f"torque limit, {p['collision']} hitting the other gripper, {p['release']} letting go)")
 
     # ------------------------------------------------------------------ the gait
-    def plan(self, com=None, mass: float | None = None) -> dict[str, Any]:
-        """Plan a gait for a COM; returns the ``dmgplan.gait/1`` dict (docs/gaits.md, section 6).
+    def plan(self, com=None, mass: float | None = None) -> GaitPlan:
+        """Plan a gait for a COM; returns the ``dmgplan.gait/1`` document (docs/gaits.md, section 6) as a
+        :class:`~dmgplan.gait.result.GaitPlan`.
 
         Parameters
         ----------
@@ -296,7 +298,7 @@ class GaitPlanner:
             "plan_comparison": self._compare(p_com if com is not None else None, mass) if o.compare_plan else None,
         }
         out["compute_time_s"] = time.perf_counter() - t0
-        return out
+        return GaitPlan(out)
 
     def _compare(self, com, mass) -> dict:
         """The balance plan's wrench peak and its violations of these limits (the plain two-slide plan)."""

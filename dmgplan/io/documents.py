@@ -1,22 +1,28 @@
-"""Reading dmgplan documents back: what kind a file is, a plan or gait in one view, the tray it names.
+"""Reading dmgplan documents back: what kind a file is, a plan or gait as its typed result, the tray it names.
 
-The figures (:mod:`dmgplan.viz`), the pose export (:mod:`dmgplan.io.export`) and ``dmgplan verify``
-read plans and gaits through :func:`plan_view`, so that both formats are handled in one place.
+:func:`plan_view` is the one reader of plans and gaits: it checks a document once and returns the
+typed, read-only :class:`~dmgplan.planning.result.Plan` or :class:`~dmgplan.gait.result.GaitPlan`
+(a typed result is returned as it is). The figures (:mod:`dmgplan.viz`) and the pose export
+(:mod:`dmgplan.io.export`) read plans and gaits through it, so that both formats are handled in
+one place.
 """
 
 from __future__ import annotations
 
 import logging
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from dmgplan.errors import InputError
+from dmgplan.gait.result import GaitPlan
 from dmgplan.io.schemas import DMG as DMG_SCHEMA
 from dmgplan.io.schemas import GAIT as GAIT_SCHEMA
 from dmgplan.io.schemas import PLACE as PLACE_SCHEMA
 from dmgplan.io.schemas import PLAN as PLAN_SCHEMA
+from dmgplan.planning.result import Plan, ResultDocument
 
 LOG = logging.getLogger("dmgplan")
 
@@ -26,7 +32,7 @@ def file_kind(doc: Any, source: str = "file") -> str:
 
     Raises :class:`InputError` for any other document.
     """
-    schema = doc.get("schema") if isinstance(doc, dict) else None
+    schema = doc.get("schema") if isinstance(doc, Mapping) else None
     if schema == DMG_SCHEMA:
         return "dmg"
     if schema == PLAN_SCHEMA:
@@ -40,36 +46,38 @@ def file_kind(doc: Any, source: str = "file") -> str:
                      f"({PLACE_SCHEMA}, 'dmgplan place')")
 
 
-def plan_view(doc: Any, source: str = "plan") -> dict[str, Any]:
-    """A plan or a gait, with the keys the figures and the pose export read.
+def plan_view(doc: Any, source: str = "plan") -> Plan | GaitPlan:
+    """A plan or a gait as its typed result, checked once (the one reader of both formats).
 
-    A ``dmgplan.plan/1`` plan is returned as is. A ``dmgplan.gait/1`` gait (:mod:`dmgplan.gait.planner`)
-    gets ``targets`` (its ``reached`` grasps) and ``paths`` (its runs of slides, in execution
-    order) added; everything else (``start``, ``com``, ``trajectory``, ``wrench_profile``,
-    ``limit_violations``, ...) has the same form in both.
+    A ``dmgplan.plan/1`` document becomes a :class:`Plan`, a ``dmgplan.gait/1`` one a :class:`GaitPlan`
+    (whose ``targets`` are the grasps it reaches and ``paths`` its runs of slides, in execution
+    order); ``start``, ``com``, ``trajectory``, ``wrench_profile``, ``limit_violations``, ... have the
+    same form in both. The document is held, not copied; a typed result is returned as it is.
 
     Raises
     ------
     InputError
         Another document, or one missing ``start``, ``targets``, ``paths`` or ``com``.
     """
-    schema = doc.get("schema") if isinstance(doc, dict) else None
+    if isinstance(doc, ResultDocument):
+        return doc
+    schema = doc.get("schema") if isinstance(doc, Mapping) else None
     if schema == GAIT_SCHEMA:
+        view: Plan | GaitPlan = GaitPlan(doc)
         runs = (doc.get("gait") or {}).get("runs")
-        if "paths" not in doc and runs is not None:
-            doc = dict(doc)
-            doc["targets"] = doc.get("targets") or doc.get("reached")
-            doc["paths"] = [{"gripper": r["gripper"], "nodes": r.get("nodes", []), "positions": r.get("positions", []),
-                             "length_m": r.get("length_m", 0.0), "penalised_edges": r.get("penalised_edges", [])}
-                            for r in runs]
-            doc["order"] = doc.get("order") or (doc.get("gait") or {}).get("order")
-    elif schema != PLAN_SCHEMA:
+        derived = "paths" not in doc and runs is not None
+        got = {"targets": view.targets if derived else doc.get("targets"), "paths": view.paths if derived else doc.get("paths")}
+    elif schema == PLAN_SCHEMA:
+        view = Plan(doc)
+        got = {"targets": doc.get("targets"), "paths": doc.get("paths")}
+    else:
         raise InputError(f"{source}: not a plan (schema {schema!r}); expected {PLAN_SCHEMA} ('dmgplan balance') "
                          f"or {GAIT_SCHEMA} ('dmgplan gait')")
-    missing = [k for k in ("start", "targets", "paths", "com") if doc.get(k) is None]
+    got.update(start=doc.get("start"), com=doc.get("com"))
+    missing = [k for k in ("start", "targets", "paths", "com") if got[k] is None]
     if missing:
         raise InputError(f"{source}: malformed {schema} document, key {missing[0]!r} missing; re-run dmgplan")
-    return doc
+    return view
 
 
 def load_tray_for(meta: dict[str, Any] | None, override: str | Path | None = None):
@@ -111,7 +119,7 @@ def load_tray_for(meta: dict[str, Any] | None, override: str | Path | None = Non
     return None
 
 
-def both_grippers(plan: dict[str, Any], normals=None, source: str = "plan"):
+def both_grippers(plan: Mapping[str, Any], normals=None, source: str = "plan"):
     """Both grippers' poses at every sample of a plan's (or gait's) ``trajectory.samples``.
 
     A sample holds the pose of the gripper that moved (``gripper``); the other keeps its last pose,
@@ -119,8 +127,8 @@ def both_grippers(plan: dict[str, Any], normals=None, source: str = "plan"):
 
     Parameters
     ----------
-    plan : dict
-        A ``dmgplan.plan/1`` or ``dmgplan.gait/1`` document (through :func:`plan_view`).
+    plan : Plan, GaitPlan or dict
+        A plan or gait (a document is read with :func:`plan_view`).
     normals : sequence of ndarray (3,), optional
         The moving gripper's contact normal per sample; default the sample's ``normal`` (else the
         gripper's previous one).
@@ -143,6 +151,7 @@ def both_grippers(plan: dict[str, Any], normals=None, source: str = "plan"):
     InputError
         A sample without ``t``, ``gripper``, ``position`` or ``angle``, or naming another gripper.
     """
+    plan = plan_view(plan, source)
     samples = plan["trajectory"]["samples"]
     try:
         cur = {g: [np.asarray(plan["start"][str(g)][k], float) for k in ("position", "normal")]

@@ -27,7 +27,7 @@ and the edges as lines; :func:`export_glb` writes it as binary glTF for any 3D v
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -133,7 +133,7 @@ def _check_plan(plan: Any, source: str) -> dict[str, Any]:
     try:
         samples = plan["trajectory"]["samples"]
         start = {g: plan["start"][str(g)] for g in (1, 2)}
-        plan["targets"]["1"], plan["targets"]["2"]
+        plan.targets["1"], plan.targets["2"]
     except (KeyError, TypeError) as exc:
         raise InputError(f"{source}: malformed plan ({exc} missing); re-run 'dmgplan balance'") from None
     if not samples:
@@ -145,7 +145,7 @@ def _check_plan(plan: Any, source: str) -> dict[str, Any]:
     return plan
 
 
-def _sample_normals(plan: dict[str, Any], tray=None) -> list[np.ndarray | None]:
+def _sample_normals(plan: Mapping[str, Any], tray=None) -> list[np.ndarray | None]:
     """The surface normal at each sample's moving contact.
 
     Taken from the sample when it records one; otherwise the gripper's start normal when its start
@@ -160,7 +160,7 @@ def _sample_normals(plan: dict[str, Any], tray=None) -> list[np.ndarray | None]:
             continue
         g = str(int(s["gripper"]))
         n0 = np.asarray(plan["start"][g]["normal"], float)
-        n1 = np.asarray(plan["targets"][g]["normal"], float)
+        n1 = np.asarray(plan.targets[g]["normal"], float)
         if np.allclose(n0, n1, atol=1e-9):
             out.append(n0)
             continue
@@ -191,7 +191,7 @@ def _nearest_face_normal(tray, point: np.ndarray) -> np.ndarray:
     return np.asarray(m.face_normals)[near[int(np.argmin(np.linalg.norm(cp - point, axis=1)))]]
 
 
-def plan_poses(plan: dict[str, Any] | str | Path, tray_pose: Sequence[float] | None = None, tray=None,
+def plan_poses(plan: Mapping[str, Any] | str | Path, tray_pose: Sequence[float] | None = None, tray=None,
                source: str = "plan") -> PoseTable:
     """Both grippers' poses at every trajectory sample of a plan, in the robot base frame.
 
@@ -213,7 +213,7 @@ def plan_poses(plan: dict[str, Any] | str | Path, tray_pose: Sequence[float] | N
         ``positions = R_bt p + t_bt`` and ``rotations = R_bt gripper_rotation(n, theta)`` per
         gripper and sample.
     """
-    if not isinstance(plan, dict):
+    if isinstance(plan, (str, Path)):
         source = str(plan)
         plan = read_json(plan)
     plan = _check_plan(plan, source)
@@ -257,7 +257,7 @@ def _r(x) -> Any:
     return 0.0 if abs(v) < 1e-12 else float(f"{v:.12g}")
 
 
-def poses_document(table: PoseTable, plan: dict[str, Any] | None = None, frame: str = "base") -> dict[str, Any]:
+def poses_document(table: PoseTable, plan: Mapping[str, Any] | None = None, frame: str = "base") -> dict[str, Any]:
     """The pose table as a JSON/YAML-ready dict (schema ``dmgplan.poses/1``)."""
     doc: dict[str, Any] = {
         "schema": POSES_SCHEMA,
@@ -278,14 +278,14 @@ def poses_document(table: PoseTable, plan: dict[str, Any] | None = None, frame: 
     return doc
 
 
-def format_yaml(table: PoseTable, plan: dict[str, Any] | None = None, frame: str = "base") -> str:
+def format_yaml(table: PoseTable, plan: Mapping[str, Any] | None = None, frame: str = "base") -> str:
     """The pose table as YAML (see :func:`poses_document`); keys in a fixed order."""
     import yaml
 
     return yaml.safe_dump(poses_document(table, plan, frame), sort_keys=False, default_flow_style=None, width=120)
 
 
-def export_plan(plan: dict[str, Any] | str | Path, fmt: str = "csv", tray_pose: Sequence[float] | None = None,
+def export_plan(plan: Mapping[str, Any] | str | Path, fmt: str = "csv", tray_pose: Sequence[float] | None = None,
                 out: str | Path | None = None, tray=None) -> str:
     """What ``dmgplan export PLAN --format csv|yaml`` does: the poses as text, written to ``out``.
 
@@ -307,7 +307,7 @@ def export_plan(plan: dict[str, Any] | str | Path, fmt: str = "csv", tray_pose: 
         The CSV or YAML text.
     """
     source = "plan"
-    if not isinstance(plan, dict):
+    if isinstance(plan, (str, Path)):
         source = str(plan)
         plan = read_json(plan)
     if fmt not in ("csv", "yaml"):

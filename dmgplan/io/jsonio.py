@@ -16,6 +16,7 @@ import json
 import math
 import os
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -109,6 +110,8 @@ def _clean_other(obj: Any, zero_times: bool) -> Any:
         return int(obj)
     if isinstance(obj, (float, np.floating)):
         return _round(float(obj))
+    if isinstance(obj, Mapping):  # a typed result that reads as its document (dmgplan.planning.result)
+        return _clean(dict(obj), zero_times)
     return obj
 
 

@@ -19,6 +19,7 @@ import functools
 import json
 import math
 from collections import Counter
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -109,6 +110,8 @@ def validate_document(doc: Any, source: str = "document") -> str:
         for a DMG, an inconsistency found by :meth:`DMG.from_dict`.
     """
     known = ", ".join(sorted(schemas()))
+    if isinstance(doc, Mapping) and not isinstance(doc, dict):  # a typed result reads as its document
+        doc = dict(doc)
     if not isinstance(doc, dict):
         raise DocumentError(f"{source}: $: expected a JSON object with a 'schema' key, got {type(doc).__name__}")
     name = doc.get("schema")

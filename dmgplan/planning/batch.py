@@ -20,9 +20,10 @@ import math
 import multiprocessing
 import os
 import signal
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from dmgplan.errors import DmgplanError, InputError
 from dmgplan.io import schemas
@@ -100,18 +101,17 @@ _PLANNER = None
 _DEFAULT_MASS = None
 
 
-def plan_row(planner, row: ComRow, mass: float | None = None) -> dict:
-    """One row planned: the plan with ``row`` and ``id`` added, or an error line (never raises for
-    a :class:`DmgplanError`). ``mass``: objects' mass (kg) when the row has none."""
+def plan_row(planner, row: ComRow, mass: float | None = None) -> Mapping[str, Any]:
+    """One row planned: the plan with ``row`` and ``id`` added (a new :class:`~dmgplan.planning.result.Plan`),
+    or an error line (never raises for a :class:`DmgplanError`). ``mass``: objects' mass (kg) when the
+    row has none."""
     if row.error is not None:
         return {"schema": ERROR_SCHEMA, "row": row.row, "id": row.id, "error": row.error, "exit_code": 2}
     try:
         plan = planner.plan(row.com, row.mass if row.mass is not None else mass)
     except DmgplanError as exc:
         return {"schema": ERROR_SCHEMA, "row": row.row, "id": row.id, "error": str(exc), "exit_code": exc.exit_code}
-    plan["row"] = row.row
-    plan["id"] = row.id
-    return plan
+    return plan.with_blocks(row=row.row, id=row.id)
 
 
 def plan_line(planner, row: ComRow, mass: float | None = None, deterministic: bool | None = None) -> tuple[int, str]:

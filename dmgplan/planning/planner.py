@@ -2,7 +2,8 @@
 
 :class:`Planner` holds what is costly to set up -- the tray, its DMG, the slide samples and the
 objects as obstacles -- so that many COMs can be planned in a row (batches). :meth:`Planner.plan`
-returns the plan as a JSON-ready dict in the ``dmgplan.plan/1`` format (docs/plan.md).
+returns a :class:`~dmgplan.planning.result.Plan`: the ``dmgplan.plan/1`` document (docs/plan.md),
+typed and read-only, that reads as a mapping of it.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from dmgplan.planning.motion import Motion, choose_motion
 from dmgplan.planning.options import PlanOptions
 from dmgplan.planning.ordering import Alternative, find_in_hand_paths
 from dmgplan.planning.paths import PathFinder
+from dmgplan.planning.result import Plan
 from dmgplan.planning.sweep import SWEEP_ANGLE, SWEEP_STEP
 from dmgplan.planning.tolerance import least_sliding_pair
 from dmgplan.planning.trajectory import MotionLimits, time_plan, wrench_profile
@@ -103,8 +105,8 @@ class Planner:
 
         plan = Planner(tray, dmg).plan([0.05, 0.02], 0.25)   # COM x, y (m, tray frame), objects (kg)
 
-    :meth:`plan` returns the ``dmgplan.plan/1`` document (docs/plan.md): targets, ordered paths,
-    the timed trajectory (s, m, rad) and the wrench profile (N, N m).
+    :meth:`plan` returns the ``dmgplan.plan/1`` document (docs/plan.md) as a :class:`Plan`: targets,
+    ordered paths, the timed trajectory (s, m, rad) and the wrench profile (N, N m).
 
     Parameters
     ----------
@@ -227,7 +229,7 @@ class Planner:
         return alt, m
 
     # ------------------------------------------------------------------ the plan
-    def plan_from_estimate(self, estimate, source: str, mass: float | None = None, robust: bool = True) -> dict[str, Any]:
+    def plan_from_estimate(self, estimate, source: str, mass: float | None = None, robust: bool = True) -> Plan:
         """Plan for a COM estimated from a force-torque log (WB III-B: the estimate at the start of a
         task is used for the whole task); the plan gets an ``estimate`` block.
 
@@ -248,9 +250,8 @@ class Planner:
             mass = max(float(estimate.mass_objects or 0.0), 0.0)
         cov = np.asarray(estimate.covariance, float) if robust and self.options.com_cov is None else None
         plan = self.plan(estimate.p_com, mass, com_cov=cov)
-        plan["estimate"] = {"source": str(source), "p_com": estimate.p_com.tolist(),
-                            "covariance": estimate.covariance.tolist(), "mass_total_kg": estimate.mass_total}
-        return plan
+        return plan.with_blocks(estimate={"source": str(source), "p_com": estimate.p_com.tolist(),
+                                          "covariance": estimate.covariance.tolist(), "mass_total_kg": estimate.mass_total})
 
     def _targets(self, prob: BalanceProblem, cov):
         """Solver result, target pair, tie-break block and tolerance choice (or None) of a problem.
@@ -303,8 +304,8 @@ class Planner:
         if choice is not None:
             plan["tolerance"] = choice.to_dict(o.tolerances)
 
-    def plan(self, com=None, mass: float | None = None, com_cov=None) -> dict[str, Any]:
-        """Plan one balance manoeuvre; returns the ``dmgplan.plan/1`` dict.
+    def plan(self, com=None, mass: float | None = None, com_cov=None) -> Plan:
+        """Plan one balance manoeuvre; returns the ``dmgplan.plan/1`` document as a :class:`Plan`.
 
         ``com_cov`` (m^2, any form of :func:`dmgplan.balance.robust.as_covariance`), if given, is the COM
         covariance to be robust to instead of the options' ``com_cov``.
@@ -367,4 +368,4 @@ class Planner:
                 f"{v['arms']} {', '.join(v['exceeds'])}; force {np.round(v['force_N'], 4).tolist()} N vs {lim.force:.4g} N, "
                 f"torque {v['torque_Nm']:.4g} N m vs {lim.torque:.4g} N m); try 'dmgplan gait' for a limit-keeping plan"
             )
-        return plan
+        return Plan(plan)

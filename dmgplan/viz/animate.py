@@ -26,7 +26,7 @@ import os
 import shutil
 import subprocess
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -86,7 +86,7 @@ def _grasp(doc: dict, which: str, g: int) -> tuple[np.ndarray, np.ndarray, float
     return p, n, float(gr["angle"]), width
 
 
-def plan_track(plan: dict[str, Any]) -> Track:
+def plan_track(plan: Mapping[str, Any]) -> Track:
     """Both grippers' poses at each sample of a plan's (or gait's) ``trajectory.samples``.
 
     A sample holds the pose of the gripper that moved (``gripper``); the other keeps its last pose,
@@ -191,7 +191,7 @@ def _view_limits(top, track: Track, tray) -> None:
     top.set_ylim(lo[1] - pad, hi[1] + pad)
 
 
-def animation_figure(plan: dict[str, Any], tray=None, size: tuple[float, float] = FIGURE_SIZE,
+def animation_figure(plan: Mapping[str, Any], tray=None, size: tuple[float, float] = FIGURE_SIZE,
                      track: Track | None = None) -> AnimationFigure:
     """The static part of the animation (tray, regions, objects, COM, grasps, profile) and its moving artists.
 
@@ -205,9 +205,9 @@ def animation_figure(plan: dict[str, Any], tray=None, size: tuple[float, float] 
     top, ax_f, ax_t = axes
     ax_t.sharex(ax_f)
     with style():
-        static = dict(plan, paths=[])                     # the paths are drawn as they are travelled
+        static = plan.with_blocks(paths=[])               # the paths are drawn as they are travelled
         draw_plan(top, static, tray, footprints=False, legend=False)
-        for path in plan["paths"]:                        # the whole route, faint
+        for path in plan.paths:                           # the whole route, faint
             P = np.asarray(path.get("positions", []), float).reshape(-1, 3) * 1e3
             if len(P) > 1:
                 top.plot(P[:, 0], P[:, 1], ":", color=GRIPPER_COLORS[int(path["gripper"])], lw=0.9, alpha=0.6, zorder=6)
@@ -254,7 +254,7 @@ def _trail(track: Track, g: int, t: float, now: np.ndarray) -> np.ndarray:
     return np.vstack([past, now[None, :2]]) * 1e3
 
 
-def draw_frame(af: AnimationFigure, plan: dict[str, Any], track: Track, t: float, tray=None) -> None:
+def draw_frame(af: AnimationFigure, plan: Mapping[str, Any], track: Track, t: float, tray=None) -> None:
     """Move the artists of ``af`` to time ``t`` (s)."""
     P, N, A = poses_at(track, t)
     for g in (1, 2):
@@ -281,7 +281,7 @@ def draw_frame(af: AnimationFigure, plan: dict[str, Any], track: Track, t: float
     af.title.set_text(f"t = {t:5.2f} s of {track.duration:.2f} s{doing}")
 
 
-def iter_frames(plan: dict[str, Any], tray=None, *, fps: float = DEFAULT_FPS, max_frames: int = DEFAULT_MAX_FRAMES,
+def iter_frames(plan: Mapping[str, Any], tray=None, *, fps: float = DEFAULT_FPS, max_frames: int = DEFAULT_MAX_FRAMES,
                 size: tuple[float, float] = FIGURE_SIZE) -> Iterator[tuple[float, np.ndarray, AnimationFigure]]:
     """Draw the animation frame by frame.
 
@@ -313,7 +313,7 @@ def iter_frames(plan: dict[str, Any], tray=None, *, fps: float = DEFAULT_FPS, ma
             yield float(t), np.asarray(canvas.buffer_rgba())[..., :3].copy(), af
 
 
-def render_frames(plan: dict[str, Any], tray=None, **options) -> tuple[list[np.ndarray], np.ndarray]:
+def render_frames(plan: Mapping[str, Any], tray=None, **options) -> tuple[list[np.ndarray], np.ndarray]:
     """All frames (list of (H, W, 3) uint8) and their plan times (F,) s; ``options`` of :func:`iter_frames`."""
     times, frames = [], []
     for t, rgb, _ in iter_frames(plan, tray, **options):

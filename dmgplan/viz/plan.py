@@ -5,6 +5,7 @@ A gait (``dmgplan.gait/1``) is drawn the same way.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -12,6 +13,7 @@ import numpy as np
 from dmgplan.geometry.frames import gripper_rotation
 from dmgplan.io.documents import plan_view
 from dmgplan.io.schemas import GAIT as GAIT_SCHEMA
+from dmgplan.planning.result import ResultDocument
 from dmgplan.viz.theme import (
     GRIPPER_COLORS,
     LABEL_OFFSETS,
@@ -79,7 +81,7 @@ def _ordinal(k: int) -> str:
     return {1: "1st", 2: "2nd", 3: "3rd"}.get(k, f"{k}th")
 
 
-def draw_plan(ax, plan: dict[str, Any], tray=None, *, footprints: bool = True, legend: bool = True,
+def draw_plan(ax, plan: Mapping[str, Any], tray=None, *, footprints: bool = True, legend: bool = True,
               show_regions: bool = True, max_paths_legend: int = 6) -> None:
     """Draw a ``dmgplan.plan/1`` plan on a top-view axes (mm).
 
@@ -116,7 +118,7 @@ def draw_plan(ax, plan: dict[str, Any], tray=None, *, footprints: bool = True, l
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, frameon=False)
 
 
-def _draw_regions(ax, plan: dict) -> None:
+def _draw_regions(ax, plan: Mapping[str, Any]) -> None:
     """The grasp regions g1, g2 (dashed, tinted)."""
     from matplotlib.patches import Polygon
 
@@ -129,7 +131,7 @@ def _draw_regions(ax, plan: dict) -> None:
                                  label=f"region g{g} (gripper {g})"))
 
 
-def _draw_objects(ax, plan: dict) -> None:
+def _draw_objects(ax, plan: Mapping[str, Any]) -> None:
     """The objects' footprints (hatched) or COMs, with their names."""
     from matplotlib.patches import Polygon
 
@@ -148,11 +150,11 @@ def _draw_objects(ax, plan: dict) -> None:
             ax.annotate(name, (com[0] * 1e3, com[1] * 1e3), xytext=(4, 4), textcoords="offset points", fontsize=7)
 
 
-def _draw_paths(ax, plan: dict, max_paths_legend: int) -> None:
+def _draw_paths(ax, plan: ResultDocument, max_paths_legend: int) -> None:
     """Both grippers' paths in execution order: line, arrow, step number, penalised edges."""
     pen_label = "penalised edge (crosses an obstacle)"
     seen: dict[int, int] = {}
-    for k, path in enumerate(plan["paths"], start=1):
+    for k, path in enumerate(plan.paths, start=1):
         g = int(path["gripper"])
         P = np.asarray(path.get("positions", []), float).reshape(-1, 3) * 1e3
         if len(P) == 0:
@@ -185,14 +187,14 @@ def _draw_paths(ax, plan: dict, max_paths_legend: int) -> None:
             pen_label = None
 
 
-def _draw_grasps(ax, plan: dict, tray=None) -> None:
+def _draw_grasps(ax, plan: ResultDocument, tray=None) -> None:
     """Start grasps (hollow circles) and targets (filled squares), with the gripper's footprints
     (dashed at the start, solid at the targets) when ``tray`` is given."""
     from matplotlib.patches import Polygon
 
-    for which, mk, fill, ls in (("start", "o", "none", "--"), ("targets", "s", None, "-")):
+    for which, grasps, mk, fill, ls in (("start", plan.start, "o", "none", "--"), ("targets", plan.targets, "s", None, "-")):
         for g in (1, 2):
-            gr = plan[which].get(str(g))
+            gr = grasps.get(str(g))
             if gr is None:
                 continue
             p = np.asarray(gr["position"], float)
@@ -207,14 +209,14 @@ def _draw_grasps(ax, plan: dict, tray=None) -> None:
                                          linewidth=0.7, alpha=0.7, zorder=5))
 
 
-def _draw_com(ax, plan: dict) -> None:
+def _draw_com(ax, plan: Mapping[str, Any]) -> None:
     """The combined COM (a star) with its coordinates in the legend."""
     c = np.asarray(plan["com"], float)
     ax.plot(c[0] * 1e3, c[1] * 1e3, marker="*", ms=13, color="black", mec="white", mew=0.8, ls="none", zorder=11,
             label=f"COM ({c[0] * 1e3:.1f}, {c[1] * 1e3:.1f}) mm")
 
 
-def plan_title(plan: dict[str, Any]) -> str:
+def plan_title(plan: Mapping[str, Any]) -> str:
     """A two-line title: weights and the balance before/after."""
     w = plan.get("weights", {})
     b, a = plan.get("balance", {}).get("before", {}), plan.get("balance", {}).get("after", {})
@@ -233,7 +235,7 @@ def plan_title(plan: dict[str, Any]) -> str:
     return line1 + ("\n" + line2 if line2 else "")
 
 
-def plan_figure(plan: dict[str, Any], tray=None, title: str | None = None, size: tuple[float, float] = (7.0, 6.0)):
+def plan_figure(plan: Mapping[str, Any], tray=None, title: str | None = None, size: tuple[float, float] = (7.0, 6.0)):
     """Figure of a plan over its tray (top view, mm); see :func:`draw_plan`.
 
     Returns

@@ -4,7 +4,7 @@ poses that exceed them, and the balance errors ``|f_e|``, ``|tau_e|``.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -27,7 +27,7 @@ def _moving_spans(t: np.ndarray, moving: np.ndarray) -> list[tuple[int, float, f
     return spans
 
 
-def draw_profile(axes: Sequence, plan: dict[str, Any]) -> None:
+def draw_profile(axes: Sequence, plan: Mapping[str, Any]) -> None:
     """Draw a plan's wrench profile on two axes against time: forces, torques.
 
     The top axes show each arm's force ``|f1|``, ``|f2|`` (N), the force error ``|f_e|`` and the
@@ -93,7 +93,7 @@ def draw_profile(axes: Sequence, plan: dict[str, Any]) -> None:
     ax_t.legend(loc="best")
 
 
-def profile_figure(plan: dict[str, Any], title: str | None = None, size: tuple[float, float] = (7.0, 5.6)):
+def profile_figure(plan: Mapping[str, Any], title: str | None = None, size: tuple[float, float] = (7.0, 5.6)):
     """Figure of a plan's wrench profile (see :func:`draw_profile`).
 
     Returns
@@ -108,7 +108,7 @@ def profile_figure(plan: dict[str, Any], title: str | None = None, size: tuple[f
     return fig
 
 
-def profile_title(plan: dict[str, Any]) -> str:
+def profile_title(plan: Mapping[str, Any]) -> str:
     """One line: peaks and the number of poses over a limit."""
     pk = plan.get("wrench_profile", {}).get("peak", {})
     n_v = len(plan.get("limit_violations", []))

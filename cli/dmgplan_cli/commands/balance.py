@@ -167,7 +167,7 @@ def register(app: typer.Typer) -> None:
             estimate, source = estimate_from_readings(ft_log, t, reading={"topics": topics, "start": starts, "dmg": dmg})
             plan = planner.plan_from_estimate(estimate, str(ft_log), mass, robust=not no_robust)
             if source is not None:
-                plan["estimate"]["bag"] = source
+                plan = plan.with_blocks(estimate={**plan["estimate"], "bag": source})
             notes.append(f"dmgplan: estimated COM {np.round(estimate.p_com, 4).tolist()} m, objects "
                          f"{plan['mass']['objects_kg']:.3f} kg from {ft_log}")
         else:
