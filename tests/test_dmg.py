@@ -1,4 +1,4 @@
-"""DMG data, JSON round trip and graph queries (dmgplan.dmg.graph)."""
+"""DMG data, JSON round trip and path search (dmgplan.dmg.graph, dmgplan.dmg.serial, dmgplan.dmg.search)."""
 
 from __future__ import annotations
 

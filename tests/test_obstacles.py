@@ -1,4 +1,4 @@
-"""Obstacles on a built DMG (dmgplan.dmg.obstacles), checked with this file's own OBB-OBB SAT.
+"""Obstacles on a built DMG (dmgplan.dmg.obstacles, .samples, .overlay), checked with this file's own OBB-OBB SAT.
 
 Independent check: for every edge the slide is sampled here (both ends and at most ``slide_step``
 apart, as the docs define the slide), the YuMi boxes are placed by hand (gripper frame for the
