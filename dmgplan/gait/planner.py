@@ -21,9 +21,10 @@ from dmgplan.control.mdp import closure_pruning_rule
 from dmgplan.core import schemas
 from dmgplan.dmg.graph import DMG
 from dmgplan.dmg.objects import object_obstacle
-from dmgplan.dmg.obstacles import SlideSamples
+from dmgplan.dmg.samples import SlideSamples
 from dmgplan.errors import InfeasibleError
 from dmgplan.gait.options import GaitOptions
+from dmgplan.gait.result import GaitPlan
 from dmgplan.gait.search import (
     HEURISTIC,
     GaitGoal,
@@ -89,7 +90,7 @@ class GaitPlanner:
     def space(self, p_com, f_com) -> GaitSpace:
         """A fresh :class:`GaitSpace` for a COM (m) and force (N)."""
         obs = self.planner.obstacles
-        return GaitSpace(self.dmg, p_com, f_com, self.limits, obs.samples, lambda n: self.planner.angle(n)[0],
+        return GaitSpace(self.dmg, p_com, f_com, self.limits, obs, lambda n: self.planner.angle(n)[0],
                          lambda n, a: obs.gripper_obstacle(n, a, f"the other gripper at node {n}"),
                          self.options.check_spacing, self.options.collisions)
 
@@ -113,7 +114,7 @@ class GaitPlanner:
                 f"the start grasps (nodes {start[0]}, {start[1]}) already exceed {_describe(bad, w, self.limits)}; "
                 "no gait can keep the limits from there (start elsewhere, or lighten the tray)", param="start")
         goal = self._safe_goals(space, goal)
-        h, tables = goal_heuristic(self.dmg, goal)
+        h, tables = goal_heuristic(self.dmg, goal, self.planner.obstacles.costs)
         if o.solver in ("astar", "dijkstra"):
             rule = closure_pruning_rule(space.held, space.maintained, keep_when_none_hold=False)
             res = lazy_astar(space, rule, start, goal.pairs, h if o.solver == "astar" else None, o.max_expansions)
@@ -151,7 +152,7 @@ class GaitPlanner:
     def _sarsa(self, space, mdp, start, goal, h, tables, t0) -> GaitSearch:
         o = self.options
         so = o.sarsa
-        csr = cost_matrix(self.dmg)
+        csr = cost_matrix(self.dmg, self.planner.obstacles.costs)
         from scipy.sparse.csgraph import dijkstra
 
         allowed = []
@@ -214,8 +215,9 @@ class GaitPlanner:
                 f"torque limit, {p['collision']} hitting the other gripper, {p['release']} letting go)")
 
     # ------------------------------------------------------------------ the gait
-    def plan(self, com=None, mass: float | None = None) -> dict[str, Any]:
-        """Plan a gait for a COM; returns the ``dmgplan.gait/1`` dict (docs/gaits.md, section 6).
+    def plan(self, com=None, mass: float | None = None) -> GaitPlan:
+        """Plan a gait for a COM; returns the ``dmgplan.gait/1`` document (docs/gaits.md, section 6) as a
+        :class:`~dmgplan.gait.result.GaitPlan`.
 
         Parameters
         ----------
@@ -297,7 +299,7 @@ class GaitPlanner:
             "plan_comparison": self._compare(p_com if com is not None else None, mass) if o.compare_plan else None,
         }
         out["compute_time_s"] = time.perf_counter() - t0
-        return out
+        return GaitPlan(out)
 
     def _compare(self, com, mass) -> dict:
         """The balance plan's wrench peak and its violations of these limits (the plain two-slide plan)."""

@@ -22,6 +22,7 @@ import os
 import signal
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 from dmgplan.errors import InputError
 from dmgplan.planning.rows import ComRow, plan_line, plan_row

@@ -16,7 +16,7 @@ from dmgplan.balance.angles import ANGLE_RULES, AngleRule
 from dmgplan.balance.solvers import SOLVERS, SolverName
 from dmgplan.balance.tiebreak import DEFAULT_TIE_TOL
 from dmgplan.balance.weights import MODES, BalanceWeights, Mode
-from dmgplan.dmg.obstacles import DEFAULT_FACTOR
+from dmgplan.dmg.overlay import DEFAULT_FACTOR
 from dmgplan.errors import InputError
 from dmgplan.geometry.polygons import Region
 from dmgplan.planning.ordering import COMPARES, Compare

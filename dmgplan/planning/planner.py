@@ -2,7 +2,8 @@
 
 :class:`Planner` holds what is costly to set up -- the tray, its DMG, the slide samples and the
 objects as obstacles -- so that many COMs can be planned in a row (batches). :meth:`Planner.plan`
-returns the plan as a JSON-ready dict in the ``dmgplan.plan/1`` format (docs/plan.md).
+returns a :class:`~dmgplan.planning.result.Plan`: the ``dmgplan.plan/1`` document (docs/plan.md),
+typed and read-only, that reads as a mapping of it.
 """
 
 from __future__ import annotations
@@ -22,7 +23,8 @@ from dmgplan.balance.weights import BalanceWeights
 from dmgplan.core import schemas
 from dmgplan.dmg.graph import DMG
 from dmgplan.dmg.objects import object_obstacle
-from dmgplan.dmg.obstacles import ObstacleSet, SlideSamples
+from dmgplan.dmg.overlay import ObstacleSet
+from dmgplan.dmg.samples import SlideSamples
 from dmgplan.errors import InputError, LimitExceededError, UnreachableError
 from dmgplan.mechanics.wrench import gravity_force
 from dmgplan.model.objects import TrayObject
@@ -30,6 +32,8 @@ from dmgplan.model.tray import Tray
 from dmgplan.planning.motion import Motion, choose_motion
 from dmgplan.planning.options import PlanOptions
 from dmgplan.planning.ordering import Alternative, find_in_hand_paths
+from dmgplan.planning.paths import PathFinder
+from dmgplan.planning.result import Plan
 from dmgplan.planning.sweep import SWEEP_ANGLE, SWEEP_STEP
 from dmgplan.planning.tolerance import least_sliding_pair
 from dmgplan.planning.trajectory import MotionLimits, time_plan, wrench_profile
@@ -102,8 +106,8 @@ class Planner:
 
         plan = Planner(tray, dmg).plan([0.05, 0.02], 0.25)   # COM x, y (m, tray frame), objects (kg)
 
-    :meth:`plan` returns the ``dmgplan.plan/1`` document (docs/plan.md): targets, ordered paths,
-    the timed trajectory (s, m, rad) and the wrench profile (N, N m).
+    :meth:`plan` returns the ``dmgplan.plan/1`` document (docs/plan.md) as a :class:`Plan`: targets,
+    ordered paths, the timed trajectory (s, m, rad) and the wrench profile (N, N m).
 
     Parameters
     ----------
@@ -125,26 +129,24 @@ class Planner:
         self.options.check()
         self.weights = self.options.weights or BalanceWeights.preset(self.options.mode)
         self.start = start
-        self._costs = dmg.costs.copy()  # before the objects are attached (for __reduce__)
+        # the objects' costs: an overlay of this planner's, the DMG is only read
         self.obstacles = ObstacleSet(dmg, tray.config.gripper, self.options.penalty_factor, self.options.block,
                                      samples=samples)
         for ob in self.objects:
             self.obstacles.add(object_obstacle(ob))
+        self.finder = PathFinder(self.obstacles)
         self._base: BalanceProblem | None = None
         self._angles: dict[tuple[int, int], tuple[float, str]] = {}
         self._dmg_identity: str | None = None
 
     def __reduce__(self):
-        """Pickled as what it is made from (tray, DMG without the objects' penalties, objects, options,
-        start), so that it can be sent to worker processes of a Dask cluster and rebuilt there once."""
-        dmg = self.dmg.copy()
-        dmg.set_costs(self._costs)
-        return (Planner, (self.tray, dmg, self.objects, self.options, self.start))
+        """Pickled as what it is made from (tray, DMG, objects, options, start), so that it can be sent
+        to worker processes of a Dask cluster and rebuilt there once."""
+        return (Planner, (self.tray, self.dmg, self.objects, self.options, self.start))
 
     # ------------------------------------------------------------------ helpers
     def _identity(self) -> str:
-        """The DMG's :meth:`DMG.identity`, hashed once per planner (its graph is fixed; obstacles
-        change the costs, which the identity does not cover)."""
+        """The DMG's :meth:`DMG.identity`, hashed once per planner (a DMG never changes)."""
         if self._dmg_identity is None:
             self._dmg_identity = self.dmg.identity()
         return self._dmg_identity
@@ -229,7 +231,7 @@ class Planner:
         return alt, m
 
     # ------------------------------------------------------------------ the plan
-    def plan_from_estimate(self, estimate, source: str, mass: float | None = None, robust: bool = True) -> dict[str, Any]:
+    def plan_from_estimate(self, estimate, source: str, mass: float | None = None, robust: bool = True) -> Plan:
         """Plan for a COM estimated from a force-torque log (WB III-B: the estimate at the start of a
         task is used for the whole task); the plan gets an ``estimate`` block.
 
@@ -250,9 +252,8 @@ class Planner:
             mass = max(float(estimate.mass_objects or 0.0), 0.0)
         cov = np.asarray(estimate.covariance, float) if robust and self.options.com_cov is None else None
         plan = self.plan(estimate.p_com, mass, com_cov=cov)
-        plan["estimate"] = {"source": str(source), "p_com": estimate.p_com.tolist(),
-                            "covariance": estimate.covariance.tolist(), "mass_total_kg": estimate.mass_total}
-        return plan
+        return plan.with_blocks(estimate={"source": str(source), "p_com": estimate.p_com.tolist(),
+                                          "covariance": estimate.covariance.tolist(), "mass_total_kg": estimate.mass_total})
 
     def _targets(self, prob: BalanceProblem, cov):
         """Solver result, target pair, tie-break block and tolerance choice (or None) of a problem.
@@ -274,7 +275,7 @@ class Planner:
         targets = (res.node1, res.node2)
         tie = choice = None
         if o.tolerances is not None:
-            choice = least_sliding_pair(prob, self.obstacles, lambda n: self.angle(n)[0], o.tolerances,
+            choice = least_sliding_pair(prob, self.finder, lambda n: self.angle(n)[0], o.tolerances,
                                         self.tray.config.limits, cov)
             return res, choice.nodes, None, choice
         if o.tie_tol is not None and np.isfinite(res.J):
@@ -305,8 +306,8 @@ class Planner:
         if choice is not None:
             plan["tolerance"] = choice.to_dict(o.tolerances)
 
-    def plan(self, com=None, mass: float | None = None, com_cov=None) -> dict[str, Any]:
-        """Plan one balance manoeuvre; returns the ``dmgplan.plan/1`` dict.
+    def plan(self, com=None, mass: float | None = None, com_cov=None) -> Plan:
+        """Plan one balance manoeuvre; returns the ``dmgplan.plan/1`` document as a :class:`Plan`.
 
         ``com_cov`` (m^2, any form of :func:`dmgplan.balance.robust.as_covariance`), if given, is the COM
         covariance to be robust to instead of the options' ``com_cov``.
@@ -322,7 +323,7 @@ class Planner:
         res, targets, tie, choice = self._targets(prob, cov)
         starts = dict(prob.start)
         angles = {(g, n): self.angle(n)[0] for g in (1, 2) for n in (*starts.values(), *targets)}
-        best, alts = find_in_hand_paths(self.obstacles, starts, targets, angles, o.compare, prob.regions)
+        best, alts = find_in_hand_paths(self.finder, starts, targets, angles, o.compare, prob.regions)
         if not best.feasible:
             raise UnreachableError(f"no in-hand path reaches the balanced targets {targets}: {best.error}")
         if best.penalised and o.block:
@@ -369,4 +370,4 @@ class Planner:
                 f"{v['arms']} {', '.join(v['exceeds'])}; force {np.round(v['force_N'], 4).tolist()} N vs {lim.force:.4g} N, "
                 f"torque {v['torque_Nm']:.4g} N m vs {lim.torque:.4g} N m); try 'dmgplan gait' for a limit-keeping plan"
             )
-        return plan
+        return Plan(plan)
