@@ -69,7 +69,7 @@ def _write_coms(path: Path, n: int, seed: int = 1) -> None:
 class _Phases:
     """Wraps the functions Planner.plan calls, to add up the time spent in each."""
 
-    NAMES = {"solve": "Problem 1 solver (grid)", "least_motion_pair": "tie-break (least sliding)",
+    NAMES = {"solve": "Problem 1 solver (grid)", "least_sliding_within_slack": "tie-break (least sliding)",
              "find_in_hand_paths": "Algorithm 1 (4 alternatives, FCL, Dijkstra)",
              "path_segments": "segments", "time_plan": "trajectory timing", "wrench_profile": "wrench profile"}
 

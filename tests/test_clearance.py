@@ -17,9 +17,7 @@ from scipy.spatial.transform import Rotation
 
 from dmgplan.balance.angles import arc_samples, ranked_angles
 from dmgplan.balance.clearance import aabb_gap, gripper_clearance, tray_clearance
-from dmgplan.balance.problem import BalanceProblem
 from dmgplan.balance.solvers import solve
-from dmgplan.balance.tiebreak import least_motion_pair
 from dmgplan.dmg.collision import tray_object
 from dmgplan.dmg.obstacles import Obstacle
 from dmgplan.geometry.frames import gripper_rotation
@@ -158,25 +156,6 @@ def test_lazy_goal_angle_options_are_the_eager_product(dmg10, tray):
             eager.append({1: (a1.angle, a1.rule), 2: (a2.angle, a2.rule)})
     assert list(goal_angle_options(planner, paths, starts, [])) == eager
     assert len(eager) >= 1
-
-
-def test_tie_break_on_the_slack_pairs_is_the_whole_matrix_minimum(dmg10, tray):
-    rng = np.random.default_rng(11)
-    for _ in range(6):
-        com = [rng.uniform(-0.1, 0.12), rng.uniform(-0.07, 0.07), tray.mid_plane_z + rng.uniform(0, 0.04)]
-        prob = BalanceProblem.create(dmg10, tray, com, mass_total=0.5, mode="torque")
-        res = solve(prob, "grid")
-        J = res.pair_costs
-        c1, c2 = prob.candidates[1], prob.candidates[2]
-        gp = dmg10.grasp_points
-        s1, s2 = gp[prob.start[1]], gp[prob.start[2]]
-        P1, P2 = gp[c1], gp[c2]
-        D = np.minimum(((P1 - s1) ** 2).sum(1)[:, None] + ((P2 - s2) ** 2).sum(1)[None, :],
-                       ((P1 - s2) ** 2).sum(1)[:, None] + ((P2 - s1) ** 2).sum(1)[None, :])
-        scale = prob.weights.alpha + prob.weights.beta
-        score = np.where(J <= res.J + 1e-6 * scale, J + 1e-2 * scale * D, np.inf)
-        i, j = divmod(int(np.argmin(score)), len(c2))
-        assert least_motion_pair(prob, res.J, pair_costs=J) == (int(c1[i]), int(c2[j]), float(J[i, j]))
 
 
 def test_plain_float_isclose_is_numpy_isclose():

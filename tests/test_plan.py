@@ -229,9 +229,8 @@ def test_force_balancing_is_exact_when_the_com_allows_it(tray, dmg10):
     for _ in range(8):
         com = (rng.uniform(0.0, 0.025), rng.uniform(-0.08, 0.08))
         p = pl.plan(com, 0.414)
-        # r1' - r2' within the tie-break's slack (sqrt(1e-6 * 10 / 10) = 0.001) of 0, times |f_com|
-        # (5.9 N), plus the 10 mm grid: |f_e| < 0.02 N
-        assert p["balance"]["after"]["force_error_N"] < 0.02
+        # the optimum within the 10 mm grid (|f_e| < 0.02 N) plus the tie-break's force slack (0.05 N)
+        assert p["balance"]["after"]["force_error_N"] < 0.02 + 0.05
         assert p["balance"]["after"]["force_error_N"] < p["balance"]["before"]["force_error_N"] + 1e-9
 
 

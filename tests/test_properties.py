@@ -400,8 +400,10 @@ def test_plan_paths_are_walks_and_cost_is_the_brute_force_optimum(planner, x, y,
         cand[g] = gp[inside & (d.component == d.component[starts[g]])]
     jb = _brute_force_J(cand[1], cand[2], np.asarray(plan["com"]), np.asarray(plan["f_com_N"]), w)
     assert plan["solver"]["result"]["J"] == pytest.approx(jb, rel=1e-9, abs=1e-12)  # the discrete optimum
-    # the tie-break stays within its slack of it
-    tol = plan["solver"]["tie_break"]["tolerance"]
-    assert jb - 1e-12 <= plan["balance"]["after"]["J"] <= jb + tol * (w.alpha + w.beta) + 1e-12
+    # the tie-break stays within its slacks of the optimum pair's errors
+    tie = plan["solver"]["tie_break"]
+    assert plan["balance"]["after"]["J"] >= jb - 1e-12
+    assert plan["balance"]["after"]["torque_error_Nm"] <= tie["optimum_torque_error_Nm"] + tie["slack"]["torque_Nm"] + 1e-12
+    assert plan["balance"]["after"]["force_error_N"] <= tie["optimum_force_error_N"] + tie["slack"]["force_N"] + 1e-12
     t = [s["t"] for s in plan["trajectory"]["samples"]]
     assert all(b >= a for a, b in zip(t[:-1], t[1:]))

@@ -171,13 +171,13 @@ def test_robust_targets_beat_mean_only_under_a_diagonal_uncertainty(tray, dmg10)
     Mean-only targets: the grid optimum, and what ``balance`` plans (optimum + least-sliding tie-break).
     """
     from dmgplan.balance.solvers import solve
-    from dmgplan.balance.tiebreak import least_motion_pair
+    from dmgplan.balance.tiebreak import least_sliding_within_slack
 
     prob = _problem(tray, dmg10, [0.05, 0.02])
     S = diagonal_cov(0.02, 0.0015, math.pi / 4)
     rob = solve_robust(prob, S)
     grid = solve(prob, "grid")
-    planned = least_motion_pair(prob, grid.J)[:2]
+    planned = least_sliding_within_slack(prob, (grid.node1, grid.node2)).nodes
     rng = np.random.default_rng(5)
     S3 = np.zeros((3, 3))
     S3[:2, :2] = S

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from dmgplan.balance.tiebreak import TieSlack
 from dmgplan.errors import UnreachableError
 from dmgplan.geometry.frames import approach_direction
 from dmgplan.io.verify import verify_plan
@@ -55,9 +56,11 @@ def _largest_turn(plan, g):
 
 def test_rotation_is_collision_checked(tray, dmg5):
     com = [0.1097, -0.0596]
-    plan = Planner(tray, dmg5, [], PlanOptions()).plan(com)
+    # a force slack wide enough to leave the forces as they are: gripper 2 then turns ~80 deg in place
+    opts = PlanOptions(tie_tol=TieSlack(0.001, 1.0))
+    plan = Planner(tray, dmg5, [], opts).plan(com)
     _, pos, a0, turn = _largest_turn(plan, 2)
-    assert abs(math.degrees(turn)) > 60  # gripper 2 turns ~80 deg in place (issue)
+    assert abs(math.degrees(turn)) > 60
     mid = a0 + turn / 2
     node = dmg5.nearest_node(pos)
     c = pos + 0.028 * np.asarray(approach_direction(dmg5.normals[node], mid)).reshape(3)
@@ -69,7 +72,7 @@ def test_rotation_is_collision_checked(tray, dmg5):
     assert not rep["ok"] and "cube" in rep["checks"]["motion_collision_free"]["detail"]
     # replanning either finds a motion that verifies or exits 1 naming the blocker
     try:
-        p2 = Planner(tray, dmg5, [cube], PlanOptions()).plan(com)
+        p2 = Planner(tray, dmg5, [cube], opts).plan(com)
     except UnreachableError as exc:
         assert "cube" in str(exc) and "turning in place" in str(exc)
     else:

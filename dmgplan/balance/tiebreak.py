@@ -1,87 +1,181 @@
-"""The least-sliding tie-break among near-optimal target pairs.
+"""The least-sliding tie-break among near-optimal target pairs, with slacks in physical units.
 
 Torque balancing has a continuum of optima (every grasp line through the COM balances), so among
-the pairs whose cost is within a tolerance of the optimum the planner takes the one that needs the
-least sliding (docs/theory.md, tie-break).
+the pairs whose torque error (N m) and force error (N) are within slacks of the optimum pair's the
+planner takes the one that needs the least sliding (docs/theory.md#tie-break). A slack in newtons
+and newton metres means the same on every DMG: a finer DMG cannot give a worse-balanced plan than
+the optimum by more than the slacks.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from dmgplan.balance.cost import pair_chunks, pair_cost_matrix
+from dmgplan.balance.cost import pair_chunks, pair_cost_matrix, penalty
 from dmgplan.balance.problem import BalanceProblem
-from dmgplan.errors import InfeasibleError
+from dmgplan.errors import InfeasibleError, InputError
+from dmgplan.mechanics.wrench import pair_distances2, pair_geometry
 
-# ---------------------------------------------------------------------------- near-optimal pairs
-DEFAULT_TIE_TOL = 1e-6
-"""Default cost slack per unit weight for :func:`least_motion_pair` (see there)."""
+# ---------------------------------------------------------------------------- slack in physical units
+DEFAULT_TORQUE_SLACK = 1e-3
+"""Default torque slack (N m) of :class:`TieSlack`."""
 
-DEFAULT_MOTION_WEIGHT = 1e-2
-"""Default weight (1/m^2, per unit of alpha + beta) of the sliding term in
-:func:`least_motion_pair`."""
+DEFAULT_FORCE_SLACK = 0.05
+"""Default force slack (N) of :class:`TieSlack`."""
 
 
-def least_motion_pair(problem: BalanceProblem, J_star: float, tol: float = DEFAULT_TIE_TOL,
-                      motion_weight: float = DEFAULT_MOTION_WEIGHT, pair_costs: np.ndarray | None = None,
-                      pair_cost=None) -> tuple[int, int, float]:
-    """Among node pairs as balanced as the optimum, the one needing the least sliding.
+@dataclass(frozen=True)
+class TieSlack:
+    """How much worse than the optimum pair a pair may balance and still be taken for less sliding.
 
-    Torque balancing has a whole family of optimal pairs (every grasp line through the COM), and a
-    COM above the grasp plane adds the same constant to every pair, so the strict argmin over the
-    DMG is decided by round-off among near-ties and jumps with millimetre changes of the COM. This
-    minimises ``J + motion_weight * (alpha + beta) * D`` over the pairs with
-    ``J <= J_star + tol * (alpha + beta)`` (by default ``|r_a|`` within about 1 mm, or
-    ``r1' - r2'`` within about 0.001 in force mode: 10 x^2 <= 1e-6 x 10, of the optimum), where ``D`` (m^2) is the sum of squared
-    distances of the grasp points from the start grasps (the smaller of the two assignments of the
-    grippers, as Algorithm 1 may swap them). The regularised minimum moves smoothly with the COM.
+    Attributes
+    ----------
+    torque : float
+        Slack on the torque error ``|tau_e|`` (N m, WB eq. 9); with a COM covariance, on its rms.
+    force : float
+        Slack on the force error ``|f_e|`` (N, WB eq. 9); with a COM covariance, on its rms.
+    """
 
-    ``pair_costs`` (shape (n1, n2), e.g. :attr:`SolverResult.pair_costs` of the grid solver on the
-    same problem) saves recomputing the costs. ``pair_cost`` (callable ``(P1, P2) -> (n1, n2)``
-    costs, e.g. the expected cost of :mod:`dmgplan.balance.robust`) replaces the cost at the COM.
+    torque: float = DEFAULT_TORQUE_SLACK
+    force: float = DEFAULT_FORCE_SLACK
 
-    Returns
-    -------
-    node1, node2, J : int, int, float
+    def __post_init__(self):
+        for name, v, unit in (("torque", self.torque, "N m"), ("force", self.force, "N")):
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) \
+                    or not (math.isfinite(v) and v >= 0):
+                raise InputError(f"the {name} slack must be a finite number >= 0 ({unit}), got {v!r}")
+
+    def to_dict(self) -> dict[str, float]:
+        return {"torque_Nm": float(self.torque), "force_N": float(self.force)}
+
+
+@dataclass(frozen=True)
+class TieChoice:
+    """The pair the tie-break keeps and what it is compared with (all errors in N m and N).
+
+    ``torque_error_Nm``/``force_error_N`` and the optimum's are the errors at the COM, or their rms
+    under a COM covariance (``applies_to`` says which); ``sliding_m`` is the straight-line sliding
+    estimate (m) of the pair kept and ``solver_sliding_m`` that of the optimum pair.
+    """
+
+    slack: TieSlack
+    solver_nodes: tuple[int, int]
+    nodes: tuple[int, int]
+    J: float
+    torque_error_Nm: float
+    force_error_N: float
+    optimum_torque_error_Nm: float
+    optimum_force_error_N: float
+    sliding_m: float
+    solver_sliding_m: float
+    pairs_within: int
+    applies_to: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"slack": self.slack.to_dict(), "applies_to": self.applies_to,
+                "solver_nodes": list(self.solver_nodes), "nodes": list(self.nodes), "J": self.J,
+                "torque_error_Nm": self.torque_error_Nm, "force_error_N": self.force_error_N,
+                "optimum_torque_error_Nm": self.optimum_torque_error_Nm,
+                "optimum_force_error_N": self.optimum_force_error_N,
+                "sliding_m": self.sliding_m, "solver_sliding_m": self.solver_sliding_m,
+                "pairs_within": self.pairs_within,
+                "rule": "least sliding among pairs whose torque and force errors are within the slacks of the optimum's"}
+
+
+def pair_error_matrices(P1, P2, p_com, f_com, cov=None) -> tuple[np.ndarray, np.ndarray]:
+    """Torque and force errors of all pairs ``(P1[i], P2[j])``, each shape (n1, n2) (WB eq. 9).
+
+    ``|tau_e| = |f_com| |r_a x f_hat|`` (N m) and ``|f_e| = |f_com| |r1' - r2'|`` (N) at the COM;
+    with a COM covariance ``cov`` (m^2) their rms values (:func:`dmgplan.balance.robust.pair_moments`).
+    ``inf`` where ``p1 == p2``.
+    """
+    P1, P2 = np.asarray(P1, float), np.asarray(P2, float)
+    if cov is not None:
+        from dmgplan.balance.robust import pair_moments
+
+        m = pair_moments(P1, P2, p_com, cov, f_com, bounds=False)
+        t, f = m.torque_rms, m.force_rms
+    else:
+        W = float(np.linalg.norm(f_com))
+        g = pair_geometry(P1, P2, np.asarray(p_com, float), f_com)
+        with np.errstate(invalid="ignore"):
+            t = W * np.sqrt(g.ra2_perp)
+            f = W * np.abs(2.0 * g.r1p - 1.0)
+    bad = ~(pair_distances2(P1, P2) > 0) | np.isnan(t) | np.isnan(f)
+    t = np.where(bad, np.inf, t)
+    f = np.where(bad, np.inf, f)
+    return t, f
+
+
+def _sliding(A, B, s1, s2) -> np.ndarray:
+    """Straight-line sliding (m, shape (k,)) to the pairs ``(A[k], B[k])`` from the start grasp
+    points ``s1``, ``s2``: the smaller of the two assignments of the grippers."""
+    d = np.linalg.norm
+    return np.minimum(d(A - s1, axis=1) + d(B - s2, axis=1), d(A - s2, axis=1) + d(B - s1, axis=1))
+
+
+def least_sliding_within_slack(problem: BalanceProblem, optimum: tuple[int, int], slack: TieSlack = TieSlack(),
+                               cov=None, pair_cost=None) -> TieChoice:
+    """Among pairs balanced within ``slack`` of the optimum pair, the one needing the least sliding.
+
+    Torque balancing has a whole family of optimal pairs (every grasp line through the COM), so the
+    argmin over the DMG is decided by round-off among near-ties. This keeps, among the candidate
+    pairs whose torque error is at most the optimum pair's plus ``slack.torque``, whose force error
+    is at most the optimum's plus ``slack.force`` (both rms with a COM covariance ``cov``, m^2) and
+    whose separation penalty (WB eq. 11) is no larger than the optimum's, the pair with the least
+    straight-line sliding from the start grasps (either assignment, as Algorithm 1 may swap them);
+    ties go to the smaller torque error, then to the first pair in row-major order. The optimum pair itself
+    qualifies, so the choice always exists; a finer DMG can then be worse than the optimum by at
+    most the slacks.
+
+    Parameters
+    ----------
+    problem : BalanceProblem
+    optimum : (int, int)
+        The solver's pair (node ids of grippers 1 and 2).
+    slack : TieSlack
+    cov : array_like or None
+        COM covariance (m^2): the slacks then apply to the rms errors.
+    pair_cost : callable or None
+        ``(P1, P2) -> (n1, n2)`` costs (e.g. the expected cost); default ``J`` at the COM.
     """
     w = problem.weights
-    scale = w.alpha + w.beta
-    slack = J_star + tol * scale
-    lam = motion_weight * scale
     gp = problem.dmg.grasp_points
     c1, c2 = problem.candidates[1], problem.candidates[2]
     s1, s2 = gp[problem.start[1]], gp[problem.start[2]]
     P1, P2 = gp[c1], gp[c2]
-    best = (math.inf, -1, -1, math.inf)
-    d1a = np.sum((P1 - s1) ** 2, axis=1)
-    d1b = np.sum((P1 - s2) ** 2, axis=1)
-    d2a = np.sum((P2 - s2) ** 2, axis=1)
-    d2b = np.sum((P2 - s1) ** 2, axis=1)
+    o1, o2 = int(optimum[0]), int(optimum[1])
+    t_opt, f_opt = (float(a[0, 0]) for a in pair_error_matrices(gp[[o1]], gp[[o2]], problem.p_com, problem.f_com, cov))
+    pen_opt = float(w.gamma * penalty(gp[o2] - gp[o1], w)) if w.gamma else 0.0
     if pair_cost is None:
         def pair_cost(A, B):
             return pair_cost_matrix(A, B, problem.p_com, w, problem.f_com)
-    if pair_costs is not None and pair_costs.shape == (len(c1), len(c2)):
-        chunks = [slice(0, len(c1))]
-    else:
-        pair_costs = None
-        chunks = pair_chunks(len(c1), len(c2))
-    for sl in chunks:
-        a = sl.start
-        J = pair_costs if pair_costs is not None else pair_cost(P1[sl], P2)
-        # only the pairs within the slack (few), in row-major order so that ties go as over the
-        # whole matrix: to the first pair
-        # (flat indices split by divmod: the same (i, j) in the same order as np.nonzero of the 2-D
-        # mask, several times faster)
-        ii, jj = np.divmod(np.flatnonzero(J <= slack), J.shape[1])
+    best = (math.inf, math.inf, -1, -1)
+    count = 0
+    for sl in pair_chunks(len(c1), len(c2)):
+        t, f = pair_error_matrices(P1[sl], P2, problem.p_com, problem.f_com, cov)
+        ok = (t <= t_opt + slack.torque) & (f <= f_opt + slack.force)
+        ii, jj = np.divmod(np.flatnonzero(ok), len(c2))
+        if w.gamma and len(ii):
+            keep = w.gamma * penalty(P2[jj] - P1[sl][ii], w) <= pen_opt + 1e-15
+            ii, jj = ii[keep], jj[keep]
         if len(ii) == 0:
             continue
-        motion = np.minimum(d1a[a + ii] + d2a[jj], d1b[a + ii] + d2b[jj])
-        score = J[ii, jj] + lam * motion
-        k = int(np.argmin(score))
-        if score[k] < best[0]:
-            best = (float(score[k]), a + int(ii[k]), int(jj[k]), float(J[ii[k], jj[k]]))
-    if best[1] < 0:
-        raise InfeasibleError("no node pair reaches the optimum's cost; the optimum is not a DMG node pair")
-    return int(c1[best[1]]), int(c2[best[2]]), best[3]
+        count += len(ii)
+        s = _sliding(P1[sl][ii], P2[jj], s1, s2)
+        k = int(np.lexsort((t[ii, jj], s))[0])  # least sliding, then the better torque error, then the first
+        if (s[k], t[ii[k], jj[k]]) < best[:2]:
+            best = (float(s[k]), float(t[ii[k], jj[k]]), sl.start + int(ii[k]), int(jj[k]))
+    if best[2] < 0:
+        raise InfeasibleError("no node pair is as balanced as the optimum pair; the optimum is not a candidate pair")
+    n1, n2 = int(c1[best[2]]), int(c2[best[3]])
+    t, f = pair_error_matrices(gp[[n1]], gp[[n2]], problem.p_com, problem.f_com, cov)
+    J = float(pair_cost(gp[[n1]], gp[[n2]])[0, 0])
+    s_opt = float(_sliding(gp[[o1]], gp[[o2]], s1, s2)[0])
+    applies = "error at the COM" if cov is None else "rms error under the COM covariance"
+    return TieChoice(slack, (o1, o2), (n1, n2), J, float(t[0, 0]), float(f[0, 0]), t_opt, f_opt, best[0], s_opt,
+                     count, applies)

@@ -24,7 +24,7 @@ import numpy as np
 from dmgplan.balance.cost import cost, pair_chunks
 from dmgplan.balance.problem import BalanceProblem
 from dmgplan.balance.solvers import solve
-from dmgplan.balance.tiebreak import DEFAULT_TIE_TOL, least_motion_pair
+from dmgplan.balance.tiebreak import TieSlack, least_sliding_within_slack
 from dmgplan.control.learning import QTable, Rollout
 from dmgplan.control.mdp import FiniteMDP, Outcome
 from dmgplan.dmg.graph import DMG
@@ -197,14 +197,14 @@ class GaitGoal:
 
 
 def goal_pairs(problem: BalanceProblem, kind: str = "balanced", tolerance: float = DEFAULT_TOLERANCE,
-               target_solver: str = "grid", tie_tol: float | None = DEFAULT_TIE_TOL, tolerances=None) -> GaitGoal:
+               target_solver: str = "grid", tie_tol: TieSlack | None = TieSlack(), tolerances=None) -> GaitGoal:
     """The balanced node pairs a gait may end in (docs/theory.md#tray-gaits: "ending in a balanced grasp").
 
     ``balanced``: every pair of candidates (:attr:`BalanceProblem.candidates`) with
     ``J <= J* + tolerance * (alpha + beta)``, where ``J*`` is the ``grid`` optimum of Problem 1
     (WB eq. 10) -- in either assignment of the grippers (``J`` is symmetric; Algorithm 1 may swap the
     targets), provided each node lies in its gripper's component. ``targets``: the pair ``balance``
-    picks (``target_solver`` then :func:`dmgplan.balance.tiebreak.least_motion_pair`), in either assignment.
+    picks (``target_solver`` then :func:`dmgplan.balance.tiebreak.least_sliding_within_slack`), in either assignment.
     With ``tolerances`` (:class:`dmgplan.planning.tolerance.Tolerances`) the goal is every pair whose torque
     error ``|tau_e|`` and force error ``|f_e|`` at the COM are within them (WB eq. 9), whatever ``kind``
     says (kind ``tolerance``); the arms' limits are applied by the gait planner.
@@ -234,8 +234,9 @@ def goal_pairs(problem: BalanceProblem, kind: str = "balanced", tolerance: float
         t1, t2 = tr.node1, tr.node2
         info["targets"] = {"solver": target_solver, "nodes": [t1, t2], "J": float(tr.J)}
         if tie_tol is not None and math.isfinite(tr.J):
-            t1, t2, jt = least_motion_pair(problem, tr.J, tie_tol)
-            info["targets"].update({"tie_break": tie_tol, "nodes": [t1, t2], "J": jt})
+            kept = least_sliding_within_slack(problem, (t1, t2), tie_tol)
+            (t1, t2), jt = kept.nodes, kept.J
+            info["targets"].update({"tie_break": tie_tol.to_dict(), "nodes": [t1, t2], "J": jt})
         targets = (int(t1), int(t2))
         straight = [targets]
         j_max = float(cost(dmg.grasp_points[t1], dmg.grasp_points[t2], problem.p_com, w, problem.f_com))

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from dmgplan.balance.tiebreak import DEFAULT_TIE_TOL
+from dmgplan.balance.tiebreak import TieSlack
 from dmgplan.balance.weights import BalanceWeights
 from dmgplan.dmg.obstacles import DEFAULT_FACTOR
 from dmgplan.geometry.polygons import Region
@@ -36,10 +36,10 @@ class BalanceOptions:
         Pose sampling of the trajectory along slides (m).
     regions : dict {1: Region, 2: Region} or None
         Override the tray config's regions.
-    tie_tol : float or None
-        Among node pairs within ``tie_tol * (alpha + beta)`` of the optimum's cost, take the one
-        needing the least sliding (:func:`dmgplan.balance.tiebreak.least_motion_pair`); None keeps the
-        solver's pair.
+    tie_tol : TieSlack or None
+        Among node pairs whose torque and force errors are within these slacks (N m, N) of the
+        optimum pair's, take the one needing the least sliding
+        (:func:`dmgplan.balance.tiebreak.least_sliding_within_slack`); None keeps the solver's pair.
     """
 
     mode: str = "torque"
@@ -48,7 +48,7 @@ class BalanceOptions:
     motion: MotionLimits = field(default_factory=MotionLimits)
     spacing: float = 0.002
     regions: dict[int, Region] | None = None
-    tie_tol: float | None = DEFAULT_TIE_TOL
+    tie_tol: TieSlack | None = field(default_factory=TieSlack)
 
 
 @dataclass

@@ -17,7 +17,7 @@ import numpy as np
 from dmgplan.balance.angles import target_angle
 from dmgplan.balance.problem import BalanceProblem, combined_com
 from dmgplan.balance.solvers import SolverResult, solve, solve_all
-from dmgplan.balance.tiebreak import least_motion_pair
+from dmgplan.balance.tiebreak import least_sliding_within_slack
 from dmgplan.balance.weights import BalanceWeights
 from dmgplan.dmg.graph import DMG
 from dmgplan.dmg.obstacles import ObstacleSet, SlideSamples
@@ -276,10 +276,8 @@ class Planner:
                                         self.tray.config.limits, cov)
             return res, choice.nodes, None, choice
         if o.tie_tol is not None and np.isfinite(res.J):
-            n1, n2, j = least_motion_pair(prob, res.J, o.tie_tol, pair_costs=res.pair_costs, pair_cost=pair_cost)
-            tie = {"tolerance": o.tie_tol, "solver_nodes": [res.node1, res.node2], "nodes": [n1, n2], "J": j,
-                   "rule": "least sliding among pairs within tolerance of the optimum"}
-            targets = (n1, n2)
+            kept = least_sliding_within_slack(prob, targets, o.tie_tol, cov, pair_cost)
+            tie, targets = kept.to_dict(), kept.nodes
         return res, targets, tie, choice
 
     def _uncertainty_blocks(self, plan: dict, prob: BalanceProblem, starts: dict, assigned: dict, choice,
@@ -292,7 +290,7 @@ class Planner:
             mean_only = solve(prob, o.solver)
             mo = (mean_only.node1, mean_only.node2)
             if o.tie_tol is not None and np.isfinite(mean_only.J):
-                mo = least_motion_pair(prob, mean_only.J, o.tie_tol, pair_costs=mean_only.pair_costs)[:2]
+                mo = least_sliding_within_slack(prob, mo, o.tie_tol).nodes
             plan["robust"] = {
                 "covariance": np.asarray(cov, float).tolist(),
                 "cost": "expected cost over COM ~ N(com, covariance)",

@@ -78,6 +78,8 @@ def register(app: typer.Typer) -> None:
         no_robust: bool = typer.Option(False, "--no-robust", help="With --ft-log: plan for the estimate's mean only (ignore its covariance)."),
         torque_tol: float | None = typer.Option(None, "--torque-tolerance", help="Least sliding to a pair with torque error <= T (N m) instead of the optimum."),
         force_tol: float | None = typer.Option(None, "--force-tolerance", help="With --torque-tolerance or alone: force error <= F (N)."),
+        torque_slack: float = typer.Option(0.001, "--torque-slack", help="Tie-break: least sliding among pairs whose torque error is within this (N m) of the optimum pair's."),
+        force_slack: float = typer.Option(0.05, "--force-slack", help="Tie-break: ... and whose force error is within this (N) of the optimum pair's."),
         mass: float | None = typer.Option(None, "--mass", help="Objects' mass (kg) added to the tray's own (default: the objects' masses, else 0)."),
         mode: str = typer.Option("torque", "--mode", help="Weights preset: torque (alpha=0, beta=100), force (alpha=10, beta=0) or both."),
         alpha: float | None = typer.Option(None, "--alpha", help="Force-balance weight (WB eq. 10)."),
@@ -151,7 +153,10 @@ def register(app: typer.Typer) -> None:
         notes = [note] if note else []
         cov = _covariance(com_cov, no_robust)
         tolerances = opt.tolerances(torque_tol, force_tol)
-        options = PlanOptions(mode=mode, weights=weights, solver=solver, compare=compare, angle_rule=angle_rule,
+        from dmgplan.balance.tiebreak import TieSlack
+
+        tie = TieSlack(torque_slack, force_slack)
+        options = PlanOptions(tie_tol=tie, mode=mode, weights=weights, solver=solver, compare=compare, angle_rule=angle_rule,
                               penalty_factor=penalty_factor, block=block, motion=MotionLimits(vmax=vmax, amax=amax, wmax=wmax),
                               strict=strict, regions=regions, all_solvers=all_solvers, com_cov=cov, tolerances=tolerances)
         planner = Planner(t, dmg, opt.objects(obj, object_box, object_mass), options, start=starts)
