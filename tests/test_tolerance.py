@@ -52,12 +52,14 @@ def brute_force(planner, prob, tol):
         for b in prob.candidates[2]:
             if a == b:
                 continue
+            if np.linalg.norm(gp[b] - gp[a]) < prob.weights.d_min:  # Problem 1 penalises closer pairs
+                continue
             t, fe, f1, f2 = errors_here(gp[a], gp[b], prob.p_com, prob.f_com)
             if t > tol.torque or max(f1, f2) > lim.force or t > lim.torque:
                 continue
             within += 1
             angles = {(g, n): planner.angle(n)[0] for g in (1, 2) for n in (s[1], s[2], a, b)}
-            alt, _ = find_in_hand_paths(planner.obstacles, s, (int(a), int(b)), angles, "cost")
+            alt, _ = find_in_hand_paths(planner.obstacles, s, (int(a), int(b)), angles, "cost", prob.regions)
             if alt.feasible and alt.total_cost < best[0] - 1e-12:
                 best = (alt.total_cost, (int(a), int(b)))
     return best, within
@@ -75,6 +77,35 @@ def test_least_sliding_matches_brute_force_algorithm_1(planner):
     assert ch.pairs_within == within
     gp = planner.dmg.grasp_points
     assert errors_here(gp[ch.nodes[0]], gp[ch.nodes[1]], prob.p_com, prob.f_com)[0] <= 0.004
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_least_sliding_is_exact_with_overlapping_regions(tray, dmg10, seed):
+    """Regions that overlap at a corner and starts on one side (the other gripper is in the way):
+    the search has no budget and its choice is Algorithm 1's least cost over every qualifying pair."""
+    from dmgplan.geometry.polygons import Region
+
+    regions = {1: Region.rectangle(-0.136, 0.02, 0.164, 0.1), 2: Region.rectangle(-0.136, -0.1, -0.06, 0.1)}
+    rng = np.random.default_rng(seed)
+    pl = Planner(tray, dmg10.copy(), [], PlanOptions(regions=regions))
+    com, _, m_tot = pl.total_com([rng.uniform(-0.08, 0.0), rng.uniform(-0.02, 0.06)], 0.3)
+    prob = pl.problem(com, m_tot)
+    gp = dmg10.grasp_points
+    t_start = errors_here(gp[prob.start[1]], gp[prob.start[2]], prob.p_com, prob.f_com)[0]
+    tol = Tolerances(torque=min(float(rng.uniform(0.01, 0.03)), 0.9 * t_start))  # the start does not qualify
+    ch = least_sliding_pair(prob, pl.obstacles, lambda n: pl.angle(n)[0], tol, tray.config.limits)
+    (cost, pair), within = brute_force(pl, prob, tol)
+    assert ch.exhaustive and ch.pairs_within == within > 0
+    assert ch.cost == pytest.approx(cost, abs=1e-9)
+    assert np.linalg.norm(gp[ch.nodes[1]] - gp[ch.nodes[0]]) >= prob.weights.d_min
+
+
+def test_a_time_limit_says_the_choice_is_not_proven(planner):
+    com, _, m_tot = planner.total_com([0.05, 0.02], MASS)
+    prob = planner.problem(com, m_tot)
+    with pytest.raises(InfeasibleError, match="not exhaustive"):
+        least_sliding_pair(prob, planner.obstacles, lambda n: planner.angle(n)[0], Tolerances(torque=0.004),
+                           planner.tray.config.limits, time_limit=0.0)
 
 
 def test_zero_sliding_when_the_start_is_good_enough(planner):

@@ -184,7 +184,8 @@ def pair_moments(P1, P2, mean, cov, f_com, level: float = DEFAULT_LEVEL, bounds:
         raise InputError("f_com must be non-zero")
     g = pair_geometry(P1, P2, mu)
     n = g.pr2
-    with np.errstate(invalid="ignore", divide="ignore"):
+    # coinciding grasp points (overlapping regions) give |p_r| = 0: their moments are inf, set below
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         prSpr = np.einsum("ij,jk,ik->i", P2, S, P2)[None, :] + np.einsum("ij,jk,ik->i", P1, S, P1)[:, None] \
             - 2.0 * (P1 @ S @ P2.T)
         force_var = 4.0 * prSpr / (n * n)

@@ -5,16 +5,23 @@ torque error is at most ``T`` (and force error at most ``F``, and both arms with
 good enough. Among those, :func:`least_sliding_pair` takes the pair whose ordered in-hand paths
 (WB Algorithm 1, obstacles included) cost least (docs/theory.md#least-sliding-within-tolerances).
 
-Efficiently and exactly: single-source shortest-path distances from the two start nodes
-(:meth:`dmgplan.dmg.graph.DMG.shortest_path_tree`, objects already
-attached) give each pair a lower bound of its Algorithm 1 cost (the other gripper's body as an
-obstacle only raises costs), ``min(d1[a] + d2[b], d1[b] + d2[a])``. Pairs are then checked with
-Algorithm 1 in the order of their bounds until the next bound is no better than the best cost found.
+Efficiently and exactly, best first with an admissible bound: Algorithm 1 moves one gripper while
+the other stands at its start, then the other. Shortest-path distances from each start node with
+the other gripper standing at its start (``d1s``, ``d2s``) and without it (``d1``, ``d2``; objects
+attached in both, :meth:`dmgplan.dmg.graph.DMG.shortest_path_tree`) give each pair a lower bound of
+its Algorithm 1 cost, the least over the two orders and the assignments the regions allow of
+``d1s[t1] + d2[t2]`` (gripper 1 first) and ``d2s[t2] + d1[t1]`` (gripper 2 first): the second
+mover's body only raises costs. Pairs are checked with Algorithm 1 in the order of their bounds
+until the next bound is no better than the best cost found, which proves the choice least-sliding.
+There is no fixed budget; an optional time limit stops the search and the choice then says
+``exhaustive: false``. Pairs closer than ``d_min`` (when the separation penalty is on) are not
+candidates, as Problem 1 penalises them.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -24,11 +31,8 @@ import numpy as np
 from dmgplan.balance.cost import pair_chunks
 from dmgplan.balance.robust import DEFAULT_LEVEL, pair_moments
 from dmgplan.errors import InfeasibleError, InputError
-from dmgplan.mechanics.wrench import pair_geometry
+from dmgplan.mechanics.wrench import pair_distances2, pair_geometry
 from dmgplan.planning.ordering import find_in_hand_paths
-
-MAX_CHECKS = 200
-"""Most pairs checked with Algorithm 1 before the best found so far is taken (the report says so)."""
 
 
 @dataclass(frozen=True)
@@ -129,7 +133,7 @@ class SlidingChoice:
     checked : int
         Pairs checked with Algorithm 1.
     exhaustive : bool
-        The bound proves the choice least-sliding (False when :data:`MAX_CHECKS` stopped the search).
+        The bound proves the choice least-sliding (False when the time limit stopped the search).
     """
 
     nodes: tuple[int, int]
@@ -155,18 +159,50 @@ def start_distances(dmg, starts: dict[int, int]) -> tuple[np.ndarray, np.ndarray
     return dmg.shortest_path_tree(starts[1])[0], dmg.shortest_path_tree(starts[2])[0]
 
 
-def _candidates_within(problem, tol: Tolerances, limits, cov, level, d1, d2):
-    """Pairs within tolerances (node ids, lower bounds, errors) and the best reachable errors."""
+def _distances_past(obstacles, starts: dict[int, int], angle) -> tuple[np.ndarray, np.ndarray]:
+    """Shortest-path costs from each start with the other gripper standing at its start (its body
+    attached as an obstacle, as Algorithm 1's first mover sees it)."""
+    out = []
+    for g in (1, 2):
+        o = 3 - g
+        body = obstacles.gripper_obstacle(starts[o], angle(starts[o]), f"gripper {o} at node {starts[o]}")
+        h = obstacles.add(body)
+        try:
+            out.append(obstacles.dmg.shortest_path_tree(starts[g])[0])
+        finally:
+            obstacles.remove(h)
+    return out[0], out[1]
+
+
+def _bound(a, b, d, in_region):
+    """Admissible lower bound (m) of Algorithm 1's cost of pairs (a, b) (rows a (k,), columns b (m,)).
+
+    ``d = (d1, d2, d1s, d2s)``; ``in_region = (in1, in2)`` (bool per node) rules out the assignments
+    that put a target outside its gripper's region.
+    """
+    d1, d2, d1s, d2s = d
+    in1, in2 = in_region
+    given = np.minimum(d1s[a][:, None] + d2[b][None, :], d2s[b][None, :] + d1[a][:, None])
+    swapped = np.minimum(d1s[b][None, :] + d2[a][:, None], d2s[a][:, None] + d1[b][None, :])
+    ok = in1[b][None, :] & in2[a][:, None]
+    return np.minimum(given, np.where(ok, swapped, np.inf))
+
+
+def _candidates_within(problem, tol: Tolerances, limits, cov, level, d, in_region):
+    """Pairs within tolerances and apart by ``d_min`` (node ids, lower bounds, errors) and the best
+    reachable errors."""
     gp = problem.dmg.grasp_points
     c1, c2 = problem.candidates[1], problem.candidates[2]
     P1, P2 = gp[c1], gp[c2]
+    w = problem.weights
+    d_min2 = w.d_min ** 2 if w.gamma else 0.0
     rows, cols, lbs, te, fe = [], [], [], [], []
     best_t = best_f = math.inf
     for sl in pair_chunks(len(c1), len(c2)):
         e = pair_errors(P1[sl], P2, problem.p_com, problem.f_com, limits, cov, level)
         a, b = c1[sl], c2
-        lb = np.minimum(d1[a][:, None] + d2[b][None, :], d1[b][None, :] + d2[a][:, None])
-        reach = np.isfinite(lb) & e.arm_ok & (a[:, None] != b[None, :])
+        lb = _bound(a, b, d, in_region)
+        reach = np.isfinite(lb) & e.arm_ok & (a[:, None] != b[None, :]) & (pair_distances2(P1[sl], P2) >= d_min2)
         if reach.any():
             best_t = min(best_t, float(e.torque[reach].min()))
             best_f = min(best_f, float(e.force[reach].min()))
@@ -181,7 +217,7 @@ def _candidates_within(problem, tol: Tolerances, limits, cov, level, d1, d2):
 
 
 def least_sliding_pair(problem, obstacles, angle: Callable[[int], float], tol: Tolerances, limits, cov=None,
-                       level: float = DEFAULT_LEVEL, max_checks: int = MAX_CHECKS) -> SlidingChoice:
+                       level: float = DEFAULT_LEVEL, time_limit: float | None = None) -> SlidingChoice:
     """Among target pairs within ``tol`` and the arms' limits, the one Algorithm 1 slides least to.
 
     Parameters
@@ -196,6 +232,9 @@ def least_sliding_pair(problem, obstacles, angle: Callable[[int], float], tol: T
     limits : Limits
     cov : array_like or None
         COM covariance (m^2): the tolerances then apply to the ``level`` bounds.
+    time_limit : float or None
+        Seconds after which the search takes the best pair found so far (``exhaustive: false``);
+        None: it runs until the bound proves the choice.
 
     Raises
     ------
@@ -208,13 +247,18 @@ def least_sliding_pair(problem, obstacles, angle: Callable[[int], float], tol: T
     e0 = pair_errors(gp[[s[1]]], gp[[s[2]]], problem.p_com, problem.f_com, limits, cov, level)
     if within(e0, tol)[0, 0]:
         return SlidingChoice((s[1], s[2]), True, 0.0, float(e0.torque[0, 0]), float(e0.force[0, 0]), None, 0, True, applies)
+    t0 = time.perf_counter()
     d1, d2 = start_distances(problem.dmg, s)
-    a, b, lb, te, fe, (bt, bf) = _candidates_within(problem, tol, limits, cov, level, d1, d2)
+    d1s, d2s = _distances_past(obstacles, s, angle)
+    xy = gp[:, :2]
+    in_region = (problem.regions[1].contains(xy), problem.regions[2].contains(xy))
+    a, b, lb, te, fe, (bt, bf) = _candidates_within(problem, tol, limits, cov, level, (d1, d2, d1s, d2s), in_region)
     if len(a) == 0:
         unit = "" if cov is None else f" ({applies})"
+        sep = f", {problem.weights.d_min:g} m apart" if problem.weights.gamma else ""
         raise InfeasibleError(
             f"no reachable target pair within the tolerances ({tol.describe()}) and the "
-            f"arms' limits; the best reachable torque error is {bt:.4g} N m and force error {bf:.4g} N{unit}")
+            f"arms' limits{sep}; the best reachable torque error is {bt:.4g} N m and force error {bf:.4g} N{unit}")
     order = np.lexsort((te, lb))
     best = None
     checked = 0
@@ -222,7 +266,7 @@ def least_sliding_pair(problem, obstacles, angle: Callable[[int], float], tol: T
     for k in order:
         if best is not None and lb[k] >= best[0] - 1e-12:
             break
-        if checked >= max_checks:
+        if time_limit is not None and time.perf_counter() - t0 > time_limit:
             exhaustive = False
             break
         checked += 1
@@ -235,8 +279,9 @@ def least_sliding_pair(problem, obstacles, angle: Callable[[int], float], tol: T
         if best is None or c < best[0] - 1e-12:
             best = (c, k)
     if best is None:
+        how = "" if exhaustive else f" (the search stopped at its {time_limit:g} s time limit: not exhaustive)"
         raise InfeasibleError(f"none of the {checked} nearest target pairs within the tolerances is reachable by "
-                              "Algorithm 1 (the other gripper blocks every path)")
+                              f"Algorithm 1 (the other gripper blocks every path){how}")
     k = best[1]
     return SlidingChoice((int(a[k]), int(b[k])), False, float(best[0]), float(te[k]), float(fe[k]), len(a), checked,
                          exhaustive, applies)
