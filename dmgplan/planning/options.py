@@ -75,6 +75,10 @@ class PlanOptions(BalanceOptions):
     tolerances : Tolerances or None
         Take the least-sliding pair within these balance tolerances instead of the optimum
         (:class:`dmgplan.planning.tolerance.Tolerances`); with ``com_cov`` they apply to the 95 % bounds.
+    search_time_limit : float or None
+        Seconds after which the target searches stop and report that they were not exhaustive: the
+        complete motion search (:mod:`dmgplan.planning.search`) and the tolerance mode's search.
+        None: they run to the end.
     """
 
     solver: str = "grid"
@@ -85,3 +89,4 @@ class PlanOptions(BalanceOptions):
     all_solvers: bool = False
     com_cov: Any = None
     tolerances: Any = None
+    search_time_limit: float | None = None

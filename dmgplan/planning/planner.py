@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from dmgplan.balance.angles import target_angle
+from dmgplan.balance.cost import pair_cost_matrix
 from dmgplan.balance.problem import BalanceProblem, combined_com
 from dmgplan.balance.solvers import SolverResult, solve, solve_all
 from dmgplan.balance.tiebreak import least_sliding_within_slack
@@ -226,6 +227,49 @@ class Planner:
         alt = feasible[cands.index(m.paths)]
         return alt, m
 
+    def _reach(self, prob: BalanceProblem, starts: dict, targets) -> tuple[Alternative, list, Motion]:
+        """Algorithm 1's best alternative, all four, and the motion to execute for a target pair;
+        :class:`UnreachableError` when no path or no safe motion reaches it."""
+        o = self.options
+        angles = {(g, n): self.angle(n)[0] for g in (1, 2) for n in (*starts.values(), *targets)}
+        best, alts = find_in_hand_paths(self.obstacles, starts, targets, angles, o.compare, prob.regions)
+        if not best.feasible:
+            raise UnreachableError(f"no in-hand path reaches the balanced targets {targets}: {best.error}")
+        if best.penalised and o.block:
+            raise UnreachableError("every alternative crosses a blocked obstacle")
+        best, motion = self._motion(best, alts, starts)
+        return best, alts, motion
+
+    def _search(self, prob: BalanceProblem, cov, res: SolverResult, starts: dict, blocked, reason: str):
+        """The cheapest target pair with a safe motion (:func:`dmgplan.planning.search.search_safe_pair`)."""
+        from dmgplan.planning.search import rest_clear, search_safe_pair
+
+        if cov is None:
+            def pair_cost(P1, P2):
+                return pair_cost_matrix(P1, P2, prob.p_com, prob.weights, prob.f_com)
+        else:
+            from dmgplan.balance.robust import robust_pair_cost_matrix
+
+            def pair_cost(P1, P2):
+                return robust_pair_cost_matrix(P1, P2, prob.p_com, cov, prob.f_com, prob.weights)
+        objs = [ob.obstacle for ob in self.objects]
+        geom = self.obstacles.geometry
+
+        def safe(t):
+            best, alts, motion = self._reach(prob, starts, t)
+            if not motion.clean:
+                raise UnreachableError(f"every alternative's motion collides: {motion.hits[0].describe()}")
+            return best, alts, motion
+
+        def clear(n):
+            # a start is where every motion begins, at its start angle; a target may end at any angle of its arc
+            angle = self.angle(n)[0] if n in starts.values() else None
+            return rest_clear(geom, self.dmg, n, objs, angle)
+
+        pair, result, report = search_safe_pair(safe, prob, pair_cost, (res.node1, res.node2), tuple(blocked), reason,
+                                                self.options.search_time_limit, clear)
+        return pair, result, report.to_dict()
+
     # ------------------------------------------------------------------ the plan
     def plan_from_estimate(self, estimate, source: str, mass: float | None = None, robust: bool = True) -> dict[str, Any]:
         """Plan for a COM estimated from a force-torque log (WB III-B: the estimate at the start of a
@@ -273,7 +317,7 @@ class Planner:
         tie = choice = None
         if o.tolerances is not None:
             choice = least_sliding_pair(prob, self.obstacles, lambda n: self.angle(n)[0], o.tolerances,
-                                        self.tray.config.limits, cov)
+                                        self.tray.config.limits, cov, time_limit=o.search_time_limit)
             return res, choice.nodes, None, choice
         if o.tie_tol is not None and np.isfinite(res.J):
             kept = least_sliding_within_slack(prob, targets, o.tie_tol, cov, pair_cost)
@@ -317,13 +361,13 @@ class Planner:
         cov = o.com_cov if com_cov is None else com_cov
         res, targets, tie, choice = self._targets(prob, cov)
         starts = dict(prob.start)
-        angles = {(g, n): self.angle(n)[0] for g in (1, 2) for n in (*starts.values(), *targets)}
-        best, alts = find_in_hand_paths(self.obstacles, starts, targets, angles, o.compare, prob.regions)
-        if not best.feasible:
-            raise UnreachableError(f"no in-hand path reaches the balanced targets {targets}: {best.error}")
-        if best.penalised and o.block:
-            raise UnreachableError("every alternative crosses a blocked obstacle")
-        best, motion = self._motion(best, alts, starts)
+        search = None
+        try:
+            best, alts, motion = self._reach(prob, starts, targets)
+        except UnreachableError as exc:
+            if choice is not None:
+                raise
+            targets, (best, alts, motion), search = self._search(prob, cov, res, starts, targets, str(exc))
         assigned = best.targets
         d = self.dmg
         start_pose = {g: (d.positions[n], d.normals[n], d.widths[n], self.angle(n)[0]) for g, n in starts.items()}
@@ -358,6 +402,8 @@ class Planner:
             "compute_time_s": compute,
         }
         self._uncertainty_blocks(plan, prob, starts, assigned, choice, cov)
+        if search is not None:
+            plan["motion_search"] = search
         if o.strict and prof.violations:
             v = prof.violations[0]
             raise LimitExceededError(

@@ -146,8 +146,24 @@ def first_hit(geom: GripperGeometry, points, normals, widths, thetas, obstacles)
     """The first pose (index) whose gripper body intersects one of ``obstacles``, and its name.
 
     A bounding-sphere broadphase, then FCL on every pose (:meth:`GripperGeometry.poses_collide`
-    with full transforms).
+    with full transforms). Answers are kept per poses and obstacles (obstacles are never
+    modified), so that the motions a planner tries one after another -- which share most of their
+    segments -- sweep each segment once.
     """
+    arrays = [np.ascontiguousarray(a, dtype=float) for a in (points, normals, widths, thetas)]
+    key = (*(a.tobytes() for a in arrays), tuple(id(ob) for ob in obstacles))
+    memo = _memo(geom).setdefault("hits", {})
+    hit = memo.get(key)
+    if hit is not None and all(a is b for a, b in zip(hit[1], obstacles)):
+        return hit[0]
+    if len(memo) >= _MEMO_MAX:
+        memo.clear()
+    out = _first_hit(geom, *arrays, obstacles)
+    memo[key] = (out, tuple(obstacles))
+    return out
+
+
+def _first_hit(geom: GripperGeometry, points, normals, widths, thetas, obstacles) -> tuple[int, str] | None:
     pts = np.asarray(points, float)
     r = _reach(geom, widths)
     lo, hi = pts.min(axis=0) - r, pts.max(axis=0) + r

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -80,6 +81,9 @@ def register(app: typer.Typer) -> None:
         force_tol: float | None = typer.Option(None, "--force-tolerance", help="With --torque-tolerance or alone: force error <= F (N)."),
         torque_slack: float = typer.Option(0.001, "--torque-slack", help="Tie-break: least sliding among pairs whose torque error is within this (N m) of the optimum pair's."),
         force_slack: float = typer.Option(0.05, "--force-slack", help="Tie-break: ... and whose force error is within this (N) of the optimum pair's."),
+        search_time_limit: float | None = typer.Option(
+            None, "--search-time-limit", metavar="S",
+            help="Stop the target searches (safe-motion search, tolerance mode) after S seconds and say they were not exhaustive."),
         mass: float | None = typer.Option(None, "--mass", help="Objects' mass (kg) added to the tray's own (default: the objects' masses, else 0)."),
         mode: str = typer.Option("torque", "--mode", help="Weights preset: torque (alpha=0, beta=100), force (alpha=10, beta=0) or both."),
         alpha: float | None = typer.Option(None, "--alpha", help="Force-balance weight (WB eq. 10)."),
@@ -156,7 +160,9 @@ def register(app: typer.Typer) -> None:
         from dmgplan.balance.tiebreak import TieSlack
 
         tie = TieSlack(torque_slack, force_slack)
-        options = PlanOptions(tie_tol=tie, mode=mode, weights=weights, solver=solver, compare=compare, angle_rule=angle_rule,
+        if search_time_limit is not None and not (math.isfinite(search_time_limit) and search_time_limit >= 0):
+            raise InputError(f"--search-time-limit must be a number of seconds >= 0, got {search_time_limit}")
+        options = PlanOptions(tie_tol=tie, search_time_limit=search_time_limit, mode=mode, weights=weights, solver=solver, compare=compare, angle_rule=angle_rule,
                               penalty_factor=penalty_factor, block=block, motion=MotionLimits(vmax=vmax, amax=amax, wmax=wmax),
                               strict=strict, regions=regions, all_solvers=all_solvers, com_cov=cov, tolerances=tolerances)
         planner = Planner(t, dmg, opt.objects(obj, object_box, object_mass), options, start=starts)

@@ -1,0 +1,206 @@
+"""A complete motion search: the best-balanced target pair whose whole motion is safe.
+
+The planner first tries the balanced targets it chose (the tie-break's pair): Algorithm 1's four
+alternatives, each with its target angles and both rotation directions at free-all-round nodes
+(:func:`dmgplan.planning.motion.choose_motion`). When every motion of that pair is blocked, a
+refusal would be premature: another pair, a little less balanced, may be reachable safely. The
+search below takes the candidate pairs in increasing order of the problem's cost (the expected
+cost under a COM covariance), each unordered pair once (Algorithm 1 tries both assignments),
+and checks each lazily -- paths, then the whole timed motion -- until one is safe. It refuses
+only when no pair in the regions has a safe motion, naming the best blocked pair
+(docs/theory.md#complete-motion-search).
+
+A time limit may stop it early; the plan (or the refusal) then says the search was not exhaustive.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from dmgplan.balance.cost import pair_chunks
+from dmgplan.errors import UnreachableError
+
+
+@dataclass(frozen=True)
+class MotionSearch:
+    """How the targets were found when the preferred pair had no safe motion.
+
+    Attributes
+    ----------
+    blocked_nodes : (int, int)
+        The preferred pair (the tie-break's), whose every motion was blocked.
+    blocked_reason : str
+        Why.
+    nodes : (int, int)
+        The pair kept: the cheapest (in cost order) whose whole motion is safe.
+    J, J_optimum : float
+        Its cost and the unconstrained optimum's (WB eq. 10; expected cost with a COM covariance).
+    torque_error_Nm, optimum_torque_error_Nm, force_error_N, optimum_force_error_N : float
+        Errors at the COM of the pair kept and of the optimum pair.
+    pairs_checked : int
+        Pairs whose motion was checked (the preferred one included).
+    exhaustive : bool
+        False when the time limit stopped the search.
+    time_s : float
+    """
+
+    blocked_nodes: tuple[int, int]
+    blocked_reason: str
+    nodes: tuple[int, int]
+    J: float
+    J_optimum: float
+    torque_error_Nm: float
+    optimum_torque_error_Nm: float
+    force_error_N: float
+    optimum_force_error_N: float
+    pairs_checked: int
+    exhaustive: bool
+    time_s: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"blocked_nodes": list(self.blocked_nodes), "blocked_reason": self.blocked_reason,
+                "nodes": list(self.nodes), "J": self.J, "J_optimum": self.J_optimum,
+                "cost_above_optimum": self.J - self.J_optimum,
+                "torque_error_Nm": self.torque_error_Nm, "optimum_torque_error_Nm": self.optimum_torque_error_Nm,
+                "force_error_N": self.force_error_N, "optimum_force_error_N": self.optimum_force_error_N,
+                "pairs_checked": self.pairs_checked, "exhaustive": self.exhaustive, "time_s": self.time_s,
+                "rule": "the cheapest target pair whose whole motion is collision-free"}
+
+
+def ranked_pairs(problem, pair_cost) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Candidate pairs with a finite cost, cheapest first (ties in row-major order).
+
+    Parameters
+    ----------
+    problem : BalanceProblem
+    pair_cost : callable
+        ``(P1, P2) -> (n1, n2)`` costs of grasp points.
+
+    Returns
+    -------
+    J : ndarray, shape (K,)
+    node1, node2 : ndarray of int, shape (K,)
+    """
+    gp = problem.dmg.grasp_points
+    c1, c2 = problem.candidates[1], problem.candidates[2]
+    Js, r, c = [], [], []
+    for sl in pair_chunks(len(c1), len(c2)):
+        J = pair_cost(gp[c1[sl]], gp[c2])
+        ii, jj = np.nonzero(np.isfinite(J) & (c1[sl][:, None] != c2[None, :]))
+        Js.append(J[ii, jj])
+        r.append(c1[sl][ii])
+        c.append(c2[jj])
+    J, a, b = np.concatenate(Js), np.concatenate(r), np.concatenate(c)
+    k = np.argsort(J, kind="stable")
+    return J[k], a[k], b[k]
+
+
+def rest_clear(geom, dmg, node: int, objects, angle: float | None = None) -> bool:
+    """Whether a gripper can stand at ``node`` without touching the objects: at ``angle`` (rad) if
+    given, else at some sampled angle of its arc (:func:`dmgplan.balance.angles.arc_samples`, the
+    angles a target angle is chosen from).
+
+    A node where every angle hits an object cannot end a safe motion: the search skips its pairs.
+    """
+    from dmgplan.balance.angles import arc_samples
+
+    th = arc_samples(dmg, node) if angle is None else np.array([float(angle)])
+    k = len(th)
+    P = np.repeat(dmg.positions[[node]], k, 0)
+    N = np.repeat(dmg.normals[[node]], k, 0)
+    W = np.full(k, float(dmg.widths[node]))
+    hit = np.zeros(k, bool)
+    for ob in objects:
+        for o in ob.objs:
+            hit |= np.asarray(geom.poses_collide(P, N, W, None, o, thetas=th), bool)
+            if hit.all():
+                return False
+    return True
+
+
+def search_safe_pair(reach, problem, pair_cost, optimum: tuple[int, int], blocked: tuple[int, int],
+                     reason: str, time_limit: float | None = None, node_clear=None):
+    """The cheapest candidate pair whose whole motion is safe, best first.
+
+    Parameters
+    ----------
+    reach : callable
+        ``(node1, node2) -> result``: paths and a safe motion to that pair, raising
+        :class:`UnreachableError` when it has none (the planner's own check).
+    problem : BalanceProblem
+    pair_cost : callable
+        ``(P1, P2) -> (n1, n2)`` costs; the order of the search.
+    optimum : (int, int)
+        The unconstrained optimum pair (for the report).
+    blocked : (int, int)
+        The pair already found blocked, and ``reason`` why.
+    time_limit : float or None
+        Seconds after which the search stops (None: it runs to the end).
+    node_clear : callable or None
+        ``node -> bool``: False where no rest pose at the node is clear of the objects
+        (:func:`rest_clear`; at a start node, the start pose itself); pairs with such a node are
+        skipped unchecked, and nothing is checked when a start pose is not clear (every motion
+        starts there).
+
+    Returns
+    -------
+    (node1, node2), result, MotionSearch
+
+    Raises
+    ------
+    UnreachableError
+        No pair in the regions has a safe motion (or none was found within the time limit).
+    """
+    t0 = time.perf_counter()
+    clear: dict[int, bool] = {}
+
+    def ok(n: int) -> bool:
+        if node_clear is None:
+            return True
+        if n not in clear:
+            clear[n] = bool(node_clear(n))
+        return clear[n]
+
+    fail = ("no target pair in the regions has a safe motion{how}; best blocked pair "
+            f"({blocked[0]}, {blocked[1]}): {reason}")
+    stuck = [g for g in (1, 2) if not ok(problem.start[g])]
+    if stuck:
+        raise UnreachableError(fail.format(how=f" (gripper {stuck[0]}'s start grasp touches an object)"))
+    J, a, b = ranked_pairs(problem, pair_cost)
+    seen = {frozenset(blocked)}
+    checked = 1
+    exhaustive = True
+    for k in range(len(J)):
+        key = frozenset((int(a[k]), int(b[k])))
+        if key in seen or not (ok(int(a[k])) and ok(int(b[k]))):
+            continue
+        if time_limit is not None and time.perf_counter() - t0 > time_limit:
+            exhaustive = False
+            break
+        seen.add(key)
+        checked += 1
+        pair = (int(a[k]), int(b[k]))
+        try:
+            result = reach(pair)
+        except UnreachableError:
+            continue
+        return pair, result, _report(problem, pair_cost, optimum, blocked, reason, pair, checked, True,
+                                     time.perf_counter() - t0)
+    how = ("" if exhaustive else
+           f" among the {checked} cheapest (the search stopped at its {time_limit:g} s time limit: not exhaustive)")
+    raise UnreachableError(fail.format(how=how))
+
+
+def _report(problem, pair_cost, optimum, blocked, reason, pair, checked, exhaustive, dt) -> MotionSearch:
+    gp = problem.dmg.grasp_points
+    j = float(pair_cost(gp[[pair[0]]], gp[[pair[1]]])[0, 0])
+    j0 = float(pair_cost(gp[[optimum[0]]], gp[[optimum[1]]])[0, 0])
+    e, e0 = problem.evaluate(*pair), problem.evaluate(*optimum)
+    return MotionSearch((int(blocked[0]), int(blocked[1])), reason, pair, j, j0 if math.isfinite(j0) else j,
+                        e["torque_error_Nm"], e0["torque_error_Nm"], e["force_error_N"], e0["force_error_N"],
+                        checked, exhaustive, dt)

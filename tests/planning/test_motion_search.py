@@ -1,0 +1,80 @@
+"""The complete motion search: when the preferred pair's motion is blocked, the cheapest pair with a
+safe motion, and a refusal only when none has one.
+
+Oracles written here: the pairs' cost from the lever arms (torque mode), a brute force over every
+cheaper pair in both assignments and both orders, and, for the refusal, a box that holds a start
+contact (the finger touches the tray there, so every motion starts inside the box).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dmgplan.errors import UnreachableError
+from dmgplan.model.objects import box_object
+from dmgplan.planning.options import PlanOptions
+from dmgplan.planning.planner import Planner
+
+MASS = 0.3
+
+
+def _torque_cost(prob, a, b):
+    """beta |r_a x f_hat|^2 + gamma * continuous penalty, from the foot of the COM on the grasp line."""
+    gp = prob.dmg.grasp_points
+    p1, p2, c = gp[a], gp[b], prob.p_com
+    d = p2 - p1
+    foot = p1 + np.dot(c - p1, d) / np.dot(d, d) * d
+    f = prob.f_com / np.linalg.norm(prob.f_com)
+    ra = c - foot
+    w = prob.weights
+    sep = np.linalg.norm(d)
+    return w.beta * float(np.dot(np.cross(ra, f), np.cross(ra, f))) + w.gamma * max(w.d_min - sep, 0.0) ** 2
+
+
+def test_the_blocked_rotation_of_the_issue_scene_plans(tray, dmg5):
+    box = box_object([0.1852, -0.1045, 0.017], (0.012, 0.012, 0.02), 0.0, name="box1")
+    plan = Planner(tray, dmg5, [box], PlanOptions()).plan([0.1097, -0.0596], MASS)
+    s = plan["motion_search"]
+    assert plan["collision_free"] and "box1" in s["blocked_reason"] and s["exhaustive"]
+    assert plan["balance"]["after"]["torque_error_Nm"] < 1.1e-3  # no worse than tolerance mode's 1.1 mN m
+    assert s["J"] >= s["J_optimum"] and s["cost_above_optimum"] == pytest.approx(s["J"] - s["J_optimum"])
+    assert [plan["targets"][g]["node"] for g in "12"] in (s["nodes"], s["nodes"][::-1])
+
+
+def test_no_cheaper_pair_has_a_safe_motion(tray, dmg10):
+    com = (-0.0026349167363075993, 0.04587836313486185)
+    box = box_object([-0.1364, 0.058, 0.017], (0.012, 0.012, 0.02), 0.0, name="box1")
+    pl = Planner(tray, dmg10, [box], PlanOptions())
+    plan = pl.plan(com, MASS)
+    assert "motion_search" in plan and plan["collision_free"]
+    prob = pl.problem(*pl.total_com(com, MASS)[::2])
+    kept = plan["motion_search"]["nodes"]
+    j_kept = _torque_cost(prob, *kept)
+    starts = dict(prob.start)
+    cheaper = {frozenset((int(a), int(b))) for a in prob.candidates[1] for b in prob.candidates[2]
+               if a != b and _torque_cost(prob, a, b) < j_kept - 1e-12}
+    assert cheaper  # the preferred pair at least
+    for pair in cheaper:
+        a, b = sorted(pair)
+        for t in ((a, b), (b, a)):  # both assignments (each tries both orders)
+            if t[0] in prob.candidates[1] and t[1] in prob.candidates[2]:
+                with pytest.raises(UnreachableError):
+                    pl._reach(prob, starts, t)
+
+
+def test_refuses_only_when_every_motion_starts_in_an_object(tray, dmg10):
+    pl0 = Planner(tray, dmg10, [], PlanOptions())
+    start1 = dmg10.positions[pl0.problem(*pl0.total_com((0.05, 0.02), MASS)[::2]).start[1]]
+    box = box_object(start1 + np.array([0.0, 0.0, 0.005]), (0.02, 0.02, 0.02), 0.0, name="wall")
+    lo, hi = start1 + [-0.01, -0.01, -0.005], start1 + [0.01, 0.01, 0.015]
+    assert np.all(lo <= start1) and np.all(start1 <= hi)  # the start contact lies inside the box
+    with pytest.raises(UnreachableError, match="no target pair in the regions has a safe motion.*start grasp"):
+        Planner(tray, dmg10, [box], PlanOptions()).plan((0.05, 0.02), MASS)
+
+
+def test_a_time_limit_says_the_search_was_not_exhaustive(tray, dmg10):
+    box = box_object([-0.1364, 0.058, 0.017], (0.012, 0.012, 0.02), 0.0, name="box1")
+    pl = Planner(tray, dmg10, [box], PlanOptions(search_time_limit=0.0))
+    with pytest.raises(UnreachableError, match="not exhaustive"):
+        pl.plan((-0.0026349167363075993, 0.04587836313486185), MASS)
