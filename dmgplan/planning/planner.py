@@ -242,7 +242,7 @@ class Planner:
 
     def _search(self, prob: BalanceProblem, cov, res: SolverResult, starts: dict, blocked, reason: str):
         """The cheapest target pair with a safe motion (:func:`dmgplan.planning.search.search_safe_pair`)."""
-        from dmgplan.planning.search import rest_clear, search_safe_pair
+        from dmgplan.planning.search import Prune, can_leave, rest_clear, search_safe_pair
 
         if cov is None:
             def pair_cost(P1, P2):
@@ -266,8 +266,12 @@ class Planner:
             angle = self.angle(n)[0] if n in starts.values() else None
             return rest_clear(geom, self.dmg, n, objs, angle)
 
+        def leaves(g):
+            s = starts[g]
+            return can_leave(self.dmg, geom, self.obstacles.samples.angles, s, self.angle(s)[0], objs)
+
         pair, result, report = search_safe_pair(safe, prob, pair_cost, (res.node1, res.node2), tuple(blocked), reason,
-                                                self.options.search_time_limit, clear)
+                                                self.options.search_time_limit, Prune(clear, leaves))
         return pair, result, report.to_dict()
 
     # ------------------------------------------------------------------ the plan

@@ -123,8 +123,54 @@ def rest_clear(geom, dmg, node: int, objects, angle: float | None = None) -> boo
     return True
 
 
+def can_leave(dmg, geom, edge_angles, node: int, angle: float, objects) -> bool:
+    """Whether a gripper standing at ``node`` at ``angle`` (rad) can set off along some edge: the turn
+    to the edge's slide angle (either way round where the node is free all round) and the slide to
+    the neighbour clear of the objects. Otherwise every motion that moves it collides.
+    """
+    from dmgplan.planning.sweep import first_hit, segment_poses
+    from dmgplan.planning.trajectory import free_all_round, path_segments
+
+    e = dmg.edges
+    nbrs = sorted(set(e[e[:, 0] == node, 1].tolist()) | set(e[e[:, 1] == node, 0].tolist()))
+    ways = [frozenset(), frozenset({0})] if free_all_round(dmg, node) else [frozenset()]
+    for nb in nbrs:
+        ang = float(edge_angles[dmg.edge_index(node, nb)])
+        for flips in ways:
+            segs = path_segments(dmg, 0, [node, nb], angle, ang, edge_angles, flips)
+            if all(first_hit(geom, *segment_poses(sg), objects) is None for sg in segs):
+                return True
+    return False
+
+
+@dataclass(frozen=True)
+class Prune:
+    """Sound shortcuts of the search, each a necessary condition of a safe motion.
+
+    Attributes
+    ----------
+    node_clear : callable
+        ``node -> bool``: False where no rest pose at the node is clear of the objects
+        (:func:`rest_clear`; at a start node, the start pose itself). Pairs with such a target are
+        skipped unchecked, and nothing is checked when a start pose is not clear.
+    leaves : callable
+        ``gripper -> bool``: False when the gripper cannot set off from its start without touching
+        an object (:func:`can_leave`): only assignments that leave it at its start are checked.
+    """
+
+    node_clear: Any
+    leaves: Any
+
+
+def _assignable(a: int, b: int, starts: dict, stays: dict) -> bool:
+    """Whether some assignment of targets (a, b) keeps every gripper that cannot leave at its start."""
+    given = (not stays[1] or a == starts[1]) and (not stays[2] or b == starts[2])
+    swapped = (not stays[1] or b == starts[1]) and (not stays[2] or a == starts[2])
+    return given or swapped
+
+
 def search_safe_pair(reach, problem, pair_cost, optimum: tuple[int, int], blocked: tuple[int, int],
-                     reason: str, time_limit: float | None = None, node_clear=None):
+                     reason: str, time_limit: float | None = None, prune: Prune | None = None):
     """The cheapest candidate pair whose whole motion is safe, best first.
 
     Parameters
@@ -141,11 +187,8 @@ def search_safe_pair(reach, problem, pair_cost, optimum: tuple[int, int], blocke
         The pair already found blocked, and ``reason`` why.
     time_limit : float or None
         Seconds after which the search stops (None: it runs to the end).
-    node_clear : callable or None
-        ``node -> bool``: False where no rest pose at the node is clear of the objects
-        (:func:`rest_clear`; at a start node, the start pose itself); pairs with such a node are
-        skipped unchecked, and nothing is checked when a start pose is not clear (every motion
-        starts there).
+    prune : Prune or None
+        Necessary conditions checked first (skipped pairs are not counted as checked).
 
     Returns
     -------
@@ -160,24 +203,27 @@ def search_safe_pair(reach, problem, pair_cost, optimum: tuple[int, int], blocke
     clear: dict[int, bool] = {}
 
     def ok(n: int) -> bool:
-        if node_clear is None:
+        if prune is None:
             return True
         if n not in clear:
-            clear[n] = bool(node_clear(n))
+            clear[n] = bool(prune.node_clear(n))
         return clear[n]
 
     fail = ("no target pair in the regions has a safe motion{how}; best blocked pair "
             f"({blocked[0]}, {blocked[1]}): {reason}")
-    stuck = [g for g in (1, 2) if not ok(problem.start[g])]
+    starts = dict(problem.start)
+    stuck = [g for g in (1, 2) if not ok(starts[g])]
     if stuck:
         raise UnreachableError(fail.format(how=f" (gripper {stuck[0]}'s start grasp touches an object)"))
+    stays = {g: prune is not None and not prune.leaves(g) for g in (1, 2)}
     J, a, b = ranked_pairs(problem, pair_cost)
     seen = {frozenset(blocked)}
     checked = 1
     exhaustive = True
     for k in range(len(J)):
         key = frozenset((int(a[k]), int(b[k])))
-        if key in seen or not (ok(int(a[k])) and ok(int(b[k]))):
+        if key in seen or not (ok(int(a[k])) and ok(int(b[k]))) \
+                or not _assignable(int(a[k]), int(b[k]), starts, stays):
             continue
         if time_limit is not None and time.perf_counter() - t0 > time_limit:
             exhaustive = False

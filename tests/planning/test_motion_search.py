@@ -78,3 +78,16 @@ def test_a_time_limit_says_the_search_was_not_exhaustive(tray, dmg10):
     pl = Planner(tray, dmg10, [box], PlanOptions(search_time_limit=0.0))
     with pytest.raises(UnreachableError, match="not exhaustive"):
         pl.plan((-0.0026349167363075993, 0.04587836313486185), MASS)
+
+
+def test_a_gripper_that_cannot_set_off_stays_at_its_start(tray, dmg5):
+    """A box beside gripper 2's start: every turn towards an edge sweeps into it, so the search keeps
+    gripper 2 where it is (found without checking the hundreds of pairs that move it)."""
+    box = box_object([0.14830105568726837, -0.015194395639514871, 0.015], (0.012, 0.012, 0.02), 0.0, name="box1")
+    pl = Planner(tray, dmg5, [box], PlanOptions())
+    com = (-0.03091555126908202, 0.060556873897041064)
+    plan = pl.plan(com, 0.3367255300631757)
+    start2 = plan["start"]["2"]["node"]
+    assert plan["collision_free"] and plan["targets"]["2"]["node"] == start2
+    assert plan["motion_search"]["pairs_checked"] < 10
+    assert not [p for p in plan["paths"] if p["gripper"] == 2 and len(p["nodes"]) > 1]
