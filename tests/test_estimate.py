@@ -15,6 +15,7 @@ from dmgplan.errors import InputError
 from dmgplan.estimation.com import estimate, estimate_from_log
 from dmgplan.estimation.ftlog import make_log, write_log
 from dmgplan.estimation.kalman import kalman_filter, noise_matrix
+from dmgplan.estimation.noise import noise_preset
 from dmgplan.estimation.observation import PAPER_OBSERVATION_NOISE, PAPER_PROCESS_NOISE, observations, skew
 from dmgplan.estimation.simulate import evenly_spaced_slides, simulate_log, simulate_tray_log
 from dmgplan.io.jsonio import dumps
@@ -23,6 +24,7 @@ G = 9.80665
 P1 = np.array([-0.126, 0.0, 0.0025])
 P2 = np.array([0.154, 0.0, 0.0025])
 PAPER_NOISE = dict(noise_force=0.05, noise_torque=0.005)  # the issue's example sensor noise
+PAPER = noise_preset("paper").options()  # the paper's Q = 0.01 I and R = 0.1 I
 CHI2_2_95 = 5.991  # 95 % quantile of chi-square with 2 degrees of freedom
 
 
@@ -131,7 +133,7 @@ def test_noise_free_log_gives_the_true_xy_and_keeps_z_from_the_prior(tray):
         pc, m_o = random_scenario(tray, i)
         log = simulate_tray_log(tray, pc, m_o, 200, seed=i)
         prior = np.array([r.uniform(-0.1, 0.1), r.uniform(-0.1, 0.1), r.uniform(0, 0.05)])
-        est = estimate(log, prior)
+        est = estimate(log, prior, **PAPER)
         np.testing.assert_allclose(est.p_com[:2], pc[:2], rtol=0, atol=1e-9)
         assert est.p_com[2] == pytest.approx(prior[2], abs=1e-12)  # an isotropic prior: z uncorrelated with x, y
         assert est.rank == 2
@@ -158,7 +160,7 @@ def test_paper_noise_50_random_coms(tray):
     for i in range(50):
         pc, m_o = random_scenario(tray, i)
         log = simulate_tray_log(tray, pc, m_o, 200, seed=i, **PAPER_NOISE)
-        est = estimate(log, tray.com)                       # the paper's Q and R
+        est = estimate(log, tray.com, **PAPER)              # the paper's Q and R
         errors.append(np.abs(est.p_com[:2] - pc[:2]))
         nees_paper.append(nees_observed(est, pc))
         # R from the simulated noise, computed independently of the estimator (truth known), Q = 0
@@ -253,7 +255,7 @@ def test_prior_and_noise_options_are_used():
     log = simulate_log([0.05, -0.04, 0.0025], 0.5, P1, P2, 20, seed=3, **PAPER_NOISE)
     z, C = observations(log)
     dt = np.concatenate([[0.0], np.diff(log.t)])
-    a = estimate(log, [0, 0, 0.01])
+    a = estimate(log, [0, 0, 0.01], **PAPER)
     m, P = reference_filter(z, C, dt, [0, 0, 0.01], 0.01 * np.eye(3), 0.01 * np.eye(3), 0.1 * np.eye(3))
     np.testing.assert_allclose(a.p_com, m, rtol=0, atol=1e-10)
     np.testing.assert_allclose(a.covariance, P, rtol=1e-8, atol=1e-14)
@@ -268,12 +270,12 @@ def test_prior_and_noise_options_are_used():
 
 @pytest.mark.parametrize("xz", [0.0, 0.008])
 def test_full_filter_grows_and_correlates_the_unobserved_component(xz):
-    """4 s at 100 Hz, default Q and R: along f_com the variance grows with Q dt, and a prior x-z
+    """4 s at 100 Hz, the paper's Q and R: along f_com the variance grows with Q dt, and a prior x-z
     covariance carries what is learnt about x into z (the issue's case); against the reference filter."""
     log = simulate_log([0.05, -0.04, 0.0025], 0.5, P1, P2, 400, seed=8, **PAPER_NOISE)
     P0 = 0.01 * np.eye(3)
     P0[0, 2] = P0[2, 0] = xz
-    est = estimate(log, [0.0, 0.0, 0.0], prior_cov=P0)
+    est = estimate(log, [0.0, 0.0, 0.0], prior_cov=P0, **PAPER)
     z, C = observations(log)
     dt = np.concatenate([[0.0], np.diff(log.t)])
     m, P = reference_filter(z, C, dt, np.zeros(3), P0, 0.01 * np.eye(3), 0.1 * np.eye(3))
@@ -377,24 +379,27 @@ def test_estimate_then_balance_lands_the_same_targets(tray, planner):
     node pair is decided among near-ties by the least-sliding rule and can move by one lattice
     step when the COM moves by a millimetre. What must hold: the plan made from the estimate
     balances the TRUE COM as well as needed -- torque error under 0.01 N m (the paper reached
-    0.025 N m) in at least 95 % of cases -- and most plans land exactly the same nodes.
+    0.025 N m) in at least 95 % of cases -- and as well as the plan made from the true COM, to
+    within the tie-break's torque slack (1 mN m) and the estimate's error (about 0.2 mm times
+    5 N), in most cases.
     """
     from dmgplan.mechanics.wrench import grasp_wrenches, gravity_force
 
-    same = good = 0
+    close = good = 0
     n = 40
     for i in range(n):
         truth, m_obj = random_scenario(tray, i)
         log = simulate_tray_log(tray, truth, m_obj, 200, seed=100 + i, **PAPER_NOISE)
         est = estimate_from_log(log, tray)
+        f = gravity_force(tray.config.mass + m_obj, tray.config.gravity)
         want = planner.plan(truth, m_obj)["targets"]
         got = planner.plan(est.p_com, est.mass_objects)["targets"]
-        same += all(got[g]["node"] == want[g]["node"] for g in ("1", "2"))
-        w = grasp_wrenches(np.array(got["1"]["grasp_point"]), np.array(got["2"]["grasp_point"]), truth,
-                           gravity_force(tray.config.mass + m_obj, tray.config.gravity))
-        good += float(w.torque_error) < 0.01
+        t_want, t_got = (float(grasp_wrenches(np.array(x["1"]["grasp_point"]), np.array(x["2"]["grasp_point"]),
+                                              truth, f).torque_error) for x in (want, got))
+        close += t_got <= t_want + 0.002
+        good += t_got < 0.01
     assert good >= 0.95 * n, f"only {good}/{n} estimate-based plans balance the true COM within 0.01 N m"
-    assert same >= 0.7 * n, f"only {same}/{n} plans land exactly the same nodes"
+    assert close >= 0.9 * n, f"only {close}/{n} estimate-based plans balance within 2 mN m of the true-COM plan"
 
 
 # ---------------------------------------------------------------------------- CLI

@@ -14,10 +14,12 @@ direction varies enough (the tray tilted in several ways) makes all three observ
 
 Noise. The process noise ``Q`` is a rate (m^2/s), the intensity of the continuous model of WB
 eq. 12, discretised per sample as ``Q dt`` with ``dt`` from the log's ``t`` column; the
-observation noise ``R`` ((N m)^2) is per sample. Defaults are the paper's ``0.01 I`` and ``0.1 I``.
-``observation_noise="auto"`` instead sets ``R`` from the spread of the batch least-squares
-residuals, which makes the reported covariance match the sensors and the innovation gate
-(``gate``) meaningful.
+observation noise ``R`` ((N m)^2) is per sample. The defaults are calibrated
+(:mod:`dmgplan.estimation.noise`): ``observation_noise="auto"`` sets ``R`` from the spread of the
+batch least-squares residuals, which makes the reported covariance match the sensors and the
+innovation gate (``gate``) meaningful, and ``Q = 0`` models a static load, checked by a load-change
+test (a moved load: the samples after the change are used). The paper's ``0.01 I`` and ``0.1 I``
+are the ``paper`` preset.
 """
 
 from __future__ import annotations
@@ -34,13 +36,12 @@ import numpy as np
 from dmgplan.errors import InputError
 from dmgplan.estimation.ftlog import FtLog, read_log, to_tray_frame
 from dmgplan.estimation.kalman import auto_observation_noise, kalman_filter, noise_matrix
+from dmgplan.estimation.noise import CALIBRATED_PROCESS_NOISE, load_change
 from dmgplan.estimation.observation import (
     AUTO,
     DEFAULT_MAX_TILT,
     DEFAULT_PRIOR_STD,
     DEFAULT_RANK_TOL,
-    PAPER_OBSERVATION_NOISE,
-    PAPER_PROCESS_NOISE,
     observability,
     observations,
 )
@@ -98,6 +99,9 @@ class Estimate:
     residual : ndarray, shape (N, 3)
         ``z_k - C_k p_com`` with the final estimate (N m).
     source : str
+    load_change : dict or None
+        When the load-change test (static-load model, ``Q = 0``) found a step: ``t_s`` (time of
+        the first sample used), ``samples_dropped``, ``statistic``, ``threshold``.
     """
 
     p_com: np.ndarray
@@ -123,6 +127,7 @@ class Estimate:
     source: str = "<memory>"
     mass_objects: float | None = None
     tray: str | None = None
+    load_change: dict | None = None
 
     @property
     def std(self) -> np.ndarray:
@@ -161,6 +166,8 @@ class Estimate:
         }
         if self.tray is not None:
             d["tray"] = self.tray
+        if self.load_change is not None:
+            d["load_change"] = self.load_change
         if samples:
             d["samples"] = {
                 "t": self.t,
@@ -185,8 +192,8 @@ def estimate(
     log: FtLog,
     prior_mean,
     prior_cov=DEFAULT_PRIOR_STD**2,
-    process_noise=PAPER_PROCESS_NOISE,
-    observation_noise=PAPER_OBSERVATION_NOISE,
+    process_noise=CALIBRATED_PROCESS_NOISE,
+    observation_noise=AUTO,
     gate: float | None = None,
     max_tilt: float = DEFAULT_MAX_TILT,
     rank_tol: float = DEFAULT_RANK_TOL,
@@ -203,9 +210,11 @@ def estimate(
     prior_cov : float, array_like (3,) or (3, 3)
         Prior covariance (m^2); a number means times I. Default (0.1 m)^2 I.
     process_noise : float, array_like (3,) or (3, 3)
-        Q, a rate (m^2/s), used as ``Q dt`` between samples; 0 for a constant COM. Default 0.01 I.
+        Q, a rate (m^2/s), used as ``Q dt`` between samples. Default 0: a static load, checked by
+        :func:`dmgplan.estimation.noise.load_change` (when the load moved, only the samples after the
+        change are used). The paper's value is 0.01 I (``noise_preset("paper")``).
     observation_noise : float, array_like (3,) or (3, 3), or "auto"
-        R ((N m)^2 per sample). Default 0.1 I; ``"auto"``: from the batch residuals.
+        R ((N m)^2 per sample). Default ``"auto"``: from the batch residuals (the paper's: 0.1 I).
     gate : float, optional
         Innovation gate (Mahalanobis distance, in sigmas); samples beyond it are not used.
         Off by default. Meaningful when R matches the sensors (e.g. ``"auto"``).
@@ -238,14 +247,17 @@ def estimate(
     z, C = observations(log, max_tilt)
     obs = observability(C, log.n.mean(axis=0), rank_tol)
     s0 = 0.0 if obs.unobservable is None else float(obs.unobservable @ m0)
-    if isinstance(observation_noise, str):
-        if observation_noise != AUTO:
-            raise InputError(f"observation noise: expected a number, a 3x3 matrix or 'auto', got {observation_noise!r}")
-        # the batch fit runs in the observed subspace (C has rank 2 when f_com keeps one direction)
+    R = _observation_noise(observation_noise, z, C, obs, s0)
+    change = None
+    if not np.any(Q):  # a static load: check that it did not move
         zq = z if obs.unobservable is None else z - (C @ obs.unobservable) * s0
-        R = auto_observation_noise(zq, C @ obs.basis)
-    else:
-        R = noise_matrix(observation_noise, "observation noise")
+        step = load_change(zq, C @ obs.basis, R)
+        if step is not None:
+            k = step.index
+            change = {"t_s": float(log.t[k]), "samples_dropped": k, "statistic": step.statistic,
+                      "threshold": step.threshold}
+            log, z, C = log.rows(k), z[k:], C[k:]
+            R = _observation_noise(observation_noise, z, C, obs, s0)
     dt = np.concatenate([[0.0], np.diff(log.t)])
     # the full 3-D filter with the rank-2 C of WB eq. 13: the unobserved component keeps its
     # prior correlations and grows with Q dt, as the model says
@@ -278,7 +290,19 @@ def estimate(
         accepted=run.accepted,
         residual=z - C @ p,
         source=log.source,
+        load_change=change,
     )
+
+
+def _observation_noise(observation_noise, z, C, obs, s0) -> np.ndarray:
+    """R ((N m)^2, (3, 3)): the given one, or ``auto`` from the batch residuals in the observed subspace."""
+    if isinstance(observation_noise, str):
+        if observation_noise != AUTO:
+            raise InputError(f"observation noise: expected a number, a 3x3 matrix or 'auto', got {observation_noise!r}")
+        # the batch fit runs in the observed subspace (C has rank 2 when f_com keeps one direction)
+        zq = z if obs.unobservable is None else z - (C @ obs.unobservable) * s0
+        return auto_observation_noise(zq, C @ obs.basis)
+    return noise_matrix(observation_noise, "observation noise")
 
 
 def estimate_from_log(

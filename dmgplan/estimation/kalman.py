@@ -147,14 +147,23 @@ def kalman_filter(z, H, dt, mean0, cov0, Q, R, gate: float | None = None) -> Fil
 
 
 def auto_observation_noise(z: np.ndarray, H: np.ndarray) -> np.ndarray:
-    """Observation noise (3, 3) from the batch least-squares residuals: robust per-axis variance.
+    """Observation noise (3, 3) from the batch least-squares residuals: their covariance, robustly.
 
-    Solves ``min sum_k |z_k - H_k x|^2`` once (vectorised), then takes ``(1.4826 MAD)^2`` of
-    each residual component (robust to outliers), floored at 1e-12 (N m)^2.
+    Solves ``min sum_k |z_k - H_k x|^2`` once (vectorised), drops the samples whose residual lies
+    beyond 5 robust standard deviations (``1.4826 MAD`` per component: knocks on a sensor), and
+    takes the full covariance of the rest with the degrees of freedom of the fit removed
+    (``n - rank``), floored at 1e-12 (N m)^2 on the diagonal.
     """
     A = np.einsum("kij,kil->jl", H, H)
     b = np.einsum("kij,ki->j", H, z)
     x = np.linalg.solve(A, b)
     r = z - H @ x
-    mad = np.median(np.abs(r - np.median(r, axis=0)), axis=0)
-    return np.diag(np.maximum((1.4826 * mad) ** 2, R_FLOOR))
+    med = np.median(r, axis=0)
+    s = np.maximum(1.4826 * np.median(np.abs(r - med), axis=0), math.sqrt(R_FLOOR))
+    keep = np.all(np.abs(r - med) <= 5.0 * s, axis=1)
+    rk = r[keep]
+    n, d = len(rk), H.shape[2]
+    if n <= d + 1:
+        return np.diag(np.maximum(s * s, R_FLOOR))
+    R = rk.T @ rk / (n - d)
+    return 0.5 * (R + R.T) + R_FLOOR * np.eye(3)

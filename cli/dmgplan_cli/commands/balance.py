@@ -41,6 +41,10 @@ def _uncertainty_summary(plan: dict) -> str:
     if tol:
         out += ("; the start grasps are within the tolerances: zero sliding" if tol["zero_sliding"]
                 else f"; least sliding within tolerances: cost {tol['sliding_cost_m'] * 1000:.0f} mm")
+    ms = plan.get("motion_search")
+    if ms:
+        out += (f"; the motion to {tuple(ms['blocked_nodes'])} was blocked: the cheapest pair with a safe motion "
+                f"(J {ms['cost_above_optimum']:.2g} above the optimum, {ms['pairs_checked']} pairs checked)")
     return out
 
 
@@ -71,7 +75,7 @@ def register(app: typer.Typer) -> None:
                                        help="COM of tray + objects (m, tray frame); Z defaults to the tray's mid-plane."),
         com_mm: str | None = typer.Option(None, "--com-mm", metavar="X Y [Z]", help="The same in millimetres."),
         com_file: Path | None = typer.Option(None, "--com-file", help="CSV of COMs (header x,y[,z][,mass][,id], m): one plan per line (JSONL)."),
-        ft_log: Path | None = typer.Option(None, "--ft-log", help="Estimate the COM from a force-torque log (CSV) or ROS bag first (see 'dmgplan estimate')."),
+        ft_log: Path | None = typer.Option(None, "--ft-log", help="Estimate the COM from a force-torque log (CSV) or ROS bag first, or use an estimate JSON (see 'dmgplan estimate')."),
         topics: tuple[str, str] | None = typer.Option(
             None, "--topics", metavar="T1 T2", help="With a bag --ft-log: WrenchStamped topics of gripper 1 and 2."),
         com_cov: str | None = typer.Option(None, "--com-cov", metavar="SXX SXY SYY",
@@ -174,8 +178,12 @@ def register(app: typer.Typer) -> None:
             raise typer.Exit(_batch(planner, rows, mass, jobs, out, quiet, scheduler))
         if ft_log is not None:
             from dmgplan.estimation.readings import estimate_from_readings
+            from dmgplan.io.estimates import is_estimate_file, read_estimate
 
-            estimate, source = estimate_from_readings(ft_log, t, reading={"topics": topics, "start": starts, "dmg": dmg})
+            if is_estimate_file(ft_log):  # an estimate written by 'dmgplan estimate'
+                estimate, source = read_estimate(ft_log), None
+            else:
+                estimate, source = estimate_from_readings(ft_log, t, reading={"topics": topics, "start": starts, "dmg": dmg})
             plan = planner.plan_from_estimate(estimate, str(ft_log), mass, robust=not no_robust)
             if source is not None:
                 plan["estimate"]["bag"] = source

@@ -136,6 +136,8 @@ def _summary(est) -> str:
     unobs = "" if est.unobservable_direction is None else (
         f"; unobservable direction {np.round(est.unobservable_direction, 3).tolist()} kept from the prior")
     rej = f"; {len(est.rejected)} sample(s) rejected by the gate" if len(est.rejected) else ""
+    if est.load_change is not None:
+        rej += f"; the load moved: samples from t = {est.load_change['t_s']:.3f} s used"
     objects = "" if est.mass_objects is None else f" (objects {est.mass_objects:.3f} kg)"
     return (f"dmgplan: COM {p} mm, 2-sigma semi-axes {ax} mm, total mass {est.mass_total:.3f} kg{objects}, "
             f"{len(est.t)} samples{unobs}{rej}")
@@ -153,9 +155,14 @@ def register(app: typer.Typer) -> None:
         prior: tuple[float, float, float] | None = typer.Option(
             None, "--prior", metavar="X Y Z", help="Prior COM (m); default the tray's own COM."),
         prior_std: float = typer.Option(0.1, "--prior-std", help="Prior std of each coordinate (m)."),
-        process_noise: float = typer.Option(0.01, "--process-noise", help="Q, times I (m^2/s); 0 for a constant COM."),
-        observation_noise: str = typer.Option(
-            "0.1", "--observation-noise", help="R, times I ((N m)^2 per sample), or 'auto' (from the residuals)."),
+        noise: str = typer.Option(
+            "calibrated", "--noise",
+            help="Noise preset: calibrated (R from the residuals, Q = 0 for a static load, load-change test) "
+                 "or paper (R = 0.1 I, Q = 0.01 I as in the paper)."),
+        process_noise: float | None = typer.Option(
+            None, "--process-noise", help="Q, times I (m^2/s), instead of the preset's; 0 for a constant COM."),
+        observation_noise: str | None = typer.Option(
+            None, "--observation-noise", help="R, times I ((N m)^2 per sample), or 'auto' (from the residuals), instead of the preset's."),
         gate: float | None = typer.Option(
             None, "--gate", help="Reject samples whose innovation exceeds this many sigmas (off by default)."),
         max_tilt: float = typer.Option(60.0, "--max-tilt", help="Largest angle (deg) between f1 + f2 and the tray normal."),
@@ -194,9 +201,16 @@ def register(app: typer.Typer) -> None:
             raise InputError(f"--max-tilt must be between 0 and 90 degrees, got {max_tilt}")
         t = Tray.load(tray)
         reading = reading_options(t, topics, max_skew, time_range, sensor_frame, sensor_offset, start, dmg_file)
+        from dmgplan.estimation.noise import noise_preset
+
+        noises = noise_preset(noise).options()
+        if process_noise is not None:
+            noises["process_noise"] = process_noise
+        if observation_noise is not None:
+            noises["observation_noise"] = _observation_noise(observation_noise)
         est, source = estimate_from_readings(
-            log, t, reading=reading, prior_mean=prior, prior_std=prior_std, process_noise=process_noise,
-            observation_noise=_observation_noise(observation_noise), gate=gate, max_tilt=math.radians(max_tilt),
+            log, t, reading=reading, prior_mean=prior, prior_std=prior_std, gate=gate, max_tilt=math.radians(max_tilt),
+            **noises,
         )
         doc = est.to_dict(samples=not summary_only)
         if source is not None:
