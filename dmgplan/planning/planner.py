@@ -15,7 +15,6 @@ from typing import Any
 import numpy as np
 
 from dmgplan.balance.angles import target_angle
-from dmgplan.balance.cost import pair_cost_matrix
 from dmgplan.balance.problem import BalanceProblem, combined_com
 from dmgplan.balance.solvers import SolverResult, solve, solve_all
 from dmgplan.balance.tiebreak import least_sliding_within_slack
@@ -240,40 +239,6 @@ class Planner:
         best, motion = self._motion(best, alts, starts)
         return best, alts, motion
 
-    def _search(self, prob: BalanceProblem, cov, res: SolverResult, starts: dict, blocked, reason: str):
-        """The cheapest target pair with a safe motion (:func:`dmgplan.planning.search.search_safe_pair`)."""
-        from dmgplan.planning.search import Prune, can_leave, rest_clear, search_safe_pair
-
-        if cov is None:
-            def pair_cost(P1, P2):
-                return pair_cost_matrix(P1, P2, prob.p_com, prob.weights, prob.f_com)
-        else:
-            from dmgplan.balance.robust import robust_pair_cost_matrix
-
-            def pair_cost(P1, P2):
-                return robust_pair_cost_matrix(P1, P2, prob.p_com, cov, prob.f_com, prob.weights)
-        objs = [ob.obstacle for ob in self.objects]
-        geom = self.obstacles.geometry
-
-        def safe(t):
-            best, alts, motion = self._reach(prob, starts, t)
-            if not motion.clean:
-                raise UnreachableError(f"every alternative's motion collides: {motion.hits[0].describe()}")
-            return best, alts, motion
-
-        def clear(n):
-            # a start is where every motion begins, at its start angle; a target may end at any angle of its arc
-            angle = self.angle(n)[0] if n in starts.values() else None
-            return rest_clear(geom, self.dmg, n, objs, angle)
-
-        def leaves(g):
-            s = starts[g]
-            return can_leave(self.dmg, geom, self.obstacles.samples.angles, s, self.angle(s)[0], objs)
-
-        pair, result, report = search_safe_pair(safe, prob, pair_cost, (res.node1, res.node2), tuple(blocked), reason,
-                                                self.options.search_time_limit, Prune(clear, leaves))
-        return pair, result, report.to_dict()
-
     # ------------------------------------------------------------------ the plan
     def plan_from_estimate(self, estimate, source: str, mass: float | None = None, robust: bool = True) -> dict[str, Any]:
         """Plan for a COM estimated from a force-torque log (WB III-B: the estimate at the start of a
@@ -371,7 +336,10 @@ class Planner:
         except UnreachableError as exc:
             if choice is not None:
                 raise
-            targets, (best, alts, motion), search = self._search(prob, cov, res, starts, targets, str(exc))
+            from dmgplan.planning.search import planner_search
+
+            targets, (best, alts, motion), search = planner_search(self, prob, cov, (res.node1, res.node2), targets,
+                                                                   str(exc))
         assigned = best.targets
         d = self.dmg
         start_pose = {g: (d.positions[n], d.normals[n], d.widths[n], self.angle(n)[0]) for g, n in starts.items()}

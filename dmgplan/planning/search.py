@@ -250,3 +250,47 @@ def _report(problem, pair_cost, optimum, blocked, reason, pair, checked, exhaust
     return MotionSearch((int(blocked[0]), int(blocked[1])), reason, pair, j, j0 if math.isfinite(j0) else j,
                         e["torque_error_Nm"], e0["torque_error_Nm"], e["force_error_N"], e0["force_error_N"],
                         checked, exhaustive, dt)
+
+
+def planner_search(planner, prob, cov, optimum: tuple[int, int], blocked: tuple[int, int], reason: str):
+    """:func:`search_safe_pair` for a :class:`dmgplan.planning.planner.Planner`: its motion check
+    (a motion counts only when collision-free), its costs (the expected cost under ``cov``) and
+    its world for the shortcuts.
+
+    Returns
+    -------
+    (node1, node2), (best Alternative, alternatives, Motion), dict
+        The pair kept, what the planner needs to finish the plan, and the ``motion_search`` block.
+    """
+    from dmgplan.balance.cost import pair_cost_matrix
+
+    starts = dict(prob.start)
+    if cov is None:
+        def pair_cost(P1, P2):
+            return pair_cost_matrix(P1, P2, prob.p_com, prob.weights, prob.f_com)
+    else:
+        from dmgplan.balance.robust import robust_pair_cost_matrix
+
+        def pair_cost(P1, P2):
+            return robust_pair_cost_matrix(P1, P2, prob.p_com, cov, prob.f_com, prob.weights)
+    objs = [ob.obstacle for ob in planner.objects]
+    geom = planner.obstacles.geometry
+
+    def safe(t):
+        best, alts, motion = planner._reach(prob, starts, t)
+        if not motion.clean:
+            raise UnreachableError(f"every alternative's motion collides: {motion.hits[0].describe()}")
+        return best, alts, motion
+
+    def clear(n):
+        # a start is where every motion begins, at its start angle; a target may end at any angle of its arc
+        angle = planner.angle(n)[0] if n in starts.values() else None
+        return rest_clear(geom, planner.dmg, n, objs, angle)
+
+    def leaves(g):
+        s = starts[g]
+        return can_leave(planner.dmg, geom, planner.obstacles.samples.angles, s, planner.angle(s)[0], objs)
+
+    pair, result, report = search_safe_pair(safe, prob, pair_cost, optimum, tuple(blocked), reason,
+                                            planner.options.search_time_limit, Prune(clear, leaves))
+    return pair, result, report.to_dict()
