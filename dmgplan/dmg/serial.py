@@ -15,9 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from dmgplan.errors import DmgFormatError
 from dmgplan.core import schemas
 from dmgplan.core.jsonio import read_json, write_json
+from dmgplan.errors import DmgFormatError
 
 SCHEMA = schemas.DMG
 

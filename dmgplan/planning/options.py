@@ -14,7 +14,7 @@ from typing import Any
 
 from dmgplan.balance.angles import ANGLE_RULES, AngleRule
 from dmgplan.balance.solvers import SOLVERS, SolverName
-from dmgplan.balance.tiebreak import DEFAULT_TIE_TOL
+from dmgplan.balance.tiebreak import TieSlack
 from dmgplan.balance.weights import MODES, BalanceWeights, Mode
 from dmgplan.dmg.overlay import DEFAULT_FACTOR
 from dmgplan.errors import InputError
@@ -46,10 +46,10 @@ class BalanceOptions:
         Pose sampling of the trajectory along slides (m).
     regions : dict {1: Region, 2: Region} or None
         Override the tray config's regions.
-    tie_tol : float or None
-        Among node pairs within ``tie_tol * (alpha + beta)`` of the optimum's cost, take the one
-        needing the least sliding (:func:`dmgplan.balance.tiebreak.least_motion_pair`); None keeps the
-        solver's pair.
+    tie_tol : TieSlack or None
+        Among node pairs whose torque and force errors are within these slacks (N m, N) of the
+        optimum pair's, take the one needing the least sliding
+        (:func:`dmgplan.balance.tiebreak.least_sliding_within_slack`); None keeps the solver's pair.
     """
 
     mode: Mode = "torque"
@@ -58,7 +58,7 @@ class BalanceOptions:
     motion: MotionLimits = field(default_factory=MotionLimits)
     spacing: float = 0.002
     regions: dict[int, Region] | None = None
-    tie_tol: float | None = DEFAULT_TIE_TOL
+    tie_tol: TieSlack | None = field(default_factory=TieSlack)
 
     def check(self) -> None:
         """Raise :class:`InputError` for an unknown name or a value out of range."""
@@ -68,8 +68,8 @@ class BalanceOptions:
             raise InputError(f"unknown target-angle rule {self.angle_rule!r}; choose one of {', '.join(ANGLE_RULES)}")
         if not (_finite(self.spacing) and self.spacing > 0):
             raise InputError(f"the trajectory spacing must be a positive number of metres, got {self.spacing!r}")
-        if self.tie_tol is not None and not (_finite(self.tie_tol) and self.tie_tol >= 0):
-            raise InputError(f"the tie-break tolerance must be a finite number >= 0 or None, got {self.tie_tol!r}")
+        if self.tie_tol is not None and not isinstance(self.tie_tol, TieSlack):
+            raise InputError(f"the tie-break slack must be a TieSlack in N m and N, or None, got {self.tie_tol!r}")
 
 
 @dataclass
@@ -96,6 +96,10 @@ class PlanOptions(BalanceOptions):
     tolerances : Tolerances or None
         Take the least-sliding pair within these balance tolerances instead of the optimum
         (:class:`dmgplan.planning.tolerance.Tolerances`); with ``com_cov`` they apply to the 95 % bounds.
+    search_time_limit : float or None
+        Seconds after which the target searches stop and report that they were not exhaustive: the
+        complete motion search (:mod:`dmgplan.planning.search`) and the tolerance mode's search.
+        None: they run to the end.
     """
 
     solver: SolverName = "grid"
@@ -106,6 +110,7 @@ class PlanOptions(BalanceOptions):
     all_solvers: bool = False
     com_cov: Any = None
     tolerances: Any = None
+    search_time_limit: float | None = None
 
     def check(self) -> None:
         """Raise :class:`InputError` for an unknown name or a value out of range (as
@@ -117,3 +122,6 @@ class PlanOptions(BalanceOptions):
             raise InputError(f"compare must be 'cost' or 'size', got {self.compare!r}")
         if not (_finite(self.penalty_factor) and self.penalty_factor >= 1.0):
             raise InputError(f"penalty factor must be a number >= 1, got {self.penalty_factor}")
+        if self.search_time_limit is not None and not (_finite(self.search_time_limit) and self.search_time_limit >= 0):
+            raise InputError(f"the search time limit must be a number of seconds >= 0 or None, "
+                             f"got {self.search_time_limit!r}")

@@ -18,7 +18,7 @@ import numpy as np
 from dmgplan.balance.angles import target_angle
 from dmgplan.balance.problem import BalanceProblem, combined_com
 from dmgplan.balance.solvers import SolverResult, solve, solve_all
-from dmgplan.balance.tiebreak import least_motion_pair
+from dmgplan.balance.tiebreak import least_sliding_within_slack
 from dmgplan.balance.weights import BalanceWeights
 from dmgplan.core import schemas
 from dmgplan.dmg.graph import DMG
@@ -230,6 +230,19 @@ class Planner:
         alt = feasible[cands.index(m.paths)]
         return alt, m
 
+    def _reach(self, prob: BalanceProblem, starts: dict, targets) -> tuple[Alternative, list, Motion]:
+        """Algorithm 1's best alternative, all four, and the motion to execute for a target pair;
+        :class:`UnreachableError` when no path or no safe motion reaches it."""
+        o = self.options
+        angles = {(g, n): self.angle(n)[0] for g in (1, 2) for n in (*starts.values(), *targets)}
+        best, alts = find_in_hand_paths(self.finder, starts, targets, angles, o.compare, prob.regions)
+        if not best.feasible:
+            raise UnreachableError(f"no in-hand path reaches the balanced targets {targets}: {best.error}")
+        if best.penalised and o.block:
+            raise UnreachableError("every alternative crosses a blocked obstacle")
+        best, motion = self._motion(best, alts, starts)
+        return best, alts, motion
+
     # ------------------------------------------------------------------ the plan
     def plan_from_estimate(self, estimate, source: str, mass: float | None = None, robust: bool = True) -> Plan:
         """Plan for a COM estimated from a force-torque log (WB III-B: the estimate at the start of a
@@ -276,13 +289,11 @@ class Planner:
         tie = choice = None
         if o.tolerances is not None:
             choice = least_sliding_pair(prob, self.finder, lambda n: self.angle(n)[0], o.tolerances,
-                                        self.tray.config.limits, cov)
+                                        self.tray.config.limits, cov, time_limit=o.search_time_limit)
             return res, choice.nodes, None, choice
         if o.tie_tol is not None and np.isfinite(res.J):
-            n1, n2, j = least_motion_pair(prob, res.J, o.tie_tol, pair_costs=res.pair_costs, pair_cost=pair_cost)
-            tie = {"tolerance": o.tie_tol, "solver_nodes": [res.node1, res.node2], "nodes": [n1, n2], "J": j,
-                   "rule": "least sliding among pairs within tolerance of the optimum"}
-            targets = (n1, n2)
+            kept = least_sliding_within_slack(prob, targets, o.tie_tol, cov, pair_cost)
+            tie, targets = kept.to_dict(), kept.nodes
         return res, targets, tie, choice
 
     def _uncertainty_blocks(self, plan: dict, prob: BalanceProblem, starts: dict, assigned: dict, choice,
@@ -295,7 +306,7 @@ class Planner:
             mean_only = solve(prob, o.solver)
             mo = (mean_only.node1, mean_only.node2)
             if o.tie_tol is not None and np.isfinite(mean_only.J):
-                mo = least_motion_pair(prob, mean_only.J, o.tie_tol, pair_costs=mean_only.pair_costs)[:2]
+                mo = least_sliding_within_slack(prob, mo, o.tie_tol).nodes
             plan["robust"] = {
                 "covariance": np.asarray(cov, float).tolist(),
                 "cost": "expected cost over COM ~ N(com, covariance)",
@@ -322,13 +333,16 @@ class Planner:
         cov = o.com_cov if com_cov is None else com_cov
         res, targets, tie, choice = self._targets(prob, cov)
         starts = dict(prob.start)
-        angles = {(g, n): self.angle(n)[0] for g in (1, 2) for n in (*starts.values(), *targets)}
-        best, alts = find_in_hand_paths(self.finder, starts, targets, angles, o.compare, prob.regions)
-        if not best.feasible:
-            raise UnreachableError(f"no in-hand path reaches the balanced targets {targets}: {best.error}")
-        if best.penalised and o.block:
-            raise UnreachableError("every alternative crosses a blocked obstacle")
-        best, motion = self._motion(best, alts, starts)
+        search = None
+        try:
+            best, alts, motion = self._reach(prob, starts, targets)
+        except UnreachableError as exc:
+            if choice is not None:
+                raise
+            from dmgplan.planning.search import planner_search
+
+            targets, (best, alts, motion), search = planner_search(self, prob, cov, (res.node1, res.node2), targets,
+                                                                   str(exc))
         assigned = best.targets
         d = self.dmg
         start_pose = {g: (d.positions[n], d.normals[n], d.widths[n], self.angle(n)[0]) for g, n in starts.items()}
@@ -363,6 +377,8 @@ class Planner:
             "compute_time_s": compute,
         }
         self._uncertainty_blocks(plan, prob, starts, assigned, choice, cov)
+        if search is not None:
+            plan["motion_search"] = search
         if o.strict and prof.violations:
             v = prof.violations[0]
             raise LimitExceededError(

@@ -16,7 +16,6 @@ from support import AUTHORS_DMG
 
 from dmgplan.core.jsonio import dumps
 from dmgplan.dmg.authors import load_authors_dmg
-from dmgplan.dmg.build import build_dmg
 from dmgplan.dmg.graph import DMG
 from dmgplan.dmg.search import PathSearch
 from dmgplan.dmg.serial import SCHEMA

@@ -17,12 +17,11 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial.transform import Rotation
 
-from dmgplan.dmg.build import build_dmg
+from dmgplan.core.jsonio import dumps
 from dmgplan.dmg.obstacles import Obstacle
 from dmgplan.dmg.overlay import DEFAULT_FACTOR, ObstacleSet
 from dmgplan.dmg.search import PathSearch
 from dmgplan.errors import InputError
-from dmgplan.core.jsonio import dumps
 from dmgplan.model.tray import Tray
 
 CLEAR, WIDTH = 1e-4, 0.005

@@ -27,8 +27,10 @@ def test_defaults_pass():
     ({"penalty_factor": math.nan}, "penalty factor must be a number >= 1"),
     ({"spacing": 0.0}, "the trajectory spacing must be a positive number of metres"),
     ({"spacing": math.inf}, "the trajectory spacing must be a positive number of metres"),
-    ({"tie_tol": -1e-3}, "the tie-break tolerance must be a finite number >= 0 or None"),
-    ({"tie_tol": "small"}, "the tie-break tolerance must be a finite number >= 0 or None"),
+    ({"tie_tol": -1e-3}, "the tie-break slack must be a TieSlack in N m and N, or None"),
+    ({"tie_tol": "small"}, "the tie-break slack must be a TieSlack in N m and N, or None"),
+    ({"search_time_limit": -1.0}, "the search time limit must be a number of seconds >= 0 or None"),
+    ({"search_time_limit": math.nan}, "the search time limit must be a number of seconds >= 0 or None"),
 ])
 def test_bad_values_are_input_errors(kwargs, phrase):
     with pytest.raises(InputError, match=phrase.replace("+", r"\+").replace("(", r"\(")):

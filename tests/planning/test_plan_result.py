@@ -8,9 +8,9 @@ import pickle
 
 import pytest
 
+from dmgplan.core.jsonio import dumps
 from dmgplan.gait.result import GaitPlan
 from dmgplan.io.documents import both_grippers, plan_view
-from dmgplan.core.jsonio import dumps
 from dmgplan.planning.planner import Planner
 from dmgplan.planning.result import Plan
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +41,10 @@ def _uncertainty_summary(plan: dict) -> str:
     if tol:
         out += ("; the start grasps are within the tolerances: zero sliding" if tol["zero_sliding"]
                 else f"; least sliding within tolerances: cost {tol['sliding_cost_m'] * 1000:.0f} mm")
+    ms = plan.get("motion_search")
+    if ms:
+        out += (f"; the motion to {tuple(ms['blocked_nodes'])} was blocked: the cheapest pair with a safe motion "
+                f"(J {ms['cost_above_optimum']:.2g} above the optimum, {ms['pairs_checked']} pairs checked)")
     return out
 
 
@@ -70,7 +75,7 @@ def register(app: typer.Typer) -> None:
                                        help="COM of tray + objects (m, tray frame); Z defaults to the tray's mid-plane."),
         com_mm: str | None = typer.Option(None, "--com-mm", metavar="X Y [Z]", help="The same in millimetres."),
         com_file: Path | None = typer.Option(None, "--com-file", help="CSV of COMs (header x,y[,z][,mass][,id], m): one plan per line (JSONL)."),
-        ft_log: Path | None = typer.Option(None, "--ft-log", help="Estimate the COM from a force-torque log (CSV) or ROS bag first (see 'dmgplan estimate')."),
+        ft_log: Path | None = typer.Option(None, "--ft-log", help="Estimate the COM from a force-torque log (CSV) or ROS bag first, or use an estimate JSON (see 'dmgplan estimate')."),
         topics: tuple[str, str] | None = typer.Option(
             None, "--topics", metavar="T1 T2", help="With a bag --ft-log: WrenchStamped topics of gripper 1 and 2."),
         com_cov: str | None = typer.Option(None, "--com-cov", metavar="SXX SXY SYY",
@@ -78,6 +83,11 @@ def register(app: typer.Typer) -> None:
         no_robust: bool = typer.Option(False, "--no-robust", help="With --ft-log: plan for the estimate's mean only (ignore its covariance)."),
         torque_tol: float | None = typer.Option(None, "--torque-tolerance", help="Least sliding to a pair with torque error <= T (N m) instead of the optimum."),
         force_tol: float | None = typer.Option(None, "--force-tolerance", help="With --torque-tolerance or alone: force error <= F (N)."),
+        torque_slack: float = typer.Option(0.001, "--torque-slack", help="Tie-break: least sliding among pairs whose torque error is within this (N m) of the optimum pair's."),
+        force_slack: float = typer.Option(0.05, "--force-slack", help="Tie-break: ... and whose force error is within this (N) of the optimum pair's."),
+        search_time_limit: float | None = typer.Option(
+            None, "--search-time-limit", metavar="S",
+            help="Stop the target searches (safe-motion search, tolerance mode) after S seconds and say they were not exhaustive."),
         mass: float | None = typer.Option(None, "--mass", help="Objects' mass (kg) added to the tray's own (default: the objects' masses, else 0)."),
         mode: str = typer.Option("torque", "--mode", help="Weights preset: torque (alpha=0, beta=100), force (alpha=10, beta=0) or both."),
         alpha: float | None = typer.Option(None, "--alpha", help="Force-balance weight (WB eq. 10)."),
@@ -151,7 +161,12 @@ def register(app: typer.Typer) -> None:
         notes = [note] if note else []
         cov = _covariance(com_cov, no_robust)
         tolerances = opt.tolerances(torque_tol, force_tol)
-        options = PlanOptions(mode=mode, weights=weights, solver=solver, compare=compare, angle_rule=angle_rule,
+        from dmgplan.balance.tiebreak import TieSlack
+
+        tie = TieSlack(torque_slack, force_slack)
+        if search_time_limit is not None and not (math.isfinite(search_time_limit) and search_time_limit >= 0):
+            raise InputError(f"--search-time-limit must be a number of seconds >= 0, got {search_time_limit}")
+        options = PlanOptions(tie_tol=tie, search_time_limit=search_time_limit, mode=mode, weights=weights, solver=solver, compare=compare, angle_rule=angle_rule,
                               penalty_factor=penalty_factor, block=block, motion=MotionLimits(vmax=vmax, amax=amax, wmax=wmax),
                               strict=strict, regions=regions, all_solvers=all_solvers, com_cov=cov, tolerances=tolerances)
         planner = Planner(t, dmg, opt.objects(obj, object_box, object_mass), options, start=starts)
@@ -163,8 +178,12 @@ def register(app: typer.Typer) -> None:
             raise typer.Exit(_batch(planner, rows, mass, jobs, out, quiet, scheduler))
         if ft_log is not None:
             from dmgplan.estimation.readings import estimate_from_readings
+            from dmgplan.io.estimates import is_estimate_file, read_estimate
 
-            estimate, source = estimate_from_readings(ft_log, t, reading={"topics": topics, "start": starts, "dmg": dmg})
+            if is_estimate_file(ft_log):  # an estimate written by 'dmgplan estimate'
+                estimate, source = read_estimate(ft_log), None
+            else:
+                estimate, source = estimate_from_readings(ft_log, t, reading={"topics": topics, "start": starts, "dmg": dmg})
             plan = planner.plan_from_estimate(estimate, str(ft_log), mass, robust=not no_robust)
             if source is not None:
                 plan = plan.with_blocks(estimate={**plan["estimate"], "bag": source})
