@@ -2,8 +2,9 @@
 
 All JSON written by dmgplan goes through :func:`dumps`: sorted keys, floats rounded to a fixed
 number of significant digits, NaN/inf rejected, so that the same input gives byte-identical
-output. Files are written with :func:`atomic_write`: a temporary file in the same folder, then
-``os.replace``, so a reader never sees half a file and an interrupted write leaves nothing.
+output. Files are written with :func:`atomic_write`: a regular file through a temporary file in the
+same folder and ``os.replace``, so a reader never sees half a file and an interrupted write leaves
+nothing; a symbolic link is followed to its target; a terminal, a pipe or ``-`` is written through.
 
 Timings (keys named ``time_s`` or ending in ``_time_s``) are the only fields that differ between
 two runs on the same input; with the environment variable ``DMGPLAN_DETERMINISTIC=1`` :func:`dumps`
@@ -15,6 +16,8 @@ from __future__ import annotations
 import json
 import math
 import os
+import stat
+import sys
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -154,27 +157,80 @@ def deterministic_env() -> bool:
 
 
 def atomic_write(path: str | os.PathLike, text: str | bytes) -> Path:
-    """Write ``text`` to ``path`` atomically (temp file in the same folder + rename).
+    """Write ``text`` to ``path``: atomically when it is a regular file, through when it is not.
 
-    Returns the path written. Raises :class:`InputError` if the folder does not exist or is not
-    writable.
+    - a regular file (or a new name): a temporary file in the same folder, then ``os.replace``, so
+      a reader never sees half a file and an interrupted write leaves the old one; an existing
+      file keeps its permission bits;
+    - a symbolic link: followed (the whole chain) and its target written as above; the link stays;
+    - a character device, a FIFO or a socket (a terminal, a pipe): written through, never replaced;
+    - ``-``: written through to the standard output.
+
+    Returns the path written (the link's target for a link). Raises :class:`InputError` if the
+    path is a folder or its folder does not exist or is not writable.
     """
+    data = text.encode() if isinstance(text, str) else text
+    if str(path) == "-":
+        _write_stdout(data)
+        return Path("-")
     path = Path(path)
+    if path.is_symlink():
+        path = Path(os.path.realpath(path))
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        st = None
+    except OSError as exc:
+        raise InputError(f"cannot write {path}: {exc.strerror}; choose another path", param="out") from exc
+    if st is not None and stat.S_ISDIR(st.st_mode):
+        raise InputError(f"cannot write {path}: it is a folder; give a file name (e.g. {path / 'out.json'})",
+                         param="out")
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        return _write_through(path, data)
+    return _replace(path, data, None if st is None else stat.S_IMODE(st.st_mode))
+
+
+def _write_stdout(data: bytes) -> None:
+    """``data`` on the standard output (its byte stream when it has one)."""
+    out = getattr(sys.stdout, "buffer", None)
+    if out is None:
+        sys.stdout.write(data.decode())
+    else:
+        sys.stdout.flush()
+        out.write(data)
+    sys.stdout.flush()
+
+
+def _write_through(path: Path, data: bytes) -> Path:
+    """Write ``data`` into the existing non-regular file ``path`` (a device, a FIFO) as it is."""
+    try:
+        fd = os.open(path, os.O_WRONLY | getattr(os, "O_NOCTTY", 0))
+    except OSError as exc:
+        raise InputError(f"cannot write {path}: {exc.strerror}; choose another path", param="out") from exc
+    try:
+        view = memoryview(data)
+        while view:
+            view = view[os.write(fd, view):]
+    finally:
+        os.close(fd)
+    return path
+
+
+def _replace(path: Path, data: bytes, mode: int | None) -> Path:
+    """Write ``data`` to the regular file ``path`` atomically (temp file + rename); ``mode``: its bits."""
     folder = path.parent if str(path.parent) else Path(".")
-    if path.is_dir():
-        raise InputError(f"cannot write {path}: it is a folder; give a file name (e.g. {path / 'out.json'})")
     if not folder.is_dir():
         raise InputError(f"cannot write {path}: folder {folder} does not exist; create it or choose another path", param="out")
-    data = text.encode() if isinstance(text, str) else text
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
     except OSError as exc:
         raise InputError(f"cannot write {path}: {exc.strerror}; choose another path", param="out") from exc
     try:
-        # mkstemp creates the file 0600; give it the permissions of a normally created file
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
+        if mode is None:  # mkstemp creates the file 0600; give it the permissions of a normally created file
+            umask = os.umask(0)
+            os.umask(umask)
+            mode = 0o666 & ~umask
+        os.chmod(tmp, mode)
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()

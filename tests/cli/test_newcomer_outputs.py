@@ -1,0 +1,135 @@
+"""Where ``--out`` writes: regular files atomically, links followed, terminals and pipes written through.
+
+Every case runs in a temporary folder: a FIFO with a reader thread, a symbolic link (to a file, to a
+missing file, in a chain), and a pseudo-terminal this test opens itself, reached through a symbolic
+link in the temporary folder. No test writes to a device path of the machine.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import stat
+import threading
+from pathlib import Path
+
+import pytest
+from dmgplan_cli.main import app
+from typer.testing import CliRunner
+
+from dmgplan.errors import InputError
+from dmgplan.io.jsonio import atomic_write
+
+
+def _reader(fifo: Path, got: list) -> threading.Thread:
+    def read():
+        with open(fifo, "rb") as fh:
+            got.append(fh.read())
+
+    th = threading.Thread(target=read, daemon=True)
+    th.start()
+    return th
+
+
+def test_a_regular_file_is_replaced_atomically_and_keeps_its_mode(tmp_path):
+    f = tmp_path / "plan.json"
+    f.write_text("old\n")
+    os.chmod(f, 0o640)
+    atomic_write(f, "new\n")
+    assert f.read_text() == "new\n"
+    assert stat.S_IMODE(f.stat().st_mode) == 0o640
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.json"]
+
+
+def test_a_symlink_is_followed_to_its_target_and_stays_a_link(tmp_path):
+    target = tmp_path / "real.json"
+    target.write_text("old\n")
+    link, chain = tmp_path / "link.json", tmp_path / "chain.json"
+    link.symlink_to(target)
+    chain.symlink_to(link)
+    atomic_write(chain, "new\n")
+    assert link.is_symlink() and chain.is_symlink()
+    assert target.read_text() == "new\n"
+    dangling = tmp_path / "dangling.json"
+    dangling.symlink_to(tmp_path / "made.json")
+    atomic_write(dangling, "made\n")
+    assert dangling.is_symlink() and (tmp_path / "made.json").read_text() == "made\n"
+
+
+def test_a_fifo_is_written_through_to_its_reader(tmp_path):
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    got: list = []
+    th = _reader(fifo, got)
+    atomic_write(fifo, "through the pipe\n")
+    th.join(10)
+    assert got == [b"through the pipe\n"]
+    assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
+
+
+def test_a_terminal_is_written_through(tmp_path):
+    master, slave = os.openpty()
+    try:
+        link = tmp_path / "tty"
+        link.symlink_to(os.ttyname(slave))  # this test's own pseudo-terminal, reached through a link
+        atomic_write(link, "to the terminal\n")
+        data = b""
+        while b"terminal" not in data:
+            data += os.read(master, 1024)
+        assert b"to the terminal" in data
+        assert link.is_symlink() and stat.S_ISCHR(os.stat(link).st_mode)
+    finally:
+        os.close(slave)
+        os.close(master)
+
+
+def test_a_folder_is_refused_with_the_flag(tmp_path):
+    with pytest.raises(InputError, match="it is a folder"):
+        atomic_write(tmp_path, "x")
+    r = CliRunner().invoke(app, ["simulate", "--com", "0.01", "0", "--samples", "3", "--out", str(tmp_path)])
+    assert r.exit_code == 2
+    assert "--out" in r.output and "it is a folder" in r.output and "Traceback" not in r.output
+
+
+def test_dash_is_stdout(capsys):
+    atomic_write("-", "on stdout\n")
+    assert capsys.readouterr().out == "on stdout\n"
+
+
+@pytest.mark.parametrize("kind", ["fifo", "symlink", "pty"])
+def test_cli_out_writes_through(tmp_path, kind):
+    """``simulate --out`` and ``balance --out`` as a user would give them: a pipe, a link, a terminal."""
+    args = ["simulate", "--com", "0.01", "0", "--samples", "3", "--quiet"]
+    if kind == "fifo":
+        dest = tmp_path / "pipe"
+        os.mkfifo(dest)
+        got: list = []
+        th = _reader(dest, got)
+        r = CliRunner().invoke(app, [*args, "--out", str(dest)])
+        th.join(10)
+        assert r.exit_code == 0, r.output
+        assert got and got[0].startswith(b"#")
+    elif kind == "symlink":
+        real = tmp_path / "real.json"
+        real.write_text("{}\n")
+        dest = tmp_path / "link.json"
+        dest.symlink_to(real)
+        r = CliRunner().invoke(app, ["balance", "--com", "0.02", "0", "--step", "20", "--angle-step", "20",
+                                     "--quiet", "--out", str(dest)])
+        assert r.exit_code == 0, r.output
+        assert dest.is_symlink()
+        assert json.loads(real.read_text())["schema"] == "dmgplan.plan/1"
+    else:
+        master, slave = os.openpty()
+        try:
+            dest = tmp_path / "tty"
+            dest.symlink_to(os.ttyname(slave))
+            r = CliRunner().invoke(app, [*args, "--out", str(dest)])
+            assert r.exit_code == 0, r.output
+            data = b""
+            while data.count(b"\n") < 4:
+                data += os.read(master, 4096)
+            assert data.startswith(b"#")
+        finally:
+            os.close(slave)
+            os.close(master)
