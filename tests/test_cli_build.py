@@ -429,7 +429,7 @@ def test_path_by_label_on_an_imported_dmg(tmp_path):
 @pytest.mark.parametrize("args, needle", [
     (["--from", "0", "--to", "99999"], "out of range"),
     (["--from", "0", "--to", "7:0"], "no node with label"),
-    (["--from", "0", "--to", "1", "--obstacle-box", "1", "2", "3"], "--obstacle-box expects CX CY CZ SX SY SZ"),
+    (["--from", "0", "--to", "1", "--obstacle-box", "1", "2", "3"], "--object-box expects CX CY CZ SX SY SZ"),
     (["--from", "0", "--to", "1", "--obstacle-box", "0", "0", "0", "0", "1", "1"], "size must be positive"),
     (["--from", "0", "--to", "1", "--penalty-factor", "0.5"], "penalty factor"),
 ])

@@ -198,7 +198,7 @@ def test_cli_place_and_show(dmg_file, tmp_path):
 
 
 def test_cli_place_exit_codes(dmg_file):
-    r = CliRunner().invoke(app, ["place", "--size", "0.06", "0.05", "0.08", "--mass", "9", "--dmg", str(dmg_file), "--step", "10"])
+    r = CliRunner().invoke(app, ["place", "--size", "0.06", "0.05", "0.08", "--mass", "9", "--dmg", str(dmg_file), "--grid-step", "10"])
     assert r.exit_code == 1 and "payload limit" in r.stderr and "Traceback" not in r.output
     r = CliRunner().invoke(app, ["place", "--size", "0.06", "-0.05", "0.08", "--mass", "1", "--dmg", str(dmg_file)])
     assert r.exit_code == 2 and "size" in r.stderr

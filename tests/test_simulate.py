@@ -163,12 +163,14 @@ def test_warnings_for_a_com_off_the_tray_or_without_mass(tray, caplog):
     log.addHandler(caplog.handler)
     try:
         with caplog.at_level(logging.WARNING, logger="dmgplan"):
-            simulate_tray_log(tray, [40.0, -30.0], 0.3, 2)      # millimetres by mistake
+            simulate_tray_log(tray, [0.2, 0.0], 0.3, 2)         # an overhanging load
             simulate_tray_log(tray, [0.05, 0.0], 0.0, 2)        # a moved COM but no objects
     finally:
         log.removeHandler(caplog.handler)
     text = caplog.text
     assert "outside the tray's footprint" in text and "objects' mass is 0" in text
+    with pytest.raises(InputError, match="far outside the tray"):
+        simulate_tray_log(tray, [40.0, -30.0], 0.3, 2)          # millimetres by mistake: the planner's rule
 
 
 @pytest.mark.parametrize("kw", [dict(n_samples=0), dict(noise_force=-1), dict(rate=0), dict(mass=0)])
@@ -224,7 +226,7 @@ def test_cli_simulate_stdout_xyz_and_options():
 
 @pytest.mark.parametrize("args, phrase", [
     (["--com", "0.04"], "--com expects X Y [Z]"),
-    (["--com", "0.04", "0.01", "--mass", "-1"], "objects' mass"),
+    (["--com", "0.04", "0.01", "--mass", "-1"], "--mass must be a finite mass in kg >= 0"),
     (["--com", "0.04", "0.01", "--slide", "3", "0", "0", "0"], "gripper must be 1 or 2"),
     (["--com", "0.04", "0.01", "--samples", "0"], "samples"),
     (["--com", "nan", "0.01"], "--com expects"),

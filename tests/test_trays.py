@@ -219,8 +219,8 @@ def test_validation_reports_the_first_wrong_key(tmp_path):
 
 def test_validation_of_missing_pieces(tmp_path):
     data = _paper_yaml()
-    del data["start"]
-    with pytest.raises(ConfigError, match=r"key 'start': expected a mapping \(missing\)"):
+    del data["mesh"], data["start"][2]
+    with pytest.raises(ConfigError, match=r"key 'mesh': .* \(missing\); key 'start.2': .* \(missing\)"):
         load_tray(_write(tmp_path, data))
     data = _paper_yaml()
     data["mesh"] = "nowhere.stl"

@@ -39,24 +39,58 @@ def error_line(exc: DmgplanError) -> str:
     return f"dmgplan: error: {flag}: {exc}" if flag else f"dmgplan: error: {exc}"
 
 
+_PENDING: list[str] = []  # status lines said once the command succeeds (a failure prints its error only)
+
+
+def later(msg: str) -> None:
+    """Say ``msg`` on stderr once the command has succeeded, before its next message (dropped on an error)."""
+    if msg not in _PENDING:
+        _PENDING.append(msg)
+
+
+def flush_later() -> None:
+    """Print the lines of :func:`later` now."""
+    lines, _PENDING[:] = list(_PENDING), []
+    for line in lines:
+        typer.echo(line, err=True)
+
+
 def err(msg: str) -> None:
-    """Print one message line to stderr."""
+    """Print one message line to stderr (after the pending lines of :func:`later`)."""
+    flush_later()
     typer.echo(msg, err=True)
 
 
 class _StderrHandler(logging.Handler):
     def emit(self, record: logging.LogRecord) -> None:
-        prefix = "warning: " if record.levelno >= logging.WARNING else ""
+        prefix = {logging.WARNING: "warning: ", logging.ERROR: "error: ", logging.DEBUG: "debug: "}.get(record.levelno, "")
         typer.echo(f"dmgplan: {prefix}{record.getMessage()}", err=True)
 
 
+LEVELS = {"debug": logging.DEBUG, "info": logging.INFO, "warning": logging.WARNING, "error": logging.ERROR}
+_VERBOSITY: list[str] = []  # the level of -v / --log-level, when given
+
+
+def set_verbosity(level: str) -> None:
+    """The level of ``-v/--verbose`` (debug) or ``--log-level LEVEL``; refused with exit 2 when unknown."""
+    if level.lower() not in LEVELS:
+        raise typer.BadParameter(f"--log-level must be one of {', '.join(LEVELS)}, got {level!r}")
+    _VERBOSITY[:] = [level.lower()]
+
+
+def quiet_level(quiet: bool) -> bool:
+    """Whether status lines are left out: ``--quiet``, or ``--log-level warning``/``error``."""
+    return quiet or bool(_VERBOSITY and LEVELS[_VERBOSITY[0]] > logging.INFO)
+
+
 def setup_logging(quiet: bool = False) -> None:
-    """Route the library's log records to stderr (warnings only when ``quiet``)."""
+    """Route the library's log records to stderr (warnings only when ``quiet``; ``-v``/``--log-level``
+    decide when given)."""
     for h in list(LOG.handlers):
         if isinstance(h, _StderrHandler):
             LOG.removeHandler(h)
     LOG.addHandler(_StderrHandler())
-    LOG.setLevel(logging.WARNING if quiet else logging.INFO)
+    LOG.setLevel(LEVELS[_VERBOSITY[0]] if _VERBOSITY else logging.WARNING if quiet else logging.INFO)
     LOG.propagate = False
 
 
@@ -65,14 +99,22 @@ def handle_errors(fn: Callable) -> Callable:
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
+        _PENDING.clear()
         try:
-            return fn(*args, **kwargs)
-        except typer.Exit:
+            result = fn(*args, **kwargs)
+            flush_later()
+            return result
+        except typer.Exit as exc:
+            if not exc.exit_code:
+                flush_later()
+            _PENDING.clear()
             raise
         except DmgplanError as exc:
+            _PENDING.clear()
             err(error_line(exc))
             raise typer.Exit(exc.exit_code) from None
         except KeyboardInterrupt:
+            _PENDING.clear()
             err("dmgplan: interrupted; no output file was written")
             raise typer.Exit(130) from None
         except BrokenPipeError:
@@ -80,6 +122,7 @@ def handle_errors(fn: Callable) -> Callable:
         except Exception as exc:  # noqa: BLE001 - last line of defence: never a traceback
             if os.environ.get("DMGPLAN_DEBUG"):
                 raise
+            _PENDING.clear()
             err(f"dmgplan: internal error: {type(exc).__name__}: {exc} (set DMGPLAN_DEBUG=1 for a traceback and please report it)")
             raise typer.Exit(1) from None
 
@@ -87,7 +130,8 @@ def handle_errors(fn: Callable) -> Callable:
 
 
 def emit_text(text: str, out: Path | None = None) -> None:
-    """Write text to ``out`` (atomically) or, when ``out`` is None or ``-``, to stdout."""
+    """Write text to ``out`` (:func:`dmgplan.io.jsonio.atomic_write`: atomically for a regular file,
+    through for a pipe, a terminal or a link's target) or, when ``out`` is None or ``-``, to stdout."""
     if out is None or str(out) == "-":
         sys.stdout.write(text)
         sys.stdout.flush()
@@ -97,29 +141,62 @@ def emit_text(text: str, out: Path | None = None) -> None:
         atomic_write(out, text)
 
 
+def stdout_is_terminal() -> bool:
+    """True when stdout is an interactive terminal (not a pipe, a file or a test's capture)."""
+    try:
+        return sys.stdout.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
 def emit_json(obj: Any, out: Path | None = None, indent: int | None = 1) -> None:
-    """Write a JSON document to ``out`` (atomically) or to stdout."""
-    from dmgplan.io.jsonio import dumps
+    """Write a JSON document to ``out`` or to stdout, compactly (one line per array or sample).
 
-    emit_text(dumps(obj, indent=indent) + "\n", out)
+    With no ``--out`` on a terminal the document is not printed (the summary on stderr is what a
+    person reads): one line says how to get it (``--out FILE``, ``--out -`` or a pipe).
+    """
+    from dmgplan.io.jsonio import dumps, dumps_compact
+
+    if out is None and stdout_is_terminal():
+        lines = dumps_compact(obj).count("\n") + 1
+        err(f"dmgplan: the JSON document ({lines} lines) is not printed on a terminal: "
+            "give --out FILE, --out - or pipe it (| jq .)")
+        return
+    text = dumps(obj) if indent is None else dumps_compact(obj)
+    emit_text(text + "\n", out)
 
 
-def progress_callback(enabled: bool, label: str):
-    """A ``(done, total)`` callback drawing a rich progress bar on stderr, or None.
+def progress_callback(enabled: bool, label: str, unit: str = "steps"):
+    """A ``(done, total)`` callback drawing a labelled rich progress bar on stderr, or None.
 
-    Drawn only when ``enabled`` and stderr is a terminal. Returns ``(callback, close)``.
+    The bar shows ``label``, done/total ``unit``, the rate, the time elapsed and the time left; it
+    is drawn only when ``enabled`` and stderr is a terminal. Returns ``(callback, close)``.
     """
     if not enabled or not sys.stderr.isatty():
         return None, lambda: None
     from rich.console import Console
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TaskProgressColumn,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
-    prog = Progress(TextColumn(label), BarColumn(), TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(),
-                    console=Console(stderr=True), transient=True)
+    prog = Progress(TextColumn(f"[bold]{label}"), BarColumn(), MofNCompleteColumn(), TextColumn(unit),
+                    TaskProgressColumn(), TextColumn("{task.fields[rate]}"), TimeElapsedColumn(),
+                    TextColumn("left"), TimeRemainingColumn(), console=Console(stderr=True), transient=True)
     prog.start()
-    task = prog.add_task(label, total=None)
+    task = prog.add_task(label, total=None, rate="")
+    import time
 
-    def cb(done: int, total: int) -> None:
-        prog.update(task, completed=done, total=total)
+    t0 = time.perf_counter()
+
+    def cb(done: int, total: int | None) -> None:
+        dt = time.perf_counter() - t0
+        rate = f"{done / dt:.1f} {unit}/s" if dt > 0 and done else ""
+        prog.update(task, completed=done, total=total or None, rate=rate)
 
     return cb, prog.stop

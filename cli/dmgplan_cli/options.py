@@ -12,7 +12,7 @@ from pathlib import Path
 
 from dmgplan.errors import InputError
 
-from .common import err, progress_callback
+from .common import err, later, progress_callback
 from .multivalue import parse_numbers
 
 MODES = ("torque", "force", "both")
@@ -56,12 +56,79 @@ def node_ids(text: str | None, flag: str = "--start") -> list[int] | None:
     return [int(v) for v in ids]
 
 
-def resolution(step: float | None, angle_step: float | None) -> tuple[float | None, float | None]:
-    """``--step`` (mm) and ``--angle-step`` (deg) as (m, rad); None keeps the tray's default."""
-    positive(step, "--step", "length in mm")
-    positive(angle_step, "--angle-step", "angle in degrees")
-    return (step / 1000 if step is not None else None,
-            math.radians(angle_step) if angle_step is not None else None)
+def length_mm(text: str | float | None, flag: str) -> float | None:
+    """A DMG length flag in mm: a bare number is mm, or it carries its unit (``5mm``, ``0.005m``, ``0.5cm``)."""
+    from dmgplan.model.config import LENGTH_UNITS, parse_quantity
+
+    if text is None:
+        return None
+    try:
+        v = float(text)
+    except ValueError:
+        q = parse_quantity(str(text), LENGTH_UNITS)
+        v = q * 1000 if q is not None else math.nan
+    if not (math.isfinite(v) and v > 0):
+        raise InputError(f"{flag} must be a positive length: mm, or with a unit (5mm, 0.005m), got {text!r}")
+    return v
+
+
+def angle_deg(text: str | float | None, flag: str) -> float | None:
+    """A DMG angle flag in degrees: a bare number is degrees, or it carries its unit (``5deg``, ``0.087rad``)."""
+    from dmgplan.model.config import ANGLE_UNITS, parse_quantity
+
+    if text is None:
+        return None
+    try:
+        v = float(text)
+    except ValueError:
+        q = parse_quantity(str(text), ANGLE_UNITS)
+        v = math.degrees(q) if q is not None else math.nan
+    if not (math.isfinite(v) and v > 0):
+        raise InputError(f"{flag} must be a positive angle: degrees, or with a unit (5deg, 0.087rad), got {text!r}")
+    return v
+
+
+def resolution(step: str | None, angle_step: str | None) -> tuple[float | None, float | None]:
+    """``--step`` (mm or with a unit) and ``--angle-step`` (deg or with a unit) as (m, rad); None keeps the tray's."""
+    mm, deg = length_mm(step, "--step"), angle_deg(angle_step, "--angle-step")
+    return (mm / 1000 if mm is not None else None, math.radians(deg) if deg is not None else None)
+
+
+def mass_kg(value: float | None, flag: str = "--mass", positive: bool = False) -> float | None:
+    """``value`` if None or a finite mass (kg) >= 0 (> 0 with ``positive``); the one wording of a bad mass."""
+    if value is not None and not (math.isfinite(value) and (value > 0 if positive else value >= 0)):
+        raise InputError(f"{flag} must be a finite mass in kg {'> 0' if positive else '>= 0'}, got {value:g}")
+    return value
+
+
+def tray_ref(positional: str | None, option: str | None) -> str | None:
+    """The tray of ``[TRAY]`` or ``--tray TRAY`` (the same thing); both and different: :class:`InputError`."""
+    if positional is not None and option is not None and positional != option:
+        raise InputError(f"two trays given: {positional} and --tray {option}; give one")
+    return option if option is not None else positional
+
+
+def load_tray(ref: str | None, units: str | None = None, scale: float | None = None, quiet: bool = False,
+              gripper: str | None = None):
+    """The tray of ``ref`` (``--units``/``--scale``/``--gripper`` applied); says once on stderr what was assumed."""
+    from dmgplan.model.tray import Tray
+
+    positive(scale, "--scale", "factor")
+    t = Tray.load(ref, units=units, scale=scale, gripper=gripper)
+    if t.config.assumed and not quiet:
+        later(f"dmgplan: {t.name}: assumed " + "; ".join(t.config.assumed))
+    return t
+
+
+def tray_for_document(doc: dict, ref: str | None, units: str | None, scale: float | None, quiet: bool):
+    """The tray a document was made for (``--tray`` instead when given; ``--units``/``--scale`` applied), or None."""
+    from dmgplan.io.documents import load_tray_for
+
+    if ref is None and (units is not None or scale is not None):
+        ref = (doc.get("tray") or {}).get("config")
+    if ref is None:
+        return load_tray_for(doc.get("tray"))
+    return load_tray(ref, units, scale, quiet)
 
 
 def shard(text: str | None) -> tuple[int, int] | None:
@@ -90,7 +157,7 @@ def load_dmg(tray, dmg_file: Path | None, step: float | None, angle_step: float 
         return DMG.load(dmg_file), None
     from dmgplan.dmg.cache import load_or_build
 
-    cb, close = progress_callback(not quiet, "building DMG")
+    cb, close = progress_callback(not quiet, f"building the DMG of {tray.name}", "points")
     try:
         dmg, cached = load_or_build(tray, step_m, angle_rad, use_cache=not no_cache, progress=cb)
     finally:
@@ -111,12 +178,21 @@ def region(text: str | None, flag: str):
         raise InputError(f"{flag}: {exc}") from None
 
 
-def objects(files: list[Path], boxes: list[str], masses: list[float]) -> list:
-    """Objects of ``--object FILE`` and ``--object-box CX CY CZ SX SY SZ`` (+ ``--object-mass``)."""
+def objects(files: list[Path], boxes: list[str], masses: list[float], mass: float | None = None,
+            quiet: bool = False) -> list:
+    """Objects of ``--object FILE`` and ``--object-box CX CY CZ SX SY SZ`` (+ ``--object-mass``).
+
+    A box without an ``--object-mass`` weighs 0 kg: said once on stderr unless ``--mass`` gives the load.
+    """
     from dmgplan.model.objects import box_object, load_object
 
     if len(masses) > len(boxes):
         raise InputError(f"{len(masses)} --object-mass values for {len(boxes)} --object-box boxes")
+    for m in masses:
+        mass_kg(m, "--object-mass")
+    if len(boxes) > len(masses) and mass is None and not quiet:
+        names = ", ".join(f"box{i + 1}" for i in range(len(masses), len(boxes)))
+        later(f"dmgplan: assumed {names} weigh(s) 0 kg (an obstacle only): give --object-mass KG per box, or --mass KG")
     objs = [load_object(f) for f in files]
     for i, b in enumerate(boxes):
         cx, cy, cz, sx, sy, sz = parse_numbers(b, "--object-box", (6,), "CX CY CZ SX SY SZ (m)")
@@ -141,3 +217,19 @@ def tolerances(torque: float | None, force: float | None):
         return Tolerances(torque, force)
     except InputError as exc:
         raise InputError(f"--torque-tolerance/--force-tolerance: {exc}") from None
+
+
+def read_document(path: Path):
+    """The JSON document of ``path`` (``-``: read from stdin)."""
+    from dmgplan.io.jsonio import read_json
+
+    if str(path) != "-":
+        return read_json(path)
+    import json
+    import sys
+
+    text = sys.stdin.read()
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"stdin is not valid JSON ({exc}); was it written by dmgplan?") from None

@@ -195,10 +195,9 @@ def simulate_tray_log(tray, com, mass_objects: float, n_samples: int, *, p1=None
             "the objects' mass is 0 but the COM %s differs from the tray's own COM %s: give the objects' mass",
             np.round(com, 4).tolist(), np.round(tray.com, 4).tolist(),
         )
-    (x0, y0, _), (x1, y1, _) = tray.mesh.bounds
-    if not (x0 <= com[0] <= x1 and y0 <= com[1] <= y1):
-        LOG.warning("the COM %s lies outside the tray's footprint x %.3f..%.3f, y %.3f..%.3f m: is it in metres?",
-                    np.round(com, 4).tolist(), x0, x1, y0, y1)
+    warning = tray.com_outside(com)
+    if warning:
+        LOG.warning("%s", warning)
     starts = tray.start_points()
     return simulate_log(
         com,

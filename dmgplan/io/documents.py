@@ -80,9 +80,9 @@ def load_tray_for(meta: dict[str, Any] | None, override: str | Path | None = Non
     meta : dict or None
         The document's ``tray`` block: ``config`` (path of the tray config or mesh) and ``name``
         (a bundled tray), ``units``, ``scale``; ``sha256`` / ``mesh_sha256`` to check the mesh.
-    override : str or Path, optional
-        A tray config, bundled name or mesh given by the user: used instead, and
-        errors loading it are raised.
+    override : str, Path or Tray, optional
+        A tray config, bundled name or mesh given by the user (or the tray loaded from it): used
+        instead, and errors loading it are raised.
 
     Returns
     -------
@@ -91,6 +91,8 @@ def load_tray_for(meta: dict[str, Any] | None, override: str | Path | None = Non
     """
     from dmgplan.model.tray import Tray
 
+    if isinstance(override, Tray):
+        return override
     if override is not None:
         return Tray.load(override)
     meta = meta or {}

@@ -151,6 +151,46 @@ def dumps(obj: Any, indent: int | None = None, deterministic: bool | None = None
     return json.dumps(_clean(obj, zero_times), sort_keys=True, indent=indent, separators=sep, allow_nan=False)
 
 
+def dumps_compact(obj: Any, deterministic: bool | None = None, width: int = 160) -> str:
+    """:func:`dumps` laid out for people: objects indented, each array of numbers on one line, and
+    each small record (a sample, a point) on one line when it fits in ``width`` characters.
+
+    The same values and key order as :func:`dumps`; only the whitespace differs.
+    """
+    zero_times = deterministic_env() if deterministic is None else bool(deterministic)
+    return _layout(_clean(obj, zero_times), 0, width)
+
+
+def _one_line(v: Any) -> str:
+    return json.dumps(v, sort_keys=True, separators=(", ", ": "), allow_nan=False)
+
+
+def _flat(v: Any) -> bool:
+    """A scalar, an array of scalars, or an array / object of those (one level deeper at most)."""
+    scalar = (str, int, float, bool, type(None))
+    if isinstance(v, scalar):
+        return True
+    items = v.values() if isinstance(v, dict) else v
+    return all(isinstance(x, scalar) or (isinstance(x, list) and all(isinstance(y, scalar) for y in x)) for x in items)
+
+
+def _layout(v: Any, level: int, width: int) -> str:
+    pad, inner = " " * level, " " * (level + 1)
+    if isinstance(v, list) and all(isinstance(x, (str, int, float, bool, type(None))) for x in v):
+        return _one_line(v)
+    if (isinstance(v, (dict, list)) and _flat(v)) and len(line := _one_line(v)) + level <= width:
+        return line
+    if isinstance(v, dict):
+        if not v:
+            return "{}"
+        body = ",\n".join(f"{inner}{json.dumps(k)}: {_layout(v[k], level + 1, width)}" for k in sorted(v))
+        return "{\n" + body + "\n" + pad + "}"
+    if isinstance(v, list):
+        body = ",\n".join(inner + _layout(x, level + 1, width) for x in v)
+        return "[\n" + body + "\n" + pad + "]"
+    return _one_line(v)
+
+
 def deterministic_env() -> bool:
     """True when ``DMGPLAN_DETERMINISTIC`` is set (and not ``0``): timings are written as 0.0."""
     return os.environ.get(DETERMINISTIC_ENV, "") not in ("", "0")

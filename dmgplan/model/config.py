@@ -123,6 +123,8 @@ class TrayConfig:
     dmg: dict[str, float] = field(default_factory=dict)
     mesh_transform: np.ndarray = field(default_factory=lambda: np.eye(4))
     source: str = ""
+    assumed: list[str] = field(default_factory=list)
+    """What was not given and was assumed (``"gripper: yumi (none given)"``), said once and recorded."""
 
     @property
     def weight(self) -> float:
@@ -140,6 +142,7 @@ class TrayConfig:
             "mass_kg": self.mass,
             "gravity": self.gravity.tolist(),
             "limits": self.limits.to_dict(),
+            **({"assumed": list(self.assumed)} if self.assumed else {}),
         }
 
 
@@ -221,10 +224,64 @@ def _read_dmg(r: ConfigReader | None, units: str | None) -> dict[str, float]:
 
 
 
+DEFAULTED_KEYS = ("mass", "regions", "start", "limits")
+"""Keys a tray config may leave out: the tray then gets a bare mesh's defaults for them
+(:func:`dmgplan.model.tray.mesh_defaults`)."""
+
+
+def missing_keys(data: dict[str, Any]) -> list[str]:
+    """Every required key that ``data`` (a tray mapping) lacks, as ``key 'path': what (missing)``, at once."""
+    out = [] if "mesh" in data else ["key 'mesh': the mesh file, relative to the config (missing)"]
+    what = {"regions": "a region for gripper {k} (rect or polygon)", "start": "the start grasp of gripper {k}, [x, y] or [x, y, z]"}
+    for block, text in what.items():
+        sub = data.get(block)
+        if isinstance(sub, dict):
+            out += [f"key '{block}.{k}': {text.format(k=k)} (missing)" for k in (1, 2) if k not in sub and str(k) not in sub]
+    lim = data.get("limits")
+    if isinstance(lim, dict):
+        if "force" not in lim and "payload_kg" not in lim:
+            out.append("key 'limits.force': a number, N (or limits.payload_kg, kg) (missing)")
+        if "torque" not in lim:
+            out.append("key 'limits.torque': a number, N m (missing)")
+    return out
+
+
+def _read_regions(r: ConfigReader, cs: float) -> dict[int, Region]:
+    regs = r.sub("regions")
+    regs.check_keys({"1", "2", 1, 2})
+    return {i: _read_region(regs, i if i in regs.data else str(i), cs) for i in (1, 2)}
+
+
+def _read_start(r: ConfigReader, cs: float) -> dict[int, np.ndarray]:
+    st = r.sub("start")
+    st.check_keys({"1", "2", 1, 2})
+    return {i: st.vector(i if i in st.data else str(i), (2, 3)) * cs for i in (1, 2)}
+
+
+def _read_limits(r: ConfigReader) -> Limits:
+    lim = r.sub("limits")
+    lim.check_keys({"force", "torque", "payload_kg"})
+    if lim.has("payload_kg") and lim.has("force"):
+        raise lim.fail("force", "either 'force' (N) or 'payload_kg', not both")
+    force = (
+        lim.number("payload_kg", positive=True) * STANDARD_GRAVITY if lim.has("payload_kg") else lim.number("force", positive=True)
+    )
+    return Limits(force=force, torque=lim.number("torque", positive=True))
+
+
 def tray_from_dict(data: dict[str, Any], source: str, base: Path) -> TrayConfig:
-    """Validate a tray mapping (YAML content); ``base`` resolves relative paths."""
+    """Validate a tray mapping (YAML content); ``base`` resolves relative paths.
+
+    Only ``mesh`` is required; every missing required key is named at once. ``mass``, ``regions``,
+    ``start`` and ``limits`` left out are None / empty here and listed in ``assumed``: the tray
+    fills them from its mesh as for a bare mesh (:func:`dmgplan.model.tray.mesh_defaults`).
+    """
     r = ConfigReader(data, source)
     r.check_keys(TRAY_KEYS)
+    missing = missing_keys(data)
+    if missing:
+        raise ConfigError(f"{source}: {len(missing)} required key(s) missing: {'; '.join(missing)} (a tray config "
+                          "needs 'mesh'; mass, regions, start and limits left out get a bare mesh's defaults)")
     mesh_rel = r.string("mesh")
     mesh_path = (base / mesh_rel).resolve() if not Path(mesh_rel).is_absolute() else Path(mesh_rel)
     if not mesh_path.is_file():
@@ -234,32 +291,9 @@ def tray_from_dict(data: dict[str, Any], source: str, base: Path) -> TrayConfig:
     # tray frame: `scale` applies to the mesh file only; the DMG resolution carries its own unit
     cs = UNIT_SCALE[units] if units else 1.0
     scale = r.number("scale", 1.0, positive=True)
-    mass = r.number("mass", positive=True)
     gravity = r.vector("gravity", 3, default=[0.0, 0.0, -STANDARD_GRAVITY])
     if np.linalg.norm(gravity) == 0:
         raise r.fail("gravity", "a non-zero vector (m/s^2)", data.get("gravity"))
-    regs = r.sub("regions")
-    regs.check_keys({"1", "2", 1, 2})
-    regions = {}
-    for i in (1, 2):
-        key = i if i in regs.data else str(i)
-        if key not in regs.data:
-            raise regs.fail(i, f"a region for gripper {i} (rect or polygon)")
-        regions[i] = _read_region(regs, key, cs)
-    st = r.sub("start")
-    st.check_keys({"1", "2", 1, 2})
-    start = {}
-    for i in (1, 2):
-        key = i if i in st.data else str(i)
-        start[i] = st.vector(key, (2, 3)) * cs
-    lim = r.sub("limits")
-    lim.check_keys({"force", "torque", "payload_kg"})
-    if lim.has("payload_kg") and lim.has("force"):
-        raise lim.fail("force", "either 'force' (N) or 'payload_kg', not both")
-    force = (
-        lim.number("payload_kg", positive=True) * STANDARD_GRAVITY if lim.has("payload_kg") else lim.number("force", positive=True)
-    )
-    limits = Limits(force=force, torque=lim.number("torque", positive=True))
     try:
         gripper = load_gripper(r.string("gripper", "yumi"), base)
     except ConfigError as exc:
@@ -273,17 +307,19 @@ def tray_from_dict(data: dict[str, Any], source: str, base: Path) -> TrayConfig:
         mesh_path=mesh_path,
         units=units,
         scale=scale,
-        mass=mass,
+        mass=r.number("mass", positive=True) if r.has("mass") else None,
         com=com,
         gravity=gravity,
-        regions=regions,
-        start=start,
+        regions=_read_regions(r, cs) if r.has("regions") else {},
+        start=_read_start(r, cs) if r.has("start") else {},
         start_normal=start_normal / np.linalg.norm(start_normal),
-        limits=limits,
+        limits=_read_limits(r) if r.has("limits") else None,
         gripper=gripper,
         dmg=dmg,
         mesh_transform=pose,
         source=source,
+        assumed=[k for k in (*DEFAULTED_KEYS[:1], *DEFAULTED_KEYS[1:]) if not r.has(k)]
+        + ([] if r.has("gripper") else ["gripper"]),
     )
 
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dmgplan.errors import ConfigError, MeshError
+from dmgplan.errors import ConfigError, InputError, MeshError
 from dmgplan.geometry.polygons import Region
 from dmgplan.model.config import STANDARD_GRAVITY, TrayConfig, load_tray, resolve_tray
 from dmgplan.model.gripper import Limits, load_gripper
@@ -59,11 +59,12 @@ class Tray:
             if scale is not None:
                 cfg.scale = scale
             mesh = load_mesh(cfg.mesh_path, units=cfg.units, scale=cfg.scale, transform=cfg.mesh_transform)
-        check_defects(cfg, mesh)
         if gripper is not None:
             cfg.gripper = load_gripper(gripper)
         if mass is not None:
             cfg.mass = float(mass)
+        fill_defaults(cfg, mesh, given={"gripper": gripper is not None, "mass": mass is not None})
+        check_defects(cfg, mesh)
         com = cfg.com if cfg.com is not None else mesh.center_of_mass()
         return cls(cfg, mesh, np.asarray(com, dtype=float))
 
@@ -100,6 +101,28 @@ class Tray:
             out[i] = np.asarray(p, float) if p.size == 3 else np.array([p[0], p[1], self.mid_plane_z])
         return out
 
+    def com_outside(self, com) -> str | None:
+        """Check a COM of tray plus objects (m, tray frame, shape (3,)) against the tray: the one rule.
+
+        Far outside the tray (beyond half its largest extent from its bounding box: a plate is
+        thin, and objects standing on it put the COM well above it) raises :class:`InputError`;
+        off the footprint (x, y outside the bounds, an overhanging load) returns the warning text;
+        else None.
+        """
+        c = np.asarray(com, float).reshape(3)
+        lo, hi = self.mesh.bounds
+        margin = 0.5 * float((hi - lo).max())
+        where = np.round(c, 4).tolist()
+        if np.any(c < lo - margin) or np.any(c > hi + margin):
+            raise InputError(
+                f"the COM {where} m is far outside the tray (bounds {np.round(lo, 3).tolist()} .. "
+                f"{np.round(hi, 3).tolist()} m); is it in metres in the tray frame?", param="com")
+        if c[0] < lo[0] or c[0] > hi[0] or c[1] < lo[1] or c[1] > hi[1]:
+            off = max(lo[0] - c[0], c[0] - hi[0], lo[1] - c[1], c[1] - hi[1])
+            return (f"the COM {where} m lies {off * 1000:.0f} mm outside the tray's footprint (x {lo[0]:.3f}..{hi[0]:.3f}, "
+                    f"y {lo[1]:.3f}..{hi[1]:.3f} m, tray frame): an overhanging load; is it in metres?")
+        return None
+
     def describe(self) -> dict:
         """JSON description of the tray (config + mesh provenance)."""
         d = self.config.to_dict()
@@ -131,25 +154,74 @@ def check_defects(cfg: TrayConfig, mesh: TrayMesh) -> None:
                 )
 
 
-def _default_config(path: Path, mesh: TrayMesh, units: str | None, scale: float) -> TrayConfig:
-    """Config for a bare mesh: regions = the two x halves, starts at the x ends, YuMi gripper."""
+ALUMINIUM_DENSITY = 2700.0
+"""kg/m^3: a bare mesh's assumed material."""
+
+
+def mesh_defaults(mesh: TrayMesh, gripper) -> dict:
+    """A bare mesh's defaults and how each was found: ``{key: (value, description)}``.
+
+    ``mass``: the closed single-part mesh's volume times aluminium's density (else 0.2 kg);
+    ``regions``: the two x halves, each no wider than the gripper's reach; ``start``: 10 mm in
+    from the middle of each x end; ``limits``: a YuMi arm's (0.5 kg payload, 0.3 N m).
+    """
     (x0, y0, _), (x1, y1, _) = mesh.bounds
-    gripper = load_gripper("yumi")
     band = gripper.reach()
     cy = (y0 + y1) / 2
+    solid = mesh.closed and mesh.parts == 1
+    mass = float(max(mesh.volume, 0.0) * ALUMINIUM_DENSITY) if solid else 0.2
+    limits = Limits(force=0.5 * STANDARD_GRAVITY, torque=0.3)
+    regions = {1: Region.rectangle(x0, y0, min(x0 + band, (x0 + x1) / 2), y1),
+               2: Region.rectangle(max(x1 - band, (x0 + x1) / 2), y0, x1, y1)}
+    start = {1: np.array([x0 + 0.01, cy]), 2: np.array([x1 - 0.01, cy])}
+    how_mass = (f"mass {mass:.3f} kg (the mesh's volume x aluminium, {ALUMINIUM_DENSITY:g} kg/m^3)" if solid
+                else f"mass {mass:.3f} kg (the mesh is not one closed solid)")
+    return {
+        "mass": (mass, how_mass),
+        "regions": (regions, "regions: the two x halves of the tray, each within the gripper's reach"),
+        "start": (start, f"start grasps: 10 mm in from the middle of each x end (x {(x0 + 0.01) * 1000:.0f} and "
+                         f"{(x1 - 0.01) * 1000:.0f} mm, y {cy * 1000:.0f} mm)"),
+        "limits": (limits, f"limits: a YuMi arm's, {limits.force:.2f} N (0.5 kg payload) and {limits.torque:g} N m"),
+    }
+
+
+def fill_defaults(cfg: TrayConfig, mesh: TrayMesh, given: dict[str, bool]) -> None:
+    """Fill the keys ``cfg.assumed`` lists (left out of its config) from :func:`mesh_defaults`; each
+    entry of ``cfg.assumed`` becomes the sentence saying what was assumed (``given``: overridden by the caller)."""
+    defaults = mesh_defaults(mesh, cfg.gripper)
+    said = []
+    for key in cfg.assumed:
+        if given.get(key):
+            continue
+        if key == "gripper":
+            said.append(f"gripper: {cfg.gripper.name} (none given)")
+            continue
+        value, how = defaults[key]
+        if key == "limits":
+            cfg.limits = value
+        elif key == "mass":
+            cfg.mass = value
+        else:
+            setattr(cfg, key, value)
+        said.append(how)
+    cfg.assumed = said
+
+
+def _default_config(path: Path, mesh: TrayMesh, units: str | None, scale: float) -> TrayConfig:
+    """Config for a bare mesh: every key but the mesh assumed (:func:`mesh_defaults`)."""
     return TrayConfig(
         name=path.stem,
         mesh_path=path.resolve(),
         units=units,
         scale=scale,
-        mass=float(max(mesh.volume, 0.0) * 2700.0) if mesh.closed and mesh.parts == 1 else 0.2,
+        mass=None,
         com=None,
         gravity=np.array([0.0, 0.0, -STANDARD_GRAVITY]),
-        regions={1: Region.rectangle(x0, y0, min(x0 + band, (x0 + x1) / 2), y1),
-                 2: Region.rectangle(max(x1 - band, (x0 + x1) / 2), y0, x1, y1)},
-        start={1: np.array([x0 + 0.01, cy]), 2: np.array([x1 - 0.01, cy])},
+        regions={},
+        start={},
         start_normal=np.array([0.0, 0.0, 1.0]),
-        limits=Limits(force=0.5 * STANDARD_GRAVITY, torque=0.3),
-        gripper=gripper,
+        limits=None,
+        gripper=load_gripper("yumi"),
         source=str(path),
+        assumed=["gripper", "mass", "regions", "start", "limits"],
     )

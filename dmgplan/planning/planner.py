@@ -7,6 +7,7 @@ returns the plan as a JSON-ready dict in the ``dmgplan.plan/1`` format (docs/pla
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Sequence
@@ -23,6 +24,7 @@ from dmgplan.dmg.graph import DMG
 from dmgplan.dmg.obstacles import ObstacleSet, SlideSamples
 from dmgplan.errors import InputError, LimitExceededError, UnreachableError
 from dmgplan.io import schemas
+from dmgplan.mechanics.capacity import beyond_capacity
 from dmgplan.mechanics.wrench import gravity_force
 from dmgplan.model.objects import TrayObject
 from dmgplan.model.tray import Tray
@@ -35,6 +37,8 @@ from dmgplan.planning.trajectory import MotionLimits, time_plan, wrench_profile
 
 SCHEMA = schemas.PLAN
 
+LOG = logging.getLogger("dmgplan")
+
 
 def provenance(tray: Tray, dmg: DMG, identity: str | None = None) -> dict[str, Any]:
     """``tray`` and ``dmg`` identity blocks of a plan or gait document (``identity``: the DMG's
@@ -42,7 +46,8 @@ def provenance(tray: Tray, dmg: DMG, identity: str | None = None) -> dict[str, A
     res = dmg.resolution
     return {
         "tray": {"name": tray.name, "config": tray.config.source, "mesh_sha256": tray.mesh.sha256,
-                 "mass_kg": tray.config.mass, "com": tray.com.tolist()},
+                 "mass_kg": tray.config.mass, "com": tray.com.tolist(),
+                 **({"assumed": list(tray.config.assumed)} if tray.config.assumed else {})},
         "dmg": {"identity": dmg.identity() if identity is None else identity, "nodes": dmg.n_nodes, "edges": dmg.n_edges,
                 "step_m": res.step_m, "angle_step_rad": res.angle_step_rad},
     }
@@ -172,16 +177,10 @@ class Planner:
         return c, m_obj, m_tray + m_obj
 
     def _check_com(self, c: np.ndarray) -> None:
-        lo, hi = self.tray.mesh.bounds
-        ext = hi - lo
-        # isotropic margin (half the largest extent): a plate is thin, and objects standing on it
-        # put the COM well above it
-        margin = 0.5 * float(ext.max())
-        if np.any(c < lo - margin) or np.any(c > hi + margin):
-            raise InputError(
-                f"the COM {np.round(c, 4).tolist()} m is far outside the tray (bounds {np.round(lo, 3).tolist()} .. "
-                f"{np.round(hi, 3).tolist()} m); is it in metres in the tray frame?", param="com"
-            )
+        """The tray's COM rule (:meth:`dmgplan.model.tray.Tray.com_outside`): refused far off, warned off the footprint."""
+        warning = self.tray.com_outside(c)
+        if warning:
+            LOG.warning("%s", warning)
 
     def problem(self, com: np.ndarray, mass_total: float) -> BalanceProblem:
         """Problem 1 for a COM and a total mass (start nodes and candidates computed once)."""
@@ -315,6 +314,11 @@ class Planner:
         t0 = time.perf_counter()
         o = self.options
         p_com, m_obj, m_tot = self.total_com(com, mass)
+        over = beyond_capacity(m_tot, self.tray.config.gravity, self.tray.config.limits.force)
+        if over and o.strict:
+            raise LimitExceededError(over)
+        if over:
+            LOG.warning("%s", over)
         prob = self.problem(p_com, m_tot)
         cov = o.com_cov if com_cov is None else com_cov
         res, targets, tie, choice = self._targets(prob, cov)

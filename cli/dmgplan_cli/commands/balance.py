@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from types import SimpleNamespace
+from typing import Annotated
 
 import numpy as np
 import typer
@@ -11,7 +13,8 @@ import typer
 from dmgplan.errors import InputError
 
 from .. import options as opt
-from ..common import emit_json, emit_text, err, handle_errors, setup_logging
+from .. import params as P
+from ..common import emit_json, emit_text, err, handle_errors, quiet_level, setup_logging
 from ..multivalue import numbers_command, parse_numbers
 
 
@@ -43,137 +46,204 @@ def _uncertainty_summary(plan: dict) -> str:
     return out
 
 
-def _summary(plan: dict) -> str:
+def _summary(plan: dict, tray=None) -> str:
     b, a = plan["balance"]["before"], plan["balance"]["after"]
     t = plan["targets"]
     paths = ", ".join(f"gripper {p['gripper']} {p['length_m'] * 1000:.0f} mm" for p in plan["paths"])
     viol = len(plan["limit_violations"])
+    n_poses = len(plan["wrench_profile"]["t"])
+    over = None
+    if tray is not None:
+        from dmgplan.mechanics.capacity import beyond_capacity
+
+        over = beyond_capacity(plan["mass"]["total_kg"], tray.config.gravity, tray.config.limits.force)
     return (
         f"dmgplan: targets g1->node {t['1']['node']}, g2->node {t['2']['node']}; order {plan['order']}: {paths}; "
         f"|tau_e| {b['torque_error_Nm']:.4f} -> {a['torque_error_Nm']:.4f} N m, |f_e| {b['force_error_N']:.3f} -> "
-        f"{a['force_error_N']:.3f} N; {plan['trajectory']['duration_s']:.1f} s"
+        f"{a['force_error_N']:.3f} N; plan duration {plan['trajectory']['duration_s']:.1f} s"
         + ("" if plan["collision_free"] else "; WARNING: a path crosses an obstacle (penalised edges)")
-        + (f"; {viol} poses exceed an arm limit" if viol else "")
+        + (f"; WARNING: {viol}{f' of {n_poses}' if n_poses else ''} poses exceed an arm limit" if viol else "")
+        + (f"; WARNING: not a plan to execute: {over}" if over else "")
         + _uncertainty_summary(plan)
     )
+
+
+PANEL_BALANCE = "Balance (WB Problem 1)"
+PANEL_PLAN = "Algorithm 1 and motion"
+PANEL_BATCH = "Batches (--com-file)"
 
 
 def register(app: typer.Typer) -> None:
     """Add the ``balance`` command to ``app``."""
 
-    @app.command("balance", cls=numbers_command({"--com": 3, "--com-mm": 3, "--object-box": 6, "--region1": 4,
-                                                  "--region2": 4, "--start": 2, "--com-cov": 3}))
+    @app.command("balance", cls=numbers_command(P.numbers("--com", "--com-mm", "--object-box", "--start",
+                                                          region1=4, region2=4, com_cov=3)))
     @handle_errors
     def balance(
-        tray: str | None = typer.Argument(None, help="Tray config (YAML), bundled name or mesh; default the paper tray."),
-        com: str | None = typer.Option(None, "--com", metavar="X Y [Z]",
-                                       help="COM of tray + objects (m, tray frame); Z defaults to the tray's mid-plane."),
-        com_mm: str | None = typer.Option(None, "--com-mm", metavar="X Y [Z]", help="The same in millimetres."),
-        com_file: Path | None = typer.Option(None, "--com-file", help="CSV of COMs (header x,y[,z][,mass][,id], m): one plan per line (JSONL)."),
-        ft_log: Path | None = typer.Option(None, "--ft-log", help="Estimate the COM from a force-torque log (CSV) or ROS bag first (see 'dmgplan estimate')."),
-        topics: tuple[str, str] | None = typer.Option(
-            None, "--topics", metavar="T1 T2", help="With a bag --ft-log: WrenchStamped topics of gripper 1 and 2."),
-        com_cov: str | None = typer.Option(None, "--com-cov", metavar="SXX SXY SYY",
-                                           help="COM covariance in the tray's x-y plane (m^2): targets minimise the expected cost."),
-        no_robust: bool = typer.Option(False, "--no-robust", help="With --ft-log: plan for the estimate's mean only (ignore its covariance)."),
-        torque_tol: float | None = typer.Option(None, "--torque-tolerance", help="Least sliding to a pair with torque error <= T (N m) instead of the optimum."),
-        force_tol: float | None = typer.Option(None, "--force-tolerance", help="With --torque-tolerance or alone: force error <= F (N)."),
-        mass: float | None = typer.Option(None, "--mass", help="Objects' mass (kg) added to the tray's own (default: the objects' masses, else 0)."),
-        mode: str = typer.Option("torque", "--mode", help="Weights preset: torque (alpha=0, beta=100), force (alpha=10, beta=0) or both."),
-        alpha: float | None = typer.Option(None, "--alpha", help="Force-balance weight (WB eq. 10)."),
-        beta: float | None = typer.Option(None, "--beta", help="Torque-balance weight (WB eq. 10)."),
-        gamma: float | None = typer.Option(None, "--gamma", help="Separation penalty weight (default 1000)."),
-        dmin: float | None = typer.Option(None, "--dmin", help="Minimum gripper distance d_min (m, default 0.15)."),
-        penalty: str = typer.Option("continuous", "--penalty", help="Separation penalty: continuous or paper (WB eq. 11 as printed)."),
-        solver: str = typer.Option("grid", "--solver", help="grid (default), slsqp or grid+slsqp."),
-        start: str | None = typer.Option(None, "--start", metavar="N1 N2", help="Start node ids of gripper 1 and 2 (default: the tray's start grasps)."),
-        region1: str | None = typer.Option(None, "--region1", metavar="XMIN YMIN XMAX YMAX", help="Region g1 of gripper 1 (m)."),
-        region2: str | None = typer.Option(None, "--region2", metavar="XMIN YMIN XMAX YMAX", help="Region g2 of gripper 2 (m)."),
-        dmg_file: Path | None = typer.Option(None, "--dmg", help="Use this DMG JSON instead of building (or the cache)."),
-        step: float | None = typer.Option(None, "--step", help="DMG step (mm) when building; default the tray's."),
-        angle_step: float | None = typer.Option(None, "--angle-step", help="DMG angle step (deg) when building."),
-        no_cache: bool = typer.Option(False, "--no-cache", help="Do not read or write the DMG cache."),
-        obj: list[Path] = typer.Option([], "--object", help="Object YAML on the tray (obstacle + mass); repeatable."),
-        object_box: list[str] = typer.Option([], "--object-box", metavar="CX CY CZ SX SY SZ", help="A box obstacle on the tray (m); repeatable."),
-        object_mass: list[float] = typer.Option([], "--object-mass", help="Mass (kg) of each --object-box, in order."),
-        compare: str = typer.Option("cost", "--compare", help="Algorithm 1 comparison: cost (total length) or size (the paper's node count)."),
-        angle_rule: str = typer.Option("clearance", "--angle-rule", help="Target angle: clearance (farthest from the edge) or middle."),
-        penalty_factor: float = typer.Option(1000.0, "--penalty-factor", help="Cost factor of edges whose slide hits an obstacle."),
-        block: bool = typer.Option(False, "--block", help="Block such edges instead of penalising them."),
-        vmax: float = typer.Option(0.02, "--vmax", help="Max sliding speed (m/s)."),
-        amax: float = typer.Option(0.05, "--amax", help="Max sliding acceleration (m/s^2)."),
-        wmax: float = typer.Option(0.5, "--wmax", help="Max rotation speed (rad/s)."),
-        strict: bool = typer.Option(False, "--strict", help="Exit 1 when the plan exceeds an arm's force or torque limit."),
-        all_solvers: bool = typer.Option(False, "--all-solvers", help="Also run grid, slsqp and grid+slsqp and report each (J, errors, iterations, time)."),
-        jobs: int = typer.Option(1, "--jobs", "-j", help="Worker processes for --com-file (sharing one loaded DMG)."),
-        scheduler: str | None = typer.Option(None, "--scheduler", metavar="tcp://HOST:PORT",
-                                             help="With --com-file: plan the rows on this Dask cluster (the dask extra) instead of --jobs."),
-        shard: str | None = typer.Option(None, "--shard", metavar="K/N", help="With --com-file: plan only the K-th of N slices of the rows."),
-        out: Path | None = typer.Option(None, "--out", "-o", help="Write the plan (JSON) or plans (JSONL) here; default stdout."),
-        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary on stderr."),
+        tray: P.TrayArg = None,
+        tray_opt: P.Tray = None,
+        units: P.Units = None,
+        scale: P.Scale = None,
+        gripper: P.Gripper = None,
+        com: P.Com = None,
+        com_mm: P.ComMm = None,
+        com_file: Annotated[Path | None, typer.Option(
+            "--com-file", help="CSV of COMs (header x,y[,z][,mass][,id], m): one plan per line (JSONL).",
+            rich_help_panel=P.COM_PANEL)] = None,
+        ft_log: Annotated[Path | None, typer.Option(
+            "--ft-log", help="Estimate the COM from a force-torque log (CSV) or ROS bag first (see 'dmgplan estimate').",
+            rich_help_panel=P.COM_PANEL)] = None,
+        topics: P.Topics = None,
+        com_cov: Annotated[str | None, typer.Option(
+            "--com-cov", metavar="SXX SXY SYY",
+            help="COM covariance in the tray's x-y plane (m^2): targets minimise the expected cost.",
+            rich_help_panel=P.COM_PANEL)] = None,
+        no_robust: Annotated[bool, typer.Option(
+            "--no-robust", help="With --ft-log: plan for the estimate's mean only (ignore its covariance).",
+            rich_help_panel=P.COM_PANEL)] = False,
+        mass: P.Mass = None,
+        start: P.Start = None,
+        torque_tol: P.TorqueTolerance = None,
+        force_tol: P.ForceTolerance = None,
+        mode: P.Mode = "torque",
+        alpha: Annotated[float | None, typer.Option("--alpha", help="Force-balance weight (WB eq. 10).",
+                                                    rich_help_panel=PANEL_BALANCE)] = None,
+        beta: Annotated[float | None, typer.Option("--beta", help="Torque-balance weight (WB eq. 10).",
+                                                   rich_help_panel=PANEL_BALANCE)] = None,
+        gamma: Annotated[float | None, typer.Option("--gamma", help="Separation penalty weight (default 1000).",
+                                                    rich_help_panel=PANEL_BALANCE)] = None,
+        dmin: Annotated[float | None, typer.Option("--dmin", help="Minimum gripper distance d_min (m, default 0.15).",
+                                                   rich_help_panel=PANEL_BALANCE)] = None,
+        penalty: Annotated[str, typer.Option(
+            "--penalty", help="Separation penalty: continuous or paper (WB eq. 11 as printed).",
+            rich_help_panel=PANEL_BALANCE)] = "continuous",
+        solver: Annotated[str, typer.Option("--solver", help="grid (default), slsqp or grid+slsqp.",
+                                            rich_help_panel=PANEL_BALANCE)] = "grid",
+        all_solvers: Annotated[bool, typer.Option(
+            "--all-solvers", help="Also run grid, slsqp and grid+slsqp and report each (J, errors, iterations, time).",
+            rich_help_panel=PANEL_BALANCE)] = False,
+        region1: Annotated[str | None, typer.Option("--region1", metavar="XMIN YMIN XMAX YMAX",
+                                                    help="Region g1 of gripper 1 (m).", rich_help_panel=P.TRAY_PANEL)] = None,
+        region2: Annotated[str | None, typer.Option("--region2", metavar="XMIN YMIN XMAX YMAX",
+                                                    help="Region g2 of gripper 2 (m).", rich_help_panel=P.TRAY_PANEL)] = None,
+        dmg_file: P.DmgFile = None,
+        step: P.Step = None,
+        angle_step: P.AngleStep = None,
+        no_cache: P.NoCache = False,
+        obj: P.Objects = [],  # noqa: B006 - typer's declaration, never mutated
+        object_box: P.ObjectBox = [],  # noqa: B006
+        object_mass: P.ObjectMass = [],  # noqa: B006
+        penalty_factor: P.PenaltyFactor = 1000.0,
+        block: P.Block = False,
+        compare: Annotated[str, typer.Option(
+            "--compare", help="Algorithm 1 comparison: cost (total length) or size (the paper's node count).",
+            rich_help_panel=PANEL_PLAN)] = "cost",
+        angle_rule: Annotated[str, typer.Option(
+            "--angle-rule", help="Target angle: clearance (farthest from the edge) or middle.",
+            rich_help_panel=PANEL_PLAN)] = "clearance",
+        vmax: Annotated[float, typer.Option("--vmax", help="Max sliding speed (m/s).", rich_help_panel=PANEL_PLAN)] = 0.02,
+        amax: Annotated[float, typer.Option("--amax", help="Max sliding acceleration (m/s^2).",
+                                            rich_help_panel=PANEL_PLAN)] = 0.05,
+        wmax: Annotated[float, typer.Option("--wmax", help="Max rotation speed (rad/s).", rich_help_panel=PANEL_PLAN)] = 0.5,
+        strict: Annotated[bool, typer.Option(
+            "--strict", help="Exit 1 when the plan exceeds an arm's force or torque limit (or no grasp pair can carry the load).",
+            rich_help_panel=PANEL_PLAN)] = False,
+        jobs: Annotated[int, typer.Option("--jobs", "-j", help="Worker processes for --com-file (sharing one loaded DMG).",
+                                          rich_help_panel=PANEL_BATCH)] = 1,
+        scheduler: Annotated[str | None, typer.Option(
+            "--scheduler", metavar="tcp://HOST:PORT",
+            help="With --com-file: plan the rows on this Dask cluster (the dask extra) instead of --jobs.",
+            rich_help_panel=PANEL_BATCH)] = None,
+        shard: Annotated[str | None, typer.Option(
+            "--shard", metavar="K/N", help="With --com-file: plan only the K-th of N slices of the rows.",
+            rich_help_panel=PANEL_BATCH)] = None,
+        out: P.out("the plan (JSON) or plans (JSONL)") = None,
+        quiet: P.Quiet = False,
     ) -> None:
         """Plan the slides that balance the wrenches of the two arms (WB Problem 1 + Algorithm 1).
 
         Prints the plan as JSON (schema dmgplan.plan/1, docs/plan.md) on stdout or to --out; a short summary on
         stderr. Exit codes: 0 ok, 1 infeasible (unreachable target; limits exceeded with --strict), 2 bad input.
-        Example: dmgplan balance --com 0.05 0.02 --mass 0.25
+
+        Example: dmgplan balance --com 0.05 0.02 --mass 0.25 --out plan.json
         """
-        setup_logging(quiet)
-        from dmgplan.balance.weights import BalanceWeights
-        from dmgplan.model.tray import Tray
-        from dmgplan.planning.options import PlanOptions
-        from dmgplan.planning.planner import Planner
-        from dmgplan.planning.trajectory import MotionLimits
+        run(Args(**locals()))
 
-        sources = [s for s in (com, com_mm, com_file, ft_log) if s is not None]
-        if len(sources) > 1 or not (sources or obj or object_box):
-            # no COM source is fine with objects: the COM is then combined from the tray's and theirs
-            raise InputError("give exactly one of --com X Y [Z], --com-mm X Y [Z], --com-file FILE or --ft-log FILE "
-                             "(or objects with a mass, --object FILE, to compute the COM)")
-        opt.choice(mode, "--mode", opt.MODES)
-        if shard is not None and com_file is None:
-            raise InputError("--shard works with --com-file")
-        if scheduler is not None and com_file is None:
-            raise InputError("--scheduler works with --com-file")
-        shard_k_n = opt.shard(shard)
-        opt.resolution(step, angle_step)
-        xyz = opt.com_point(com, com_mm)  # checked before the (possibly long) DMG build
-        starts = opt.node_ids(start)
-        # status lines are printed after success, so that a failure prints its one error line only
-        weights = BalanceWeights.preset(mode, **{k: v for k, v in (("alpha", alpha), ("beta", beta), ("gamma", gamma),
-                                                                    ("d_min", dmin)) if v is not None}, penalty=penalty)
-        t = Tray.load(tray)
-        regions = None
-        r1, r2 = opt.region(region1, "--region1"), opt.region(region2, "--region2")
-        if r1 is not None or r2 is not None:
-            regions = {1: r1 or t.config.regions[1], 2: r2 or t.config.regions[2]}
-        dmg, note = opt.load_dmg(t, dmg_file, step, angle_step, no_cache, quiet)
-        notes = [note] if note else []
-        cov = _covariance(com_cov, no_robust)
-        tolerances = opt.tolerances(torque_tol, force_tol)
-        options = PlanOptions(mode=mode, weights=weights, solver=solver, compare=compare, angle_rule=angle_rule,
-                              penalty_factor=penalty_factor, block=block, motion=MotionLimits(vmax=vmax, amax=amax, wmax=wmax),
-                              strict=strict, regions=regions, all_solvers=all_solvers, com_cov=cov, tolerances=tolerances)
-        planner = Planner(t, dmg, opt.objects(obj, object_box, object_mass), options, start=starts)
-        if com_file is not None:
-            from dmgplan.planning.batch import read_com_file, shard_rows
 
-            rows = shard_rows(read_com_file(com_file), shard_k_n)
-            opt.notes(notes, quiet)
-            raise typer.Exit(_batch(planner, rows, mass, jobs, out, quiet, scheduler))
-        if ft_log is not None:
-            from dmgplan.estimation.readings import estimate_from_readings
+class Args(SimpleNamespace):
+    """The parsed ``balance`` line: one attribute per parameter of the command (its Python name)."""
 
-            estimate, source = estimate_from_readings(ft_log, t, reading={"topics": topics, "start": starts, "dmg": dmg})
-            plan = planner.plan_from_estimate(estimate, str(ft_log), mass, robust=not no_robust)
-            if source is not None:
-                plan["estimate"]["bag"] = source
-            notes.append(f"dmgplan: estimated COM {np.round(estimate.p_com, 4).tolist()} m, objects "
-                         f"{plan['mass']['objects_kg']:.3f} kg from {ft_log}")
-        else:
-            plan = planner.plan(xyz, mass)
-        emit_json(plan, out)
-        opt.notes(notes + [_summary(plan)], quiet)
+
+def _check(a: Args) -> None:
+    """Refuse contradicting or malformed options before the (possibly long) DMG build."""
+    sources = [s for s in (a.com, a.com_mm, a.com_file, a.ft_log) if s is not None]
+    if len(sources) > 1 or not (sources or a.obj or a.object_box):
+        # no COM source is fine with objects: the COM is then combined from the tray's and theirs
+        raise InputError("give exactly one of --com X Y [Z], --com-mm X Y [Z], --com-file FILE or --ft-log FILE "
+                         "(or objects with a mass, --object FILE, to compute the COM)")
+    opt.choice(a.mode, "--mode", opt.MODES)
+    for flag, value in (("--shard", a.shard), ("--scheduler", a.scheduler)):
+        if value is not None and a.com_file is None:
+            raise InputError(f"{flag} works with --com-file")
+    opt.mass_kg(a.mass)
+    opt.resolution(a.step, a.angle_step)
+
+
+def _plan_options(a: Args, t):
+    """:class:`dmgplan.planning.options.PlanOptions` of the line, for tray ``t``."""
+    from dmgplan.balance.weights import BalanceWeights
+    from dmgplan.planning.options import PlanOptions
+    from dmgplan.planning.trajectory import MotionLimits
+
+    given = (("alpha", a.alpha), ("beta", a.beta), ("gamma", a.gamma), ("d_min", a.dmin))
+    weights = BalanceWeights.preset(a.mode, **{k: v for k, v in given if v is not None}, penalty=a.penalty)
+    regions = None
+    r1, r2 = opt.region(a.region1, "--region1"), opt.region(a.region2, "--region2")
+    if r1 is not None or r2 is not None:
+        regions = {1: r1 or t.config.regions[1], 2: r2 or t.config.regions[2]}
+    return PlanOptions(mode=a.mode, weights=weights, solver=a.solver, compare=a.compare, angle_rule=a.angle_rule,
+                       penalty_factor=a.penalty_factor, block=a.block,
+                       motion=MotionLimits(vmax=a.vmax, amax=a.amax, wmax=a.wmax), strict=a.strict, regions=regions,
+                       all_solvers=a.all_solvers, com_cov=_covariance(a.com_cov, a.no_robust),
+                       tolerances=opt.tolerances(a.torque_tol, a.force_tol))
+
+
+def run(a: Args) -> None:
+    """What ``dmgplan balance`` does with its parsed line."""
+    a.quiet = quiet_level(a.quiet)
+    setup_logging(a.quiet)
+    from dmgplan.planning.planner import Planner
+
+    _check(a)
+    shard_k_n = opt.shard(a.shard)
+    xyz = opt.com_point(a.com, a.com_mm)  # checked before the (possibly long) DMG build
+    starts = opt.node_ids(a.start)
+    t = opt.load_tray(opt.tray_ref(a.tray, a.tray_opt), a.units, a.scale, a.quiet, a.gripper)
+    options = _plan_options(a, t)
+    # status lines are printed after success, so that a failure prints its one error line only
+    dmg, note = opt.load_dmg(t, a.dmg_file, a.step, a.angle_step, a.no_cache, a.quiet)
+    notes = [note] if note else []
+    objects = opt.objects(a.obj, a.object_box, a.object_mass, a.mass, a.quiet)
+    planner = Planner(t, dmg, objects, options, start=starts)
+    if a.com_file is not None:
+        from dmgplan.planning.batch import read_com_file, shard_rows
+
+        rows = shard_rows(read_com_file(a.com_file), shard_k_n)
+        opt.notes(notes, a.quiet)
+        raise typer.Exit(_batch(planner, rows, a.mass, a.jobs, a.out, a.quiet, a.scheduler))
+    if a.ft_log is not None:
+        from dmgplan.estimation.readings import estimate_from_readings
+
+        estimate, source = estimate_from_readings(a.ft_log, t, reading={"topics": a.topics, "start": starts, "dmg": dmg})
+        plan = planner.plan_from_estimate(estimate, str(a.ft_log), a.mass, robust=not a.no_robust)
+        if source is not None:
+            plan["estimate"]["bag"] = source
+        notes.append(f"dmgplan: estimated COM {np.round(estimate.p_com * 1000, 1).tolist()} mm, objects "
+                     f"{plan['mass']['objects_kg']:.3f} kg from {a.ft_log}")
+    else:
+        plan = planner.plan(xyz, a.mass)
+    emit_json(plan, a.out)
+    opt.notes(notes + [_summary(plan, t)], a.quiet)
 
 
 def _batch(planner, rows: list, mass, jobs: int, out: Path | None, quiet: bool, scheduler: str | None = None) -> int:

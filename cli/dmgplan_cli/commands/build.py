@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
-from dmgplan.errors import InputError
-
-from ..common import emit_json, err, handle_errors, progress_callback, setup_logging
+from .. import options as opt
+from .. import params as P
+from ..common import emit_json, err, handle_errors, progress_callback, quiet_level, setup_logging
+from ..multivalue import numbers_command
 
 
 def _default_out(name: str) -> Path:
@@ -20,31 +22,30 @@ def _default_out(name: str) -> Path:
 def register(app: typer.Typer) -> None:
     """Add the ``build`` command to ``app``."""
 
-    @app.command("build")
+    @app.command("build", cls=numbers_command())
     @handle_errors
     def build(
-        tray: str | None = typer.Argument(
-            None, metavar="TRAY",
-            help="Tray config (YAML), bundled tray name (paper_tray, paper_tray_tall, pybullet_tray, l_plate) or a mesh "
-                 "file (STL, OBJ, PLY, OFF). Default: paper_tray."),
-        units: str | None = typer.Option(
-            None, "--units", "-u", help="Unit of the mesh file's coordinates: mm, m, cm or in (overrides the config's)."),
-        scale: float | None = typer.Option(None, "--scale", help="Extra scale factor applied after the unit (e.g. a URDF's 0.5)."),
-        gripper: str | None = typer.Option(
-            None, "--gripper", "-g", help="Gripper YAML or bundled name (default: the config's, else yumi)."),
-        step: float | None = typer.Option(
-            None, "--step", help="Spacing of the contact points, mm (default: the tray config's, else 5)."),
-        angle_step: float | None = typer.Option(
-            None, "--angle-step", help="Orientation sampling, degrees; must divide 360 (default: the config's, else 5)."),
-        slide_step: float = typer.Option(2.5, "--slide-step", help="Spacing of the collision checks along an edge's slide, mm."),
-        rotation_weight: float = typer.Option(
-            0.0, "--rotation-weight", help="Metres of edge length added per radian of change of the arcs' middles."),
-        smooth_angle: float = typer.Option(
-            10.0, "--smooth-angle", help="Largest angle (degrees) between adjacent faces of one smooth region."),
-        out: Path | None = typer.Option(
-            None, "--out", "-o", help="Output DMG JSON (default: <tray name>.dmg.json in the current folder; '-' = stdout)."),
-        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary line, no progress bar; warnings only."),
-        no_progress: bool = typer.Option(False, "--no-progress", help="No progress bar (it is drawn only on a terminal anyway)."),
+        tray: P.TrayArg = None,
+        tray_opt: P.Tray = None,
+        units: P.Units = None,
+        scale: P.Scale = None,
+        gripper: P.Gripper = None,
+        step: P.Step = None,
+        angle_step: P.AngleStep = None,
+        slide_step: Annotated[str, typer.Option(
+            "--slide-step", metavar="MM", help="Spacing of the collision checks along an edge's slide: mm, or with a unit.",
+            rich_help_panel=P.DMG_PANEL)] = "2.5",
+        rotation_weight: Annotated[float, typer.Option(
+            "--rotation-weight", help="Metres of edge length added per radian of change of the arcs' middles.",
+            rich_help_panel=P.DMG_PANEL)] = 0.0,
+        smooth_angle: Annotated[float, typer.Option(
+            "--smooth-angle", metavar="DEG", help="Largest angle (degrees) between adjacent faces of one smooth region.",
+            rich_help_panel=P.DMG_PANEL)] = 10.0,
+        out: P.out("the DMG JSON", "<tray name>.dmg.json in the current folder") = None,
+        quiet: P.Quiet = False,
+        no_progress: Annotated[bool, typer.Option(
+            "--no-progress", help="No progress bar (it is drawn only on a terminal anyway).",
+            rich_help_panel=P.OUTPUT_PANEL)] = False,
     ) -> None:
         """Build the Dexterous Manipulation Graph of a tray and write it as DMG JSON (docs/dmg.md).
 
@@ -57,21 +58,20 @@ def register(app: typer.Typer) -> None:
 
         dmgplan build pybullet_tray --step 10 --angle-step 10 --out - | jq .components
         """
+        quiet = quiet_level(quiet)
         setup_logging(quiet)
         from dmgplan.dmg.build import build_dmg
-        from dmgplan.model.tray import Tray
 
-        for opt, v in (("--step", step), ("--slide-step", slide_step)):
-            if v is not None and not (math.isfinite(v) and v > 0):
-                raise InputError(f"{opt} must be a positive length in mm, got {v:g}")
-        t = Tray.load(tray, units=units, scale=scale, gripper=gripper)
-        step_m = step / 1000.0 if step is not None else t.config.dmg.get("step", 0.005)
-        angle_rad = math.radians(angle_step) if angle_step is not None else t.config.dmg.get("angle_step", math.radians(5.0))
+        step_m, angle_rad = opt.resolution(step, angle_step)
+        slide_mm = opt.length_mm(slide_step, "--slide-step")
+        t = opt.load_tray(opt.tray_ref(tray, tray_opt), units, scale, quiet, gripper)
+        step_m = step_m if step_m is not None else t.config.dmg.get("step", 0.005)
+        angle_rad = angle_rad if angle_rad is not None else t.config.dmg.get("angle_step", math.radians(5.0))
         dest = out if out is not None else _default_out(t.name)
-        cb, close = progress_callback(not (quiet or no_progress), "building DMG")
+        cb, close = progress_callback(not (quiet or no_progress), f"building the DMG of {t.name}", "points")
         try:
             dmg = build_dmg(t, step=step_m, angle_step=angle_rad, smooth_angle=math.radians(smooth_angle),
-                            slide_step=slide_step / 1000.0, rotation_weight=rotation_weight, progress=cb)
+                            slide_step=slide_mm / 1000.0, rotation_weight=rotation_weight, progress=cb)
         finally:
             close()
         emit_json(dmg.to_dict(), dest)

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import io
 import math
+import sys
+import tempfile
 from pathlib import Path
+from typing import Annotated
 
 import numpy as np
 import typer
@@ -13,10 +16,26 @@ from dmgplan.errors import InputError
 from dmgplan.io.jsonio import atomic_write
 
 from .. import options as opt
-from ..common import emit_json, err, handle_errors, setup_logging
+from .. import params as P
+from ..common import emit_json, err, handle_errors, quiet_level, setup_logging
 from ..multivalue import numbers_command, parse_numbers
 
 VIZ_HINT = "pip install dmgplan[viz]"
+PANEL_FILTER = "Kalman filter"
+
+
+def _stdin_log(log: Path) -> Path:
+    """``-``: the CSV log read from stdin, kept in a temporary file for the reader; else ``log``."""
+    if str(log) != "-":
+        return log
+    import atexit
+    import os
+
+    fd, name = tempfile.mkstemp(prefix="dmgplan-stdin-", suffix=".csv")  # private, removed at exit
+    atexit.register(lambda: os.path.exists(name) and os.unlink(name))
+    with os.fdopen(fd, "wb") as fh:
+        fh.write(sys.stdin.buffer.read() if hasattr(sys.stdin, "buffer") else sys.stdin.read().encode())
+    return Path(name)
 
 
 def sensor_rotations(specs: list[str]) -> dict[int, np.ndarray]:
@@ -91,20 +110,26 @@ def _require_matplotlib():
     return plt
 
 
-def plot_convergence(est, path: Path, plt) -> None:
-    """PNG of the estimate of x, y, z (mm) against time with its 2-sigma band, and the innovations."""
+def plot_convergence(est, path: Path, plt, truth=None) -> None:
+    """Figure of the estimate of x, y, z (mm) against time with its 2-sigma band, the prior, the true COM
+    when known (``truth``, m), and the innovations; PNG, SVG or PDF from ``path``'s suffix."""
     fig, axes = plt.subplots(4, 1, figsize=(7, 8), sharex=True)
     t = est.t
     for i, (ax, name) in enumerate(zip(axes[:3], "xyz")):
         m, s = est.history[:, i] * 1e3, est.history_std[:, i] * 1e3
-        ax.fill_between(t, m - 2 * s, m + 2 * s, alpha=0.25, label="2 sigma")
-        ax.plot(t, m, lw=1.2, label="estimate")
-        ax.axhline(est.prior_mean[i] * 1e3, ls=":", c="gray", lw=0.8, label="prior")
-        ax.set_ylabel(f"{name} (mm)")
         lo, hi = np.percentile(m, [1, 99])
         pad = max(hi - lo, 1.0)
-        ax.set_ylim(lo - pad, hi + pad)
-    axes[0].legend(loc="upper right", fontsize=8)
+        ylim = (lo - pad, hi + pad)
+        # the band is drawn where it is informative: clipped to the panel, so early wide sigmas do not fill it
+        ax.fill_between(t, np.maximum(m - 2 * s, ylim[0]), np.minimum(m + 2 * s, ylim[1]), alpha=0.2, lw=0,
+                        label="2 sigma (clipped)")
+        ax.plot(t, m, lw=1.2, label="estimate")
+        ax.axhline(est.prior_mean[i] * 1e3, ls=":", c="gray", lw=0.8, label="prior")
+        if truth is not None and i < len(truth):
+            ax.axhline(truth[i] * 1e3, ls="--", c="k", lw=0.9, label="true COM")
+        ax.set_ylabel(f"{name} (mm)")
+        ax.set_ylim(*ylim)
+    axes[0].legend(loc="upper right", fontsize=8, ncol=4)
     axes[0].set_title(f"COM estimate from {Path(est.source).name}: rank {est.rank}")
     ax = axes[3]
     ax.plot(t, est.mahalanobis, lw=0.8, label="innovation (sigmas)")
@@ -115,8 +140,9 @@ def plot_convergence(est, path: Path, plt) -> None:
     ax.set_xlabel("t (s)")
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
+    fmt = {".svg": "svg", ".pdf": "pdf"}.get(Path(path).suffix.lower(), "png")
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
+    fig.savefig(buf, format=fmt, dpi=110, metadata={"Date": None} if fmt != "png" else None)
     plt.close(fig)
     atomic_write(path, buf.getvalue())
 
@@ -131,7 +157,7 @@ def _source_line(src: dict | None) -> str:
 
 
 def _summary(est) -> str:
-    p = np.round(est.p_com * 1e3, 2).tolist()
+    p = np.round(est.p_com * 1e3, 1).tolist()
     ax = np.round(est.ellipse_axes * 1e3, 2).tolist()
     unobs = "" if est.unobservable_direction is None else (
         f"; unobservable direction {np.round(est.unobservable_direction, 3).tolist()} kept from the prior")
@@ -144,65 +170,88 @@ def _summary(est) -> str:
 def register(app: typer.Typer) -> None:
     """Add the ``estimate`` command to ``app``."""
 
-    @app.command("estimate", cls=numbers_command({"--sensor-frame": 4, "--sensor-offset": 4, "--start": 2, "--time-range": 2}))
+    @app.command("estimate", cls=numbers_command(P.numbers("--sensor-frame", "--sensor-offset", "--start", time_range=2, truth=3)))
     @handle_errors
     def estimate(
-        log: Path = typer.Argument(..., help="Force-torque log: CSV (columns t, f1x..tau2z, p1x..p2z [, nx, ny, nz]), "
-                                             "ROS 1 .bag file or ROS 2 bag folder (sqlite3 or mcap; the ros extra)."),
-        tray: str | None = typer.Option(None, "--tray", help="Tray config (YAML or bundled name); default the paper tray."),
-        prior: tuple[float, float, float] | None = typer.Option(
-            None, "--prior", metavar="X Y Z", help="Prior COM (m); default the tray's own COM."),
-        prior_std: float = typer.Option(0.1, "--prior-std", help="Prior std of each coordinate (m)."),
-        process_noise: float = typer.Option(0.01, "--process-noise", help="Q, times I (m^2/s); 0 for a constant COM."),
-        observation_noise: str = typer.Option(
-            "0.1", "--observation-noise", help="R, times I ((N m)^2 per sample), or 'auto' (from the residuals)."),
-        gate: float | None = typer.Option(
-            None, "--gate", help="Reject samples whose innovation exceeds this many sigmas (off by default)."),
-        max_tilt: float = typer.Option(60.0, "--max-tilt", help="Largest angle (deg) between f1 + f2 and the tray normal."),
-        sensor_frame: list[str] = typer.Option(
-            [], "--sensor-frame", metavar="ARM R P Y",
-            help="Sensor frame orientation of an arm in the tray frame, roll pitch yaw in degrees; repeatable."),
-        sensor_offset: list[str] = typer.Option(
-            [], "--sensor-offset", metavar="ARM X Y Z",
-            help="Sensor origin minus grasp point of an arm (tray frame, m): moves its torques to the grasp point; repeatable."),
-        topics: tuple[str, str] | None = typer.Option(
-            None, "--topics", metavar="T1 T2", help="Bag: WrenchStamped topics of gripper 1 and 2 (default: the bag's two)."),
-        max_skew: float = typer.Option(0.005, "--max-skew", help="Bag: largest header stamp difference of a pair (s)."),
-        time_range: str | None = typer.Option(
-            None, "--time-range", metavar="T0 T1", help="Use the samples with T0 <= t <= T1 (s; a bag's header stamps)."),
-        start: str | None = typer.Option(
-            None, "--start", metavar="N1 N2", help="Bag: grasp node ids of gripper 1 and 2 (default: the tray's start grasps)."),
-        dmg_file: Path | None = typer.Option(None, "--dmg", help="With --start: the DMG JSON of the node ids (default: built/cached)."),
-        out: Path | None = typer.Option(None, "--out", "-o", help="Write the JSON here (default: stdout)."),
-        plot: Path | None = typer.Option(None, "--plot", help="Convergence plot (PNG); needs the viz extra."),
-        summary_only: bool = typer.Option(False, "--summary", help="Leave the per-sample arrays out of the JSON."),
-        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary line; warnings only."),
+        log: Annotated[Path, typer.Argument(
+            help="Force-torque log: CSV (columns t, f1x..tau2z, p1x..p2z [, nx, ny, nz]), ROS 1 .bag file or ROS 2 bag "
+                 "folder (sqlite3 or mcap; the ros extra); '-': a CSV on stdin.")],
+        tray: P.Tray = None,
+        units: P.Units = None,
+        scale: P.Scale = None,
+        prior: Annotated[tuple[float, float, float] | None, typer.Option(
+            "--prior", metavar="X Y Z", help="Prior COM (m); default the tray's own COM.", rich_help_panel=PANEL_FILTER)] = None,
+        prior_std: Annotated[float, typer.Option("--prior-std", help="Prior std of each coordinate (m).",
+                                                 rich_help_panel=PANEL_FILTER)] = 0.1,
+        process_noise: Annotated[float, typer.Option(
+            "--process-noise", help="Q, times I (m^2/s); 0 for a constant COM.", rich_help_panel=PANEL_FILTER)] = 0.01,
+        observation_noise: Annotated[str, typer.Option(
+            "--observation-noise", help="R, times I ((N m)^2 per sample), or 'auto' (from the residuals).",
+            rich_help_panel=PANEL_FILTER)] = "0.1",
+        gate: Annotated[float | None, typer.Option(
+            "--gate", help="Reject samples whose innovation exceeds this many sigmas (off by default).",
+            rich_help_panel=PANEL_FILTER)] = None,
+        max_tilt: Annotated[float, typer.Option(
+            "--max-tilt", metavar="DEG", help="Largest angle (deg) between f1 + f2 and the tray normal.",
+            rich_help_panel=PANEL_FILTER)] = 60.0,
+        sensor_frame: P.SensorFrame = [],  # noqa: B006 - typer's declaration, never mutated
+        sensor_offset: P.SensorOffset = [],  # noqa: B006
+        topics: P.Topics = None,
+        max_skew: Annotated[float, typer.Option("--max-skew", help="Bag: largest header stamp difference of a pair (s).",
+                                                rich_help_panel=P.SENSORS_PANEL)] = 0.005,
+        time_range: Annotated[str | None, typer.Option(
+            "--time-range", metavar="T0 T1", help="Use the samples with T0 <= t <= T1 (s; a bag's header stamps).",
+            rich_help_panel=PANEL_FILTER)] = None,
+        start: Annotated[str | None, typer.Option(
+            "--start", metavar="N1 N2", help="Bag: grasp node ids of gripper 1 and 2 (default: the tray's start grasps).",
+            rich_help_panel=P.SENSORS_PANEL)] = None,
+        dmg_file: Annotated[Path | None, typer.Option(
+            "--dmg", help="With --start: the DMG JSON of the node ids (default: built/cached).",
+            rich_help_panel=P.SENSORS_PANEL)] = None,
+        out: P.Out = None,
+        plot: Annotated[Path | None, typer.Option("--plot", help="Convergence plot (PNG, SVG or PDF); needs the viz extra.",
+                                                  rich_help_panel=P.OUTPUT_PANEL)] = None,
+        samples: Annotated[bool, typer.Option(
+            "--samples", help="Include the per-sample series (time, estimate, innovation, ...) in the JSON.",
+            rich_help_panel=P.OUTPUT_PANEL)] = False,
+        summary_only: Annotated[bool, typer.Option(
+            "--summary", hidden=True, help="Leave the per-sample series out of the JSON (the default).")] = False,
+        truth: Annotated[str | None, typer.Option(
+            "--truth", metavar="X Y Z", help="The true COM when known (m): drawn on --plot as a line.",
+            rich_help_panel=P.OUTPUT_PANEL)] = None,
+        quiet: P.Quiet = False,
     ) -> None:
         """Estimate the centre of mass of tray + objects from a force-torque log (JSON on stdout).
 
         Kalman filter of WB eq. 12-14: state p_com, z = (tau1 + tau2)/2 - S(f_com)(r1' p2 + r2' p1), C = -S(f_com).
         The component along f_com is not observable and is kept from the prior. See docs/estimation.md.
+        The JSON holds the estimate, its covariance and the 2-sigma ellipse; --samples adds the per-sample series.
+
+        Example: dmgplan estimate log.csv --out estimate.json
+
+        Example: dmgplan estimate log.csv --samples --plot estimate.png --out estimate.json
         """
+        quiet = quiet_level(quiet)
         setup_logging(quiet)
         plt = _require_matplotlib() if plot is not None else None
         if plot is not None and not (plot.parent if str(plot.parent) else Path(".")).is_dir():
             raise InputError(f"cannot write the plot {plot}: folder {plot.parent} does not exist")
         from dmgplan.estimation.readings import estimate_from_readings
-        from dmgplan.model.tray import Tray
 
         if not (math.isfinite(max_tilt) and 0 < max_tilt < 90):
             raise InputError(f"--max-tilt must be between 0 and 90 degrees, got {max_tilt}")
-        t = Tray.load(tray)
+        t = opt.load_tray(tray, units, scale, quiet)
+        log = _stdin_log(log)
         reading = reading_options(t, topics, max_skew, time_range, sensor_frame, sensor_offset, start, dmg_file)
         est, source = estimate_from_readings(
             log, t, reading=reading, prior_mean=prior, prior_std=prior_std, process_noise=process_noise,
             observation_noise=_observation_noise(observation_noise), gate=gate, max_tilt=math.radians(max_tilt),
         )
-        doc = est.to_dict(samples=not summary_only)
+        doc = est.to_dict(samples=samples and not summary_only)
         if source is not None:
             doc["source"] = source
         emit_json(doc, out)
         if plt is not None:
-            plot_convergence(est, plot, plt)
+            plot_convergence(est, plot, plt, parse_numbers(truth, "--truth", (2, 3), "X Y [Z] (m)"))
         if not quiet:
             err("\n".join(x for x in (_source_line(source), _summary(est)) if x))

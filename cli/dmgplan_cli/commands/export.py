@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
 from dmgplan.errors import InputError
 
-from ..common import emit_text, err, handle_errors, setup_logging
+from .. import options as opt
+from .. import params as P
+from ..common import emit_text, err, handle_errors, quiet_level, setup_logging
 from ..multivalue import numbers_command, parse_numbers
 
 SUFFIX_FORMAT = {".csv": "csv", ".yaml": "yaml", ".yml": "yaml", ".glb": "glb"}
@@ -35,18 +38,20 @@ def register(app: typer.Typer) -> None:
     @app.command("export", cls=numbers_command({"--tray-pose": 7}))
     @handle_errors
     def export(
-        file: Path = typer.Argument(..., metavar="FILE", help="A plan JSON (dmgplan balance) or a DMG JSON (dmgplan build)."),
-        fmt: str | None = typer.Option(None, "--format", "-f",
-                                       help="csv or yaml (a plan's poses), glb (a DMG); default from --out's suffix."),
+        file: Path = typer.Argument(..., metavar="FILE",
+                                    help="A plan JSON (dmgplan balance) or a DMG JSON (dmgplan build); '-': stdin."),
+        fmt: P.fmt("csv or yaml (a plan's poses), glb (a DMG); default from --out's suffix.") = None,
         tray_pose: str | None = typer.Option(
             None, "--tray-pose", metavar="X Y Z QX QY QZ QW",
             help="The tray's pose in the robot base frame: position (m) and unit quaternion, scalar last "
                  "(default identity: poses stay in the tray frame)."),
-        out: Path | None = typer.Option(None, "--out", "-o", help="File to write (default stdout; glb needs --out)."),
-        tray: str | None = typer.Option(
-            None, "--tray", help="Tray config, bundled name or mesh (glb: the mesh to include; default the one FILE records)."),
-        no_tray: bool = typer.Option(False, "--no-tray", help="glb: leave the tray mesh out."),
-        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary line; warnings only."),
+        out: P.out("the export", "stdout; glb needs --out") = None,
+        tray: P.tray("Tray config, bundled name or mesh (glb: the mesh to include; default the one FILE records).") = None,
+        units: P.Units = None,
+        scale: P.Scale = None,
+        no_tray: Annotated[bool, typer.Option("--no-tray", help="glb: leave the tray mesh out.",
+                                              rich_help_panel=P.TRAY_PANEL)] = False,
+        quiet: P.Quiet = False,
     ) -> None:
         """Export a plan's gripper poses in the robot base frame, or a DMG for a 3D viewer.
 
@@ -59,12 +64,12 @@ def register(app: typer.Typer) -> None:
 
         dmgplan export paper_tray.dmg.json --format glb --out dmg.glb
         """
+        quiet = quiet_level(quiet)
         setup_logging(quiet)
-        from dmgplan.io.documents import file_kind, load_tray_for
+        from dmgplan.io.documents import file_kind
         from dmgplan.io.export import export_glb, export_plan
-        from dmgplan.io.jsonio import read_json
 
-        doc = read_json(file)
+        doc = opt.read_document(file)
         kind = file_kind(doc, str(file))
         if kind == "place":
             raise InputError(f"{file}: a placement map has no poses to export; export a plan, a gait or a DMG")
@@ -75,13 +80,13 @@ def register(app: typer.Typer) -> None:
                 raise InputError("--tray-pose applies to a plan's poses; a DMG is exported in the tray frame")
             if out is None or str(out) == "-":
                 raise InputError("glb is a binary file: give --out FILE.glb")
-            t = None if no_tray else load_tray_for(doc.get("tray"), tray)
+            t = None if no_tray else opt.tray_for_document(doc, tray, units, scale, quiet)
             info = export_glb(doc, out, t)
             if not quiet:
                 err(f"dmgplan: wrote {info['out']} ({info['bytes'] / 1024:.0f} KiB): "
                     f"{'tray mesh, ' if t is not None else ''}{info['nodes']} nodes, {info['edges']} edges")
             return
-        t = load_tray_for(doc.get("tray"), tray) if tray is not None else None
+        t = opt.tray_for_document(doc, tray, units, scale, quiet) if tray is not None or units is not None else None
         text = export_plan(doc, fmt, pose, None, t)
         emit_text(text, out)
         if not quiet:

@@ -8,27 +8,32 @@ import typer
 
 from dmgplan.dmg.authors import load_authors_dmg
 
-from ..common import emit_json, err, handle_errors, setup_logging
+from .. import params as P
+from ..common import emit_json, err, handle_errors, quiet_level, setup_logging
+from ..multivalue import numbers_command
 
 
 def register(app: typer.Typer) -> None:
     """Add the ``import-dmg`` command to ``app``."""
 
-    @app.command("import-dmg")
+    @app.command("import-dmg", cls=numbers_command())
     @handle_errors
     def import_dmg(
         folder: Path = typer.Argument(..., help="Folder with the authors' graph_<name>.txt, node_angle_<name>.txt, "
                                                 "node_component_<name>.txt, component_normal_<name>.txt, node_position_<name>.txt."),
-        out: Path | None = typer.Option(None, "--out", "-o", help="Write the DMG JSON here (default: stdout)."),
+        out: P.out("the DMG JSON") = None,
         name: str | None = typer.Option(None, "--name", help="The files' common suffix, e.g. tray_13_20 "
                                                               "(default: detected from the single graph_*.txt)."),
-        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary line; warnings only."),
+        quiet: P.Quiet = False,
     ) -> None:
         """Import a DMG written by the authors' C++ code (their text format) as dmgplan DMG JSON.
 
         Angles are converted to dmgplan's convention, positions are the authors' mid-plane grasp points (width 0),
         edge length = Euclidean distance. See docs/dmg_import.md.
+
+        Example: dmgplan import-dmg tests/data/dmg_tray_13_20 --out authors.dmg.json
         """
+        quiet = quiet_level(quiet)
         setup_logging(quiet)
         dmg = load_authors_dmg(folder, name)
         emit_json(dmg.to_dict(), out)

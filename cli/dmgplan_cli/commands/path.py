@@ -6,7 +6,8 @@ from pathlib import Path
 
 import typer
 
-from ..common import emit_json, err, handle_errors, setup_logging
+from .. import params as P
+from ..common import emit_json, err, handle_errors, quiet_level, setup_logging
 from ..multivalue import numbers_command, parse_numbers
 
 BOX_FORM = "CX CY CZ SX SY SZ (box centre and full size, m, tray frame)"
@@ -15,23 +16,18 @@ BOX_FORM = "CX CY CZ SX SY SZ (box centre and full size, m, tray frame)"
 def register(app: typer.Typer) -> None:
     """Add the ``path`` command to ``app``."""
 
-    @app.command("path", cls=numbers_command({"--obstacle-box": 6}))
+    @app.command("path", cls=numbers_command(P.numbers("--object-box")))
     @handle_errors
     def path(
         dmg_file: Path = typer.Option(..., "--dmg", help="DMG JSON file (dmgplan build / import-dmg)."),
         source: str = typer.Option(..., "--from", help="Start node: an id (12) or a label of an imported DMG (1:0)."),
         target: str = typer.Option(..., "--to", help="Goal node: an id or a label."),
-        obstacle_box: list[str] = typer.Option(
-            [], "--obstacle-box", metavar="CX CY CZ SX SY SZ",
-            help="An axis-aligned box obstacle: centre and full size in m, tray frame; repeatable (box1, box2, ...)."),
-        block: bool = typer.Option(False, "--block", help="Block edges whose slide hits an obstacle instead of penalising them."),
-        penalty_factor: float = typer.Option(
-            1000.0, "--penalty-factor", help="Cost multiplier of an edge whose slide hits an obstacle (>= 1)."),
-        gripper: str | None = typer.Option(
-            None, "--gripper", "-g",
-            help="Gripper YAML or bundled name for the obstacle checks (default: the one recorded in the DMG)."),
-        out: Path | None = typer.Option(None, "--out", "-o", help="Write the path JSON here (default: stdout)."),
-        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary line; warnings only."),
+        object_box: P.ObjectBox = [],  # noqa: B006 - typer's declaration, never mutated
+        block: P.Block = False,
+        penalty_factor: P.PenaltyFactor = 1000.0,
+        gripper: P.Gripper = None,
+        out: P.out("the path JSON") = None,
+        quiet: P.Quiet = False,
     ) -> None:
         """Shortest in-hand path of one gripper between two DMG nodes (Dijkstra), around box obstacles.
 
@@ -39,16 +35,17 @@ def register(app: typer.Typer) -> None:
         (or are removed with --block); the JSON lists them under penalised_edges (edge index -> obstacle names).
         Exit code 1 when the goal cannot be reached. Example:
 
-        dmgplan path --dmg paper_tray.dmg.json --from 12 --to 340 --obstacle-box 0.0 -0.09 0.02 0.04 0.04 0.03
+        dmgplan path --dmg paper_tray.dmg.json --from 12 --to 340 --object-box 0.0 -0.09 0.02 0.04 0.04 0.03
         """
+        quiet = quiet_level(quiet)
         setup_logging(quiet)
         from dmgplan.dmg.graph import DMG
         from dmgplan.dmg.obstacles import Obstacle
         from dmgplan.planning.inhand import plan_inhand_path
 
         boxes = []
-        for i, spec in enumerate(obstacle_box, start=1):
-            v = parse_numbers(spec, "--obstacle-box", (6,), BOX_FORM)
+        for i, spec in enumerate(object_box, start=1):
+            v = parse_numbers(spec, "--object-box", (6,), BOX_FORM)
             boxes.append(Obstacle.box(v[:3], v[3:], name=f"box{i}"))
         dmg = DMG.load(dmg_file)
         res = plan_inhand_path(dmg, source, target, boxes, gripper=gripper, factor=penalty_factor, block=block)

@@ -2,37 +2,45 @@
 
 from __future__ import annotations
 
-import math
-from pathlib import Path
+from typing import Annotated
 
 import typer
 
-from dmgplan.errors import InputError
-
 from .. import options as opt
-from ..common import emit_json, err, handle_errors, setup_logging
+from .. import params as P
+from ..common import emit_json, err, handle_errors, quiet_level, setup_logging
 from ..multivalue import numbers_command, parse_numbers
+
+PANEL_BOX = "The box to place"
 
 
 def register(app: typer.Typer) -> None:
     """Add the ``place`` command to ``app``."""
 
-    @app.command("place", cls=numbers_command({"--size": 3, "--start": 2, "--object-box": 6}))
+    @app.command("place", cls=numbers_command(P.numbers("--start", "--object-box", size=3)))
     @handle_errors
     def place(
-        tray: str | None = typer.Argument(None, help="Tray config (YAML), bundled name or mesh; default the paper tray."),
-        size: str = typer.Option(..., "--size", metavar="SX SY SZ", help="The box to place (m), axis-aligned."),
-        mass: float = typer.Option(..., "--mass", help="Its mass (kg)."),
-        start: str | None = typer.Option(None, "--start", metavar="N1 N2", help="Nodes the grippers hold (default: the tray's start grasps)."),
-        dmg_file: Path | None = typer.Option(None, "--dmg", help="Use this DMG JSON instead of building (or the cache)."),
-        step: float = typer.Option(5.0, "--step", help="Grid step (mm) of the box's centre."),
-        dmg_step: float | None = typer.Option(None, "--dmg-step", help="DMG step (mm) when building; default the tray's."),
-        no_cache: bool = typer.Option(False, "--no-cache", help="Do not read or write the DMG cache."),
-        obj: list[Path] = typer.Option([], "--object", help="Object YAML already on the tray (obstacle + mass); repeatable."),
-        object_box: list[str] = typer.Option([], "--object-box", metavar="CX CY CZ SX SY SZ", help="A box already on the tray (m); repeatable."),
-        object_mass: list[float] = typer.Option([], "--object-mass", help="Mass (kg) of each --object-box, in order."),
-        out: Path | None = typer.Option(None, "--out", "-o", help="Write the JSON here; default stdout."),
-        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary on stderr."),
+        tray: P.TrayArg = None,
+        tray_opt: P.Tray = None,
+        units: P.Units = None,
+        scale: P.Scale = None,
+        size: Annotated[str, typer.Option("--size", metavar="SX SY SZ", help="The box to place (m), axis-aligned.",
+                                          rich_help_panel=PANEL_BOX)] = ...,
+        mass: Annotated[float, typer.Option("--mass", metavar="KG", help="Its mass (kg).", rich_help_panel=PANEL_BOX)] = ...,
+        grid_step: Annotated[str, typer.Option(
+            "--grid-step", metavar="MM", help="Grid step of the box's centre: mm, or with a unit (5mm, 0.005m).",
+            rich_help_panel=PANEL_BOX)] = "5",
+        start: Annotated[str | None, typer.Option(
+            "--start", metavar="N1 N2", help="Nodes the grippers hold (default: the tray's start grasps).",
+            rich_help_panel=P.COM_PANEL)] = None,
+        dmg_file: P.DmgFile = None,
+        step: P.Step = None,
+        no_cache: P.NoCache = False,
+        obj: P.Objects = [],  # noqa: B006 - typer's declaration, never mutated
+        object_box: P.ObjectBox = [],  # noqa: B006
+        object_mass: P.ObjectMass = [],  # noqa: B006
+        out: P.Out = None,
+        quiet: P.Quiet = False,
     ) -> None:
         """Where to put a box on the tray while the grippers hold it still (no sliding).
 
@@ -41,24 +49,24 @@ def register(app: typer.Typer) -> None:
         dmgplan.place/1, docs/plan.md): the best placement (least torque error, ties to the most margin), every feasible
         placement, the grid and the zero-torque line. 'dmgplan show' draws it as a heat map.
         Exit codes: 0 ok, 1 no feasible placement (the message names the binding constraint), 2 bad input.
-        Example: dmgplan place --size 0.06 0.06 0.08 --mass 0.3
+        --step is the DMG's step (as in every command); --grid-step the grid's.
+
+        Example: dmgplan place --size 0.06 0.06 0.08 --mass 0.3 --grid-step 10 --out place.json
         """
+        quiet = quiet_level(quiet)
         setup_logging(quiet)
-        from dmgplan.model.tray import Tray
         from dmgplan.planning.place import PlaceProblem
         from dmgplan.planning.place import place as run_place
 
         sz = parse_numbers(size, "--size", (3,), "SX SY SZ (m)")
-        if not (math.isfinite(step) and step > 0):
-            raise InputError(f"--step must be a positive length in mm, got {step:g}")
-        if not (math.isfinite(mass) and mass > 0):
-            raise InputError(f"--mass must be a positive number (kg), got {mass:g}")
-        opt.positive(dmg_step, "--dmg-step", "length in mm")
+        grid_mm = opt.length_mm(grid_step, "--grid-step")
+        opt.mass_kg(mass, "--mass", positive=True)
+        opt.resolution(step, None)
         starts = opt.node_ids(start)
-        t = Tray.load(tray)
-        objects = opt.objects(obj, object_box, object_mass)
-        dmg, _ = opt.load_dmg(t, dmg_file, dmg_step, None, no_cache, quiet)
-        problem = PlaceProblem.create(t, dmg, sz, mass, objects, starts, step / 1000)
+        t = opt.load_tray(opt.tray_ref(tray, tray_opt), units, scale, quiet)
+        objects = opt.objects(obj, object_box, object_mass, 0.0, quiet)
+        dmg, _ = opt.load_dmg(t, dmg_file, step, None, no_cache, quiet)
+        problem = PlaceProblem.create(t, dmg, sz, mass, objects, starts, grid_mm / 1000)
         doc = run_place(problem)
         emit_json(doc, out)
         if not quiet:
@@ -67,4 +75,4 @@ def register(app: typer.Typer) -> None:
             err(f"dmgplan: {c['ok']} of {sum(c.values())} placements feasible; best centre "
                 f"({b['center'][0] * 1000:.0f}, {b['center'][1] * 1000:.0f}) mm: |tau_e| {b['torque_error_Nm']:.4f} N m, "
                 f"forces {b['force_N'][0]:.3f} / {b['force_N'][1]:.3f} N, margin {b['margin']:.2f}; "
-                f"{doc['compute_time_s']:.2f} s")
+                f"computed in {doc['compute_time_s']:.2f} s")

@@ -4,12 +4,16 @@ GIF or MP4 (the viz extra)."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
 from dmgplan.errors import InputError
 
-from ..common import err, handle_errors, setup_logging
+from .. import options as opt
+from .. import params as P
+from ..common import err, handle_errors, quiet_level, setup_logging
+from ..multivalue import numbers_command
 
 
 def _default_out(src: Path, profile: bool) -> Path:
@@ -21,20 +25,22 @@ def _default_out(src: Path, profile: bool) -> Path:
 def register(app: typer.Typer) -> None:
     """Add the ``show`` command to ``app``."""
 
-    @app.command("show")
+    @app.command("show", cls=numbers_command())
     @handle_errors
     def show(
         file: Path = typer.Argument(..., metavar="FILE",
                                     help="A DMG JSON (dmgplan build / import-dmg) or a plan JSON (dmgplan balance)."),
-        out: Path | None = typer.Option(None, "--out", "-o",
-                                        help="PNG to write (default: FILE's name with .png, .profile.png with --profile); "
-                                             ".gif or .mp4 (needs ffmpeg): an animation of a plan or gait."),
+        out: Annotated[Path | None, typer.Option(
+            "--out", "-o", metavar="FILE",
+            help="Figure to write: .png, .svg or .pdf (default: FILE's name with .png, .profile.png with --profile); "
+                 ".gif or .mp4 (needs ffmpeg): an animation of a plan or gait.", rich_help_panel=P.OUTPUT_PANEL)] = None,
         profile: bool = typer.Option(False, "--profile", help="For a plan: per-arm force and torque against time."),
-        tray: str | None = typer.Option(None, "--tray",
-                                        help="Tray config, bundled name or mesh to draw (default: the one FILE records)."),
+        tray: P.tray("Tray config, bundled name or mesh to draw (default: the one FILE records).") = None,
+        units: P.Units = None,
+        scale: P.Scale = None,
         fps: float = typer.Option(20.0, "--fps", help="Animation: frames per second of plan time."),
         max_frames: int = typer.Option(400, "--max-frames", help="Animation: at most this many frames (spread over the plan)."),
-        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary line; warnings only."),
+        quiet: P.Quiet = False,
     ) -> None:
         """Draw a DMG or a plan as a 150 dpi PNG (needs matplotlib: pip install 'dmgplan\\[viz]').
 
@@ -50,12 +56,15 @@ def register(app: typer.Typer) -> None:
         Examples: dmgplan show paper_tray.dmg.json --out dmg.png; dmgplan show plan.json --profile --out wrench.png;
         dmgplan show plan.json --out plan.gif
         """
+        quiet = quiet_level(quiet)
         setup_logging(quiet)
         from dmgplan.viz.show import show_file
         from dmgplan.viz.theme import require_matplotlib
 
         require_matplotlib()
         dest = out if out is not None else _default_out(file, profile)
+        if units is not None or scale is not None:
+            tray = opt.tray_for_document(opt.read_document(file), tray, units, scale, quiet)
         if dest.suffix.lower() in (".gif", ".mp4"):
             if profile:
                 raise InputError("--profile draws a PNG; an animation (.gif, .mp4) always shows the profile below")

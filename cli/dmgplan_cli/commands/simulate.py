@@ -10,10 +10,10 @@ import typer
 from dmgplan.errors import InputError
 from dmgplan.estimation.ftlog import format_log
 
-from ..common import emit_text, err, handle_errors, setup_logging
+from .. import options as opt
+from .. import params as P
+from ..common import emit_text, err, handle_errors, quiet_level, setup_logging
 from ..multivalue import numbers_command, parse_numbers
-
-COM_HELP = "Combined COM of tray + objects, x y \\[z] in m, tray frame (z: the tray's mid-plane), as for balance --com."
 
 
 def _slides(specs: list[str], n_samples: int):
@@ -46,11 +46,11 @@ def _check_format(fmt: str, out: Path | None, sensor_options: bool) -> None:
 def register(app: typer.Typer) -> None:
     """Add the ``simulate`` command to ``app``."""
 
-    @app.command("simulate", cls=numbers_command({"--com": 3, "--slide": 4, "--sensor-frame": 4, "--sensor-offset": 4}))
+    @app.command("simulate", cls=numbers_command(P.numbers("--com", "--sensor-frame", "--sensor-offset", slide=4)))
     @handle_errors
     def simulate(
-        com: str = typer.Option(..., "--com", metavar="X Y [Z]", help=COM_HELP),
-        mass: float = typer.Option(0.0, "--mass", help="Mass of the objects on the tray (kg), added to the tray's own."),
+        com: P.Com = None,
+        mass: P.mass("Mass of the objects on the tray (kg), added to the tray's own (default 0).") = None,
         samples: int = typer.Option(200, "--samples", "-n", help="Number of samples."),
         rate: float = typer.Option(100.0, "--rate", help="Sampling rate (Hz)."),
         noise_force: float = typer.Option(0.0, "--noise-force", help="Std of the Gaussian noise per force component (N)."),
@@ -64,17 +64,16 @@ def register(app: typer.Typer) -> None:
         slide: list[str] = typer.Option(
             [], "--slide", metavar="G X Y Z",
             help="Gripper G slides to (X, Y, Z) m during the log; repeatable (slides one after another)."),
-        seed: int | None = typer.Option(None, "--seed", help="Random seed (numpy Generator); same seed, same log."),
-        tray: str | None = typer.Option(None, "--tray", help="Tray config (YAML or bundled name); default the paper tray."),
-        fmt: str = typer.Option("csv", "--format", help="csv, or a ROS bag: bag1 (ROS 1 .bag), bag2 (ROS 2, sqlite3), mcap (ROS 2)."),
-        topics: tuple[str, str] | None = typer.Option(
-            None, "--topics", metavar="T1 T2", help="Bag: topics of gripper 1 and 2 (default /gripper1/ft_sensor/wrench ...)."),
-        sensor_frame: list[str] = typer.Option(
-            [], "--sensor-frame", metavar="ARM R P Y", help="Bag: the sensor of an arm is turned by roll pitch yaw (deg) in the tray frame."),
-        sensor_offset: list[str] = typer.Option(
-            [], "--sensor-offset", metavar="ARM X Y Z", help="Bag: sensor origin minus grasp point of an arm (tray frame, m)."),
-        out: Path | None = typer.Option(None, "--out", "-o", help="Write the CSV here (default: stdout); the bag file or folder (required)."),
-        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary line; warnings only."),
+        seed: P.Seed = None,
+        tray: P.Tray = None,
+        units: P.Units = None,
+        scale: P.Scale = None,
+        fmt: P.fmt("csv, or a ROS bag: bag1 (ROS 1 .bag), bag2 (ROS 2, sqlite3), mcap (ROS 2); default csv.") = None,
+        topics: P.Topics = None,
+        sensor_frame: P.SensorFrame = [],  # noqa: B006 - typer's declaration, never mutated
+        sensor_offset: P.SensorOffset = [],  # noqa: B006
+        out: P.out("the CSV (a bag: its file or folder, required)") = None,
+        quiet: P.Quiet = False,
     ) -> None:
         """Write a synthetic force-torque log (CSV) for a COM and mass at given grasps.
 
@@ -82,14 +81,18 @@ def register(app: typer.Typer) -> None:
         (WB eq. 1-9), plus Gaussian noise and an optional constant bias. Example:
         dmgplan simulate --com 0.04 -0.03 --mass 0.3 --samples 200 --noise-force 0.05 --noise-torque 0.005 --seed 1 --out log.csv
         """
+        quiet = quiet_level(quiet)
         setup_logging(quiet)
         from dmgplan.estimation.bags import FORMATS
         from dmgplan.estimation.simulate import simulate_tray_log
-        from dmgplan.model.tray import Tray
 
+        fmt = fmt or "csv"
         _check_format(fmt, out, bool(sensor_frame or sensor_offset or topics))
+        if com is None:
+            raise InputError("give the COM: --com X Y [Z] (m, tray frame)")
         xyz = parse_numbers(com, "--com", (2, 3), "X Y [Z] (m)")
-        t = Tray.load(tray)
+        mass = opt.mass_kg(mass) or 0.0
+        t = opt.load_tray(tray, units, scale, quiet)
         bias = None
         if bias1 is not None or bias2 is not None:
             bias = np.array([bias1 or (0.0,) * 6, bias2 or (0.0,) * 6])
@@ -116,5 +119,5 @@ def register(app: typer.Typer) -> None:
                       offsets=sensor_offsets(sensor_offset))
         if not quiet:
             dest = f" -> {out}" if out is not None and str(out) != "-" else ""
-            err(f"dmgplan: simulated {len(log)} samples, COM {np.round(truth, 6).tolist()} m, "
+            err(f"dmgplan: simulated {len(log)} samples, COM {np.round(truth * 1000, 1).tolist()} mm, "
                 f"total mass {t.config.mass + mass:.4g} kg{dest}")

@@ -4,23 +4,31 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
-from ..common import emit_json, err, handle_errors, setup_logging
+from .. import options as opt
+from .. import params as P
+from ..common import emit_json, err, handle_errors, quiet_level, setup_logging
+from ..multivalue import numbers_command
 
 
 def register(app: typer.Typer) -> None:
     """Add the ``verify`` command to ``app``."""
 
-    @app.command("verify")
+    @app.command("verify", cls=numbers_command())
     @handle_errors
     def verify(
-        plan: Path = typer.Argument(..., metavar="PLAN", help="A plan (balance) or gait JSON."),
-        dmg_file: Path | None = typer.Option(None, "--dmg", help="The DMG JSON the plan was made on (default: the cache, or built)."),
-        tray: str | None = typer.Option(None, "--tray", help="Tray config or mesh (default: the one the plan names)."),
-        out: Path | None = typer.Option(None, "--out", "-o", help="Write the report (JSON) here; default stdout."),
-        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary on stderr."),
+        plan: Path = typer.Argument(..., metavar="PLAN", help="A plan (balance) or gait JSON; '-': read it from stdin."),
+        dmg_file: Annotated[Path | None, typer.Option(
+            "--dmg", help="The DMG JSON the plan was made on (default: the cache, or built).",
+            rich_help_panel=P.DMG_PANEL)] = None,
+        tray: P.tray("Tray config, bundled name or mesh (default: the one the plan names).") = None,
+        units: P.Units = None,
+        scale: P.Scale = None,
+        out: P.out("the report (JSON)") = None,
+        quiet: P.Quiet = False,
     ) -> None:
         """Re-check a plan or gait independently of the planner: walks on DMG edges, targets in their regions,
         samples on their paths, no gripper body overlapping an object or the other gripper at any instant
@@ -30,18 +38,17 @@ def register(app: typer.Typer) -> None:
         Exit codes: 0 every check holds, 1 a check fails, 2 bad input (e.g. another DMG than the plan's).
         Example: dmgplan verify plan.json --dmg paper.dmg.json
         """
+        quiet = quiet_level(quiet)
         setup_logging(quiet)
         from dmgplan.dmg.cache import load_or_build
         from dmgplan.dmg.graph import DMG
         from dmgplan.errors import InputError
-        from dmgplan.io.documents import load_tray_for
-        from dmgplan.io.jsonio import read_json
         from dmgplan.io.verify import verify_plan
 
-        doc = read_json(plan)
+        doc = opt.read_document(plan)
         if not isinstance(doc, dict):
             raise InputError(f"{plan}: expected a plan or gait JSON object")
-        t = load_tray_for(doc.get("tray"), tray)
+        t = opt.tray_for_document(doc, tray, units, scale, quiet)
         if t is None:
             raise InputError(f"{plan}: cannot find the plan's tray; give it with --tray")
         if dmg_file is not None:
