@@ -38,6 +38,15 @@ COMMANDS: dict[str, tuple[str, str]] = {
 COMMAND_MODULES = [mod for mod, _ in COMMANDS.values()]
 
 
+def reflow(text: str | None) -> str | None:
+    """A docstring's help as paragraphs: the lines of a paragraph joined (a terminal of any width
+    wraps them whole, never mid-sentence), blank lines kept between paragraphs."""
+    if not text:
+        return text
+    paragraphs = [" ".join(line.strip() for line in p.strip().splitlines()) for p in text.strip().split("\n\n")]
+    return "\n\n".join(p for p in paragraphs if p)
+
+
 def load_command(name: str):
     """The click command ``name``, built from its module (imported now); None when unknown."""
     import typer
@@ -49,13 +58,25 @@ def load_command(name: str):
                       context_settings={"help_option_names": ["-h", "--help"]})
     module.register(sub)
     group = typer.main.get_group(sub)
-    return group.commands[name]
+    cmd = group.commands[name]
+    cmd.help = reflow(cmd.help)
+    return cmd
+
+
+def suggestion(name: str) -> str:
+    """`` Did you mean 'balance'?`` for a mistyped command name, or ''."""
+    import difflib
+
+    close = difflib.get_close_matches(name, list(COMMANDS), n=1, cutoff=0.6)
+    return f" Did you mean '{close[0]}'?" if close else ""
 
 
 def _make_app():
     """The typer application (built on first use: ``dmgplan --version`` does not import typer)."""
     import typer
     from typer.core import TyperGroup
+
+    from dmgplan_cli.common import set_verbosity
 
     class LazyGroup(TyperGroup):
         """A click group whose commands are imported on first use (see :data:`COMMANDS`)."""
@@ -71,6 +92,17 @@ def _make_app():
                 self.commands[cmd_name] = cmd
             return self.commands[cmd_name]
 
+        def resolve_command(self, ctx, args):
+            try:
+                from typer._click import exceptions as click  # the click that typer runs on
+            except ImportError:  # a typer on the standalone click
+                from click import exceptions as click
+
+            name = args[0] if args else ""
+            if name and not name.startswith("-") and self.get_command(ctx, name) is None:
+                raise click.UsageError(f"No such command '{name}'.{suggestion(name)}", ctx)
+            return super().resolve_command(ctx, args)
+
         def format_commands(self, ctx, formatter) -> None:
             """The command list of ``--help`` from :data:`COMMANDS`, without importing the commands."""
             rows = [(name, help_) for name, (_, help_) in COMMANDS.items()]
@@ -84,7 +116,7 @@ def _make_app():
         cls=LazyGroup,
         help="Plan bimanual in-hand sliding on a tray: DMG build, wrench balancing, COM estimation, gaits.",
         no_args_is_help=True,
-        add_completion=False,
+        add_completion=True,
         pretty_exceptions_enable=False,
         rich_markup_mode=None,
         context_settings={"help_option_names": ["-h", "--help"]},
@@ -95,12 +127,26 @@ def _make_app():
             typer.echo(f"dmgplan {dmgplan.__version__}")
             raise typer.Exit()
 
+    def _verbose(value: int) -> None:
+        if value:
+            set_verbosity("debug")
+
+    def _level(value: str | None) -> None:
+        if value is not None:
+            set_verbosity(value)
+
     @app.callback()
     def main(
         version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
                                      help="Print the version and exit."),
+        verbose: int = typer.Option(0, "--verbose", "-v", count=True, callback=_verbose, expose_value=False,
+                                    help="More messages on stderr (debug); also accepted after the command."),
+        log_level: str | None = typer.Option(None, "--log-level", metavar="LEVEL", callback=_level, expose_value=False,
+                                             help="Messages on stderr: debug, info (default), warning or error; "
+                                                  "also accepted after the command."),
     ) -> None:
-        """dmgplan: bimanual in-hand sliding planner."""
+        """dmgplan: bimanual in-hand sliding planner. Try 'dmgplan COMMAND --help': every command's help ends with
+        examples that run as shown."""
 
     return app
 
@@ -120,4 +166,8 @@ def run() -> None:
         return
     from dmgplan_cli.main import app
 
-    app()
+    app(prog_name="dmgplan")
+
+
+if __name__ == "__main__":
+    run()

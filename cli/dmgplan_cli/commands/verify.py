@@ -56,6 +56,10 @@ def register(app: typer.Typer) -> None:
         else:
             res = doc.get("dmg") or {}
             dmg, _ = load_or_build(t, res.get("step_m"), res.get("angle_step_rad") or math.radians(5.0))
+            ident = res.get("identity")
+            if ident is not None and ident != dmg.identity():
+                raise InputError(f"the plan was made on DMG {ident}; the DMG of its tray at its resolution (cached or "
+                                 f"built) is {dmg.identity()}: give the plan's DMG with --dmg FILE")
         report = verify_plan(doc, dmg, t)
         emit_json(report, out)
         if not quiet:
