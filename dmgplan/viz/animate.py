@@ -313,13 +313,23 @@ def iter_frames(plan: dict[str, Any], tray=None, *, fps: float = DEFAULT_FPS, ma
             yield float(t), np.asarray(canvas.buffer_rgba())[..., :3].copy(), af
 
 
-def render_frames(plan: dict[str, Any], tray=None, **options) -> tuple[list[np.ndarray], np.ndarray]:
-    """All frames (list of (H, W, 3) uint8) and their plan times (F,) s; ``options`` of :func:`iter_frames`."""
+def render_frames(plan: dict[str, Any], tray=None, progress=None, **options) -> tuple[list[np.ndarray], np.ndarray]:
+    """All frames (list of (H, W, 3) uint8) and their plan times (F,) s; ``options`` of :func:`iter_frames`;
+    ``progress(done, total)`` is called after each frame."""
     times, frames = [], []
+    total = len(frame_times(plan_track(plan_view(plan)).duration,
+                            **{k: v for k, v in options.items() if k in ("fps", "max_frames")}))
     for t, rgb, _ in iter_frames(plan, tray, **options):
         times.append(t)
         frames.append(rgb)
+        if progress is not None:
+            progress(len(frames), total)
     return frames, np.array(times)
+
+
+def gif_frame_ms(frame_s: float) -> int:
+    """The duration a GIF frame really gets (ms): GIF stores centiseconds, at least 2."""
+    return max(int(round(frame_s * 100)), 2) * 10
 
 
 # ---------------------------------------------------------------------------- files
@@ -333,7 +343,7 @@ def gif_bytes(frames: list[np.ndarray], frame_s: float) -> bytes:
     palette = Image.fromarray(sample).quantize(colors=255, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
     images = [Image.fromarray(f).quantize(palette=palette, dither=Image.Dither.NONE) for f in frames]
     buf = io.BytesIO()
-    ms = max(int(round(frame_s * 1000)), 20)
+    ms = gif_frame_ms(frame_s)
     images[0].save(buf, format="GIF", save_all=True, append_images=images[1:], duration=ms, loop=0, optimize=False)
     return buf.getvalue()
 
@@ -358,7 +368,7 @@ def mp4_bytes(frames: list[np.ndarray], fps: float) -> bytes:
 
 
 def animate_file(source: str | Path, out: str | Path, *, tray: str | Path | None = None, fps: float = DEFAULT_FPS,
-                 max_frames: int = DEFAULT_MAX_FRAMES) -> dict[str, Any]:
+                 max_frames: int = DEFAULT_MAX_FRAMES, progress=None) -> dict[str, Any]:
     """Animate a plan or gait JSON file into a GIF or MP4: what ``dmgplan show PLAN --out x.gif`` does.
 
     Parameters
@@ -370,6 +380,8 @@ def animate_file(source: str | Path, out: str | Path, *, tray: str | Path | None
     tray : str or Path, optional
         Tray to draw (default: the one the file records).
     fps, max_frames : see :func:`frame_times`.
+    progress : callable, optional
+        ``progress(done, total)`` after each frame drawn.
 
     Returns
     -------
@@ -387,10 +399,11 @@ def animate_file(source: str | Path, out: str | Path, *, tray: str | Path | None
     if kind == "dmg":
         raise InputError(f"{source}: a DMG has no motion to animate; give a plan ('dmgplan balance') or a gait")
     plan = plan_view(doc, str(source))
-    frames, times = render_frames(plan, load_tray_for(doc.get("tray"), tray), fps=fps, max_frames=max_frames)
+    frames, times = render_frames(plan, load_tray_for(doc.get("tray"), tray), progress, fps=fps, max_frames=max_frames)
     frame_s = float(times[1] - times[0]) if len(times) > 1 else 1.0 / fps
     data = gif_bytes(frames, frame_s) if suffix == ".gif" else mp4_bytes(frames, 1.0 / frame_s)
     atomic_write(out, data)
     h, w = frames[0].shape[:2]
-    return {"kind": kind, "out": str(out), "frames": len(frames), "fps": 1.0 / frame_s, "width_px": w,
+    playback = 1000.0 / gif_frame_ms(frame_s) if suffix == ".gif" else 1.0 / frame_s  # what the file plays at
+    return {"kind": kind, "out": str(out), "frames": len(frames), "fps": playback, "width_px": w,
             "height_px": h, "bytes": len(data), "duration_s": float(times[-1]), "dpi": DPI}

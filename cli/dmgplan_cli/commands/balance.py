@@ -14,7 +14,7 @@ from dmgplan.errors import InputError
 
 from .. import options as opt
 from .. import params as P
-from ..common import emit_json, emit_text, err, handle_errors, quiet_level, setup_logging
+from ..common import emit_json, emit_text, err, handle_errors, progress_callback, quiet_level, setup_logging
 from ..multivalue import numbers_command, parse_numbers
 
 
@@ -257,9 +257,15 @@ def _batch(planner, rows: list, mass, jobs: int, out: Path | None, quiet: bool, 
         from dmgplan.planning.cluster import connect
 
         client = connect(scheduler)
+    cb, close = progress_callback(not quiet, "planning the COM rows", "rows")
+    results = []
     try:
-        results = list(run_batch_lines(planner, rows, mass, jobs, client))
+        for r in run_batch_lines(planner, rows, mass, jobs, client):
+            results.append(r)
+            if cb is not None:
+                cb(len(results), len(rows))
     finally:
+        close()
         if client is not None:
             client.close()
     lines, worst, errors = [], 0, 0

@@ -12,7 +12,7 @@ from dmgplan.errors import InputError
 
 from .. import options as opt
 from .. import params as P
-from ..common import err, handle_errors, quiet_level, setup_logging
+from ..common import err, handle_errors, progress_callback, quiet_level, setup_logging
 from ..multivalue import numbers_command
 
 
@@ -70,7 +70,11 @@ def register(app: typer.Typer) -> None:
                 raise InputError("--profile draws a PNG; an animation (.gif, .mp4) always shows the profile below")
             from dmgplan.viz.animate import animate_file
 
-            info = animate_file(file, dest, tray=tray, fps=fps, max_frames=max_frames)
+            cb, close = progress_callback(not quiet, f"drawing {dest.name}", "frames")
+            try:
+                info = animate_file(file, dest, tray=tray, fps=fps, max_frames=max_frames, progress=cb)
+            finally:
+                close()
             if not quiet:
                 err(f"dmgplan: animated {file} ({info['kind']}) -> {info['out']} ({info['frames']} frames, "
                     f"{info['fps']:.1f} fps over {info['duration_s']:.2f} s, {info['width_px']} x {info['height_px']} px, "

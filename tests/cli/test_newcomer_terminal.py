@@ -1,0 +1,82 @@
+"""What a terminal shows: compact JSON, the summary instead of a document on a terminal, labelled progress.
+
+The terminal is a pseudo-terminal this test opens itself (os.openpty); nothing touches the machine's
+own device files.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from dmgplan_cli.main import app
+from typer.testing import CliRunner
+
+EXE = [str(Path(sys.executable).parent / "dmgplan")]
+COARSE = ["--step", "20", "--angle-step", "20"]
+
+
+def on_a_terminal(args: list[str], cwd: Path, timeout: float = 120) -> tuple[int, str]:
+    """Run dmgplan with stdout and stderr on a fresh pseudo-terminal; returns (exit code, what it showed)."""
+    master, slave = os.openpty()
+    env = dict(os.environ, COLUMNS="120", TERM="xterm")
+    p = subprocess.Popen(EXE + args, stdout=slave, stderr=slave, stdin=subprocess.DEVNULL, cwd=cwd, env=env)
+    os.close(slave)
+    chunks, t0 = [], time.monotonic()
+    while True:
+        try:
+            data = os.read(master, 65536)
+        except OSError:  # the child closed the terminal
+            break
+        if not data:
+            break
+        chunks.append(data)
+        if time.monotonic() - t0 > timeout:
+            p.kill()
+            break
+    os.close(master)
+    return p.wait(timeout), b"".join(chunks).decode("utf-8", "replace")
+
+
+def test_no_document_dumped_on_a_terminal_but_data_stays_on_a_pipe(tmp_path):
+    code, shown = on_a_terminal(["balance", "--com", "0.05", "0.02", *COARSE], tmp_path)
+    assert code == 0, shown
+    assert "is not printed on a terminal" in shown and '"schema"' not in shown
+    assert "targets g1->node" in shown  # the summary is what a person reads
+    r = subprocess.run(EXE + ["balance", "--com", "0.05", "0.02", *COARSE, "-q"], capture_output=True, text=True,
+                       cwd=tmp_path)
+    assert r.returncode == 0 and json.loads(r.stdout)["schema"] == "dmgplan.plan/1"
+
+
+def test_json_is_compact(tmp_path):
+    assert CliRunner().invoke(app, ["build", *COARSE, "--out", str(tmp_path / "d.json"), "-q"]).exit_code == 0
+    r = CliRunner().invoke(app, ["path", "--dmg", str(tmp_path / "d.json"), "--from", "3", "--to", "60", "-q"])
+    assert r.exit_code == 0, r.output
+    doc = json.loads(r.stdout)
+    one_number_per_line = json.dumps(doc, indent=1).count("\n")
+    assert r.stdout.count("\n") * 3 < one_number_per_line  # one line per point, not per number
+    assert all(len(line) < 200 for line in r.stdout.splitlines())
+    r = CliRunner().invoke(app, ["simulate", "--com", "0.04", "-0.03", "--samples", "500", "--seed", "1",
+                                 "--noise-force", "0.05", "--out", str(tmp_path / "log.csv"), "-q"])
+    assert r.exit_code == 0, r.output
+    r = CliRunner().invoke(app, ["estimate", str(tmp_path / "log.csv"), "-q"])
+    assert r.exit_code == 0 and r.stdout.count("\n") < 60  # the per-sample series only with --samples
+    r = CliRunner().invoke(app, ["estimate", str(tmp_path / "log.csv"), "-q", "--samples"])
+    assert len(json.loads(r.stdout)["samples"]["t"]) == 500 and r.stdout.count("\n") < 100
+
+
+def test_labelled_progress_bars_on_a_terminal(tmp_path):
+    code, shown = on_a_terminal(["build", "--step", "8", "--angle-step", "10", "--out", "d.json"], tmp_path)
+    assert code == 0, shown
+    assert "building the DMG of paper_tray" in shown and "points" in shown
+    (tmp_path / "coms.csv").write_text("x,y\n" + "".join(f"{0.01 * i:.2f},0.0\n" for i in range(-5, 6)))
+    code, shown = on_a_terminal(["balance", "--com-file", "coms.csv", *COARSE, "--out", "p.jsonl"], tmp_path)
+    assert code == 0, shown
+    assert "11 rows planned" in shown
+    # no bar when stderr is not a terminal
+    r = subprocess.run(EXE + ["build", *COARSE, "--out", "e.json"], capture_output=True, text=True, cwd=tmp_path)
+    assert "building the DMG" not in r.stderr
