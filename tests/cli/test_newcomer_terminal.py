@@ -66,7 +66,9 @@ def test_json_is_compact(tmp_path):
     r = CliRunner().invoke(app, ["estimate", str(tmp_path / "log.csv"), "-q"])
     assert r.exit_code == 0 and r.stdout.count("\n") < 60  # the per-sample series only with --samples
     r = CliRunner().invoke(app, ["estimate", str(tmp_path / "log.csv"), "-q", "--samples"])
-    assert len(json.loads(r.stdout)["samples"]["t"]) == 500 and r.stdout.count("\n") < 100
+    doc = json.loads(r.stdout)
+    assert len(doc["samples"]["t"]) == 500
+    assert r.stdout.count("\n") * 3 < json.dumps(doc, indent=1).count("\n")  # one line per sample at most
 
 
 def test_labelled_progress_bars_on_a_terminal(tmp_path):
