@@ -216,6 +216,7 @@ def animation_figure(plan: dict[str, Any], tray=None, size: tuple[float, float] 
         top.set_xlabel("x (mm)")
         top.set_ylabel("y (mm)")
         top.set_title(plan_title(plan), fontsize=8.5)
+        top.legend(loc="lower right", fontsize=5.5, ncol=2, framealpha=0.85)
         title = top.text(0.01, 0.98, "", transform=top.transAxes, ha="left", va="top", fontsize=8, zorder=20,
                          bbox=dict(boxstyle="round,pad=0.3", fc="white", ec="#999999", alpha=0.9))
         draw_profile((ax_f, ax_t), plan)

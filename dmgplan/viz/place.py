@@ -27,12 +27,17 @@ def draw_place(ax, doc: dict[str, Any], tray=None) -> Any:
     te = np.asarray(g["torque_error_Nm"], float)
     st = np.asarray(g["status"], int)
     h = float(g["step_m"]) * 1e3
-    on = st != 1  # off the face: not drawn at all
+    on = st != 1  # off the face: grey, not on the colour scale
     shown = np.where(on, te, np.nan)
     if tray is not None:
         draw_tray(ax, tray)
     mesh = ax.pcolormesh(np.r_[x - h / 2, x[-1] + h / 2], np.r_[y - h / 2, y[-1] + h / 2], shown, cmap="viridis",
                          shading="flat", zorder=1)
+    from matplotlib.colors import ListedColormap
+
+    ax.pcolormesh(np.r_[x - h / 2, x[-1] + h / 2], np.r_[y - h / 2, y[-1] + h / 2], np.where(on, np.nan, 1.0),
+                  cmap=ListedColormap(["#d9d9d9"]), shading="flat", zorder=0.5)  # centres off the face: grey
+    ax.add_patch(Rectangle((0, 0), 0, 0, facecolor="#d9d9d9", edgecolor="none", label="off the tray's face"))
     iy, ix = np.nonzero(on & (st != 0))
     for a, b in zip(ix, iy):
         ax.add_patch(Rectangle((x[a] - h / 2, y[b] - h / 2), h, h, fill=False, hatch="xx", edgecolor="#333333",

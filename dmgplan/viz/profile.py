@@ -89,8 +89,9 @@ def draw_profile(axes: Sequence, plan: dict[str, Any]) -> None:
     for g in (1, 2):
         if np.any(moving[1:] == g):
             ax_f.fill([], [], color=GRIPPER_COLORS[g], alpha=0.2, lw=0, label=f"gripper {g} sliding")
-    ax_f.legend(loc="lower left", ncol=2)
-    ax_t.legend(loc="best")
+    # beside the axes, never over the curves (the force error runs along the bottom)
+    ax_f.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
+    ax_t.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
 
 
 def profile_figure(plan: dict[str, Any], title: str | None = None, size: tuple[float, float] = (7.0, 5.6)):
@@ -104,7 +105,7 @@ def profile_figure(plan: dict[str, Any], title: str | None = None, size: tuple[f
     fig, axes = new_figure(*size, nrows=2, sharex=True)
     with style():
         draw_profile(axes, plan)
-        axes[0].set_title(title or profile_title(plan))
+        fig.suptitle(title or profile_title(plan))  # over the whole figure: the legends sit beside the axes
     return fig
 
 

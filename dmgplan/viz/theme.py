@@ -113,6 +113,23 @@ def png_bytes(fig) -> bytes:
     return buf.getvalue()
 
 
+FIGURE_FORMATS = (".png", ".svg", ".pdf")
+"""Suffixes of the figure files :func:`figure_bytes` writes."""
+
+
+def figure_bytes(fig, suffix: str = ".png") -> bytes:
+    """Render a figure as PNG, SVG or PDF bytes (by ``suffix``) without time stamps: the same figure, the same bytes."""
+    if suffix == ".png":
+        return png_bytes(fig)
+    import matplotlib
+
+    buf = io.BytesIO()
+    meta = {"Date": None} if suffix == ".svg" else {"CreationDate": None, "ModDate": None}
+    with style(), matplotlib.rc_context({"svg.hashsalt": "dmgplan"}):
+        fig.savefig(buf, format=suffix[1:], dpi=DPI, metadata=meta)
+    return buf.getvalue()
+
+
 def png_size(data: bytes) -> tuple[int, int]:
     """Width and height (pixels) of PNG bytes, from the IHDR chunk."""
     if data[:8] != b"\x89PNG\r\n\x1a\n" or data[12:16] != b"IHDR":

@@ -29,7 +29,8 @@ def register(app: typer.Typer) -> None:
     @handle_errors
     def show(
         file: Path = typer.Argument(..., metavar="FILE",
-                                    help="A DMG JSON (dmgplan build / import-dmg) or a plan JSON (dmgplan balance)."),
+                                    help="Any document dmgplan writes: a DMG, plan, gait, placement map, COM estimate, "
+                                         "or a JSON lines batch of plans; '-': read it from stdin (give --out)."),
         out: Annotated[Path | None, typer.Option(
             "--out", "-o", metavar="FILE",
             help="Figure to write: .png, .svg or .pdf (default: FILE's name with .png, .profile.png with --profile); "
@@ -42,19 +43,25 @@ def register(app: typer.Typer) -> None:
         max_frames: int = typer.Option(400, "--max-frames", help="Animation: at most this many frames (spread over the plan)."),
         quiet: P.Quiet = False,
     ) -> None:
-        """Draw a DMG or a plan as a 150 dpi PNG (needs matplotlib: pip install 'dmgplan\\[viz]').
+        """Draw any document dmgplan writes as a 150 dpi PNG, an SVG or a PDF (needs matplotlib: pip install 'dmgplan\\[viz]').
 
         The kind of FILE is read from its "schema" key. A DMG: nodes coloured by component, each node's arc as a fan
-        of the gripper's x directions (towards the palm), edges. A plan: tray, regions, objects, COM, start and target
-        grasps, both paths numbered in execution order, penalised edges. --profile: the forces and torques each arm
-        carries along the plan, the limits and the poses over them. The same input gives the same bytes.
+        of the gripper's x directions (towards the palm), edges. A plan or gait: tray, regions, objects, COM, start
+        (dashed) and target (solid) grasps, the paths numbered in execution order, penalised edges. A placement map:
+        the heat map of feasible centres. A COM estimate: the COM and its 2-sigma ellipse (and its series when the
+        document holds them). A JSON lines batch: a sheet of small top views, one per plan. --profile: the forces
+        and torques each arm carries along the plan, the limits and the poses over them. The same input gives the
+        same bytes.
 
         --out plan.gif (or .mp4): the plan's or gait's motion, frame by frame from its own trajectory: both grippers'
         bodies moving and turning, the paths so far, a time cursor on the wrench profile; --fps frames per second of
         plan time (default 20), at most --max-frames (400); 150 dpi.
 
-        Examples: dmgplan show paper_tray.dmg.json --out dmg.png; dmgplan show plan.json --profile --out wrench.png;
-        dmgplan show plan.json --out plan.gif
+        Example: dmgplan show paper_tray.dmg.json --out dmg.png
+
+        Example: dmgplan show plan.json --profile --out wrench.svg
+
+        Example: dmgplan show plan.json --out plan.gif --max-frames 20
         """
         quiet = quiet_level(quiet)
         setup_logging(quiet)
@@ -62,6 +69,8 @@ def register(app: typer.Typer) -> None:
         from dmgplan.viz.theme import require_matplotlib
 
         require_matplotlib()
+        if out is None and str(file) == "-":
+            raise InputError("a document read from stdin has no name to derive the figure's from: give --out FILE.png")
         dest = out if out is not None else _default_out(file, profile)
         if units is not None or scale is not None:
             tray = opt.tray_for_document(opt.read_document(file), tray, units, scale, quiet)

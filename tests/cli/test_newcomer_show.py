@@ -1,0 +1,101 @@
+"""``show`` draws every document dmgplan writes (PNG, SVG, PDF), and the figures say what they draw."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from dmgplan_cli.main import app
+from typer.testing import CliRunner
+
+pytest.importorskip("matplotlib")
+
+COARSE = ["--step", "20", "--angle-step", "20"]
+
+
+def run(*args, input=None):
+    r = CliRunner().invoke(app, [str(a) for a in args], input=input)
+    return r.exit_code, r.stdout, r.stderr
+
+
+@pytest.fixture(scope="module")
+def docs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("docs")
+    assert run("simulate", "--com", 0.04, -0.03, "--mass", 0.3, "--samples", 100, "--noise-force", 0.05, "--seed", 1,
+               "--out", d / "log.csv", "-q")[0] == 0
+    assert run("estimate", d / "log.csv", "--out", d / "estimate.json", "-q")[0] == 0
+    assert run("estimate", d / "log.csv", "--samples", "--out", d / "series.json", "-q")[0] == 0
+    (d / "coms.csv").write_text("x,y\n0.01,0\n0.03,0.01\n3,0\n")
+    run("balance", "--com-file", d / "coms.csv", *COARSE, "--out", d / "plans.jsonl", "-q")
+    assert run("balance", "--com", 0.05, 0.02, *COARSE, "--out", d / "plan.json", "-q")[0] == 0
+    return d
+
+
+@pytest.mark.parametrize("src, out, kind", [
+    ("estimate.json", "e.png", "estimate"), ("series.json", "s.svg", "estimate"), ("plans.jsonl", "b.pdf", "batch"),
+    ("plan.json", "p.svg", "plan"), ("plan.json", "p.pdf", "plan"),
+])
+def test_show_draws_every_document(docs, tmp_path, src, out, kind):
+    code, _, err = run("show", docs / src, "--out", tmp_path / out)
+    assert code == 0, err
+    assert f"({kind})" in err
+    head = (tmp_path / out).read_bytes()[:8]
+    assert head.startswith({"png": b"\x89PNG", "svg": b"<?xml", "pdf": b"%PDF"}[out.rsplit(".", 1)[1]])
+
+
+def test_same_input_same_svg_bytes(docs, tmp_path):
+    for name in ("a.svg", "b.svg"):
+        assert run("show", docs / "plan.json", "--out", tmp_path / name, "-q")[0] == 0
+    assert (tmp_path / "a.svg").read_bytes() == (tmp_path / "b.svg").read_bytes()
+
+
+def test_show_reads_stdin_and_needs_out_then(docs, tmp_path):
+    code, _, err = run("show", "-", "--out", tmp_path / "p.png", input=(docs / "plan.json").read_text())
+    assert code == 0, err
+    code, _, err = run("show", "-", input=(docs / "plan.json").read_text())
+    assert code == 2 and "give --out FILE.png" in err
+
+
+def test_plan_figure_legend_names_the_outlines_and_joins_the_targets(docs):
+    from dmgplan.model.tray import Tray
+    from dmgplan.viz.plan import plan_figure
+
+    fig = plan_figure(json.loads((docs / "plan.json").read_text()), Tray.load())
+    labels = [ln.get_label() for ln in fig.axes[0].get_lines()]
+    assert "targets joined" in labels
+    assert "gripper outline at the start (dashed)" in labels and "gripper outline at the target (solid)" in labels
+
+
+def test_profile_legend_is_beside_the_curves(docs):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from dmgplan.viz.profile import profile_figure
+
+    fig = profile_figure(json.loads((docs / "plan.json").read_text()))
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    r = canvas.get_renderer()
+    for ax in fig.axes[:2]:
+        assert ax.get_legend().get_window_extent(r).x0 >= ax.get_window_extent(r).x1  # right of the axes
+
+
+def test_place_marks_the_cells_off_the_face(tmp_path):
+    from dmgplan.model.tray import Tray
+    from dmgplan.viz.place import place_figure
+
+    assert run("place", "--size", 0.06, 0.06, 0.08, "--mass", 0.3, "--grid-step", 20, *COARSE[:2],
+               "--out", tmp_path / "pl.json", "-q")[0] == 0
+    fig = place_figure(json.loads((tmp_path / "pl.json").read_text()), Tray.load())
+    assert "off the tray's face" in [p.get_label() for p in fig.axes[0].patches]
+
+
+def test_gif_reports_the_rate_it_plays_at(docs, tmp_path):
+    pytest.importorskip("PIL")
+    code, _, err = run("show", docs / "plan.json", "--out", tmp_path / "a.gif", "--max-frames", 5)
+    assert code == 0, err
+    from PIL import Image
+
+    im = Image.open(tmp_path / "a.gif")
+    ms = im.info["duration"]
+    assert f"{1000 / ms:.1f} fps" in err
