@@ -50,13 +50,13 @@ def register(app: typer.Typer) -> None:
         """Build the Dexterous Manipulation Graph of a tray and write it as DMG JSON (docs/dmg.md).
 
         Nodes are contact points with one arc of collision-free gripper orientations each, edges the
-        collision-free slides between neighbouring nodes. Examples:
+        collision-free slides between neighbouring nodes. With no --out: <tray name>.dmg.json here.
 
-        dmgplan build                                   # bundled paper tray -> paper_tray.dmg.json
+        Example: dmgplan build
 
-        dmgplan build tray.stl --units mm --step 5 --angle-step 5 --out tray.dmg.json
+        Example: dmgplan build tray.stl --units mm --step 5 --angle-step 5 --out tray.dmg.json
 
-        dmgplan build pybullet_tray --step 10 --angle-step 10 --out - | jq .components
+        Example: dmgplan build --tray pybullet_tray --step 10mm --angle-step 10 --out pybullet.dmg.json
         """
         quiet = quiet_level(quiet)
         setup_logging(quiet)

@@ -58,11 +58,11 @@ def register(app: typer.Typer) -> None:
         A plan: one row per trajectory sample with both grippers' poses (position m, quaternion qx qy qz qw, qw >= 0):
         T_base_gripper = T_base_tray T_tray_gripper, the gripper frame of docs/dmg.md (origin at finger 1's contact,
         z the outward normal, x towards the palm). A DMG: binary glTF with the tray mesh, a sphere per node (coloured
-        by component), each arc as a fan, the edges as lines. Examples:
+        by component), each arc as a fan, the edges as lines.
 
-        dmgplan export plan.json --format csv --tray-pose 0.45 0 0.2 0 0 0 1 --out poses.csv
+        Example: dmgplan export plan.json --format csv --tray-pose 0.45 0 0.2 0 0 0 1 --out poses.csv
 
-        dmgplan export paper_tray.dmg.json --format glb --out dmg.glb
+        Example: dmgplan export paper_tray.dmg.json --format glb --out dmg.glb
         """
         quiet = quiet_level(quiet)
         setup_logging(quiet)

@@ -83,7 +83,9 @@ def register(app: typer.Typer) -> None:
         tray identity.
 
         Text on stdout by default; --json prints the same facts as JSON (lengths in m, angles in degrees, keys say
-        which). Example: dmgplan info paper_tray.dmg.json
+        which).
+
+        Example: dmgplan info paper_tray.dmg.json
         """
         setup_logging(False)
         from dmgplan.dmg.graph import DMG

@@ -33,9 +33,9 @@ def register(app: typer.Typer) -> None:
 
         Edges whose slide sweeps the gripper body through an obstacle get their cost multiplied by --penalty-factor
         (or are removed with --block); the JSON lists them under penalised_edges (edge index -> obstacle names).
-        Exit code 1 when the goal cannot be reached. Example:
+        Exit code 1 when the goal cannot be reached.
 
-        dmgplan path --dmg paper_tray.dmg.json --from 12 --to 340 --object-box 0.0 -0.09 0.02 0.04 0.04 0.03
+        Example: dmgplan path --dmg paper_tray.dmg.json --from 12 --to 340 --object-box 0.0 -0.09 0.02 0.04 0.04 0.03
         """
         quiet = quiet_level(quiet)
         setup_logging(quiet)

@@ -78,8 +78,9 @@ def register(app: typer.Typer) -> None:
         """Write a synthetic force-torque log (CSV) for a COM and mass at given grasps.
 
         Forces and torques are the wrench the tray exerts on each gripper (docs/estimation.md), from the wrench model
-        (WB eq. 1-9), plus Gaussian noise and an optional constant bias. Example:
-        dmgplan simulate --com 0.04 -0.03 --mass 0.3 --samples 200 --noise-force 0.05 --noise-torque 0.005 --seed 1 --out log.csv
+        (WB eq. 1-9), plus Gaussian noise and an optional constant bias.
+
+        Example: dmgplan simulate --com 0.04 -0.03 --mass 0.3 --samples 200 --noise-force 0.05 --noise-torque 0.005 --seed 1 --out log.csv
         """
         quiet = quiet_level(quiet)
         setup_logging(quiet)

@@ -36,7 +36,8 @@ def register(app: typer.Typer) -> None:
 
         Prints the report (schema dmgplan.verify/1: ok and one entry per check) on stdout or to --out.
         Exit codes: 0 every check holds, 1 a check fails, 2 bad input (e.g. another DMG than the plan's).
-        Example: dmgplan verify plan.json --dmg paper.dmg.json
+
+        Example: dmgplan verify plan.json --dmg paper_tray.dmg.json
         """
         quiet = quiet_level(quiet)
         setup_logging(quiet)
