@@ -5,6 +5,7 @@ Usage::
     python docs/make_figures.py            # full: 5 mm / 5 deg DMG, 20 random objects (docs/)
     python docs/make_figures.py --fast     # CI: 10 mm / 10 deg DMG, 5 objects
     python docs/make_figures.py --fast --out /tmp/tut   # write somewhere else
+    python docs/make_figures.py --check    # a fresh full run must give docs/tutorial.md's numbers
 
 The tutorial's text is ``docs/tutorial.template.md``; every ``{{name}}`` in it is replaced by what
 this script computes: command lines and their real output (each command is run in a scratch folder
@@ -338,6 +339,10 @@ def build_tutorial(out: Path, fast: bool) -> dict:
     V["mode_note"] = (f"fast mode (`--fast`: a 10 mm / 10 deg DMG, {n_objects} random objects)" if fast
                       else f"full mode (the default 5 mm / 5 deg DMG, {n_objects} random objects)")
     V["dmg_res"] = "10 mm / 10 deg" if fast else "5 mm / 5 deg"
+    import platform
+
+    V["timings_note"] = (f"{MEASURED_ON} {platform.machine()} ({os.cpu_count()} CPUs, Python {platform.python_version()}), "
+                         f"{time.strftime('%Y-%m-%d', time.gmtime())}; they vary from machine to machine.")
 
     with tempfile.TemporaryDirectory(prefix="dmgplan-tutorial-") as tmp:
         work = Path(tmp)
@@ -345,18 +350,18 @@ def build_tutorial(out: Path, fast: bool) -> dict:
         os.environ["DMGPLAN_CACHE"] = str(work / "cache")
         try:
             R = Runner(work)
-            shutil.copytree(AUTHORS_DIR, work / "dmg_tray_13_20")
+            shutil.copytree(AUTHORS_DIR, work / "tests" / "data" / "dmg_tray_13_20")  # the path from the repository
 
             # ---------------------------------------------------------------- 1. the DMG
             V["cmd_build"], _ = R.run(f"build{res_opt} --out paper_tray.dmg.json")
             V["cmd_info"], _ = R.run("info paper_tray.dmg.json", stdout_lines=None)
             V["cmd_show_dmg"], _ = R.run("show paper_tray.dmg.json --out dmg.png")
             V["fig_dmg"] = copy_figure(work / "dmg.png", figs, "tutorial_dmg.png", sizes)
-            V["cmd_import"], _ = R.run("import-dmg dmg_tray_13_20 --out authors.dmg.json")
+            V["cmd_import"], _ = R.run("import-dmg tests/data/dmg_tray_13_20 --out authors.dmg.json")
             V["cmd_build20"], _ = R.run("build --step 20 --angle-step 20 --out paper_tray_20.dmg.json")
             ours = DMG.load(work / "paper_tray.dmg.json")
             ours20 = DMG.load(work / "paper_tray_20.dmg.json")
-            authors = load_authors_dmg(work / "dmg_tray_13_20")
+            authors = load_authors_dmg(work / "tests" / "data" / "dmg_tray_13_20")
             rows = []
             for name, d in (("authors' (13 mm supervoxels, 20 deg)", authors), ("dmgplan 20 mm / 20 deg", ours20),
                             (f"dmgplan {V['dmg_res']}", ours)):
@@ -601,12 +606,54 @@ def fill(template: str, values: dict[str, str]) -> str:
             "`python docs/make_figures.py`. -->\n\n" + text)
 
 
+TIMING = re.compile(r"(?:\bin|\btook|\bmedian|\bmean|time|expanded in)\s+~?\d[\d.,]*\s*(?:s|ms)\b"
+                    r"|\b\d[\d.,]*\s*ms\b|\"[a-z_]*time_s\": [\d.e-]+|\b\d[\d.,]* s \(measured[^)]*\)")
+"""Timings: a number of seconds after "in", "took", "median", "time", ..., any milliseconds, a JSON
+``*time_s`` value. They vary from run to run and machine to machine; the benchmarks regenerate them."""
+
+
+MEASURED_ON = "Timings on this page were measured on"
+"""The page's line naming the machine and the date of its timings (not compared)."""
+
+
+def masked(text: str) -> list[str]:
+    """The lines of a generated page with every timing (:data:`TIMING`) replaced by ``<time>``, and the line
+    naming the machine and date of the timings left as its first words."""
+    return [MEASURED_ON if MEASURED_ON in line else TIMING.sub("<time>", line).rstrip() for line in text.splitlines()]
+
+
+def drift(committed: str, fresh: str) -> list[str]:
+    """The lines (other than timings) where a committed page differs from a fresh run's, as a short diff."""
+    import difflib
+
+    a, b = masked(committed), masked(fresh)
+    return [d for d in difflib.unified_diff(a, b, "committed", "fresh run", n=0, lineterm="")
+            if not d.startswith(("---", "+++", "@@"))]
+
+
+def check(fast: bool = False) -> int:
+    """Regenerate the tutorial in a scratch folder and compare it with docs/tutorial.md (timings aside)."""
+    with tempfile.TemporaryDirectory(prefix="dmgplan-tutorial-check-") as tmp:
+        build_tutorial(Path(tmp), fast)
+        diff = drift((HERE / "tutorial.md").read_text(), (Path(tmp) / "tutorial.md").read_text())
+    if diff:
+        print("make_figures: docs/tutorial.md differs from a fresh run (timings aside); run "
+              "`python docs/make_figures.py` and commit the result:\n" + "\n".join(diff[:80]))
+        return 1
+    print("make_figures: docs/tutorial.md matches a fresh run (timings aside)")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--fast", action="store_true", help="coarse DMG (10 mm / 10 deg) and 5 objects, for CI")
     ap.add_argument("--out", type=Path, default=HERE, help="folder for tutorial.md and figures/ (default docs/)")
+    ap.add_argument("--check", action="store_true",
+                    help="compare docs/tutorial.md with a fresh full run (timings aside); exit 1 on a difference")
     args = ap.parse_args(argv)
     sys.path.insert(0, str(ROOT / "cli"))
+    if args.check:
+        return check(args.fast)
     args.out.mkdir(parents=True, exist_ok=True)
     info = build_tutorial(args.out.resolve(), args.fast)
     for name, (w, h, b) in sorted(info["sizes"].items()):

@@ -30,7 +30,7 @@ def test_fast_mode_regenerates_the_tutorial(tmp_path, monkeypatch, capsys):
     assert "fast mode" in text
     # real commands with their real output
     assert "$ dmgplan build --step 10 --angle-step 10 --out paper_tray.dmg.json\ndmgplan: built paper_tray" in text
-    assert "dmgplan: imported dmg_tray_13_20: 84 nodes" in text
+    assert "dmgplan: imported tests/data/dmg_tray_13_20: 84 nodes" in text
     assert "$ dmgplan export torque.json --format csv --tray-pose" in text
     # every figure the page shows exists and is a PNG
     figs = re.findall(r"!\[[^\]]*\]\((figures/[^)]+\.png)\)", text)
