@@ -74,7 +74,9 @@ class Runner:
         self.app, self.cli, self.work = app, CliRunner(), work
 
     def commands(self) -> set[str]:
-        return {c.name or c.callback.__name__.replace("_", "-") for c in self.app.registered_commands}
+        from dmgplan_cli.main import COMMANDS  # the commands are registered lazily: the table lists them all
+
+        return set(COMMANDS)
 
     def run(self, line: str, expect: int = 0, stdout_lines: int | None = 0, show: bool = True) -> tuple[str, object]:
         """Run ``dmgplan <line>``; returns (markdown console block, click result).

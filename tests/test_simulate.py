@@ -226,7 +226,7 @@ def test_cli_simulate_stdout_xyz_and_options():
 
 @pytest.mark.parametrize("args, phrase", [
     (["--com", "0.04"], "--com expects X Y [Z]"),
-    (["--com", "0.04", "0.01", "--mass", "-1"], "--mass must be a finite mass in kg >= 0"),
+    (["--com", "0.04", "0.01", "--mass", "-1"], "--mass must be a finite number >= 0 kg"),
     (["--com", "0.04", "0.01", "--slide", "3", "0", "0", "0"], "gripper must be 1 or 2"),
     (["--com", "0.04", "0.01", "--samples", "0"], "samples"),
     (["--com", "nan", "0.01"], "--com expects"),

@@ -26,7 +26,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "gait": ("gait", "Plan a gait: single-gripper slides that keep both arms within their limits at every pose "
                      "(MG pruning rule)."),
     "place": ("place", "Where to put a box on the tray while the grippers hold it still (no sliding)."),
-    "show": ("show", "Draw a DMG or a plan as a 150 dpi PNG (needs matplotlib: pip install 'dmgplan\\[viz]')."),
+    "show": ("show", "Draw any document dmgplan writes as a 150 dpi PNG, an SVG or a PDF (needs matplotlib: pip install "
+                     "'dmgplan\\[viz]')."),
     "export": ("export", "Export a plan's gripper poses in the robot base frame, or a DMG for a 3D viewer."),
     "verify": ("verify", "Re-check a plan or gait independently of the planner: walks on DMG edges, targets in their "
                          "regions, samples on their paths, no gripper body overlapping an object or the other gripper "

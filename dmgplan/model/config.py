@@ -278,6 +278,10 @@ def tray_from_dict(data: dict[str, Any], source: str, base: Path) -> TrayConfig:
     """
     r = ConfigReader(data, source)
     r.check_keys(TRAY_KEYS)
+    for block, keys in (("regions", {"1", "2", 1, 2}), ("start", {"1", "2", 1, 2}),
+                        ("limits", {"force", "torque", "payload_kg"})):
+        if r.has(block):  # a wrong key is named before the missing ones
+            r.sub(block).check_keys(keys)
     missing = missing_keys(data)
     if missing:
         raise ConfigError(f"{source}: {len(missing)} required key(s) missing: {'; '.join(missing)} (a tray config "

@@ -86,7 +86,7 @@ def test_one_com_rule_everywhere(cmd, tmp_path):
     code, _, err = run(*cmd, "--com", 0.05, 0.02, 0.5, "--mass", 0.2, *extra, "-o", tmp_path / "y")
     assert code == 2 and "far outside the tray" in err
     code, _, err = run(*cmd, "--com", 0.05, 0.02, "--mass", -1, *extra, "-o", tmp_path / "z")
-    assert code == 2 and "--mass must be a finite mass in kg >= 0, got -1" in err
+    assert code == 2 and "--mass must be a finite number >= 0 kg, got -1" in err
 
 
 def test_a_box_without_a_mass_is_said(tmp_path):
