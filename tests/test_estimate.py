@@ -404,7 +404,7 @@ def log_csv(tmp_path, tray):
 
 
 def test_cli_estimate_json_on_stdout(log_csv):
-    res = CliRunner().invoke(app, ["estimate", str(log_csv), "--samples"])
+    res = CliRunner().invoke(app, ["estimate", str(log_csv), "--series"])
     assert res.exit_code == 0, res.output
     d = json.loads(res.stdout)
     assert np.linalg.norm(np.array(d["p_com"][:2]) - [0.04, -0.03]) < 0.005

@@ -24,7 +24,7 @@ def docs(tmp_path_factory):
     assert run("simulate", "--com", 0.04, -0.03, "--mass", 0.3, "--samples", 100, "--noise-force", 0.05, "--seed", 1,
                "--out", d / "log.csv", "-q")[0] == 0
     assert run("estimate", d / "log.csv", "--out", d / "estimate.json", "-q")[0] == 0
-    assert run("estimate", d / "log.csv", "--samples", "--out", d / "series.json", "-q")[0] == 0
+    assert run("estimate", d / "log.csv", "--series", "--out", d / "series.json", "-q")[0] == 0
     (d / "coms.csv").write_text("x,y\n0.01,0\n0.03,0.01\n3,0\n")
     run("balance", "--com-file", d / "coms.csv", *COARSE, "--out", d / "plans.jsonl", "-q")
     assert run("balance", "--com", 0.05, 0.02, *COARSE, "--out", d / "plan.json", "-q")[0] == 0

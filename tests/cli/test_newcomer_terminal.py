@@ -64,8 +64,8 @@ def test_json_is_compact(tmp_path):
                                  "--noise-force", "0.05", "--out", str(tmp_path / "log.csv"), "-q"])
     assert r.exit_code == 0, r.output
     r = CliRunner().invoke(app, ["estimate", str(tmp_path / "log.csv"), "-q"])
-    assert r.exit_code == 0 and r.stdout.count("\n") < 60  # the per-sample series only with --samples
-    r = CliRunner().invoke(app, ["estimate", str(tmp_path / "log.csv"), "-q", "--samples"])
+    assert r.exit_code == 0 and r.stdout.count("\n") < 60  # the per-sample series only with --series
+    r = CliRunner().invoke(app, ["estimate", str(tmp_path / "log.csv"), "-q", "--series"])
     doc = json.loads(r.stdout)
     assert len(doc["samples"]["t"]) == 500
     assert r.stdout.count("\n") * 3 < json.dumps(doc, indent=1).count("\n")  # one line per sample at most

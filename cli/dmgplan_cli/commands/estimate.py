@@ -212,7 +212,7 @@ def register(app: typer.Typer) -> None:
         plot: Annotated[Path | None, typer.Option("--plot", help="Convergence plot (PNG, SVG or PDF); needs the viz extra.",
                                                   rich_help_panel=P.OUTPUT_PANEL)] = None,
         samples: Annotated[bool, typer.Option(
-            "--samples", help="Include the per-sample series (time, estimate, innovation, ...) in the JSON.",
+            "--series", help="Include the per-sample series (time, estimate, innovation, ...) in the JSON.",
             rich_help_panel=P.OUTPUT_PANEL)] = False,
         summary_only: Annotated[bool, typer.Option(
             "--summary", hidden=True, help="Leave the per-sample series out of the JSON (the default).")] = False,
@@ -225,11 +225,11 @@ def register(app: typer.Typer) -> None:
 
         Kalman filter of WB eq. 12-14: state p_com, z = (tau1 + tau2)/2 - S(f_com)(r1' p2 + r2' p1), C = -S(f_com).
         The component along f_com is not observable and is kept from the prior. See docs/estimation.md.
-        The JSON holds the estimate, its covariance and the 2-sigma ellipse; --samples adds the per-sample series.
+        The JSON holds the estimate, its covariance and the 2-sigma ellipse; --series adds the per-sample series.
 
         Example: dmgplan estimate log.csv --out estimate.json
 
-        Example: dmgplan estimate log.csv --samples --plot estimate.png --out estimate.json
+        Example: dmgplan estimate log.csv --series --plot estimate.png --out estimate.json
         """
         quiet = quiet_level(quiet)
         setup_logging(quiet)
