@@ -24,6 +24,10 @@ from dmgplan.viz.tray import draw_tray, top_view
 # ---------------------------------------------------------------------------- plans
 
 
+BADGE_FRACTIONS = (0.5, 0.25, 0.75, 0.375, 0.625)
+"""Where along its path a run's number sits, by how many runs of the same gripper came before."""
+
+
 def gripper_footprint(tray, position, normal, angle: float, width: float = 0.0) -> list[np.ndarray]:
     """Outlines (m, x-y plane) of the gripper's boxes at a grasp, from the tray's gripper model.
 
@@ -166,10 +170,14 @@ def _draw_paths(ax, plan: dict, max_paths_legend: int) -> None:
         if len(P) > 1:
             ax.annotate("", xy=P[-1, :2], xytext=P[-2, :2], zorder=8,
                         arrowprops=dict(arrowstyle="-|>", color=GRIPPER_COLORS[g], lw=1.5, mutation_scale=12))
-            mid = P[len(P) // 2, :2] if len(P) > 2 else P[:2, :2].mean(axis=0)
+        seen[g] = seen.get(g, -1) + 1
+        if len(P) > 2:  # a gripper's later runs put their badge further along (runs over one edge stay apart)
+            frac = BADGE_FRACTIONS[seen[g] % len(BADGE_FRACTIONS)]
+            mid = P[min(len(P) - 1, int(round(frac * (len(P) - 1)))), :2]
+        elif len(P) > 1:
+            mid = P[:2, :2].mean(axis=0)
         else:
             mid = P[0, :2]
-        seen[g] = seen.get(g, -1) + 1
         ax.annotate(str(k), mid, xytext=LABEL_OFFSETS[seen[g] % len(LABEL_OFFSETS)], textcoords="offset points", fontsize=8, fontweight="bold",
                     color="white", ha="center", va="center", zorder=9,
                     bbox=dict(boxstyle="circle,pad=0.25", fc=GRIPPER_COLORS[g], ec="none"))
@@ -236,7 +244,7 @@ def plan_title(plan: dict[str, Any]) -> str:
     if b and a:
         line2 = (f"|tau_e| {b['torque_error_Nm']:.3f} -> {a['torque_error_Nm']:.3f} N m, "
                  f"|f_e| {b['force_error_N']:.2f} -> {a['force_error_N']:.2f} N, "
-                 f"{plan.get('trajectory', {}).get('duration_s', 0):.1f} s")
+                 f"plan duration {plan.get('trajectory', {}).get('duration_s', 0):.1f} s")
     return line1 + ("\n" + line2 if line2 else "")
 
 
@@ -252,4 +260,5 @@ def plan_figure(plan: dict[str, Any], tray=None, title: str | None = None, size:
     with style():
         draw_plan(ax, plan, tray)
         top_view(ax, title or plan_title(plan))
+        ax.set_aspect("equal", adjustable="box")  # the axes span what is drawn, not the figure's shape
     return fig

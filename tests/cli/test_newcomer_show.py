@@ -66,6 +66,18 @@ def test_plan_figure_legend_names_the_outlines_and_joins_the_targets(docs):
     assert "gripper outline at the start (dashed)" in labels and "gripper outline at the target (solid)" in labels
 
 
+def test_plan_axes_span_what_is_drawn_and_run_badges_stay_apart(docs, tmp_path):
+    from dmgplan.model.tray import Tray
+    from dmgplan.viz.plan import BADGE_FRACTIONS, plan_figure
+
+    assert len(set(BADGE_FRACTIONS)) == len(BADGE_FRACTIONS)
+    assert run("gait", "--com", 0.04, -0.03, "--mass", 0.2, *COARSE, "--out", tmp_path / "g.json", "-q")[0] == 0
+    fig = plan_figure(json.loads((tmp_path / "g.json").read_text()), Tray.load())
+    x0, x1 = fig.axes[0].get_xlim()
+    assert x1 - x0 < 700  # the 300 mm tray and the grippers' outlines, not the figure's aspect ratio
+    assert "plan duration" in fig.axes[0].get_title()
+
+
 def test_profile_legend_is_beside_the_curves(docs):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
