@@ -20,6 +20,7 @@ def _load():
 def test_timings_are_masked_and_other_numbers_compared():
     mf = _load()
     assert mf.masked("built in 0.12 s; plan duration 4.8 s; median 8.1 ms") == ["built <time>; plan duration 4.8 s; <time>"]
+    assert mf.masked("build       1.312 s, dmgplan 0.1.0") == ["<time>, dmgplan 0.1.0"]
     assert mf.drift("COM z 2.53 mm\nbuilt in 1.0 s\n", "COM z 0.84 mm\nbuilt in 2.0 s\n") == ["-COM z 2.53 mm",
                                                                                               "+COM z 0.84 mm"]
     assert mf.drift(f"{mf.MEASURED_ON} x86_64, 2026-01-01\n", f"{mf.MEASURED_ON} arm64, 2027-01-01\n") == []
