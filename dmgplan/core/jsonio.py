@@ -2,8 +2,9 @@
 
 All JSON written by dmgplan goes through :func:`dumps`: sorted keys, floats rounded to a fixed
 number of significant digits, NaN/inf rejected, so that the same input gives byte-identical
-output. Files are written with :func:`atomic_write`: a temporary file in the same folder, then
-``os.replace``, so a reader never sees half a file and an interrupted write leaves nothing.
+output. Files are written with :func:`atomic_write`: a regular file through a temporary file in the
+same folder and ``os.replace``, so a reader never sees half a file and an interrupted write leaves
+nothing; a symbolic link is followed to its target; a terminal, a pipe or ``-`` is written through.
 
 Timings (keys named ``time_s`` or ending in ``_time_s``) are the only fields that differ between
 two runs on the same input; with the environment variable ``DMGPLAN_DETERMINISTIC=1`` :func:`dumps`
@@ -15,6 +16,8 @@ from __future__ import annotations
 import json
 import math
 import os
+import stat
+import sys
 import tempfile
 from collections.abc import Mapping
 from pathlib import Path
@@ -151,33 +154,126 @@ def dumps(obj: Any, indent: int | None = None, deterministic: bool | None = None
     return json.dumps(_clean(obj, zero_times), sort_keys=True, indent=indent, separators=sep, allow_nan=False)
 
 
+def dumps_compact(obj: Any, deterministic: bool | None = None, width: int = 160) -> str:
+    """:func:`dumps` laid out for people: objects indented, each array of numbers on one line, and
+    each small record (a sample, a point) on one line when it fits in ``width`` characters.
+
+    The same values and key order as :func:`dumps`; only the whitespace differs.
+    """
+    zero_times = deterministic_env() if deterministic is None else bool(deterministic)
+    return _layout(_clean(obj, zero_times), 0, width)
+
+
+def _one_line(v: Any) -> str:
+    return json.dumps(v, sort_keys=True, separators=(", ", ": "), allow_nan=False)
+
+
+def _flat(v: Any) -> bool:
+    """A scalar, an array of scalars, or an array / object of those (one level deeper at most)."""
+    scalar = (str, int, float, bool, type(None))
+    if isinstance(v, scalar):
+        return True
+    items = v.values() if isinstance(v, dict) else v
+    return all(isinstance(x, scalar) or (isinstance(x, list) and all(isinstance(y, scalar) for y in x)) for x in items)
+
+
+def _layout(v: Any, level: int, width: int) -> str:
+    pad, inner = " " * level, " " * (level + 1)
+    if isinstance(v, list) and all(isinstance(x, (str, int, float, bool, type(None))) for x in v):
+        return _one_line(v)
+    if (isinstance(v, (dict, list)) and _flat(v)) and len(line := _one_line(v)) + level <= width:
+        return line
+    if isinstance(v, dict):
+        if not v:
+            return "{}"
+        body = ",\n".join(f"{inner}{json.dumps(k)}: {_layout(v[k], level + 1, width)}" for k in sorted(v))
+        return "{\n" + body + "\n" + pad + "}"
+    if isinstance(v, list):
+        body = ",\n".join(inner + _layout(x, level + 1, width) for x in v)
+        return "[\n" + body + "\n" + pad + "]"
+    return _one_line(v)
+
+
 def deterministic_env() -> bool:
     """True when ``DMGPLAN_DETERMINISTIC`` is set (and not ``0``): timings are written as 0.0."""
     return os.environ.get(DETERMINISTIC_ENV, "") not in ("", "0")
 
 
 def atomic_write(path: str | os.PathLike, text: str | bytes) -> Path:
-    """Write ``text`` to ``path`` atomically (temp file in the same folder + rename).
+    """Write ``text`` to ``path``: atomically when it is a regular file, through when it is not.
 
-    Returns the path written. Raises :class:`InputError` if the folder does not exist or is not
-    writable.
+    - a regular file (or a new name): a temporary file in the same folder, then ``os.replace``, so
+      a reader never sees half a file and an interrupted write leaves the old one; an existing
+      file keeps its permission bits;
+    - a symbolic link: followed (the whole chain) and its target written as above; the link stays;
+    - a character device, a FIFO or a socket (a terminal, a pipe): written through, never replaced;
+    - ``-``: written through to the standard output.
+
+    Returns the path written (the link's target for a link). Raises :class:`InputError` if the
+    path is a folder or its folder does not exist or is not writable.
     """
+    data = text.encode() if isinstance(text, str) else text
+    if str(path) == "-":
+        _write_stdout(data)
+        return Path("-")
     path = Path(path)
+    if path.is_symlink():
+        path = Path(os.path.realpath(path))
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        st = None
+    except OSError as exc:
+        raise InputError(f"cannot write {path}: {exc.strerror}; choose another path", param="out") from exc
+    if st is not None and stat.S_ISDIR(st.st_mode):
+        raise InputError(f"cannot write {path}: it is a folder; give a file name (e.g. {path / 'out.json'})",
+                         param="out")
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        return _write_through(path, data)
+    return _replace(path, data, None if st is None else stat.S_IMODE(st.st_mode))
+
+
+def _write_stdout(data: bytes) -> None:
+    """``data`` on the standard output (its byte stream when it has one)."""
+    out = getattr(sys.stdout, "buffer", None)
+    if out is None:
+        sys.stdout.write(data.decode())
+    else:
+        sys.stdout.flush()
+        out.write(data)
+    sys.stdout.flush()
+
+
+def _write_through(path: Path, data: bytes) -> Path:
+    """Write ``data`` into the existing non-regular file ``path`` (a device, a FIFO) as it is."""
+    try:
+        fd = os.open(path, os.O_WRONLY | getattr(os, "O_NOCTTY", 0))
+    except OSError as exc:
+        raise InputError(f"cannot write {path}: {exc.strerror}; choose another path", param="out") from exc
+    try:
+        view = memoryview(data)
+        while view:
+            view = view[os.write(fd, view):]
+    finally:
+        os.close(fd)
+    return path
+
+
+def _replace(path: Path, data: bytes, mode: int | None) -> Path:
+    """Write ``data`` to the regular file ``path`` atomically (temp file + rename); ``mode``: its bits."""
     folder = path.parent if str(path.parent) else Path(".")
-    if path.is_dir():
-        raise InputError(f"cannot write {path}: it is a folder; give a file name (e.g. {path / 'out.json'})")
     if not folder.is_dir():
         raise InputError(f"cannot write {path}: folder {folder} does not exist; create it or choose another path", param="out")
-    data = text.encode() if isinstance(text, str) else text
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
     except OSError as exc:
         raise InputError(f"cannot write {path}: {exc.strerror}; choose another path", param="out") from exc
     try:
-        # mkstemp creates the file 0600; give it the permissions of a normally created file
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
+        if mode is None:  # mkstemp creates the file 0600; give it the permissions of a normally created file
+            umask = os.umask(0)
+            os.umask(umask)
+            mode = 0o666 & ~umask
+        os.chmod(tmp, mode)
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()

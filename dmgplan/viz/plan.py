@@ -26,6 +26,10 @@ from dmgplan.viz.tray import draw_tray, top_view
 # ---------------------------------------------------------------------------- plans
 
 
+BADGE_FRACTIONS = (0.5, 0.25, 0.75, 0.375, 0.625)
+"""Where along its path a run's number sits, by how many runs of the same gripper came before."""
+
+
 def gripper_footprint(tray, position, normal, angle: float, width: float = 0.0) -> list[np.ndarray]:
     """Outlines (m, x-y plane) of the gripper's boxes at a grasp, from the tray's gripper model.
 
@@ -168,10 +172,14 @@ def _draw_paths(ax, plan: ResultDocument, max_paths_legend: int) -> None:
         if len(P) > 1:
             ax.annotate("", xy=P[-1, :2], xytext=P[-2, :2], zorder=8,
                         arrowprops=dict(arrowstyle="-|>", color=GRIPPER_COLORS[g], lw=1.5, mutation_scale=12))
-            mid = P[len(P) // 2, :2] if len(P) > 2 else P[:2, :2].mean(axis=0)
+        seen[g] = seen.get(g, -1) + 1
+        if len(P) > 2:  # a gripper's later runs put their badge further along (runs over one edge stay apart)
+            frac = BADGE_FRACTIONS[seen[g] % len(BADGE_FRACTIONS)]
+            mid = P[min(len(P) - 1, int(round(frac * (len(P) - 1)))), :2]
+        elif len(P) > 1:
+            mid = P[:2, :2].mean(axis=0)
         else:
             mid = P[0, :2]
-        seen[g] = seen.get(g, -1) + 1
         ax.annotate(str(k), mid, xytext=LABEL_OFFSETS[seen[g] % len(LABEL_OFFSETS)], textcoords="offset points", fontsize=8, fontweight="bold",
                     color="white", ha="center", va="center", zorder=9,
                     bbox=dict(boxstyle="circle,pad=0.25", fc=GRIPPER_COLORS[g], ec="none"))
@@ -207,6 +215,13 @@ def _draw_grasps(ax, plan: ResultDocument, tray=None) -> None:
                 for poly in gripper_footprint(tray, gr["position"], gr["normal"], gr["angle"], width):
                     ax.add_patch(Polygon(poly * 1e3, closed=True, fill=False, edgecolor=col, linestyle=ls,
                                          linewidth=0.7, alpha=0.7, zorder=5))
+    t1, t2 = plan["targets"].get("1"), plan["targets"].get("2")
+    if t1 is not None and t2 is not None:  # the balanced pair: the line the COM is balanced about
+        p = np.asarray([t1["position"], t2["position"]], float) * 1e3
+        ax.plot(p[:, 0], p[:, 1], "-", color="#555555", lw=0.8, alpha=0.7, zorder=9, label="targets joined")
+    if tray is not None:  # legend entries of the outlines (lines, not patches)
+        ax.plot([], [], "--", color="#555555", lw=0.7, label="gripper outline at the start (dashed)")
+        ax.plot([], [], "-", color="#555555", lw=0.7, label="gripper outline at the target (solid)")
 
 
 def _draw_com(ax, plan: Mapping[str, Any]) -> None:
@@ -231,7 +246,7 @@ def plan_title(plan: Mapping[str, Any]) -> str:
     if b and a:
         line2 = (f"|tau_e| {b['torque_error_Nm']:.3f} -> {a['torque_error_Nm']:.3f} N m, "
                  f"|f_e| {b['force_error_N']:.2f} -> {a['force_error_N']:.2f} N, "
-                 f"{plan.get('trajectory', {}).get('duration_s', 0):.1f} s")
+                 f"plan duration {plan.get('trajectory', {}).get('duration_s', 0):.1f} s")
     return line1 + ("\n" + line2 if line2 else "")
 
 
@@ -247,4 +262,5 @@ def plan_figure(plan: Mapping[str, Any], tray=None, title: str | None = None, si
     with style():
         draw_plan(ax, plan, tray)
         top_view(ax, title or plan_title(plan))
+        ax.set_aspect("equal", adjustable="box")  # the axes span what is drawn, not the figure's shape
     return fig

@@ -4,12 +4,16 @@ GIF or MP4 (the viz extra)."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
 from dmgplan.errors import InputError
 
-from ..common import err, handle_errors, setup_logging
+from .. import options as opt
+from .. import params as P
+from ..common import err, handle_errors, progress_callback, quiet_level, setup_logging
+from ..multivalue import numbers_command
 
 
 def _default_out(src: Path, profile: bool) -> Path:
@@ -21,47 +25,65 @@ def _default_out(src: Path, profile: bool) -> Path:
 def register(app: typer.Typer) -> None:
     """Add the ``show`` command to ``app``."""
 
-    @app.command("show")
+    @app.command("show", cls=numbers_command())
     @handle_errors
     def show(
         file: Path = typer.Argument(..., metavar="FILE",
-                                    help="A DMG JSON (dmgplan build / import-dmg) or a plan JSON (dmgplan balance)."),
-        out: Path | None = typer.Option(None, "--out", "-o",
-                                        help="PNG to write (default: FILE's name with .png, .profile.png with --profile); "
-                                             ".gif or .mp4 (needs ffmpeg): an animation of a plan or gait."),
+                                    help="Any document dmgplan writes: a DMG, plan, gait, placement map, COM estimate, "
+                                         "or a JSON lines batch of plans; '-': read it from stdin (give --out)."),
+        out: Annotated[Path | None, typer.Option(
+            "--out", "-o", metavar="FILE",
+            help="Figure to write: .png, .svg or .pdf (default: FILE's name with .png, .profile.png with --profile); "
+                 ".gif or .mp4 (needs ffmpeg): an animation of a plan or gait.", rich_help_panel=P.OUTPUT_PANEL)] = None,
         profile: bool = typer.Option(False, "--profile", help="For a plan: per-arm force and torque against time."),
-        tray: str | None = typer.Option(None, "--tray",
-                                        help="Tray config, bundled name or mesh to draw (default: the one FILE records)."),
+        tray: P.tray("Tray config, bundled name or mesh to draw (default: the one FILE records).") = None,
+        units: P.Units = None,
+        scale: P.Scale = None,
         fps: float = typer.Option(20.0, "--fps", help="Animation: frames per second of plan time."),
         max_frames: int = typer.Option(400, "--max-frames", help="Animation: at most this many frames (spread over the plan)."),
-        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary line; warnings only."),
+        quiet: P.Quiet = False,
     ) -> None:
-        """Draw a DMG or a plan as a 150 dpi PNG (needs matplotlib: pip install 'dmgplan\\[viz]').
+        """Draw any document dmgplan writes as a 150 dpi PNG, an SVG or a PDF (needs matplotlib: pip install 'dmgplan\\[viz]').
 
         The kind of FILE is read from its "schema" key. A DMG: nodes coloured by component, each node's arc as a fan
-        of the gripper's x directions (towards the palm), edges. A plan: tray, regions, objects, COM, start and target
-        grasps, both paths numbered in execution order, penalised edges. --profile: the forces and torques each arm
-        carries along the plan, the limits and the poses over them. The same input gives the same bytes.
+        of the gripper's x directions (towards the palm), edges. A plan or gait: tray, regions, objects, COM, start
+        (dashed) and target (solid) grasps, the paths numbered in execution order, penalised edges. A placement map:
+        the heat map of feasible centres. A COM estimate: the COM and its 2-sigma ellipse (and its series when the
+        document holds them). A JSON lines batch: a sheet of small top views, one per plan. --profile: the forces
+        and torques each arm carries along the plan, the limits and the poses over them. The same input gives the
+        same bytes.
 
         --out plan.gif (or .mp4): the plan's or gait's motion, frame by frame from its own trajectory: both grippers'
         bodies moving and turning, the paths so far, a time cursor on the wrench profile; --fps frames per second of
         plan time (default 20), at most --max-frames (400); 150 dpi.
 
-        Examples: dmgplan show paper_tray.dmg.json --out dmg.png; dmgplan show plan.json --profile --out wrench.png;
-        dmgplan show plan.json --out plan.gif
+        Example: dmgplan show paper_tray.dmg.json --out dmg.png
+
+        Example: dmgplan show plan.json --profile --out wrench.svg
+
+        Example: dmgplan show plan.json --out plan.gif --max-frames 20
         """
+        quiet = quiet_level(quiet)
         setup_logging(quiet)
         from dmgplan.viz.show import show_file
         from dmgplan.viz.theme import require_matplotlib
 
         require_matplotlib()
+        if out is None and str(file) == "-":
+            raise InputError("a document read from stdin has no name to derive the figure's from: give --out FILE.png")
         dest = out if out is not None else _default_out(file, profile)
+        if units is not None or scale is not None:
+            tray = opt.tray_for_document(opt.read_document(file), tray, units, scale, quiet)
         if dest.suffix.lower() in (".gif", ".mp4"):
             if profile:
                 raise InputError("--profile draws a PNG; an animation (.gif, .mp4) always shows the profile below")
             from dmgplan.viz.animate import animate_file
 
-            info = animate_file(file, dest, tray=tray, fps=fps, max_frames=max_frames)
+            cb, close = progress_callback(not quiet, f"drawing {dest.name}", "frames")
+            try:
+                info = animate_file(file, dest, tray=tray, fps=fps, max_frames=max_frames, progress=cb)
+            finally:
+                close()
             if not quiet:
                 err(f"dmgplan: animated {file} ({info['kind']}) -> {info['out']} ({info['frames']} frames, "
                     f"{info['fps']:.1f} fps over {info['duration_s']:.2f} s, {info['width_px']} x {info['height_px']} px, "
