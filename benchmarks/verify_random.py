@@ -2,7 +2,7 @@
 
 For N random COMs (fixed seed) with 0-3 random boxes near the tray's rim, plans each case with the
 dmgplan found on ``sys.path`` (run it with ``PYTHONPATH`` pointing at an old checkout to count
-before a fix) and re-checks every plan with ``dmgplan.io.verify`` of *this* checkout. Prints a
+before a fix) and re-checks every plan with ``dmgplan.check.verify`` of *this* checkout. Prints a
 table: plans made, plans that exit 1, plans that claim collision_free but fail the motion check,
 plans with a target outside its region, and plans that fail any verify check.
 
@@ -78,8 +78,8 @@ def plan_all(cs, pythonpath: str | None):
 
 def count(plans):
     sys.path.insert(0, str(HERE))
+    from dmgplan.check.verify import verify_plan
     from dmgplan.dmg.cache import load_or_build
-    from dmgplan.io.verify import verify_plan
     from dmgplan.model.tray import Tray
 
     tray = Tray.load()

@@ -51,12 +51,12 @@ def dmg5(_paper_dmg5) -> DMG:
 
 def _checked(plan_method):
     """Wrap a planner's ``plan`` so that every plan or gait it returns is re-checked by
-    ``dmgplan.io.verify``: every check holds, except that a plan which itself says
+    ``dmgplan.check.verify``: every check holds, except that a plan which itself says
     ``collision_free: false`` must fail exactly the motion check (the claim is what was found)."""
     import functools
 
+    from dmgplan.check.verify import verify_plan
     from dmgplan.errors import InputError
-    from dmgplan.io.verify import verify_plan
 
     @functools.wraps(plan_method)
     def plan(self, *args, **kwargs):

@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
+from dmgplan.check.verify import verify_plan
 from dmgplan.errors import UnreachableError
 from dmgplan.geometry.frames import approach_direction
-from dmgplan.io.verify import verify_plan
 from dmgplan.model.objects import box_object
 from dmgplan.planning.planner import Planner, PlanOptions
 

@@ -1,4 +1,4 @@
-"""``dmgplan verify PLAN``: an independent re-check of a plan or gait."""
+"""``dmgplan verify PLAN``: a plan or gait checked against the world, independently of the planner."""
 
 from __future__ import annotations
 
@@ -7,53 +7,155 @@ from pathlib import Path
 
 import typer
 
+from .. import options as opt
 from ..common import emit_json, err, handle_errors, setup_logging
+from ..multivalue import numbers_command, parse_numbers
+
+
+def _objects(files: list[Path], boxes: list[str], objects_file: Path | None):
+    """The world's objects (dmgplan.check.world.Box), or None when none are given."""
+    from dmgplan.check.world import Box
+    from dmgplan.errors import InputError
+    from dmgplan.io.jsonio import read_json
+
+    if not files and not boxes and objects_file is None:
+        return None
+    from dmgplan.model.objects import load_object
+
+    out = []
+    for f in files:
+        o = load_object(f)
+        out.append(Box.from_spec(o.obstacle.spec, o.name, str(f)))
+    for i, b in enumerate(boxes):
+        v = parse_numbers(b, "--object-box", (6,), "CX CY CZ SX SY SZ (m)")
+        out.append(Box.from_spec({"type": "box", "center": list(v[:3]), "size": list(v[3:])}, f"box{i + 1}", "--object-box"))
+    if objects_file is not None:
+        data = read_json(objects_file)
+        items = data.get("objects") if isinstance(data, dict) else data
+        if not isinstance(items, list):
+            raise InputError(f"--objects {objects_file}: expected a JSON list of objects (or a plan's 'objects' block)")
+        for i, ob in enumerate(items):
+            if not isinstance(ob, dict):
+                raise InputError(f"--objects {objects_file}: $[{i}]: expected an object with a 'geometry'")
+            out.append(Box.from_spec(ob.get("geometry", ob), str(ob.get("name", f"object {i + 1}")), f"--objects {objects_file}"))
+    return out
+
+
+def _tray_and_dmg(doc: dict, tray: str | None, dmg_file: Path | None):
+    """(tray, dmg, sources): the tray is --tray, else the one the DMG names, else the plan's."""
+    from dmgplan.dmg.graph import DMG
+    from dmgplan.errors import InputError
+    from dmgplan.io.documents import load_tray_for
+
+    dmg = DMG.load(dmg_file) if dmg_file is not None else None
+    if tray is not None:
+        t, where = load_tray_for(None, tray), f"--tray {tray}"
+    elif dmg is not None:
+        t, where = load_tray_for(dmg.meta.get("tray")), "the one the DMG names"
+    else:
+        meta = doc.get("tray") if isinstance(doc.get("tray"), dict) else {}
+        t, where = load_tray_for({"name": meta.get("name"), "config": meta.get("config")}), "the plan's tray name"
+    if t is None:
+        raise InputError("cannot find the tray; give it with --tray")
+    if dmg is None:
+        res = doc.get("dmg") if isinstance(doc.get("dmg"), dict) else {}
+        from dmgplan.dmg.cache import load_or_build
+
+        step, ang = res.get("step_m"), res.get("angle_step_rad")
+        ok = all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0 for v in (step, ang))
+        dmg, _ = load_or_build(t, step if ok else None, ang if ok else None)
+        dsrc = "the tray's, from the cache or built at the plan's resolution"
+    else:
+        dsrc = f"--dmg {dmg_file}"
+    _check_match(t, dmg)
+    return t, dmg, {"tray": f"{t.name}: {where}", "dmg": dsrc}
+
+
+def _check_match(tray, dmg) -> None:
+    try:
+        from dmgplan.dmg.identity import check_dmg_matches
+    except ImportError:  # pragma: no cover - the identity module ships with the checker
+        return
+    check_dmg_matches(tray, dmg)
+
+
+def _joints(plan_doc: dict, joints: Path, report: dict) -> None:
+    from dmgplan.errors import InputError
+
+    try:
+        from dmgplan.check.joints import check_joints
+    except ImportError:
+        raise InputError("--joints: this dmgplan has no joint-space checker (dmgplan.check.joints)") from None
+    res = check_joints(plan_doc, joints)
+    for c in res.checks:
+        report["checks"][f"joints: {c['name']}"] = {"ok": bool(c["ok"]), "detail": str(c["detail"])}
+    report["ok"] = report["ok"] and bool(res.ok)
+    report["inputs"]["joints"] = f"given ({joints})"
 
 
 def register(app: typer.Typer) -> None:
     """Add the ``verify`` command to ``app``."""
 
-    @app.command("verify")
+    @app.command("verify", cls=numbers_command({"--com": 3, "--object-box": 6}))
     @handle_errors
     def verify(
         plan: Path = typer.Argument(..., metavar="PLAN", help="A plan (balance) or gait JSON."),
-        dmg_file: Path | None = typer.Option(None, "--dmg", help="The DMG JSON the plan was made on (default: the cache, or built)."),
-        tray: str | None = typer.Option(None, "--tray", help="Tray config or mesh (default: the one the plan names)."),
+        tray: str | None = typer.Option(None, "--tray", help="Tray config or mesh (default: the DMG's tray, else the plan's tray name)."),
+        dmg_file: Path | None = typer.Option(None, "--dmg", help="The DMG JSON the plan was made on (default: the tray's, cache or built)."),
+        object_box: list[str] = typer.Option([], "--object-box", metavar="CX CY CZ SX SY SZ", help="A box on the tray (m); repeatable."),
+        obj: list[Path] = typer.Option([], "--object", help="Object YAML on the tray; repeatable."),
+        objects_file: Path | None = typer.Option(None, "--objects", help="JSON list of objects (a plan's 'objects' form); [] = none."),
+        com: str | None = typer.Option(None, "--com", metavar="X Y [Z]",
+                                       help="COM of tray + objects (m, tray frame), as for balance; Z defaults to the tray's mid-plane."),
+        mass: float | None = typer.Option(None, "--mass", help="Objects' mass (kg) added to the tray's own, as for balance."),
+        vmax: float | None = typer.Option(None, "--vmax", help="Max sliding speed (m/s; default 0.02)."),
+        amax: float | None = typer.Option(None, "--amax", help="Max sliding acceleration (m/s^2; default 0.05)."),
+        wmax: float | None = typer.Option(None, "--wmax", help="Max rotation speed (rad/s; default 0.5)."),
+        alpha_max: float | None = typer.Option(None, "--alpha-max", help="Max angular acceleration (rad/s^2; default 1)."),
+        joints: Path | None = typer.Option(None, "--joints", help="Also check this joint trajectory of the robot."),
         out: Path | None = typer.Option(None, "--out", "-o", help="Write the report (JSON) here; default stdout."),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary on stderr."),
     ) -> None:
-        """Re-check a plan or gait independently of the planner: walks on DMG edges, targets in their regions,
-        samples on their paths, no gripper body overlapping an object or the other gripper at any instant
-        (re-sampled at 1 mm / 1 deg, FCL), the motion limits and the wrench profile.
+        """Check a plan or gait against the world, independently of the planner: schema and finite values first,
+        then walks on DMG edges, targets in the tray's regions, the motion re-sampled (1 mm, 1 deg) on its paths, in
+        the node arcs, on the surface, no gripper box touching the tray, an object or the other gripper, timing within
+        the motion limits, the wrench profile recomputed from the world's COM and mass, and the plan's claims.
 
-        Prints the report (schema dmgplan.verify/1: ok and one entry per check) on stdout or to --out.
-        Exit codes: 0 every check holds, 1 a check fails, 2 bad input (e.g. another DMG than the plan's).
-        Example: dmgplan verify plan.json --dmg paper.dmg.json
+        The world is the tray config (mesh, gripper, regions, limits, tray mass, gravity) plus the objects, COM and
+        mass given here; those not given are taken from the plan and reported as unverified.
+        Exit codes: 0 every check holds, 1 a check fails, 2 bad input (malformed plan, another DMG or tray).
+        Example: dmgplan verify plan.json --com 0.05 0.02 --mass 0.25 --objects none.json
         """
         setup_logging(quiet)
-        from dmgplan.dmg.cache import load_or_build
-        from dmgplan.dmg.graph import DMG
+        from dmgplan.check.verify import verify_plan
+        from dmgplan.check.world import DEFAULT_MOTION, World
         from dmgplan.errors import InputError
-        from dmgplan.io.documents import load_tray_for
         from dmgplan.io.jsonio import read_json
-        from dmgplan.io.verify import verify_plan
 
         doc = read_json(plan)
         if not isinstance(doc, dict):
             raise InputError(f"{plan}: expected a plan or gait JSON object")
-        t = load_tray_for(doc.get("tray"), tray)
-        if t is None:
-            raise InputError(f"{plan}: cannot find the plan's tray; give it with --tray")
-        if dmg_file is not None:
-            dmg = DMG.load(dmg_file)
-        else:
-            res = doc.get("dmg") or {}
-            dmg, _ = load_or_build(t, res.get("step_m"), res.get("angle_step_rad") or math.radians(5.0))
-        report = verify_plan(doc, dmg, t)
+        xyz = opt.com_point(com, None)
+        if mass is not None and not (math.isfinite(mass) and mass >= 0):
+            raise InputError(f"--mass must be a finite number >= 0 (kg), got {mass:g}")
+        given = {"vmax_m_s": vmax, "amax_m_s2": amax, "wmax_rad_s": wmax, "alpha_max_rad_s2": alpha_max}
+        for flag, v in zip(("--vmax", "--amax", "--wmax", "--alpha-max"), given.values()):
+            opt.positive(v, flag)
+        motion = None if all(v is None for v in given.values()) else {k: (DEFAULT_MOTION[k] if v is None else v) for k, v in given.items()}
+        from dmgplan.check.document import check_document
+
+        check_document(doc, str(plan))  # before loading any tray or DMG the document names
+        t, dmg, sources = _tray_and_dmg(doc, tray, dmg_file)
+        world = World(t, dmg, _objects(obj, object_box, objects_file), xyz, mass, motion, None, sources)
+        report = verify_plan(doc, dmg, t, world, source=str(plan))
+        if joints is not None:
+            _joints(doc, joints, report)
         emit_json(report, out)
         if not quiet:
             bad = [k for k, c in report["checks"].items() if not c["ok"]]
-            err("dmgplan: verified: every check holds" if not bad else
+            unver = [k for k, v in report["inputs"].items() if "unverified" in v]
+            note = f" ({', '.join(unver)}: from the plan, unverified)" if unver else ""
+            err(("dmgplan: verified: every check holds" + note) if not bad else
                 "dmgplan: verify FAILED: " + "; ".join(f"{k}: {report['checks'][k]['detail']}" for k in bad))
         if not report["ok"]:
             raise typer.Exit(1)

@@ -1,4 +1,4 @@
-"""``dmgplan verify``: the re-check passes on real plans and catches tampered ones."""
+"""``dmgplan verify``: the check passes on real plans and catches tampered ones."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import pytest
 from dmgplan_cli.main import app
 from typer.testing import CliRunner
 
+from dmgplan.check.verify import CHECKS, verify_plan
 from dmgplan.io.validate import validate_document
-from dmgplan.io.verify import verify_plan
 from dmgplan.planning.planner import Planner, PlanOptions
 
 
@@ -23,8 +23,7 @@ def plan(tray, dmg5):
 def test_real_plan_verifies(plan, tray, dmg5):
     rep = verify_plan(plan, dmg5, tray)
     assert rep["ok"], rep
-    assert set(rep["checks"]) == {"paths_walk_dmg", "targets_in_regions", "samples_on_paths", "motion_collision_free",
-                                  "timing", "wrench_profile"}
+    assert list(rep["checks"]) == list(CHECKS)
     validate_document(rep)
 
 
