@@ -77,6 +77,28 @@ def shard(text: str | None) -> tuple[int, int] | None:
     return k, n
 
 
+_LOADED: dict = {}
+"""The DMG :func:`tray_for` read, kept for the :func:`load_dmg` that follows (read once)."""
+
+
+def tray_for(tray: str | None, dmg_file: Path | None):
+    """The tray of ``TRAY``, else (with ``--dmg`` alone) the tray the DMG names, else the default tray."""
+    from dmgplan.model.tray import Tray
+
+    if tray is not None or dmg_file is None:
+        return Tray.load(tray)
+    from dmgplan.dmg.graph import DMG
+    from dmgplan.io.documents import load_tray_for
+
+    dmg = _LOADED[str(dmg_file)] = DMG.load(dmg_file)
+    rec = dmg.meta.get("tray") if isinstance(dmg.meta.get("tray"), dict) else {}
+    t = load_tray_for(rec) if rec.get("config") or rec.get("name") else None
+    if t is None:
+        raise InputError(f"--dmg {dmg_file}: cannot find the tray it was built for ({rec.get('name', 'none recorded')}); "
+                         "give the tray as the first argument")
+    return t
+
+
 def load_dmg(tray, dmg_file: Path | None, step: float | None, angle_step: float | None, no_cache: bool,
              quiet: bool):
     """The DMG of ``--dmg FILE``, else the tray's from the cache or built (with a progress bar).
@@ -87,7 +109,11 @@ def load_dmg(tray, dmg_file: Path | None, step: float | None, angle_step: float 
 
     step_m, angle_rad = resolution(step, angle_step)
     if dmg_file is not None:
-        return DMG.load(dmg_file), None
+        from dmgplan.dmg.identity import check_dmg_matches
+
+        dmg = _LOADED.pop(str(dmg_file), None) or DMG.load(dmg_file)
+        check_dmg_matches(tray, dmg, f"--dmg {dmg_file}")
+        return dmg, None
     from dmgplan.dmg.cache import load_or_build
 
     cb, close = progress_callback(not quiet, "building DMG")

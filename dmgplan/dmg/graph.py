@@ -14,7 +14,6 @@ This module holds the data; :mod:`dmgplan.dmg.build` builds it, :mod:`dmgplan.dm
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -413,11 +412,10 @@ class DMG:
         return out
 
     def identity(self) -> str:
-        """Short content hash of the graph (nodes, arcs, edges), for plan provenance."""
-        h = hashlib.sha256()
-        for a in (self.positions, self.arc_start, self.arc_end, self.edges, self.base_costs):
-            h.update(np.ascontiguousarray(np.round(a, 9)).tobytes())
-        return h.hexdigest()[:16]
+        """Short content hash of everything a plan depends on (:func:`dmgplan.dmg.identity.dmg_identity`)."""
+        from dmgplan.dmg.identity import dmg_identity
+
+        return dmg_identity(self)
 
     def copy(self) -> DMG:
         """A deep copy (obstacle state included in :attr:`costs`)."""

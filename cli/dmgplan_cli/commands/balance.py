@@ -120,7 +120,6 @@ def register(app: typer.Typer) -> None:
         """
         setup_logging(quiet)
         from dmgplan.balance.weights import BalanceWeights
-        from dmgplan.model.tray import Tray
         from dmgplan.planning.options import PlanOptions
         from dmgplan.planning.planner import Planner
         from dmgplan.planning.trajectory import MotionLimits
@@ -142,7 +141,7 @@ def register(app: typer.Typer) -> None:
         # status lines are printed after success, so that a failure prints its one error line only
         weights = BalanceWeights.preset(mode, **{k: v for k, v in (("alpha", alpha), ("beta", beta), ("gamma", gamma),
                                                                     ("d_min", dmin)) if v is not None}, penalty=penalty)
-        t = Tray.load(tray)
+        t = opt.tray_for(tray, dmg_file)
         regions = None
         r1, r2 = opt.region(region1, "--region1"), opt.region(region2, "--region2")
         if r1 is not None or r2 is not None:

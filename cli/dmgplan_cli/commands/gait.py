@@ -84,7 +84,6 @@ def register(app: typer.Typer) -> None:
         from dmgplan.gait.options import GaitOptions, SarsaOptions
         from dmgplan.gait.planner import GaitPlanner
         from dmgplan.model.gripper import Limits
-        from dmgplan.model.tray import Tray
 
         if (com is None) == (com_mm is None):
             raise InputError("give exactly one of --com X Y [Z] (m) or --com-mm X Y [Z] (mm)")
@@ -100,7 +99,7 @@ def register(app: typer.Typer) -> None:
         opt.resolution(step, angle_step)
         xyz = opt.com_point(com, com_mm)
         starts = opt.node_ids(start)
-        t = Tray.load(tray)
+        t = opt.tray_for(tray, dmg_file)
         lim = t.config.limits
         limits = Limits(force=limit_force if limit_force is not None else lim.force,
                         torque=limit_torque if limit_torque is not None else lim.torque)

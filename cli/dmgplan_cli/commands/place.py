@@ -44,7 +44,6 @@ def register(app: typer.Typer) -> None:
         Example: dmgplan place --size 0.06 0.06 0.08 --mass 0.3
         """
         setup_logging(quiet)
-        from dmgplan.model.tray import Tray
         from dmgplan.planning.place import PlaceProblem
         from dmgplan.planning.place import place as run_place
 
@@ -55,7 +54,7 @@ def register(app: typer.Typer) -> None:
             raise InputError(f"--mass must be a positive number (kg), got {mass:g}")
         opt.positive(dmg_step, "--dmg-step", "length in mm")
         starts = opt.node_ids(start)
-        t = Tray.load(tray)
+        t = opt.tray_for(tray, dmg_file)
         objects = opt.objects(obj, object_box, object_mass)
         dmg, _ = opt.load_dmg(t, dmg_file, dmg_step, None, no_cache, quiet)
         problem = PlaceProblem.create(t, dmg, sz, mass, objects, starts, step / 1000)
