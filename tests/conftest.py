@@ -49,6 +49,17 @@ def dmg5(_paper_dmg5) -> DMG:
     return _paper_dmg5.copy()
 
 
+def _planner_world(planner):
+    """The world a planner was given (regions and motion limits overriding the tray's), for verify."""
+    from dmgplan.check.world import World
+
+    opts = getattr(planner, "options", None)
+    regions, m = getattr(opts, "regions", None), getattr(opts, "motion", None)
+    motion = None if m is None else {"vmax_m_s": m.vmax, "amax_m_s2": m.amax, "wmax_rad_s": m.wmax, "alpha_max_rad_s2": m.alpha_max}
+    return World(planner.tray, planner.dmg, regions={g: r.polygon for g, r in regions.items()} if regions else None,
+                 motion=motion)
+
+
 def _checked(plan_method):
     """Wrap a planner's ``plan`` so that every plan or gait it returns is re-checked by
     ``dmgplan.check.verify``: every check holds, except that a plan which itself says
@@ -62,7 +73,7 @@ def _checked(plan_method):
     def plan(self, *args, **kwargs):
         doc = plan_method(self, *args, **kwargs)
         try:
-            rep = verify_plan(doc, self.dmg, self.tray)
+            rep = verify_plan(doc, self.dmg, self.tray, _planner_world(self))
         except InputError as exc:
             if "only box objects" in str(exc):  # mesh objects cannot be rebuilt from a plan
                 return doc

@@ -20,6 +20,8 @@ ANGLE_STEP = math.radians(1.0)
 """Largest rotation (rad) between re-sampled poses."""
 ON_PATH_TOL = 5e-4
 """Largest distance (m) of a contact from its gripper's path."""
+NORMAL_TOL = math.radians(0.5)
+"""Largest angle (rad) between a contact's normal and its path's normal there."""
 POSE_TOL = 1e-6
 """Largest difference (m, rad) of a pose from the one it must equal (start, target)."""
 ARC_TOL = 1e-6
@@ -98,18 +100,23 @@ class PathTracker:
         self.nodes = list(nodes) if len(nodes) > 1 else [nodes[0], nodes[0]]
         self.k = 0
 
-    def locate(self, p: np.ndarray) -> tuple[int, int, float] | None:
+    def locate(self, p: np.ndarray, n: np.ndarray) -> tuple[int, int, float] | None:
         """(node a, node b, fraction) of the first path edge from the cursor within
-        :data:`ON_PATH_TOL` of ``p``, or None."""
-        pos = self.dmg.positions
+        :data:`ON_PATH_TOL` of contact ``p`` whose normal there (the nodes' normals interpolated)
+        is within :data:`NORMAL_TOL` of ``n``; None if there is none."""
+        pos, nrm = self.dmg.positions, self.dmg.normals
         for k in range(self.k, len(self.nodes) - 1):
-            a, b = pos[self.nodes[k]], pos[self.nodes[k + 1]]
+            ia, ib = self.nodes[k], self.nodes[k + 1]
+            a, b = pos[ia], pos[ib]
             ab = b - a
             L2 = float(ab @ ab)
             f = 0.0 if L2 == 0 else min(max(float((p - a) @ ab) / L2, 0.0), 1.0)
-            if float(np.linalg.norm(p - (a + f * ab))) <= ON_PATH_TOL:
+            if float(np.linalg.norm(p - (a + f * ab))) > ON_PATH_TOL:
+                continue
+            m = nrm[ia] + f * (nrm[ib] - nrm[ia])
+            if float(m @ n) >= math.cos(NORMAL_TOL) * float(np.linalg.norm(m)):
                 self.k = k
-                return self.nodes[k], self.nodes[k + 1], f
+                return ia, ib, f
         return None
 
 
@@ -139,7 +146,8 @@ def _interp(p0, p1, n0, n1, a0, da, count):
     s = np.linspace(0.0, 1.0, count + 1)
     P = p0 + s[:, None] * (p1 - p0)
     N = n0 + s[:, None] * (n1 - n0)
-    N /= np.linalg.norm(N, axis=1, keepdims=True)
+    norm = np.linalg.norm(N, axis=1, keepdims=True)
+    N = np.where(norm > 1e-9, N / np.where(norm > 1e-9, norm, 1.0), n0)  # a flip through 0 keeps n0 (then off its path)
     return P, N, a0 + s * da
 
 
@@ -163,12 +171,13 @@ def resample(doc: dict, dmg) -> tuple[Motion | None, str | None]:
         count = max(int(math.ceil(max(dist / STEP, abs(da) / ANGLE_STEP))), 1)
         P, N, A = _interp(p0, p1, n0, n1 / max(np.linalg.norm(n1), 1e-300), a0, da, count)
         na, nb, fr, W = [], [], [], []
-        for q in P:
-            hit = trackers[g].locate(q)
+        for q, qn in zip(P, N):
+            hit = trackers[g].locate(q, qn)
             if hit is None:
                 return None, (f"sample {i} (t = {float(s['t']):.3f} s): gripper {g}'s contact passes "
-                              f"{np.round(q, 4).tolist()} m, more than {ON_PATH_TOL * 1000:.1f} mm from its path "
-                              f"after node {trackers[g].nodes[trackers[g].k]}")
+                              f"{np.round(q, 4).tolist()} m, normal {np.round(qn, 3).tolist()}, off its path (more "
+                              f"than {ON_PATH_TOL * 1000:.1f} mm or {math.degrees(NORMAL_TOL):.1f} deg) after node "
+                              f"{trackers[g].nodes[trackers[g].k]}")
             a, b, f = hit
             na.append(a)
             nb.append(b)

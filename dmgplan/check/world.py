@@ -91,7 +91,8 @@ class World:
         """The world with the plan's copies filled in where the user gave none."""
         src = {"tray": self.sources.get("tray", f"given ({self.tray.name})"),
                "dmg": self.sources.get("dmg", "given"),
-               "gripper, regions, limits, tray mass, gravity": "the tray config"}
+               "gripper, limits, tray mass, gravity": "the tray config",
+               "regions": self.sources.get("regions", "the tray config" if self.regions is None else "given")}
         if self.objects is None:
             objs = [Box.from_spec(ob.get("geometry"), str(ob.get("name", f"object {i}")), "the plan")
                     for i, ob in enumerate(doc["objects"])]

@@ -74,13 +74,13 @@ def test_box_triangle_agrees_with_fcl_outside_the_margin():
 def test_margin_counts_a_touch_and_a_near_miss_by_hand():
     """Two unit-axis boxes 10 mm wide, centres 10 mm apart: touching is a collision; a 0.4 um gap
     is inside the 0.5 um margin; a 0.6 um gap is free."""
-    I = np.eye(3)[None]
+    eye = np.eye(3)[None]
     h = np.full((1, 3), 0.005)
     for gap, hit in ((0.0, True), (0.4e-6, True), (0.6e-6, False), (-1e-3, True)):
         cb = np.array([[0.01 + gap, 0.0, 0.0]])
-        assert bool(sat.boxes_overlap(np.zeros((1, 3)), I, h, cb, I, h)[0]) is hit
+        assert bool(sat.boxes_overlap(np.zeros((1, 3)), eye, h, cb, eye, h)[0]) is hit
         tri = np.array([[[0.005 + gap, -1, -1], [0.005 + gap, 1, -1], [0.005 + gap, 0, 1]]])
-        assert bool(sat.box_triangle_overlap(np.zeros((1, 3)), I, h, tri)[0]) is hit
+        assert bool(sat.box_triangle_overlap(np.zeros((1, 3)), eye, h, tri)[0]) is hit
 
 
 def test_winding_number_and_distance_of_a_cube():

@@ -96,7 +96,7 @@ def _joints(plan_doc: dict, joints: Path, report: dict) -> None:
 def register(app: typer.Typer) -> None:
     """Add the ``verify`` command to ``app``."""
 
-    @app.command("verify", cls=numbers_command({"--com": 3, "--object-box": 6}))
+    @app.command("verify", cls=numbers_command({"--com": 3, "--object-box": 6, "--region1": 4, "--region2": 4}))
     @handle_errors
     def verify(
         plan: Path = typer.Argument(..., metavar="PLAN", help="A plan (balance) or gait JSON."),
@@ -108,6 +108,8 @@ def register(app: typer.Typer) -> None:
         com: str | None = typer.Option(None, "--com", metavar="X Y [Z]",
                                        help="COM of tray + objects (m, tray frame), as for balance; Z defaults to the tray's mid-plane."),
         mass: float | None = typer.Option(None, "--mass", help="Objects' mass (kg) added to the tray's own, as for balance."),
+        region1: str | None = typer.Option(None, "--region1", metavar="XMIN YMIN XMAX YMAX", help="Region of gripper 1 (m), as for balance."),
+        region2: str | None = typer.Option(None, "--region2", metavar="XMIN YMIN XMAX YMAX", help="Region of gripper 2 (m), as for balance."),
         vmax: float | None = typer.Option(None, "--vmax", help="Max sliding speed (m/s; default 0.02)."),
         amax: float | None = typer.Option(None, "--amax", help="Max sliding acceleration (m/s^2; default 0.05)."),
         wmax: float | None = typer.Option(None, "--wmax", help="Max rotation speed (rad/s; default 0.5)."),
@@ -146,7 +148,12 @@ def register(app: typer.Typer) -> None:
 
         check_document(doc, str(plan))  # before loading any tray or DMG the document names
         t, dmg, sources = _tray_and_dmg(doc, tray, dmg_file)
-        world = World(t, dmg, _objects(obj, object_box, objects_file), xyz, mass, motion, None, sources)
+        regions = None
+        r1, r2 = opt.region(region1, "--region1"), opt.region(region2, "--region2")
+        if r1 is not None or r2 is not None:
+            regions = {1: (r1 or t.config.regions[1]).polygon, 2: (r2 or t.config.regions[2]).polygon}
+            sources["regions"] = "given"
+        world = World(t, dmg, _objects(obj, object_box, objects_file), xyz, mass, motion, regions, sources)
         report = verify_plan(doc, dmg, t, world, source=str(plan))
         if joints is not None:
             _joints(doc, joints, report)
