@@ -4,7 +4,8 @@ For N random COMs (fixed seed) with 0-3 random boxes near the tray's rim, plans 
 dmgplan found on ``sys.path`` (run it with ``PYTHONPATH`` pointing at an old checkout to count
 before a fix) and re-checks every plan with ``dmgplan.check.verify`` of *this* checkout. Prints a
 table: plans made, plans that exit 1, plans that claim collision_free but fail the motion check,
-plans with a target outside its region, and plans that fail any verify check.
+plans with a target outside its region, and plans that fail any verify check (false alarms: the
+world -- the case's boxes, COM and mass -- is given to verify, as a user would).
 
 Usage: python benchmarks/verify_random.py [N] [--old PATH]
 """
@@ -76,9 +77,10 @@ def plan_all(cs, pythonpath: str | None):
     return [json.loads(x) for x in r.stdout.splitlines()]
 
 
-def count(plans):
+def count(plans, cs):
     sys.path.insert(0, str(HERE))
     from dmgplan.check.verify import verify_plan
+    from dmgplan.check.world import Box, World
     from dmgplan.dmg.cache import load_or_build
     from dmgplan.model.tray import Tray
 
@@ -87,12 +89,13 @@ def count(plans):
     row = {"plans": 0, "exit 1": 0, "claims safe, motion collides": 0, "rotation collides": 0,
            "region violation": 0, "rotation or region": 0, "any check fails": 0}
     fails: dict[str, int] = {}
-    for p in plans:
+    for p, c in zip(plans, cs):
         if "error" in p:
             row["exit 1"] += 1
             continue
         row["plans"] += 1
-        rep = verify_plan(p, dmg, tray)
+        boxes = [Box(f"box{i + 1}", np.asarray(b[:3]), np.asarray(b[3:]), np.eye(3)) for i, b in enumerate(c["boxes"])]
+        rep = verify_plan(p, dmg, tray, World(tray, dmg, boxes, np.asarray(c["com"]), 0.0))
         ch = rep["checks"]
         bad_motion = p.get("collision_free", True) and not ch["motion_collision_free"]["ok"]
         row["claims safe, motion collides"] += bool(bad_motion)
@@ -114,8 +117,8 @@ def main(argv):
     cs = cases(n)
     rows = {}
     if old:
-        rows["before (" + old + ")"] = count(plan_all(cs, f"{old}:{old}/cli"))
-    rows["after (this checkout)"] = count(plan_all(cs, str(HERE)))
+        rows["before (" + old + ")"] = count(plan_all(cs, f"{old}:{old}/cli"), cs)
+    rows["after (this checkout)"] = count(plan_all(cs, str(HERE)), cs)
     keys = list(next(iter(rows.values())))
     print(f"{n} random COMs, 0-3 random boxes near the rim")
     print("| code | " + " | ".join(keys) + " |")
