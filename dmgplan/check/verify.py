@@ -95,7 +95,8 @@ def _finals(doc: dict, dmg) -> dict[int, list]:
     return final_poses(doc, dmg)
 
 
-def verify_plan(doc: Any, dmg, tray, world: World | None = None, source: str = "plan") -> dict[str, Any]:
+def verify_plan(doc: Any, dmg, tray, world: World | None = None, source: str = "plan",
+                validated: bool = False) -> dict[str, Any]:
     """Check a plan or gait against the world; returns the ``dmgplan.verify/1`` report.
 
     Parameters
@@ -109,13 +110,17 @@ def verify_plan(doc: Any, dmg, tray, world: World | None = None, source: str = "
     world : World, optional
         Objects, COM, mass, motion limits given by the user; default none given (the plan's are
         used and reported as unverified).
+    source : str
+        Name of the document in messages.
+    validated : bool
+        The caller already ran :func:`dmgplan.check.document.check_document` on ``doc``.
 
     Raises
     ------
     InputError
         A malformed document (JSON path named), or a DMG other than the plan's.
     """
-    kind = check_document(doc, source)
+    kind = check_document(doc, source) if not validated else ("gait" if doc["schema"] == schemas.GAIT else "plan")
     check_references(doc, dmg.n_nodes, source)
     ident = doc["dmg"]["identity"]
     if ident != dmg.identity():

@@ -41,29 +41,43 @@ def _objects(files: list[Path], boxes: list[str], objects_file: Path | None):
     return out
 
 
+def _named_tray(rec: dict):
+    """The tray a DMG's or plan's ``tray`` record names (its config path, else its bundled name), or None."""
+    from dmgplan.errors import InputError
+    from dmgplan.model.tray import Tray
+
+    for ref in (rec.get("config"), rec.get("name")):
+        if not isinstance(ref, str) or not ref:
+            continue
+        units = rec.get("units") if ref.lower().endswith((".stl", ".obj", ".ply", ".off")) else None
+        try:
+            return Tray.load(ref, units=units)
+        except InputError:
+            continue
+    return None
+
+
 def _tray_and_dmg(doc: dict, tray: str | None, dmg_file: Path | None):
     """(tray, dmg, sources): the tray is --tray, else the one the DMG names, else the plan's."""
     from dmgplan.dmg.graph import DMG
     from dmgplan.errors import InputError
-    from dmgplan.io.documents import load_tray_for
+    from dmgplan.model.tray import Tray
 
     dmg = DMG.load(dmg_file) if dmg_file is not None else None
     if tray is not None:
-        t, where = load_tray_for(None, tray), f"--tray {tray}"
+        t, where = Tray.load(tray), f"--tray {tray}"
     elif dmg is not None:
-        t, where = load_tray_for(dmg.meta.get("tray")), "the one the DMG names"
+        rec = dmg.meta.get("tray") if isinstance(dmg.meta.get("tray"), dict) else {}
+        t, where = _named_tray(rec), "the one the DMG names"
     else:
-        meta = doc.get("tray") if isinstance(doc.get("tray"), dict) else {}
-        t, where = load_tray_for({"name": meta.get("name"), "config": meta.get("config")}), "the plan's tray name"
+        t, where = _named_tray(doc["tray"]), "the plan's tray name (reported)"
     if t is None:
-        raise InputError("cannot find the tray; give it with --tray")
+        raise InputError("cannot find the tray the DMG or the plan names; give it with --tray")
     if dmg is None:
-        res = doc.get("dmg") if isinstance(doc.get("dmg"), dict) else {}
         from dmgplan.dmg.cache import load_or_build
 
-        step, ang = res.get("step_m"), res.get("angle_step_rad")
-        ok = all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0 for v in (step, ang))
-        dmg, _ = load_or_build(t, step if ok else None, ang if ok else None)
+        res = doc["dmg"]
+        dmg, _ = load_or_build(t, res["step_m"], res["angle_step_rad"])
         dsrc = "the tray's, from the cache or built at the plan's resolution"
     else:
         dsrc = f"--dmg {dmg_file}"
@@ -93,6 +107,32 @@ def _joints(plan_doc: dict, joints: Path, report: dict) -> None:
     report["inputs"]["joints"] = f"given ({joints})"
 
 
+def _optimal(doc: dict, t, dmg, com, mass) -> dict:
+    """Problem 1 re-solved on the world (the planner's grid solver, a comparison only): the optimum's
+    nodes and cost, the cost at the plan's targets and the distance of each target from the optimum."""
+    import numpy as np
+
+    from dmgplan.balance.problem import BalanceProblem
+    from dmgplan.balance.solvers import solve_grid
+    from dmgplan.balance.weights import BalanceWeights
+
+    w = doc["weights"]
+    weights = BalanceWeights.preset(w["mode"], alpha=w["alpha"], beta=w["beta"], gamma=w["gamma"], d_min=w["d_min"],
+                                    penalty=w["penalty"])
+    c = np.asarray(doc["com"] if com is None else com, float)
+    total = t.config.mass + float(doc["mass"]["objects_kg"] if mass is None else mass)
+    start = {g: int(doc["start"][str(g)]["node"]) for g in (1, 2)}
+    prob = BalanceProblem.create(dmg, t, c, mass_total=total, weights=weights, start=start)
+    res = solve_grid(dmg, prob.candidates[1], prob.candidates[2], prob.p_com, prob.f_com, weights)
+    tk = "reached" if "gait" in doc else "targets"
+    mine = {g: int(doc[tk][str(g)]["node"]) for g in (1, 2)}
+    best = {1: int(res.node1), 2: int(res.node2)}
+    gp = dmg.grasp_points
+    return {"nodes": [best[1], best[2]], "J": float(res.J), "plan_J": prob.evaluate(mine[1], mine[2])["J"],
+            "distance_m": {str(g): float(np.linalg.norm(gp[mine[g]] - gp[best[g]])) for g in (1, 2)},
+            "note": "a comparison only (Problem 1 re-solved by the planner's grid solver); it does not change ok"}
+
+
 def register(app: typer.Typer) -> None:
     """Add the ``verify`` command to ``app``."""
 
@@ -115,6 +155,7 @@ def register(app: typer.Typer) -> None:
         wmax: float | None = typer.Option(None, "--wmax", help="Max rotation speed (rad/s; default 0.5)."),
         alpha_max: float | None = typer.Option(None, "--alpha-max", help="Max angular acceleration (rad/s^2; default 1)."),
         joints: Path | None = typer.Option(None, "--joints", help="Also check this joint trajectory of the robot."),
+        optimal: bool = typer.Option(False, "--optimal", help="Also re-solve Problem 1 on the world and report how far the targets are from its optimum."),
         out: Path | None = typer.Option(None, "--out", "-o", help="Write the report (JSON) here; default stdout."),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary on stderr."),
     ) -> None:
@@ -154,9 +195,11 @@ def register(app: typer.Typer) -> None:
             regions = {1: (r1 or t.config.regions[1]).polygon, 2: (r2 or t.config.regions[2]).polygon}
             sources["regions"] = "given"
         world = World(t, dmg, _objects(obj, object_box, objects_file), xyz, mass, motion, regions, sources)
-        report = verify_plan(doc, dmg, t, world, source=str(plan))
+        report = verify_plan(doc, dmg, t, world, source=str(plan), validated=True)
         if joints is not None:
             _joints(doc, joints, report)
+        if optimal:
+            report["optimal"] = _optimal(doc, t, dmg, xyz, mass)
         emit_json(report, out)
         if not quiet:
             bad = [k for k, c in report["checks"].items() if not c["ok"]]
