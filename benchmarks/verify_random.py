@@ -77,6 +77,13 @@ def plan_all(cs, pythonpath: str | None):
     return [json.loads(x) for x in r.stdout.splitlines()]
 
 
+def false_alarm(plan: dict, report: dict) -> bool:
+    """A check fails on a plan whose claims are honest: any failure when it says collision_free,
+    anything but the motion check when it says collision_free: false (that failure is the claim)."""
+    bad = {k for k, c in report["checks"].items() if not c["ok"]}
+    return bool(bad) if plan.get("collision_free", True) else bad != {"motion_collision_free"}
+
+
 def count(plans, cs):
     sys.path.insert(0, str(HERE))
     from dmgplan.check.verify import verify_plan
@@ -87,7 +94,7 @@ def count(plans, cs):
     tray = Tray.load()
     dmg, _ = load_or_build(tray, 0.005)
     row = {"plans": 0, "exit 1": 0, "claims safe, motion collides": 0, "rotation collides": 0,
-           "region violation": 0, "rotation or region": 0, "any check fails": 0}
+           "region violation": 0, "rotation or region": 0, "any check fails": 0, "false alarms": 0}
     fails: dict[str, int] = {}
     for p, c in zip(plans, cs):
         if "error" in p:
@@ -104,6 +111,7 @@ def count(plans, cs):
         row["region violation"] += not ch["targets_in_regions"]["ok"]
         row["rotation or region"] += rot or not ch["targets_in_regions"]["ok"]
         row["any check fails"] += not rep["ok"]
+        row["false alarms"] += bool(false_alarm(p, rep))
         for k, c in ch.items():
             if not c["ok"]:
                 fails[k] = fails.get(k, 0) + 1

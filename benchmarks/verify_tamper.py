@@ -15,9 +15,10 @@ sys.path.insert(0, str(HERE / "tests" / "check"))
 
 
 def main(argv) -> int:
-    from check_tamper_cases import gait_cases, plan_cases, violating_cases
+    from check_tamper_cases import gait_cases, l_plate_cases, plan_cases, violating_cases
     from test_check_tamper import AWAY, run_case
 
+    from dmgplan.dmg.build import build_dmg
     from dmgplan.dmg.cache import load_or_build
     from dmgplan.gait.planner import GaitPlanner
     from dmgplan.model.objects import box_object
@@ -29,12 +30,16 @@ def main(argv) -> int:
     bases = {"plan": Planner(tray, dmg, [box_object(AWAY, (0.02, 0.02, 0.03), 0.0, name="box1")], PlanOptions()).plan([0.05, 0.02], 0.25),
              "heavy": Planner(tray, dmg, [], PlanOptions(mode="force")).plan([-0.03, 0.03], 0.3),
              "gait": GaitPlanner(tray, dmg).plan([0.05, 0.04], 0.35)}
-    rows = [(c, "plan") for c in plan_cases(AWAY)] + [(c, "heavy") for c in violating_cases()] + [(c, "gait") for c in gait_cases()]
+    lp = Tray.load("l_plate")
+    lp_dmg = build_dmg(lp, 0.01, math.radians(10))
+    bases["l_plate"] = Planner(lp, lp_dmg, [], PlanOptions()).plan([0.12, 0.12], 0.3)
+    rows = [(c, "l_plate") for c in l_plate_cases()] + [(c, "plan") for c in plan_cases(AWAY)] + [(c, "heavy") for c in violating_cases()] + [(c, "gait") for c in gait_cases()]
     print("| # | case | expected | caught by | exit |")
     print("|---:|---|---|---|---:|")
     missed = 0
     for i, ((name, edit, spec, expect), kind) in enumerate(rows, start=1):
-        code, bad, msg = run_case(bases[kind], edit, spec, tray, dmg)
+        t, d = (lp, lp_dmg) if kind == "l_plate" else (tray, dmg)
+        code, bad, msg = run_case(bases[kind], edit, spec, t, d)
         caught = "bad input: " + msg.split(": ", 1)[-1][:70] if code == 2 else ", ".join(bad)
         ok = (code == 2) if expect == "input" else (code == 1 and expect in bad)
         missed += not ok

@@ -100,12 +100,18 @@ def collisions(motion, world) -> dict:
 
 def on_surface(motion, world) -> dict:
     """The ``contacts_on_surface`` check: every re-sampled contact within :data:`SURFACE_TOL` of the mesh."""
+    return points_on_surface(motion.P, motion.gripper, motion.sample, world)
+
+
+def points_on_surface(P, grippers, samples, world) -> dict:
+    """Contacts (N, 3) of ``grippers`` (N,) at trajectory ``samples`` (N,) within :data:`SURFACE_TOL`
+    of the tray mesh (a hole is not surface)."""
     tri = np.asarray(world.tray.mesh.triangles, float)
-    d = sat.point_triangle_distance(motion.P, tri)
+    d = sat.point_triangle_distance(P, tri)
     bad = np.flatnonzero(d > SURFACE_TOL)
     if len(bad):
         k = int(bad[0])
-        return {"ok": False, "detail": f"gripper {int(motion.gripper[k])}'s contact {np.round(motion.P[k], 4).tolist()} m "
-                                       f"is {d[k] * 1000:.2f} mm off the tray surface (sample {int(motion.sample[k])})"}
+        return {"ok": False, "detail": f"gripper {int(grippers[k])}'s contact {np.round(P[k], 4).tolist()} m "
+                                       f"is {d[k] * 1000:.2f} mm off the tray surface (sample {int(samples[k])})"}
     return {"ok": True, "detail": f"{len(d)} contacts within {SURFACE_TOL * 1000:.1f} mm of the tray surface "
                                   f"(largest {d.max() * 1000:.3f} mm)"}

@@ -73,8 +73,11 @@ def _motion_checks(doc: dict, world) -> dict[str, dict]:
     motion, why = resample(doc, world.dmg)
     if motion is None:
         checks["samples_on_paths"] = {"ok": False, "detail": why}
-        for k in ("angles_in_arcs", "contacts_on_surface", "motion_collision_free", "wrench_profile", "limit_flags"):
+        for k in ("angles_in_arcs", "motion_collision_free", "wrench_profile", "limit_flags"):
             checks[k] = _skip("the motion leaves its paths")
+        s = doc["trajectory"]["samples"]  # the samples themselves, at least
+        checks["contacts_on_surface"] = collide.points_on_surface(
+            np.array([x["position"] for x in s], float), [x["gripper"] for x in s], range(len(s)), world)
         checks["timing"] = timing.check_timing(doc, world.dmg, world.motion)
         return checks
     checks["samples_on_paths"] = {"ok": True, "detail": f"{len(motion.P)} re-sampled contacts within 0.5 mm of their "

@@ -312,6 +312,18 @@ def _position_2(d):
 S0 = ("trajectory", "samples", 0)
 
 
+def _across_the_hole(d):
+    """Gripper 1's samples moved onto a line across the L-plate's hole (centre at the origin)."""
+    idx = _moving(d, 1)
+    for k, i in enumerate(idx):
+        _samples(d)[i]["position"] = [0.0, -0.01 + 0.02 * k / max(len(idx) - 1, 1), 0.005]
+
+
+def l_plate_cases() -> list[tuple]:
+    """Cases on a plan on the L-plate (a hole at the elbow)."""
+    return [("L-plate: a contact slides across the hole", _across_the_hole, {}, "contacts_on_surface")]
+
+
 def plan_cases(obstacle_center) -> list[tuple]:
     """Cases on the base plan (paper tray, one box object at ``obstacle_center``)."""
     on_path = {"objects": "moved onto gripper 2's path"}
@@ -326,6 +338,8 @@ def plan_cases(obstacle_center) -> list[tuple]:
         ("object deleted from a colliding plan", _objects_deleted, on_path, "motion_collision_free"),
         ("object moved 0.2 m up in a colliding plan", _object_up, on_path, "motion_collision_free"),
         ("object deleted (the world's object given)", _objects_deleted, given, "world_claims"),
+        ("an object on gripper 1's start grasp (at rest)", lambda d: None, {"objects": "on gripper 1's start"}, "motion_collision_free"),
+        ("an object on gripper 2 while gripper 1 moves", lambda d: None, {"objects": "on gripper 2's start"}, "motion_collision_free"),
         ("f_com / 10, profile recomputed", _fcom_div10_recomputed, given, "wrench_profile"),
         ("f_com / 10, profile recomputed (nothing given)", _fcom_div10_recomputed, {}, "world_claims"),
         ("COM claim moved 30 mm", _com_claim, given, "world_claims"),

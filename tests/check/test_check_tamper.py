@@ -8,7 +8,7 @@ import json
 
 import numpy as np
 import pytest
-from check_tamper_cases import gait_cases, plan_cases, violating_cases
+from check_tamper_cases import gait_cases, l_plate_cases, plan_cases, violating_cases
 from dmgplan_cli.main import app
 from typer.testing import CliRunner
 
@@ -35,7 +35,11 @@ def base(tray, dmg5):
 def _world(tray, dmg, doc, spec):
     if not spec:
         return None
-    if spec.get("objects") == "moved onto gripper 2's path":
+    if str(spec.get("objects", "")).startswith("on gripper"):
+        g = spec["objects"][len("on gripper ")]
+        p = np.asarray(doc["start"][g]["position"], float)
+        objs = [Box("box1", p + [0.0, 0.0, 0.012], np.array([0.01, 0.01, 0.01]), np.eye(3))]
+    elif spec.get("objects") == "moved onto gripper 2's path":
         p2 = next(p for p in doc["paths"] if p["gripper"] == 2)
         mid = np.asarray(p2["positions"][len(p2["positions"]) // 2], float)
         objs = [Box("box1", mid + [0.0, 0.0, 0.015], np.array([0.02, 0.02, 0.02]), np.eye(3))]
@@ -89,6 +93,21 @@ def test_every_tampered_document_is_caught(base, tray, dmg5, kind):
         elif code != 1 or expect not in bad:
             missed.append((name, code, bad, msg[:200]))
     assert not missed, missed
+
+
+def test_l_plate_cases_are_caught():
+    import math
+
+    from dmgplan.dmg.build import build_dmg
+    from dmgplan.model.tray import Tray
+
+    t = Tray.load("l_plate")
+    dmg = build_dmg(t, 0.01, math.radians(10))
+    plan = Planner(t, dmg, [], PlanOptions()).plan([0.12, 0.12], 0.3)
+    assert run_case(plan, lambda d: None, {}, t, dmg)[0] == 0
+    for name, edit, spec, expect in l_plate_cases():
+        code, bad, msg = run_case(plan, edit, spec, t, dmg)
+        assert code == 1 and expect in bad, (name, bad, msg)
 
 
 def test_malformed_plans_exit_2_on_the_command_line(base, tmp_path, dmg5):
