@@ -10,6 +10,7 @@ import math
 import numpy as np
 
 from dmgplan.check.motion import POSE_TOL, TWO_PI, gripper_paths, in_arcs
+from dmgplan.check.world import UNVERIFIED, Box
 from dmgplan.check.wrench import close
 
 
@@ -123,9 +124,7 @@ def check_world_copies(doc: dict, world) -> dict:
             return _fail(f"{name} {np.round(claim, 6).tolist()} is not the world's {np.round(mine, 6).tolist()}")
     if t["mesh_sha256"] != tray.mesh.sha256:
         return _fail(f"the plan was made on mesh {t['mesh_sha256'][:12]}, the tray's mesh is {tray.mesh.sha256[:12]}")
-    from dmgplan.check.world import Box
-
-    if world.sources.get("objects") != "from the plan, unverified":
+    if world.sources.get("objects") != UNVERIFIED:
         mine = list(world.objects)
         claim = [Box.from_spec(o.get("geometry"), str(o.get("name")), "the plan") for o in doc["objects"]]
         missing = [b.name for b in mine if not any(b.same_as(c) for c in claim)]

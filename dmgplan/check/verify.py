@@ -25,7 +25,7 @@ from dmgplan.check import claims as cl
 from dmgplan.check import collide, timing
 from dmgplan.check import wrench as wr
 from dmgplan.check.document import check_document, check_references
-from dmgplan.check.motion import in_arcs, resample
+from dmgplan.check.motion import final_poses, in_arcs, resample
 from dmgplan.check.world import World
 from dmgplan.errors import InputError
 from dmgplan.io import schemas
@@ -92,12 +92,6 @@ def _motion_checks(doc: dict, world) -> dict[str, dict]:
     return checks
 
 
-def _finals(doc: dict, dmg) -> dict[int, list]:
-    from dmgplan.check.motion import final_poses
-
-    return final_poses(doc, dmg)
-
-
 def verify_plan(doc: Any, dmg, tray, world: World | None = None, source: str = "plan",
                 validated: bool = False) -> dict[str, Any]:
     """Check a plan or gait against the world; returns the ``dmgplan.verify/1`` report.
@@ -133,7 +127,7 @@ def verify_plan(doc: Any, dmg, tray, world: World | None = None, source: str = "
     world_r = World(tray, dmg, base.objects, base.com, base.mass, base.motion, base.regions, base.sources).resolved(doc)
     try:
         checks = {"paths_walk_dmg": cl.check_walks(doc, dmg), "targets_in_regions": cl.check_regions(doc, world_r),
-                  "start_and_targets": cl.check_poses(doc, world_r, _finals(doc, dmg))}
+                  "start_and_targets": cl.check_poses(doc, world_r, final_poses(doc, dmg))}
         checks.update(_motion_checks(doc, world_r))
         checks["balance_claims"] = wr.check_balance(doc, world_r, cl.ends(doc))
         checks["world_claims"] = cl.check_world_copies(doc, world_r)
