@@ -50,14 +50,15 @@ def dmg5(_paper_dmg5) -> DMG:
 
 
 def _planner_world(planner):
-    """The world a planner was given (regions and motion limits overriding the tray's), for verify."""
+    """The world a planner was given (regions, motion and arm limits overriding the tray's), for verify."""
     from dmgplan.check.world import World
 
     opts = getattr(planner, "options", None)
     regions, m = getattr(opts, "regions", None), getattr(opts, "motion", None)
     motion = None if m is None else {"vmax_m_s": m.vmax, "amax_m_s2": m.amax, "wmax_rad_s": m.wmax, "alpha_max_rad_s2": m.alpha_max}
+    lim = getattr(opts, "limits", None)
     return World(planner.tray, planner.dmg, regions={g: r.polygon for g, r in regions.items()} if regions else None,
-                 motion=motion)
+                 motion=motion, limits=None if lim is None else (lim.force, lim.torque))
 
 
 def _checked(plan_method):

@@ -28,9 +28,11 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "place": ("place", "Where to put a box on the tray while the grippers hold it still (no sliding)."),
     "show": ("show", "Draw a DMG or a plan as a 150 dpi PNG (needs matplotlib: pip install 'dmgplan\\[viz]')."),
     "export": ("export", "Export a plan's gripper poses in the robot base frame, or a DMG for a 3D viewer."),
-    "verify": ("verify", "Re-check a plan or gait independently of the planner: walks on DMG edges, targets in their "
-                         "regions, samples on their paths, no gripper body overlapping an object or the other gripper "
-                         "at any instant (re-sampled at 1 mm / 1 deg, FCL), the motion limits and the wrench profile."),
+    "verify": ("verify", "Check a plan or gait against the world, independently of the planner: schema and finite values "
+                         "first, then walks on DMG edges, targets in the tray's regions, the motion re-sampled (1 mm, 1 "
+                         "deg) on its paths, in the node arcs, on the surface, no gripper box touching the tray, an "
+                         "object or the other gripper, timing within the motion limits, the wrench profile recomputed "
+                         "from the world's COM and mass, and the plan's claims."),
     "validate": ("validate", "Validate dmgplan JSON files against the shipped JSON Schemas (dmgplan/schemas/)."),
 }
 

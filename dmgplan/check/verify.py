@@ -122,9 +122,10 @@ def verify_plan(doc: Any, dmg, tray, world: World | None = None, source: str = "
     ident = doc["dmg"]["identity"]
     if ident != dmg.identity():
         raise InputError(f"{source}: the plan was made on DMG {ident}, the DMG given is {dmg.identity()}; "
-                         "give the plan's DMG with --dmg")
+                         "give the DMG the plan was made on")
     base = world or World(tray, dmg)
-    world_r = World(tray, dmg, base.objects, base.com, base.mass, base.motion, base.regions, base.sources).resolved(doc)
+    world_r = World(tray, dmg, base.objects, base.com, base.mass, base.motion, base.regions, base.sources,
+                    base.limits).resolved(doc)
     try:
         checks = {"paths_walk_dmg": cl.check_walks(doc, dmg), "targets_in_regions": cl.check_regions(doc, world_r),
                   "start_and_targets": cl.check_poses(doc, world_r, final_poses(doc, dmg))}

@@ -37,7 +37,7 @@ class Box:
         if not isinstance(spec, dict) or spec.get("type") != "box":
             kind = spec.get("type") if isinstance(spec, dict) else type(spec).__name__
             raise InputError(f"{where}: object {name!r}: only box objects can be rebuilt from a plan, got {kind!r}; "
-                             "give the objects with --object-box")
+                             "give the objects as boxes")
         try:
             c = np.asarray(spec["center"], float).reshape(3)
             s = np.asarray(spec["size"], float).reshape(3)
@@ -74,6 +74,8 @@ class World:
         ``vmax_m_s``, ``amax_m_s2``, ``wmax_rad_s``, ``alpha_max_rad_s2``; None: :data:`DEFAULT_MOTION`.
     regions : dict or None
         {1: polygon (K, 2), 2: ...} (m); None: the tray config's.
+    limits : tuple or None
+        Per-arm (force N, torque N m); None: the tray config's.
     sources : dict
         Where the tray and the DMG came from (filled in by the caller).
     """
@@ -86,12 +88,14 @@ class World:
     motion: dict[str, float] | None = None
     regions: dict[int, np.ndarray] | None = None
     sources: dict[str, str] = field(default_factory=dict)
+    limits: tuple[float, float] | None = None
 
     def resolved(self, doc: dict) -> Resolved:
         """The world with the plan's copies filled in where the user gave none."""
         src = {"tray": self.sources.get("tray", f"given ({self.tray.name})"),
                "dmg": self.sources.get("dmg", "given"),
-               "gripper, limits, tray mass, gravity": "the tray config",
+               "gripper, tray mass, gravity": "the tray config",
+               "limits": "the tray config" if self.limits is None else "given",
                "regions": self.sources.get("regions", "the tray config" if self.regions is None else "given")}
         if self.objects is None:
             objs = [Box.from_spec(ob.get("geometry"), str(ob.get("name", f"object {i}")), "the plan")
@@ -118,8 +122,10 @@ class World:
         src["motion limits"] = "the defaults (balance's)" if self.motion is None else "given"
         regions = self.regions or {g: np.asarray(self.tray.config.regions[g].polygon, float) for g in (1, 2)}
         total = float(self.tray.config.mass) + mass
+        lim = self.tray.config.limits
+        limits = (float(lim.force), float(lim.torque)) if self.limits is None else tuple(map(float, self.limits))
         return Resolved(self.tray, self.dmg, objs, com, mass, total, total * np.asarray(self.tray.config.gravity, float),
-                        motion, regions, src)
+                        motion, regions, src, limits)
 
 
 @dataclass(frozen=True)
@@ -136,6 +142,7 @@ class Resolved:
     motion: dict[str, float]
     regions: dict[int, np.ndarray]
     sources: dict[str, str]
+    limits: tuple[float, float]
 
     def to_dict(self) -> dict[str, Any]:
         return dict(self.sources)

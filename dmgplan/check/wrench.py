@@ -75,10 +75,10 @@ def check_profile(doc: dict, world, p1, p2) -> dict:
     wp = doc["wrench_profile"]
     force = np.asarray(wp["force_N"], float)
     t = [float(s["t"]) for s in doc["trajectory"]["samples"]]
-    lim = world.tray.config.limits
-    if not (close(wp["limits"]["force_N"], lim.force) and close(wp["limits"]["torque_Nm"], lim.torque)):
-        return {"ok": False, "detail": f"the plan's limits {wp['limits']} are not the tray config's "
-                                       f"({lim.force:.6g} N, {lim.torque:.6g} N m)"}
+    fl, tl = world.limits
+    if not (close(wp["limits"]["force_N"], fl) and close(wp["limits"]["torque_Nm"], tl)):
+        return {"ok": False, "detail": f"the plan's limits {wp['limits']} are not the world's ({fl:.6g} N, {tl:.6g} N m, "
+                                       f"{world.sources['limits']})"}
     if not np.all(close(wp["t"], t)):
         return {"ok": False, "detail": "the profile's times are not the trajectory's sample times"}
     for key, mine, theirs in (("force_N (arm 1)", w["f1"], force[:, 0]), ("force_N (arm 2)", w["f2"], force[:, 1]),
@@ -96,13 +96,12 @@ def check_profile(doc: dict, world, p1, p2) -> dict:
 def check_limits(doc: dict, world, p1, p2) -> dict:
     """``limit_flags``: the samples over a per-arm limit, and ``peak``, as recomputed."""
     w = wrenches(p1, p2, world.com, world.f_com)
-    lim = world.tray.config.limits
+    fl, tl = world.limits
     f = np.stack([w["f1"], w["f2"]], axis=1)
-    over_f, over_t = f > lim.force, w["tau"] > lim.torque
+    over_f, over_t = f > fl, w["tau"] > tl
     mine = set(np.flatnonzero(over_f.any(axis=1) | over_t).tolist())
     theirs = {int(v["index"]) for v in doc["limit_violations"]}
-    near = {i for i in mine ^ theirs if np.any(np.abs(f[i] - lim.force) <= ATOL + RTOL * lim.force)
-            or abs(w["tau"][i] - lim.torque) <= ATOL + RTOL * lim.torque}
+    near = {i for i in mine ^ theirs if np.any(np.abs(f[i] - fl) <= ATOL + RTOL * fl) or abs(w["tau"][i] - tl) <= ATOL + RTOL * tl}
     if (mine ^ theirs) - near:
         miss = sorted((mine - theirs) - near)
         extra = sorted((theirs - mine) - near)

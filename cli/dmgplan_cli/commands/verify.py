@@ -154,6 +154,8 @@ def register(app: typer.Typer) -> None:
         amax: float | None = typer.Option(None, "--amax", help="Max sliding acceleration (m/s^2; default 0.05)."),
         wmax: float | None = typer.Option(None, "--wmax", help="Max rotation speed (rad/s; default 0.5)."),
         alpha_max: float | None = typer.Option(None, "--alpha-max", help="Max angular acceleration (rad/s^2; default 1)."),
+        limit_force: float | None = typer.Option(None, "--limit-force", help="Per-arm force limit (N), as for gait; default the tray config's."),
+        limit_torque: float | None = typer.Option(None, "--limit-torque", help="Per-arm torque limit (N m), as for gait; default the tray config's."),
         joints: Path | None = typer.Option(None, "--joints", help="Also check this joint trajectory of the robot."),
         optimal: bool = typer.Option(False, "--optimal", help="Also re-solve Problem 1 on the world and report how far the targets are from its optimum."),
         out: Path | None = typer.Option(None, "--out", "-o", help="Write the report (JSON) here; default stdout."),
@@ -194,7 +196,13 @@ def register(app: typer.Typer) -> None:
         if r1 is not None or r2 is not None:
             regions = {1: (r1 or t.config.regions[1]).polygon, 2: (r2 or t.config.regions[2]).polygon}
             sources["regions"] = "given"
-        world = World(t, dmg, _objects(obj, object_box, objects_file), xyz, mass, motion, regions, sources)
+        opt.positive(limit_force, "--limit-force")
+        opt.positive(limit_torque, "--limit-torque")
+        limits = None
+        if limit_force is not None or limit_torque is not None:
+            lim = t.config.limits
+            limits = (lim.force if limit_force is None else limit_force, lim.torque if limit_torque is None else limit_torque)
+        world = World(t, dmg, _objects(obj, object_box, objects_file), xyz, mass, motion, regions, sources, limits)
         report = verify_plan(doc, dmg, t, world, source=str(plan), validated=True)
         if joints is not None:
             _joints(doc, joints, report)
