@@ -2,9 +2,10 @@
 
 For N random COMs (fixed seed) with 0-3 random boxes near the tray's rim, plans each case with the
 dmgplan found on ``sys.path`` (run it with ``PYTHONPATH`` pointing at an old checkout to count
-before a fix) and re-checks every plan with ``dmgplan.io.verify`` of *this* checkout. Prints a
+before a fix) and re-checks every plan with ``dmgplan.check.verify`` of *this* checkout. Prints a
 table: plans made, plans that exit 1, plans that claim collision_free but fail the motion check,
-plans with a target outside its region, and plans that fail any verify check.
+plans with a target outside its region, and plans that fail any verify check (false alarms: the
+world -- the case's boxes, COM and mass -- is given to verify, as a user would).
 
 Usage: python benchmarks/verify_random.py [N] [--old PATH]
 """
@@ -76,23 +77,32 @@ def plan_all(cs, pythonpath: str | None):
     return [json.loads(x) for x in r.stdout.splitlines()]
 
 
-def count(plans):
+def false_alarm(plan: dict, report: dict) -> bool:
+    """A check fails on a plan whose claims are honest: any failure when it says collision_free,
+    anything but the motion check when it says collision_free: false (that failure is the claim)."""
+    bad = {k for k, c in report["checks"].items() if not c["ok"]}
+    return bool(bad) if plan.get("collision_free", True) else bad != {"motion_collision_free"}
+
+
+def count(plans, cs):
     sys.path.insert(0, str(HERE))
+    from dmgplan.check.verify import verify_plan
+    from dmgplan.check.world import Box, World
     from dmgplan.dmg.cache import load_or_build
-    from dmgplan.io.verify import verify_plan
     from dmgplan.model.tray import Tray
 
     tray = Tray.load()
     dmg, _ = load_or_build(tray, 0.005)
     row = {"plans": 0, "exit 1": 0, "claims safe, motion collides": 0, "rotation collides": 0,
-           "region violation": 0, "rotation or region": 0, "any check fails": 0}
+           "region violation": 0, "rotation or region": 0, "any check fails": 0, "false alarms": 0}
     fails: dict[str, int] = {}
-    for p in plans:
+    for p, c in zip(plans, cs):
         if "error" in p:
             row["exit 1"] += 1
             continue
         row["plans"] += 1
-        rep = verify_plan(p, dmg, tray)
+        boxes = [Box(f"box{i + 1}", np.asarray(b[:3]), np.asarray(b[3:]), np.eye(3)) for i, b in enumerate(c["boxes"])]
+        rep = verify_plan(p, dmg, tray, World(tray, dmg, boxes, np.asarray(c["com"]), 0.0))
         ch = rep["checks"]
         bad_motion = p.get("collision_free", True) and not ch["motion_collision_free"]["ok"]
         row["claims safe, motion collides"] += bool(bad_motion)
@@ -101,6 +111,7 @@ def count(plans):
         row["region violation"] += not ch["targets_in_regions"]["ok"]
         row["rotation or region"] += rot or not ch["targets_in_regions"]["ok"]
         row["any check fails"] += not rep["ok"]
+        row["false alarms"] += bool(false_alarm(p, rep))
         for k, c in ch.items():
             if not c["ok"]:
                 fails[k] = fails.get(k, 0) + 1
@@ -114,8 +125,8 @@ def main(argv):
     cs = cases(n)
     rows = {}
     if old:
-        rows["before (" + old + ")"] = count(plan_all(cs, f"{old}:{old}/cli"))
-    rows["after (this checkout)"] = count(plan_all(cs, str(HERE)))
+        rows["before (" + old + ")"] = count(plan_all(cs, f"{old}:{old}/cli"), cs)
+    rows["after (this checkout)"] = count(plan_all(cs, str(HERE)), cs)
     keys = list(next(iter(rows.values())))
     print(f"{n} random COMs, 0-3 random boxes near the rim")
     print("| code | " + " | ".join(keys) + " |")

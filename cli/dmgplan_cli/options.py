@@ -109,11 +109,16 @@ def tray_ref(positional: str | None, option: str | None) -> str | None:
 
 
 def load_tray(ref: str | None, units: str | None = None, scale: float | None = None, quiet: bool = False,
-              gripper: str | None = None):
-    """The tray of ``ref`` (``--units``/``--scale``/``--gripper`` applied); says once on stderr what was assumed."""
+              gripper: str | None = None, dmg_file: Path | None = None):
+    """The tray of ``ref`` (``--units``/``--scale``/``--gripper`` applied); says once on stderr what was assumed.
+
+    With no tray but a ``--dmg`` file, the tray that DMG names (:func:`dmg_tray`).
+    """
     from dmgplan.model.tray import Tray
 
     positive(scale, "--scale", "factor")
+    if ref is None and dmg_file is not None and units is None and scale is None and gripper is None:
+        return dmg_tray(dmg_file)
     t = Tray.load(ref, units=units, scale=scale, gripper=gripper)
     if t.config.assumed and not quiet:
         later(f"dmgplan: {t.name}: assumed " + "; ".join(t.config.assumed))
@@ -144,6 +149,24 @@ def shard(text: str | None) -> tuple[int, int] | None:
     return k, n
 
 
+_LOADED: dict = {}
+"""The DMG :func:`tray_for` read, kept for the :func:`load_dmg` that follows (read once)."""
+
+
+def dmg_tray(dmg_file: Path):
+    """The tray a DMG file names (its ``tray`` record), for ``--dmg`` given without a tray."""
+    from dmgplan.dmg.graph import DMG
+    from dmgplan.io.documents import load_tray_for
+
+    dmg = _LOADED[str(dmg_file)] = DMG.load(dmg_file)
+    rec = dmg.meta.get("tray") if isinstance(dmg.meta.get("tray"), dict) else {}
+    t = load_tray_for(rec) if rec.get("config") or rec.get("name") else None
+    if t is None:
+        raise InputError(f"--dmg {dmg_file}: cannot find the tray it was built for ({rec.get('name', 'none recorded')}); "
+                         "give the tray with --tray")
+    return t
+
+
 def load_dmg(tray, dmg_file: Path | None, step: float | None, angle_step: float | None, no_cache: bool,
              quiet: bool):
     """The DMG of ``--dmg FILE``, else the tray's from the cache or built (with a progress bar).
@@ -154,7 +177,11 @@ def load_dmg(tray, dmg_file: Path | None, step: float | None, angle_step: float 
 
     step_m, angle_rad = resolution(step, angle_step)
     if dmg_file is not None:
-        return DMG.load(dmg_file), None
+        from dmgplan.dmg.identity import check_dmg_matches
+
+        dmg = _LOADED.pop(str(dmg_file), None) or DMG.load(dmg_file)
+        check_dmg_matches(tray, dmg, f"--dmg {dmg_file}")
+        return dmg, None
     from dmgplan.dmg.cache import load_or_build
 
     cb, close = progress_callback(not quiet, f"building the DMG of {tray.name}", "points")

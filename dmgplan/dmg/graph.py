@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import hashlib
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -347,11 +346,10 @@ class DMG:
         return out
 
     def identity(self) -> str:
-        """Short content hash of the graph (nodes, arcs, edges), for plan provenance."""
-        h = hashlib.sha256()
-        for a in (self.positions, self.arc_start, self.arc_end, self.edges, self.base_costs):
-            h.update(np.ascontiguousarray(np.round(a, 9)).tobytes())
-        return h.hexdigest()[:16]
+        """Short content hash of everything a plan depends on (:func:`dmgplan.dmg.identity.dmg_identity`)."""
+        from dmgplan.dmg.identity import dmg_identity
+
+        return dmg_identity(self)
 
     def equals(self, other: DMG, tol: float = 1e-9) -> bool:
         """Structural equality within ``tol`` (used by round-trip tests)."""

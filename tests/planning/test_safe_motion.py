@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from dmgplan.balance.tiebreak import TieSlack
+from dmgplan.check.verify import verify_plan
 from dmgplan.errors import UnreachableError
 from dmgplan.geometry.frames import approach_direction
-from dmgplan.io.verify import verify_plan
 from dmgplan.model.objects import box_object
 from dmgplan.planning.planner import Planner, PlanOptions
 

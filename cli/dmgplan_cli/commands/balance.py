@@ -239,7 +239,7 @@ def run(a: Args) -> None:
     shard_k_n = opt.shard(a.shard)
     xyz = opt.com_point(a.com, a.com_mm)  # checked before the (possibly long) DMG build
     starts = opt.node_ids(a.start)
-    t = opt.load_tray(opt.tray_ref(a.tray, a.tray_opt), a.units, a.scale, a.quiet, a.gripper)
+    t = opt.load_tray(opt.tray_ref(a.tray, a.tray_opt), a.units, a.scale, a.quiet, a.gripper, a.dmg_file)
     options = _plan_options(a, t)
     # status lines are printed after success, so that a failure prints its one error line only
     dmg, note = opt.load_dmg(t, a.dmg_file, a.step, a.angle_step, a.no_cache, a.quiet)

@@ -140,7 +140,7 @@ def run(a: Args) -> None:
     _check(a)
     xyz = opt.com_point(a.com, a.com_mm)
     starts = opt.node_ids(a.start)
-    t = opt.load_tray(opt.tray_ref(a.tray, a.tray_opt), a.units, a.scale, a.quiet, a.gripper)
+    t = opt.load_tray(opt.tray_ref(a.tray, a.tray_opt), a.units, a.scale, a.quiet, a.gripper, a.dmg_file)
     lim = t.config.limits
     limits = Limits(force=a.limit_force if a.limit_force is not None else lim.force,
                     torque=a.limit_torque if a.limit_torque is not None else lim.torque)

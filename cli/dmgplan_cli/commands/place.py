@@ -63,7 +63,7 @@ def register(app: typer.Typer) -> None:
         opt.mass_kg(mass, "--mass", positive=True)
         opt.resolution(step, None)
         starts = opt.node_ids(start)
-        t = opt.load_tray(opt.tray_ref(tray, tray_opt), units, scale, quiet)
+        t = opt.load_tray(opt.tray_ref(tray, tray_opt), units, scale, quiet, dmg_file=dmg_file)
         objects = opt.objects(obj, object_box, object_mass, 0.0, quiet)
         dmg, _ = opt.load_dmg(t, dmg_file, step, None, no_cache, quiet)
         problem = PlaceProblem.create(t, dmg, sz, mass, objects, starts, grid_mm / 1000)
