@@ -1,0 +1,1 @@
+"""Independent checkers of dmgplan documents: they share no code with what they check."""
