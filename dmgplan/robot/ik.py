@@ -1,0 +1,193 @@
+"""Inverse kinematics of one gripper's chain: damped least squares, warm-started along a path.
+
+One step (the chain's Jacobian ``J``, shape (6, n), world-aligned; the pose error ``e`` = position
+error (m) and the rotation vector ``log(R_target R^T)`` (rad), both in the base frame):
+
+``dq = J^T (J J^T + lambda^2 I)^-1 e  +  (I - J^+ J) k (q_mid - q) / range^2``
+
+the second term pulling the joints towards the middle of their range in the null space of the
+task (for a redundant arm: a 7-joint YuMi arm); the new ``q`` is clipped into the URDF's limits.
+A pose is reached when its position error is below :data:`POS_TOL` and its angle error below
+:data:`ANG_TOL`.
+
+The first pose of a path is solved from several starts (the middle of the joint ranges, the rest
+pose and seeded random configurations); the solutions are tried in the order of their joint-limit
+margin, largest first, and the first that follows the whole path without a jump (no neighbouring
+samples more than :data:`MAX_JUMP` apart in any joint: one IK branch) is kept.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from dmgplan.robot.model import Chain, RobotModel
+
+POS_TOL = 1e-5
+"""Position error (m) below which a pose is reached."""
+ANG_TOL = 1e-4
+"""Angle error (rad) below which a pose is reached."""
+MAX_JUMP = 0.25
+"""Largest joint change (rad or m) between neighbouring samples of one path (1 mm / 1 deg apart)."""
+
+
+@dataclass(frozen=True)
+class IkOptions:
+    """Settings of the solver.
+
+    Attributes
+    ----------
+    damping : float
+        lambda of the damped least squares (dimensionless: m and rad mixed).
+    null_gain : float
+        Gain ``k`` of the pull towards mid-range.
+    max_step : float
+        Largest joint change of one iteration (rad or m, infinity norm).
+    iterations : int
+        Iterations per pose along the path (the first pose: ``2 * iterations`` per start, a start
+        still more than 1 mm off after ``iterations`` is dropped).
+    restarts : int
+        Random starts for the first pose (besides mid-range and rest).
+    seed : int
+        Seed of the random starts.
+    """
+
+    damping: float = 1e-3
+    null_gain: float = 0.05
+    max_step: float = 0.3
+    iterations: int = 60
+    restarts: int = 12
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class IkFailure:
+    """Where a path could not be followed: sample index (in the path), its residuals."""
+
+    index: int
+    position_error: float
+    angle_error: float
+    reason: str
+
+
+def rotation_vector(R: np.ndarray) -> np.ndarray:
+    """The rotation vector (axis times angle, rad) of a rotation matrix, shape (3,)."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+    c = max(-1.0, min(1.0, (r00 + r11 + r22 - 1.0) / 2.0))
+    angle = math.acos(c)
+    w = np.array([r21 - r12, r02 - r20, r10 - r01])
+    if angle < 1e-7:
+        return w / 2.0
+    if math.pi - angle < 1e-4:
+        # near a half turn: the axis from the symmetric part, its sign from the skew part
+        B = (R + np.eye(3)) / 2.0
+        k = int(np.argmax(np.diag(B)))
+        axis = B[:, k] / math.sqrt(max(B[k, k], 1e-12))
+        return (-axis if axis @ w < 0 else axis) * angle
+    return w * (angle / (2.0 * math.sin(angle)))
+
+
+class ArmSolver:
+    """DLS IK for one gripper of a :class:`RobotModel` (the other chain's joints stay as given)."""
+
+    def __init__(self, robot: RobotModel, gripper: int, options: IkOptions | None = None):
+        self.robot = robot
+        self.gripper = gripper
+        self.chain: Chain = robot.chains[gripper - 1]
+        self.opt = options or IkOptions()
+        ch = self.chain
+        finite = np.isfinite(ch.lower) & np.isfinite(ch.upper)
+        self.lo = np.where(finite, ch.lower, -np.pi)
+        self.hi = np.where(finite, ch.upper, np.pi)
+        self.mid = (self.lo + self.hi) / 2.0
+        self.range2 = np.maximum(self.hi - self.lo, 1e-6) ** 2
+        self.iterations_done = 0
+
+    def error(self, q_full: np.ndarray, target: np.ndarray):
+        """Pose error (6,), Jacobian (6, n) at ``q_full`` for a 4x4 ``target``."""
+        R, p, J = self.robot.tool_pose_and_jacobian(q_full, self.gripper)
+        e = np.concatenate([target[:3, 3] - p, rotation_vector(target[:3, :3] @ R.T)])
+        return e, J
+
+    def solve(self, q_full: np.ndarray, target: np.ndarray, iterations: int,
+              give_up: float = math.inf) -> tuple[np.ndarray, float, float]:
+        """Iterate from ``q_full`` towards ``target``; the final chain values and position/angle errors.
+
+        ``give_up`` (m): stop after a quarter of the iterations when the position error is still
+        above 20 times it, after half of them when it is still above it.
+        """
+        q = q_full.copy()
+        idx, lam2 = self.chain.idx, self.opt.damping ** 2
+        eye6 = lam2 * np.eye(6)
+        gain, mid, r2, lo, hi, cap = self.opt.null_gain, self.mid, self.range2, self.lo, self.hi, self.opt.max_step
+        solve = np.linalg.solve
+        for it in range(iterations):
+            e, J = self.error(q, target)
+            self.iterations_done += 1
+            ep, ea = math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2), math.sqrt(e[3] ** 2 + e[4] ** 2 + e[5] ** 2)
+            if ep < POS_TOL and ea < ANG_TOL:
+                return q[idx], ep, ea
+            if (4 * it == iterations and ep > 20 * give_up) or (2 * it == iterations and ep > give_up):
+                return q[idx], ep, ea
+            qa = q[idx]
+            z = gain * (mid - qa) / r2
+            # J^+ e + (I - J^+ J) z  =  z + J^T (J J^T + lambda^2 I)^-1 (e - J z)
+            dq = z + J.T @ solve(J @ J.T + eye6, e - J @ z)
+            step = float(np.max(np.abs(dq)))
+            if step > cap:
+                dq *= cap / step
+            q[idx] = np.minimum(np.maximum(qa + dq, lo), hi)
+        e, _ = self.error(q, target)
+        return q[idx], math.sqrt(float(e[:3] @ e[:3])), math.sqrt(float(e[3:] @ e[3:]))
+
+    def first_solutions(self, q_full: np.ndarray, target: np.ndarray) -> list[np.ndarray]:
+        """Chain solutions of ``target`` from every start, largest joint-limit margin first."""
+        rng = np.random.default_rng(self.opt.seed)
+        starts = [self.mid, np.clip(q_full[self.chain.idx], self.lo, self.hi)]
+        starts += list(rng.uniform(self.lo, self.hi, size=(self.opt.restarts, len(self.lo))))
+        found: list[tuple[float, np.ndarray]] = []
+        for s in starts:
+            q = q_full.copy()
+            q[self.chain.idx] = s
+            qa, ep, ea = self.solve(q, target, 2 * self.opt.iterations, give_up=1e-3)
+            if ep < POS_TOL and ea < ANG_TOL:
+                m = float(np.min(self.chain.margin(qa)))
+                if not any(np.max(np.abs(qa - f)) < 1e-3 for _, f in found):
+                    found.append((m, qa))
+        found.sort(key=lambda x: -x[0])
+        return [f for _, f in found]
+
+    def follow(self, q_full: np.ndarray, targets: Sequence[np.ndarray], q_first: np.ndarray
+               ) -> tuple[np.ndarray | None, IkFailure | None]:
+        """Chain values (T, n) along ``targets`` from ``q_first``, or the first failure."""
+        out = np.empty((len(targets), len(self.chain.idx)))
+        q = q_full.copy()
+        q[self.chain.idx] = q_first
+        out[0] = q_first
+        for i in range(1, len(targets)):
+            qa, ep, ea = self.solve(q, targets[i], self.opt.iterations)
+            if not (ep < POS_TOL and ea < ANG_TOL):
+                return None, IkFailure(i, ep, ea, "no IK solution")
+            if np.max(np.abs(qa - out[i - 1])) > MAX_JUMP:
+                return None, IkFailure(i, ep, ea, "the IK solution jumps to another branch")
+            out[i] = qa
+            q[self.chain.idx] = qa
+        return out, None
+
+    def track(self, q_full: np.ndarray, targets: Sequence[np.ndarray]) -> tuple[np.ndarray | None, IkFailure | None]:
+        """Solve a whole path (see the module docstring); the chain values (T, n) or the failure."""
+        firsts = self.first_solutions(q_full, targets[0])
+        if not firsts:
+            qa, ep, ea = self.solve(q_full, targets[0], 4 * self.opt.iterations)
+            return None, IkFailure(0, ep, ea, "no IK solution")
+        worst: IkFailure | None = None
+        for qf in firsts:
+            path, fail = self.follow(q_full, targets, qf)
+            if path is not None:
+                return path, None
+            if worst is None or fail.index > worst.index:
+                worst = fail
+        return None, worst

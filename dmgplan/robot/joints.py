@@ -1,0 +1,305 @@
+"""From a plan to joint trajectories of a two-arm robot (``dmgplan joints``).
+
+Steps: the plan's gripper poses are re-sampled (:mod:`dmgplan.robot.path`: at most 1 mm and 1 deg
+apart) and put in the robot base frame with the tray pose; each gripper's poses are solved by IK
+(:mod:`dmgplan.robot.ik`) only where that gripper moves, the static arm's joints being copied; the
+joint path is timed within the joint limits (:mod:`dmgplan.robot.timing`); every sample's forward
+kinematics is compared with the pose it must reach, and the worst errors, the smallest joint-limit
+margin and the peak joint speeds are recorded. The result is a ``dmgplan.joints/1`` document.
+
+Conventions
+-----------
+- ``tray_pose``: ``x y z qx qy qz qw``, the tray frame in the robot base frame (as ``dmgplan
+  export``); the base frame is the URDF's root link.
+- ``tools``: ``X Y Z R P Y`` of each gripper's grasp frame in its end-effector frame (m, rad, URDF
+  angles: ``R = Rz(Y) Ry(P) Rx(R)``).
+- Gripper 1 goes with end-effector 1, gripper 2 with end-effector 2.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from dmgplan.errors import InfeasibleError, InputError
+from dmgplan.robot import yumi
+from dmgplan.robot.ik import ArmSolver, IkOptions, rotation_vector
+from dmgplan.robot.model import RobotModel, xyz_rpy_matrix
+from dmgplan.robot.path import GripperPath, resample_plan, tray_pose_matrix
+from dmgplan.robot.timing import DEFAULT_ACCEL_LIMIT, peak_accelerations, peak_speeds, retime
+
+SCHEMA = "dmgplan.joints/1"
+POS_LIMIT_M = 5e-4
+"""Largest FK position error a sample may have (m)."""
+ANG_LIMIT_RAD = math.radians(0.5)
+"""Largest FK angle error a sample may have (rad)."""
+
+CONVENTIONS = {
+    "tray_pose": "x y z qx qy qz qw: the tray frame in the robot base frame (m, unit quaternion scalar last)",
+    "base_frame": "the URDF's root link",
+    "tool": "X Y Z R P Y: the grasp frame in the end-effector frame (m, rad), R = Rz(Y) Ry(P) Rx(R) (URDF)",
+    "grasp_frame": "origin at finger 1's contact point; z = outward surface normal; x = from the contact towards "
+                   "the palm; y = z cross x",
+    "q": "joint positions (rad, m for prismatic joints) in the order of robot.joints",
+}
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """Which robot and how the grippers sit on it.
+
+    Attributes
+    ----------
+    robot : str or None
+        A bundled robot (``yumi``); None with ``urdf``.
+    urdf : str or None
+        A URDF file (with ``ee``).
+    ee : (str, str) or None
+        End-effector frames of gripper 1 and 2 (default for ``yumi``: from ``arms``).
+    tools : (6 floats, 6 floats) or None
+        Tool offsets ``X Y Z R P Y``; default for ``yumi`` the derived one (:mod:`dmgplan.robot.yumi`),
+        for a URDF the identity.
+    arms : (str, str)
+        ``yumi``: the arm (``right`` / ``left``) of gripper 1 and 2.
+    """
+
+    robot: str | None = "yumi"
+    urdf: str | None = None
+    ee: tuple[str, str] | None = None
+    tools: tuple[tuple[float, ...] | None, tuple[float, ...] | None] = (None, None)
+    arms: tuple[str, str] = yumi.DEFAULT_ARMS
+
+
+@dataclass(frozen=True)
+class JointsOptions:
+    """Settings of :func:`plan_joints`: the tray pose, the acceleration limit, the IK's."""
+
+    tray_pose: tuple[float, ...] | None = None
+    accel_limit: float = DEFAULT_ACCEL_LIMIT
+    ik: IkOptions = field(default_factory=IkOptions)
+
+
+def load_robot(spec: RobotSpec, plan: Mapping[str, Any] | None = None) -> tuple[RobotModel, tuple[tuple[float, ...], ...]]:
+    """The :class:`RobotModel` of ``spec`` and the tool offsets (X Y Z R P Y) it uses."""
+    if spec.urdf is not None:
+        if spec.ee is None:
+            raise InputError("a URDF needs both end-effector frames (ee1, ee2)", param="ee")
+        tools = tuple(tuple(t) if t is not None else (0.0,) * 6 for t in spec.tools)
+        return RobotModel(spec.urdf, spec.ee, [xyz_rpy_matrix(t) for t in tools]), tools
+    if spec.robot != yumi.NAME:
+        raise InputError(f"unknown robot {spec.robot!r}; the bundled robot is yumi (or give a URDF)", param="robot")
+    arms = tuple(spec.arms)
+    if sorted(arms) != ["left", "right"]:
+        raise InputError(f"the arms of gripper 1 and 2 are right and left in some order, got {list(arms)}", param="arms")
+    ee = spec.ee or (yumi.EE[arms[0]], yumi.EE[arms[1]])
+    half = yumi.plan_half_width(plan or {})
+    tools = tuple(tuple(t) if t is not None else yumi.tool_offset(half) for t in spec.tools)
+    return RobotModel(yumi.urdf_path(), ee, [xyz_rpy_matrix(t) for t in tools], name=yumi.NAME), tools
+
+
+@dataclass(frozen=True)
+class JointsResult:
+    """Joint trajectories of both arms for a plan (see :func:`plan_joints`).
+
+    Attributes
+    ----------
+    robot : RobotModel
+    tools : tuple of 6-tuples
+    tray_pose : ndarray, shape (7,)
+    t : ndarray, shape (T,)
+        Times (s).
+    moving : ndarray of int, shape (T,)
+    q1, q2 : ndarray, shape (T, n1), (T, n2)
+        Gripper 1's and 2's chain joints.
+    targets : ndarray, shape (T, 2, 4, 4)
+        The grasp poses in the base frame the samples reach.
+    stats : dict
+        ``position_error_m``, ``angle_error_rad`` (worst), ``joint_margin`` (smallest, with its
+        joint), ``peak_speed`` and ``peak_speed_ratio``, ``peak_acceleration``, ``ik_time_s``.
+    plan_meta : dict
+    """
+
+    robot: RobotModel
+    tools: tuple
+    tray_pose: np.ndarray
+    t: np.ndarray
+    moving: np.ndarray
+    q1: np.ndarray
+    q2: np.ndarray
+    targets: np.ndarray
+    stats: dict
+    plan_meta: dict
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``dmgplan.joints/1`` document."""
+        r = self.robot
+        return {
+            "schema": SCHEMA,
+            "robot": {
+                "name": r.name, "urdf": str(r.urdf), "sha256": r.sha256, "base_frame": r.root,
+                "ee": {"1": r.ee[0], "2": r.ee[1]},
+                "tools": {str(k + 1): [_r(v) for v in self.tools[k]] for k in (0, 1)},
+                "joints": {str(k + 1): list(r.chains[k].joints) for k in (0, 1)},
+                "fixed_joints": {n: _r(v) for n, v in r.fixed_joints().items()},
+                "limits": {str(k + 1): {"lower": _rl(r.chains[k].lower), "upper": _rl(r.chains[k].upper),
+                                        "velocity": _rl(r.chains[k].velocity)} for k in (0, 1)},
+                "accel_limit": _r(self.stats["accel_limit"]),
+            },
+            "tray_pose": {"position": _rl(self.tray_pose[:3]), "quaternion": _rl(self.tray_pose[3:])},
+            "conventions": dict(CONVENTIONS),
+            "plan": dict(self.plan_meta),
+            "quality": {k: v for k, v in self.stats.items() if k != "accel_limit"},
+            "samples": [{"t": _r(self.t[i]), "moving": int(self.moving[i]), "q1": _rl(self.q1[i]), "q2": _rl(self.q2[i])}
+                        for i in range(len(self.t))],
+        }
+
+
+def _r(x: float) -> float:
+    v = float(x)
+    if not math.isfinite(v):
+        return v
+    return 0.0 if abs(v) < 1e-12 else float(f"{v:.12g}")
+
+
+def _rl(a) -> list[float]:
+    return [_r(v) for v in np.asarray(a, float).reshape(-1)]
+
+
+def plan_meta(plan: Mapping[str, Any]) -> dict[str, Any]:
+    """What identifies the plan a joints document was made from."""
+    tray = plan.get("tray") or {}
+    return {"tray": tray.get("name"), "mesh_sha256": tray.get("mesh_sha256"),
+            "dmg": (plan.get("dmg") or {}).get("identity"), "order": plan.get("order"),
+            "samples": len(((plan.get("trajectory") or {}).get("samples")) or []),
+            "duration_s": (plan.get("trajectory") or {}).get("duration_s")}
+
+
+def _describe(T: np.ndarray) -> str:
+    p = T[:3, 3]
+    return f"position ({p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}) m"
+
+
+def solve_arm(robot: RobotModel, path: GripperPath, targets: np.ndarray, gripper: int,
+              q_full: np.ndarray, opt: IkOptions) -> np.ndarray:
+    """One gripper's chain values at every sample (T, n): IK where it moves, copies elsewhere.
+
+    Raises
+    ------
+    InfeasibleError
+        A pose without IK solution or where the solution would jump: names the gripper, the plan
+        sample, the pose and the residual.
+    """
+    sel = [0] + [i for i in range(1, len(path)) if path.moving[i] == gripper]
+    solver = ArmSolver(robot, gripper, opt)
+    qs, fail = solver.track(q_full, [targets[i, gripper - 1] for i in sel])
+    if qs is None:
+        i = sel[fail.index]
+        raise InfeasibleError(
+            f"gripper {gripper} ({robot.ee[gripper - 1]}) cannot reach trajectory sample {int(path.plan_index[i])} "
+            f"(t = {path.t[i]:.3f} s, {_describe(targets[i, gripper - 1])} in {robot.root}): {fail.reason}, residual "
+            f"{fail.position_error * 1e3:.2f} mm, {math.degrees(fail.angle_error):.2f} deg; move the tray (tray pose) "
+            "or choose other targets")
+    out = np.empty((len(path), len(qs[0])))
+    j = 0
+    for i in range(len(path)):
+        if j + 1 < len(sel) and sel[j + 1] == i:
+            j += 1
+        out[i] = qs[j]
+    return out
+
+
+def fk_errors(robot: RobotModel, q1: np.ndarray, q2: np.ndarray, targets: np.ndarray) -> tuple[float, float]:
+    """Worst position (m) and angle (rad) error of both tools over all samples."""
+    ep = ea = 0.0
+    for i in range(len(q1)):
+        q = robot.full_q(q1[i], q2[i])
+        for k in (1, 2):
+            M = robot.tool_pose(q, k)
+            T = targets[i, k - 1]
+            ep = max(ep, float(np.linalg.norm(M[:3, 3] - T[:3, 3])))
+            ea = max(ea, float(np.linalg.norm(rotation_vector(T[:3, :3] @ M[:3, :3].T))))
+    return ep, ea
+
+
+def _stats(robot: RobotModel, t, q1, q2, errs, accel, ik_time) -> dict[str, Any]:
+    margins = [robot.chains[k].margin(q) for k, q in ((0, q1), (1, q2))]
+    k = int(np.argmin([np.min(m) for m in margins]))
+    j = int(np.argmin(np.min(margins[k], axis=0)))
+    speeds = [peak_speeds(t, q) for q in (q1, q2)]
+    ratio = max(float(np.max(s / robot.chains[k].velocity)) for k, s in enumerate(speeds))
+    return {
+        "position_error_m": _r(errs[0]), "angle_error_rad": _r(errs[1]),
+        "joint_margin": {"value": _r(np.min(margins[k])), "joint": robot.chains[k].joints[j]},
+        "peak_speed": {"1": _rl(speeds[0]), "2": _rl(speeds[1])}, "peak_speed_ratio": _r(ratio),
+        "peak_acceleration": _r(max(float(np.max(peak_accelerations(t, q))) for q in (q1, q2))),
+        "accel_limit": accel, "ik_time_s": _r(ik_time),
+        "ik_time_per_sample_s": _r(ik_time / max(len(t), 1)),
+    }
+
+
+def plan_joints(plan: Mapping[str, Any], spec: RobotSpec | None = None, options: JointsOptions | None = None,
+                robot: tuple[RobotModel, tuple] | None = None, source: str = "plan") -> JointsResult:
+    """Joint trajectories of both arms that carry out ``plan`` (see the module docstring).
+
+    Parameters
+    ----------
+    plan : mapping
+        A ``dmgplan.plan/1`` document.
+    spec : RobotSpec, optional
+        The robot (default the bundled YuMi, gripper 1 on the right arm).
+    options : JointsOptions, optional
+        The tray pose (default :data:`dmgplan.robot.yumi.DEFAULT_TRAY_POSE` for YuMi, identity
+        otherwise), the acceleration limit, the IK settings.
+    robot : (RobotModel, tools), optional
+        An already loaded robot (from :func:`load_robot`), to solve many plans with one model.
+
+    Raises
+    ------
+    InputError
+        A malformed plan, a bad URDF or frame, a bad tray pose or tool offset.
+    InfeasibleError
+        A sample no IK solution reaches within 0.5 mm and 0.5 deg (nothing is returned).
+    """
+    spec = spec or RobotSpec()
+    opt = options or JointsOptions()
+    model, tools = robot if robot is not None else load_robot(spec, plan)
+    if opt.tray_pose is not None:
+        pose = np.asarray(opt.tray_pose, float)
+    elif model.name == yumi.NAME and spec.urdf is None:
+        pose = np.asarray(yumi.DEFAULT_TRAY_POSE, float)
+    else:
+        pose = np.array([0, 0, 0, 0, 0, 0, 1.0])
+    T_bt = tray_pose_matrix(pose)
+    pose = pose.copy()
+    pose[3:] /= np.linalg.norm(pose[3:])
+    path = resample_plan(plan, source)
+    targets = path.in_base(T_bt)
+    t0 = time.perf_counter()
+    q = model.rest.copy()
+    q1 = solve_arm(model, path, targets, 1, q, opt.ik)
+    q2 = solve_arm(model, path, targets, 2, q, opt.ik)
+    ik_time = time.perf_counter() - t0
+    errs = fk_errors(model, q1, q2, targets)
+    if errs[0] > POS_LIMIT_M or errs[1] > ANG_LIMIT_RAD:
+        raise InfeasibleError(f"the joint path misses a pose by {errs[0] * 1e3:.3f} mm, {math.degrees(errs[1]):.3f} deg "
+                              "(limit 0.5 mm, 0.5 deg); move the tray (tray pose)")
+    vmax = np.concatenate([model.chains[0].velocity, model.chains[1].velocity])
+    t = retime(path.t, path.moving, np.hstack([q1, q2]), vmax, opt.accel_limit)
+    stats = _stats(model, t, q1, q2, errs, opt.accel_limit, ik_time)
+    return JointsResult(model, tools, pose, t, path.moving, q1, q2, targets, stats, plan_meta(plan))
+
+
+def tool_from_text(values: Sequence[float] | None) -> tuple[float, ...] | None:
+    """A tool offset from 6 numbers (None stays None); checks they are finite."""
+    if values is None:
+        return None
+    xyz_rpy_matrix(values)
+    return tuple(float(v) for v in values)
