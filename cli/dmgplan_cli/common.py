@@ -28,7 +28,8 @@ FLAGS = {
     "tolerance": "--tolerance", "solver": "--solver", "max_expansions": "--max-expansions", "name": "--name",
     "step": "--step", "out": "--out", "profile": "--profile", "gate": "--gate", "tray": "--tray",
     "mode": "--mode", "topics": "--topics", "max_skew": "--max-skew", "time_range": "--time-range", "fps": "--fps",
-    "max_frames": "--max-frames",
+    "max_frames": "--max-frames", "urdf": "--urdf", "ee": "--ee1/--ee2", "robot": "--robot", "arms": "--arms",
+    "tray_pose": "--tray-pose",
 }
 """Library parameter -> the CLI flag that sets it."""
 

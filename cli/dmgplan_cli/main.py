@@ -28,6 +28,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "place": ("place", "Where to put a box on the tray while the grippers hold it still (no sliding)."),
     "show": ("show", "Draw a DMG or a plan as a 150 dpi PNG (needs matplotlib: pip install 'dmgplan\\[viz]')."),
     "export": ("export", "Export a plan's gripper poses in the robot base frame, or a DMG for a 3D viewer."),
+    "joints": ("joints", "Joint trajectories of both arms of a robot (the bundled YuMi or a URDF) for a plan: IK of "
+                         "every gripper pose, one arm at a time."),
     "verify": ("verify", "Re-check a plan or gait independently of the planner: walks on DMG edges, targets in their "
                          "regions, samples on their paths, no gripper body overlapping an object or the other gripper "
                          "at any instant (re-sampled at 1 mm / 1 deg, FCL), the motion limits and the wrench profile."),

@@ -28,3 +28,6 @@ PLACE = "dmgplan.place/1"
 
 VERIFY = "dmgplan.verify/1"
 """The report of an independent re-check of a plan or gait (``dmgplan verify``, docs/plan.md)."""
+
+JOINTS = "dmgplan.joints/1"
+"""Joint trajectories of a two-arm robot for a plan (``dmgplan joints``, docs/robot.md)."""

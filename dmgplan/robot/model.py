@@ -18,6 +18,7 @@ chain; a continuous joint or a floating base is refused.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -57,6 +58,41 @@ def xyz_rpy_matrix(xyzrpy: Sequence[float]) -> np.ndarray:
     T[:3, :3] = rpy_matrix(v[3:])
     T[:3, 3] = v[:3]
     return T
+
+
+def _check_xml(data: bytes, source) -> None:
+    """Refuse a file that is not XML with a ``<robot>`` root (before the URDF parser prints its own errors)."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.fromstring(data)
+    except ET.ParseError as exc:
+        raise InputError(f"{source} is not a valid URDF (XML error: {exc}); give a robot description file",
+                         param="urdf") from None
+    if root.tag != "robot":
+        raise InputError(f"{source} is not a URDF (its root element is <{root.tag}>, not <robot>)", param="urdf")
+
+
+@contextlib.contextmanager
+def _quiet_stderr():
+    """Silence file descriptor 2 (the C++ URDF parser writes its diagnostics there)."""
+    import os
+    import sys
+
+    try:
+        fd = sys.stderr.fileno()
+    except (AttributeError, OSError, ValueError):
+        yield
+        return
+    sys.stderr.flush()
+    saved = os.dup(fd)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), fd)
+            yield
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
 
 
 @dataclass(frozen=True)
@@ -118,8 +154,10 @@ class RobotModel:
             raise InputError(f"URDF {urdf} not found; give an existing .urdf file", param="urdf")
         data = self.urdf.read_bytes()
         self.sha256 = hashlib.sha256(data).hexdigest()
+        _check_xml(data, urdf)
         try:
-            self.model = pin.buildModelFromUrdf(str(self.urdf))
+            with _quiet_stderr():
+                self.model = pin.buildModelFromUrdf(str(self.urdf))
         except (RuntimeError, ValueError) as exc:
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else "unreadable"
             raise InputError(f"{urdf} is not a valid URDF ({first}); give a robot description file", param="urdf") from None
@@ -138,7 +176,8 @@ class RobotModel:
     # ------------------------------------------------------------------ set-up
     def _frame_id(self, name: str) -> int:
         if not self.model.existFrame(name):
-            links = [f.name for f in self.model.frames if f.name != "universe"]
+            body = self.model.frames[0].type.__class__.BODY
+            links = [f.name for f in self.model.frames if f.type == body]
             hint = ", ".join(links[-6:])
             raise InputError(f"frame {name!r} is not in {self.urdf.name} (its last frames: {hint})", param="ee")
         return int(self.model.getFrameId(name))
