@@ -46,6 +46,7 @@ CONVENTIONS = {
     "grasp_frame": "origin at finger 1's contact point; z = outward surface normal; x = from the contact towards "
                    "the palm; y = z cross x",
     "q": "joint positions (rad, m for prismatic joints) in the order of robot.joints",
+    "plan_t": "the plan's time (s) whose gripper poses the sample reaches; t is the joint trajectory's time",
 }
 
 
@@ -113,6 +114,8 @@ class JointsResult:
     tray_pose : ndarray, shape (7,)
     t : ndarray, shape (T,)
         Times (s).
+    plan_t : ndarray, shape (T,)
+        The plan's time (s) whose poses each sample reaches (``t`` is later where the joints were slowed down).
     moving : ndarray of int, shape (T,)
     q1, q2 : ndarray, shape (T, n1), (T, n2)
         Gripper 1's and 2's chain joints.
@@ -128,6 +131,7 @@ class JointsResult:
     tools: tuple
     tray_pose: np.ndarray
     t: np.ndarray
+    plan_t: np.ndarray
     moving: np.ndarray
     q1: np.ndarray
     q2: np.ndarray
@@ -157,8 +161,8 @@ class JointsResult:
             "conventions": dict(CONVENTIONS),
             "plan": dict(self.plan_meta),
             "quality": {k: v for k, v in self.stats.items() if k != "accel_limit"},
-            "samples": [{"t": _r(self.t[i]), "moving": int(self.moving[i]), "q1": _rl(self.q1[i]), "q2": _rl(self.q2[i])}
-                        for i in range(len(self.t))],
+            "samples": [{"t": _r(self.t[i]), "plan_t": _r(self.plan_t[i]), "moving": int(self.moving[i]),
+                         "q1": _rl(self.q1[i]), "q2": _rl(self.q2[i])} for i in range(len(self.t))],
         }
 
 
@@ -294,7 +298,7 @@ def plan_joints(plan: Mapping[str, Any], spec: RobotSpec | None = None, options:
     vmax = np.concatenate([model.chains[0].velocity, model.chains[1].velocity])
     t = retime(path.t, path.moving, np.hstack([q1, q2]), vmax, opt.accel_limit)
     stats = _stats(model, t, q1, q2, errs, opt.accel_limit, ik_time)
-    return JointsResult(model, tools, pose, t, path.moving, q1, q2, targets, stats, plan_meta(plan))
+    return JointsResult(model, tools, pose, t, path.t, path.moving, q1, q2, targets, stats, plan_meta(plan))
 
 
 def tool_from_text(values: Sequence[float] | None) -> tuple[float, ...] | None:
