@@ -40,6 +40,12 @@ def _uncertainty_summary(plan: dict) -> str:
     if tol:
         out += ("; the start grasps are within the tolerances: zero sliding" if tol["zero_sliding"]
                 else f"; least sliding within tolerances: cost {tol['sliding_cost_m'] * 1000:.0f} mm")
+    rb = plan.get("robot")
+    if rb:
+        base = rb["planner_pair"]
+        was = f"margin {base['joint_margin']:.3f}" if base["reachable"] else "unreachable"
+        out += (f"; {rb['name']} reaches the whole motion, joint-limit margin {rb['joint_margin']['value']:.3f} rad "
+                f"(the planner's own pair: {was}; cost {rb['choice']['J_gap']:.3g} above the optimum)")
     return out
 
 
@@ -62,7 +68,7 @@ def register(app: typer.Typer) -> None:
     """Add the ``balance`` command to ``app``."""
 
     @app.command("balance", cls=numbers_command({"--com": 3, "--com-mm": 3, "--object-box": 6, "--region1": 4,
-                                                  "--region2": 4, "--start": 2, "--com-cov": 3}))
+                                                  "--region2": 4, "--start": 2, "--com-cov": 3, "--tray-pose": 7}))
     @handle_errors
     def balance(
         tray: str | None = typer.Argument(None, help="Tray config (YAML), bundled name or mesh; default the paper tray."),
@@ -111,6 +117,10 @@ def register(app: typer.Typer) -> None:
         shard: str | None = typer.Option(None, "--shard", metavar="K/N", help="With --com-file: plan only the K-th of N slices of the rows."),
         out: Path | None = typer.Option(None, "--out", "-o", help="Write the plan (JSON) or plans (JSONL) here; default stdout."),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary on stderr."),
+        robot: str | None = typer.Option(None, "--robot", help="Choose target angles and pairs whose whole motion this "
+                                                               "robot reaches (yumi; docs/robot.md)."),
+        tray_pose: str | None = typer.Option(None, "--tray-pose", metavar="X Y Z QX QY QZ QW",
+                                             help="With --robot: the tray in the robot base frame (default the robot's)."),
     ) -> None:
         """Plan the slides that balance the wrenches of the two arms (WB Problem 1 + Algorithm 1).
 
@@ -133,6 +143,8 @@ def register(app: typer.Typer) -> None:
         opt.choice(mode, "--mode", opt.MODES)
         if shard is not None and com_file is None:
             raise InputError("--shard works with --com-file")
+        if (robot is not None or tray_pose is not None) and (com_file is not None or ft_log is not None or robot is None):
+            raise InputError("--robot (with --tray-pose) plans one COM given by --com or --com-mm")
         if scheduler is not None and com_file is None:
             raise InputError("--scheduler works with --com-file")
         shard_k_n = opt.shard(shard)
@@ -170,10 +182,21 @@ def register(app: typer.Typer) -> None:
                 plan["estimate"]["bag"] = source
             notes.append(f"dmgplan: estimated COM {np.round(estimate.p_com, 4).tolist()} m, objects "
                          f"{plan['mass']['objects_kg']:.3f} kg from {ft_log}")
+        elif robot is not None:
+            plan = _robot_plan(planner, xyz, mass, robot, tray_pose)
         else:
             plan = planner.plan(xyz, mass)
         emit_json(plan, out)
         opt.notes(notes + [_summary(plan)], quiet)
+
+
+def _robot_plan(planner, xyz, mass, robot: str, tray_pose: str | None) -> dict:
+    """``--robot``: the reachability-aware plan (dmgplan.robot.reach)."""
+    from dmgplan.robot.joints import JointsOptions, RobotSpec
+    from dmgplan.robot.reach import reachable_plan
+
+    pose = parse_numbers(tray_pose, "--tray-pose", (7,), "X Y Z QX QY QZ QW (m, unit quaternion scalar last)")
+    return reachable_plan(planner, xyz, mass, RobotSpec(robot=robot), JointsOptions(tray_pose=pose))
 
 
 def _batch(planner, rows: list, mass, jobs: int, out: Path | None, quiet: bool, scheduler: str | None = None) -> int:
