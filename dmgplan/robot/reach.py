@@ -215,6 +215,7 @@ def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: Jo
     p_com, _m_obj, m_tot = planner.total_com(com, mass)
     prob = planner.problem(p_com, m_tot)
     T_bt = tray_pose_matrix(pose)
+    _check_starts(base_plan, robot[0], T_bt)
     saved = dict(planner._angles)
     reach = {g: NodeReach(planner, robot[0], g, T_bt, opt.angles) for g in (1, 2)}
     try:
@@ -240,6 +241,24 @@ def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: Jo
                               f"({n_ok[0]} + {n_ok[1]} of the target nodes tried are reachable): {err or base_err}")
     plan["robot"] = _robot_block(plan, res, prob, j_star, how, base_res, base_err, counts)
     return plan
+
+
+def _check_starts(plan, robot, T_bt) -> None:
+    """Refuse at once when a start grasp (held now, the same for every target pair) is out of reach."""
+    for g in (1, 2):
+        s = plan["start"][str(g)]
+        T = np.eye(4)
+        T[:3, :3] = gripper_rotation(np.asarray(s["normal"], float), float(s["angle"]))
+        T[:3, 3] = s["position"]
+        target = T_bt @ T
+        solver = ArmSolver(robot, g)
+        if not solver.first_solutions(robot.rest.copy(), target):
+            qa, ep, ea = solver.solve(robot.rest.copy(), target, 240)
+            p = target[:3, 3]
+            raise InfeasibleError(
+                f"gripper {g}'s start grasp ({robot.ee[g - 1]}, position ({p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}) m in "
+                f"{robot.root}) is out of reach (residual {ep * 1e3:.1f} mm, {math.degrees(ea):.1f} deg): no target pair "
+                "can be reached from it; move the tray (tray pose)")
 
 
 def _set_angles(planner, reach, prob) -> None:
