@@ -180,9 +180,10 @@ def _rl(a) -> list[float]:
 def plan_meta(plan: Mapping[str, Any]) -> dict[str, Any]:
     """What identifies the plan a joints document was made from."""
     tray = plan.get("tray") or {}
-    return {"tray": tray.get("name"), "mesh_sha256": tray.get("mesh_sha256"),
+    return {"tray": tray.get("name"), "tray_config": tray.get("config"), "mesh_sha256": tray.get("mesh_sha256"),
             "dmg": (plan.get("dmg") or {}).get("identity"), "order": plan.get("order"),
             "samples": len(((plan.get("trajectory") or {}).get("samples")) or []),
+            "objects": list(plan.get("objects") or []),
             "duration_s": (plan.get("trajectory") or {}).get("duration_s")}
 
 
@@ -299,6 +300,33 @@ def plan_joints(plan: Mapping[str, Any], spec: RobotSpec | None = None, options:
     t = retime(path.t, path.moving, np.hstack([q1, q2]), vmax, opt.accel_limit)
     stats = _stats(model, t, q1, q2, errs, opt.accel_limit, ik_time)
     return JointsResult(model, tools, pose, t, path.t, path.moving, q1, q2, targets, stats, plan_meta(plan))
+
+
+def model_from_document(doc: Mapping[str, Any]) -> RobotModel:
+    """The :class:`RobotModel` a ``dmgplan.joints/1`` document was made with (its URDF, frames, tools).
+
+    Raises
+    ------
+    InputError
+        The URDF is gone or is not the one the document records (sha256).
+    """
+    r = doc["robot"]
+    model = RobotModel(r["urdf"], (r["ee"]["1"], r["ee"]["2"]), [xyz_rpy_matrix(r["tools"][k]) for k in ("1", "2")],
+                       name=r["name"])
+    if model.sha256 != r["sha256"]:
+        raise InputError(f"the URDF {r['urdf']} is not the one this joints document was made with (sha256 "
+                         f"{model.sha256[:12]}, recorded {str(r['sha256'])[:12]})", param="urdf")
+    return model
+
+
+def chain_points(model: RobotModel, q1: np.ndarray, q2: np.ndarray) -> list[np.ndarray]:
+    """Each arm as a polyline (k, 3) (m, base frame): its chain's joint origins, root to tip, then the tool."""
+    pts = model.joint_positions(model.full_q(q1, q2))
+    out = []
+    for k in (0, 1):
+        names = list(model.shared) + list(model.chains[k].joints)
+        out.append(np.array([pts[n] for n in names] + [pts[f"tool{k + 1}"]]))
+    return out
 
 
 def tool_from_text(values: Sequence[float] | None) -> tuple[float, ...] | None:

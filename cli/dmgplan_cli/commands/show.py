@@ -18,6 +18,14 @@ def _default_out(src: Path, profile: bool) -> Path:
     return Path(f"{name}.profile.png" if profile else f"{name}.png")
 
 
+def _is_joints(file: Path) -> bool:
+    """Whether FILE is a joints document (``dmgplan.joints/1``)."""
+    from dmgplan.io.jsonio import read_json
+
+    doc = read_json(file)
+    return isinstance(doc, dict) and doc.get("schema") == "dmgplan.joints/1"
+
+
 def register(app: typer.Typer) -> None:
     """Add the ``show`` command to ``app``."""
 
@@ -35,6 +43,8 @@ def register(app: typer.Typer) -> None:
         fps: float = typer.Option(20.0, "--fps", help="Animation: frames per second of plan time."),
         max_frames: int = typer.Option(400, "--max-frames", help="Animation: at most this many frames (spread over the plan)."),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary line; warnings only."),
+        joints: Path | None = typer.Option(None, "--joints", help="With --out plan.rrd: a joints document (dmgplan joints) "
+                                                                  "whose arms to record too."),
     ) -> None:
         """Draw a DMG or a plan as a 150 dpi PNG (needs matplotlib: pip install 'dmgplan\\[viz]').
 
@@ -51,6 +61,10 @@ def register(app: typer.Typer) -> None:
         dmgplan show plan.json --out plan.gif
         """
         setup_logging(quiet)
+        if out is not None and (out.suffix.lower() == ".rrd" or _is_joints(file)):
+            from dmgplan.viz.robot import show_robot
+
+            return show_robot(file, out, tray, joints, fps, max_frames, quiet)
         from dmgplan.viz.show import show_file
         from dmgplan.viz.theme import require_matplotlib
 
