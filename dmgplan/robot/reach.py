@@ -26,6 +26,7 @@ margin).
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -200,6 +201,7 @@ def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: Jo
     InfeasibleError
         No target pair in the regions has a reachable motion.
     """
+    t_start = time.perf_counter()
     spec = spec or RobotSpec()
     jopt = joints or JointsOptions()
     opt = options or ReachOptions()
@@ -240,6 +242,7 @@ def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: Jo
         raise InfeasibleError(f"no target pair in the regions has a motion the robot reaches at this tray pose "
                               f"({n_ok[0]} + {n_ok[1]} of the target nodes tried are reachable): {err or base_err}")
     plan["robot"] = _robot_block(plan, res, prob, j_star, how, base_res, base_err, counts)
+    plan["compute_time_s"] = time.perf_counter() - t_start       # the whole search, not the last plan alone
     return plan
 
 
