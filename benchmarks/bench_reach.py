@@ -71,7 +71,7 @@ def main() -> None:
         try:
             rp = reachable_plan(planner, com, 0.25, joints=jopt)
             row.update(reach=True, reach_margin=rp["robot"]["joint_margin"]["value"], gap=rp["robot"]["choice"]["J_gap"],
-                       within="within" in rp["robot"]["choice"]["rule"])
+                       within=rp["robot"]["choice"]["rule"].startswith("largest"))
         except InfeasibleError:
             row.update(reach=False)
         row["reach_s"] = time.perf_counter() - t0

@@ -299,6 +299,9 @@ def _robot_block(plan, res, prob, j_star, how, base_res, base_err, counts) -> di
     d = res.to_dict()
     n1, n2 = plan["solver"]["tie_break"]["nodes"]
     ev = prob.evaluate(n1, n2)
+    gp = prob.dmg.grasp_points
+    # the cost as the pairs were ranked (the same matrix as the slack)
+    ev["J"] = float(pair_cost_matrix(gp[[n1]], gp[[n2]], prob.p_com, prob.weights, prob.f_com)[0, 0])
     res_opt = plan["solver"]["result"]
     return {
         "name": d["robot"]["name"], "urdf": d["robot"]["urdf"], "sha256": d["robot"]["sha256"],
