@@ -40,7 +40,7 @@ def main() -> None:
         code = ("import json, time; t0 = time.perf_counter(); c0 = time.process_time(); "
                 "from dmgplan.robot.joints import plan_joints; "
                 f"r = plan_joints(json.load(open({str(plan)!r}))); "
-                "print(time.perf_counter() - t0, r.stats['ik_time_s'], r.stats['ik_time_per_sample_s'], len(r), "
+                "print(time.perf_counter() - t0, r.stats['ik_time_s'], r.stats['ik_per_sample_time_s'], len(r), "
                 "time.process_time() - c0)")
         inproc, ik, per, cpu, whole_cpu = [], [], [], [], []
         for _ in range(args.repeat):

@@ -29,7 +29,7 @@ FLAGS = {
     "step": "--step", "out": "--out", "profile": "--profile", "gate": "--gate", "tray": "--tray",
     "mode": "--mode", "topics": "--topics", "max_skew": "--max-skew", "time_range": "--time-range", "fps": "--fps",
     "max_frames": "--max-frames", "urdf": "--urdf", "ee": "--ee1/--ee2", "robot": "--robot", "arms": "--arms",
-    "tray_pose": "--tray-pose",
+    "tray_pose": "--tray-pose", "joints": "--joints",
 }
 """Library parameter -> the CLI flag that sets it."""
 

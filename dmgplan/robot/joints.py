@@ -246,7 +246,7 @@ def _stats(robot: RobotModel, t, q1, q2, errs, accel, ik_time) -> dict[str, Any]
         "peak_speed": {"1": _rl(speeds[0]), "2": _rl(speeds[1])}, "peak_speed_ratio": _r(ratio),
         "peak_acceleration": _r(max(float(np.max(peak_accelerations(t, q))) for q in (q1, q2))),
         "accel_limit": accel, "ik_time_s": _r(ik_time),
-        "ik_time_per_sample_s": _r(ik_time / max(len(t), 1)),
+        "ik_per_sample_time_s": _r(ik_time / max(len(t), 1)),
     }
 
 

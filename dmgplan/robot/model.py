@@ -86,13 +86,14 @@ def _quiet_stderr():
         return
     sys.stderr.flush()
     saved = os.dup(fd)
+    null = os.open(os.devnull, os.O_WRONLY)
     try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), fd)
-            yield
+        os.dup2(null, fd)
+        yield
     finally:
         os.dup2(saved, fd)
         os.close(saved)
+        os.close(null)
 
 
 @dataclass(frozen=True)

@@ -122,7 +122,8 @@ def record(plan: dict[str, Any], out: str | Path, tray=None, joints: dict[str, A
     times_map = float
     if joints is not None:
         if joints.get("schema") != "dmgplan.joints/1":
-            raise InputError("--joints takes a joints document (dmgplan joints)")
+            raise InputError(f"the arms come from a joints document (dmgplan.joints/1), got schema {joints.get('schema')!r}",
+                             param="joints")
         from dmgplan.robot.path import tray_pose_matrix
 
         tp = joints["tray_pose"]

@@ -160,8 +160,6 @@ def show_robot(file, out, tray, joints, fps: float, max_frames: int, quiet: bool
             log.info("recorded %s%s -> %s (%.0f KiB; open with: rerun %s)", file, " with its arms" if info["arms"] else "",
                      out, info["bytes"] / 1024, out)
         return
-    if joints is not None:
-        raise InputError("--joints goes with --out plan.rrd; a joints document is drawn by itself", param="out")
     info = animate_joints_file(file, out, tray, fps, max_frames)
     if not quiet:
         log.info("animated %s (joints) -> %s (%d frames, %.1f fps over %.2f s, %d x %d px, %.0f KiB)", file, out,

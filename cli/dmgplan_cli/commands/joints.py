@@ -48,7 +48,7 @@ def _summary(res, fmt: str, out: Path | None) -> str:
     return (f"dmgplan: {res.robot.name}: {len(res)} samples, {res.t[-1]:.2f} s; FK error {s['position_error_m'] * 1e3:.4f} mm, "
             f"{s['angle_error_rad'] * 57.29577951308232:.4f} deg; joint-limit margin {m['value']:.3f} ({m['joint']}); "
             f"peak joint speed {100 * s['peak_speed_ratio']:.1f} % of its limit; IK {s['ik_time_s']:.2f} s "
-            f"({1e3 * s['ik_time_per_sample_s']:.2f} ms per sample) ({fmt}){dest}")
+            f"({1e3 * s['ik_per_sample_time_s']:.2f} ms per sample) ({fmt}){dest}")
 
 
 def register(app: typer.Typer) -> None:

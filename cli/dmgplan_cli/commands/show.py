@@ -61,6 +61,8 @@ def register(app: typer.Typer) -> None:
         dmgplan show plan.json --out plan.gif
         """
         setup_logging(quiet)
+        if joints is not None and (out is None or out.suffix.lower() != ".rrd"):
+            raise InputError("--joints goes with --out plan.rrd; a joints document is drawn by itself")
         if out is not None and (out.suffix.lower() == ".rrd" or _is_joints(file)):
             from dmgplan.viz.robot import show_robot
 
