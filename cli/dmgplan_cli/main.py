@@ -29,6 +29,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "show": ("show", "Draw any document dmgplan writes as a 150 dpi PNG, an SVG or a PDF (needs matplotlib: pip install "
                      "'dmgplan\\[viz]')."),
     "export": ("export", "Export a plan's gripper poses in the robot base frame, or a DMG for a 3D viewer."),
+    "joints": ("joints", "Joint trajectories of both arms of a robot (the bundled YuMi or a URDF) for a plan: IK of "
+                         "every gripper pose, one arm at a time."),
     "verify": ("verify", "Check a plan or gait against the world, independently of the planner: schema and finite values "
                          "first, then walks on DMG edges, targets in the tray's regions, the motion re-sampled (1 mm, 1 "
                          "deg) on its paths, in the node arcs, on the surface, no gripper box touching the tray, an "

@@ -48,6 +48,12 @@ def _uncertainty_summary(plan: dict) -> str:
     if ms:
         out += (f"; the motion to {tuple(ms['blocked_nodes'])} was blocked: the cheapest pair with a safe motion "
                 f"(J {ms['cost_above_optimum']:.2g} above the optimum, {ms['pairs_checked']} pairs checked)")
+    rb = plan.get("robot")
+    if rb:
+        base = rb["planner_pair"]
+        was = f"margin {base['joint_margin']:.3f}" if base["reachable"] else "unreachable"
+        out += (f"; {rb['name']} reaches the whole motion, joint-limit margin {rb['joint_margin']['value']:.3f} rad "
+                f"(the planner's own pair: {was}; cost {rb['choice']['J_gap']:.3g} above the optimum)")
     return out
 
 
@@ -76,13 +82,14 @@ def _summary(plan: dict, tray=None) -> str:
 PANEL_BALANCE = "Balance (WB Problem 1)"
 PANEL_PLAN = "Algorithm 1 and motion"
 PANEL_BATCH = "Batches (--com-file)"
+PANEL_ROBOT = "Robot (reachability)"
 
 
 def register(app: typer.Typer) -> None:
     """Add the ``balance`` command to ``app``."""
 
     @app.command("balance", cls=numbers_command(P.numbers("--com", "--com-mm", "--object-box", "--start",
-                                                          region1=4, region2=4, com_cov=3)))
+                                                          region1=4, region2=4, com_cov=3, tray_pose=7)))
     @handle_errors
     def balance(
         tray: P.TrayArg = None,
@@ -175,6 +182,13 @@ def register(app: typer.Typer) -> None:
             rich_help_panel=PANEL_BATCH)] = None,
         out: P.out("the plan (JSON) or plans (JSONL)") = None,
         quiet: P.Quiet = False,
+        robot: Annotated[str | None, typer.Option(
+            "--robot", help="Choose target angles and pairs whose whole motion this robot reaches (yumi; docs/robot.md).",
+            rich_help_panel=PANEL_ROBOT)] = None,
+        tray_pose: Annotated[str | None, typer.Option(
+            "--tray-pose", metavar="X Y Z QX QY QZ QW",
+            help="With --robot: the tray in the robot base frame (m, unit quaternion scalar last; default the robot's).",
+            rich_help_panel=PANEL_ROBOT)] = None,
     ) -> None:
         """Plan the slides that balance the wrenches of the two arms (WB Problem 1 + Algorithm 1).
 
@@ -266,10 +280,21 @@ def run(a: Args) -> None:
             plan = plan.with_blocks(estimate={**plan["estimate"], "bag": source})
         notes.append(f"dmgplan: estimated COM {np.round(estimate.p_com * 1000, 1).tolist()} mm, objects "
                      f"{plan['mass']['objects_kg']:.3f} kg from {a.ft_log}")
+    elif a.robot is not None:
+        plan = _robot_plan(planner, xyz, a.mass, a.robot, a.tray_pose)
     else:
         plan = planner.plan(xyz, a.mass)
     emit_json(plan, a.out)
     opt.notes(notes + [_summary(plan, t)], a.quiet)
+
+
+def _robot_plan(planner, xyz, mass, robot: str, tray_pose: str | None) -> dict:
+    """``--robot``: the reachability-aware plan (dmgplan.robot.reach)."""
+    from dmgplan.robot.joints import JointsOptions, RobotSpec
+    from dmgplan.robot.reach import reachable_plan
+
+    pose = parse_numbers(tray_pose, "--tray-pose", (7,), "X Y Z QX QY QZ QW (m, unit quaternion scalar last)")
+    return reachable_plan(planner, xyz, mass, RobotSpec(robot=robot), JointsOptions(tray_pose=pose))
 
 
 def _batch(planner, rows: list, mass, jobs: int, out: Path | None, quiet: bool, scheduler: str | None = None) -> int:

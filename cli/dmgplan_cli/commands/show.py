@@ -22,6 +22,14 @@ def _default_out(src: Path, profile: bool) -> Path:
     return Path(f"{name}.profile.png" if profile else f"{name}.png")
 
 
+def _is_joints(file: Path) -> bool:
+    """Whether FILE is a joints document (``dmgplan.joints/1``)."""
+    from dmgplan.core.jsonio import read_json
+
+    doc = read_json(file)
+    return isinstance(doc, dict) and doc.get("schema") == "dmgplan.joints/1"
+
+
 def register(app: typer.Typer) -> None:
     """Add the ``show`` command to ``app``."""
 
@@ -42,6 +50,9 @@ def register(app: typer.Typer) -> None:
         fps: float = typer.Option(20.0, "--fps", help="Animation: frames per second of plan time."),
         max_frames: int = typer.Option(400, "--max-frames", help="Animation: at most this many frames (spread over the plan)."),
         quiet: P.Quiet = False,
+        joints: Annotated[Path | None, typer.Option(
+            "--joints", help="With --out plan.rrd: a joints document (dmgplan joints) whose arms to record too.",
+            rich_help_panel=P.OUTPUT_PANEL)] = None,
     ) -> None:
         """Draw any document dmgplan writes as a 150 dpi PNG, an SVG or a PDF (needs matplotlib: pip install 'dmgplan\\[viz]').
 
@@ -65,6 +76,12 @@ def register(app: typer.Typer) -> None:
         """
         quiet = quiet_level(quiet)
         setup_logging(quiet)
+        if joints is not None and (out is None or out.suffix.lower() != ".rrd"):
+            raise InputError("--joints goes with --out plan.rrd; a joints document is drawn by itself")
+        if out is not None and (out.suffix.lower() == ".rrd" or _is_joints(file)):
+            from dmgplan.viz.robot import show_robot
+
+            return show_robot(file, out, tray, joints, fps, max_frames, quiet)
         from dmgplan.viz.show import show_file
         from dmgplan.viz.theme import require_matplotlib
 
