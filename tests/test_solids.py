@@ -133,16 +133,19 @@ def test_walled_tray_parts(walled_parts):
             assert np.array_equal(part.contains(p), winding_numbers(p, part.triangles) > 0.5)
 
 
-def test_not_star_shaped_falls_back_to_winding_numbers():
+def test_not_star_shaped_counts_ray_crossings():
     # an L-shaped prism: the centroid of its vertices lies in the notch, outside the part
     outline = np.array([[0, 0], [0.2, 0], [0.2, 0.02], [0.02, 0.02], [0.02, 0.2], [0, 0.2]])
     tri = _prism(outline, 0.02)
     part = SolidPart.build(tri)
-    assert part.kind == "general"
+    assert part.kind == "crossing"
     rng = np.random.default_rng(4)
     p = rng.uniform([-0.01, -0.01, -0.01], [0.21, 0.21, 0.03], size=(20000, 3))
     assert np.array_equal(part.contains(p), winding_numbers(p, tri) > 0.5)
-    assert not part.inside_by(p, 1e-9).any()  # no pieces: nothing is certain inside
+    sure = part.inside_by(p, 1e-9)  # certain only inside, and farther than the margin from the surface
+    assert sure.sum() > 1000
+    assert np.all(winding_numbers(p[sure], tri) > 0.5)
+    assert np.all(_surface_distance(p[sure], tri) >= 1e-9)
 
 
 def _prism(outline: np.ndarray, height: float) -> np.ndarray:

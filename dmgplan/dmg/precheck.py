@@ -228,18 +228,30 @@ def crossing(part: SolidPart, boxes: _Boxes, q, margin: float) -> np.ndarray:
 
 def _edges_in_box(q, edges, h, margin: float) -> np.ndarray:
     """Whether some edge (E, 2) of the vertices q (3, V, M) (box frames) passes through the box
-    shrunk by ``margin`` (half extents h (3, M)) -> bool (M,)."""
-    lo = np.zeros((len(edges), q.shape[2]))
-    hi = np.ones((len(edges), q.shape[2]))
+    shrunk by ``margin`` (half extents h (3, M)) -> bool (M,).
+
+    Only the (edge, box) pairs whose two ends are not both beyond one face of the shrunk box are
+    clipped against it (the others cannot meet it: their clipped interval is empty).
+    """
+    lim = h[:, None, :] - margin  # (3, 1, M)
+    code = np.zeros(q.shape[1:], dtype=np.uint8)  # (V, M): which faces' outer sides hold the vertex
     for i in range(3):
-        a, b = q[i, edges[:, 0]], q[i, edges[:, 1]]  # (E, M)
+        code |= (q[i] > lim[i]).view(np.uint8) << np.uint8(2 * i)
+        code |= (q[i] < -lim[i]).view(np.uint8) << np.uint8(2 * i + 1)
+    e, m = np.nonzero((code[edges[:, 0]] & code[edges[:, 1]]) == 0)
+    lo = np.zeros(len(e))
+    hi = np.ones(len(e))
+    for i in range(3):
+        a, b = q[i, edges[e, 0], m], q[i, edges[e, 1], m]
         d = b - a
-        lim = h[i] - margin
-        inside = np.abs(a) < lim
+        li = lim[i, 0, m]
+        inside = np.abs(a) < li
         with np.errstate(divide="ignore", invalid="ignore"):
-            t1 = (-lim - a) / d
-            t2 = (lim - a) / d
+            t1 = (-li - a) / d
+            t2 = (li - a) / d
         flat = d == 0
         lo = np.maximum(lo, np.where(flat, np.where(inside, -np.inf, np.inf), np.minimum(t1, t2)))
         hi = np.minimum(hi, np.where(flat, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2)))
-    return np.any(lo < hi, axis=0)
+    out = np.zeros(q.shape[2], dtype=bool)
+    out[m[lo < hi]] = True
+    return out

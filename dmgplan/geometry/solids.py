@@ -1,7 +1,7 @@
 """Closed polyhedral parts as unions of convex pieces: exact inside tests and margin tests.
 
-A tray part is a closed, outward-oriented triangle surface. Its inside test used to be the
-generalised winding number unless the part was convex. A part that is *star-shaped* about a
+A tray part is a closed, outward-oriented triangle surface. Its inside test is the generalised
+winding number (> 0.5), decided without summing solid angles. A part that is *star-shaped* about a
 centre ``o`` (every face plane has ``o`` strictly on its inner side) is instead the union of the
 tetrahedra ``conv(o, triangle)``, one per triangle: the cones from ``o`` through the triangles
 tile space, and a point lies inside the part exactly when it lies on the inner side of the face
@@ -15,7 +15,8 @@ falls in at least one cone whatever the round-off.
 
 - the surface the collision checks see (triangles, vertices, edges);
 - its exact pieces: the part's own face planes when it is convex, the tetrahedra when it is
-  star-shaped (else none: the inside test falls back to winding numbers);
+  star-shaped (else none: the inside test counts the triangles a vertical ray crosses, exactly and
+  over a grid, :mod:`dmgplan.geometry.crossings`, which also decides the margin tests);
 - a convex outer bound ("hull"): the slabs between the part's extremes along each distinct face
   normal and the axes (the part's own polytope when it is convex), for separation tests.
 
@@ -31,7 +32,12 @@ from functools import cached_property
 
 import numpy as np
 
+from dmgplan.geometry.crossings import CrossingIndex
 from dmgplan.geometry.kernels import winding_numbers
+
+STAR_MAX_TRIANGLES = 4096
+"""Parts with more triangles are not split into tetrahedra (each test would evaluate every face
+plane): their inside test is the vertical-ray count (:mod:`dmgplan.geometry.crossings`)."""
 
 
 @dataclass(frozen=True)
@@ -48,8 +54,9 @@ class SolidPart:
         Distinct vertices of the surface.
     edges : ndarray of int, shape (E, 2)
         Distinct undirected edges (indices into ``vertices``).
-    kind : {"convex", "star", "general"}
-        How the inside test works: one convex piece, tetrahedra about a centre, winding numbers.
+    kind : {"convex", "star", "crossing"}
+        How the inside test works: one convex piece, tetrahedra about a centre, or else the
+        signed count of triangles crossed by a vertical ray (:class:`CrossingIndex`).
     plane_n, plane_d : ndarray, shapes (L, 3), (L,)
         Unit normals and offsets of the pieces' planes (``n . x - d`` is the signed distance).
     piece_idx, piece_sgn : ndarray, shapes (Q, S)
@@ -62,6 +69,8 @@ class SolidPart:
         Largest and smallest ``n . v`` over the surface's vertices (the part lies between).
     hull_vertices : ndarray, shape (M, 3)
         The vertices whose extremes bound the part (its own).
+    crossings : CrossingIndex or None
+        The vertical-ray inside test of a part that is neither convex nor star-shaped.
     """
 
     lo: np.ndarray
@@ -78,6 +87,7 @@ class SolidPart:
     hull_max: np.ndarray
     hull_min: np.ndarray
     hull_vertices: np.ndarray
+    crossings: CrossingIndex | None = None
 
     @cached_property
     def hull_lo(self) -> np.ndarray:
@@ -116,13 +126,13 @@ class SolidPart:
             n, d = (np.asarray(a, dtype=float) for a in planes)
             kind, pieces = "convex", (n, d, np.arange(len(n))[None, :], np.ones((1, len(n))))
         else:
-            pieces = _star_pieces(tri, verts, faces, edges)
-            kind = "star" if pieces is not None else "general"
+            pieces = _star_pieces(tri, verts, faces, edges) if len(tri) <= STAR_MAX_TRIANGLES else None
+            kind = "star" if pieces is not None else "crossing"
             if pieces is None:
                 pieces = (np.zeros((0, 3)), np.zeros(0), np.zeros((0, 4), int), np.zeros((0, 4)))
         lo, hi = (tri.reshape(-1, 3).min(axis=0), tri.reshape(-1, 3).max(axis=0)) if bounds is None else \
             (np.asarray(bounds[0], dtype=float), np.asarray(bounds[1], dtype=float))
-        return cls(lo, hi, tri, verts, edges, kind, *pieces, *hull)
+        return cls(lo, hi, tri, verts, edges, kind, *pieces, *hull, CrossingIndex(tri) if kind == "crossing" else None)
 
     def _in_box(self, pts: np.ndarray) -> np.ndarray:
         """Indices of the points (N, 3) in the box ``lo..hi``."""
@@ -134,7 +144,8 @@ class SolidPart:
         """Exact inside test of points (N, 3) m -> (N,) bool.
 
         Convex: strictly inside every plane. Star: strictly inside the face of a tetrahedron whose
-        cone holds the point (cone sides inclusive). General: winding number > 0.5.
+        cone holds the point (cone sides inclusive). Otherwise: the winding number (> 0.5), as
+        the signed count of triangles a vertical ray crosses.
         """
         pts = np.asarray(points, dtype=float).reshape(-1, 3)
         out = np.zeros(len(pts), dtype=bool)
@@ -147,7 +158,7 @@ class SolidPart:
         elif self.kind == "star":
             out[sel] = self._star_contains(q[:, 0], q[:, 1], q[:, 2])
         else:
-            out[sel] = winding_numbers(q, self.triangles) > 0.5
+            out[sel] = self.crossings.contains(q[:, 0], q[:, 1], q[:, 2])
         return out
 
     def _star_contains(self, x, y, z) -> np.ndarray:
@@ -176,7 +187,8 @@ class SolidPart:
     def inside_by(self, points, margin: float) -> np.ndarray:
         """Points (..., 3) at least ``margin`` (m) inside the part: inside one piece by that much.
 
-        A general part decides none. Returns bool, shape (...).
+        A part without pieces decides by its crossing index (:meth:`CrossingIndex.inside_by`).
+        Returns bool, shape (...).
         """
         pts = np.asarray(points, dtype=float)
         return self.inside_xyz(pts[..., 0], pts[..., 1], pts[..., 2], margin)
@@ -190,12 +202,12 @@ class SolidPart:
         """:meth:`inside_by` for coordinates given apart, each of shape (...) -> bool (...)."""
         shape = np.shape(x)
         out = np.zeros(int(np.prod(shape)), dtype=bool)
-        if self.kind == "general":
-            return out.reshape(shape)
         x, y, z = (np.ravel(a) for a in (x, y, z))
         lo, hi = self.hull_lo + margin, self.hull_hi - margin
         sel = np.flatnonzero((x > lo[0]) & (x < hi[0]) & (y > lo[1]) & (y < hi[1]) & (z > lo[2]) & (z < hi[2]))
-        if len(sel):
+        if len(sel) and self.kind == "crossing":
+            out[sel] = self.crossings.inside_by(x[sel], y[sel], z[sel], margin)
+        elif len(sel):
             out[sel] = self._inside_pieces(x[sel], y[sel], z[sel], margin)
         return out.reshape(shape)
 
