@@ -8,7 +8,10 @@ of poses at once, each verdict proved, with a margin (m) far above round-off:
 *Certainly free*: every gripper box is separated from a convex outer bound of every tray part by
 more than the margin along some axis (the part's distinct face normals and the coordinate axes,
 along which the part lies between its vertices' extremes, or the box's axes: the separating-axis
-test). The bound holds the part, so no triangle of the part can touch the box.
+test). The bound holds the part, so no triangle of the part can touch the box. A part that is a
+right prism (an extruded outline with holes) also proves a box free when the box's shadow on its
+base plane stays farther than the margin from its walls and outside its outline
+(:meth:`dmgplan.geometry.crossings.CrossingIndex.boxes_apart`).
 
 *Certainly colliding*: for some box B and part A, either B's surface has a point inside A by more
 than the margin (a corner of B, or a point of an edge of B, inside one of A's convex pieces) and
@@ -177,13 +180,21 @@ class _Boxes:
 def pair_verdicts(part: SolidPart, boxes: _Boxes, margin: float) -> np.ndarray:
     """Verdicts of oriented boxes against one part -> int8 (M,): :data:`FREE`, :data:`HIT`, :data:`UNKNOWN`."""
     out = np.full(len(boxes), UNKNOWN, dtype=np.int8)
+    todo = np.arange(len(boxes))
+    if part.crossings is not None:  # a prism's walls and shadow first: no vertices in box frames
+        apart = part.crossings.boxes_apart(boxes.c, boxes.u, boxes.h, margin)
+        out[apart] = FREE
+        todo = np.flatnonzero(~apart)
+        if len(todo) == 0:
+            return out
+        boxes = boxes.take(todo)
     q = boxes.local(part.vertices)  # (3, V, M): the part's vertices in the boxes' frames
     free = separated_simple(part, boxes, q, margin)
-    out[free] = FREE
+    out[todo[free]] = FREE
     rest = np.flatnonzero(~free)
     if len(rest) == 0:
         return out
-    out[rest[crossing(part, boxes.take(rest), q[:, :, rest], margin)]] = HIT
+    out[todo[rest[crossing(part, boxes.take(rest), q[:, :, rest], margin)]]] = HIT
     return out
 
 

@@ -157,6 +157,13 @@ class CrossingIndex:
             state[fill] = self._count(cx, cy, np.full(len(fill), 0.5 * (z0 + z1)), fill) > 0.5
         state[mixed] = -1
         self.levels, self.state = (z0, z1), state
+        # the walls as segments of the x-y plane (a vertical triangle projects onto one)
+        w = self.tri[self.sigma == 0][:, :, :2]  # (W, 3, 2)
+        d = np.stack([np.sum((w[:, i] - w[:, j]) ** 2, axis=1) for i, j in ((0, 1), (1, 2), (2, 0))], axis=1)
+        k = np.argmax(d, axis=1)
+        a, b = w[np.arange(len(w)), k], w[np.arange(len(w)), (k + 1) % 3]
+        seg = np.unique(np.sort(np.stack([a, b], axis=1).view(np.complex128)[..., 0], axis=1), axis=0)
+        self.walls = np.stack([seg.real, seg.imag], axis=-1)  # (S, 2 ends, 2)
 
     # -- queries ------------------------------------------------------------------------------
     def _count(self, x, y, z, cell) -> np.ndarray:
@@ -197,6 +204,53 @@ class CrossingIndex:
         if len(rest):
             out[rest] = self._count(x[rest], y[rest], z[rest], cell[rest]) > 0.5
         return out
+
+    def boxes_apart(self, c, u, h, margin: float, max_walls: int = 4096) -> np.ndarray:
+        """Oriented boxes certainly farther than ``margin`` (m) from a right prism -> bool (M,).
+
+        The box's shadow on the x-y plane (the zonotope of its three half axes) is farther than
+        ``margin`` from every wall segment (separating axes: the shadow's edge normals and the
+        segment's), and its centre lies outside the part's shadow: then the box misses the part.
+        Not a prism (or more than ``max_walls`` wall segments): none.
+
+        Parameters
+        ----------
+        c : ndarray, shape (3, M)
+            Centres (m).
+        u : ndarray, shape (3, 3, M)
+            ``u[j, i]``: component j of box axis i.
+        h : ndarray, shape (3, M)
+            Half extents (m).
+        """
+        M = c.shape[1]
+        if self.levels is None or len(self.walls) > max_walls or M == 0:
+            return np.zeros(M, dtype=bool)
+        g = u[:2, :, :] * h[None, :, :]  # (2, 3, M): g[j, i], component j of half axis i (the shadow's generators)
+        ext = np.abs(g).sum(axis=1)  # (2, M): half extents of the shadow's box
+        a, b = self.walls[:, 0, :], self.walls[:, 1, :]  # (S, 2)
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        # pairs whose boxes are not apart along x or y (the others are separated: a valid axis)
+        near = np.ones((len(a), M), dtype=bool)
+        for j in range(2):
+            near &= (lo[:, j, None] <= c[j] + ext[j] + margin) & (hi[:, j, None] >= c[j] - ext[j] - margin)
+        w, m = np.nonzero(near)
+        sep = np.zeros(len(w), dtype=bool)
+        a, b, cx, cy = a[w], b[w], c[0, m], c[1, m]
+        gm = g[:, :, m]  # (2, 3, P)
+        axes = [(-gm[1, i], gm[0, i]) for i in range(3)] + [(a[:, 1] - b[:, 1], b[:, 0] - a[:, 0])]
+        for nx, ny in axes:
+            r = sum(np.abs(nx * gm[0, i] + ny * gm[1, i]) for i in range(3))  # shadow's half width along n
+            pc = nx * cx + ny * cy
+            pa, pb = nx * a[:, 0] + ny * a[:, 1], nx * b[:, 0] + ny * b[:, 1]
+            grow = margin * np.hypot(nx, ny)
+            sep |= (np.minimum(pa, pb) > pc + r + grow) | (np.maximum(pa, pb) < pc - r - grow)
+        apart = np.ones(M, dtype=bool)
+        apart[m[~sep]] = False
+        idx = np.flatnonzero(apart)
+        if len(idx):
+            z0, z1 = self.levels
+            apart[idx] = ~self.contains(c[0, idx], c[1, idx], np.full(len(idx), 0.5 * (z0 + z1)))
+        return apart
 
     def inside_by(self, x, y, z, margin: float) -> np.ndarray:
         """Points (N,) by coordinates inside and farther than ``margin`` (m) from every triangle -> bool (N,).

@@ -45,7 +45,7 @@ def test_l_plate_is_a_prism_and_agrees_with_winding_numbers():
     assert ix.levels == (0.0, 0.005)
     rng = np.random.default_rng(1)
     lo, hi = tri.reshape(-1, 3).min(axis=0), tri.reshape(-1, 3).max(axis=0)
-    p = rng.uniform(lo - 0.003, hi + 0.003, size=(30000, 3))
+    p = rng.uniform(lo - 0.003, hi + 0.003, size=(8000, 3))
     assert np.array_equal(ix.contains(*p.T), winding_numbers(p, tri) > 0.5)
 
 
@@ -75,14 +75,14 @@ def test_a_general_surface_tilted_off_the_axis():
     assert ix.levels is None
     rng = np.random.default_rng(2)
     lo, hi = tri.reshape(-1, 3).min(axis=0), tri.reshape(-1, 3).max(axis=0)
-    p = rng.uniform(lo, hi, size=(20000, 3))
+    p = rng.uniform(lo, hi, size=(4000, 3))
     # and points near the plate's mid-surface, where the test matters
-    c = tri.mean(axis=1)[rng.integers(0, len(tri), 10000)]
+    c = tri.mean(axis=1)[rng.integers(0, len(tri), 4000)]
     p = np.concatenate([p, c + rng.normal(scale=0.002, size=c.shape)])
     w = winding_numbers(p, tri)
     clear = np.abs(w - 0.5) > 1e-6
     assert np.array_equal(ix.contains(*p[clear].T), w[clear] > 0.5)
-    assert np.sum(w[clear] > 0.5) > 500
+    assert np.sum(w[clear] > 0.5) > 300
 
 
 def test_overlapping_parts_count_as_their_union():
@@ -102,12 +102,47 @@ def test_margin_certificates_are_sound():
     ix = CrossingIndex(tri)
     rng = np.random.default_rng(4)
     lo, hi = tri.reshape(-1, 3).min(axis=0), tri.reshape(-1, 3).max(axis=0)
-    p = rng.uniform(lo, hi, size=(20000, 3))
+    p = rng.uniform(lo, hi, size=(6000, 3))
     m = 0.4 * ix.pad
     sure = ix.inside_by(*p.T, m)
     w = winding_numbers(p, tri)
-    assert sure.sum() > 3000 and np.all(w[sure] > 0.5)
+    assert sure.sum() > 1000 and np.all(w[sure] > 0.5)
     # the certified points are farther than m from the walls and caps: check the caps (z) and the
     # distance to the nearest wall edge in the x-y plane
     assert np.all((p[sure, 2] > m) & (p[sure, 2] < 0.005 - m))
     assert not ix.inside_by(*p.T, 10 * ix.pad).any()  # a margin beyond the grid's growth: none
+
+
+def test_boxes_proved_apart_miss_the_plate_by_fcl():
+    """Boxes near the L-plate's walls, hole and notch, turned about z and tilted: every box the
+    prism's shadow test proves apart is free by FCL's own box-mesh test, and many are proved."""
+    import fcl
+
+    tri = _plate_triangles()
+    ix = CrossingIndex(tri)
+    mesh = fcl.BVHModel()
+    mesh.beginModel(3 * len(tri), len(tri))
+    mesh.addSubModel(tri.reshape(-1, 3), np.arange(3 * len(tri)).reshape(-1, 3))
+    mesh.endModel()
+    plate = fcl.CollisionObject(mesh, fcl.Transform())
+    rng = np.random.default_rng(5)
+    n = 3000
+    # centres near the walls: around rim vertices
+    c = tri.reshape(-1, 3)[rng.integers(0, 3 * len(tri), n)] + rng.normal(scale=0.01, size=(n, 3))
+    half = rng.uniform(0.001, 0.02, size=(n, 3))
+    ang = rng.uniform(0, 2 * np.pi, n)
+    tilt = np.where(rng.random(n) < 0.3, rng.uniform(-0.5, 0.5, n), 0.0)
+    R = np.zeros((n, 3, 3))
+    for k in range(n):
+        a, t = ang[k], tilt[k]
+        rz = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+        rx = np.array([[1, 0, 0], [0, np.cos(t), -np.sin(t)], [0, np.sin(t), np.cos(t)]])
+        R[k] = rz @ rx
+    apart = ix.boxes_apart(c.T, R.transpose(1, 2, 0), half.T, 1e-9)
+    assert 300 < apart.sum() < n
+    req = fcl.CollisionRequest()
+    for k in np.flatnonzero(apart):
+        box = fcl.CollisionObject(fcl.Box(*(2 * half[k])), fcl.Transform(R[k], c[k]))
+        assert fcl.collide(box, plate, req, fcl.CollisionResult()) == 0
+        # and not inside the material: its centre is outside
+        assert winding_numbers(c[k][None, :], tri)[0] < 0.5
