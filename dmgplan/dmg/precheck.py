@@ -8,9 +8,10 @@ of poses at once, each verdict proved, with a margin (m) far above round-off:
 *Certainly free*: every gripper box is separated from a convex outer bound of every tray part by
 more than the margin along some axis (the part's distinct face normals and the coordinate axes,
 along which the part lies between its vertices' extremes, or the box's axes: the separating-axis
-test). The bound holds the part, so no triangle of the part can touch the box. A part that is a
-right prism (an extruded outline with holes) also proves a box free when the box's shadow on its
-base plane stays farther than the margin from its walls and outside its outline
+test). The bound holds the part, so no triangle of the part can touch the box. A part whose triangles
+are all horizontal or vertical (an extruded outline with holes, a plate with a rim and feet) also
+proves a box free when the box's shadow stays farther than the margin from its walls and off its
+outline, or the box's height range clears the material over every cell under it
 (:meth:`dmgplan.geometry.crossings.CrossingIndex.boxes_apart`).
 
 *Certainly colliding*: for some box B and part A, either B's surface has a point inside A by more
@@ -181,7 +182,7 @@ def pair_verdicts(part: SolidPart, boxes: _Boxes, margin: float) -> np.ndarray:
     """Verdicts of oriented boxes against one part -> int8 (M,): :data:`FREE`, :data:`HIT`, :data:`UNKNOWN`."""
     out = np.full(len(boxes), UNKNOWN, dtype=np.int8)
     todo = np.arange(len(boxes))
-    if part.crossings is not None:  # a prism's walls and shadow first: no vertices in box frames
+    if part.crossings is not None:  # a terraced part's columns and walls first: no vertices in box frames
         apart = part.crossings.boxes_apart(boxes.c, boxes.u, boxes.h, margin)
         out[apart] = FREE
         todo = np.flatnonzero(~apart)

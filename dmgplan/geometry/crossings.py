@@ -21,12 +21,13 @@ Only the triangles whose x-y bounding box holds ``p`` can be crossed; a uniform 
 x-y plane lists, per cell, the triangles whose (slightly grown) boxes meet it, so a query tests a
 handful of triangles (:class:`CrossingIndex`).
 
-A *right prism* along z -- every vertex at one of two heights ``z0 < z1``, every triangle either
-horizontal (at ``z1`` facing up, at ``z0`` facing down) or vertical, as an extruded outline with
-holes and slots is -- is inside at ``p`` exactly when ``z0 < p_z < z1`` and the point's projection
-is covered by the top. The projection's outline is the projection of the vertical walls, so a grid
-cell that no wall's box meets is covered throughout or not at all: one test at its centre decides
-every point in it, and only points in the cells along the walls test triangles.
+A *terraced* part -- every triangle horizontal or vertical, as an extruded outline with holes and
+slots is, or a plate with a raised rim and feet -- has over a grid cell that no vertical
+triangle's box meets the same horizontal triangles above and below every point of the cell: one
+test at the cell's centre gives the column of material there (``zlo < z < zhi``, or none), which
+decides every point in the cell by two comparisons; only points in the cells along the walls test
+triangles. The same columns and the walls' segments prove gripper boxes clear of the part
+(:meth:`CrossingIndex.boxes_apart`).
 """
 
 from __future__ import annotations
@@ -89,7 +90,7 @@ class CrossingIndex:
         self.normal = np.cross(b - a, c - a)  # (T, 3) outward, not normalised
         self.box_lo, self.box_hi = tri.min(axis=1), tri.max(axis=1)  # (T, 3)
         self._grid(len(tri) * 16 if cells is None else cells)
-        self._prism()
+        self._terraces()
 
     # -- the grid ---------------------------------------------------------------------------
     def _grid(self, cells: int) -> None:
@@ -129,45 +130,55 @@ class CrossingIndex:
         k = np.arange(len(pid)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
         return pid, self.cell_tri[s[pid] + k]
 
-    # -- right prisms -------------------------------------------------------------------------
-    def _prism(self) -> None:
-        """Find whether the part is a right prism along z, and then the state of every grid cell."""
-        self.levels = None
+    # -- terraced parts ------------------------------------------------------------------------
+    def _terraces(self) -> None:
+        """Find whether every triangle of the part is horizontal or vertical, and then the column
+        of material over every grid cell that no vertical triangle's (grown) box meets.
+
+        Such a cell's column crosses the same horizontal triangles wherever the point is in it:
+        one bottom (facing down, at ``zlo``) and one top (facing up, at ``zhi``) make it
+        ``state`` 1 (material exactly for ``zlo < z < zhi``), none ``state`` 0 (no material);
+        anything else, and the cells along the walls, are ``state`` -1 (points there count).
+        """
+        self.flat = False
         z = self.tri[:, :, 2]
-        levels = np.unique(z)
-        flat = np.all(z == z[:, :1], axis=1)
-        if len(levels) != 2 or not np.all(flat[self.sigma != 0]):
+        if not np.all((z == z[:, :1]).all(axis=1)[self.sigma != 0]):
             return
-        z0, z1 = float(levels[0]), float(levels[1])
-        up, down = self.sigma > 0, self.sigma < 0
-        if np.any(up & (z[:, 0] != z1)) or np.any(down & (z[:, 0] != z0)):
-            return
-        # cells that no vertical triangle's (grown) box meets: one state each, from their centre
-        state = np.zeros(int(self.n[0] * self.n[1]), dtype=np.int8)
+        ncell = int(self.n[0] * self.n[1])
+        state = np.full(ncell, -1, dtype=np.int8)
+        zlo, zhi = np.zeros(ncell), np.zeros(ncell)
         listed = np.diff(self.cell_start)
-        entry_cell = np.repeat(np.arange(len(state)), listed)
-        mixed = np.zeros(len(state), dtype=bool)
+        entry_cell = np.repeat(np.arange(ncell), listed)
+        mixed = np.zeros(ncell, dtype=bool)
         mixed[entry_cell[self.sigma[self.cell_tri] == 0]] = True
-        listed = listed > 0
-        fill = np.flatnonzero(listed & ~mixed)
+        state[listed == 0] = 0
+        fill = np.flatnonzero((listed > 0) & ~mixed)
         if len(fill):
             i, j = fill // self.n[1], fill % self.n[1]
-            cx = self.lo[0] + (i + 0.5) * self.h[0]
-            cy = self.lo[1] + (j + 0.5) * self.h[1]
-            state[fill] = self._count(cx, cy, np.full(len(fill), 0.5 * (z0 + z1)), fill) > 0.5
-        state[mixed] = -1
-        self.levels, self.state = (z0, z1), state
+            pid, t = self._covering(self.lo[0] + (i + 0.5) * self.h[0], self.lo[1] + (j + 0.5) * self.h[1], fill)
+            cnt = np.bincount(pid, minlength=len(fill))
+            up = np.bincount(pid, weights=self.sigma[t] > 0, minlength=len(fill))
+            top = np.full(len(fill), -np.inf)
+            bot = np.full(len(fill), np.inf)
+            np.maximum.at(top, pid[self.sigma[t] > 0], z[t[self.sigma[t] > 0], 0])
+            np.minimum.at(bot, pid[self.sigma[t] < 0], z[t[self.sigma[t] < 0], 0])
+            one = (cnt == 2) & (up == 1) & (bot < top)
+            state[fill[cnt == 0]] = 0
+            state[fill[one]] = 1
+            zlo[fill[one]], zhi[fill[one]] = bot[one], top[one]
+        self.flat, self.state, self.zlo, self.zhi = True, state, zlo, zhi
         # the walls as segments of the x-y plane (a vertical triangle projects onto one)
         w = self.tri[self.sigma == 0][:, :, :2]  # (W, 3, 2)
         d = np.stack([np.sum((w[:, i] - w[:, j]) ** 2, axis=1) for i, j in ((0, 1), (1, 2), (2, 0))], axis=1)
         k = np.argmax(d, axis=1)
         a, b = w[np.arange(len(w)), k], w[np.arange(len(w)), (k + 1) % 3]
         seg = np.unique(np.sort(np.stack([a, b], axis=1).view(np.complex128)[..., 0], axis=1), axis=0)
-        self.walls = np.stack([seg.real, seg.imag], axis=-1)  # (S, 2 ends, 2)
+        self.walls = np.stack([seg.real, seg.imag], axis=-1).reshape(-1, 2, 2)  # (S, 2 ends, 2)
 
     # -- queries ------------------------------------------------------------------------------
-    def _count(self, x, y, z, cell) -> np.ndarray:
-        """Signed number of triangles crossed by the upward rays from the points (N,) -> float (N,)."""
+    def _covering(self, x, y, cell) -> tuple[np.ndarray, np.ndarray]:
+        """(point, triangle) pairs of the non-vertical triangles whose projection covers each point
+        (N,) (ties broken by the symbolic shift) -> two int arrays."""
         pid, t = self._pairs(cell)
         keep = self.sigma[t] != 0
         pid, t = pid[keep], t[keep]
@@ -180,7 +191,11 @@ class CrossingIndex:
             dy, dx = v[:, 1] - u[:, 1], v[:, 0] - u[:, 0]
             tie = np.where(dy != 0, -np.sign(dy), np.sign(dx))
             inside &= (sign > 0) | ((sign == 0) & (tie > 0))
-        pid, t = pid[inside], t[inside]
+        return pid[inside], t[inside]
+
+    def _count(self, x, y, z, cell) -> np.ndarray:
+        """Signed number of triangles crossed by the upward rays from the points (N,) -> float (N,)."""
+        pid, t = self._covering(x, y, cell)
         a, n = self.tri[t, 0], self.normal[t]
         off = n[:, 0] * (x[pid] - a[:, 0]) + n[:, 1] * (y[pid] - a[:, 1]) + n[:, 2] * (z[pid] - a[:, 2])
         w = np.where(self.sigma[t] * off < 0, self.sigma[t], 0).astype(float)
@@ -196,22 +211,25 @@ class CrossingIndex:
         cell = self._cells(x, y)
         out = np.zeros(len(x), dtype=bool)
         rest = np.flatnonzero(box)
-        if self.levels is not None:
-            z0, z1 = self.levels
+        if self.flat:
             st = self.state[cell]
-            out = box & (st == 1) & (z > z0) & (z < z1)
-            rest = np.flatnonzero(box & (st < 0) & (z > z0) & (z < z1))
+            out = box & (st == 1) & (z > self.zlo[cell]) & (z < self.zhi[cell])
+            rest = np.flatnonzero(box & (st < 0))
         if len(rest):
             out[rest] = self._count(x[rest], y[rest], z[rest], cell[rest]) > 0.5
         return out
 
-    def boxes_apart(self, c, u, h, margin: float, max_walls: int = 4096) -> np.ndarray:
-        """Oriented boxes certainly farther than ``margin`` (m) from a right prism -> bool (M,).
+    def boxes_apart(self, c, u, h, margin: float, max_walls: int = 4096, max_cells: int = 4096) -> np.ndarray:
+        """Oriented boxes certainly farther than ``margin`` (m) from a terraced part -> bool (M,).
 
-        The box's shadow on the x-y plane (the zonotope of its three half axes) is farther than
-        ``margin`` from every wall segment (separating axes: the shadow's edge normals and the
-        segment's), and its centre lies outside the part's shadow: then the box misses the part.
-        Not a prism (or more than ``max_walls`` wall segments): none.
+        Two certificates, for parts whose triangles are all horizontal or vertical (none
+        otherwise):
+
+        - the box's shadow on the x-y plane (the zonotope of its three half axes) is farther than
+          ``margin`` from every wall segment (separating axes: the shadow's edge normals and the
+          segment's), and no triangle lies over or under its centre: the box misses the part;
+        - every grid cell that the shadow's box (grown by ``margin``) meets is empty, or holds the
+          material ``zlo < z < zhi`` only and the box's height range stays ``margin`` clear of it.
 
         Parameters
         ----------
@@ -223,10 +241,40 @@ class CrossingIndex:
             Half extents (m).
         """
         M = c.shape[1]
-        if self.levels is None or len(self.walls) > max_walls or M == 0:
+        if not self.flat or M == 0:
             return np.zeros(M, dtype=bool)
-        g = u[:2, :, :] * h[None, :, :]  # (2, 3, M): g[j, i], component j of half axis i (the shadow's generators)
-        ext = np.abs(g).sum(axis=1)  # (2, M): half extents of the shadow's box
+        g = u[:, :, :] * h[None, :, :]  # (3, 3, M): g[j, i], component j of half axis i
+        ext = np.abs(g).sum(axis=1)  # (3, M): half extents of the box's bounding box
+        apart = np.zeros(M, dtype=bool)
+        if len(self.walls) <= max_walls:
+            apart = self._shadow_clear(c, g[:2], ext[:2], margin)
+        rest = np.flatnonzero(~apart)
+        if len(rest):
+            apart[rest] = self._columns_clear(c[:, rest], ext[:, rest], margin, max_cells)
+        return apart
+
+    def _columns_clear(self, c, ext, margin: float, max_cells: int) -> np.ndarray:
+        """Boxes (bounding boxes c +- ext, (3, M)) whose cells' columns hold no material near them."""
+        M = c.shape[1]
+        i0 = np.clip(np.floor((c[0] - ext[0] - margin - self.lo[0]) / self.h[0]).astype(np.int64), 0, self.n[0] - 1)
+        i1 = np.clip(np.floor((c[0] + ext[0] + margin - self.lo[0]) / self.h[0]).astype(np.int64), 0, self.n[0] - 1)
+        j0 = np.clip(np.floor((c[1] - ext[1] - margin - self.lo[1]) / self.h[1]).astype(np.int64), 0, self.n[1] - 1)
+        j1 = np.clip(np.floor((c[1] + ext[1] + margin - self.lo[1]) / self.h[1]).astype(np.int64), 0, self.n[1] - 1)
+        ni, nj = i1 - i0 + 1, j1 - j0 + 1
+        cnt = np.where(ni * nj <= max_cells, ni * nj, 0)
+        box = np.repeat(np.arange(M), cnt)
+        k = np.arange(len(box)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        cell = (i0[box] + k // nj[box]) * self.n[1] + j0[box] + k % nj[box]
+        st = self.state[cell]
+        zb0, zb1 = c[2, box] - ext[2, box], c[2, box] + ext[2, box]
+        clear = (st == 0) | ((st == 1) & ((zb0 > self.zhi[cell] + margin) | (zb1 < self.zlo[cell] - margin)))
+        blocked = np.bincount(box[~clear], minlength=M) > 0
+        return (cnt > 0) & ~blocked
+
+    def _shadow_clear(self, c, g, ext, margin: float) -> np.ndarray:
+        """Boxes (centres (3, M), shadow generators (2, 3, M), shadow half extents (2, M)) whose
+        shadow keeps clear of every wall segment and lies off the part's shadow."""
+        M = c.shape[1]
         a, b = self.walls[:, 0, :], self.walls[:, 1, :]  # (S, 2)
         lo, hi = np.minimum(a, b), np.maximum(a, b)
         # pairs whose boxes are not apart along x or y (the others are separated: a valid axis)
@@ -246,10 +294,10 @@ class CrossingIndex:
             sep |= (np.minimum(pa, pb) > pc + r + grow) | (np.maximum(pa, pb) < pc - r - grow)
         apart = np.ones(M, dtype=bool)
         apart[m[~sep]] = False
-        idx = np.flatnonzero(apart)
+        idx = np.flatnonzero(apart & self._in_box(c[0], c[1]))
         if len(idx):
-            z0, z1 = self.levels
-            apart[idx] = ~self.contains(c[0, idx], c[1, idx], np.full(len(idx), 0.5 * (z0 + z1)))
+            pid, _ = self._covering(c[0, idx], c[1, idx], self._cells(c[0, idx], c[1, idx]))
+            apart[idx[np.bincount(pid, minlength=len(idx)) > 0]] = False
         return apart
 
     def inside_by(self, x, y, z, margin: float) -> np.ndarray:
@@ -266,12 +314,10 @@ class CrossingIndex:
         box = self._in_box(x, y)
         cell = self._cells(x, y)
         rest = np.flatnonzero(box)
-        if self.levels is not None:
-            z0, z1 = self.levels
-            deep = box & (z > z0 + margin) & (z < z1 - margin)
+        if self.flat:
             st = self.state[cell]
-            out = (st == 1) & deep
-            rest = np.flatnonzero((st < 0) & deep)
+            out = box & (st == 1) & (z > self.zlo[cell] + margin) & (z < self.zhi[cell] - margin)
+            rest = np.flatnonzero(box & (st < 0))
         if len(rest) == 0:
             return out
         ins = self.contains(x[rest], y[rest], z[rest])

@@ -39,10 +39,10 @@ def _plate_triangles(scale=0.001):
     return np.asarray(m.triangles) * scale
 
 
-def test_l_plate_is_a_prism_and_agrees_with_winding_numbers():
+def test_l_plate_is_terraced_and_agrees_with_winding_numbers():
     tri = _plate_triangles()
     ix = CrossingIndex(tri)
-    assert ix.levels == (0.0, 0.005)
+    assert ix.flat and set(np.unique(ix.zhi[ix.state == 1])) == {0.005}
     rng = np.random.default_rng(1)
     lo, hi = tri.reshape(-1, 3).min(axis=0), tri.reshape(-1, 3).max(axis=0)
     p = rng.uniform(lo - 0.003, hi + 0.003, size=(8000, 3))
@@ -72,7 +72,7 @@ def test_a_general_surface_tilted_off_the_axis():
     ry = np.array([[np.cos(b), 0, np.sin(b)], [0, 1, 0], [-np.sin(b), 0, np.cos(b)]])
     tri = _plate_triangles() @ (ry @ rx).T
     ix = CrossingIndex(tri)
-    assert ix.levels is None
+    assert not ix.flat
     rng = np.random.default_rng(2)
     lo, hi = tri.reshape(-1, 3).min(axis=0), tri.reshape(-1, 3).max(axis=0)
     p = rng.uniform(lo, hi, size=(4000, 3))
