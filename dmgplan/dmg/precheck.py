@@ -182,10 +182,13 @@ def pair_verdicts(part: SolidPart, boxes: _Boxes, margin: float) -> np.ndarray:
     """Verdicts of oriented boxes against one part -> int8 (M,): :data:`FREE`, :data:`HIT`, :data:`UNKNOWN`."""
     out = np.full(len(boxes), UNKNOWN, dtype=np.int8)
     todo = np.arange(len(boxes))
-    if part.crossings is not None:  # a terraced part's columns and walls first: no vertices in box frames
-        apart = part.crossings.boxes_apart(boxes.c, boxes.u, boxes.h, margin)
-        out[apart] = FREE
-        todo = np.flatnonzero(~apart)
+    if part.crossings is not None:  # a terraced part's witnesses, columns and walls first
+        hit = _surface_witnesses(part.crossings, boxes, margin)
+        out[hit] = HIT
+        todo = np.flatnonzero(~hit)
+        apart = part.crossings.boxes_apart(boxes.c[:, todo], boxes.u[:, :, todo], boxes.h[:, todo], margin)
+        out[todo[apart]] = FREE
+        todo = todo[~apart]
         if len(todo) == 0:
             return out
         boxes = boxes.take(todo)
@@ -196,6 +199,27 @@ def pair_verdicts(part: SolidPart, boxes: _Boxes, margin: float) -> np.ndarray:
     if len(rest) == 0:
         return out
     out[todo[rest[crossing(part, boxes.take(rest), q[:, :, rest], margin)]]] = HIT
+    return out
+
+
+_SURFACE = np.array([[i, j, k] for i in (-1.0, 0.0, 1.0) for j in (-1.0, 0.0, 1.0) for k in (-1.0, 0.0, 1.0)
+                     if (i, j, k) != (0.0, 0.0, 0.0)])  # (26, 3): corners, edge middles, face centres
+
+
+def _surface_witnesses(index, boxes: _Boxes, margin: float) -> np.ndarray:
+    """Boxes with one of 26 points of their surface (corners, edge middles, face centres) inside
+    the part and another outside, both by more than ``margin`` (the part's crossing index decides
+    them) -> bool (M,): the box's surface crosses the part's, so the two collide."""
+    c, u, h = boxes.c, boxes.u, boxes.h
+    pts = [c[j][None, :] + sum(_SURFACE[:, i, None] * (h[i] * u[j, i])[None, :] for i in range(3)) for j in range(3)]
+    x, y, z = (p.ravel() for p in pts)  # (26 M,) each, point-major
+    shape = (len(_SURFACE), len(boxes))
+    inside = index.inside_by(x, y, z, margin).reshape(shape).any(axis=0)
+    out = np.zeros(len(boxes), dtype=bool)
+    sel = np.flatnonzero(inside)
+    if len(sel):
+        outside = index.outside_by(pts[0][:, sel].ravel(), pts[1][:, sel].ravel(), pts[2][:, sel].ravel(), margin)
+        out[sel] = outside.reshape(len(_SURFACE), len(sel)).any(axis=0)
     return out
 
 

@@ -53,7 +53,8 @@ def orient_signs(ux, uy, vx, vy, px, py) -> np.ndarray:
     right = (vy - uy) * (px - ux)
     det = left - right
     out = np.sign(det).astype(np.int8)
-    unsure = np.flatnonzero(np.abs(det) <= ORIENT_BOUND * (np.abs(left) + np.abs(right)))
+    size = np.abs(left) + np.abs(right)  # zero only when both products are exactly zero
+    unsure = np.flatnonzero((np.abs(det) <= ORIENT_BOUND * size) & (size > 0))
     for i in unsure.tolist():
         e = ((Fraction(float(vx[i])) - Fraction(float(ux[i]))) * (Fraction(float(py[i])) - Fraction(float(uy[i])))
              - (Fraction(float(vy[i])) - Fraction(float(uy[i]))) * (Fraction(float(px[i])) - Fraction(float(ux[i]))))
@@ -299,6 +300,24 @@ class CrossingIndex:
             pid, _ = self._covering(c[0, idx], c[1, idx], self._cells(c[0, idx], c[1, idx]))
             apart[idx[np.bincount(pid, minlength=len(idx)) > 0]] = False
         return apart
+
+    def outside_by(self, x, y, z, margin: float) -> np.ndarray:
+        """Points (N,) by coordinates certainly farther than ``margin`` (m) from the material -> bool (N,).
+
+        Decided off the walls only: outside the part's box by the margin, or in a cell of one
+        column (or none) and ``margin`` clear of it (none when ``margin`` exceeds half the cells'
+        growth, or the part is not terraced).
+        """
+        x, y, z = (np.asarray(a, dtype=float).reshape(-1) for a in (x, y, z))
+        out = (x < self.lo[0] - margin) | (x > self.hi[0] + margin) | (y < self.lo[1] - margin) | \
+            (y > self.hi[1] + margin) | (z < self.lo[2] - margin) | (z > self.hi[2] + margin)
+        if not self.flat or not (0.0 <= margin <= 0.5 * self.pad):
+            return out
+        box = self._in_box(x, y)
+        cell = self._cells(x, y)
+        st = self.state[cell]
+        clear = (st == 0) | ((st == 1) & ((z > self.zhi[cell] + margin) | (z < self.zlo[cell] - margin)))
+        return out | (box & clear)
 
     def inside_by(self, x, y, z, margin: float) -> np.ndarray:
         """Points (N,) by coordinates inside and farther than ``margin`` (m) from every triangle -> bool (N,).
