@@ -4,9 +4,8 @@ export would give it: for the build benchmarks and the tests, never committed.
 The 300 x 200 x 5 mm plate of ``trays/paper_tray.yaml`` (x -136..164, y -100..100, z 0..5 mm) is cut
 into a grid of small quads on each of its six faces (the grids of two faces agree along their
 shared edge, so the surface is closed), each quad split into two triangles. Every vertex inside a
-face is then moved at random within the face (up to 0.3 of a grid step) and off it by a
-``normal_noise`` (mm, default 0.0001 mm = 0.1 um, below the 1e-6-of-the-size planarity tolerance of
-:mod:`dmgplan.model.mesh`): the same solid within that noise, with 8,000 times the triangles. It is
+face is then moved at random within the face (up to 0.15 of a grid step: no triangle folds over), and optionally off it
+by a ``normal_noise`` (mm, default none): the same solid, with 8,000 times the triangles. It is
 written as a binary STL in millimetres with a tray config beside it that is the paper tray's with
 this mesh.
 
@@ -26,7 +25,7 @@ LO = np.array([-136.0, -100.0, 0.0])
 HI = np.array([164.0, 100.0, 5.0])
 
 
-def fine_box_triangles(n=(200, 120, 4), lo=LO, hi=HI, seed: int = 0, normal_noise: float = 1e-4) -> np.ndarray:
+def fine_box_triangles(n=(200, 120, 4), lo=LO, hi=HI, seed: int = 0, normal_noise: float = 0.0) -> np.ndarray:
     """Outward triangles (T, 3, 3) of the box ``lo..hi`` with ``n`` grid steps along x, y, z, perturbed.
 
     T = 4 (nx ny + ny nz + nz nx): 100,160 for the default ``n``.
@@ -43,8 +42,8 @@ def fine_box_triangles(n=(200, 120, 4), lo=LO, hi=HI, seed: int = 0, normal_nois
         for side, level in ((-1.0, lo[a]), (1.0, hi[a])):
             Bp, Cp = B.copy(), C.copy()
             step_b, step_c = (hi[b] - lo[b]) / n[b], (hi[c] - lo[c]) / n[c]
-            Bp[inner] += rng.uniform(-0.3, 0.3, inner.sum()) * step_b
-            Cp[inner] += rng.uniform(-0.3, 0.3, inner.sum()) * step_c
+            Bp[inner] += rng.uniform(-0.15, 0.15, inner.sum()) * step_b
+            Cp[inner] += rng.uniform(-0.15, 0.15, inner.sum()) * step_c
             A = np.full(B.shape, level)
             A[inner] += rng.normal(scale=normal_noise, size=inner.sum())
             P = np.zeros(B.shape + (3,))
@@ -68,7 +67,7 @@ def write_stl(path: Path, triangles: np.ndarray) -> None:
     path.write_bytes(b"fine paper tray".ljust(80, b" ") + struct.pack("<I", len(t)) + rec.tobytes())
 
 
-def write_fine_tray(folder, n=(200, 120, 4), seed: int = 0, normal_noise: float = 1e-4) -> Path:
+def write_fine_tray(folder, n=(200, 120, 4), seed: int = 0, normal_noise: float = 0.0) -> Path:
     """Write ``fine_tray.stl`` and ``fine_tray.yaml`` (the paper tray's config with this mesh) into
     ``folder``; returns the config's path."""
     folder = Path(folder)

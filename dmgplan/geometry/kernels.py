@@ -53,6 +53,10 @@ def winding_numbers(points, triangles, chunk: int = 20000) -> np.ndarray:
     return out
 
 
+FINE_TRIANGLES = 4096
+"""Meshes with more triangles list their triangles by grid cells for segment casts."""
+
+
 def ray_first_hit(origins, directions, triangles, chunk: int = 20000, max_t: float | None = None):
     """First intersection of rays with a triangle soup (Moller-Trumbore), vectorised.
 
@@ -88,6 +92,8 @@ def _segment_first_hit(o, d, tri, max_t, chunk):
     if len(o) == 0 or len(tri) == 0:
         return t_out, f_out
     ends = o + d * max_t
+    if len(tri) > FINE_TRIANGLES:
+        return _binned_first_hit(o, d, tri, max_t)
     size = float(np.ptp(np.concatenate([o, ends]), axis=0).max())
     h = max(max_t, size / 16.0, 1e-12)
     cell = np.floor((o - o.min(axis=0)) / h).astype(np.int64)
@@ -108,6 +114,86 @@ def _segment_first_hit(o, d, tri, max_t, chunk):
         t_out[sel[hit]] = t[hit]
         f_out[sel[hit]] = near[f[hit]]
     return t_out, f_out
+
+
+def _binned_first_hit(o, d, tri, max_t: float, max_pairs: int = 1 << 24):
+    """:func:`ray_first_hit` limited to ``t <= max_t`` on a finely tessellated mesh: the triangles are
+    listed by the cells of a 3-D grid that their boxes meet, each segment is tested against the
+    triangles of the cells its box meets only, all (segment, triangle) pairs at once; the first hit
+    (smallest t, then lowest triangle index) is the same as against every triangle."""
+    t_lo, t_hi = tri.min(axis=1), tri.max(axis=1)
+    s_lo, s_hi = np.minimum(o, o + d * max_t) - 1e-9, np.maximum(o, o + d * max_t) + 1e-9
+    origin, top = t_lo.min(axis=0), t_hi.max(axis=0)
+    mean_edge = float(np.mean(np.linalg.norm(tri[:, 1] - tri[:, 0], axis=1)))
+    h = max(2.0 * mean_edge, float(np.max(top - origin)) / 256.0, 1e-12)
+    n = np.maximum(np.ceil((top - origin) / h).astype(np.int64), 1)
+    tri_cells, tri_start = _cell_lists(t_lo, t_hi, origin, h, n)
+    # (segment, cell) pairs, then (segment, triangle) pairs
+    a = np.clip(np.floor((s_lo - origin) / h).astype(np.int64), 0, n - 1)
+    b = np.clip(np.floor((s_hi - origin) / h).astype(np.int64), 0, n - 1)
+    off = np.all((s_hi >= origin) & (s_lo <= top), axis=1)  # segments that reach the mesh's box
+    cnt = np.where(off, (b - a + 1).prod(axis=1), 0)
+    seg = np.repeat(np.arange(len(o)), cnt)
+    k = np.arange(len(seg)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    span = b - a + 1
+    ci = a[seg, 0] + k // (span[seg, 1] * span[seg, 2])
+    cj = a[seg, 1] + (k // span[seg, 2]) % span[seg, 1]
+    ck = a[seg, 2] + k % span[seg, 2]
+    cell = (ci * n[1] + cj) * n[2] + ck
+    per = tri_start[cell + 1] - tri_start[cell]
+    if int(per.sum()) > max_pairs:  # too many: by groups of origins as for a coarse mesh
+        return _ray_kernel_pairs_fallback(o, d, tri, max_t)
+    ps = np.repeat(seg, per)
+    pk = np.arange(len(ps)) - np.repeat(np.cumsum(per) - per, per)
+    pt = tri_cells[np.repeat(tri_start[cell], per) + pk]
+    key = np.unique(ps * len(tri) + pt)  # each pair once, by segment then triangle index
+    ps, pt = key // len(tri), key % len(tri)
+    near = np.all((t_lo[pt] <= s_hi[ps]) & (t_hi[pt] >= s_lo[ps]), axis=1)
+    ps, pt = ps[near], pt[near]
+    v0 = tri[pt, 0]
+    e1, e2 = tri[pt, 1] - v0, tri[pt, 2] - v0
+    dd, tv = d[ps], o[ps] - v0
+    pv = np.cross(dd, e2)
+    det = np.einsum("ni,ni->n", pv, e1)
+    ok = np.abs(det) > 1e-15
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    u = np.einsum("ni,ni->n", tv, pv) * inv
+    qv = np.cross(tv, e1)
+    v = np.einsum("ni,ni->n", dd, qv) * inv
+    t = np.einsum("ni,ni->n", qv, e2) * inv
+    hit = ok & (u >= -1e-12) & (v >= -1e-12) & (u + v <= 1 + 1e-12) & (t > 0) & (t <= max_t)
+    ps, pt, t = ps[hit], pt[hit], t[hit]
+    order = np.lexsort((pt, t, ps))  # per segment: smallest t, then lowest triangle
+    ps, pt, t = ps[order], pt[order], t[order]
+    first = np.r_[True, ps[1:] != ps[:-1]] if len(ps) else np.zeros(0, dtype=bool)
+    t_out = np.full(len(o), np.inf)
+    f_out = np.full(len(o), -1, dtype=int)
+    t_out[ps[first]], f_out[ps[first]] = t[first], pt[first]
+    return t_out, f_out
+
+
+def _ray_kernel_pairs_fallback(o, d, tri, max_t):
+    t, f = _ray_kernel(o, d, tri, 20000)
+    miss = ~(t <= max_t)
+    t[miss], f[miss] = np.inf, -1
+    return t, f
+
+
+def _cell_lists(lo, hi, origin, h: float, n) -> tuple[np.ndarray, np.ndarray]:
+    """The boxes (lo, hi (F, 3)) listed by the cells of a grid (origin, spacing h, n cells per
+    axis) that they meet: indices sorted by cell (M,) and each cell's start (C + 1,)."""
+    a = np.clip(np.floor((lo - origin) / h).astype(np.int64), 0, n - 1)
+    b = np.clip(np.floor((hi - origin) / h).astype(np.int64), 0, n - 1)
+    span = b - a + 1
+    per = span.prod(axis=1)
+    t = np.repeat(np.arange(len(lo)), per)
+    k = np.arange(len(t)) - np.repeat(np.cumsum(per) - per, per)
+    ci = a[t, 0] + k // (span[t, 1] * span[t, 2])
+    cj = a[t, 1] + (k // span[t, 2]) % span[t, 1]
+    ck = a[t, 2] + k % span[t, 2]
+    cell = (ci * n[1] + cj) * n[2] + ck
+    order = np.argsort(cell, kind="stable")
+    return t[order], np.searchsorted(cell[order], np.arange(int(np.prod(n)) + 1))
 
 
 def _ray_kernel(o, d, tri, chunk):

@@ -35,6 +35,14 @@ import numpy as np
 from dmgplan.geometry.crossings import CrossingIndex
 from dmgplan.geometry.kernels import winding_numbers
 
+MAX_HULL_DIRECTIONS = 4096
+"""Parts with more distinct face normals bound themselves by slabs along 13 fixed directions
+instead (the projections would be vertices x normals)."""
+
+_CUBE = np.array([[i, j, k] for i in (0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)], float)
+_CUBE_DIRECTIONS = _CUBE[[tuple(r) > (0, 0, 0) for r in _CUBE.tolist()]]
+_CUBE_DIRECTIONS = _CUBE_DIRECTIONS / np.linalg.norm(_CUBE_DIRECTIONS, axis=1, keepdims=True)  # (13, 3): axes, face and body diagonals
+
 STAR_MAX_TRIANGLES = 4096
 """Parts with more triangles are not split into tetrahedra (each test would evaluate every face
 plane): their inside test is the vertical-ray count (:mod:`dmgplan.geometry.crossings`)."""
@@ -292,6 +300,8 @@ def _hull(verts: np.ndarray, tri: np.ndarray):
     n = n * np.where(n[np.arange(len(n)), first] < 0, -1.0, 1.0)[:, None]
     _, keep = np.unique(np.round(n, 12), axis=0, return_index=True)
     n = n[np.sort(keep)]
+    if len(n) > MAX_HULL_DIRECTIONS:  # a finely curved or noisy part: the 13 directions of a cube
+        n = _CUBE_DIRECTIONS
     proj = verts @ n.T
     return n, proj.max(axis=0), proj.min(axis=0), verts
 

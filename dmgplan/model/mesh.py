@@ -231,7 +231,7 @@ class TrayMesh:
             tol = 1e-6 * size
             if b.is_watertight:
                 n, d = _distinct_planes(n, d, tol, size)
-                if np.all(np.asarray(b.vertices) @ n.T - d <= 8 * tol):
+                if _inside_planes(np.asarray(b.vertices), n, d, 8 * tol):
                     planes = (n, d)
             parts.append((b.bounds[0], b.bounds[1], planes, np.asarray(b.triangles)))
         return _pack_parts(parts)
@@ -370,6 +370,14 @@ def _unpack_parts(packed: dict) -> list:
         parts.append((packed["box"][k, 0], packed["box"][k, 1], planes, packed["tri"][t0:t1]))
         t0, p0 = t1, p1
     return parts
+
+
+def _inside_planes(v: np.ndarray, n: np.ndarray, d: np.ndarray, tol: float, budget: int = 4_000_000) -> bool:
+    """Whether every point v (V, 3) lies within ``tol`` on the inner side of every plane (n (G, 3),
+    d (G,)), in slices of planes (a finely tessellated non-convex part has as many planes as
+    triangles) and stopping at the first plane a point is outside of."""
+    step = max(1, budget // max(len(v), 1))
+    return all(np.all(v @ n[s : s + step].T - d[s : s + step] <= tol) for s in range(0, len(n), step))
 
 
 def _distinct_planes(n: np.ndarray, d: np.ndarray, tol: float, size: float) -> tuple[np.ndarray, np.ndarray]:
