@@ -1,15 +1,26 @@
 """Benchmark of the DMG build: time and peak memory per tray and resolution (a table, not a test).
 
-Each case runs in a fresh Python process (so that memory peaks and caches do not leak from one case
-to the next): it imports dmgplan, loads the tray, records the process's peak resident memory
-(``ru_maxrss``), builds the DMG ``--repeat`` times (fewer when one build takes over ``--budget`` s)
-and reports the median time, the node / edge counts and the peak memory after the builds. Time is
-wall-clock time of :func:`dmgplan.dmg.build.build_dmg` only (no import, no mesh loading). Run::
+Each case runs in fresh Python processes (so that memory peaks and caches do not leak from one case
+to the next), after one unmeasured run that prepares the mesh in the cache folder:
 
-    python benchmarks/bench_build.py            # all cases, markdown table on stdout
-    python benchmarks/bench_build.py --quick    # skip the slow 5 mm builds of the walled and L trays
+- *in process*: a worker imports dmgplan, loads the tray, builds the DMG ``--repeat`` times (fewer
+  when one build takes over ``--budget`` s) and reports the median wall and CPU time of
+  :func:`dmgplan.dmg.build.build_dmg` and the process's peak memory (``ru_maxrss``);
+- *whole process*: ``dmgplan build TRAY --step S --angle-step A --out FILE``, wall and CPU time
+  (user + sys) and peak memory of the process (median of ``--repeat``).
 
-Target (issue 2): the paper tray at 5 mm / 5 deg under 1 s on a 2-core machine and under 200 MB.
+With ``--compare DIR`` every case also runs on another checkout (e.g. ``/work/main`` or ``git
+worktree add /tmp/main main``) from its source tree, alternating with this one so that both see the
+same load, and the last column says whether the two DMGs are the same (their nodes, edges, arcs and
+components as JSON, compared as bytes; the build's own counters and time left out).
+
+Cases: the bundled trays; ``handle_tray`` (slots, rim, feet); ``fine_tray``, the paper tray cut into
+100,160 perturbed triangles (written by ``benchmarks/fine_tray.py`` into a temporary folder); and
+``balance`` on a cached 2 mm DMG of the paper tray (whole process only). Run::
+
+    python benchmarks/bench_build.py                       # all cases, markdown table on stdout
+    python benchmarks/bench_build.py --quick               # skip the slow cases
+    python benchmarks/bench_build.py --compare /work/main  # A/B against another checkout
 """
 
 from __future__ import annotations
@@ -18,45 +29,67 @@ import argparse
 import json
 import os
 import platform
+import resource
+import statistics
 import subprocess
 import sys
+import tempfile
 import textwrap
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(HERE))
 
 CASES = [
     # (tray, step mm, angle step deg, slow)
     ("paper_tray", 20, 20, False),
     ("paper_tray", 10, 10, False),
     ("paper_tray", 5, 5, False),
+    ("paper_tray", 2, 5, False),
     ("paper_tray_tall", 5, 5, False),
     ("pybullet_tray", 20, 20, False),
     ("pybullet_tray", 10, 10, False),
     ("pybullet_tray", 5, 5, True),
     ("l_plate", 10, 10, False),
-    ("l_plate", 5, 5, True),
+    ("l_plate", 5, 5, False),
+    ("handle_tray", 5, 5, True),
+    ("fine_tray", 5, 5, True),
 ]
 
 WORKER = textwrap.dedent(
     """
-    import json, math, resource, statistics, sys, time
+    import hashlib, json, math, resource, statistics, sys, time
     from dmgplan.dmg.build import build_dmg
     from dmgplan.model.tray import Tray
 
     tray, step, angle, repeat, budget = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4]), float(sys.argv[5])
     t = Tray.load(tray)
     base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    times = []
+    times, cpus = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         d = build_dmg(t, step / 1000.0, math.radians(angle))
         times.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
         if times[-1] > budget:
             break
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    print(json.dumps({"time_s": statistics.median(times), "runs": len(times), "nodes": d.n_nodes, "edges": d.n_edges,
-                      "components": len(set(d.component.tolist())), "points": d.meta["build"]["points"],
-                      "fcl_checks": d.meta["build"]["fcl_checks"], "base_kb": base, "peak_kb": peak}))
+    graph = [d.positions, d.normals, d.widths, d.arc_start, d.arc_end, d.component, d.point, d.edges, d.lengths,
+             d.edge_angles]
+    digest = hashlib.sha256(json.dumps([a.tolist() for a in graph]).encode()).hexdigest()[:12]
+    print(json.dumps({"time_s": statistics.median(times), "cpu_s": statistics.median(cpus), "runs": len(times),
+                      "nodes": d.n_nodes, "edges": d.n_edges, "components": len(set(d.component.tolist())),
+                      "base_kb": base, "peak_kb": peak, "digest": digest}))
     """
 )
+
+PREPARE = "import sys; from dmgplan.model.tray import Tray; m = Tray.load(sys.argv[1]).mesh; m.solids(); m.collision_triangles()"
+
+RUN_CLI = ("import atexit, resource, sys; from dmgplan_cli.main import run; sys.argv[0] = 'dmgplan'; "
+           "atexit.register(lambda: sys.stderr.write('\\nPEAK_KB %d\\n' % "
+           "resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)); run()")
 
 
 def kb_to_mb(kb: int) -> float:
@@ -64,49 +97,124 @@ def kb_to_mb(kb: int) -> float:
     return kb / (1024.0 * 1024.0) if sys.platform == "darwin" else kb / 1024.0
 
 
-def run_case(tray: str, step: float, angle: float, repeat: int, budget: float) -> dict:
-    """Run one case in a fresh interpreter; returns the worker's JSON record."""
+def _env(source: Path | None, cache: Path) -> dict:
+    env = dict(os.environ, DMGPLAN_CACHE=str(cache), DMGPLAN_DETERMINISTIC="1")
+    if source is not None:  # another checkout, run from its source tree
+        env["PYTHONPATH"] = os.pathsep.join([str(source), str(source / "cli")])
+    else:
+        env.pop("PYTHONPATH", None)
+    return env
+
+
+def run_case(tray: str, step: float, angle: float, repeat: int, budget: float, env: dict) -> dict:
+    """Run one in-process case in a fresh interpreter; returns the worker's JSON record."""
     p = subprocess.run([sys.executable, "-c", WORKER, tray, str(step), str(angle), str(repeat), str(budget)],
-                       capture_output=True, text=True, timeout=3600)
+                       capture_output=True, text=True, timeout=3600, env=env)
     if p.returncode != 0:
         raise RuntimeError(f"{tray} {step} mm / {angle} deg failed:\n{p.stderr}")
     return json.loads(p.stdout.strip().splitlines()[-1])
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Print the markdown table; exit code 1 if the paper-tray target is missed (with ``--check``)."""
-    ap = argparse.ArgumentParser(description="DMG build benchmark (fresh process per case)")
-    ap.add_argument("--repeat", type=int, default=3, help="builds per case (median reported); default 3")
-    ap.add_argument("--budget", type=float, default=2.0, help="stop repeating a case once one build took longer (s)")
-    ap.add_argument("--quick", action="store_true", help="skip the slow cases")
-    ap.add_argument("--check", action="store_true", help="exit 1 when the paper tray 5 mm / 5 deg target is missed")
-    args = ap.parse_args(argv)
+def run_cli(argv: list[str], env: dict, cwd: Path) -> tuple[float, float, float]:
+    """Wall time (s), CPU time (user + sys, s) and peak memory (MB) of one ``dmgplan`` process."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    p = subprocess.run([sys.executable, "-c", RUN_CLI, *argv], capture_output=True, text=True, env=env, cwd=cwd)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if p.returncode != 0:
+        raise RuntimeError(f"dmgplan {' '.join(argv)} failed ({p.returncode}): {p.stderr[-800:]}")
+    peak = next((int(line.split()[1]) for line in p.stderr.splitlines() if line.startswith("PEAK_KB")), 0)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime), kb_to_mb(peak)
 
-    import numpy
-    import trimesh
+
+def _tray_ref(tray: str, fine: Path) -> str:
+    """What to pass for a case's tray: a bundled name, or a config's path (the same for both checkouts)."""
+    if tray == "fine_tray":
+        return str(fine)
+    if tray == "handle_tray":
+        return str(ROOT / "trays" / "handle_tray.yaml")
+    return tray
+
+
+def _median(runs: list[tuple]) -> tuple:
+    return tuple(statistics.median(r[i] for r in runs) for i in range(len(runs[0])))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print the markdown table."""
+    ap = argparse.ArgumentParser(description="DMG build benchmark (fresh processes per case)")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="runs per case (median reported; one once a run took over 5 budgets); default 3")
+    ap.add_argument("--budget", type=float, default=2.0, help="stop repeating an in-process build once one took longer (s)")
+    ap.add_argument("--quick", action="store_true", help="skip the slow cases")
+    ap.add_argument("--compare", type=Path, default=None, help="another checkout's root, run from source (A/B)")
+    ap.add_argument("--only", nargs="*", default=None, help="only these trays (and 'balance')")
+    args = ap.parse_args(argv)
+    from fine_tray import write_fine_tray
+    from tables import print_table
 
     import dmgplan
 
-    print(f"dmgplan {dmgplan.__version__}, Python {platform.python_version()}, numpy {numpy.__version__}, "
-          f"trimesh {trimesh.__version__}, {platform.machine()}, {os.cpu_count()} CPU(s)\n")
-    print("| tray | step | angle step | nodes | edges | components | build time (s) | peak RSS (MB) | RSS added by the build (MB) |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
-    ok, note = True, ""
+    work = Path(tempfile.mkdtemp(prefix="dmgplan-bench-build-"))
+    fine = write_fine_tray(work / "fine")
+    versions = [("this", None)] + ([("compare", args.compare.resolve())] if args.compare else [])
+    caches = {name: work / f"cache-{name}" for name, _ in versions}
+    rows = []
     for tray, step, angle, slow in CASES:
-        if slow and args.quick:
+        if (slow and args.quick) or (args.only is not None and tray not in args.only):
             continue
-        r = run_case(tray, step, angle, args.repeat, args.budget)
-        peak, added = kb_to_mb(r["peak_kb"]), kb_to_mb(r["peak_kb"] - r["base_kb"])
-        runs = "" if r["runs"] > 1 else " (1 run)"
-        print(f"| {tray} | {step:g} mm | {angle:g} deg | {r['nodes']} | {r['edges']} | {r['components']} | "
-              f"{r['time_s']:.3f}{runs} | {peak:.0f} | {added:.0f} |", flush=True)
-        if (tray, step, angle) == ("paper_tray", 5, 5):
-            target = (r["time_s"] < 1.0, peak < 200.0)
-            ok = all(target)
-            note = (f"\ntarget, paper tray 5 mm / 5 deg: time {r['time_s']:.3f} s < 1 s: {'yes' if target[0] else 'NO'}; "
-                    f"peak {peak:.0f} MB < 200 MB: {'yes' if target[1] else 'NO'}")
-    print(note)
-    return 0 if (ok or not args.check) else 1
+        ref = _tray_ref(tray, fine)
+        cli = ["build", ref, "--step", str(step), "--angle-step", str(angle), "--out", "out.dmg.json", "--quiet"]
+        res: dict = {}
+        for name, src in versions:  # prepare the mesh once (unmeasured)
+            subprocess.run([sys.executable, "-c", PREPARE, ref], env=_env(src, caches[name]), check=True)
+        whole: dict = {name: [] for name, _ in versions}
+        for _ in range(args.repeat):
+            for name, src in versions:  # alternating, so both see the same load
+                if not whole[name] or max(r[0] for r in whole[name]) < 5 * args.budget:
+                    whole[name].append(run_cli(cli, _env(src, caches[name]), work))
+        for name, src in versions:
+            res[name] = run_case(ref, step, angle, args.repeat, args.budget, _env(src, caches[name]))
+        for name, _ in versions:
+            r, (wall, cpu, peak) = res[name], _median(whole[name])
+            same = "" if name == "this" or not args.compare else ("yes" if r["digest"] == res["this"]["digest"] else "NO")
+            rows.append((f"{tray} {step:g} mm / {angle:g} deg ({name})", r["nodes"], r["edges"], r["components"],
+                         f"{r['time_s']:.3f}", f"{r['cpu_s']:.3f}", f"{kb_to_mb(r['peak_kb']):.0f}",
+                         f"{wall:.2f}", f"{cpu:.2f}", f"{peak:.0f}", same))
+            print(" | ".join(map(str, rows[-1])), file=sys.stderr, flush=True)
+    if args.only is None or "balance" in args.only:
+        rows += _balance_rows(args, versions, caches, work)
+    import numpy
+
+    print(f"dmgplan {dmgplan.__version__}, Python {platform.python_version()}, numpy {numpy.__version__}, "
+          f"{platform.machine()}. Time in s, memory in MB; CPU = user + sys.\n")
+    print_table("DMG builds, median of fresh processes",
+                ["case", "nodes", "edges", "components", "build wall", "build CPU", "build peak", "process wall",
+                 "process CPU", "process peak", "same DMG"], rows, align="lrrrrrrrrrr")
+    return 0
+
+
+def _balance_rows(args, versions, caches, work: Path) -> list[tuple]:
+    """``dmgplan balance`` on a cached 2 mm / 5 deg DMG of the paper tray, whole process."""
+    subprocess.run([sys.executable, "-c", RUN_CLI, "build", "--step", "2", "--angle-step", "5", "--out", "p2.dmg.json",
+                    "--quiet"], cwd=work, env=_env(None, caches["this"]), check=True, capture_output=True)
+    cli = ["balance", "--dmg", "p2.dmg.json", "--com", "0.05", "0.02", "--mass", "0.25", "--out", "plan.json"]
+    runs: dict = {name: [] for name, _ in versions}
+    for name, src in versions:
+        run_cli(cli, _env(src, caches[name]), work)  # unmeasured: prepares the mesh
+    for _ in range(args.repeat):
+        for name, src in versions:
+            runs[name].append(run_cli(cli, _env(src, caches[name]), work))
+            (work / f"plan-{name}.json").write_bytes((work / "plan.json").read_bytes())
+    rows = []
+    for name, _ in versions:
+        wall, cpu, peak = _median(runs[name])
+        same = "" if name == "this" else ("yes" if (work / "plan-this.json").read_bytes() ==
+                                          (work / f"plan-{name}.json").read_bytes() else "NO")
+        rows.append((f"balance on a cached paper tray 2 mm / 5 deg DMG ({name})", "", "", "", "", "", "",
+                     f"{wall:.2f}", f"{cpu:.2f}", f"{peak:.0f}", same and f"plan {same}"))
+    return rows
 
 
 if __name__ == "__main__":
