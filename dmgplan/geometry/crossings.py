@@ -168,6 +168,12 @@ class CrossingIndex:
             state[fill[one]] = 1
             zlo[fill[one]], zhi[fill[one]] = bot[one], top[one]
         self.flat, self.state, self.zlo, self.zhi = True, state, zlo, zhi
+        # every cell: the lowest and highest point of the triangles listed in it (nothing above or
+        # below them in the cell's column)
+        self.zbot = np.full(ncell, np.inf)
+        self.ztop = np.full(ncell, -np.inf)
+        np.minimum.at(self.zbot, entry_cell, self.box_lo[self.cell_tri, 2])
+        np.maximum.at(self.ztop, entry_cell, self.box_hi[self.cell_tri, 2])
         # the walls as segments of the x-y plane (a vertical triangle projects onto one)
         w = self.tri[self.sigma == 0][:, :, :2]  # (W, 3, 2)
         d = np.stack([np.sum((w[:, i] - w[:, j]) ** 2, axis=1) for i, j in ((0, 1), (1, 2), (2, 0))], axis=1)
@@ -230,7 +236,8 @@ class CrossingIndex:
           ``margin`` from every wall segment (separating axes: the shadow's edge normals and the
           segment's), and no triangle lies over or under its centre: the box misses the part;
         - every grid cell that the shadow's box (grown by ``margin``) meets is empty, or holds the
-          material ``zlo < z < zhi`` only and the box's height range stays ``margin`` clear of it.
+          material ``zlo < z < zhi`` only and the box's height range stays ``margin`` clear of it,
+          or the box's height range lies ``margin`` above or below every triangle listed in it.
 
         Parameters
         ----------
@@ -269,6 +276,7 @@ class CrossingIndex:
         st = self.state[cell]
         zb0, zb1 = c[2, box] - ext[2, box], c[2, box] + ext[2, box]
         clear = (st == 0) | ((st == 1) & ((zb0 > self.zhi[cell] + margin) | (zb1 < self.zlo[cell] - margin)))
+        clear |= (zb0 > self.ztop[cell] + margin) | (zb1 < self.zbot[cell] - margin)  # above or below all of it
         blocked = np.bincount(box[~clear], minlength=M) > 0
         return (cnt > 0) & ~blocked
 
