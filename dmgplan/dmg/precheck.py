@@ -8,7 +8,11 @@ of poses at once, each verdict proved, with a margin (m) far above round-off:
 *Certainly free*: every gripper box is separated from a convex outer bound of every tray part by
 more than the margin along some axis (the part's distinct face normals and the coordinate axes,
 along which the part lies between its vertices' extremes, or the box's axes: the separating-axis
-test). The bound holds the part, so no triangle of the part can touch the box.
+test). The bound holds the part, so no triangle of the part can touch the box. A part whose triangles
+are all horizontal or vertical (an extruded outline with holes, a plate with a rim and feet) also
+proves a box free when the box's shadow stays farther than the margin from its walls and off its
+outline, or the box's height range clears the material over every cell under it
+(:meth:`dmgplan.geometry.crossings.CrossingIndex.boxes_apart`).
 
 *Certainly colliding*: for some box B and part A, either B's surface has a point inside A by more
 than the margin (a corner of B, or a point of an edge of B, inside one of A's convex pieces) and
@@ -177,13 +181,45 @@ class _Boxes:
 def pair_verdicts(part: SolidPart, boxes: _Boxes, margin: float) -> np.ndarray:
     """Verdicts of oriented boxes against one part -> int8 (M,): :data:`FREE`, :data:`HIT`, :data:`UNKNOWN`."""
     out = np.full(len(boxes), UNKNOWN, dtype=np.int8)
+    todo = np.arange(len(boxes))
+    if part.crossings is not None:  # a terraced part's witnesses, columns and walls first
+        hit = _surface_witnesses(part.crossings, boxes, margin)
+        out[hit] = HIT
+        todo = np.flatnonzero(~hit)
+        apart = part.crossings.boxes_apart(boxes.c[:, todo], boxes.u[:, :, todo], boxes.h[:, todo], margin)
+        out[todo[apart]] = FREE
+        todo = todo[~apart]
+        if len(todo) == 0:
+            return out
+        boxes = boxes.take(todo)
     q = boxes.local(part.vertices)  # (3, V, M): the part's vertices in the boxes' frames
     free = separated_simple(part, boxes, q, margin)
-    out[free] = FREE
+    out[todo[free]] = FREE
     rest = np.flatnonzero(~free)
     if len(rest) == 0:
         return out
-    out[rest[crossing(part, boxes.take(rest), q[:, :, rest], margin)]] = HIT
+    out[todo[rest[crossing(part, boxes.take(rest), q[:, :, rest], margin)]]] = HIT
+    return out
+
+
+_SURFACE = np.array([[i, j, k] for i in (-1.0, 0.0, 1.0) for j in (-1.0, 0.0, 1.0) for k in (-1.0, 0.0, 1.0)
+                     if (i, j, k) != (0.0, 0.0, 0.0)])  # (26, 3): corners, edge middles, face centres
+
+
+def _surface_witnesses(index, boxes: _Boxes, margin: float) -> np.ndarray:
+    """Boxes with one of 26 points of their surface (corners, edge middles, face centres) inside
+    the part and another outside, both by more than ``margin`` (the part's crossing index decides
+    them) -> bool (M,): the box's surface crosses the part's, so the two collide."""
+    c, u, h = boxes.c, boxes.u, boxes.h
+    pts = [c[j][None, :] + sum(_SURFACE[:, i, None] * (h[i] * u[j, i])[None, :] for i in range(3)) for j in range(3)]
+    x, y, z = (p.ravel() for p in pts)  # (26 M,) each, point-major
+    shape = (len(_SURFACE), len(boxes))
+    inside = index.inside_by(x, y, z, margin).reshape(shape).any(axis=0)
+    out = np.zeros(len(boxes), dtype=bool)
+    sel = np.flatnonzero(inside)
+    if len(sel):
+        outside = index.outside_by(pts[0][:, sel].ravel(), pts[1][:, sel].ravel(), pts[2][:, sel].ravel(), margin)
+        out[sel] = outside.reshape(len(_SURFACE), len(sel)).any(axis=0)
     return out
 
 
@@ -228,18 +264,30 @@ def crossing(part: SolidPart, boxes: _Boxes, q, margin: float) -> np.ndarray:
 
 def _edges_in_box(q, edges, h, margin: float) -> np.ndarray:
     """Whether some edge (E, 2) of the vertices q (3, V, M) (box frames) passes through the box
-    shrunk by ``margin`` (half extents h (3, M)) -> bool (M,)."""
-    lo = np.zeros((len(edges), q.shape[2]))
-    hi = np.ones((len(edges), q.shape[2]))
+    shrunk by ``margin`` (half extents h (3, M)) -> bool (M,).
+
+    Only the (edge, box) pairs whose two ends are not both beyond one face of the shrunk box are
+    clipped against it (the others cannot meet it: their clipped interval is empty).
+    """
+    lim = h[:, None, :] - margin  # (3, 1, M)
+    code = np.zeros(q.shape[1:], dtype=np.uint8)  # (V, M): which faces' outer sides hold the vertex
     for i in range(3):
-        a, b = q[i, edges[:, 0]], q[i, edges[:, 1]]  # (E, M)
+        code |= (q[i] > lim[i]).view(np.uint8) << np.uint8(2 * i)
+        code |= (q[i] < -lim[i]).view(np.uint8) << np.uint8(2 * i + 1)
+    e, m = np.nonzero((code[edges[:, 0]] & code[edges[:, 1]]) == 0)
+    lo = np.zeros(len(e))
+    hi = np.ones(len(e))
+    for i in range(3):
+        a, b = q[i, edges[e, 0], m], q[i, edges[e, 1], m]
         d = b - a
-        lim = h[i] - margin
-        inside = np.abs(a) < lim
+        li = lim[i, 0, m]
+        inside = np.abs(a) < li
         with np.errstate(divide="ignore", invalid="ignore"):
-            t1 = (-lim - a) / d
-            t2 = (lim - a) / d
+            t1 = (-li - a) / d
+            t2 = (li - a) / d
         flat = d == 0
         lo = np.maximum(lo, np.where(flat, np.where(inside, -np.inf, np.inf), np.minimum(t1, t2)))
         hi = np.minimum(hi, np.where(flat, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2)))
-    return np.any(lo < hi, axis=0)
+    out = np.zeros(q.shape[2], dtype=bool)
+    out[m[lo < hi]] = True
+    return out
