@@ -67,7 +67,7 @@ def synthetic(tmp_path: Path, extra: dict[str, str]) -> Path:
 def test_dmgplan_keeps_its_layers_and_has_no_cycles():
     r = lint(ROOT / "pyproject.toml", ROOT)
     assert r.returncode == 0, r.stdout + r.stderr
-    assert "2 kept, 0 broken" in r.stdout
+    assert "3 kept, 0 broken" in r.stdout
 
 
 def test_the_contract_names_every_package_of_dmgplan():
@@ -81,7 +81,7 @@ def test_a_synthetic_package_that_follows_the_order_passes(tmp_path):
     root = synthetic(tmp_path, {})
     r = lint(tmp_path / "pyproject.toml", tmp_path, root)
     assert r.returncode == 0, r.stdout + r.stderr
-    assert "2 kept, 0 broken" in r.stdout
+    assert "3 kept, 0 broken" in r.stdout
 
 
 UPWARD = [  # (importing module, its text, the contract's message)

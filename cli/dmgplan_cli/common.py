@@ -79,6 +79,12 @@ def set_verbosity(level: str) -> None:
     _VERBOSITY[:] = [level.lower()]
 
 
+def reset_verbosity() -> None:
+    """Forget ``-v``/``--log-level``: each invocation of the CLI (also in one process, as in tests) starts
+    at the default level."""
+    _VERBOSITY.clear()
+
+
 def quiet_level(quiet: bool) -> bool:
     """Whether status lines are left out: ``--quiet``, or ``--log-level warning``/``error``."""
     return quiet or bool(_VERBOSITY and LEVELS[_VERBOSITY[0]] > logging.INFO)

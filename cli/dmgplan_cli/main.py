@@ -81,13 +81,17 @@ def _make_app():
     import typer
     from typer.core import TyperGroup
 
-    from dmgplan_cli.common import set_verbosity
+    from dmgplan_cli.common import reset_verbosity, set_verbosity
 
     class LazyGroup(TyperGroup):
         """A click group whose commands are imported on first use (see :data:`COMMANDS`)."""
 
         def list_commands(self, ctx) -> list[str]:
             return list(COMMANDS)
+
+        def parse_args(self, ctx, args):
+            reset_verbosity()  # the level of this line only, not one left by an earlier call in this process
+            return super().parse_args(ctx, args)
 
         def get_command(self, ctx, cmd_name: str):
             if cmd_name not in self.commands:

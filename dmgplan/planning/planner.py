@@ -8,18 +8,20 @@ typed and read-only, that reads as a mapping of it.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
 from dmgplan.balance.angles import target_angle
+from dmgplan.balance.cost import pair_cost_matrix
 from dmgplan.balance.problem import BalanceProblem, combined_com
 from dmgplan.balance.solvers import SolverResult, solve, solve_all
-from dmgplan.balance.tiebreak import least_sliding_within_slack
+from dmgplan.balance.tiebreak import TieSlack, _sliding, least_sliding_within_slack, pair_error_matrices
 from dmgplan.balance.weights import BalanceWeights
 from dmgplan.core import schemas
 from dmgplan.dmg.graph import DMG
@@ -141,7 +143,8 @@ class Planner:
             self.obstacles.add(object_obstacle(ob))
         self.finder = PathFinder(self.obstacles)
         self._base: BalanceProblem | None = None
-        self._angles: dict[tuple[int, int], tuple[float, str]] = {}
+        self._angles: dict[int, tuple[float, str]] = {}
+        self._call_angles: dict[int, tuple[float, str]] = {}     # one plan call's target_angles, before the memo
         self._dmg_identity: str | None = None
 
     def __reduce__(self):
@@ -194,7 +197,10 @@ class Planner:
         return self._base.with_com(com, mass_total)
 
     def angle(self, node: int) -> tuple[float, str]:
-        """Orientation (rad) of a gripper standing at a node, and the rule that chose it."""
+        """Orientation (rad) of a gripper standing at a node, and the rule that chose it (during a
+        :meth:`plan` call given ``target_angles``, theirs first)."""
+        if node in self._call_angles:
+            return self._call_angles[node]
         if node not in self._angles:
             ta = target_angle(self.dmg, node, self.tray, [object_obstacle(o) for o in self.objects], self.options.angle_rule)
             self._angles[node] = (ta.angle, ta.rule)
@@ -267,11 +273,12 @@ class Planner:
         return plan.with_blocks(estimate={"source": str(source), "p_com": estimate.p_com.tolist(),
                                           "covariance": estimate.covariance.tolist(), "mass_total_kg": estimate.mass_total})
 
-    def _targets(self, prob: BalanceProblem, cov):
+    def _targets(self, prob: BalanceProblem, cov, forced: tuple[int, int] | None = None, note: str | None = None):
         """Solver result, target pair, tie-break block and tolerance choice (or None) of a problem.
 
         With a COM covariance the solver is the grid over the expected cost; with tolerances the
-        targets are the least-sliding pair within them (the solver's optimum is still reported).
+        targets are the least-sliding pair within them; a ``forced`` pair is the targets as it is
+        (:meth:`_forced_tie`). The solver's optimum is reported in every case.
         """
         o = self.options
         if cov is None:
@@ -286,6 +293,8 @@ class Planner:
                 return robust_pair_cost_matrix(P1, P2, prob.p_com, cov, prob.f_com, prob.weights)
         targets = (res.node1, res.node2)
         tie = choice = None
+        if forced is not None:
+            return res, (int(forced[0]), int(forced[1])), self._forced_tie(prob, res, forced, note, cov, pair_cost), None
         if o.tolerances is not None:
             choice = least_sliding_pair(prob, self.finder, lambda n: self.angle(n)[0], o.tolerances,
                                         self.tray.config.limits, cov, time_limit=o.search_time_limit)
@@ -294,6 +303,23 @@ class Planner:
             kept = least_sliding_within_slack(prob, targets, o.tie_tol, cov, pair_cost)
             tie, targets = kept.to_dict(), kept.nodes
         return res, targets, tie, choice
+
+    def _forced_tie(self, prob: BalanceProblem, res: SolverResult, pair, note: str | None, cov, pair_cost) -> dict:
+        """``solver.tie_break`` of a target pair the caller chose: the tie-break's record against the
+        solver's optimum (the options' slack, the default one when the tie-break is off) with the
+        pair's nodes, cost, torque and force errors (N m, N; rms with a COM covariance) and sliding (m),
+        and ``note`` as its rule."""
+        slack = self.options.tie_tol if self.options.tie_tol is not None else TieSlack()
+        kept = least_sliding_within_slack(prob, (res.node1, res.node2), slack, cov, pair_cost)
+        gp = prob.dmg.grasp_points
+        n1, n2 = int(pair[0]), int(pair[1])
+        t, f = pair_error_matrices(gp[[n1]], gp[[n2]], prob.p_com, prob.f_com, cov)
+        cost = pair_cost or (lambda A, B: pair_cost_matrix(A, B, prob.p_com, prob.weights, prob.f_com))
+        J = float(cost(gp[[n1]], gp[[n2]])[0, 0])
+        s = float(_sliding(gp[[n1]], gp[[n2]], gp[prob.start[1]], gp[prob.start[2]])[0])
+        own = dataclasses.replace(kept, nodes=(n1, n2), J=J, torque_error_Nm=float(t[0, 0]), force_error_N=float(f[0, 0]),
+                                  sliding_m=s)
+        return {**own.to_dict(), "rule": note or "the caller's target pair"}
 
     def _uncertainty_blocks(self, plan: dict, prob: BalanceProblem, starts: dict, assigned: dict, choice,
                             cov) -> None:
@@ -316,15 +342,57 @@ class Planner:
         if choice is not None:
             plan["tolerance"] = choice.to_dict(o.tolerances)
 
-    def plan(self, com=None, mass: float | None = None, com_cov=None) -> Plan:
+    def plan(self, com=None, mass: float | None = None, com_cov=None, *, targets: tuple[int, int] | None = None,
+             target_angles: Mapping[int, float] | None = None, choice_note: str | None = None) -> Plan:
         """Plan one balance manoeuvre; returns the ``dmgplan.plan/1`` document as a :class:`Plan`.
 
         ``com_cov`` (m^2, any form of :func:`dmgplan.balance.robust.as_covariance`), if given, is the COM
         covariance to be robust to instead of the options' ``com_cov``.
 
+        A caller that chooses the targets itself (e.g. for what a robot reaches) gives ``targets``, the
+        (gripper 1, gripper 2) node pair to go to: the solver's optimum is still solved and reported
+        (``solver.result``), ``solver.tie_break`` records the pair against it
+        (:meth:`_forced_tie`) with ``choice_note`` as its rule, and no other pair is searched when no safe
+        motion reaches it. ``target_angles`` ({node: angle (rad)}) is the orientation of a gripper
+        standing at those nodes for this call only (rule ``"reach"``): :meth:`angle` gives it (Algorithm
+        1's paths use it; the final poses stay the motion's choice among the clear angles,
+        :func:`~dmgplan.planning.motion.choose_motion`); the start grasps keep theirs and the planner's
+        own choices are kept for later calls.
+
         Raises :class:`UnreachableError` when no alternative of Algorithm 1 reaches the targets and
         :class:`LimitExceededError` (with ``strict``) when the plan exceeds an arm's limit.
         """
+        try:
+            return self._plan(com, mass, com_cov, targets, target_angles, choice_note)
+        finally:
+            self._call_angles = {}
+
+    def _reach_or_search(self, prob: BalanceProblem, starts: dict, cov, optimum, targets, fixed: bool):
+        """Algorithm 1 for the targets (:meth:`_reach`) and the motion-search report (or None): when no
+        safe motion reaches them, the search over other pairs (:mod:`dmgplan.planning.search`), unless
+        the targets are ``fixed`` (a tolerance choice or the caller's pair), which raises."""
+        try:
+            return self._reach(prob, starts, targets), None
+        except UnreachableError as exc:
+            if fixed:
+                raise
+            from dmgplan.planning.search import planner_search
+
+            _targets, found, search = planner_search(self, prob, cov, optimum, targets, str(exc))
+            return found, search
+
+    def _check_strict(self, prof, lim) -> None:
+        """With ``strict``, :class:`LimitExceededError` when the wrench profile exceeds an arm's limit."""
+        if self.options.strict and prof.violations:
+            v = prof.violations[0]
+            raise LimitExceededError(
+                f"the plan exceeds arm limits at {len(prof.violations)} poses (first at t={v['t']:.2f} s: arm(s) "
+                f"{v['arms']} {', '.join(v['exceeds'])}; force {np.round(v['force_N'], 4).tolist()} N vs {lim.force:.4g} N, "
+                f"torque {v['torque_Nm']:.4g} N m vs {lim.torque:.4g} N m); try 'dmgplan gait' for a limit-keeping plan"
+            )
+
+    def _plan(self, com, mass, com_cov, forced, target_angles, note) -> Plan:
+        """:meth:`plan` (its ``targets`` as ``forced``, ``choice_note`` as ``note``)."""
         t0 = time.perf_counter()
         o = self.options
         p_com, m_obj, m_tot = self.total_com(com, mass)
@@ -335,18 +403,12 @@ class Planner:
             LOG.warning("%s", over)
         prob = self.problem(p_com, m_tot)
         cov = o.com_cov if com_cov is None else com_cov
-        res, targets, tie, choice = self._targets(prob, cov)
         starts = dict(prob.start)
-        search = None
-        try:
-            best, alts, motion = self._reach(prob, starts, targets)
-        except UnreachableError as exc:
-            if choice is not None:
-                raise
-            from dmgplan.planning.search import planner_search
-
-            targets, (best, alts, motion), search = planner_search(self, prob, cov, (res.node1, res.node2), targets,
-                                                                   str(exc))
+        self._call_angles = {int(n): (float(a), "reach") for n, a in (target_angles or {}).items()
+                             if int(n) not in starts.values()}
+        res, targets, tie, choice = self._targets(prob, cov, forced, note)
+        (best, alts, motion), search = self._reach_or_search(prob, starts, cov, (res.node1, res.node2), targets,
+                                                             choice is not None or forced is not None)
         assigned = best.targets
         d = self.dmg
         start_pose = {g: (d.positions[n], d.normals[n], d.widths[n], self.angle(n)[0]) for g, n in starts.items()}
@@ -383,11 +445,5 @@ class Planner:
         self._uncertainty_blocks(plan, prob, starts, assigned, choice, cov)
         if search is not None:
             plan["motion_search"] = search
-        if o.strict and prof.violations:
-            v = prof.violations[0]
-            raise LimitExceededError(
-                f"the plan exceeds arm limits at {len(prof.violations)} poses (first at t={v['t']:.2f} s: arm(s) "
-                f"{v['arms']} {', '.join(v['exceeds'])}; force {np.round(v['force_N'], 4).tolist()} N vs {lim.force:.4g} N, "
-                f"torque {v['torque_Nm']:.4g} N m vs {lim.torque:.4g} N m); try 'dmgplan gait' for a limit-keeping plan"
-            )
+        self._check_strict(prof, lim)
         return Plan(plan)

@@ -2,25 +2,33 @@
 
 Balancing leaves freedom: the orientation at a target node (any angle of its arc balances equally)
 and, for torque balancing, a family of near-optimal target pairs (every grasp line through the COM;
-docs/theory.md, tie-break). :func:`reachable_plan` spends it on the robot:
+docs/theory.md#tie-break). :func:`reachable_plan` spends it on the robot:
 
 1. **target angles**: at every candidate target node, among the angles clear of the tray
    (:func:`dmgplan.balance.angles.ranked_angles`, at most ``angles`` of them), the one whose grasp
    pose the gripper's arm reaches with the largest joint-limit margin (IK, :mod:`dmgplan.robot.ik`);
    a node no angle reaches is dropped;
-2. **pairs within the slack**: the pairs whose cost is within the tie-break slack of the optimum
-   (``J <= J* + tie_tol (alpha + beta)``, :func:`dmgplan.balance.tiebreak.least_motion_pair`), both
-   nodes reachable, are ranked by the tie-break's score (least sliding); the first ``max_pairs`` are
-   planned in full (paths, motion, timing) and their whole motion solved by IK
-   (:func:`dmgplan.robot.joints.plan_joints`); the plan with the largest joint-limit margin wins;
-3. **fallback**: when no pair within the slack has a reachable motion, the reachable pairs are tried
-   in increasing cost (at most ``widen`` of them) and the first whose motion is reachable is taken;
-   the plan reports how far its cost and its torque and force errors are from the optimum;
+2. **pairs within the slack**: the pairs the tie-break chooses among
+   (:func:`dmgplan.balance.tiebreak.least_sliding_within_slack`, with the planner's slack
+   ``PlanOptions.tie_tol``, the default :class:`~dmgplan.balance.tiebreak.TieSlack` when it is off):
+   torque error ``|tau_e|`` within ``slack.torque`` (N m) and force error ``|f_e|`` within
+   ``slack.force`` (N) of the solver's optimum pair's (WB eq. 9; their rms values under the
+   planner's COM covariance) and a separation penalty (WB eq. 11) no larger than the optimum's.
+   Those with both nodes reachable are ranked as the tie-break ranks them (least straight-line
+   sliding from the starts, then the smaller torque error, then row-major order), so the first is
+   the tie-break's own pair; the first ``max_pairs`` are planned in full (paths, motion, timing) with
+   their targets and angles given to :meth:`~dmgplan.planning.planner.Planner.plan` and their whole
+   motion solved by IK (:func:`dmgplan.robot.joints.plan_joints`); the plan with the largest
+   joint-limit margin wins;
+3. **fallback**: when no pair within the slack has a reachable motion, the other pairs with both
+   nodes reachable are tried in increasing cost ``J`` (WB eq. 10; the expected cost under a COM
+   covariance; at most ``widen`` of them) and the first whose motion is reachable is taken; the plan
+   reports how far its cost and its torque and force errors are from the optimum's;
 4. otherwise :class:`~dmgplan.errors.InfeasibleError` names the blocker (the last IK failure).
 
 The plan gets a ``robot`` block: the robot, URDF, tray pose, the chosen pair's joint-limit margin
-and FK errors, how the pair was chosen, and whether the planner's own pair was reachable (and its
-margin).
+and FK errors, how the pair was chosen (the slack, the counts within and beyond it), and whether the
+planner's own pair was reachable (and its margin). The planner passed in is not changed.
 """
 
 from __future__ import annotations
@@ -34,10 +42,11 @@ from typing import Any
 import numpy as np
 
 from dmgplan.balance.angles import ranked_angles
-from dmgplan.balance.cost import pair_cost_matrix
-from dmgplan.balance.tiebreak import DEFAULT_MOTION_WEIGHT, DEFAULT_TIE_TOL
+from dmgplan.balance.cost import pair_cost_matrix, penalty
+from dmgplan.balance.tiebreak import TieSlack, _sliding, pair_error_matrices
 from dmgplan.errors import InfeasibleError
 from dmgplan.geometry.frames import gripper_rotation
+from dmgplan.planning.result import Plan
 from dmgplan.robot.ik import ArmSolver, IkOptions
 from dmgplan.robot.joints import JointsOptions, RobotSpec, load_robot, plan_joints
 from dmgplan.robot.path import tray_pose_matrix
@@ -128,21 +137,40 @@ def _reachable(pairs, reach: Mapping[int, NodeReach], want: int, scan: int) -> l
     return out
 
 
-def _candidate_pairs(prob, tol: float) -> tuple[list, list, float]:
-    """Candidate pairs within the slack (by tie-break score) and beyond it (by cost); J*."""
+def _pair_costs(prob, cov):
+    """``(P1, P2) -> (n1, n2)`` costs the planner ranks pairs by: ``J`` (WB eq. 10), or its
+    expectation under the COM covariance ``cov`` (m^2)."""
+    if cov is None:
+        return lambda A, B: pair_cost_matrix(A, B, prob.p_com, prob.weights, prob.f_com)
+    from dmgplan.balance.robust import robust_pair_cost_matrix
+
+    return lambda A, B: robust_pair_cost_matrix(A, B, prob.p_com, cov, prob.f_com, prob.weights)
+
+
+def _candidate_pairs(prob, optimum: tuple[int, int], slack: TieSlack, cov=None) -> tuple[list, list, float]:
+    """The candidate pairs within the tie-break slack and beyond it, and the optimum's cost.
+
+    Within: the pairs :func:`dmgplan.balance.tiebreak.least_sliding_within_slack` chooses among
+    (torque and force errors within ``slack`` of the ``optimum`` pair's, rms under ``cov``; separation
+    penalty no larger), by least sliding, then torque error, then row-major order. Beyond: the other
+    pairs of finite cost, by increasing cost. Each a list of ``(node1, node2, J)``.
+    """
     w = prob.weights
-    scale = w.alpha + w.beta
     gp = prob.dmg.grasp_points
     c1, c2 = np.asarray(prob.candidates[1], int), np.asarray(prob.candidates[2], int)
-    J = pair_cost_matrix(gp[c1], gp[c2], prob.p_com, w, prob.f_com)
-    j_star = float(np.nanmin(J))
-    s1, s2 = gp[prob.start[1]], gp[prob.start[2]]
-    d = np.minimum(np.sum((gp[c1] - s1) ** 2, 1)[:, None] + np.sum((gp[c2] - s2) ** 2, 1)[None, :],
-                   np.sum((gp[c1] - s2) ** 2, 1)[:, None] + np.sum((gp[c2] - s1) ** 2, 1)[None, :])
-    score = J + DEFAULT_MOTION_WEIGHT * scale * d
-    inside = np.isfinite(J) & (J <= j_star + tol * scale)
-    ii, jj = np.nonzero(inside)
-    order = np.argsort(score[ii, jj], kind="stable")
+    P1, P2 = gp[c1], gp[c2]
+    o1, o2 = int(optimum[0]), int(optimum[1])
+    t_opt, f_opt = (float(a[0, 0]) for a in pair_error_matrices(gp[[o1]], gp[[o2]], prob.p_com, prob.f_com, cov))
+    t, f = pair_error_matrices(P1, P2, prob.p_com, prob.f_com, cov)
+    inside = (t <= t_opt + slack.torque) & (f <= f_opt + slack.force)
+    if w.gamma:
+        pen = w.gamma * penalty(P2[None, :, :] - P1[:, None, :], w)
+        inside &= pen <= float(w.gamma * penalty(gp[o2] - gp[o1], w)) + 1e-15
+    J = _pair_costs(prob, cov)(P1, P2)
+    j_star = float(_pair_costs(prob, cov)(gp[[o1]], gp[[o2]])[0, 0])
+    ii, jj = np.divmod(np.flatnonzero(inside), len(c2))
+    s = _sliding(P1[ii], P2[jj], gp[prob.start[1]], gp[prob.start[2]])
+    order = np.lexsort((t[ii, jj], s))
     within = [(int(c1[ii[k]]), int(c2[jj[k]]), float(J[ii[k], jj[k]])) for k in order]
     oi, oj = np.nonzero(np.isfinite(J) & ~inside)
     order = np.argsort(J[oi, oj], kind="stable")
@@ -150,44 +178,32 @@ def _candidate_pairs(prob, tol: float) -> tuple[list, list, float]:
     return within, beyond, j_star
 
 
-def _plan_pair(planner, com, mass, pair, note: str) -> dict[str, Any]:
-    """The planner's plan with its targets set to ``pair`` (its own solver result still reported)."""
-    own = type(planner)._targets
-
-    def forced(prob, cov):
-        res, _targets, tie, choice = own(planner, prob, cov)
-        tie = {**(tie or {}), "nodes": [int(pair[0]), int(pair[1])], "J": float(prob.evaluate(*pair)["J"]), "rule": note}
-        return res, (int(pair[0]), int(pair[1])), tie, None
-
-    planner._targets = forced
-    try:
-        return planner.plan(com, mass)
-    finally:
-        del planner._targets
+def _plan_pair(planner, com, mass, pair, note: str, angles: Mapping[int, float]):
+    """The planner's plan with ``pair`` as its targets and ``angles`` at the target nodes (its own
+    solver result still reported; the planner is not changed)."""
+    return planner.plan(com, mass, targets=(int(pair[0]), int(pair[1])), target_angles=angles, choice_note=note)
 
 
-def _try(planner, com, mass, pair, note, spec, jopt, robot):
+def _try(planner, com, mass, pair, note, angles, spec, jopt, robot):
     from dmgplan.errors import DmgplanError
 
     try:
-        plan = _plan_pair(planner, com, mass, pair, note)
+        plan = _plan_pair(planner, com, mass, pair, note, angles)
         res = plan_joints(plan, spec, jopt, robot=robot)
-    except InfeasibleError as exc:
-        return None, None, str(exc)
     except DmgplanError as exc:
         return None, None, str(exc)
     return plan, res, None
 
 
 def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: JointsOptions | None = None,
-                   options: ReachOptions | None = None) -> dict[str, Any]:
+                   options: ReachOptions | None = None) -> Plan:
     """A plan whose whole motion the robot reaches, chosen as in the module docstring.
 
     Parameters
     ----------
     planner : dmgplan.planning.planner.Planner
-        Set up for the tray, DMG and objects; not changed (its angle choices for the target nodes
-        are overridden during the call only).
+        Set up for the tray, DMG and objects; not changed (the pairs and their target angles are
+        given to each :meth:`~dmgplan.planning.planner.Planner.plan` call).
     com, mass
         As :meth:`Planner.plan`.
     spec : RobotSpec, optional
@@ -195,6 +211,11 @@ def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: Jo
     joints : JointsOptions, optional
         The tray pose (default the robot's), the acceleration limit, the IK settings.
     options : ReachOptions, optional
+
+    Returns
+    -------
+    Plan
+        The chosen pair's plan with a ``robot`` block (and the whole search's ``compute_time_s``).
 
     Raises
     ------
@@ -218,32 +239,28 @@ def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: Jo
     prob = planner.problem(p_com, m_tot)
     T_bt = tray_pose_matrix(pose)
     _check_starts(base_plan, robot[0], T_bt)
-    saved = dict(planner._angles)
     reach = {g: NodeReach(planner, robot[0], g, T_bt, opt.angles) for g in (1, 2)}
-    try:
-        tol = planner.options.tie_tol if planner.options.tie_tol is not None else DEFAULT_TIE_TOL
-        within, beyond, j_star = _candidate_pairs(prob, tol)
-        counts = (len(within), len(beyond))
-        within = _reachable(within, reach, opt.max_pairs, opt.scan)
-        _set_angles(planner, reach, prob)
-        best = _best_within(planner, com, mass, within, spec, jopt, robot)
-        how = "largest joint-limit margin among reachable pairs within the tie-break slack"
-        if best[0] is None:
-            beyond = _reachable(beyond, reach, opt.widen, opt.scan)
-            _set_angles(planner, reach, prob)
-            best = _first_beyond(planner, com, mass, beyond, spec, jopt, robot, best[2])
-            how = "best-balanced reachable pair (none within the tie-break slack is reachable)"
-    finally:
-        planner._angles.clear()
-        planner._angles.update(saved)
+    slack = planner.options.tie_tol if planner.options.tie_tol is not None else TieSlack()
+    res_opt = base_plan["solver"]["result"]
+    within, beyond, j_star = _candidate_pairs(prob, (res_opt["node1"], res_opt["node2"]), slack,
+                                              planner.options.com_cov)
+    counts = (len(within), len(beyond))
+    within = _reachable(within, reach, opt.max_pairs, opt.scan)
+    best = _best_within(planner, com, mass, within, _angles(reach), spec, jopt, robot)
+    how = "largest joint-limit margin among reachable pairs within the tie-break slack"
+    if best[0] is None:
+        beyond = _reachable(beyond, reach, opt.widen, opt.scan)
+        best = _first_beyond(planner, com, mass, beyond, _angles(reach), spec, jopt, robot, best[2])
+        how = "best-balanced reachable pair (none within the tie-break slack is reachable)"
     plan, res, err = best
     if plan is None:
         n_ok = [sum(v is not None for v in reach[g].known.values()) for g in (1, 2)]
         raise InfeasibleError(f"no target pair in the regions has a motion the robot reaches at this tray pose "
                               f"({n_ok[0]} + {n_ok[1]} of the target nodes tried are reachable): {err or base_err}")
-    plan["robot"] = _robot_block(plan, res, prob, j_star, how, base_res, base_err, counts)
-    plan["compute_time_s"] = time.perf_counter() - t_start       # the whole search, not the last plan alone
-    return plan
+    block = _robot_block(plan, res, prob, j_star, how, base_res, base_err, counts)
+    block["choice"]["slack"] = slack.to_dict()
+    # the whole search's time, not the last plan's alone
+    return plan.with_blocks(robot=block, compute_time_s=time.perf_counter() - t_start)
 
 
 def _check_starts(plan, robot, T_bt) -> None:
@@ -264,20 +281,18 @@ def _check_starts(plan, robot, T_bt) -> None:
                 "can be reached from it; move the tray (tray pose)")
 
 
-def _set_angles(planner, reach, prob) -> None:
-    """Give the planner the reachability-chosen angle of every reachable target node (not the starts)."""
-    starts = {int(prob.start[1]), int(prob.start[2])}     # the grasps held now keep their angles
-    for g in (1, 2):
-        for n, v in reach[g].known.items():
-            if v is not None and n not in starts:
-                planner._angles[n] = (v[0], "reach")
+def _angles(reach) -> dict[int, float]:
+    """The reachability-chosen angle (rad) of every reachable node found so far (the planner keeps
+    the start grasps' own)."""
+    return {n: v[0] for g in (1, 2) for n, v in reach[g].known.items() if v is not None}
 
 
-def _best_within(planner, com, mass, pairs, spec, jopt, robot):
+def _best_within(planner, com, mass, pairs, angles, spec, jopt, robot):
     best = (None, None, None)
     last = None
     for n1, n2, _J in pairs:
-        plan, res, err = _try(planner, com, mass, (n1, n2), "reachable pair of largest joint-limit margin", spec, jopt, robot)
+        plan, res, err = _try(planner, com, mass, (n1, n2), "reachable pair of largest joint-limit margin", angles,
+                              spec, jopt, robot)
         if plan is None:
             last = err
             continue
@@ -286,9 +301,9 @@ def _best_within(planner, com, mass, pairs, spec, jopt, robot):
     return best if best[0] is not None else (None, None, last)
 
 
-def _first_beyond(planner, com, mass, pairs, spec, jopt, robot, last):
+def _first_beyond(planner, com, mass, pairs, angles, spec, jopt, robot, last):
     for n1, n2, _J in pairs:
-        plan, res, err = _try(planner, com, mass, (n1, n2), "best-balanced reachable pair", spec, jopt, robot)
+        plan, res, err = _try(planner, com, mass, (n1, n2), "best-balanced reachable pair", angles, spec, jopt, robot)
         if plan is not None:
             return plan, res, None
         last = err
@@ -299,9 +314,7 @@ def _robot_block(plan, res, prob, j_star, how, base_res, base_err, counts) -> di
     d = res.to_dict()
     n1, n2 = plan["solver"]["tie_break"]["nodes"]
     ev = prob.evaluate(n1, n2)
-    gp = prob.dmg.grasp_points
-    # the cost as the pairs were ranked (the same matrix as the slack)
-    ev["J"] = float(pair_cost_matrix(gp[[n1]], gp[[n2]], prob.p_com, prob.weights, prob.f_com)[0, 0])
+    ev["J"] = plan["solver"]["tie_break"]["J"]      # the cost as the pairs were ranked (the planner's pair cost)
     res_opt = plan["solver"]["result"]
     return {
         "name": d["robot"]["name"], "urdf": d["robot"]["urdf"], "sha256": d["robot"]["sha256"],

@@ -215,7 +215,7 @@ def _draw_grasps(ax, plan: ResultDocument, tray=None) -> None:
                 for poly in gripper_footprint(tray, gr["position"], gr["normal"], gr["angle"], width):
                     ax.add_patch(Polygon(poly * 1e3, closed=True, fill=False, edgecolor=col, linestyle=ls,
                                          linewidth=0.7, alpha=0.7, zorder=5))
-    t1, t2 = plan["targets"].get("1"), plan["targets"].get("2")
+    t1, t2 = plan.targets.get("1"), plan.targets.get("2")
     if t1 is not None and t2 is not None:  # the balanced pair: the line the COM is balanced about
         p = np.asarray([t1["position"], t2["position"]], float) * 1e3
         ax.plot(p[:, 0], p[:, 1], "-", color="#555555", lw=0.8, alpha=0.7, zorder=9, label="targets joined")

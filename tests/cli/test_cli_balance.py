@@ -84,7 +84,7 @@ def test_out_file_and_options(dmg_file, tmp_path):
 
 
 def test_start_regions_and_object_box(dmg_file, tray, dmg10):
-    d = dmg10.copy()
+    d = dmg10
     code, out, err = run("--com", "0.0", "-0.02", "0.03", "--start", "9", "257", "--region1", "-0.136", "-0.1", "-0.111", "0.1",
                          "--object-box", "0.1", "0.05", "0.015", "0.04", "0.04", "0.02", "--object-mass", "0.2",
                          "--dmg", str(dmg_file), "-q")

@@ -13,7 +13,7 @@ from dmgplan_cli.main import COMMANDS, load_command
 
 ROOT = Path(__file__).resolve().parents[2]
 EXE = str(Path(sys.executable).parent / "dmgplan")
-ORDER = ["build", "info", "path", "import-dmg", "simulate", "estimate", "balance", "gait", "place", "show", "export",
+ORDER = ["build", "info", "path", "import-dmg", "simulate", "estimate", "balance", "gait", "place", "show", "export", "joints",
          "verify", "validate"]
 
 

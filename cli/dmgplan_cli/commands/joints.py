@@ -8,7 +8,8 @@ import typer
 
 from dmgplan.errors import InputError
 
-from ..common import emit_json, emit_text, err, handle_errors, setup_logging
+from .. import params as P
+from ..common import emit_json, emit_text, err, handle_errors, quiet_level, setup_logging
 from ..multivalue import numbers_command, parse_numbers
 
 SUFFIX_FORMAT = {".json": "json", ".csv": "csv", ".mcap": "mcap"}
@@ -73,19 +74,20 @@ def register(app: typer.Typer) -> None:
         accel: float = typer.Option(2.0, "--accel", help="Joint acceleration limit (rad/s^2) of every joint."),
         out: Path | None = typer.Option(None, "--out", "-o", help="File to write (default stdout; bags need --out)."),
         fmt: str | None = typer.Option(None, "--format", "-f", help="json, csv, bag2 or mcap (default from --out's suffix)."),
-        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary line."),
+        quiet: P.Quiet = False,
     ) -> None:
         """Joint trajectories of both arms of a robot (the bundled YuMi or a URDF) for a plan: IK of every gripper pose, one arm at a time.
 
         The plan's poses are re-sampled at 1 mm / 1 deg and solved by damped least squares (pinocchio), warm-started
         along the path, within the URDF's joint limits; the timing keeps the plan's and slows it down where a joint
         would exceed its velocity limit or --accel. Every sample's forward kinematics reproduces the plan's pose within
-        0.5 mm and 0.5 deg, or nothing is written (exit 1). Examples:
+        0.5 mm and 0.5 deg, or nothing is written (exit 1).
 
-        dmgplan joints plan.json --out joints.json
+        Example: dmgplan joints plan.json --out joints.json
 
-        dmgplan joints plan.json --tray-pose 0.4 0 0.1 0 0 0.7071 0.7071 --format bag2 --out joints_bag
+        Example: dmgplan joints plan.json --tray-pose 0.4 0 0.1 0 0 0.7071 0.7071 --format bag2 --out joints_bag
         """
+        quiet = quiet_level(quiet)
         setup_logging(quiet)
         from dmgplan.core.jsonio import read_json
         from dmgplan.io.documents import plan_view

@@ -25,9 +25,16 @@ def _default_out(src: Path, profile: bool) -> Path:
 def _is_joints(file: Path) -> bool:
     """Whether FILE is a joints document (``dmgplan.joints/1``)."""
     from dmgplan.core.jsonio import read_json
+    from dmgplan.core.schemas import JOINTS
+    from dmgplan.errors import InputError
 
-    doc = read_json(file)
-    return isinstance(doc, dict) and doc.get("schema") == "dmgplan.joints/1"
+    if str(file) == "-" or file.suffix.lower() != ".json" or not file.is_file():
+        return False  # stdin, a JSON lines batch or a missing file: the figures' reader says what it is
+    try:
+        doc = read_json(file)
+    except InputError:
+        return False
+    return isinstance(doc, dict) and doc.get("schema") == JOINTS
 
 
 def register(app: typer.Typer) -> None:

@@ -58,15 +58,15 @@ def _named_tray(rec: dict):
     return None
 
 
-def _tray_and_dmg(doc: dict, tray: str | None, dmg_file: Path | None):
+def _tray_and_dmg(doc: dict, tray: str | None, dmg_file: Path | None, units: str | None = None,
+                  scale: float | None = None):
     """(tray, dmg, sources): the tray is --tray, else the one the DMG names, else the plan's."""
     from dmgplan.dmg.graph import DMG
     from dmgplan.errors import InputError
-    from dmgplan.model.tray import Tray
 
     dmg = DMG.load(dmg_file) if dmg_file is not None else None
     if tray is not None:
-        t, where = Tray.load(tray), f"--tray {tray}"
+        t, where = opt.load_tray(tray, units, scale, quiet=True), f"--tray {tray}"
     elif dmg is not None:
         rec = dmg.meta.get("tray") if isinstance(dmg.meta.get("tray"), dict) else {}
         t, where = _named_tray(rec), "the one the DMG names"
@@ -80,6 +80,9 @@ def _tray_and_dmg(doc: dict, tray: str | None, dmg_file: Path | None):
         res = doc["dmg"]
         dmg, _ = load_or_build(t, res["step_m"], res["angle_step_rad"])
         dsrc = "the tray's, from the cache or built at the plan's resolution"
+        if res["identity"] != dmg.identity():
+            raise InputError(f"the plan was made on DMG {res['identity']}; the DMG of its tray at its resolution "
+                             f"(cached or built) is {dmg.identity()}: give the plan's DMG with --dmg FILE")
     else:
         dsrc = f"--dmg {dmg_file}"
     _check_match(t, dmg)
@@ -142,12 +145,13 @@ def register(app: typer.Typer) -> None:
     def verify(
         plan: Path = typer.Argument(..., metavar="PLAN", help="A plan (balance) or gait JSON; '-': read it from stdin."),
         tray: P.tray("Tray config, bundled name or mesh (default: the DMG's tray, else the plan's tray name).") = None,
+        units: P.Units = None,
+        scale: P.Scale = None,
         dmg_file: Path | None = typer.Option(None, "--dmg", help="The DMG JSON the plan was made on (default: the tray's, cache or built)."),
         object_box: P.ObjectBox = [],  # noqa: B006 - typer's declaration, never mutated
         obj: P.Objects = [],  # noqa: B006
         objects_file: Path | None = typer.Option(None, "--objects", help="JSON list of objects (a plan's 'objects' form); [] = none."),
-        com: str | None = typer.Option(None, "--com", metavar="X Y [Z]",
-                                       help="COM of tray + objects (m, tray frame), as for balance; Z defaults to the tray's mid-plane."),
+        com: P.Com = None,
         mass: float | None = typer.Option(None, "--mass", help="Objects' mass (kg) added to the tray's own, as for balance."),
         region1: str | None = typer.Option(None, "--region1", metavar="XMIN YMIN XMAX YMAX", help="Region of gripper 1 (m), as for balance."),
         region2: str | None = typer.Option(None, "--region2", metavar="XMIN YMIN XMAX YMAX", help="Region of gripper 2 (m), as for balance."),
@@ -170,6 +174,9 @@ def register(app: typer.Typer) -> None:
         The world is the tray config (mesh, gripper, regions, limits, tray mass, gravity) plus the objects, COM and
         mass given here; those not given are taken from the plan and reported as unverified.
         Exit codes: 0 every check holds, 1 a check fails, 2 bad input (malformed plan, another DMG or tray).
+
+        Example: dmgplan verify plan.json
+
         Example: dmgplan verify plan.json --com 0.05 0.02 --mass 0.25
         """
         quiet = quiet_level(quiet)
@@ -191,7 +198,9 @@ def register(app: typer.Typer) -> None:
         from dmgplan.check.document import check_document
 
         check_document(doc, str(plan))  # before loading any tray or DMG the document names
-        t, dmg, sources = _tray_and_dmg(doc, tray, dmg_file)
+        if tray is None and (units is not None or scale is not None):
+            tray = (doc.get("tray") or {}).get("config")  # the plan's tray, read with these units
+        t, dmg, sources = _tray_and_dmg(doc, tray, dmg_file, units, scale)
         regions = None
         r1, r2 = opt.region(region1, "--region1"), opt.region(region2, "--region2")
         if r1 is not None or r2 is not None:
