@@ -215,6 +215,9 @@ def _check(a: Args) -> None:
     for flag, value in (("--shard", a.shard), ("--scheduler", a.scheduler)):
         if value is not None and a.com_file is None:
             raise InputError(f"{flag} works with --com-file")
+    if (a.robot is not None or a.tray_pose is not None) and (a.com_file is not None or a.ft_log is not None
+                                                            or a.robot is None):
+        raise InputError("--robot (with --tray-pose) plans one COM given by --com or --com-mm")
     opt.mass_kg(a.mass)
     opt.resolution(a.step, a.angle_step)
 
