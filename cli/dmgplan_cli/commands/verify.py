@@ -98,14 +98,18 @@ def _check_match(tray, dmg) -> None:
 
 
 def _joints(plan_doc: dict, joints: Path, report: dict) -> None:
+    """``--joints J``: the joint-space checks (:func:`dmgplan.check.joints.check_joints`) merged into ``report``."""
+    from dmgplan.check.joints import check_joints
+    from dmgplan.core.schemas import JOINTS
     from dmgplan.errors import InputError
 
-    try:
-        from dmgplan.check.joints import check_joints
-    except ImportError:
-        raise InputError("--joints: this dmgplan has no joint-space checker (dmgplan.check.joints)") from None
-    res = check_joints(plan_doc, joints)
+    doc = opt.read_document(joints)
+    if not isinstance(doc, dict) or doc.get("schema") != JOINTS:
+        raise InputError(f"--joints {joints}: not a joints document ({JOINTS}, written by 'dmgplan joints')")
+    res = check_joints(plan_doc, doc)
     for c in res.checks:
+        if c["name"] == "plan" and not c["ok"]:
+            raise InputError(f"--joints {joints}: {c['detail']}")
         report["checks"][f"joints: {c['name']}"] = {"ok": bool(c["ok"]), "detail": str(c["detail"])}
     report["ok"] = report["ok"] and bool(res.ok)
     report["inputs"]["joints"] = f"given ({joints})"
