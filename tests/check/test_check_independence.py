@@ -9,7 +9,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-CHECK = Path(__file__).resolve().parents[2] / "dmgplan" / "check"
+from support import PACKAGE
+
+CHECK = PACKAGE / "check"
 FORBIDDEN = ("dmgplan.dmg.collision", "dmgplan.dmg.obstacles", "dmgplan.dmg.build", "dmgplan.dmg.precheck",
              "dmgplan.geometry.frames", "dmgplan.planning", "dmgplan.balance", "dmgplan.mechanics", "fcl")
 

@@ -5,10 +5,10 @@ says collision_free: false. benchmarks/verify_random.py runs 200 of them."""
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from support import ROOT
 
 from dmgplan.check.verify import verify_plan
 from dmgplan.check.world import Box, World
@@ -16,7 +16,7 @@ from dmgplan.errors import DmgplanError
 from dmgplan.model.objects import box_object
 from dmgplan.planning.planner import Planner, PlanOptions
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 from verify_random import cases, false_alarm  # noqa: E402
 
 

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import importlib.util
-from pathlib import Path
 
 import pytest
+from support import DOCS, ROOT
 
-SCRIPT = Path(__file__).resolve().parents[2] / "docs" / "make_figures.py"
+SCRIPT = DOCS / "make_figures.py"
 
 
 def _load():
@@ -31,7 +31,7 @@ def test_the_tutorial_imports_the_authors_dmg_from_a_path_that_exists():
     for line in text.splitlines():
         if line.startswith("$ dmgplan import-dmg "):
             folder = line.split()[3]
-            assert (SCRIPT.parents[1] / folder).is_dir(), line
+            assert (ROOT / folder).is_dir(), line
 
 
 @pytest.mark.slow

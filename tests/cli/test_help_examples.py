@@ -5,14 +5,12 @@ from __future__ import annotations
 import os
 import shlex
 import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 from dmgplan_cli.main import COMMANDS, load_command
+from support import DMGPLAN, ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
-EXE = str(Path(sys.executable).parent / "dmgplan")
+EXE = DMGPLAN
 ORDER = ["build", "info", "path", "import-dmg", "simulate", "estimate", "balance", "gait", "place", "show", "export", "joints",
          "verify", "validate"]
 

@@ -9,14 +9,14 @@ from __future__ import annotations
 import json
 import os
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 from dmgplan_cli.main import app
+from support import DMGPLAN
 from typer.testing import CliRunner
 
-EXE = [str(Path(sys.executable).parent / "dmgplan")]
+EXE = [DMGPLAN]
 COARSE = ["--step", "20", "--angle-step", "20"]
 
 

@@ -6,13 +6,11 @@ import json
 import os
 import re
 import subprocess
-import sys
-from pathlib import Path
 
 import pytest
+from support import DMGPLAN, ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
-EXE = str(Path(sys.executable).parent / "dmgplan")
+EXE = DMGPLAN
 
 
 @pytest.mark.slow

@@ -6,13 +6,13 @@ from __future__ import annotations
 import os
 import re
 import subprocess
-from pathlib import Path
 
 import pytest
+from support import DOCS
 
 pytest.importorskip("pinocchio")
 
-DOC = Path(__file__).resolve().parents[2] / "docs" / "robot.md"
+DOC = DOCS / "robot.md"
 
 
 def commands(text: str) -> list[tuple[str, int]]:
