@@ -15,6 +15,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 from dmgplan.balance.angles import ranked_angles
+from dmgplan.geometry.arcs import arc_contains
 from dmgplan.planning.sweep import SweepHit, motion_hits
 from dmgplan.planning.trajectory import path_segments
 
@@ -110,15 +111,29 @@ def goal_angle_options(planner, paths, starts: dict[int, int], objects) -> Itera
     s2 = starts[g2]
     other = obstacles.gripper_obstacle(s2, planner.angle(s2)[0], f"gripper {g2}")
     rule = planner.options.angle_rule
-    first = ranked_angles(d, n1, planner.tray, [*objects, other], rule, ANGLE_OPTIONS)
+    first = _given_first(planner, n1, ranked_angles(d, n1, planner.tray, [*objects, other], rule, ANGLE_OPTIONS))
     seconds = {}
     for a1 in first:
-        key = round(a1.angle, 9)
+        key = round(a1[0], 9)
         if key not in seconds:
-            body = obstacles.gripper_obstacle(n1, a1.angle, f"gripper {g1}")
-            seconds[key] = ranked_angles(d, n2, planner.tray, [*objects, body], rule, ANGLE_OPTIONS)
+            body = obstacles.gripper_obstacle(n1, a1[0], f"gripper {g1}")
+            seconds[key] = _given_first(planner, n2, ranked_angles(d, n2, planner.tray, [*objects, body], rule,
+                                                                   ANGLE_OPTIONS))
         for a2 in seconds[key]:
-            yield {g1: (a1.angle, a1.rule), g2: (a2.angle, a2.rule)}
+            yield {g1: a1, g2: a2}
+
+
+def _given_first(planner, node: int, ranked) -> list[tuple[float, str]]:
+    """``(angle, rule)`` options at a goal node: the angle the plan call gives it
+    (:meth:`~dmgplan.planning.planner.Planner.given_angle`, e.g. the robot's reachable one) first when it
+    lies in the node's arc, then the ranked angles (the motion check decides whether the given one is
+    clear of the objects and the other gripper)."""
+    options = [(a.angle, a.rule) for a in ranked]
+    given = planner.given_angle(node)
+    d = planner.dmg
+    if given is None or not arc_contains(d.arc_start[node], d.arc_end[node], given[0]):
+        return options  # an angle outside the node's arc would put the palm into the tray
+    return [given, *[o for o in options if abs(o[0] - given[0]) > 1e-9]]
 
 
 def choose_motion(planner, candidates, starts: dict[int, int], objects) -> tuple[Motion | None, Motion | None]:

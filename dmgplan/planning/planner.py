@@ -206,6 +206,10 @@ class Planner:
             self._angles[node] = (ta.angle, ta.rule)
         return self._angles[node]
 
+    def given_angle(self, node: int) -> tuple[float, str] | None:
+        """The orientation (rad, rule) a :meth:`plan` call's ``target_angles`` gives a node, else None."""
+        return self._call_angles.get(node)
+
     def grasp_json(self, node: int, angle: tuple[float, str] | None = None) -> dict:
         """JSON of a gripper standing at a node: node, contact, grasp point, normal, angle and its rule
         (``angle``: the (angle, rule) the motion chose; default :meth:`angle`)."""
