@@ -14,8 +14,8 @@ import fcl
 import numpy as np
 
 from dmgplan.dmg.collision import GripperGeometry, box_objects, bvh_model
-from dmgplan.errors import InputError
 from dmgplan.geometry.frames import gripper_rotation
+from dmgplan.model.objects import ObjectGeometry
 
 
 @dataclass
@@ -53,13 +53,9 @@ class Obstacle:
     @classmethod
     def box(cls, center, size, rotation=None, name: str = "box") -> Obstacle:
         """A box obstacle: centre (3,) m, full extents (3,) m, rotation (3, 3) in the tray frame."""
-        c = np.asarray(center, float).reshape(3)
-        s = np.asarray(size, float).reshape(3)
-        if not (np.all(np.isfinite(c)) and np.all(np.isfinite(s))):
-            raise InputError(f"obstacle {name}: centre and size must be finite numbers")
-        if np.any(s <= 0):
-            raise InputError(f"obstacle {name}: box size must be positive in x, y and z, got {s.tolist()}")
-        R = np.eye(3) if rotation is None else np.asarray(rotation, float)
+        g = ObjectGeometry.box(center, size, rotation, name)  # the one check of a box's numbers
+        c, s = g.center, g.size
+        R = np.eye(3) if rotation is None else g.rotation
         spec = {"type": "box", "center": c.tolist(), "size": s.tolist()}
         if rotation is not None:
             spec["rotation"] = R.tolist()
