@@ -150,17 +150,26 @@ def shard(text: str | None) -> tuple[int, int] | None:
 
 
 _LOADED: dict = {}
-"""The DMG :func:`tray_for` read, kept for the :func:`load_dmg` that follows (read once)."""
+"""The DMG :func:`dmg_tray` read, kept for the :func:`load_dmg` that follows (read once); keyed by the
+file's path, size and modification time, so that a file changed in between is read again."""
+
+
+def _file_key(path: Path) -> tuple:
+    st = Path(path).stat()
+    return str(path), st.st_size, st.st_mtime_ns
 
 
 def dmg_tray(dmg_file: Path):
     """The tray a DMG file names (its ``tray`` record), for ``--dmg`` given without a tray."""
     from dmgplan.dmg.graph import DMG
-    from dmgplan.io.documents import load_tray_for
+    from dmgplan.io.documents import find_tray
 
-    dmg = _LOADED[str(dmg_file)] = DMG.load(dmg_file)
+    dmg = DMG.load(dmg_file)
+    _LOADED.clear()
+    _LOADED[_file_key(dmg_file)] = dmg
     rec = dmg.meta.get("tray") if isinstance(dmg.meta.get("tray"), dict) else {}
-    t = load_tray_for(rec) if rec.get("config") or rec.get("name") else None
+    found = find_tray(rec)
+    t = None if found is None else found[0]
     if t is None:
         raise InputError(f"--dmg {dmg_file}: cannot find the tray it was built for ({rec.get('name', 'none recorded')}); "
                          "give the tray with --tray")
@@ -179,7 +188,8 @@ def load_dmg(tray, dmg_file: Path | None, step: float | None, angle_step: float 
     if dmg_file is not None:
         from dmgplan.dmg.identity import check_dmg_matches
 
-        dmg = _LOADED.pop(str(dmg_file), None) or DMG.load(dmg_file)
+        kept = _LOADED.pop(_file_key(dmg_file), None) if Path(dmg_file).is_file() else None
+        dmg = kept or DMG.load(dmg_file)
         check_dmg_matches(tray, dmg, f"--dmg {dmg_file}")
         return dmg, None
     from dmgplan.dmg.cache import load_or_build

@@ -104,20 +104,34 @@ def load_tray_for(meta: dict[str, Any] | None, override: str | Path | None = Non
     if override is not None:
         return Tray.load(override)
     meta = meta or {}
-    refs = [r for r in (meta.get("config"), meta.get("name")) if r]
-    for ref in refs:
+    found = find_tray(meta)
+    if found is None:
+        refs = [r for r in (meta.get("config"), meta.get("name")) if r]
+        LOG.warning("cannot find the tray of this file (%s); drawing without the tray outline (give the tray "
+                    "explicitly)", ", ".join(map(str, refs)) or "no tray recorded")
+        return None
+    tray, ref = found
+    sha = meta.get("sha256") or meta.get("mesh_sha256")
+    if sha and tray.mesh.sha256 != sha:
+        LOG.warning("the tray %s found for this file has another mesh than the one it was made with "
+                    "(sha256 %s, expected %s); give the tray explicitly", ref, tray.mesh.sha256[:12], str(sha)[:12])
+    return tray
+
+
+def find_tray(meta: Mapping[str, Any] | None):
+    """``(tray, ref)``: the tray a document's ``tray`` block names (its ``config`` path, else its bundled
+    ``name``; a mesh read in the recorded ``units``), or None when neither loads. Says nothing."""
+    from dmgplan.model.tray import Tray
+
+    meta = meta or {}
+    for ref in (meta.get("config"), meta.get("name")):
+        if not ref or not isinstance(ref, (str, Path)):
+            continue
+        units = meta.get("units") if str(ref).lower().endswith((".stl", ".obj", ".ply", ".off")) else None
         try:
-            units = meta.get("units") if str(ref).lower().endswith((".stl", ".obj", ".ply", ".off")) else None
-            tray = Tray.load(ref, units=units)
+            return Tray.load(ref, units=units), ref
         except InputError:
             continue
-        sha = meta.get("sha256") or meta.get("mesh_sha256")
-        if sha and tray.mesh.sha256 != sha:
-            LOG.warning("the tray %s found for this file has another mesh than the one it was made with "
-                        "(sha256 %s, expected %s); give the tray explicitly", ref, tray.mesh.sha256[:12], str(sha)[:12])
-        return tray
-    LOG.warning("cannot find the tray of this file (%s); drawing without the tray outline (give the tray explicitly)",
-                ", ".join(map(str, refs)) or "no tray recorded")
     return None
 
 

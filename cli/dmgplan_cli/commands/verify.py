@@ -43,19 +43,11 @@ def _objects(files: list[Path], boxes: list[str], objects_file: Path | None):
 
 
 def _named_tray(rec: dict):
-    """The tray a DMG's or plan's ``tray`` record names (its config path, else its bundled name), or None."""
-    from dmgplan.errors import InputError
-    from dmgplan.model.tray import Tray
+    """The tray a DMG's or plan's ``tray`` record names, or None (:func:`dmgplan.io.documents.find_tray`)."""
+    from dmgplan.io.documents import find_tray
 
-    for ref in (rec.get("config"), rec.get("name")):
-        if not isinstance(ref, str) or not ref:
-            continue
-        units = rec.get("units") if ref.lower().endswith((".stl", ".obj", ".ply", ".off")) else None
-        try:
-            return Tray.load(ref, units=units)
-        except InputError:
-            continue
-    return None
+    found = find_tray(rec)
+    return None if found is None else found[0]
 
 
 def _tray_and_dmg(doc: dict, tray: str | None, dmg_file: Path | None, units: str | None = None,
