@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from dmgplan.core.imports import import_whole
 from dmgplan.dmg.curved import SmoothSurface, revolution_lattice
 from dmgplan.geometry.frames import tangent_basis
 from dmgplan.geometry.graphs import connected_components
@@ -193,7 +194,7 @@ def even_points(mesh: TrayMesh, region: Region, step: float, seed: int = 0) -> t
     faces : ndarray of int, shape (P,)
         Mesh face of each point.
     """
-    import trimesh
+    trimesh = import_whole("trimesh")
 
     sub = mesh.mesh.submesh([region.faces], append=True, repair=False)
     count = max(int(np.ceil(sub.area / (step * step) * 1.5)), 1)

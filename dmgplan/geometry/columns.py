@@ -19,9 +19,11 @@ All lengths are in the caller's unit (the bundled STL files are written in milli
 from __future__ import annotations
 
 import numpy as np
-import trimesh
 
+from dmgplan.core.imports import import_whole
 from dmgplan.errors import InputError
+
+trimesh = import_whole("trimesh")
 
 __all__ = ["column_solid", "handle_tray"]
 

@@ -21,9 +21,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import trimesh
 
+from dmgplan.core.imports import import_whole
 from dmgplan.errors import InputError
+
+trimesh = import_whole("trimesh")
 
 __all__ = ["circle_outline", "disc", "l_outline", "l_plate_with_hole", "plate", "polygon_area", "regular_polygon"]
 

@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from dmgplan.core import schemas
+from dmgplan.core.imports import import_whole
 from dmgplan.core.jsonio import atomic_write, read_json
 from dmgplan.errors import InputError
 from dmgplan.geometry.arcs import arc_length
@@ -178,6 +179,7 @@ def _sample_normals(plan: Mapping[str, Any], tray=None) -> list[np.ndarray | Non
 
 def _nearest_face_normal(tray, point: np.ndarray) -> np.ndarray:
     """Outward normal of the tray mesh's triangle nearest ``point`` (m)."""
+    import_whole("trimesh")
     from trimesh.triangles import closest_point
 
     m = tray.mesh.mesh
@@ -357,7 +359,7 @@ def dmg_scene(dmg, tray=None, *, node_radius: float | None = None, fans: bool = 
         Geometries ``tray``, ``nodes_component_<c>``, ``arcs``, ``edges``; the nodes' spheres are
         in node id order within each component.
     """
-    import trimesh
+    trimesh = import_whole("trimesh")
 
     from dmgplan.core.palette import COMPONENT_COLORS
 

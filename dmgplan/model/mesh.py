@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from dmgplan.core.imports import import_whole
 from dmgplan.errors import MeshError
 from dmgplan.geometry import triangles as tri_ops
 from dmgplan.model import prepared
@@ -93,7 +94,7 @@ class TrayMesh:
     def mesh(self) -> trimesh.Trimesh:
         """The mesh as a :class:`trimesh.Trimesh` (built on first use: importing trimesh is costly)."""
         if "trimesh" not in self.derived:
-            import trimesh
+            trimesh = import_whole("trimesh")
 
             self.derived["trimesh"] = trimesh.Trimesh(vertices=self.vertices, faces=self.faces, process=False)
         return self.derived["trimesh"]

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from dmgplan.core.imports import import_whole
 from dmgplan.errors import MeshError
 from dmgplan.model.reader import UNIT_SCALE
 from dmgplan.model.topology import mesh_defects, weld_tolerance, weld_vertices
@@ -26,7 +27,7 @@ LOG = logging.getLogger("dmgplan")
 
 def _read_geometry(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """Vertices and faces from a file, without processing; OBJ materials are skipped."""
-    import trimesh
+    trimesh = import_whole("trimesh")
 
     ext = path.suffix.lower()
     try:
@@ -92,7 +93,7 @@ def prepare(path: Path, raw: bytes, units: str | None, scale: float, transform) 
         ``repairs`` (list of str), ``parts`` (int), ``closed`` (bool), ``defects`` (dict) and
         ``warnings`` (the messages logged as warnings, without the file name).
     """
-    import trimesh
+    trimesh = import_whole("trimesh")
 
     ext = path.suffix.lower()
     warnings = []
@@ -154,7 +155,7 @@ def _repair(mesh: trimesh.Trimesh, report_merge: bool = True) -> tuple[trimesh.T
     first, so that the seams of an OBJ export do not split a face. STL stores every triangle's vertices separately, so merging them is not a repair there
     (``report_merge=False``).
     """
-    import trimesh
+    trimesh = import_whole("trimesh")
 
     repairs = []
     tol = weld_tolerance(mesh.vertices)

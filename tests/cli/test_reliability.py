@@ -94,14 +94,15 @@ def _loaded(pid: int, name: str) -> bool:
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 def test_sigint_during_a_build_exits_130_and_leaves_no_file(tmp_path):
     out = tmp_path / "fine.dmg.json"
-    p = subprocess.Popen([DMGPLAN, "build", "--step", "2", "--angle-step", "5", "--out", str(out)],
+    # 1 mm / 2 deg: a build of several seconds, so the signal lands in it on a fast or a loaded machine
+    p = subprocess.Popen([DMGPLAN, "build", "--step", "1", "--angle-step", "2", "--out", str(out)],
                          cwd=tmp_path, env=_env(tmp_path / "cache"), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                          text=True, preexec_fn=_default_sigint)
-    # wait until the build is under way (python-fcl is imported by the build itself), then ~1 s more
+    # wait until the build is under way (python-fcl is imported by the build itself), then a little more
     t0 = time.monotonic()
     while p.poll() is None and not _loaded(p.pid, "fcl") and time.monotonic() - t0 < 60:
         time.sleep(0.05)
-    time.sleep(1.0)
+    time.sleep(0.3)
     assert p.poll() is None, "the build finished before it could be interrupted"
     p.send_signal(signal.SIGINT)
     stdout, stderr = p.communicate(timeout=60)
