@@ -118,8 +118,9 @@ def load_tray(ref: str | None, units: str | None = None, scale: float | None = N
 
     positive(scale, "--scale", "factor")
     if ref is None and dmg_file is not None and units is None and scale is None and gripper is None:
-        return dmg_tray(dmg_file)
-    t = Tray.load(ref, units=units, scale=scale, gripper=gripper)
+        t = dmg_tray(dmg_file)
+    else:
+        t = Tray.load(ref, units=units, scale=scale, gripper=gripper)
     if t.config.assumed and not quiet:
         later(f"dmgplan: {t.name}: assumed " + "; ".join(t.config.assumed))
     return t
@@ -192,14 +193,17 @@ def load_dmg(tray, dmg_file: Path | None, step: float | None, angle_step: float 
         dmg = kept or DMG.load(dmg_file)
         check_dmg_matches(tray, dmg, f"--dmg {dmg_file}")
         return dmg, None
+    from dmgplan.dmg.assumed import build_resolution
     from dmgplan.dmg.cache import load_or_build
 
+    res = build_resolution(tray.config, step_m, angle_rad)
+    at = f" at {res.step * 1000:g} mm / {math.degrees(res.angle_step):g} deg" + (" (assumed, none given)" if res.assumed else "")
     cb, close = progress_callback(not quiet, f"building the DMG of {tray.name}", "points")
     try:
         dmg, cached = load_or_build(tray, step_m, angle_rad, use_cache=not no_cache, progress=cb)
     finally:
         close()
-    return dmg, f"dmgplan: DMG {'from cache' if cached else 'built'}: {dmg.n_nodes} nodes, {dmg.n_edges} edges"
+    return dmg, f"dmgplan: DMG {'from cache' if cached else 'built'}: {dmg.n_nodes} nodes, {dmg.n_edges} edges{at}"
 
 
 def region(text: str | None, flag: str):

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from dmgplan.core.version import __version__
+from dmgplan.dmg.assumed import assumed_record, build_resolution
 from dmgplan.dmg.collision import GripperGeometry, tray_object
 from dmgplan.dmg.curved import SmoothSurface
 from dmgplan.dmg.graph import DMG
@@ -232,7 +233,7 @@ def largest_run_middle(masks: np.ndarray) -> np.ndarray:
     return mid
 
 
-def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(5.0),
+def build_dmg(tray: Tray, step: float | None = None, angle_step: float | None = None,
               smooth_angle: float = math.radians(10.0), slide_step: float = 0.0025,
               rotation_weight: float = 0.0, progress: Progress | None = None) -> DMG:
     """Build the DMG of a tray for its gripper model.
@@ -240,10 +241,11 @@ def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(
     Parameters
     ----------
     tray : Tray
-    step : float
-        Spacing of the contact points (m).
-    angle_step : float
-        Orientation sampling (rad); must divide 2 pi.
+    step : float, optional
+        Spacing of the contact points (m); None: the tray config's ``dmg`` step, else 5 mm (recorded
+        as assumed, :mod:`dmgplan.dmg.assumed`).
+    angle_step : float, optional
+        Orientation sampling (rad); must divide 2 pi. None: the config's, else 5 deg (assumed).
     smooth_angle : float
         Largest normal change (rad) between adjacent faces of one smooth region.
     slide_step : float
@@ -258,6 +260,8 @@ def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(
     DMG
         Raises :class:`EmptyDmgError` when the gripper can grasp the tray nowhere.
     """
+    res = build_resolution(tray.config, step, angle_step)
+    step, angle_step = res.step, res.angle_step
     _check_parameters(tray, step, slide_step, smooth_angle, rotation_weight)
     k = angle_samples(angle_step)
     t0 = time.perf_counter()
@@ -300,6 +304,7 @@ def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(
     build_time = time.perf_counter() - t0
     meta = _meta(tray, step, k, slide_step, smooth_angle, rotation_weight, build_time, len(samples.points),
                  {**stats, **e_stats})
+    meta["tray"].update(assumed_record(tray.config, res.assumed))
     return DMG(pos, nrm, wid, thetas[first], thetas[last], comp, pt, edges, lengths, angles, lengths, None, meta)
 
 

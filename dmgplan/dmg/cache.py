@@ -11,10 +11,10 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
-import math
 
 from dmgplan.core.cachedir import cache_dir
 from dmgplan.core.jsonio import dumps
+from dmgplan.dmg.assumed import assumed_record, build_resolution
 from dmgplan.dmg.graph import DMG
 from dmgplan.errors import InputError
 from dmgplan.model.tray import Tray
@@ -22,8 +22,9 @@ from dmgplan.model.tray import Tray
 LOG = logging.getLogger("dmgplan")
 
 
-def cache_key(tray: Tray, step: float, angle_step: float, **build_kwargs) -> str:
-    """Hex key of a DMG build: mesh sha256, units, scale, pose, gripper model, resolution."""
+def cache_key(tray: Tray, step: float, angle_step: float, assumed=(), **build_kwargs) -> str:
+    """Hex key of a DMG build: mesh sha256, units, scale, pose, gripper model, resolution, and what the
+    DMG records as assumed (``assumed``: its sentences; a build that assumed nothing keeps its key)."""
     payload = {
         "mesh": tray.mesh.sha256,
         "units": tray.mesh.units,
@@ -35,6 +36,7 @@ def cache_key(tray: Tray, step: float, angle_step: float, **build_kwargs) -> str
         "angle_step": round(angle_step, 12),
         "build": {k: round(v, 12) if isinstance(v, float) else v for k, v in sorted(build_kwargs.items())},
         "format": 1,
+        **({"assumed": list(assumed)} if assumed else {}),
     }
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:24]
 
@@ -43,7 +45,8 @@ def load_or_build(tray: Tray, step: float | None = None, angle_step: float | Non
                   progress=None, **build_kwargs) -> tuple[DMG, bool]:
     """The DMG of ``tray`` from the cache, or built (and cached).
 
-    ``step`` / ``angle_step`` default to the tray config's ``dmg`` values, else 5 mm / 5 deg.
+    ``step`` / ``angle_step`` default to the tray config's ``dmg`` values, else 5 mm / 5 deg (then
+    recorded as assumed, :mod:`dmgplan.dmg.assumed`).
 
     Returns
     -------
@@ -51,9 +54,9 @@ def load_or_build(tray: Tray, step: float | None = None, angle_step: float | Non
     cached : bool
         True when it came from the cache.
     """
-    step = step if step is not None else tray.config.dmg.get("step", 0.005)
-    angle_step = angle_step if angle_step is not None else tray.config.dmg.get("angle_step", math.radians(5.0))
-    key = cache_key(tray, step, angle_step, **build_kwargs)
+    res = build_resolution(tray.config, step, angle_step)
+    key = cache_key(tray, res.step, res.angle_step, assumed_record(tray.config, res.assumed).get("assumed"),
+                    **build_kwargs)
     path = cache_dir() / f"{tray.name}-{key}.dmg.json"
     if use_cache and path.is_file():
         try:

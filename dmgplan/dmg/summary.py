@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from dmgplan.dmg.assumed import recorded_assumed
 from dmgplan.dmg.graph import DMG
 from dmgplan.dmg.serial import SCHEMA
 
@@ -45,7 +46,8 @@ def dmg_summary(dmg: DMG, source: str | None = None) -> dict[str, Any]:
         DMGs carry ``sv:ac`` labels), ``resolution`` (``step_m``, ``angle_step_deg``, ...),
         ``build`` (``time_s``, ``dmgplan_version``, ...), ``tray`` (name, mesh, units, sha256,
         ``defects``: holes, open edges, self-intersections of the mesh it was built on, or None),
-        ``gripper`` (name, max opening, finger length; None when unknown).
+        ``gripper`` (name, max opening, finger length; None when unknown), ``assumed`` (the defaults the
+        build assumed, one sentence each; empty when the tray config gave everything).
         Lengths in metres, angles in degrees (the keys say which).
     """
     meta = dmg.meta or {}
@@ -92,5 +94,6 @@ def dmg_summary(dmg: DMG, source: str | None = None) -> dict[str, Any]:
         "tray": {"name": tray.get("name"), "mesh": tray.get("source"), "config": tray.get("config"),
                  "units": tray.get("units"), "scale": tray.get("scale"), "sha256": tray.get("sha256"),
                  "format": tray.get("format"), "defects": tray.get("defects")},
+        "assumed": recorded_assumed(meta),
         "gripper": gripper,
     }

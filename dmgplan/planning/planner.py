@@ -24,6 +24,7 @@ from dmgplan.balance.solvers import SolverResult, solve, solve_all
 from dmgplan.balance.tiebreak import TieSlack, _sliding, least_sliding_within_slack, pair_error_matrices
 from dmgplan.balance.weights import BalanceWeights
 from dmgplan.core import schemas
+from dmgplan.dmg.assumed import recorded_assumed
 from dmgplan.dmg.graph import DMG
 from dmgplan.dmg.objects import object_obstacle
 from dmgplan.dmg.overlay import ObstacleSet
@@ -56,7 +57,8 @@ def provenance(tray: Tray, dmg: DMG, identity: str | None = None) -> dict[str, A
                  "mass_kg": tray.config.mass, "com": tray.com.tolist(),
                  **({"assumed": list(tray.config.assumed)} if tray.config.assumed else {})},
         "dmg": {"identity": dmg.identity() if identity is None else identity, "nodes": dmg.n_nodes, "edges": dmg.n_edges,
-                "step_m": res.step_m, "angle_step_rad": res.angle_step_rad},
+                "step_m": res.step_m, "angle_step_rad": res.angle_step_rad,
+                **({"assumed": said} if (said := recorded_assumed(dmg.meta)) else {})},
     }
 
 

@@ -94,3 +94,36 @@ def test_a_box_without_a_mass_is_said(tmp_path):
                        *COARSE, "-o", tmp_path / "p.json")
     assert code == 0, err
     assert "box1 weigh(s) 0 kg" in err
+
+
+def test_a_dmg_records_what_its_build_assumed(plates):
+    """build on a bare mesh: the DMG lists every assumed default, info shows it, a plan on it carries it."""
+    code, _, err = run("build", plates / "plate_mm.stl", "--units", "mm", "--angle-step", 20, "-o", plates / "d.json")
+    assert code == 0, err
+    said = [x for x in err.splitlines() if "assumed" in x]
+    assert len(said) == 1 and "DMG step: 5 mm (none given)" in said[0] and "angle step" not in said[0]
+    assumed = json.loads((plates / "d.json").read_text())["tray"]["assumed"]
+    assert assumed[0] == "gripper: yumi (none given)" and assumed[-1] == "DMG step: 5 mm (none given)"
+    assert any("0.972 kg" in a for a in assumed) and any("4.90 N" in a for a in assumed) and len(assumed) == 6
+    code, out, _ = run("info", plates / "d.json")
+    assert code == 0
+    lines = out.splitlines()
+    first = next(i for i, x in enumerate(lines) if x.startswith("assumed "))
+    assert [x.strip() for x in lines[first:first + 6]] == ["assumed     " + assumed[0], *assumed[1:]]
+    code, out, _ = run("info", plates / "d.json", "--json")
+    assert json.loads(out)["assumed"] == assumed
+    code, _, err = run("balance", "--dmg", plates / "d.json", "--com", 0.01, 0.0, "-o", plates / "p.json")
+    assert code == 0, err
+    assert "assumed gripper: yumi" in err
+    plan = json.loads((plates / "p.json").read_text())
+    assert plan["dmg"]["assumed"] == assumed
+    code, _, err = run("validate", plates / "p.json", plates / "d.json")
+    assert code == 0, err
+
+
+def test_a_dmg_of_a_full_yaml_assumes_nothing(tmp_path):
+    code, _, err = run("build", "paper_tray", *COARSE, "-o", tmp_path / "d.json")
+    assert code == 0 and "assumed" not in err
+    assert "assumed" not in json.loads((tmp_path / "d.json").read_text())["tray"]
+    code, out, _ = run("info", tmp_path / "d.json")
+    assert "assumed" not in out

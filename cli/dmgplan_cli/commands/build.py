@@ -10,7 +10,7 @@ import typer
 
 from .. import options as opt
 from .. import params as P
-from ..common import emit_json, err, handle_errors, progress_callback, quiet_level, setup_logging
+from ..common import emit_json, err, handle_errors, later, progress_callback, quiet_level, setup_logging
 from ..multivalue import numbers_command
 
 
@@ -60,17 +60,20 @@ def register(app: typer.Typer) -> None:
         """
         quiet = quiet_level(quiet)
         setup_logging(quiet)
+        from dmgplan.dmg.assumed import build_resolution
         from dmgplan.dmg.build import build_dmg
 
-        step_m, angle_rad = opt.resolution(step, angle_step)
+        step_given, angle_given = opt.resolution(step, angle_step)
         slide_mm = opt.length_mm(slide_step, "--slide-step")
-        t = opt.load_tray(opt.tray_ref(tray, tray_opt), units, scale, quiet, gripper)
-        step_m = step_m if step_m is not None else t.config.dmg.get("step", 0.005)
-        angle_rad = angle_rad if angle_rad is not None else t.config.dmg.get("angle_step", math.radians(5.0))
+        t = opt.load_tray(opt.tray_ref(tray, tray_opt), units, scale, True, gripper)
+        res = build_resolution(t.config, step_given, angle_given)
+        step_m, angle_rad = res.step, res.angle_step
+        if (t.config.assumed or res.assumed) and not quiet:
+            later(f"dmgplan: {t.name}: assumed " + "; ".join([*t.config.assumed, *res.assumed]))
         dest = out if out is not None else _default_out(t.name)
         cb, close = progress_callback(not (quiet or no_progress), f"building the DMG of {t.name}", "points")
         try:
-            dmg = build_dmg(t, step=step_m, angle_step=angle_rad, smooth_angle=math.radians(smooth_angle),
+            dmg = build_dmg(t, step=step_given, angle_step=angle_given, smooth_angle=math.radians(smooth_angle),
                             slide_step=slide_mm / 1000.0, rotation_weight=rotation_weight, progress=cb)
         finally:
             close()

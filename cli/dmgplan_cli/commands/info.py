@@ -45,6 +45,8 @@ def format_summary(s: dict[str, Any], max_components: int = 20) -> str:
         g = s["gripper"]
         lines.append(f"gripper     {g['name']}: max opening {_mm(g['max_opening_m'])}, finger {_mm(g['finger_length_m'])}, "
                      f"{g['boxes']} boxes")
+    for i, said in enumerate(s.get("assumed") or []):
+        lines.append(("assumed     " if i == 0 else "            ") + said)
     r = [f"step {_mm(res['step_m'])}"]
     if res.get("angle_step_deg") is not None:
         r.append(f"angle step {res['angle_step_deg']:g} deg ({res.get('angle_samples') or '?'} angles)")
