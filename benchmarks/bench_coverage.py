@@ -24,7 +24,10 @@ import numpy as np
 CHI2_2_95 = 5.991464547107979
 
 
-def _run(tray, n, preset, moved: bool, seed: int):
+def coverage(tray, n: int, preset: str, moved: bool, seed: int) -> dict:
+    """Coverage of ``n`` simulated logs estimated with a noise preset: ``inside_95`` (fraction),
+    ``mean_nees``, ``median_axis_m`` (2-sigma semi-axis), ``median_error_m``, ``changes`` (load changes
+    found), ``seconds`` (wall time of the estimates)."""
     from dmgplan.estimation.com import estimate_from_log
     from dmgplan.estimation.ftlog import make_log
     from dmgplan.estimation.noise import noise_preset
@@ -55,8 +58,16 @@ def _run(tray, n, preset, moved: bool, seed: int):
         errs.append(float(np.linalg.norm(e)))
     dt = time.perf_counter() - t0
     nees = np.array(nees)
-    return (f"| {preset} | {'moved' if moved else 'static'} | {np.mean(nees <= CHI2_2_95):.1%} | {np.mean(nees):.3g} | "
-            f"{statistics.median(axes) * 1e3:.3g} | {statistics.median(errs) * 1e3:.3g} | {changes} | {dt / n * 1e3:.0f} |")
+    return {"inside_95": float(np.mean(nees <= CHI2_2_95)), "mean_nees": float(np.mean(nees)),
+            "median_axis_m": statistics.median(axes), "median_error_m": statistics.median(errs), "changes": changes,
+            "seconds": dt}
+
+
+def _run(tray, n, preset, moved: bool, seed: int) -> str:
+    c = coverage(tray, n, preset, moved, seed)
+    return (f"| {preset} | {'moved' if moved else 'static'} | {c['inside_95']:.1%} | {c['mean_nees']:.3g} | "
+            f"{c['median_axis_m'] * 1e3:.3g} | {c['median_error_m'] * 1e3:.3g} | {c['changes']} | "
+            f"{c['seconds'] / n * 1e3:.0f} |")
 
 
 def main(argv=None) -> int:

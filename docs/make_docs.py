@@ -10,7 +10,7 @@ Usage::
 A page ``docs/NAME.md`` is generated from ``docs/NAME.template.md`` (the names are :data:`PAGES`);
 edit the template, never the page. In a template:
 
-- a fenced block opened with ```` ```console run ```` is run: each ``$ dmgplan ARGS`` line runs in the
+- a fenced block opened with ```` ```console run ```` (indented or not) is run: each ``$ dmgplan ARGS`` line runs in the
   page's scratch folder (through the CLI, in-process), in order, and the lines under it become its
   real output (stderr; stdout too, cut after :data:`STDOUT_LINES` lines, or ``#stdout N`` at the end
   of the line to show N lines). A command that exits with a code other than 0 must say so with
@@ -22,7 +22,7 @@ edit the template, never the page. In a template:
 - ``{{= EXPR}}`` or ``{{= EXPR | FORMAT}}``: the value of a Python expression, formatted
   (``format(value, FORMAT)``), computed once every command of the page has run. It sees ``J(file)`` (a JSON document of the scratch folder),
   ``JL(file)`` (a JSONL file's documents), ``C("module:NAME")`` (a constant of the code, for
-  defaults), ``page_dir`` (the scratch folder), ``np``, ``math``, ``json``, ``mm(v)`` (metres as ``"12.3"`` mm strings of a vector) and
+  defaults), ``page_dir`` (the scratch folder), ``root`` (the checkout), ``np``, ``math``, ``json``, ``mm(v)`` (metres as ``"12.3"`` mm strings of a vector) and
   ``dist_mm(a, b)``;
 - ``{{measured_on}}``: the line naming the machine and date the page's timings were measured on.
 
@@ -55,17 +55,17 @@ sys.path.insert(0, str(HERE))
 
 import make_figures as mf  # noqa: E402  (the tutorial's generator: its runner, timing mask and drift)
 
-PAGES = ("plan",)
+PAGES = ("plan", "estimation")
 """Pages generated from ``docs/<name>.template.md``."""
 
 STDOUT_LINES = 12
 """Lines of a command's stdout a page shows by default."""
 
-LONG_LINE = 220
+LONG_LINE = 400
 """Characters of one output line a page shows (longer lines end in ``...``)."""
 
 _DIRECTIVE = re.compile(r"(?P<write>^<!-- write (?P<file>\S+)\n(?P<body>.*?)^-->\n)|(?P<run>^<!-- run (?P<args>.+?) -->\n)"
-                        r"|(?P<block>^```console run\n(?P<lines>.*?)^```$)|(?P<value>\{\{=\s*(?P<expr>.+?)\s*\}\})"
+                        r"|(?P<block>^(?P<indent> *)```console run\n(?P<lines>.*?)^(?P=indent)```$)|(?P<value>\{\{=\s*(?P<expr>.+?)\s*\}\})"
                         r"|(?P<measured>\{\{measured_on\}\})|(?P<py>^<!-- py\n(?P<code>.*?)^-->\n)", re.S | re.M)
 _EXITS = re.compile(r"\s*#exits\s+(\d+)\s*$")
 _STDOUT = re.compile(r"\s*#stdout\s+(\d+)\s*$")
@@ -89,7 +89,7 @@ class Page:
         self.runner = mf.Runner(work)
         self._json: dict[str, object] = {}
         self.env = {"J": self.json, "JL": self.jsonl, "C": constant, "np": np, "math": math, "json": json,
-                    "mm": mm, "dist_mm": dist_mm, "page_dir": work}
+                    "mm": mm, "dist_mm": dist_mm, "page_dir": work, "root": ROOT}
 
     def json(self, name: str):
         """A JSON document of the scratch folder (read once after each run)."""
@@ -172,7 +172,9 @@ def render(name: str, template: str, work: Path) -> str:
             page.invoke(m.group("args").removeprefix("dmgplan "))
             return ""
         if m.group("block"):
-            return page.console(m.group("lines"))
+            pad = m.group("indent")
+            body = "\n".join(x[len(pad):] if x.startswith(pad) else x for x in m.group("lines").splitlines())
+            return "\n".join(pad + x if x else x for x in page.console(body).splitlines())
         if m.group("measured"):
             return measured_on()
         if m.group("py"):
