@@ -22,7 +22,7 @@ edit the template, never the page. In a template:
 - ``{{= EXPR}}`` or ``{{= EXPR | FORMAT}}``: the value of a Python expression, formatted
   (``format(value, FORMAT)``), computed once every command of the page has run. It sees ``J(file)`` (a JSON document of the scratch folder),
   ``JL(file)`` (a JSONL file's documents), ``C("module:NAME")`` (a constant of the code, for
-  defaults), ``page_dir`` (the scratch folder), ``root`` (the checkout), ``np``, ``math``, ``json``, ``mm(v)`` (metres as ``"12.3"`` mm strings of a vector) and
+  defaults), ``page_dir`` (the scratch folder), ``root`` (the checkout), ``page_run(ARGS)`` (runs ``dmgplan ARGS``), ``np``, ``math``, ``json``, ``mm(v)`` (metres as ``"12.3"`` mm strings of a vector) and
   ``dist_mm(a, b)``;
 - ``{{measured_on}}``: the line naming the machine and date the page's timings were measured on.
 
@@ -55,7 +55,7 @@ sys.path.insert(0, str(HERE))
 
 import make_figures as mf  # noqa: E402  (the tutorial's generator: its runner, timing mask and drift)
 
-PAGES = ("plan", "estimation")
+PAGES = ("plan", "estimation", "robot")
 """Pages generated from ``docs/<name>.template.md``."""
 
 STDOUT_LINES = 12
@@ -89,7 +89,8 @@ class Page:
         self.runner = mf.Runner(work)
         self._json: dict[str, object] = {}
         self.env = {"J": self.json, "JL": self.jsonl, "C": constant, "np": np, "math": math, "json": json,
-                    "mm": mm, "dist_mm": dist_mm, "page_dir": work, "root": ROOT}
+                    "mm": mm, "dist_mm": dist_mm, "page_dir": work, "root": ROOT,
+                    "page_run": lambda line: self.invoke(line)}
 
     def json(self, name: str):
         """A JSON document of the scratch folder (read once after each run)."""
