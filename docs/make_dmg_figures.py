@@ -87,6 +87,19 @@ def figure(name: str, tray, dmg):
     return fig
 
 
+def table_row(name: str, tray, dmg) -> str:
+    """The row of docs/dmg.md's table of the object ``name``: faces, nodes, edges, components and, per
+    component, its nodes, mean normal and pinch widths."""
+    parts = []
+    for c in sorted(set(dmg.component.tolist())):
+        sel = dmg.component == c
+        n = dmg.normals[sel].mean(axis=0)
+        w = dmg.widths[sel] * 1e3
+        parts.append(f"{int(sel.sum())}, ({n[0]:+.2f}, {n[1]:+.2f}, {n[2]:+.2f}), {w.min():.2f}-{w.max():.2f} mm")
+    return (f"| {SHAPES[name]} | {len(tray.mesh.mesh.faces)} | {dmg.n_nodes} | {dmg.n_edges} | "
+            f"{dmg.n_components()} | {'; '.join(parts)} |")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=HERE / "figures", help="folder of the PNGs (default docs/figures)")
@@ -103,15 +116,7 @@ def main(argv: list[str] | None = None) -> int:
             tray = tray_for(name, Path(tmp))
             dmg = build_dmg(tray, 0.005, math.radians(5))
             viz.save_png(figure(name, tray, dmg), args.out / f"dmg_{name}.png")
-            parts = []
-            for c in sorted(set(dmg.component.tolist())):
-                sel = dmg.component == c
-                n = dmg.normals[sel].mean(axis=0)
-                w = dmg.widths[sel] * 1e3
-                parts.append(f"{int(sel.sum())}, ({n[0]:+.2f}, {n[1]:+.2f}, {n[2]:+.2f}), "
-                             f"{w.min():.2f}-{w.max():.2f} mm")
-            print(f"| {SHAPES[name]} | {len(tray.mesh.mesh.faces)} | {dmg.n_nodes} | {dmg.n_edges} | "
-                  f"{dmg.n_components()} | {'; '.join(parts)} |", flush=True)
+            print(table_row(name, tray, dmg), flush=True)
     return 0
 
 
