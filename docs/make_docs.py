@@ -7,8 +7,8 @@ Usage::
     python docs/make_docs.py --check          # fresh runs must give the committed pages' numbers
     python docs/make_docs.py --check --only plan
 
-A page ``docs/NAME.md`` is generated from ``docs/NAME.template.md`` (the names are :data:`PAGES`);
-edit the template, never the page. In a template:
+A page ``docs/NAME.md`` is generated from ``docs/NAME.template.md`` (the names are :data:`PAGES`;
+``docs/README.template.md`` gives the checkout's README.md); edit the template, never the page. In a template:
 
 - a fenced block opened with ```` ```console run ```` (indented or not) is run: each ``$ dmgplan ARGS`` line runs in the
   page's scratch folder (through the CLI, in-process), in order, and the lines under it become its
@@ -55,8 +55,15 @@ sys.path.insert(0, str(HERE))
 
 import make_figures as mf  # noqa: E402  (the tutorial's generator: its runner, timing mask and drift)
 
-PAGES = ("plan", "estimation", "robot", "dmg", "gaits")
-"""Pages generated from ``docs/<name>.template.md``."""
+PAGES = ("plan", "estimation", "robot", "dmg", "gaits", "README")
+"""Pages generated from ``docs/<name>.template.md``: ``docs/<name>.md``, and the checkout's README.md."""
+
+
+def page_path(name: str, folder: Path | None = None) -> Path:
+    """Where page ``name`` is written: ``<folder>/<name>.md`` (README.md in the checkout's root by default)."""
+    if folder is None:
+        folder = ROOT if name == "README" else HERE
+    return folder / f"{name}.md"
 
 STDOUT_LINES = 12
 """Lines of a command's stdout a page shows by default."""
@@ -203,8 +210,8 @@ def _scratch(base: Path, name: str) -> Path:
     return work
 
 
-def generate(names, out: Path) -> dict[str, float]:
-    """Write ``out/<name>.md`` for each page name; returns the seconds each took."""
+def generate(names, out: Path | None = None) -> dict[str, float]:
+    """Write each page (:func:`page_path` in ``out``, or in place); returns the seconds each took."""
     took = {}
     with tempfile.TemporaryDirectory(prefix="dmgplan-docs-") as tmp:
         old = os.environ.get("DMGPLAN_CACHE")
@@ -216,7 +223,7 @@ def generate(names, out: Path) -> dict[str, float]:
                 text = render(name, (HERE / f"{name}.template.md").read_text(), _scratch(Path(tmp), name))
                 from dmgplan.core.jsonio import atomic_write
 
-                atomic_write(out / f"{name}.md", text)
+                atomic_write(page_path(name, out), text)
                 took[name] = time.perf_counter() - t0
         finally:
             if old is None:
@@ -232,13 +239,13 @@ def check(names) -> int:
     with tempfile.TemporaryDirectory(prefix="dmgplan-docs-check-") as tmp:
         generate(names, Path(tmp))
         for name in names:
-            diff = mf.drift((HERE / f"{name}.md").read_text(), (Path(tmp) / f"{name}.md").read_text())
+            diff = mf.drift(page_path(name).read_text(), page_path(name, Path(tmp)).read_text())
             if diff:
                 bad = 1
-                print(f"make_docs: docs/{name}.md differs from a fresh run (timings aside); run "
+                print(f"make_docs: {page_path(name).relative_to(ROOT)} differs from a fresh run (timings aside); run "
                       "`python docs/make_docs.py` and commit the result:\n" + "\n".join(diff[:60]))
             else:
-                print(f"make_docs: docs/{name}.md matches a fresh run (timings aside)")
+                print(f"make_docs: {page_path(name).relative_to(ROOT)} matches a fresh run (timings aside)")
     return bad
 
 
@@ -257,8 +264,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.check:
         return max(check(names), mf.check() if tutorial else 0)
     t0 = time.perf_counter()
-    for name, s in generate(names, HERE).items():
-        print(f"make_docs: wrote docs/{name}.md in {s:.1f} s")
+    for name, s in generate(names).items():
+        print(f"make_docs: wrote {page_path(name).relative_to(ROOT)} in {s:.1f} s")
     if tutorial:
         mf.main([])
     print(f"make_docs: done in {time.perf_counter() - t0:.1f} s")
