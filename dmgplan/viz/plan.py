@@ -14,9 +14,9 @@ from dmgplan.core.schemas import GAIT as GAIT_SCHEMA
 from dmgplan.geometry.frames import gripper_rotation
 from dmgplan.io.documents import plan_view
 from dmgplan.planning.result import ResultDocument
+from dmgplan.viz.badges import add_badge, keep_clear
 from dmgplan.viz.theme import (
     GRIPPER_COLORS,
-    LABEL_OFFSETS,
     PENALISED_COLOR,
     new_figure,
     style,
@@ -27,7 +27,7 @@ from dmgplan.viz.tray import draw_tray, top_view
 
 
 BADGE_FRACTIONS = (0.5, 0.25, 0.75, 0.375, 0.625)
-"""Where along its path a run's number sits, by how many runs of the same gripper came before."""
+"""Where along its path a run's number points, by how many runs of the same gripper came before."""
 
 
 def gripper_footprint(tray, position, normal, angle: float, width: float = 0.0) -> list[np.ndarray]:
@@ -167,22 +167,20 @@ def _draw_paths(ax, plan: ResultDocument, max_paths_legend: int) -> None:
         lab = (f"{_ordinal(k)}: gripper {g} slides {length:.0f} mm ({len(P)} nodes)" if len(P) > 1
                else f"{_ordinal(k)}: gripper {g} stays (null path)")
         if k > max_paths_legend:
-            lab = f"... {len(plan['paths']) - max_paths_legend} more slides" if k == max_paths_legend + 1 else None
+            lab = f"... {len(plan.paths) - max_paths_legend} more runs" if k == max_paths_legend + 1 else None
         ax.plot(P[:, 0], P[:, 1], "-", color=GRIPPER_COLORS[g], lw=2.0, zorder=7, label=lab)
         if len(P) > 1:
             ax.annotate("", xy=P[-1, :2], xytext=P[-2, :2], zorder=8,
                         arrowprops=dict(arrowstyle="-|>", color=GRIPPER_COLORS[g], lw=1.5, mutation_scale=12))
         seen[g] = seen.get(g, -1) + 1
-        if len(P) > 2:  # a gripper's later runs put their badge further along (runs over one edge stay apart)
+        if len(P) > 2:  # a gripper's later runs anchor their badge further along (badges.py keeps them apart)
             frac = BADGE_FRACTIONS[seen[g] % len(BADGE_FRACTIONS)]
             mid = P[min(len(P) - 1, int(round(frac * (len(P) - 1)))), :2]
         elif len(P) > 1:
             mid = P[:2, :2].mean(axis=0)
         else:
             mid = P[0, :2]
-        ax.annotate(str(k), mid, xytext=LABEL_OFFSETS[seen[g] % len(LABEL_OFFSETS)], textcoords="offset points", fontsize=8, fontweight="bold",
-                    color="white", ha="center", va="center", zorder=9,
-                    bbox=dict(boxstyle="circle,pad=0.25", fc=GRIPPER_COLORS[g], ec="none"))
+        add_badge(ax, mid, str(k), GRIPPER_COLORS[g])
         nodes = list(path.get("nodes", []))
         pen = path.get("penalised_edges", [])
         for e in pen:
@@ -209,6 +207,7 @@ def _draw_grasps(ax, plan: ResultDocument, tray=None) -> None:
             col = GRIPPER_COLORS[g]
             ax.plot(p[0] * 1e3, p[1] * 1e3, marker=mk, ms=7, mfc=fill or col, mec=col, mew=1.5, ls="none", zorder=10,
                     label=f"{'start' if which == 'start' else 'target'} of gripper {g} (node {gr['node']})")
+            keep_clear(ax, (p[0] * 1e3, p[1] * 1e3), 5.0)
             if tray is not None:
                 width = 2.0 * float(np.dot(np.asarray(gr["position"]) - np.asarray(gr.get("grasp_point", gr["position"])),
                                            np.asarray(gr["normal"])))
@@ -229,6 +228,7 @@ def _draw_com(ax, plan: Mapping[str, Any]) -> None:
     c = np.asarray(plan["com"], float)
     ax.plot(c[0] * 1e3, c[1] * 1e3, marker="*", ms=13, color="black", mec="white", mew=0.8, ls="none", zorder=11,
             label=f"COM ({c[0] * 1e3:.1f}, {c[1] * 1e3:.1f}) mm")
+    keep_clear(ax, (c[0] * 1e3, c[1] * 1e3), 7.0)
 
 
 def plan_title(plan: Mapping[str, Any]) -> str:
@@ -236,7 +236,7 @@ def plan_title(plan: Mapping[str, Any]) -> str:
     w = plan.get("weights", {})
     b, a = plan.get("balance", {}).get("before", {}), plan.get("balance", {}).get("after", {})
     mode = w.get("mode", "?")
-    what = (f"gait of {len(plan['paths'])} runs, " if plan.get("schema") == GAIT_SCHEMA and "paths" in plan else "")
+    what = f"gait of {len(plan_view(plan).paths)} runs, " if plan.get("schema") == GAIT_SCHEMA else ""
     weights = (f"alpha={w.get('alpha', 0):g}, beta={w.get('beta', 0):g}, gamma={w.get('gamma', 0):g}, "
                f"d_min={w.get('d_min', 0) * 1e3:g} mm")
     line1 = f"{plan.get('tray', {}).get('name', 'tray')}: {what}{mode} balancing ({weights})"

@@ -23,7 +23,6 @@ DPI = 150
 """Resolution of every PNG written by this module."""
 
 
-LABEL_OFFSETS = [(-14, 8), (14, -10), (-14, -10), (14, 8)]
 
 STYLE: dict[str, Any] = {
     "font.family": "DejaVu Sans",
