@@ -609,9 +609,10 @@ def fill(template: str, values: dict[str, str]) -> str:
 
 
 TIMING = re.compile(r"(?:\bin|\btook|\bmedian|\bmean|time|expanded in|^build)\s+~?\d[\d.,]*\s*(?:s|ms)\b"
-                    r"|\b\d[\d.,]*\s*ms\b|\"[a-z_]*time_s\": [\d.e-]+|\b\d[\d.,]* s \(measured[^)]*\)|\bIK \d[\d.]* s\b")
+                    r"|\b\d[\d.,]*\s*ms\b|\"[a-z_]*time_s\": [\d.e-]+|\b\d[\d.,]* s \(measured[^)]*\)|\bIK \d[\d.]* s\b"
+                    r"|\b\d+ KiB(?=; open with: rerun)")
 """Timings: a number of seconds after "in", "took", "median", "time", ``info``'s "build", ``joints``' "IK", any
-milliseconds, a JSON ``*time_s`` value. They vary from run to run and machine to machine; the benchmarks regenerate them."""
+milliseconds, a JSON ``*time_s`` value; and a rerun recording's size (it holds wall-clock stamps). They vary from run to run and machine to machine; the benchmarks regenerate them."""
 
 
 MEASURED_ON = "Timings on this page were measured on"
