@@ -44,6 +44,12 @@ def dmg_to_dict(dmg) -> dict[str, Any]:
         if np.isfinite(dmg.edge_angles[i]):
             ed["angle"] = float(dmg.edge_angles[i])
         edges.append(ed)
+    return {**dmg_head(dmg), "nodes": nodes, "edges": edges}
+
+
+def dmg_head(dmg) -> dict[str, Any]:
+    """Everything of :func:`dmg_to_dict` but the nodes and edges (schema, tray, resolution, gripper,
+    build, components); a copy, never the DMG's own meta."""
     meta = copy.deepcopy(dmg.meta)
     return {
         "schema": SCHEMA,
@@ -52,8 +58,6 @@ def dmg_to_dict(dmg) -> dict[str, Any]:
         "gripper": meta.get("gripper", {}),
         "build": meta.get("build", {}),
         "components": dmg.components_summary(),
-        "nodes": nodes,
-        "edges": edges,
     }
 
 

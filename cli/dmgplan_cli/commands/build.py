@@ -10,7 +10,7 @@ import typer
 
 from .. import options as opt
 from .. import params as P
-from ..common import emit_json, err, handle_errors, progress_callback, quiet_level, setup_logging
+from ..common import emit_text, err, handle_errors, progress_callback, quiet_level, setup_logging
 from ..multivalue import numbers_command
 
 
@@ -61,6 +61,7 @@ def register(app: typer.Typer) -> None:
         quiet = quiet_level(quiet)
         setup_logging(quiet)
         from dmgplan.dmg.build import build_dmg
+        from dmgplan.dmg.compact import dmg_compact_json
 
         step_m, angle_rad = opt.resolution(step, angle_step)
         slide_mm = opt.length_mm(slide_step, "--slide-step")
@@ -74,7 +75,7 @@ def register(app: typer.Typer) -> None:
                             slide_step=slide_mm / 1000.0, rotation_weight=rotation_weight, progress=cb)
         finally:
             close()
-        emit_json(dmg.to_dict(), dest)
+        emit_text(dmg_compact_json(dmg) + "\n", dest)  # the bytes of emit_json(dmg.to_dict(), dest)
         if not quiet:
             where = "stdout" if str(dest) == "-" else str(dest)
             b = dmg.meta.get("build", {})
