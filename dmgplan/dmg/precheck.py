@@ -179,7 +179,24 @@ class _Boxes:
 
 
 def pair_verdicts(part: SolidPart, boxes: _Boxes, margin: float) -> np.ndarray:
-    """Verdicts of oriented boxes against one part -> int8 (M,): :data:`FREE`, :data:`HIT`, :data:`UNKNOWN`."""
+    """Verdicts of oriented boxes against one part -> int8 (M,): :data:`FREE`, :data:`HIT`, :data:`UNKNOWN`.
+
+    A part that is a union of axis-aligned boxes decides most boxes by those
+    (:meth:`dmgplan.geometry.cuboids.CuboidUnion.verdicts`); the rest, and every other part, by
+    its surface's witnesses and outer bounds.
+    """
+    if part.cuboids is None:
+        return _surface_verdicts(part, boxes, margin)
+    apart, cross = part.cuboids.verdicts(boxes.c, boxes.u, boxes.h, margin)
+    out = np.where(apart, FREE, np.where(cross, HIT, UNKNOWN)).astype(np.int8)
+    rest = np.flatnonzero(out == UNKNOWN)
+    if len(rest):
+        out[rest] = _surface_verdicts(part, boxes.take(rest), margin)
+    return out
+
+
+def _surface_verdicts(part: SolidPart, boxes: _Boxes, margin: float) -> np.ndarray:
+    """:func:`pair_verdicts` by the part's surface: witnesses, columns and walls, outer bound, crossings."""
     out = np.full(len(boxes), UNKNOWN, dtype=np.int8)
     todo = np.arange(len(boxes))
     if part.crossings is not None:  # a terraced part's witnesses, columns and walls first

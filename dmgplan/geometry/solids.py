@@ -33,6 +33,7 @@ from functools import cached_property
 import numpy as np
 
 from dmgplan.geometry.crossings import CrossingIndex
+from dmgplan.geometry.cuboids import CuboidUnion
 from dmgplan.geometry.kernels import winding_numbers
 
 MAX_HULL_DIRECTIONS = 4096
@@ -79,6 +80,9 @@ class SolidPart:
         The vertices whose extremes bound the part (its own).
     crossings : CrossingIndex or None
         The vertical-ray inside test of a part that is neither convex nor star-shaped.
+    cuboids : CuboidUnion or None
+        Such a part as an exact union of axis-aligned boxes, when it is terraced with axis-aligned
+        walls (:mod:`dmgplan.geometry.cuboids`).
     """
 
     lo: np.ndarray
@@ -96,6 +100,7 @@ class SolidPart:
     hull_min: np.ndarray
     hull_vertices: np.ndarray
     crossings: CrossingIndex | None = None
+    cuboids: CuboidUnion | None = None
 
     @cached_property
     def hull_lo(self) -> np.ndarray:
@@ -140,7 +145,9 @@ class SolidPart:
                 pieces = (np.zeros((0, 3)), np.zeros(0), np.zeros((0, 4), int), np.zeros((0, 4)))
         lo, hi = (tri.reshape(-1, 3).min(axis=0), tri.reshape(-1, 3).max(axis=0)) if bounds is None else \
             (np.asarray(bounds[0], dtype=float), np.asarray(bounds[1], dtype=float))
-        return cls(lo, hi, tri, verts, edges, kind, *pieces, *hull, CrossingIndex(tri) if kind == "crossing" else None)
+        crossings = CrossingIndex(tri) if kind == "crossing" else None
+        cuboids = None if crossings is None else CuboidUnion.of(crossings, _volume(tri))
+        return cls(lo, hi, tri, verts, edges, kind, *pieces, *hull, crossings, cuboids)
 
     def _in_box(self, pts: np.ndarray) -> np.ndarray:
         """Indices of the points (N, 3) in the box ``lo..hi``."""
@@ -256,6 +263,11 @@ def _chunked(fn, planes: int, x, y, z, budget: int = 4_000_000) -> np.ndarray:
     if len(x) <= step:
         return fn(x, y, z)
     return np.concatenate([fn(x[s : s + step], y[s : s + step], z[s : s + step]) for s in range(0, len(x), step)])
+
+
+def _volume(tri: np.ndarray) -> float:
+    """Volume (m^3) enclosed by a closed outward surface (T, 3, 3) (divergence theorem)."""
+    return float(np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum() / 6.0)
 
 
 def _offsets(n, d, x, y, z) -> np.ndarray:
