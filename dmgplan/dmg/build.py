@@ -283,9 +283,7 @@ def build_dmg(tray: Tray, step: float = 0.005, angle_step: float = math.radians(
             "check the gripper model (finger length, palm size) and the mesh units"
         )
     thetas = geom.thetas
-    masks = np.zeros((len(pt), k), dtype=bool)
-    for i in range(len(pt)):
-        masks[i, (np.arange(k) - first[i]) % k <= (last[i] - first[i]) % k] = True
+    masks = (np.arange(k)[None, :] - first[:, None]) % k <= ((last - first) % k)[:, None]  # each node's arc
     nodes = _Nodes(samples.points[pt], samples.normals[pt], samples.widths[pt], samples.region[pt], pt, masks,
                    first, last)
     checks = _SlideChecks(geom, tray_obj, solid, precheck, _SurfaceFollower(surface, step, max_width))
@@ -450,7 +448,8 @@ def _slides_collide(checks: _SlideChecks, nodes: _Nodes, uu, vv, kidx, d, slide_
     pos, nrm, wid = nodes.positions, nodes.normals, nodes.widths
     nint = np.maximum(np.ceil(d / slide_step - 1e-9).astype(int) - 1, 0)
     e_id = np.repeat(np.arange(len(uu)), nint)
-    s = (np.concatenate([np.arange(1, m + 1) / (m + 1) for m in nint]) if nint.sum() else np.zeros(0))
+    rank = np.arange(len(e_id)) - np.repeat(np.cumsum(nint) - nint, nint)  # 0 .. nint - 1 within each edge
+    s = (rank + 1).astype(float) / (nint[e_id] + 1)  # the interior fractions j / (nint + 1), j = 1 .. nint
     sp = pos[uu[e_id]] + s[:, None] * (pos[vv[e_id]] - pos[uu[e_id]])
     sn = nrm[uu[e_id]] + s[:, None] * (nrm[vv[e_id]] - nrm[uu[e_id]])
     sn /= np.linalg.norm(sn, axis=1, keepdims=True)
