@@ -28,7 +28,7 @@ import numpy as np
 from dmgplan.dmg import serial
 from dmgplan.errors import InfeasibleError, InputError
 from dmgplan.geometry.arcs import arc_length
-from dmgplan.geometry.vectors import row_norms
+from dmgplan.geometry.vectors import row_norms, sorted_unique
 
 DEFAULT_ANGLE_STEP = math.radians(5.0)
 """Angle step (rad) assumed for a DMG whose file records none."""
@@ -338,7 +338,7 @@ class DMG:
     def components_summary(self) -> list[dict[str, Any]]:
         """Per component: id, node count and mean normal."""
         out = []
-        for c in np.unique(self.component):
+        for c in sorted_unique(self.component):
             m = self.component == c
             nrm = self.normals[m].mean(axis=0)
             nrm = nrm / max(np.linalg.norm(nrm), 1e-12)

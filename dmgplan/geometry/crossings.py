@@ -36,6 +36,8 @@ from fractions import Fraction
 
 import numpy as np
 
+from dmgplan.geometry.vectors import sorted_unique
+
 _EPS = 2.0 ** -53
 ORIENT_BOUND = (3.0 + 16.0 * _EPS) * _EPS
 """Relative error bound of the floating-point ``orient2d`` determinant (Shewchuk's ``ccwerrboundA``):
@@ -179,7 +181,7 @@ class CrossingIndex:
         d = np.stack([np.sum((w[:, i] - w[:, j]) ** 2, axis=1) for i, j in ((0, 1), (1, 2), (2, 0))], axis=1)
         k = np.argmax(d, axis=1)
         a, b = w[np.arange(len(w)), k], w[np.arange(len(w)), (k + 1) % 3]
-        seg = np.unique(np.sort(np.stack([a, b], axis=1).view(np.complex128)[..., 0], axis=1), axis=0)
+        seg = sorted_unique(np.sort(np.stack([a, b], axis=1).view(np.complex128)[..., 0], axis=1), axis=0)
         self.walls = np.stack([seg.real, seg.imag], axis=-1).reshape(-1, 2, 2)  # (S, 2 ends, 2)
 
     # -- queries ------------------------------------------------------------------------------

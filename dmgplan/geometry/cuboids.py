@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dmgplan.geometry.crossings import CrossingIndex
+from dmgplan.geometry.vectors import sorted_unique
 
 MAX_CELLS = 40_000
 """Largest grid of distinct x and y (cells) decomposed; a finer part is left to other tests."""
@@ -86,7 +87,7 @@ class CuboidUnion:
         walls = tri[sigma == 0]
         if len(walls) and not np.all((np.ptp(walls[:, :, 0], axis=1) == 0) | (np.ptp(walls[:, :, 1], axis=1) == 0)):
             return None
-        xs, ys = np.unique(tri[:, :, 0]), np.unique(tri[:, :, 1])
+        xs, ys = sorted_unique(tri[:, :, 0]), sorted_unique(tri[:, :, 1])
         if len(xs) < 2 or len(ys) < 2 or (len(xs) - 1) * (len(ys) - 1) > MAX_CELLS:
             return None
         columns = _columns(index, xs, ys)

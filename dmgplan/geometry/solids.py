@@ -35,6 +35,7 @@ import numpy as np
 from dmgplan.geometry.crossings import CrossingIndex
 from dmgplan.geometry.cuboids import CuboidUnion
 from dmgplan.geometry.kernels import winding_numbers
+from dmgplan.geometry.vectors import sorted_unique
 
 MAX_HULL_DIRECTIONS = 4096
 """Parts with more distinct face normals bound themselves by slabs along 13 fixed directions
@@ -133,7 +134,7 @@ class SolidPart:
         """
         tri = np.ascontiguousarray(triangles, dtype=float).reshape(-1, 3, 3)
         verts, faces = _index_vertices(tri)
-        edges = np.unique(np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
+        edges = sorted_unique(np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
         hull = _hull(verts, tri)
         if planes is not None:
             n, d = (np.asarray(a, dtype=float) for a in planes)

@@ -5,6 +5,9 @@ The planner takes cross products of a few 3-vectors at a time, thousands of time
 checks). :func:`cross3` computes the same components with the same floating-point operations
 (``a1 b2 - a2 b1``, ``a2 b0 - a0 b2``, ``a0 b1 - a1 b0``: one product, one product, one
 difference each), so its results are bit-identical to :func:`numpy.cross`.
+
+:func:`sorted_unique` is :func:`numpy.unique` without its check for masked arrays, whose first use
+imports ``numpy.ma`` (some 30 ms of a command's start-up).
 """
 
 from __future__ import annotations
@@ -76,3 +79,13 @@ def unit_fractions(n: int) -> np.ndarray:
         if len(_FRACTIONS) < 4096:
             _FRACTIONS[n] = f
     return f
+
+
+def sorted_unique(a, axis: int | None = None) -> np.ndarray:
+    """The sorted distinct values (or rows, with ``axis``) of ``a``: ``numpy.unique(a, axis=axis)``.
+
+    Computed through :func:`numpy.unique`'s ``return_index`` path, which does not ask whether ``a``
+    is a masked array: that question imports ``numpy.ma`` on first use. The values are the same
+    (of equal values, such as -0.0 and 0.0, the first in a stable sort is kept).
+    """
+    return np.unique(a, axis=axis, return_index=True)[0]
