@@ -14,6 +14,9 @@ worktree add /tmp/main main``) from its source tree, alternating with this one s
 same load, and the last column says whether the two DMGs are the same (their nodes, edges, arcs and
 components as JSON, compared as bytes; the build's own counters and time left out).
 
+Both checkouts keep their compiled byte code in a private folder (``PYTHONPYCACHEPREFIX``, filled
+by one unmeasured run), as an installed package has it.
+
 Cases: the bundled trays; ``handle_tray`` (slots, rim, feet); ``fine_tray``, the paper tray cut into
 100,160 perturbed triangles (written by ``benchmarks/fine_tray.py`` into a temporary folder); and
 ``balance`` on a cached 2 mm DMG of the paper tray (whole process only). Run::
@@ -85,7 +88,8 @@ WORKER = textwrap.dedent(
     """
 )
 
-PREPARE = "import sys; from dmgplan.model.tray import Tray; m = Tray.load(sys.argv[1]).mesh; m.solids(); m.collision_triangles()"
+PREPARE = ("import sys; from dmgplan.model.tray import Tray; m = Tray.load(sys.argv[1]).mesh; m.solids(); "
+           "m.collision_triangles(); m.face_adjacency")
 
 RUN_CLI = ("import atexit, resource, sys; from dmgplan_cli.main import run; sys.argv[0] = 'dmgplan'; "
            "atexit.register(lambda: sys.stderr.write('\\nPEAK_KB %d\\n' % "
@@ -98,7 +102,13 @@ def kb_to_mb(kb: int) -> float:
 
 
 def _env(source: Path | None, cache: Path) -> dict:
-    env = dict(os.environ, DMGPLAN_CACHE=str(cache), DMGPLAN_DETERMINISTIC="1")
+    """The environment of one checkout's processes: its DMG cache, and its compiled byte code kept in
+    a folder beside that cache (``PYTHONPYCACHEPREFIX``), so that neither checkout recompiles its
+    modules in every process (an installed package has its byte code; an environment with
+    ``PYTHONDONTWRITEBYTECODE`` would otherwise charge the compilation to every run)."""
+    env = dict(os.environ, DMGPLAN_CACHE=str(cache), DMGPLAN_DETERMINISTIC="1",
+               PYTHONPYCACHEPREFIX=str(cache.parent / f"pycache-{cache.name}"))
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     if source is not None:  # another checkout, run from its source tree
         env["PYTHONPATH"] = os.pathsep.join([str(source), str(source / "cli")])
     else:
@@ -160,6 +170,9 @@ def main(argv: list[str] | None = None) -> int:
     fine = write_fine_tray(work / "fine")
     versions = [("this", None)] + ([("compare", args.compare.resolve())] if args.compare else [])
     caches = {name: work / f"cache-{name}" for name, _ in versions}
+    for name, src in versions:  # unmeasured: compiles each checkout's modules into its byte-code folder
+        run_cli(["build", "--step", "20", "--angle-step", "20", "--out", "warm.dmg.json", "--quiet"],
+                _env(src, caches[name]), work)
     rows = []
     for tray, step, angle, slow in CASES:
         if (slow and args.quick) or (args.only is not None and tray not in args.only):

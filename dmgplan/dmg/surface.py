@@ -287,7 +287,7 @@ def sample_contacts(mesh: TrayMesh, regions: list[Region], step: float, max_widt
             nrm = surface.normals_at(pts, fidx)
         if len(pts) == 0:
             continue
-        rim = point_segment_distance(pts, r.rim_a, r.rim_b)
+        rim = point_segment_distance(pts, r.rim_a, r.rim_b, within=reach + step if r.planar else None)
         ok = rim <= reach + step if r.planar else np.ones(len(pts), dtype=bool)
         pts, nrm, rim = pts[ok], nrm[ok], rim[ok]
         if len(pts) == 0:

@@ -225,7 +225,7 @@ def _ray_kernel(o, d, tri, chunk):
     return t_out, f_out
 
 
-def point_segment_distance(points, a, b, chunk: int = 20000) -> np.ndarray:
+def point_segment_distance(points, a, b, chunk: int = 20000, within: float | None = None) -> np.ndarray:
     """Distance from each point to the nearest of a set of segments, vectorised.
 
     Parameters
@@ -233,6 +233,11 @@ def point_segment_distance(points, a, b, chunk: int = 20000) -> np.ndarray:
     points : array_like, shape (N, 3)
     a, b : array_like, shape (M, 3)
         Segment end points.
+    within : float, optional
+        Only distances up to this (m) are asked for: the points go by blocks of neighbours, and a
+        block is compared only with the segments whose boxes come within ``within`` of its box.
+        A distance up to ``within`` is then the same number as without it; a larger one is
+        reported as some value larger than ``within`` (``inf`` when no segment is that near).
 
     Returns
     -------
@@ -244,15 +249,46 @@ def point_segment_distance(points, a, b, chunk: int = 20000) -> np.ndarray:
     b = np.asarray(b, dtype=float).reshape(-1, 3)
     if len(a) == 0:
         return np.full(len(p), np.inf)
+    if within is not None and len(p) > _NEAR_BLOCK:
+        return _near_segment_distance(p, a, b, float(within), chunk)
     ab = b - a
     nn = np.maximum(np.sum(ab * ab, axis=1), 1e-30)
     out = np.empty(len(p))
     step = max(1, chunk * 64 // len(a))
     for s in range(0, len(p), step):
-        q = p[s : s + step, None, :] - a[None]
-        t = np.clip(np.einsum("nmi,mi->nm", q, ab) / nn, 0.0, 1.0)
-        d = np.linalg.norm(q - t[..., None] * ab[None], axis=-1)
-        out[s : s + step] = d.min(axis=1)
+        out[s : s + step] = _segment_distance_block(p[s : s + step], a, ab, nn)
+    return out
+
+
+_NEAR_BLOCK = 256
+"""Points per block of :func:`point_segment_distance` with ``within``."""
+
+
+def _segment_distance_block(p, a, ab, nn) -> np.ndarray:
+    """Distances (n,) from points p (n, 3) to the nearest segment ``a + t ab`` (m, 3), ``nn = |ab|^2``."""
+    q = p[:, None, :] - a[None]
+    t = np.clip(np.einsum("nmi,mi->nm", q, ab) / nn, 0.0, 1.0)
+    return np.linalg.norm(q - t[..., None] * ab[None], axis=-1).min(axis=1)
+
+
+def _near_segment_distance(p, a, b, within: float, chunk: int) -> np.ndarray:
+    """:func:`point_segment_distance` with ``within``: blocks of points sorted along their longest
+    axis, each against the segments whose boxes come within ``within`` (grown by 1e-9 of the scene)."""
+    ab = b - a
+    nn = np.maximum(np.sum(ab * ab, axis=1), 1e-30)
+    s_lo, s_hi = np.minimum(a, b), np.maximum(a, b)
+    grow = within + 1e-9 * float(np.max(np.ptp(np.concatenate([p, a, b]), axis=0)))
+    order = np.argsort(p[:, int(np.argmax(np.ptp(p, axis=0)))], kind="stable")
+    out = np.full(len(p), np.inf)
+    for s in range(0, len(p), _NEAR_BLOCK):
+        idx = order[s : s + _NEAR_BLOCK]
+        lo, hi = p[idx].min(axis=0) - grow, p[idx].max(axis=0) + grow
+        near = np.flatnonzero(np.all((s_hi >= lo) & (s_lo <= hi), axis=1))
+        if len(near) == 0:
+            continue
+        step = max(1, chunk * 64 // len(near))
+        for k in range(0, len(idx), step):
+            out[idx[k : k + step]] = _segment_distance_block(p[idx[k : k + step]], a[near], ab[near], nn[near])
     return out
 
 

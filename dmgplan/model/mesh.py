@@ -135,8 +135,10 @@ class TrayMesh:
 
     @property
     def face_adjacency(self) -> np.ndarray:
-        """Pairs of faces sharing a (manifold) edge, shape (A, 2)."""
-        return self._cached("face_adjacency", lambda: tri_ops.face_adjacency(self.faces))
+        """Pairs of faces sharing a (manifold) edge, shape (A, 2) (kept with the prepared mesh: a
+        100,000-triangle mesh takes a third of a second to pair its edges)."""
+        return self._cached("face_adjacency", lambda: self._stored("face_adjacency",
+                                                                    lambda: tri_ops.face_adjacency(self.faces)))
 
     @property
     def face_adjacency_angles(self) -> np.ndarray:

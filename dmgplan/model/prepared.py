@@ -27,7 +27,8 @@ LOG = logging.getLogger("dmgplan")
 FORMAT = 1
 """Version of the entry layout; part of the key."""
 
-CODE = ("model/mesh.py", "model/meshfile.py", "model/topology.py", "model/prepared.py", "geometry/graphs.py")
+CODE = ("model/mesh.py", "model/meshfile.py", "model/topology.py", "model/prepared.py", "geometry/graphs.py",
+        "geometry/triangles.py")
 """The modules (relative to the package) whose code decides what an entry holds: their bytes are
 part of the key, so that an edited preparation never reads entries of the old one."""
 

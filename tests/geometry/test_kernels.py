@@ -151,6 +151,26 @@ def test_point_segment_distance_vs_rectangle_rim():
     assert np.allclose(point_segment_distance(p, a, b, chunk=3), expected, atol=1e-12)
 
 
+def test_point_segment_distance_within_a_threshold():
+    """With ``within``, distances up to it are those of the slab formula; the others exceed it."""
+    x0, x1, y0, y1 = -0.136, 0.164, -0.1, 0.1
+    rng = np.random.default_rng(SEED + 5)
+    # the rim cut into 400 short segments (the perturbed rim of a scanned plate)
+    t = np.linspace(0.0, 1.0, 101)[:-1]
+    corners = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]], float)
+    pts = np.concatenate([c0 + t[:, None] * (c1 - c0) for c0, c1 in zip(corners[:-1], corners[1:])])
+    a = np.column_stack([pts, np.zeros(len(pts))])
+    b = np.roll(a, -1, axis=0)
+    p = np.column_stack([rng.uniform(x0, x1, 3000), rng.uniform(y0, y1, 3000), np.zeros(3000)])
+    expected = np.minimum.reduce([p[:, 0] - x0, x1 - p[:, 0], p[:, 1] - y0, y1 - p[:, 1]])
+    got = point_segment_distance(p, a, b, within=0.04)
+    near = expected <= 0.04
+    assert 500 < near.sum() < 2900
+    assert np.allclose(got[near], expected[near], atol=1e-12)
+    assert np.all(got[~near] > 0.04)
+    assert np.array_equal(got[near], point_segment_distance(p, a, b)[near])  # the same numbers
+
+
 # ---------------------------------------------------------------------- 2-D point in triangles
 def test_points_in_triangles_2d():
     tris = np.array([[[0, 0], [1, 0], [0, 1]], [[2, 2], [3, 2], [2, 3]]], float)
