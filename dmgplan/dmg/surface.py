@@ -269,7 +269,6 @@ def sample_contacts(mesh: TrayMesh, regions: list[Region], step: float, max_widt
     -------
     ContactSamples
     """
-    tri = mesh.triangles
     fn = mesh.face_normals
     face_region = np.empty(len(mesh.faces), dtype=int)
     for r in regions:
@@ -278,21 +277,14 @@ def sample_contacts(mesh: TrayMesh, regions: list[Region], step: float, max_widt
     score = np.array([r.normal @ up for r in regions])
     out = {k: [] for k in ("points", "normals", "widths", "region", "rim_distance")}
     surface = surface if surface is not None else SmoothSurface(mesh, regions, up)
-    for r in regions:
-        if r.planar:
-            pts = lattice_points(mesh, r, step)
-            nrm = np.broadcast_to(r.normal, pts.shape).copy()
-        else:
-            pts, fidx = curved_points(mesh, r, step, surface.fits.get(r.index), seed)
-            nrm = surface.normals_at(pts, fidx)
-        if len(pts) == 0:
-            continue
-        rim = point_segment_distance(pts, r.rim_a, r.rim_b, within=reach + step if r.planar else None)
-        ok = rim <= reach + step if r.planar else np.ones(len(pts), dtype=bool)
-        pts, nrm, rim = pts[ok], nrm[ok], rim[ok]
-        if len(pts) == 0:
-            continue
-        t, f = ray_first_hit(pts - nrm * 1e-9, -nrm, tri, max_t=max_width)
+    kept = [c for r in regions if (c := _candidates(mesh, r, step, reach, surface, seed)) is not None]
+    if not kept:
+        return ContactSamples(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0, int), np.zeros(0))
+    # the opposite contacts of every region's points, in one cast
+    p_all, n_all = np.concatenate([k[1] for k in kept]), np.concatenate([k[2] for k in kept])
+    t_all, f_all = ray_first_hit(p_all - n_all * 1e-9, -n_all, mesh.triangles, max_t=max_width)
+    cut = np.cumsum([len(k[1]) for k in kept])[:-1]
+    for (r, pts, nrm, rim), t, f in zip(kept, np.split(t_all, cut), np.split(f_all, cut)):
         hit = f >= 0
         opp = np.zeros(len(pts), dtype=bool)
         opp[hit] = np.einsum("ij,ij->i", fn[f[hit]], nrm[hit]) < -0.5
@@ -310,3 +302,19 @@ def sample_contacts(mesh: TrayMesh, regions: list[Region], step: float, max_widt
     if not out["points"]:
         return ContactSamples(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0, int), np.zeros(0))
     return ContactSamples(*(np.concatenate(out[k]) for k in ("points", "normals", "widths", "region", "rim_distance")))
+
+
+def _candidates(mesh: TrayMesh, r: Region, step: float, reach: float, surface: SmoothSurface, seed: int):
+    """A region's sampled points within reach of its rim (planar regions; all of a curved one):
+    ``(region, points (P, 3), normals (P, 3), rim distances (P,))``, or None when there is none."""
+    if r.planar:
+        pts = lattice_points(mesh, r, step)
+        nrm = np.broadcast_to(r.normal, pts.shape).copy()
+    else:
+        pts, fidx = curved_points(mesh, r, step, surface.fits.get(r.index), seed)
+        nrm = surface.normals_at(pts, fidx)
+    if len(pts) == 0:
+        return None
+    rim = point_segment_distance(pts, r.rim_a, r.rim_b, within=reach + step if r.planar else None)
+    ok = rim <= reach + step if r.planar else np.ones(len(pts), dtype=bool)
+    return (r, pts[ok], nrm[ok], rim[ok]) if ok.any() else None
