@@ -12,9 +12,9 @@ the result against the part's volume and refuses (None) anything else.
 :meth:`CuboidUnion.verdicts` decides oriented boxes (gripper boxes) against the union, each
 verdict proved with a margin (m):
 
-- *apart*: for every piece whose bounding box comes within the margin, one of the 15 axes of the
-  box-box separating-axis test (the three coordinate axes, the box's three axes and their nine
-  cross products) separates the two by more than the margin. No point of the box is then within
+- *apart*: for every piece whose bounding box comes within the margin of the box's, one of the
+  other axes of the box-box separating-axis test (the box's three axes and their nine cross
+  products with the coordinate axes) separates the two by more than the margin. No point of the box is then within
   the margin of the material.
 - *crossing*: the box holds, at least the margin inside it, a point inside a piece by more than
   the margin (common to the box and the piece shrunk by twice the margin, found by alternating
@@ -140,10 +140,11 @@ class CuboidUnion:
         for j in range(3):
             near &= (c[j, :, None] - e[j, :, None] <= self.hi[None, :, j] + margin)
             near &= (c[j, :, None] + e[j, :, None] >= self.lo[None, :, j] - margin)
-        m, p = np.nonzero(near)
+        m, p = np.nonzero(near)  # pairs not separated along a coordinate axis
+        sep = _separated(c[:, m], u[:, :, m], h[:, m], self.lo[p], self.hi[p], margin)
+        m, p = m[~sep], p[~sep]  # a separated pair has no witness either: the box is beyond the margin
+        apart = np.bincount(m, minlength=M) == 0
         lo, hi = self.lo[p], self.hi[p]
-        sep = _separated(c[:, m], u[:, :, m], h[:, m], lo, hi, margin)
-        apart = np.bincount(m[~sep], minlength=M) == 0
         # witnesses: corners and face centres of each box shrunk by the margin
         hb = np.maximum(h - margin, 0.0)
         pts = c[None, :, m] + np.einsum("wi,jik->wjk", _WITNESSES, u[:, :, m] * hb[None, :, m])  # (W, 3, K)
@@ -154,7 +155,7 @@ class CuboidUnion:
             held &= (x >= lo[:, j] - margin) & (x <= hi[:, j] + margin)
             deep &= (x > lo[:, j] + 2 * margin) & (x < hi[:, j] - 2 * margin)
         inside = deep.any(axis=0)
-        todo = np.flatnonzero(~inside & ~sep)
+        todo = np.flatnonzero(~inside)
         if len(todo):
             k = m[todo]
             inside[todo] = _common_point(c[:, k], u[:, :, k], h[:, k], lo[todo] + 2 * margin, hi[todo] - 2 * margin,
@@ -241,16 +242,22 @@ def _merge(xs, ys, cols) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _separated(c, u, h, lo, hi, margin: float) -> np.ndarray:
-    """Pairs (box K, piece K) separated by more than ``margin`` along one of the 15 axes -> bool (K,)."""
+    """Pairs (box K, piece K) separated by more than ``margin`` along one of the box's axes or
+    their cross products with the coordinate axes -> bool (K,) (the coordinate axes themselves are
+    the caller's bounding-box test). The cross products are tried on the pairs the box's axes
+    leave."""
     pc, ph = (lo + hi).T / 2, (hi - lo).T / 2  # (3, K)
     t = pc - c  # (3, K)
-    sep = np.zeros(c.shape[1], dtype=bool)
     au = np.abs(u)
-    for j in range(3):  # the coordinate axes
-        sep |= np.abs(t[j]) - ph[j] - sum(au[j, i] * h[i] for i in range(3)) > margin
+    sep = np.zeros(c.shape[1], dtype=bool)
     for i in range(3):  # the box's axes
         sep |= np.abs(t[0] * u[0, i] + t[1] * u[1, i] + t[2] * u[2, i]) - h[i] - \
-            sum(au[j, i] * ph[j] for j in range(3)) > margin
+            (au[0, i] * ph[0] + au[1, i] * ph[1] + au[2, i] * ph[2]) > margin
+    rest = np.flatnonzero(~sep)
+    if len(rest) == 0:
+        return sep
+    t, u, au, h, ph = t[:, rest], u[:, :, rest], au[:, :, rest], h[:, rest], ph[:, rest]
+    cross = np.zeros(len(rest), dtype=bool)
     for j in range(3):  # e_j x u_i
         j1, j2 = (j + 1) % 3, (j + 2) % 3
         for i in range(3):
@@ -260,7 +267,8 @@ def _separated(c, u, h, lo, hi, margin: float) -> np.ndarray:
             proj = np.abs(-t[j1] * u[j2, i] + t[j2] * u[j1, i])
             r_piece = ph[j1] * au[j2, i] + ph[j2] * au[j1, i]
             r_box = h[i1] * au[j, i2] + h[i2] * au[j, i1]  # |a . u_l| = |u[j, m]| for {i, l, m} = {0, 1, 2}
-            sep |= (norm > _MIN_AXIS) & (proj - r_piece - r_box > margin * norm)
+            cross |= (norm > _MIN_AXIS) & (proj - r_piece - r_box > margin * norm)
+    sep[rest] = cross
     return sep
 
 
