@@ -3,8 +3,9 @@
 Targets must in the end be DMG nodes (docs/theory.md, Problem 1). Three solvers are offered:
 
 - ``grid`` (default): ``J`` of every pair (candidate node of gripper 1, candidate node of gripper 2),
-  evaluated vectorised (:func:`dmgplan.balance.cost.pair_grid`) -- the discrete global optimum over
-  the graph;
+  evaluated vectorised, with the pairs that bounds rule out skipped
+  (:func:`dmgplan.balance.pruning.pruned_grid`, the same pair as the full
+  :func:`dmgplan.balance.cost.pair_grid`) -- the discrete global optimum over the graph;
 - ``slsqp``: scipy's SLSQP from the start grasps, as in the paper (WB III-C.1), over the x, y of
   each grasp point (z fixed at the grasp plane), then snapped to the best DMG node pair among the
   ``k`` nearest candidates of each gripper;
@@ -22,8 +23,9 @@ from typing import Any, Literal, get_args
 
 import numpy as np
 
-from dmgplan.balance.cost import cost, pair_grid
+from dmgplan.balance.cost import cost
 from dmgplan.balance.problem import BalanceProblem
+from dmgplan.balance.pruning import pruned_grid
 from dmgplan.balance.weights import BalanceWeights
 from dmgplan.dmg.graph import DMG
 from dmgplan.errors import InfeasibleError, InputError
@@ -70,7 +72,8 @@ class SolverResult:
         grid's whatever SLSQP did; the message says whether the refinement converged.
     message : str
     pairs_evaluated : int
-        Node pairs whose cost was evaluated (grid and snapping).
+        Node pairs searched (grid and snapping): the grid's pairs are all of them, each evaluated
+        or ruled out by a bound that its cost cannot beat (:mod:`dmgplan.balance.pruning`).
     """
 
     name: str
@@ -88,7 +91,8 @@ class SolverResult:
     J_continuous: float = math.nan
     pairs_evaluated: int = 0
     pair_costs: np.ndarray | None = field(default=None, repr=False, compare=False)
-    """Cost matrix over the candidate pairs (n1, n2) when the grid computed it (not serialised)."""
+    """Cost matrix over the candidate pairs (n1, n2) when a solver computed it whole (not serialised;
+    the pruned grid does not)."""
 
     @property
     def nodes(self) -> tuple[int, int]:
@@ -150,13 +154,13 @@ def solve_grid(dmg: DMG, candidates1, candidates2, p_com, f_com, weights: Balanc
     c1, c2 = _as_candidates(candidates1, 1), _as_candidates(candidates2, 2)
     gp = dmg.grasp_points
     pc = np.asarray(p_com, dtype=float)
-    i, j, jmin, chunks, full = pair_grid(gp[c1], gp[c2], pc, weights, f_com)
+    i, j, jmin, chunks = pruned_grid(gp[c1], gp[c2], pc, weights, f_com)
     n1, n2 = int(c1[i]), int(c2[j])
     fe, te = _errors(gp[n1], gp[n2], pc, f_com)
     return SolverResult(
         "grid", gp[n1].copy(), gp[n2].copy(), n1, n2, jmin, fe, te, chunks, time.perf_counter() - t0,
         bool(math.isfinite(jmin)), f"discrete global optimum over {len(c1)} x {len(c2)} node pairs",
-        J_continuous=jmin, pairs_evaluated=len(c1) * len(c2), pair_costs=full,
+        J_continuous=jmin, pairs_evaluated=len(c1) * len(c2),
     )
 
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from dmgplan.balance.cost import pair_chunks, pair_cost_matrix, penalty
 from dmgplan.balance.problem import BalanceProblem
+from dmgplan.balance.pruning import pairs_within
 from dmgplan.errors import InfeasibleError, InputError
 from dmgplan.mechanics.wrench import pair_distances2, pair_geometry
 
@@ -118,6 +119,50 @@ def _sliding(A, B, s1, s2) -> np.ndarray:
     return np.minimum(d(A - s1, axis=1) + d(B - s2, axis=1), d(A - s2, axis=1) + d(B - s1, axis=1))
 
 
+def _least_sliding_full(problem: BalanceProblem, P1, P2, t_max: float, f_max: float, pen_opt: float,
+                        cov) -> tuple[tuple, int]:
+    """The least-sliding pair within the bounds over every pair, chunk by chunk: ((sliding, torque
+    error, row, column), number of pairs within)."""
+    w = problem.weights
+    gp = problem.dmg.grasp_points
+    s1, s2 = gp[problem.start[1]], gp[problem.start[2]]
+    best = (math.inf, math.inf, -1, -1)
+    count = 0
+    for sl in pair_chunks(len(P1), len(P2)):
+        t, f = pair_error_matrices(P1[sl], P2, problem.p_com, problem.f_com, cov)
+        ok = (t <= t_max) & (f <= f_max)
+        ii, jj = np.divmod(np.flatnonzero(ok), len(P2))
+        if w.gamma and len(ii):
+            keep = w.gamma * penalty(P2[jj] - P1[sl][ii], w) <= pen_opt + 1e-15
+            ii, jj = ii[keep], jj[keep]
+        if len(ii) == 0:
+            continue
+        count += len(ii)
+        s = _sliding(P1[sl][ii], P2[jj], s1, s2)
+        k = int(np.lexsort((t[ii, jj], s))[0])  # least sliding, then the better torque error, then the first
+        if (s[k], t[ii[k], jj[k]]) < best[:2]:
+            best = (float(s[k]), float(t[ii[k], jj[k]]), sl.start + int(ii[k]), int(jj[k]))
+    return best, count
+
+
+def _least_sliding_pruned(problem: BalanceProblem, P1, P2, t_max: float, f_max: float,
+                          pen_opt: float) -> tuple[tuple, int]:
+    """:func:`_least_sliding_full` at the COM (no covariance), with the pairs within the bounds from
+    :func:`dmgplan.balance.pruning.pairs_within` (the same pairs, errors and choice)."""
+    w = problem.weights
+    gp = problem.dmg.grasp_points
+    s1, s2 = gp[problem.start[1]], gp[problem.start[2]]
+    ii, jj, t = pairs_within(P1, P2, problem.p_com, problem.f_com, t_max, f_max, w)
+    if w.gamma and len(ii):
+        keep = w.gamma * penalty(P2[jj] - P1[ii], w) <= pen_opt + 1e-15
+        ii, jj, t = ii[keep], jj[keep], t[keep]
+    if len(ii) == 0:
+        return (math.inf, math.inf, -1, -1), 0
+    s = _sliding(P1[ii], P2[jj], s1, s2)
+    k = int(np.lexsort((t, s))[0])  # least sliding, then the better torque error, then the first (row-major)
+    return (float(s[k]), float(t[k]), int(ii[k]), int(jj[k])), len(ii)
+
+
 def least_sliding_within_slack(problem: BalanceProblem, optimum: tuple[int, int], slack: TieSlack = TieSlack(),
                                cov=None, pair_cost=None) -> TieChoice:
     """Among pairs balanced within ``slack`` of the optimum pair, the one needing the least sliding.
@@ -154,22 +199,11 @@ def least_sliding_within_slack(problem: BalanceProblem, optimum: tuple[int, int]
     if pair_cost is None:
         def pair_cost(A, B):
             return pair_cost_matrix(A, B, problem.p_com, w, problem.f_com)
-    best = (math.inf, math.inf, -1, -1)
-    count = 0
-    for sl in pair_chunks(len(c1), len(c2)):
-        t, f = pair_error_matrices(P1[sl], P2, problem.p_com, problem.f_com, cov)
-        ok = (t <= t_opt + slack.torque) & (f <= f_opt + slack.force)
-        ii, jj = np.divmod(np.flatnonzero(ok), len(c2))
-        if w.gamma and len(ii):
-            keep = w.gamma * penalty(P2[jj] - P1[sl][ii], w) <= pen_opt + 1e-15
-            ii, jj = ii[keep], jj[keep]
-        if len(ii) == 0:
-            continue
-        count += len(ii)
-        s = _sliding(P1[sl][ii], P2[jj], s1, s2)
-        k = int(np.lexsort((t[ii, jj], s))[0])  # least sliding, then the better torque error, then the first
-        if (s[k], t[ii[k], jj[k]]) < best[:2]:
-            best = (float(s[k]), float(t[ii[k], jj[k]]), sl.start + int(ii[k]), int(jj[k]))
+    t_max, f_max = t_opt + slack.torque, f_opt + slack.force
+    if cov is None:
+        best, count = _least_sliding_pruned(problem, P1, P2, t_max, f_max, pen_opt)
+    else:
+        best, count = _least_sliding_full(problem, P1, P2, t_max, f_max, pen_opt, cov)
     if best[2] < 0:
         raise InfeasibleError("no node pair is as balanced as the optimum pair; the optimum is not a candidate pair")
     n1, n2 = int(c1[best[2]]), int(c2[best[3]])
