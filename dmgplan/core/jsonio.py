@@ -14,6 +14,7 @@ writes them as 0.0, so that whole outputs can be compared byte for byte (docs/re
 from __future__ import annotations
 
 import json
+import json.encoder
 import math
 import os
 import stat
@@ -26,6 +27,8 @@ from typing import Any
 import numpy as np
 
 from dmgplan.errors import InputError
+
+_encode_str = json.encoder.encode_basestring_ascii
 
 FLOAT_DIGITS = 12
 """Significant digits kept for floats in JSON output."""
@@ -136,6 +139,104 @@ def _round(x: float) -> float:
     return r
 
 
+_TEXT: dict[float, str] = {}
+"""Memo of a float's JSON text once rounded (``repr(_round(x))``); cleared when large."""
+
+_KEYS: dict[str, str] = {}
+"""Memo of an object key's JSON text with its colon (``"key":``)."""
+
+
+def _float_text(x: float) -> str:
+    t = _TEXT.get(x)
+    if t is None:
+        t = repr(_round(x))
+        if len(_TEXT) > 200_000:
+            _TEXT.clear()
+        _TEXT[x] = t
+    return t
+
+
+def _key_text(k: str) -> str:
+    t = _KEYS.get(k)
+    if t is None:
+        t = _KEYS[k] = _encode_str(k) + ":"
+    return t
+
+
+def _text(obj: Any, zt: bool) -> str:
+    """``json.dumps(_clean(obj, zt), sort_keys=True, separators=(",", ":"), allow_nan=False)`` in one pass.
+
+    The plain types are written here (floats through :func:`_round` and a memo of their text,
+    keys sorted, strings escaped by :mod:`json`'s own ASCII escaper); anything else is cleaned by
+    :func:`_clean` and written by :func:`json.dumps`, so that every byte is theirs.
+    """
+    t = type(obj)
+    if t is float:
+        return _float_text(obj)
+    if t is dict:
+        return _dict_text(obj, zt)
+    if t is list or t is tuple:
+        return _list_text(obj, zt)
+    if t is str:
+        return _encode_str(obj)
+    if t is int:
+        return int.__repr__(obj)
+    if obj is None:
+        return "null"
+    if t is bool:
+        return "true" if obj else "false"
+    if isinstance(obj, Mapping) and not isinstance(obj, dict):  # a typed result (as _clean_other: its dict)
+        return _dict_text(dict(obj), zt)
+    if isinstance(obj, np.ndarray):
+        return _text(obj.tolist(), zt)
+    return _PLAIN(_clean(obj, zt))
+
+
+def _dict_text(obj: dict, zt: bool) -> str:
+    """:func:`_text` of a plain dict (the timing rule of :func:`_clean_dict`)."""
+    if not obj:
+        return "{}"
+    parts = []
+    for k in sorted(obj) if all(type(k) is str for k in obj) else ():
+        v = obj[k]
+        t = type(v)
+        if t is float:
+            r = "0.0" if zt and k.endswith("time_s") and _is_timing(k, v) else (
+                x if (x := _TEXT.get(v)) is not None else _float_text(v))
+        elif t is str:
+            r = _encode_str(v)
+        elif t is int:
+            r = "0.0" if zt and (k == "time_s" or k.endswith("_time_s")) else int.__repr__(v)
+        elif t is list or t is tuple:
+            r = _list_text(v, zt)
+        elif t is dict:
+            r = _dict_text(v, zt)
+        elif v is None:
+            r = "null"
+        elif t is bool:
+            r = "true" if v else "false"
+        elif zt and _is_timing(k, v):
+            r = "0.0"
+        else:
+            r = _text(v, zt)
+        parts.append(_key_text(k) + r)
+    if not parts:  # keys that are not all strings: cleaned (str keys) first, as _clean does
+        return _PLAIN(_clean_dict(obj, zt))
+    return "{" + ",".join(parts) + "}"
+
+
+def _list_text(obj, zt: bool) -> str:
+    """:func:`_text` of a plain list or tuple."""
+    get = _TEXT.get
+    return "[" + ",".join([(x if (x := get(v)) is not None else _float_text(v)) if type(v) is float else
+                           _list_text(v, zt) if type(v) is list else
+                           _dict_text(v, zt) if type(v) is dict else _text(v, zt) for v in obj]) + "]"
+
+
+def _PLAIN(cleaned: Any) -> str:
+    return json.dumps(cleaned, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
 def dumps(obj: Any, indent: int | None = None, deterministic: bool | None = None) -> str:
     """Encode ``obj`` as deterministic JSON (sorted keys, fixed float precision).
 
@@ -149,8 +250,10 @@ def dumps(obj: Any, indent: int | None = None, deterministic: bool | None = None
         Write timings (``time_s``, ``*_time_s``) as 0.0. Default: from the environment variable
         ``DMGPLAN_DETERMINISTIC=1`` (:func:`deterministic_env`).
     """
-    sep = (",", ": ") if indent is not None else (",", ":")
     zero_times = deterministic_env() if deterministic is None else bool(deterministic)
+    if indent is None:  # one line: written in one pass (_text), byte for byte json.dumps of _clean
+        return _text(obj, zero_times)
+    sep = (",", ": ")
     return json.dumps(_clean(obj, zero_times), sort_keys=True, indent=indent, separators=sep, allow_nan=False)
 
 
