@@ -26,15 +26,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dmgplan.balance.cost import _static_terms, pair_chunks
+from dmgplan.balance.cost import pair_chunks, pair_cost_matrix, pair_grid
 from dmgplan.balance.weights import BalanceWeights
 from dmgplan.mechanics.wrench import unit_direction
 
 BLOCK_SIZE = 8
 """Gripper-2 points per block (a cell is one gripper-1 point and one block)."""
 
-FIRST_CELLS = 0.02
-"""Fraction of the cells (smallest bound first, at least 16) evaluated before the others are bounded."""
+FIRST_CELLS = 0.01
+"""Fraction of the tiles (smallest bound first, at least 8) evaluated before the others are bounded."""
 
 ROUND_OFF = 1e-9
 """Margin of the bounds for round-off, relative to the squared size of the problem (see the module notes)."""
@@ -81,14 +81,15 @@ class Blocks:
 
 
 def _split(P: np.ndarray, idx: np.ndarray, size: int, out: list) -> None:
-    """Median splits of ``idx`` along the widest axis until each part has at most ``size`` points."""
+    """Splits of ``idx`` along the widest axis into parts of ``size`` points (the last one smaller),
+    as near the median as that allows."""
     if len(idx) <= size:
         out.append(idx)
         return
     pts = P[idx]
     axis = int(np.argmax(pts.max(axis=0) - pts.min(axis=0)))
     srt = idx[np.argsort(pts[:, axis], kind="stable")]
-    half = len(srt) // 2
+    half = size * ((-(-len(srt) // size) + 1) // 2)
     _split(P, srt[:half], size, out)
     _split(P, srt[half:], size, out)
 
@@ -105,7 +106,7 @@ _BLOCKS: dict[tuple, Blocks] = {}
 
 
 def blocks_of(P2: np.ndarray, u: np.ndarray, size: int = BLOCK_SIZE) -> Blocks:
-    """:class:`Blocks` of the points P2 (n2, 3) for the force direction ``u`` (kept for the last 4)."""
+    """:class:`Blocks` of the points P2 (n2, 3) for the force direction ``u`` (kept for the last 16)."""
     key = (P2.shape, P2.tobytes(), u.tobytes(), size)
     hit = _BLOCKS.get(key)
     if hit is not None:
@@ -113,23 +114,29 @@ def blocks_of(P2: np.ndarray, u: np.ndarray, size: int = BLOCK_SIZE) -> Blocks:
     basis = plane_basis(u)
     parts: list[np.ndarray] = []
     _split(P2, np.arange(len(P2)), size, parts)
+    sizes = np.array([len(p) for p in parts])
     order = np.concatenate(parts)
-    starts = np.concatenate([[0], np.cumsum([len(p) for p in parts])])
-    q = P2 @ basis.T
-    c2 = np.array([q[p].mean(axis=0) for p in parts])
-    r2 = np.array([np.max(np.linalg.norm(q[p] - c, axis=1)) for p, c in zip(parts, c2)])
-    c3 = np.array([P2[p].mean(axis=0) for p in parts])
-    r3 = np.array([np.max(np.linalg.norm(P2[p] - c, axis=1)) for p, c in zip(parts, c3)])
-    pad = 1e-12 + 1e-9 * float(np.max(np.linalg.norm(P2, axis=1), initial=0.0))
+    starts = np.concatenate([[0], np.cumsum(sizes)])
+    block = np.repeat(np.arange(len(parts)), sizes)
+
+    def disc(X):  # centre (nb, k) and radius (nb,) of each block's points X (n2, k), in block order
+        Xo = X[order]
+        c = np.add.reduceat(Xo, starts[:-1], axis=0) / sizes[:, None]
+        r = np.maximum.reduceat(np.linalg.norm(Xo - c[block], axis=1), starts[:-1])
+        return c, r
+
+    c2, r2 = disc(P2 @ basis.T)
+    c3, r3 = disc(P2)
+    scale = float(np.max(np.linalg.norm(P2, axis=1), initial=0.0))
+    pad = 1e-12 + 1e-9 * scale
     padded = np.empty((len(parts), size), dtype=np.intp)
     real = np.zeros((len(parts), size), dtype=bool)
-    for k, p in enumerate(parts):
-        padded[k] = p[0]
-        padded[k, :len(p)] = p
-        real[k, :len(p)] = True
-    b = Blocks(order, starts, basis, c2, r2 * (1 + 1e-9) + pad, c3, r3 * (1 + 1e-9) + pad,
-               float(np.max(np.linalg.norm(P2, axis=1), initial=0.0)), padded, real)
-    if len(_BLOCKS) >= 4:
+    padded[:] = order[starts[:-1]][:, None]
+    col = np.arange(len(order)) - starts[block]
+    padded[block, col] = order
+    real[block, col] = True
+    b = Blocks(order, starts, basis, c2, r2 * (1 + 1e-9) + pad, c3, r3 * (1 + 1e-9) + pad, scale, padded, real)
+    if len(_BLOCKS) >= 16:
         _BLOCKS.pop(next(iter(_BLOCKS)))
     _BLOCKS[key] = b
     return b
@@ -156,9 +163,11 @@ def torque_lower_bound(p_com: np.ndarray, rows: Blocks, cols: Blocks) -> np.ndar
 
     In the plane normal to ``f_hat`` (projections ``q``) ``|r_a x f_hat|`` is at least the distance
     ``h`` of ``q_com`` from the line ``q1 q2``. Seen from ``q_com`` a point at distance ``r`` of a
-    line at distance ``h`` lies within ``asin(h / r) <= pi h / (2 r)`` of the line's direction
-    (mod pi), so when the two blocks' discs are seen in directions at least ``Delta`` apart (mod pi)
-    ``h >= 2 Delta / (pi (1 / r1 + 1 / r2))`` with ``r1, r2`` the discs' nearest distances.
+    line at distance ``h`` lies within ``asin(h / r)`` of the line's direction (mod pi), so when
+    the two blocks' discs are seen in directions at least ``Delta`` apart (mod pi),
+    ``asin(h / r1) + asin(h / r2) >= Delta`` with ``r1, r2`` the discs' nearest distances. As
+    ``asin(x) <= (pi / 3) x`` for ``x <= 1 / 2`` (asin is convex, ``asin(1/2) = pi / 6``):
+    ``h >= min(r1 / 2, r2 / 2, (3 / pi) Delta / (1 / r1 + 1 / r2))``.
     """
     t1, a1, r1 = _discs_seen_from(rows.basis @ p_com, rows)
     t2, a2, r2 = _discs_seen_from(cols.basis @ p_com, cols)
@@ -170,39 +179,59 @@ def torque_lower_bound(p_com: np.ndarray, rows: Blocks, cols: Blocks) -> np.ndar
     with np.errstate(divide="ignore"):
         inv = 1.0 / r1[:, None] + 1.0 / r2[None, :]
         h = gap / inv
-    h *= 2.0 / np.pi * (1 - 1e-9)
+    h *= 3.0 / np.pi * (1 - 1e-9)
+    np.minimum(h, 0.5 * np.minimum(r1[:, None], r2[None, :]), out=h)
     h -= 1e-12
     return np.maximum(np.nan_to_num(h, nan=0.0), 0.0, out=h)
 
 
 @dataclass(frozen=True)
 class _Static:
-    """COM-independent bounds of the tiles (row block x column block) of one row chunk."""
+    """COM-independent bounds of the tiles (row block x column block)."""
 
-    pen_min: np.ndarray   # least static penalty of each tile, (nb1, nb2)
+    pen_min: np.ndarray   # lower bound of the separation penalty (gamma c) over each tile, (nb1, nb2)
     err: np.ndarray       # round-off margin (m^2) of the computed squared torque distance, (nb1, nb2)
+    R: float              # the size (m) the margin is computed for: the points' largest distance from 0
+
+    def margin(self, p_com: np.ndarray) -> np.ndarray:
+        """The round-off margin (m^2) for a COM: with ``R' = R + |p_com|`` it grows by at most ``(R' / R)^4``."""
+        return self.err * ((self.R + float(np.linalg.norm(p_com))) / self.R) ** 4
 
 
-_TILES: dict[int, tuple[np.ndarray, _Static]] = {}
+_TILES: dict[tuple, tuple[Blocks, Blocks, _Static]] = {}
 
 
-def _static_bounds(nn: np.ndarray, pen: np.ndarray, rows: Blocks, cols: Blocks, R: float) -> _Static:
-    """:class:`_Static` of a chunk's static terms (kept with them)."""
-    hit = _TILES.get(id(pen))
-    if hit is not None and hit[0] is pen:
-        return hit[1]
-    m = np.minimum.reduceat(pen[rows.order][:, cols.order], cols.starts[:-1], axis=1)
-    m = np.minimum.reduceat(m, rows.starts[:-1], axis=0)
+def _static_bounds(rows: Blocks, cols: Blocks, weights: BalanceWeights) -> _Static:
+    """:class:`_Static` of two block sets (kept for the last 8).
+
+    The separation ``|p_r|`` of a tile's pairs is at most the distance of the blocks' balls' centres
+    plus their radii, so the continuous penalty (docs/theory.md#separation-penalty) is at least
+    ``gamma (d_min - that)^2`` below ``d_min``; the printed penalty (WB eq. 11) is bounded by 0 less
+    its round-off.
+    """
+    R = max(rows.scale, cols.scale, 1e-3)
+    key = (id(rows), id(cols), weights.gamma, weights.d_min, weights.penalty)
+    hit = _TILES.get(key)
+    if hit is not None and hit[0] is rows and hit[1] is cols:  # (the entry holds them: their ids are not reused)
+        return hit[2]
     d = np.linalg.norm(rows.centre3[:, None, :] - cols.centre3[None, :, :], axis=2)
+    far = (d + rows.radius3[:, None] + cols.radius3[None, :]) * (1 + 1e-9) + 1e-12
+    dm = weights.d_min
+    if weights.penalty == "continuous":
+        pen = weights.gamma * np.maximum(dm - far, 0.0) ** 2
+    else:
+        pen = np.full(d.shape, -abs(weights.gamma) * 1e-9 * (R * R + dm * dm))
     d -= rows.radius3[:, None] + cols.radius3[None, :] + 1e-7 * R
     with np.errstate(divide="ignore"):
         err = ROUND_OFF * R * R * (1.0 + R / np.maximum(d, 0.0)) ** 2
-    out = _Static(m, err)
-    if not pen.flags.writeable:
-        if len(_TILES) >= 8:
-            _TILES.pop(next(iter(_TILES)))
-        _TILES[id(pen)] = (pen, out)
+    out = _Static(pen, err, R)
+    if len(_TILES) >= 8:
+        _TILES.pop(next(iter(_TILES)))
+    _TILES[key] = (rows, cols, out)
     return out
+
+
+_CHUNKS: dict[tuple, _Chunk] = {}
 
 
 @dataclass(frozen=True)
@@ -216,16 +245,48 @@ class _Chunk:
     a1: np.ndarray | None  # p1 . u, (n,)
     a2: np.ndarray | None  # p2 . u, (n2,)
     du: np.ndarray | None  # d1 . u, (n,)
+    P1: np.ndarray        # the chunk's gripper-1 points, (n, 3)
+    P2: np.ndarray        # gripper-2 points, (n2, 3)
 
     @classmethod
     def of(cls, P1: np.ndarray, P2: np.ndarray, p_com: np.ndarray, u: np.ndarray | None) -> _Chunk:
+        """The chunk's quantities, kept for the last 8 (the grid and the tie-break of one COM share them)."""
+        key = (P1.shape, P1.tobytes(), P2.shape, P2.tobytes(), p_com.tobytes(), None if u is None else u.tobytes())
+        hit = _CHUNKS.get(key)
+        if hit is not None:
+            return hit
         d1 = p_com - P1
         mm = d1 @ P2.T
         e = np.einsum("ij,ij->i", d1, P1)
         dd = np.einsum("ij,ij->i", d1, d1)
         if u is None:
-            return cls(mm, e, dd, None, None, None)
-        return cls(mm, e, dd, P1 @ u, P2 @ u, d1 @ u)
+            out = cls(mm, e, dd, None, None, None, P1, P2)
+        else:
+            out = cls(mm, e, dd, P1 @ u, P2 @ u, d1 @ u, P1, P2)
+        if len(_CHUNKS) >= 8:
+            _CHUNKS.pop(next(iter(_CHUNKS)))
+        _CHUNKS[key] = out
+        return out
+
+    def distances2(self, r: np.ndarray, c: np.ndarray) -> np.ndarray:
+        """``|p_r|^2`` of the pairs, as :func:`~dmgplan.mechanics.wrench.pair_distances2` sums it."""
+        nn = np.zeros(len(r))
+        for k in range(3):
+            diff = self.P2[:, k].take(c) - self.P1[:, k].take(r)
+            nn += diff * diff
+        return nn
+
+    def penalty(self, nn: np.ndarray, r: np.ndarray, c: np.ndarray, weights: BalanceWeights) -> np.ndarray:
+        """``gamma c(p_r)`` of the pairs, as :func:`dmgplan.balance.cost._static_terms` computes it."""
+        with np.errstate(invalid="ignore"):
+            if not weights.gamma:
+                return np.zeros(nn.shape)
+            if weights.penalty == "continuous":
+                n = np.sqrt(nn)
+                return weights.gamma * np.where(n < weights.d_min, (weights.d_min - n) ** 2, 0.0)
+            d = weights.d_min
+            spr = self.P2.sum(axis=1).take(c) - self.P1.sum(axis=1).take(r)
+            return weights.gamma * np.where(np.sqrt(nn) > d, 0.0, nn - 2 * d * spr + 3 * d * d)
 
     def geometry(self, nn: np.ndarray, r: np.ndarray, c: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``r1'`` and ``|r_a x f_hat|^2`` (``|r_a|^2`` without a direction) of the pairs ``(r[k], c[k])``
@@ -248,11 +309,11 @@ class _Chunk:
         return r1p, perp
 
 
-def _cost(ch: _Chunk, nn: np.ndarray, pen: np.ndarray, r, c, f, weights: BalanceWeights) -> np.ndarray:
+def _cost(ch: _Chunk, r, c, f, weights: BalanceWeights) -> np.ndarray:
     """``J`` of the pairs ``(r[k], c[k])`` (flat indices ``f``) of a chunk, in pair_cost_matrix's order of operations."""
-    nk = nn.take(f)
+    nk = ch.distances2(r, c)
     r1p, t2 = ch.geometry(nk, r, c, f)
-    pk = pen.take(f)
+    pk = ch.penalty(nk, r, c, weights)
     J = None
     with np.errstate(invalid="ignore"):
         if weights.alpha:
@@ -284,57 +345,79 @@ def _tile_pairs(rows: Blocks, cols: Blocks, ti: np.ndarray, tj: np.ndarray,
     return A[keep], B[keep]
 
 
+PRUNE_MIN_PAIRS = 1 << 17
+"""Below this many pairs :func:`pruned_grid` evaluates the whole grid: its cost matrix is then as
+cheap as the bounds (the COM-independent terms are kept between calls)."""
+
+FULL_CHUNK = 0.4
+"""When more than this fraction of a chunk's tiles survive the bounds, the whole chunk is evaluated
+(:func:`dmgplan.balance.cost.pair_cost_matrix`): gathering would cost more than it saves."""
+
+
+def _best(best: tuple[float, int], J: np.ndarray, f: np.ndarray | None, offset: int) -> tuple[float, int]:
+    """``best`` (J, flat index) updated with the costs ``J`` at flat indices ``f`` (None: ``J`` is a
+    whole chunk, flat from 0) plus ``offset``: the smaller cost, on a tie the smaller index."""
+    m = float(J.min())
+    if not (m < best[0] or (m == best[0] and m < math.inf)):
+        return best
+    k = (int(np.argmin(J)) if f is None else int(np.min(f[J == m]))) + offset
+    return (m, k) if m < best[0] or k < best[1] else best
+
+
+def _chunk_best(P1c, P2, pc, weights: BalanceWeights, f_dir, u, axis, cols: Blocks,
+                best: tuple[float, int], offset: int) -> tuple[float, int]:
+    """:func:`_best` over one row chunk: the tiles whose bound may beat the best, smallest bound first."""
+    rows = blocks_of(P1c, axis)
+    st = _static_bounds(rows, cols, weights)
+    h = torque_lower_bound(pc, rows, cols)
+    h *= h
+    h -= st.margin(pc)
+    np.maximum(h, 0.0, out=h)
+    flat = (st.pen_min + weights.beta * h).ravel()
+    k0 = min(len(flat), max(8, int(FIRST_CELLS * len(flat))))
+    first = np.argpartition(flat, k0 - 1)[:k0] if k0 < len(flat) else np.arange(len(flat))
+    seen = np.zeros(len(flat), dtype=bool)
+    n2 = len(P2)
+    for sel in (first, None):
+        if sel is None:
+            seen[first] = True
+            sel = np.flatnonzero(~seen & ~(flat > best[0]))
+            if len(sel) > FULL_CHUNK * len(flat):
+                return _best(best, pair_cost_matrix(P1c, P2, pc, weights, f_dir), None, offset)
+        if len(sel) == 0:
+            continue
+        r, c = _tile_pairs(rows, cols, *np.divmod(sel, h.shape[1]))
+        f = r * n2 + c
+        best = _best(best, _cost(_Chunk.of(P1c, P2, pc, u), r, c, f, weights), f, offset)
+    return best
+
+
 def pruned_grid(P1: np.ndarray, P2: np.ndarray, p_com, weights: BalanceWeights,
                 f_dir=None) -> tuple[int, int, float, int]:
     """The argmin of ``J`` over all pairs of rows of P1 (n1, 3) and P2 (n2, 3), pruned by bounds.
 
     The same pair, cost and tie-break (the first pair in row-major order) as the full grid
     (:func:`dmgplan.balance.cost.pair_grid`). Returns (i, j, J_min, chunks); ``(0, 0, inf)`` when no
-    pair has a finite cost.
+    pair has a finite cost. Grids of fewer than :data:`PRUNE_MIN_PAIRS` pairs are evaluated whole.
     """
     P1 = np.asarray(P1, dtype=float)
     P2 = np.asarray(P2, dtype=float)
     pc = np.asarray(p_com, dtype=float)
     n2 = len(P2)
+    if len(P1) * n2 < PRUNE_MIN_PAIRS:
+        return pair_grid(P1, P2, pc, weights, f_dir)[:4]
     u = None if f_dir is None else unit_direction(f_dir)
     axis = np.array([0.0, 0.0, 1.0]) if u is None else u
     cols = blocks_of(P2, axis)
-    R = max(cols.scale, float(np.max(np.abs(P1), initial=0.0)) * 2) + float(np.linalg.norm(pc))
-    best_J, best_k = math.inf, -1
+    best = (math.inf, -1)
     chunks = 0
     for sl in pair_chunks(len(P1), n2):
         chunks += 1
-        rows = blocks_of(P1[sl], axis)
-        nn, pen = _static_terms(P1[sl], P2, weights)
-        st = _static_bounds(nn, pen, rows, cols, R)
-        h = torque_lower_bound(pc, rows, cols)
-        h *= h
-        h -= st.err
-        np.maximum(h, 0.0, out=h)
-        lb = st.pen_min + weights.beta * h
-        ch = _Chunk.of(P1[sl], P2, pc, u)
-        flat = lb.ravel()
-        k0 = min(len(flat), max(16, int(FIRST_CELLS * len(flat))))
-        first = np.argpartition(flat, k0 - 1)[:k0] if k0 < len(flat) else np.arange(len(flat))
-        seen = np.zeros(len(flat), dtype=bool)
-        for sel in (first, None):
-            if sel is None:
-                seen[first] = True
-                sel = np.flatnonzero(~seen & ~(flat > best_J))
-            if len(sel) == 0:
-                continue
-            r, c = _tile_pairs(rows, cols, *np.divmod(sel, lb.shape[1]))
-            f = r * n2 + c
-            J = _cost(ch, nn, pen, r, c, f, weights)
-            m = float(J.min())
-            if m < best_J or (m == best_J and m < math.inf):
-                k = int(np.min(f[J == m])) + sl.start * n2
-                if m < best_J or k < best_k:
-                    best_J, best_k = m, k
-    if best_k < 0:
+        best = _chunk_best(P1[sl], P2, pc, weights, f_dir, u, axis, cols, best, sl.start * n2)
+    if best[1] < 0:
         return 0, 0, math.inf, chunks
-    i, j = divmod(best_k, n2)
-    return i, j, best_J, chunks
+    i, j = divmod(best[1], n2)
+    return i, j, best[0], chunks
 
 
 def pairs_within(P1: np.ndarray, P2: np.ndarray, p_com, f_com, t_max: float, f_max: float,
@@ -343,8 +426,8 @@ def pairs_within(P1: np.ndarray, P2: np.ndarray, p_com, f_com, t_max: float, f_m
 
     The errors are :func:`dmgplan.balance.tiebreak.pair_error_matrices`' (``|f_com| |r_a x f_hat|``
     and ``|f_com| |r1' - r2'|``, WB eq. 9) at the COM, bit for bit; a tile of pairs whose torque
-    bound (:func:`torque_lower_bound`) exceeds ``t_max`` is not evaluated. ``weights`` only names
-    the cached static terms of the grid (:func:`dmgplan.balance.cost._static_terms`).
+    bound (:func:`torque_lower_bound`) exceeds ``t_max`` is not evaluated. ``weights`` only keys
+    the cached tile bounds.
 
     Returns
     -------
@@ -360,23 +443,22 @@ def pairs_within(P1: np.ndarray, P2: np.ndarray, p_com, f_com, t_max: float, f_m
     u = unit_direction(f_com)
     W = float(np.linalg.norm(f_com))
     cols = blocks_of(P2, u)
-    R = max(cols.scale, float(np.max(np.abs(P1), initial=0.0)) * 2) + float(np.linalg.norm(pc))
     out_f, out_t = [], []
     for sl in pair_chunks(len(P1), n2):
         rows = blocks_of(P1[sl], u)
-        nn, pen = _static_terms(P1[sl], P2, weights)
-        st = _static_bounds(nn, pen, rows, cols, R)
+        st = _static_bounds(rows, cols, weights)
         h = torque_lower_bound(pc, rows, cols)
         h *= h
-        h -= st.err
+        h -= st.margin(pc)
         np.maximum(h, 0.0, out=h)
         tiles = np.flatnonzero(~(W * np.sqrt(h).ravel() > t_max))
         if len(tiles) == 0:
             continue
         r, c = _tile_pairs(rows, cols, *np.divmod(tiles, h.shape[1]), exact=True)
         f = r * n2 + c
-        nk = nn.take(f)
-        r1p, perp = _Chunk.of(P1[sl], P2, pc, u).geometry(nk, r, c, f)
+        ch = _Chunk.of(P1[sl], P2, pc, u)
+        nk = ch.distances2(r, c)
+        r1p, perp = ch.geometry(nk, r, c, f)
         with np.errstate(invalid="ignore"):
             t = W * np.sqrt(perp)
             fe = W * np.abs(2.0 * r1p - 1.0)

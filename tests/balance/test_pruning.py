@@ -15,6 +15,7 @@ import math
 import numpy as np
 import pytest
 
+import dmgplan.balance.pruning as pruning
 from dmgplan.balance.cost import pair_grid
 from dmgplan.balance.pruning import pairs_within, pruned_grid
 from dmgplan.balance.tiebreak import pair_error_matrices
@@ -57,6 +58,12 @@ CASES = [
     ("both", "continuous", 150, 120),
     ("torque", "paper", 200, 180),
 ]
+
+
+@pytest.fixture(autouse=True)
+def _always_prune(monkeypatch):
+    """The bounds on every grid here (small grids are evaluated whole otherwise)."""
+    monkeypatch.setattr(pruning, "PRUNE_MIN_PAIRS", 0)
 
 
 @pytest.mark.parametrize("mode,penalty,n1,n2", CASES)
@@ -131,11 +138,9 @@ def test_pairs_within_are_exactly_those_of_the_full_error_matrices(slack):
 def test_the_bounds_skip_most_pairs(monkeypatch):
     """On a rim of 300 x 300 points under a level force most tiles are ruled out (else the tests above
     would pass without pruning anything)."""
-    import dmgplan.balance.pruning as pruning
-
     seen = []
     real = pruning._cost
-    monkeypatch.setattr(pruning, "_cost", lambda ch, nn, pen, r, c, f, w: seen.append(len(r)) or real(ch, nn, pen, r, c, f, w))
+    monkeypatch.setattr(pruning, "_cost", lambda ch, r, c, f, w: seen.append(len(r)) or real(ch, r, c, f, w))
     rng = np.random.default_rng(5)
     P1, P2 = _rim(rng, 300), _rim(rng, 300)
     for _ in range(5):
