@@ -28,6 +28,7 @@ import numpy as np
 
 from dmgplan.balance.cost import pair_chunks, pair_cost_matrix, pair_grid
 from dmgplan.balance.weights import BalanceWeights
+from dmgplan.geometry.vectors import row_products
 from dmgplan.mechanics.wrench import unit_direction
 
 BLOCK_SIZE = 8
@@ -256,7 +257,7 @@ class _Chunk:
         if hit is not None:
             return hit
         d1 = p_com - P1
-        mm = d1 @ P2.T
+        mm = row_products(d1, P2)  # d1 @ P2.T
         e = np.einsum("ij,ij->i", d1, P1)
         dd = np.einsum("ij,ij->i", d1, d1)
         if u is None:

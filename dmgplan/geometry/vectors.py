@@ -76,3 +76,30 @@ def unit_fractions(n: int) -> np.ndarray:
         if len(_FRACTIONS) < 4096:
             _FRACTIONS[n] = f
     return f
+
+
+SINGLE_THREAD_PRODUCT = 1 << 16
+"""Rows x columns of one block of :func:`row_products`: with 3 columns per row its size stays under
+OpenBLAS's threshold for threading a matrix product (``m n k <= 4 * 65536``)."""
+
+
+def row_products(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``A @ B.T`` (shape (n, m)) of A (n, k) and B (m, k), computed in blocks of rows.
+
+    BLAS computes each element of a product by one kernel whatever the number of rows around it
+    (blocks of at least 2 rows; a single row takes another routine), so the blocks give the one
+    product's values bit for bit (``tests/geometry/test_row_products.py`` checks it on this
+    machine's BLAS). Small blocks are computed in the calling thread: on a loaded machine a
+    threaded product of these thin matrices waits for busy cores far longer than it computes.
+    """
+    n = len(A)
+    rows = max(2, SINGLE_THREAD_PRODUCT // max(len(B), 1))
+    if n <= rows + 1:
+        return A @ B.T
+    out = np.empty((n, len(B)))
+    starts = list(range(0, n, rows))
+    if n - starts[-1] < 2:  # no single-row block
+        starts.pop()
+    for a, b in zip(starts, starts[1:] + [n]):
+        np.matmul(A[a:b], B.T, out=out[a:b])
+    return out

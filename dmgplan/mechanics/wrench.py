@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 
 from dmgplan.errors import InputError
-from dmgplan.geometry.vectors import cross3, row_norms
+from dmgplan.geometry.vectors import cross3, row_norms, row_products
 
 
 def gravity_force(mass, gravity=(0.0, 0.0, -9.80665)) -> np.ndarray:
@@ -203,7 +203,7 @@ def pair_geometry(P1, P2, p_com, f_dir=None, pr2: np.ndarray | None = None) -> P
     d1 = p_com - P1  # (n1, 3)
     # the (n1, n2) arrays are updated in place (out=): the same operations in the same order as
     # the formulas in the docstring, without a fresh temporary per step
-    dpr = d1 @ P2.T
+    dpr = row_products(d1, P2)  # d1 @ P2.T
     dpr -= np.einsum("ij,ij->i", d1, P1)[:, None]  # d1 . p_r, (n1, n2)
     with np.errstate(invalid="ignore", divide="ignore"):
         r1p = dpr / nn
