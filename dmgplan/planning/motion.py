@@ -1,11 +1,13 @@
 """Choosing a motion that is collision-free in every pose (docs/theory.md#collision-free-motion).
 
 Algorithm 1 gives node paths; the motion also turns each gripper in place at its start, between
-slides and at its target. :func:`choose_motion` tries, in the order of the alternatives, target
-angles chosen with the other gripper and the objects present (the best first, then the next
-clearest angles of the target's arc), and for each blocked rotation at a node free at every angle
-the other direction; every candidate motion is checked as a whole with
-:func:`dmgplan.planning.sweep.motion_hits`. The first candidate without a hit wins.
+slides and at its target. :func:`candidate_motions` generates the candidate motions in the order
+they are tried: for each alternative, target angles chosen with the other gripper and the objects
+present (the best first, then the next clearest angles of the target's arc), each with the other
+direction for a blocked rotation at a node free at every angle; then, for the candidates whose
+turn was blocked, the same turn done at another node of the path
+(:mod:`dmgplan.planning.placement`). Every candidate is checked as a whole with
+:func:`dmgplan.planning.sweep.motion_hits`; :func:`choose_motion` keeps the first without a hit.
 """
 
 from __future__ import annotations
@@ -35,12 +37,15 @@ class Motion:
     segments : list of (gripper, list of Segment)
     hits : list of SweepHit
         Empty when the whole motion is collision-free.
+    moves : tuple of Move
     """
 
     paths: list
     goal_angles: dict
     segments: list
     hits: list[SweepHit] = field(default_factory=list)
+    moves: tuple = ()
+    """The :class:`~dmgplan.planning.placement.Move` s of turns done at another node (in order)."""
 
     @property
     def clean(self) -> bool:
@@ -52,18 +57,21 @@ class Motion:
         return any(h.kind != "slide" for h in self.hits)
 
 
-def _segments(planner, paths, start_angles, goal_angles, flips) -> list:
+def _segments(planner, paths, start_angles, goal_angles, flips, moved=None) -> list:
     edge_angles = planner.obstacles.samples.angles
+    moved = moved or {}
     return [(g, path_segments(planner.dmg, g, nodes, start_angles[g], goal_angles[g][0], edge_angles,
-                              flips.get(g, frozenset())))
+                              flips.get(g, frozenset()), moved.get(g)))
             for g, nodes in paths]
 
 
-def _try(planner, paths, start_angles, goal_angles, start_pose, objects) -> Motion:
-    """Segments for these goal angles; blocked rotations at free-all-round nodes are flipped once."""
+def _try(planner, paths, start_angles, goal_angles, start_pose, objects, moves=()) -> Motion:
+    """Segments for these goal angles (and turns ``moves``); blocked rotations at free-all-round nodes
+    are flipped once."""
     geom = planner.obstacles.geometry
+    moved = {mv.gripper: mv.slide_angles for mv in moves}
     flips: dict[int, frozenset] = {}
-    segs = _segments(planner, paths, start_angles, goal_angles, flips)
+    segs = _segments(planner, paths, start_angles, goal_angles, flips, moved)
     hits = motion_hits(geom, segs, start_pose, objects)
     for _ in range(4):
         new = dict(flips)
@@ -75,12 +83,12 @@ def _try(planner, paths, start_angles, goal_angles, start_pose, objects) -> Moti
                 new[g] = new.get(g, frozenset()) | {r}
         if new == flips:
             break
-        segs2 = _segments(planner, paths, start_angles, goal_angles, new)
+        segs2 = _segments(planner, paths, start_angles, goal_angles, new, moved)
         hits2 = motion_hits(geom, segs2, start_pose, objects)
         if len(hits2) >= len(hits):
             break
         segs, hits, flips = segs2, hits2, new
-    return Motion(list(paths), dict(goal_angles), segs, hits)
+    return Motion(list(paths), dict(goal_angles), segs, hits, tuple(moves))
 
 
 def _rotation_index(segs, k: int):
@@ -136,29 +144,95 @@ def _given_first(planner, node: int, ranked) -> list[tuple[float, str]]:
     return [given, *[o for o in options if abs(o[0] - given[0]) > 1e-9]]
 
 
+MOVE_DEPTH = 2
+"""Turns of one candidate motion moved to other nodes, at most."""
+
+MOVES_PER_MOTION = 32
+"""Moved variants tried per blocked candidate motion, at most."""
+
+
+def _start_state(planner, starts: dict[int, int]) -> tuple[dict, dict]:
+    d = planner.dmg
+    start_angles = {g: planner.angle(n)[0] for g, n in starts.items()}
+    start_pose = {g: (d.positions[n], d.normals[n], d.widths[n], start_angles[g]) for g, n in starts.items()}
+    return start_angles, start_pose
+
+
+def _blocked_turn(m: Motion, skip: set) -> tuple[int, int] | None:
+    """(gripper, node) of the motion's first blocked in-place turn not in ``skip``."""
+    for h in m.hits:
+        if h.kind == "rotate" and (h.gripper, h.node) not in skip:
+            return h.gripper, int(h.node)
+    return None
+
+
+def moved_motions(planner, m: Motion, start_angles: dict, start_pose: dict, objects,
+                  depth: int = MOVE_DEPTH) -> Iterator[Motion]:
+    """Variants of a blocked motion with its blocked turns done at other nodes of their paths
+    (:func:`dmgplan.planning.placement.moves`), nearest node first; a variant that clears the turn
+    but hits another turn has that one moved too (up to ``depth`` moves)."""
+    from dmgplan.planning.placement import moves
+
+    paths = dict(m.paths)
+    stack = [(m, frozenset())]
+    budget = MOVES_PER_MOTION
+    while stack:
+        base, done = stack.pop(0)
+        turn = _blocked_turn(base, set(done))
+        if turn is None or len(base.moves) >= depth:
+            continue
+        g, node = turn
+        prior = next((mv.slide_angles for mv in base.moves if mv.gripper == g), None)
+        for mv in moves(planner, g, list(paths[g]), start_angles[g], base.goal_angles[g][0], node, prior):
+            if budget <= 0:
+                return
+            budget -= 1
+            kept = tuple(x for x in base.moves if x.gripper != g) + (mv,)
+            variant = _try(planner, m.paths, start_angles, base.goal_angles, start_pose, objects, kept)
+            yield variant
+            if not variant.clean and not any(h.kind == "rotate" and (h.gripper, h.node) == turn for h in variant.hits):
+                stack.append((variant, done | {turn}))
+
+
+def candidate_motions(planner, candidates, starts: dict[int, int], objects) -> Iterator[Motion]:
+    """Every candidate motion over ``candidates`` (each a list of (gripper, nodes) in execution
+    order), in the order they are tried, generated lazily.
+
+    First each candidate's goal-angle options (:func:`goal_angle_options`, with the other direction
+    of a blocked turn at a free-all-round node); then, for those whose turn was blocked, the turn
+    done at another node of the path (:func:`moved_motions`). A caller takes the first clean one
+    (:func:`choose_motion`) or ranks several.
+    """
+    start_angles, start_pose = _start_state(planner, starts)
+    blocked = []
+    for paths in candidates:
+        for goal_angles in itertools.islice(goal_angle_options(planner, paths, starts, objects), ANGLE_OPTIONS**2):
+            m = _try(planner, paths, start_angles, goal_angles, start_pose, objects)
+            yield m
+            if m.rotation_blocked:
+                blocked.append(m)
+    for m in blocked:
+        yield from moved_motions(planner, m, start_angles, start_pose, objects)
+
+
 def choose_motion(planner, candidates, starts: dict[int, int], objects) -> tuple[Motion | None, Motion | None]:
-    """The first collision-free motion over ``candidates`` (each a list of (gripper, nodes) in
-    execution order) and their goal-angle options; and the first motion tried (for messages).
+    """The first collision-free motion of :func:`candidate_motions`; and the first motion tried (for
+    messages), or the first whose only hits are slides (the penalised edges).
 
     Returns
     -------
     (clean, first)
         ``clean`` is None when every candidate hits something.
     """
-    d = planner.dmg
-    start_angles = {g: planner.angle(n)[0] for g, n in starts.items()}
-    start_pose = {g: (d.positions[n], d.normals[n], d.widths[n], start_angles[g]) for g, n in starts.items()}
     first_tried = None
     fallback = None
-    for paths in candidates:
-        for goal_angles in itertools.islice(goal_angle_options(planner, paths, starts, objects), ANGLE_OPTIONS**2):
-            m = _try(planner, paths, start_angles, goal_angles, start_pose, objects)
-            if first_tried is None:
-                first_tried = m
-            if m.clean:
-                return m, first_tried
-            if fallback is None and not m.rotation_blocked:
-                fallback = m
+    for m in candidate_motions(planner, candidates, starts, objects):
+        if first_tried is None:
+            first_tried = m
+        if m.clean:
+            return m, first_tried
+        if fallback is None and not m.rotation_blocked and not m.moves:
+            fallback = m
     return None, fallback or first_tried
 
 

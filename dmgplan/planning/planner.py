@@ -106,6 +106,18 @@ def profile_json(traj, prof, limits) -> dict[str, Any]:
     }
 
 
+def alternatives_json(alts: list[Alternative], best: Alternative, motion: Motion, dmg: DMG) -> list[dict]:
+    """``alternatives`` block. An alternative's ``collision_free`` says its slides at the edges' angles
+    cross no object; the one executed with turns moved to other nodes (its slides re-angled,
+    :mod:`dmgplan.planning.placement`) says what the motion check found for it."""
+    out = [a.to_dict(dmg) for a in alts]
+    if motion.moves:
+        for a, rec in zip(alts, out):
+            if a is best:
+                rec["collision_free"] = motion.clean
+    return out
+
+
 class Planner:
     """Plans balance manoeuvres on one tray and DMG (WB Problem 1 + Algorithm 1, docs/theory.md).
 
@@ -146,6 +158,7 @@ class Planner:
         self._angles: dict[int, tuple[float, str]] = {}
         self._call_angles: dict[int, tuple[float, str]] = {}     # one plan call's target_angles, before the memo
         self._dmg_identity: str | None = None
+        self.slide_tray_clear: dict = {}  # (u, v, angle) -> a slide at another angle clears the tray
 
     def __reduce__(self):
         """Pickled as what it is made from (tray, DMG, objects, options, start), so that it can be sent
@@ -439,8 +452,9 @@ class Planner:
             "collision_check": {"what": "every slide and in-place rotation of both grippers and the final poses, "
                                         "against every object and the other gripper's body",
                                 "step_m": SWEEP_STEP, "angle_step_rad": SWEEP_ANGLE,
-                                "hits": [h.to_dict() for h in motion.hits]},
-            "alternatives": [a.to_dict(d) for a in alts],
+                                "hits": [h.to_dict() for h in motion.hits],
+                                **({"moved_turns": [mv.to_dict() for mv in motion.moves]} if motion.moves else {})},
+            "alternatives": alternatives_json(alts, best, motion, d),
             "trajectory": trajectory_json(traj, o.motion),
             "wrench_profile": profile_json(traj, prof, lim),
             "limit_violations": prof.violations,

@@ -123,10 +123,12 @@ def rest_clear(geom, dmg, node: int, objects, angle: float | None = None) -> boo
     return True
 
 
-def can_leave(dmg, geom, edge_angles, node: int, angle: float, objects) -> bool:
+def can_leave(dmg, geom, edge_angles, node: int, angle: float, objects, slide_at=None) -> bool:
     """Whether a gripper standing at ``node`` at ``angle`` (rad) can set off along some edge: the turn
     to the edge's slide angle (either way round where the node is free all round) and the slide to
-    the neighbour clear of the objects. Otherwise every motion that moves it collides.
+    the neighbour clear of the objects; or, where ``slide_at(u, v, angle)`` says the edge may be slid
+    at the angle it stands at (its turn done at another node, :mod:`dmgplan.planning.placement`),
+    that slide clear of them. Otherwise every motion that moves it collides.
     """
     from dmgplan.planning.sweep import first_hit, segment_poses
     from dmgplan.planning.trajectory import free_all_round, path_segments
@@ -136,8 +138,12 @@ def can_leave(dmg, geom, edge_angles, node: int, angle: float, objects) -> bool:
     ways = [frozenset(), frozenset({0})] if free_all_round(dmg, node) else [frozenset()]
     for nb in nbrs:
         ang = float(edge_angles[dmg.edge_index(node, nb)])
-        for flips in ways:
-            segs = path_segments(dmg, 0, [node, nb], angle, ang, edge_angles, flips)
+        tries = [(flips, None) for flips in ways]
+        if slide_at is not None and slide_at(node, nb, angle):
+            tries.append((frozenset(), {0: float(angle)}))
+        for flips, moved in tries:
+            segs = path_segments(dmg, 0, [node, nb], angle, ang if moved is None else float(angle), edge_angles,
+                                 flips, moved)
             if all(first_hit(geom, *segment_poses(sg), objects) is None for sg in segs):
                 return True
     return False
@@ -289,8 +295,11 @@ def planner_search(planner, prob, cov, optimum: tuple[int, int], blocked: tuple[
         return rest_clear(geom, planner.dmg, n, objs, angle)
 
     def leaves(g):
+        from dmgplan.planning.placement import slide_allowed
+
         s = starts[g]
-        return can_leave(planner.dmg, geom, planner.obstacles.samples.angles, s, planner.angle(s)[0], objs)
+        return can_leave(planner.dmg, geom, planner.obstacles.samples.angles, s, planner.angle(s)[0], objs,
+                         lambda u, v, a: slide_allowed(planner, u, v, a))
 
     pair, result, report = search_safe_pair(safe, prob, pair_cost, optimum, tuple(blocked), reason,
                                             planner.options.search_time_limit, Prune(clear, leaves))

@@ -11,6 +11,7 @@ other holds still, so the wrench model (WB eq. 1-9) applies at every sampled pos
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -170,7 +171,8 @@ def _continues(last: Segment, pa, pb) -> bool:
 
 
 def path_segments(dmg: DMG, gripper: int, nodes: list[int], start_angle: float, goal_angle: float,
-                  edge_angles: np.ndarray, flips: frozenset[int] = frozenset()) -> list[Segment]:
+                  edge_angles: np.ndarray, flips: frozenset[int] = frozenset(),
+                  slide_angles: Mapping[int, float] | None = None) -> list[Segment]:
     """Segments of one gripper's path: rotations at nodes and merged straight slides.
 
     Parameters
@@ -187,8 +189,13 @@ def path_segments(dmg: DMG, gripper: int, nodes: list[int], start_angle: float, 
         Indices (in path order, among the rotations) of rotations to turn the long way round;
         honoured only at nodes free at every angle (:func:`free_all_round`), where both ways stay
         collision-free with the tray.
+    slide_angles : mapping {int: float}, optional
+        Slide angle (rad) of some edges of the path (by position: edge ``m`` joins ``nodes[m]`` and
+        ``nodes[m + 1]``) instead of the edge's own, e.g. to turn at another node
+        (:mod:`dmgplan.planning.placement`, which checks that the angle suits those edges).
     """
     segs: list[Segment] = []
+    moved = slide_angles or {}
     P, N, W = dmg.positions, dmg.normals, dmg.widths
     theta = float(start_angle)
     count = 0
@@ -205,8 +212,8 @@ def path_segments(dmg: DMG, gripper: int, nodes: list[int], start_angle: float, 
             count += 1
         theta = float(wrap(to))
 
-    for a, b in zip(nodes[:-1], nodes[1:]):
-        ang = float(edge_angles[dmg.edge_index(a, b)])
+    for m, (a, b) in enumerate(zip(nodes[:-1], nodes[1:])):
+        ang = float(moved[m]) if m in moved else float(edge_angles[dmg.edge_index(a, b)])
         rotate(a, ang)
         last = segs[-1] if segs else None
         if last is not None and last.kind == "slide" and abs(last.theta0 - ang) < 1e-12 and _continues(last, P[a], P[b]):

@@ -33,13 +33,14 @@ def _torque_cost(prob, a, b):
 
 
 def test_the_blocked_rotation_of_the_issue_scene_plans(tray, dmg5):
+    """The preferred pair itself is reached: the blocked turn is done at another node of the path
+    (tests/planning/test_moved_turns.py checks that move by brute force); no other pair is searched."""
     box = box_object([0.1852, -0.1045, 0.017], (0.012, 0.012, 0.02), 0.0, name="box1")
     plan = Planner(tray, dmg5, [box], PlanOptions()).plan([0.1097, -0.0596], MASS)
-    s = plan["motion_search"]
-    assert plan["collision_free"] and "box1" in s["blocked_reason"] and s["exhaustive"]
+    assert plan["collision_free"] and "motion_search" not in plan and plan["collision_check"]["moved_turns"]
     assert plan["balance"]["after"]["torque_error_Nm"] < 1.1e-3  # no worse than tolerance mode's 1.1 mN m
-    assert s["J"] >= s["J_optimum"] and s["cost_above_optimum"] == pytest.approx(s["J"] - s["J_optimum"])
-    assert [plan["targets"][g]["node"] for g in "12"] in (s["nodes"], s["nodes"][::-1])
+    kept = plan["solver"]["tie_break"]["nodes"]
+    assert sorted(plan["targets"][g]["node"] for g in "12") == sorted(kept)
 
 
 def test_no_cheaper_pair_has_a_safe_motion(tray, dmg10):
@@ -80,14 +81,22 @@ def test_a_time_limit_says_the_search_was_not_exhaustive(tray, dmg10):
         pl.plan((-0.0026349167363075993, 0.04587836313486185), MASS)
 
 
-def test_a_gripper_that_cannot_set_off_stays_at_its_start(tray, dmg5):
-    """A box beside gripper 2's start: every turn towards an edge sweeps into it, so the search keeps
-    gripper 2 where it is (found without checking the hundreds of pairs that move it)."""
+def test_a_gripper_whose_turns_are_blocked_still_sets_off_at_its_start_angle(tray, dmg5):
+    """A box beside gripper 2's start: every turn towards an edge sweeps into it, but sliding away at
+    the angle it stands at (the turn done at the next node) does not, so the search's shortcut must
+    not keep gripper 2 at its start, and the plan moves it."""
+    from dmgplan.dmg.objects import object_obstacle
+    from dmgplan.planning.placement import slide_allowed
+    from dmgplan.planning.search import can_leave
+
     box = box_object([0.14830105568726837, -0.015194395639514871, 0.015], (0.012, 0.012, 0.02), 0.0, name="box1")
     pl = Planner(tray, dmg5, [box], PlanOptions())
     com = (-0.03091555126908202, 0.060556873897041064)
     plan = pl.plan(com, 0.3367255300631757)
     start2 = plan["start"]["2"]["node"]
-    assert plan["collision_free"] and plan["targets"]["2"]["node"] == start2
-    assert plan["motion_search"]["pairs_checked"] < 10
-    assert not [p for p in plan["paths"] if p["gripper"] == 2 and len(p["nodes"]) > 1]
+    args = (dmg5, pl.obstacles.geometry, pl.obstacles.samples.angles, start2, pl.angle(start2)[0], [object_obstacle(box)])
+    assert not can_leave(*args)
+    assert can_leave(*args, lambda u, v, a: slide_allowed(pl, u, v, a))
+    assert plan["collision_free"] and plan["targets"]["2"]["node"] != start2
+    (mv,) = plan["collision_check"]["moved_turns"]
+    assert mv["gripper"] == 2 and mv["from_node"] == start2
