@@ -384,19 +384,22 @@ class Planner:
         finally:
             self._call_angles = {}
 
-    def _reach_or_search(self, prob: BalanceProblem, starts: dict, cov, optimum, targets, fixed: bool):
-        """Algorithm 1 for the targets (:meth:`_reach`) and the motion-search report (or None): when no
-        safe motion reaches them, the search over other pairs (:mod:`dmgplan.planning.search`), unless
-        the targets are ``fixed`` (a tolerance choice or the caller's pair), which raises."""
+    def _reach_or_search(self, prob: BalanceProblem, starts: dict, cov, optimum, targets, forced: bool, choice=None):
+        """Algorithm 1 for the targets (:meth:`_reach`), the motion-search report (or None) and the
+        tolerance choice kept. When no safe motion reaches the targets: the search over other pairs
+        (:mod:`dmgplan.planning.search`) -- in cost order, or with tolerances over the qualifying pairs
+        in sliding order -- unless the targets are ``forced`` (the caller's pair), which raises."""
         try:
-            return self._reach(prob, starts, targets), None
+            return self._reach(prob, starts, targets), None, choice
         except UnreachableError as exc:
-            if fixed:
+            if forced:
                 raise
-            from dmgplan.planning.search import planner_search
+            from dmgplan.planning.search import planner_search, planner_tolerance_search
 
+            if choice is not None:
+                return planner_tolerance_search(self, prob, choice, str(exc))
             _targets, found, search = planner_search(self, prob, cov, optimum, targets, str(exc))
-            return found, search
+            return found, search, None
 
     def _check_strict(self, prof, lim) -> None:
         """With ``strict``, :class:`LimitExceededError` when the wrench profile exceeds an arm's limit."""
@@ -424,8 +427,8 @@ class Planner:
         self._call_angles = {int(n): (float(a), "reach") for n, a in (target_angles or {}).items()
                              if int(n) not in starts.values()}
         res, targets, tie, choice = self._targets(prob, cov, forced, note)
-        (best, alts, motion), search = self._reach_or_search(prob, starts, cov, (res.node1, res.node2), targets,
-                                                             choice is not None or forced is not None)
+        (best, alts, motion), search, choice = self._reach_or_search(prob, starts, cov, (res.node1, res.node2),
+                                                                     targets, forced is not None, choice)
         assigned = best.targets
         d = self.dmg
         start_pose = {g: (d.positions[n], d.normals[n], d.widths[n], self.angle(n)[0]) for g, n in starts.items()}

@@ -11,6 +11,9 @@ only when no pair in the regions has a safe motion, naming the best blocked pair
 (docs/theory.md#complete-motion-search).
 
 A time limit may stop it early; the plan (or the refusal) then says the search was not exhaustive.
+
+Tolerance mode searches the same way over its qualifying pairs, in increasing sliding order
+(:func:`tolerance_search`; docs/theory.md#least-sliding-within-tolerances).
 """
 
 from __future__ import annotations
@@ -258,32 +261,14 @@ def _report(problem, pair_cost, optimum, blocked, reason, pair, checked, exhaust
                         checked, exhaustive, dt)
 
 
-def planner_search(planner, prob, cov, optimum: tuple[int, int], blocked: tuple[int, int], reason: str):
-    """:func:`search_safe_pair` for a :class:`dmgplan.planning.planner.Planner`: its motion check
-    (a motion counts only when collision-free), its costs (the expected cost under ``cov``) and
-    its world for the shortcuts.
-
-    Returns
-    -------
-    (node1, node2), (best Alternative, alternatives, Motion), dict
-        The pair kept, what the planner needs to finish the plan, and the ``motion_search`` block.
-    """
-    from dmgplan.balance.cost import pair_cost_matrix
+def _planner_checks(planner, starts: dict):
+    """The planner's safe-motion check and its shortcuts' node test, for the searches."""
     from dmgplan.dmg.objects import object_obstacle
 
-    starts = dict(prob.start)
-    if cov is None:
-        def pair_cost(P1, P2):
-            return pair_cost_matrix(P1, P2, prob.p_com, prob.weights, prob.f_com)
-    else:
-        from dmgplan.balance.robust import robust_pair_cost_matrix
-
-        def pair_cost(P1, P2):
-            return robust_pair_cost_matrix(P1, P2, prob.p_com, cov, prob.f_com, prob.weights)
     objs = [object_obstacle(ob) for ob in planner.objects]
     geom = planner.obstacles.geometry
 
-    def safe(t):
+    def safe(prob, t):
         best, alts, motion = planner._reach(prob, starts, t)
         if not motion.clean:
             raise UnreachableError(f"every alternative's motion collides: {motion.hits[0].describe()}")
@@ -301,6 +286,150 @@ def planner_search(planner, prob, cov, optimum: tuple[int, int], blocked: tuple[
         return can_leave(planner.dmg, geom, planner.obstacles.samples.angles, s, planner.angle(s)[0], objs,
                          lambda u, v, a: slide_allowed(planner, u, v, a))
 
-    pair, result, report = search_safe_pair(safe, prob, pair_cost, optimum, tuple(blocked), reason,
+    return safe, clear, leaves
+
+
+def planner_search(planner, prob, cov, optimum: tuple[int, int], blocked: tuple[int, int], reason: str):
+    """:func:`search_safe_pair` for a :class:`dmgplan.planning.planner.Planner`: its motion check
+    (a motion counts only when collision-free), its costs (the expected cost under ``cov``) and
+    its world for the shortcuts.
+
+    Returns
+    -------
+    (node1, node2), (best Alternative, alternatives, Motion), dict
+        The pair kept, what the planner needs to finish the plan, and the ``motion_search`` block.
+    """
+    from dmgplan.balance.cost import pair_cost_matrix
+
+    if cov is None:
+        def pair_cost(P1, P2):
+            return pair_cost_matrix(P1, P2, prob.p_com, prob.weights, prob.f_com)
+    else:
+        from dmgplan.balance.robust import robust_pair_cost_matrix
+
+        def pair_cost(P1, P2):
+            return robust_pair_cost_matrix(P1, P2, prob.p_com, cov, prob.f_com, prob.weights)
+    safe, clear, leaves = _planner_checks(planner, dict(prob.start))
+    pair, result, report = search_safe_pair(lambda t: safe(prob, t), prob, pair_cost, optimum, tuple(blocked), reason,
                                             planner.options.search_time_limit, Prune(clear, leaves))
     return pair, result, report.to_dict()
+
+
+def planner_tolerance_search(planner, prob, choice, reason: str):
+    """:func:`tolerance_search` for a :class:`dmgplan.planning.planner.Planner` (its motion check, its
+    world for the shortcut, its time limit).
+
+    Returns
+    -------
+    (best Alternative, alternatives, Motion), dict, SlidingChoice
+        What the planner needs to finish the plan, the ``motion_search`` block and the choice kept.
+    """
+    starts = dict(prob.start)
+    safe, clear, _leaves = _planner_checks(planner, starts)
+    o = planner.options
+    stuck = [g for g in (1, 2) if not clear(starts[g])]
+    if stuck:
+        raise UnreachableError(f"no target pair in the regions has a safe motion (gripper {stuck[0]}'s start grasp "
+                               f"touches an object); best blocked pair ({choice.nodes[0]}, {choice.nodes[1]}): {reason}")
+    kept, result, report = tolerance_search(lambda t: safe(prob, t), choice, reason, o.tolerances.describe(),
+                                            o.search_time_limit, clear)
+    return result, report.to_dict(), kept
+
+
+@dataclass(frozen=True)
+class ToleranceSearch:
+    """How tolerance mode found its targets when the least-sliding qualifying pair had no safe motion.
+
+    Attributes
+    ----------
+    blocked_nodes : (int, int)
+        The least-sliding qualifying pair, whose every motion was blocked.
+    blocked_reason : str
+    nodes : (int, int)
+        The pair kept: the least-sliding qualifying pair whose whole motion is safe.
+    sliding_cost_m, blocked_sliding_cost_m : float
+        Algorithm 1's cost (m) of the pair kept and of the blocked one.
+    pairs_checked : int
+        Qualifying pairs whose motion was checked (the blocked one included).
+    exhaustive : bool
+        False when a time limit stopped the search (or the sliding order).
+    time_s : float
+    """
+
+    blocked_nodes: tuple[int, int]
+    blocked_reason: str
+    nodes: tuple[int, int]
+    sliding_cost_m: float
+    blocked_sliding_cost_m: float
+    pairs_checked: int
+    exhaustive: bool
+    time_s: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"blocked_nodes": list(self.blocked_nodes), "blocked_reason": self.blocked_reason,
+                "nodes": list(self.nodes), "sliding_cost_m": self.sliding_cost_m,
+                "blocked_sliding_cost_m": self.blocked_sliding_cost_m,
+                "sliding_above_least": self.sliding_cost_m - self.blocked_sliding_cost_m,
+                "pairs_checked": self.pairs_checked, "exhaustive": self.exhaustive, "time_s": self.time_s,
+                "rule": "the least-sliding target pair within the tolerances whose whole motion is collision-free"}
+
+
+def tolerance_search(reach, choice, reason: str, describe: str, time_limit: float | None = None,
+                     node_clear=None):
+    """The least-sliding qualifying pair whose whole motion is safe, in increasing sliding order.
+
+    Parameters
+    ----------
+    reach : callable
+        ``(node1, node2) -> result``: a safe motion to that pair, raising :class:`UnreachableError`
+        when it has none.
+    choice : dmgplan.planning.tolerance.SlidingChoice
+        The least-sliding qualifying pair (found blocked, ``reason`` why); its ``following`` gives the
+        next ones in increasing sliding.
+    describe : str
+        The tolerances, for the refusal.
+    time_limit : float or None
+        Seconds after which the search stops (None: it runs to the end).
+    node_clear : callable or None
+        ``node -> bool``, False where no rest pose is clear of the objects (such pairs are skipped).
+
+    Returns
+    -------
+    SlidingChoice, result, ToleranceSearch
+
+    Raises
+    ------
+    UnreachableError
+        No qualifying pair has a safe motion (or none was found within the time limit).
+    """
+    t0 = time.perf_counter()
+    clear: dict[int, bool] = {}
+
+    def ok(n: int) -> bool:
+        if node_clear is None:
+            return True
+        if n not in clear:
+            clear[n] = bool(node_clear(n))
+        return clear[n]
+
+    checked = 1
+    exhaustive = choice.exhaustive
+    for nxt in choice.following or ():
+        exhaustive = exhaustive and nxt.exhaustive
+        if not (ok(nxt.nodes[0]) and ok(nxt.nodes[1])):
+            continue
+        if time_limit is not None and time.perf_counter() - t0 > time_limit:
+            exhaustive = False
+            break
+        checked += 1
+        try:
+            result = reach(nxt.nodes)
+        except UnreachableError:
+            continue
+        report = ToleranceSearch(tuple(choice.nodes), reason, tuple(nxt.nodes), nxt.cost, choice.cost, checked,
+                                 exhaustive, time.perf_counter() - t0)
+        return nxt, result, report
+    how = "" if exhaustive else (f" among the {checked} least-sliding (the search stopped at its time limit: "
+                                 "not exhaustive)")
+    raise UnreachableError(f"no target pair in the regions has a safe motion within the tolerances ({describe}){how}; "
+                           f"best blocked pair ({choice.nodes[0]}, {choice.nodes[1]}): {reason}")

@@ -15,14 +15,18 @@ mover's body only raises costs. Pairs are checked with Algorithm 1 in the order 
 until the next bound is no better than the best cost found, which proves the choice least-sliding.
 There is no fixed budget; an optional time limit stops the search and the choice then says
 ``exhaustive: false``. Pairs closer than ``d_min`` (when the separation penalty is on) are not
-candidates, as Problem 1 penalises them.
+candidates, as Problem 1 penalises them. The choice carries the next qualifying pairs in increasing
+sliding, proven the same way and checked only when asked for (when the least-sliding pair has no
+safe motion, :func:`dmgplan.planning.search.tolerance_search`).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import heapq
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -134,6 +138,9 @@ class SlidingChoice:
         Pairs checked with Algorithm 1.
     exhaustive : bool
         The bound proves the choice least-sliding (False when the time limit stopped the search).
+    following : iterator of SlidingChoice or None
+        The next qualifying pairs Algorithm 1 reaches, in increasing sliding (proven the same way),
+        checked only when asked for (:func:`dmgplan.planning.search.tolerance_search`).
     """
 
     nodes: tuple[int, int]
@@ -146,6 +153,8 @@ class SlidingChoice:
     exhaustive: bool
     applies_to: str = "error at the COM"
     extra: dict = field(default_factory=dict)
+    following: Iterator | None = field(default=None, repr=False, compare=False)
+    """The next qualifying pairs (SlidingChoice), in increasing sliding, lazily (None: none kept)."""
 
     def to_dict(self, tol: Tolerances) -> dict[str, Any]:
         return {"tolerances": tol.to_dict(), "applies_to": self.applies_to, "nodes": list(self.nodes),
@@ -260,29 +269,56 @@ def least_sliding_pair(problem, finder, angle: Callable[[int], float], tol: Tole
         raise InfeasibleError(
             f"no reachable target pair within the tolerances ({tol.describe()}) and the "
             f"arms' limits{sep}; the best reachable torque error is {bt:.4g} N m and force error {bf:.4g} N{unit}")
-    order = np.lexsort((te, lb))
-    best = None
-    checked = 0
-    exhaustive = True
-    for k in order:
-        if best is not None and lb[k] >= best[0] - 1e-12:
-            break
+    stats = {"checked": 0, "exhaustive": True}
+    ranked = _by_sliding(problem, finder, angle, (a, b, lb, te), t0, time_limit, stats)
+    first = next(ranked, None)
+    if first is None:
+        how = "" if stats["exhaustive"] else f" (the search stopped at its {time_limit:g} s time limit: not exhaustive)"
+        raise InfeasibleError(f"none of the {stats['checked']} nearest target pairs within the tolerances is reachable by "
+                              f"Algorithm 1 (the other gripper blocks every path){how}")
+
+    def choice(item) -> SlidingChoice:
+        c, k = item
+        return SlidingChoice((int(a[k]), int(b[k])), False, float(c), float(te[k]), float(fe[k]), len(a),
+                             stats["checked"], stats["exhaustive"], applies)
+
+    out = choice(first)
+    return dataclasses.replace(out, following=(choice(x) for x in ranked))
+
+
+def _by_sliding(problem, finder, angle, cands, t0: float, time_limit, stats: dict):
+    """``(cost, k)`` of the candidates Algorithm 1 reaches, in increasing cost, lazily.
+
+    Candidates are checked in the order of their lower bounds; a checked pair is yielded once the
+    next bound is no lower than its cost, which proves that no unchecked pair is cheaper (near-ties
+    within 1e-12 m go to the pair checked first). ``stats`` counts the checks; when the time limit
+    stops the checks, ``stats["exhaustive"]`` turns False and the pairs checked follow in cost order.
+    """
+    a, b, lb, te = cands
+    s = dict(problem.start)
+    pool: list[tuple[float, int, int]] = []  # (cost, check order, k)
+
+    def pop():
+        top = heapq.heappop(pool)
+        near = [top]
+        while pool and pool[0][0] <= top[0] + 1e-12:
+            near.append(heapq.heappop(pool))
+        near.sort(key=lambda x: x[1])
+        for x in near[1:]:
+            heapq.heappush(pool, x)
+        return near[0][0], near[0][2]
+
+    for k in np.lexsort((te, lb)):
+        while pool and pool[0][0] <= lb[k] + 1e-12:
+            yield pop()
         if time_limit is not None and time.perf_counter() - t0 > time_limit:
-            exhaustive = False
+            stats["exhaustive"] = False
             break
-        checked += 1
+        stats["checked"] += 1
         n1, n2 = int(a[k]), int(b[k])
         angles = {(g, n): angle(n) for g in (1, 2) for n in (s[1], s[2], n1, n2)}
         alt, _ = find_in_hand_paths(finder, s, (n1, n2), angles, "cost", problem.regions)
-        if not alt.feasible:
-            continue
-        c = alt.total_cost
-        if best is None or c < best[0] - 1e-12:
-            best = (c, k)
-    if best is None:
-        how = "" if exhaustive else f" (the search stopped at its {time_limit:g} s time limit: not exhaustive)"
-        raise InfeasibleError(f"none of the {checked} nearest target pairs within the tolerances is reachable by "
-                              f"Algorithm 1 (the other gripper blocks every path){how}")
-    k = best[1]
-    return SlidingChoice((int(a[k]), int(b[k])), False, float(best[0]), float(te[k]), float(fe[k]), len(a), checked,
-                         exhaustive, applies)
+        if alt.feasible:
+            heapq.heappush(pool, (float(alt.total_cost), stats["checked"], int(k)))
+    while pool:
+        yield pop()

@@ -45,9 +45,14 @@ def _uncertainty_summary(plan: dict) -> str:
         out += ("; the start grasps are within the tolerances: zero sliding" if tol["zero_sliding"]
                 else f"; least sliding within tolerances: cost {tol['sliding_cost_m'] * 1000:.0f} mm")
     ms = plan.get("motion_search")
-    if ms:
+    if ms and "cost_above_optimum" in ms:
         out += (f"; the motion to {tuple(ms['blocked_nodes'])} was blocked: the cheapest pair with a safe motion "
                 f"(J {ms['cost_above_optimum']:.2g} above the optimum, {ms['pairs_checked']} pairs checked)")
+    elif ms:
+        out += (f"; the motion to {tuple(ms['blocked_nodes'])} was blocked: the least-sliding qualifying pair with a "
+                f"safe motion ({ms['sliding_above_least'] * 1000:.0f} mm more, {ms['pairs_checked']} pairs checked)")
+    for mv in plan["collision_check"].get("moved_turns", ()):
+        out += f"; gripper {mv['gripper']}'s turn at node {mv['from_node']} done at node {mv['to_node']}"
     rb = plan.get("robot")
     if rb:
         base = rb["planner_pair"]

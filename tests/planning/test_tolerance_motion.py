@@ -1,0 +1,124 @@
+"""Tolerance mode's motion search: when the least-sliding qualifying pair has no safe motion, the next
+ones in increasing sliding, and a refusal only when none has one.
+
+The oracle, written here: every candidate pair within the torque tolerance, the arms' limits and
+d_min (errors from WB eq. 2, 3, 5, 9, pair by pair), Algorithm 1 on each (both orders, both
+assignments, objects attached), sorted by its cost; the planner's whole-motion check on each in
+that order.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from dmgplan.errors import UnreachableError
+from dmgplan.model.objects import box_object
+from dmgplan.planning.ordering import find_in_hand_paths
+from dmgplan.planning.planner import Planner, PlanOptions
+from dmgplan.planning.search import tolerance_search
+from dmgplan.planning.tolerance import SlidingChoice, Tolerances
+
+TOL = Tolerances(torque=0.004)
+
+
+def _errors(p1, p2, pc, f):
+    pr = p2 - p1
+    r1 = (pc - p1) @ pr / (pr @ pr)
+    ra = pc - (r1 * p2 + (1 - r1) * p1)
+    W = np.linalg.norm(f)
+    return float(np.linalg.norm(np.cross(ra, f))), abs(1 - r1) * W, abs(r1) * W
+
+
+def _qualifying_by_sliding(pl, prob):
+    """(Algorithm 1 cost, pair) of every reachable qualifying pair, least sliding first."""
+    lim = pl.tray.config.limits
+    gp = pl.dmg.grasp_points
+    s = dict(prob.start)
+    out = []
+    for a in prob.candidates[1]:
+        for b in prob.candidates[2]:
+            if a == b or np.linalg.norm(gp[b] - gp[a]) < prob.weights.d_min:
+                continue
+            t, f1, f2 = _errors(gp[a], gp[b], prob.p_com, prob.f_com)
+            if t > TOL.torque or max(f1, f2) > lim.force or t > lim.torque:
+                continue
+            angles = {(g, n): pl.angle(n)[0] for g in (1, 2) for n in (s[1], s[2], a, b)}
+            alt, _ = find_in_hand_paths(pl.finder, s, (int(a), int(b)), angles, "cost", prob.regions)
+            if alt.feasible:
+                out.append((alt.total_cost, (int(a), int(b))))
+    return sorted(out, key=lambda x: x[0])
+
+
+def _safe(pl, prob, pair) -> bool:
+    try:
+        return pl._reach(prob, dict(prob.start), pair)[2].clean
+    except UnreachableError:
+        return False
+
+
+def _box_near(c, r, deg):
+    p = np.asarray(c) + r * np.array([math.cos(math.radians(deg)), math.sin(math.radians(deg))])
+    return box_object([p[0], p[1], 0.0], (0.012, 0.012, 0.02), 0.0, name="box1")
+
+
+@pytest.mark.slow
+def test_the_least_sliding_pair_with_a_safe_motion(tray, dmg10):
+    """A box where gripper 1's palm passes while it turns at its least-sliding target."""
+    com, mass = (0.0, -0.05), 0.25
+    pl = Planner(tray, dmg10, [_box_near((-0.121, -0.085), 0.05, 200)], PlanOptions(tolerances=TOL))
+    plan = pl.plan(com, mass)
+    s = plan["motion_search"]
+    assert plan["collision_free"] and s["exhaustive"] and s["pairs_checked"] >= 2
+    assert s["sliding_cost_m"] >= s["blocked_sliding_cost_m"] and plan["tolerance"]["nodes"] == s["nodes"]
+    prob = pl.problem(*pl.total_com(com, mass)[::2])
+    ranked = _qualifying_by_sliding(pl, prob)
+    assert ranked[0][0] == pytest.approx(s["blocked_sliding_cost_m"], abs=1e-9)
+    first_safe = next(c for c, pair in ranked if _safe(pl, prob, pair))
+    assert s["sliding_cost_m"] == pytest.approx(first_safe, abs=1e-9)
+    assert plan["tolerance"]["sliding_cost_m"] == pytest.approx(first_safe, abs=1e-9)
+    gp = dmg10.grasp_points
+    kept = plan["tolerance"]["nodes"]
+    assert _errors(gp[kept[0]], gp[kept[1]], prob.p_com, prob.f_com)[0] <= TOL.torque
+
+
+@pytest.mark.slow
+def test_refuses_only_when_no_qualifying_pair_has_a_safe_motion(tray, dmg10):
+    com, mass = (0.13204789329748873, 0.030790780576038415), 0.28753579161794024
+    boxes = [box_object([x, y, 0.015], (0.012, 0.012, 0.02), 0.0, name=f"box{i + 1}")
+             for i, (x, y) in enumerate([(0.09221109960968854, 0.08053164653701418),
+                                         (0.14883771777625812, 0.025132934271581434)])]
+    pl = Planner(tray, dmg10, boxes, PlanOptions(tolerances=TOL))
+    with pytest.raises(UnreachableError, match=r"no target pair in the regions has a safe motion within the "
+                                               r"tolerances \(torque <= 0.004 N m\); best blocked pair"):
+        pl.plan(com, mass)
+    prob = pl.problem(*pl.total_com(com, mass)[::2])
+    ranked = _qualifying_by_sliding(pl, prob)
+    assert ranked and not any(_safe(pl, prob, pair) for _, pair in ranked)
+
+
+def _choice(nodes, cost, following=None):
+    return SlidingChoice(nodes, False, cost, 0.001, 0.1, 3, 1, True, following=following)
+
+
+def test_the_search_goes_on_in_sliding_order_and_says_when_it_stopped():
+    later = [_choice((3, 4), 0.2), _choice((5, 6), 0.3), _choice((7, 8), 0.4)]
+    seen = []
+
+    def reach(pair):
+        seen.append(pair)
+        if pair != (5, 6):
+            raise UnreachableError("blocked")
+        return "motion"
+
+    kept, result, rep = tolerance_search(reach, _choice((1, 2), 0.1, iter(later)), "first blocked", "torque <= 1 N m")
+    assert kept.nodes == (5, 6) and result == "motion" and seen == [(3, 4), (5, 6)]
+    d = rep.to_dict()
+    assert d["pairs_checked"] == 3 and d["exhaustive"] and d["sliding_above_least"] == pytest.approx(0.2)
+    with pytest.raises(UnreachableError, match="no target pair in the regions has a safe motion within the tolerances "
+                                               r"\(torque <= 1 N m\); best blocked pair \(1, 2\): first blocked"):
+        tolerance_search(lambda p: reach((0, 0)), _choice((1, 2), 0.1, iter(later)), "first blocked", "torque <= 1 N m")
+    with pytest.raises(UnreachableError, match="not exhaustive"):
+        tolerance_search(reach, _choice((1, 2), 0.1, iter(later)), "first blocked", "torque <= 1 N m", time_limit=0.0)
