@@ -108,6 +108,18 @@ def profile_json(traj, prof, limits) -> dict[str, Any]:
     }
 
 
+def alternatives_json(alts: list[Alternative], best: Alternative, motion: Motion, dmg: DMG) -> list[dict]:
+    """``alternatives`` block. An alternative's ``collision_free`` says its slides at the edges' angles
+    cross no object; the one executed with turns moved to other nodes (its slides re-angled,
+    :mod:`dmgplan.planning.placement`) says what the motion check found for it."""
+    out = [a.to_dict(dmg) for a in alts]
+    if motion.moves:
+        for a, rec in zip(alts, out):
+            if a is best:
+                rec["collision_free"] = motion.clean
+    return out
+
+
 class Planner:
     """Plans balance manoeuvres on one tray and DMG (WB Problem 1 + Algorithm 1, docs/theory.md).
 
@@ -148,6 +160,7 @@ class Planner:
         self._angles: dict[int, tuple[float, str]] = {}
         self._call_angles: dict[int, tuple[float, str]] = {}     # one plan call's target_angles, before the memo
         self._dmg_identity: str | None = None
+        self.slide_tray_clear: dict = {}  # (u, v, angle) -> a slide at another angle clears the tray
 
     def __reduce__(self):
         """Pickled as what it is made from (tray, DMG, objects, options, start), so that it can be sent
@@ -373,19 +386,22 @@ class Planner:
         finally:
             self._call_angles = {}
 
-    def _reach_or_search(self, prob: BalanceProblem, starts: dict, cov, optimum, targets, fixed: bool):
-        """Algorithm 1 for the targets (:meth:`_reach`) and the motion-search report (or None): when no
-        safe motion reaches them, the search over other pairs (:mod:`dmgplan.planning.search`), unless
-        the targets are ``fixed`` (a tolerance choice or the caller's pair), which raises."""
+    def _reach_or_search(self, prob: BalanceProblem, starts: dict, cov, optimum, targets, forced: bool, choice=None):
+        """Algorithm 1 for the targets (:meth:`_reach`), the motion-search report (or None) and the
+        tolerance choice kept. When no safe motion reaches the targets: the search over other pairs
+        (:mod:`dmgplan.planning.search`) -- in cost order, or with tolerances over the qualifying pairs
+        in sliding order -- unless the targets are ``forced`` (the caller's pair), which raises."""
         try:
-            return self._reach(prob, starts, targets), None
+            return self._reach(prob, starts, targets), None, choice
         except UnreachableError as exc:
-            if fixed:
+            if forced:
                 raise
-            from dmgplan.planning.search import planner_search
+            from dmgplan.planning.search import planner_search, planner_tolerance_search
 
+            if choice is not None:
+                return planner_tolerance_search(self, prob, choice, str(exc))
             _targets, found, search = planner_search(self, prob, cov, optimum, targets, str(exc))
-            return found, search
+            return found, search, None
 
     def _check_strict(self, prof, lim) -> None:
         """With ``strict``, :class:`LimitExceededError` when the wrench profile exceeds an arm's limit."""
@@ -413,8 +429,8 @@ class Planner:
         self._call_angles = {int(n): (float(a), "reach") for n, a in (target_angles or {}).items()
                              if int(n) not in starts.values()}
         res, targets, tie, choice = self._targets(prob, cov, forced, note)
-        (best, alts, motion), search = self._reach_or_search(prob, starts, cov, (res.node1, res.node2), targets,
-                                                             choice is not None or forced is not None)
+        (best, alts, motion), search, choice = self._reach_or_search(prob, starts, cov, (res.node1, res.node2),
+                                                                     targets, forced is not None, choice)
         assigned = best.targets
         d = self.dmg
         start_pose = {g: (d.positions[n], d.normals[n], d.widths[n], self.angle(n)[0]) for g, n in starts.items()}
@@ -441,8 +457,9 @@ class Planner:
             "collision_check": {"what": "every slide and in-place rotation of both grippers and the final poses, "
                                         "against every object and the other gripper's body",
                                 "step_m": SWEEP_STEP, "angle_step_rad": SWEEP_ANGLE,
-                                "hits": [h.to_dict() for h in motion.hits]},
-            "alternatives": [a.to_dict(d) for a in alts],
+                                "hits": [h.to_dict() for h in motion.hits],
+                                **({"moved_turns": [mv.to_dict() for mv in motion.moves]} if motion.moves else {})},
+            "alternatives": alternatives_json(alts, best, motion, d),
             "trajectory": trajectory_json(traj, o.motion),
             "wrench_profile": profile_json(traj, prof, lim),
             "limit_violations": prof.violations,
