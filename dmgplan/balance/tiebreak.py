@@ -111,9 +111,24 @@ def pair_error_matrices(P1, P2, p_com, f_com, cov=None) -> tuple[np.ndarray, np.
     return t, f
 
 
-def _sliding(A, B, s1, s2) -> np.ndarray:
-    """Straight-line sliding (m, shape (k,)) to the pairs ``(A[k], B[k])`` from the start grasp
-    points ``s1``, ``s2``: the smaller of the two assignments of the grippers."""
+def straight_sliding(A, B, s1, s2) -> np.ndarray:
+    """Straight-line sliding estimate (m) to target pairs, the tie-break's ranking key.
+
+    The distance from the start grasp points to the targets, summed over both grippers, for the
+    better of the two assignments of the grippers (Algorithm 1 may swap which gripper goes where).
+
+    Parameters
+    ----------
+    A, B : ndarray, shape (k, 3)
+        Grasp points (m) of the pairs' first and second nodes.
+    s1, s2 : ndarray, shape (3,)
+        Start grasp points (m) of grippers 1 and 2.
+
+    Returns
+    -------
+    ndarray, shape (k,)
+        ``min(|A - s1| + |B - s2|, |A - s2| + |B - s1|)`` (m).
+    """
     d = np.linalg.norm
     return np.minimum(d(A - s1, axis=1) + d(B - s2, axis=1), d(A - s2, axis=1) + d(B - s1, axis=1))
 
@@ -166,7 +181,7 @@ def least_sliding_within_slack(problem: BalanceProblem, optimum: tuple[int, int]
         if len(ii) == 0:
             continue
         count += len(ii)
-        s = _sliding(P1[sl][ii], P2[jj], s1, s2)
+        s = straight_sliding(P1[sl][ii], P2[jj], s1, s2)
         k = int(np.lexsort((t[ii, jj], s))[0])  # least sliding, then the better torque error, then the first
         if (s[k], t[ii[k], jj[k]]) < best[:2]:
             best = (float(s[k]), float(t[ii[k], jj[k]]), sl.start + int(ii[k]), int(jj[k]))
@@ -175,7 +190,7 @@ def least_sliding_within_slack(problem: BalanceProblem, optimum: tuple[int, int]
     n1, n2 = int(c1[best[2]]), int(c2[best[3]])
     t, f = pair_error_matrices(gp[[n1]], gp[[n2]], problem.p_com, problem.f_com, cov)
     J = float(pair_cost(gp[[n1]], gp[[n2]])[0, 0])
-    s_opt = float(_sliding(gp[[o1]], gp[[o2]], s1, s2)[0])
+    s_opt = float(straight_sliding(gp[[o1]], gp[[o2]], s1, s2)[0])
     applies = "error at the COM" if cov is None else "rms error under the COM covariance"
     return TieChoice(slack, (o1, o2), (n1, n2), J, float(t[0, 0]), float(f[0, 0]), t_opt, f_opt, best[0], s_opt,
                      count, applies)

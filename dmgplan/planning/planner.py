@@ -21,7 +21,12 @@ from dmgplan.balance.angles import target_angle
 from dmgplan.balance.cost import pair_cost_matrix
 from dmgplan.balance.problem import BalanceProblem, combined_com
 from dmgplan.balance.solvers import SolverResult, solve, solve_all
-from dmgplan.balance.tiebreak import TieSlack, _sliding, least_sliding_within_slack, pair_error_matrices
+from dmgplan.balance.tiebreak import (
+    TieSlack,
+    least_sliding_within_slack,
+    pair_error_matrices,
+    straight_sliding,
+)
 from dmgplan.balance.weights import BalanceWeights
 from dmgplan.core import schemas
 from dmgplan.dmg.graph import DMG
@@ -320,7 +325,7 @@ class Planner:
         t, f = pair_error_matrices(gp[[n1]], gp[[n2]], prob.p_com, prob.f_com, cov)
         cost = pair_cost or (lambda A, B: pair_cost_matrix(A, B, prob.p_com, prob.weights, prob.f_com))
         J = float(cost(gp[[n1]], gp[[n2]])[0, 0])
-        s = float(_sliding(gp[[n1]], gp[[n2]], gp[prob.start[1]], gp[prob.start[2]])[0])
+        s = float(straight_sliding(gp[[n1]], gp[[n2]], gp[prob.start[1]], gp[prob.start[2]])[0])
         own = dataclasses.replace(kept, nodes=(n1, n2), J=J, torque_error_Nm=float(t[0, 0]), force_error_N=float(f[0, 0]),
                                   sliding_m=s)
         return {**own.to_dict(), "rule": note or "the caller's target pair"}

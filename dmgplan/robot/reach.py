@@ -43,7 +43,7 @@ import numpy as np
 
 from dmgplan.balance.angles import ranked_angles
 from dmgplan.balance.cost import pair_cost_matrix, penalty
-from dmgplan.balance.tiebreak import TieSlack, _sliding, pair_error_matrices
+from dmgplan.balance.tiebreak import TieSlack, pair_error_matrices, straight_sliding
 from dmgplan.errors import InfeasibleError
 from dmgplan.geometry.frames import gripper_rotation
 from dmgplan.planning.result import Plan
@@ -169,7 +169,7 @@ def _candidate_pairs(prob, optimum: tuple[int, int], slack: TieSlack, cov=None) 
     J = _pair_costs(prob, cov)(P1, P2)
     j_star = float(_pair_costs(prob, cov)(gp[[o1]], gp[[o2]])[0, 0])
     ii, jj = np.divmod(np.flatnonzero(inside), len(c2))
-    s = _sliding(P1[ii], P2[jj], gp[prob.start[1]], gp[prob.start[2]])
+    s = straight_sliding(P1[ii], P2[jj], gp[prob.start[1]], gp[prob.start[2]])
     order = np.lexsort((t[ii, jj], s))
     within = [(int(c1[ii[k]]), int(c2[jj[k]]), float(J[ii[k], jj[k]])) for k in order]
     oi, oj = np.nonzero(np.isfinite(J) & ~inside)
