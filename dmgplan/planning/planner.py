@@ -12,7 +12,7 @@ import dataclasses
 import logging
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -352,7 +352,8 @@ class Planner:
             plan["tolerance"] = choice.to_dict(o.tolerances)
 
     def plan(self, com=None, mass: float | None = None, com_cov=None, *, targets: tuple[int, int] | None = None,
-             target_angles: Mapping[int, float] | None = None, choice_note: str | None = None) -> Plan:
+             target_angles: Mapping[int, float] | None = None, choice_note: str | None = None,
+             motion_rank: Callable[[Plan, tuple], float | None] | None = None) -> Plan:
         """Plan one balance manoeuvre; returns the ``dmgplan.plan/1`` document as a :class:`Plan`.
 
         ``com_cov`` (m^2, any form of :func:`dmgplan.balance.robust.as_covariance`), if given, is the COM
@@ -368,11 +369,19 @@ class Planner:
         :func:`~dmgplan.planning.motion.choose_motion`); the start grasps keep theirs and the planner's
         own choices are kept for later calls.
 
+        ``motion_rank(plan, turns)`` (e.g. a robot's joint-limit margin) chooses the rotation
+        directions: the motion is planned as always, then each of its variants turning the other way
+        round at nodes free at every angle (:func:`dmgplan.planning.rotations.direction_variants`:
+        same paths and final angles, swept whole, no more hits) is made a plan and scored, with its
+        in-place rotations (``turns``, :class:`~dmgplan.planning.rotations.Turn`, execution order); the
+        highest score wins (the first of equal ones; None refuses a variant; the planner's own
+        motion, scored first, is kept when none scores).
+
         Raises :class:`UnreachableError` when no alternative of Algorithm 1 reaches the targets and
         :class:`LimitExceededError` (with ``strict``) when the plan exceeds an arm's limit.
         """
         try:
-            return self._plan(com, mass, com_cov, targets, target_angles, choice_note)
+            return self._plan(com, mass, com_cov, targets, target_angles, choice_note, motion_rank)
         finally:
             self._call_angles = {}
 
@@ -400,8 +409,8 @@ class Planner:
                 f"torque {v['torque_Nm']:.4g} N m vs {lim.torque:.4g} N m); try 'dmgplan gait' for a limit-keeping plan"
             )
 
-    def _plan(self, com, mass, com_cov, forced, target_angles, note) -> Plan:
-        """:meth:`plan` (its ``targets`` as ``forced``, ``choice_note`` as ``note``)."""
+    def _plan(self, com, mass, com_cov, forced, target_angles, note, rank=None) -> Plan:
+        """:meth:`plan` (its ``targets`` as ``forced``, ``choice_note`` as ``note``, ``motion_rank`` as ``rank``)."""
         t0 = time.perf_counter()
         o = self.options
         p_com, m_obj, m_tot = self.total_com(com, mass)
@@ -455,4 +464,30 @@ class Planner:
         if search is not None:
             plan["motion_search"] = search
         self._check_strict(prof, lim)
+        if rank is not None:
+            return self._ranked_directions(Plan(plan), motion, start_pose, (p_com, f_com), rank)
         return Plan(plan)
+
+    def _ranked_directions(self, plan: Plan, motion: Motion, start_pose: dict, wrench, rank) -> Plan:
+        """The plan of ``motion`` or of one of its rotation-direction variants, as ``rank`` scores them
+        (:meth:`plan`'s ``motion_rank``); ``wrench``: the COM (m) and ``f_com`` (N) of the plan."""
+        from dmgplan.planning.rotations import direction_variants, motion_turns
+
+        objs = [object_obstacle(ob) for ob in self.objects]
+        best, top = plan, None
+        for i, m in enumerate(direction_variants(self, motion, start_pose, objs)):
+            p = plan if i == 0 else plan.with_blocks(**self._motion_blocks(plan, m, start_pose, *wrench))
+            score = rank(p, tuple(motion_turns(self, m)))
+            if score is not None and (top is None or score > top):
+                best, top = p, score
+        return best
+
+    def _motion_blocks(self, plan: Plan, motion: Motion, start_pose: dict, p_com, f_com) -> dict[str, Any]:
+        """The blocks of ``plan`` that depend on its motion, for ``motion`` (same paths and final poses)."""
+        o, lim = self.options, self.tray.config.limits
+        traj = time_plan(self.dmg, motion.segments, start_pose, o.motion, o.spacing)
+        prof = wrench_profile(traj, p_com, f_com, lim.force, lim.torque)
+        return {"collision_free": motion.clean,
+                "collision_check": {**plan["collision_check"], "hits": [h.to_dict() for h in motion.hits]},
+                "trajectory": trajectory_json(traj, o.motion), "wrench_profile": profile_json(traj, prof, lim),
+                "limit_violations": prof.violations}

@@ -178,21 +178,66 @@ def _candidate_pairs(prob, optimum: tuple[int, int], slack: TieSlack, cov=None) 
     return within, beyond, j_star
 
 
-def _plan_pair(planner, com, mass, pair, note: str, angles: Mapping[int, float]):
-    """The planner's plan with ``pair`` as its targets and ``angles`` at the target nodes (its own
-    solver result still reported; the planner is not changed)."""
-    return planner.plan(com, mass, targets=(int(pair[0]), int(pair[1])), target_angles=angles, choice_note=note)
+def _margin(res) -> float | None:
+    """The smallest joint-limit margin (rad) of a joints result, None without one."""
+    return None if res is None else float(res.stats["joint_margin"]["value"])
+
+
+class DirectionRank:
+    """The planner's ``motion_rank`` hook (:meth:`~dmgplan.planning.planner.Planner.plan`): each
+    rotation-direction variant of a motion scored by the joint-limit margin (rad) of its whole motion
+    (:func:`dmgplan.robot.joints.plan_joints`), None when the arms do not reach it; every variant's
+    joints are kept, so that the chosen plan's are not solved again."""
+
+    def __init__(self, spec: RobotSpec, jopt: JointsOptions, robot):
+        self.spec, self.jopt, self.robot = spec, jopt, robot
+        self.seen: list[tuple[Plan, Any, str | None, tuple]] = []
+
+    def __call__(self, plan: Plan, turns: tuple) -> float | None:
+        from dmgplan.errors import DmgplanError
+
+        try:
+            res, err = plan_joints(plan, self.spec, self.jopt, robot=self.robot), None
+        except DmgplanError as exc:
+            res, err = None, str(exc)
+        self.seen.append((plan, res, err, turns))
+        return None if res is None else float(res.stats["joint_margin"]["value"])
+
+    def result(self, plan: Plan):
+        """``(joints result or None, error or None)`` of the variant ``plan`` is."""
+        for p, res, err, _turns in self.seen:
+            if p.document is plan.document:
+                return res, err
+        return None, "the planner returned a motion that was not ranked"
+
+    def block(self, plan: Plan) -> dict[str, Any]:
+        """``robot.rotations``: the chosen variant's turns at nodes free at every angle (which way each
+        goes), how many variants were swept clear and reached, and the margin gained over the
+        planner's own directions (the first variant)."""
+        chosen = next(r for r in self.seen if r[0].document is plan.document)
+        own = self.seen[0][1]
+        gain = None if own is None or chosen[1] is None else _margin(chosen[1]) - _margin(own)
+        return {"rule": "largest joint-limit margin among the collision-free rotation directions at nodes free at "
+                        "every angle (the planner's own first)",
+                "free_turns": [t.to_dict() for t in chosen[3] if t.free],
+                "variants": len(self.seen), "variants_reached": sum(r[1] is not None for r in self.seen),
+                "planner_directions": {"reachable": own is not None, "joint_margin": _margin(own)},
+                "margin_gain_rad": gain}
 
 
 def _try(planner, com, mass, pair, note, angles, spec, jopt, robot):
+    """The plan with ``pair`` as its targets and ``angles`` at the target nodes, its rotation directions
+    ranked by :class:`DirectionRank`: ``(plan, joints, rank, None)`` or ``(None, None, None, error)``."""
     from dmgplan.errors import DmgplanError
 
+    rank = DirectionRank(spec, jopt, robot)
     try:
-        plan = _plan_pair(planner, com, mass, pair, note, angles)
-        res = plan_joints(plan, spec, jopt, robot=robot)
+        plan = planner.plan(com, mass, targets=(int(pair[0]), int(pair[1])), target_angles=angles, choice_note=note,
+                            motion_rank=rank)
     except DmgplanError as exc:
-        return None, None, str(exc)
-    return plan, res, None
+        return None, None, None, str(exc)
+    res, err = rank.result(plan)
+    return (plan, res, rank, None) if res is not None else (None, None, None, err)
 
 
 def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: JointsOptions | None = None,
@@ -250,15 +295,16 @@ def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: Jo
     how = "largest joint-limit margin among reachable pairs within the tie-break slack"
     if best[0] is None:
         beyond = _reachable(beyond, reach, opt.widen, opt.scan)
-        best = _first_beyond(planner, com, mass, beyond, _angles(reach), spec, jopt, robot, best[2])
+        best = _first_beyond(planner, com, mass, beyond, _angles(reach), spec, jopt, robot, best[3])
         how = "best-balanced reachable pair (none within the tie-break slack is reachable)"
-    plan, res, err = best
+    plan, res, rank, err = best
     if plan is None:
         n_ok = [sum(v is not None for v in reach[g].known.values()) for g in (1, 2)]
         raise InfeasibleError(f"no target pair in the regions has a motion the robot reaches at this tray pose "
                               f"({n_ok[0]} + {n_ok[1]} of the target nodes tried are reachable): {err or base_err}")
     block = _robot_block(plan, res, prob, j_star, how, base_res, base_err, counts)
     block["choice"]["slack"] = slack.to_dict()
+    block["rotations"] = rank.block(plan)
     # the whole search's time, not the last plan's alone
     return plan.with_blocks(robot=block, compute_time_s=time.perf_counter() - t_start)
 
@@ -288,26 +334,25 @@ def _angles(reach) -> dict[int, float]:
 
 
 def _best_within(planner, com, mass, pairs, angles, spec, jopt, robot):
-    best = (None, None, None)
+    best = (None, None, None, None)
     last = None
     for n1, n2, _J in pairs:
-        plan, res, err = _try(planner, com, mass, (n1, n2), "reachable pair of largest joint-limit margin", angles,
-                              spec, jopt, robot)
-        if plan is None:
-            last = err
+        got = _try(planner, com, mass, (n1, n2), "reachable pair of largest joint-limit margin", angles, spec, jopt, robot)
+        if got[0] is None:
+            last = got[3]
             continue
-        if best[1] is None or res.stats["joint_margin"]["value"] > best[1].stats["joint_margin"]["value"]:
-            best = (plan, res, None)
-    return best if best[0] is not None else (None, None, last)
+        if best[1] is None or got[1].stats["joint_margin"]["value"] > best[1].stats["joint_margin"]["value"]:
+            best = got
+    return best if best[0] is not None else (None, None, None, last)
 
 
 def _first_beyond(planner, com, mass, pairs, angles, spec, jopt, robot, last):
     for n1, n2, _J in pairs:
-        plan, res, err = _try(planner, com, mass, (n1, n2), "best-balanced reachable pair", angles, spec, jopt, robot)
-        if plan is not None:
-            return plan, res, None
-        last = err
-    return None, None, last
+        got = _try(planner, com, mass, (n1, n2), "best-balanced reachable pair", angles, spec, jopt, robot)
+        if got[0] is not None:
+            return got
+        last = got[3]
+    return None, None, None, last
 
 
 def _robot_block(plan, res, prob, j_star, how, base_res, base_err, counts) -> dict[str, Any]:

@@ -110,6 +110,9 @@ def test_the_plan_is_reachable_within_the_slack_and_says_so(rplan, dmg5):
     assert res.stats["joint_margin"]["value"] == pytest.approx(rb["joint_margin"]["value"], abs=1e-9)
     assert check_joints(rplan, res.to_dict()).ok
     assert rb["planner_pair"]["reachable"] is True
+    # the paper tray has no node free at every angle: the planner's own directions, nothing gained
+    assert rb["rotations"]["free_turns"] == [] and rb["rotations"]["variants"] == 1
+    assert rb["rotations"]["margin_gain_rad"] == 0.0
 
 
 def test_the_planner_passed_in_is_left_as_it_was(planner, rplan):
