@@ -36,7 +36,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -225,23 +225,40 @@ class DirectionRank:
                 "margin_gain_rad": gain}
 
 
-def _try(planner, com, mass, pair, note, angles, spec, jopt, robot):
-    """The plan with ``pair`` as its targets and ``angles`` at the target nodes, its rotation directions
-    ranked by :class:`DirectionRank`: ``(plan, joints, rank, None)`` or ``(None, None, None, error)``."""
-    from dmgplan.errors import DmgplanError
+@dataclass(frozen=True)
+class _Call:
+    """One :func:`reachable_plan` call: the planner, the COM (m), objects' mass (kg) and COM covariance
+    (m^2, or None for the planner's), the robot and its joints options."""
 
-    rank = DirectionRank(spec, jopt, robot)
-    try:
-        plan = planner.plan(com, mass, targets=(int(pair[0]), int(pair[1])), target_angles=angles, choice_note=note,
-                            motion_rank=rank)
-    except DmgplanError as exc:
-        return None, None, None, str(exc)
-    res, err = rank.result(plan)
-    return (plan, res, rank, None) if res is not None else (None, None, None, err)
+    planner: Any
+    com: Any
+    mass: float | None
+    cov: Any
+    spec: RobotSpec
+    jopt: JointsOptions
+    robot: tuple
+
+    def plan(self, **kw) -> Plan:
+        return self.planner.plan(self.com, self.mass, com_cov=self.cov, **kw)
+
+    def try_pair(self, pair, note: str, angles: Mapping[int, float]):
+        """The plan with ``pair`` as its targets and ``angles`` at the target nodes, its rotation
+        directions ranked by :class:`DirectionRank`: ``(plan, joints, rank, None)`` or
+        ``(None, None, None, error)``."""
+        from dmgplan.errors import DmgplanError
+
+        rank = DirectionRank(self.spec, self.jopt, self.robot)
+        try:
+            plan = self.plan(targets=(int(pair[0]), int(pair[1])), target_angles=angles, choice_note=note,
+                             motion_rank=rank)
+        except DmgplanError as exc:
+            return None, None, None, str(exc)
+        res, err = rank.result(plan)
+        return (plan, res, rank, None) if res is not None else (None, None, None, err)
 
 
 def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: JointsOptions | None = None,
-                   options: ReachOptions | None = None) -> Plan:
+                   options: ReachOptions | None = None, com_cov=None) -> Plan:
     """A plan whose whole motion the robot reaches, chosen as in the module docstring.
 
     Parameters
@@ -256,6 +273,8 @@ def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: Jo
     joints : JointsOptions, optional
         The tray pose (default the robot's), the acceleration limit, the IK settings.
     options : ReachOptions, optional
+    com_cov : array_like, optional
+        As :meth:`Planner.plan`'s: the COM covariance (m^2) to be robust to instead of the options'.
 
     Returns
     -------
@@ -273,8 +292,10 @@ def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: Jo
     opt = options or ReachOptions()
     pose = jopt.tray_pose if jopt.tray_pose is not None else (DEFAULT_TRAY_POSE if spec.urdf is None else (0, 0, 0, 0, 0, 0, 1))
     jopt = JointsOptions(tray_pose=tuple(pose), accel_limit=jopt.accel_limit, ik=jopt.ik)
-    base_plan = planner.plan(com, mass)
+    cov = planner.options.com_cov if com_cov is None else com_cov
+    base_plan = planner.plan(com, mass, com_cov=cov)
     robot = load_robot(spec, base_plan)
+    call = _Call(planner, com, mass, cov, spec, jopt, robot)
     base_res, base_err = None, None
     try:
         base_res = plan_joints(base_plan, spec, jopt, robot=robot)
@@ -287,15 +308,14 @@ def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: Jo
     reach = {g: NodeReach(planner, robot[0], g, T_bt, opt.angles) for g in (1, 2)}
     slack = planner.options.tie_tol if planner.options.tie_tol is not None else TieSlack()
     res_opt = base_plan["solver"]["result"]
-    within, beyond, j_star = _candidate_pairs(prob, (res_opt["node1"], res_opt["node2"]), slack,
-                                              planner.options.com_cov)
+    within, beyond, j_star = _candidate_pairs(prob, (res_opt["node1"], res_opt["node2"]), slack, cov)
     counts = (len(within), len(beyond))
     within = _reachable(within, reach, opt.max_pairs, opt.scan)
-    best = _best_within(planner, com, mass, within, _angles(reach), spec, jopt, robot)
+    best = _best_within(call, within, _angles(reach))
     how = "largest joint-limit margin among reachable pairs within the tie-break slack"
     if best[0] is None:
         beyond = _reachable(beyond, reach, opt.widen, opt.scan)
-        best = _first_beyond(planner, com, mass, beyond, _angles(reach), spec, jopt, robot, best[3])
+        best = _first_beyond(call, beyond, _angles(reach), best[3])
         how = "best-balanced reachable pair (none within the tie-break slack is reachable)"
     plan, res, rank, err = best
     if plan is None:
@@ -333,11 +353,11 @@ def _angles(reach) -> dict[int, float]:
     return {n: v[0] for g in (1, 2) for n, v in reach[g].known.items() if v is not None}
 
 
-def _best_within(planner, com, mass, pairs, angles, spec, jopt, robot):
+def _best_within(call: _Call, pairs, angles):
     best = (None, None, None, None)
     last = None
     for n1, n2, _J in pairs:
-        got = _try(planner, com, mass, (n1, n2), "reachable pair of largest joint-limit margin", angles, spec, jopt, robot)
+        got = call.try_pair((n1, n2), "reachable pair of largest joint-limit margin", angles)
         if got[0] is None:
             last = got[3]
             continue
@@ -346,9 +366,9 @@ def _best_within(planner, com, mass, pairs, angles, spec, jopt, robot):
     return best if best[0] is not None else (None, None, None, last)
 
 
-def _first_beyond(planner, com, mass, pairs, angles, spec, jopt, robot, last):
+def _first_beyond(call: _Call, pairs, angles, last):
     for n1, n2, _J in pairs:
-        got = _try(planner, com, mass, (n1, n2), "best-balanced reachable pair", angles, spec, jopt, robot)
+        got = call.try_pair((n1, n2), "best-balanced reachable pair", angles)
         if got[0] is not None:
             return got
         last = got[3]
@@ -374,3 +394,43 @@ def _robot_block(plan, res, prob, j_star, how, base_res, base_err, counts) -> di
                          "joint_margin": None if base_res is None else base_res.stats["joint_margin"]["value"],
                          **({} if base_err is None else {"blocker": base_err})},
     }
+
+
+@dataclass(frozen=True)
+class ReachPlanner:
+    """A :class:`~dmgplan.planning.planner.Planner` whose plans are :func:`reachable_plan`'s.
+
+    It plans as the planner does where a planner is expected -- ``plan(com, mass, com_cov)`` and
+    :meth:`plan_from_estimate` -- so that every row of a batch (:mod:`dmgplan.planning.batch`, also
+    in worker processes and on a Dask cluster: it pickles as its parts) and a COM estimated from a
+    force-torque log get the plan ``reachable_plan`` gives that one COM.
+
+    Attributes
+    ----------
+    planner : dmgplan.planning.planner.Planner
+    spec : RobotSpec
+    joints : JointsOptions
+    reach : ReachOptions
+    """
+
+    planner: Any
+    spec: RobotSpec = field(default_factory=RobotSpec)
+    joints: JointsOptions = field(default_factory=JointsOptions)
+    reach: ReachOptions = field(default_factory=ReachOptions)
+
+    @property
+    def options(self):
+        """The planner's :class:`~dmgplan.planning.options.PlanOptions`."""
+        return self.planner.options
+
+    def plan(self, com=None, mass: float | None = None, com_cov=None) -> Plan:
+        """:func:`reachable_plan` for one COM (m) and objects' mass (kg), as :meth:`Planner.plan`."""
+        return reachable_plan(self.planner, com, mass, self.spec, self.joints, self.reach, com_cov=com_cov)
+
+    def plan_from_estimate(self, estimate, source: str, mass: float | None = None, robust: bool = True) -> Plan:
+        """:meth:`Planner.plan_from_estimate <dmgplan.planning.planner.Planner.plan_from_estimate>` with
+        this planner's plans: the estimate's COM, its covariance (unless ``robust`` is False or the
+        options give one) and mass, and the ``estimate`` block."""
+        from dmgplan.planning.planner import Planner
+
+        return Planner.plan_from_estimate(self, estimate, source, mass, robust)

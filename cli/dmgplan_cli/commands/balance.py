@@ -215,9 +215,8 @@ def _check(a: Args) -> None:
     for flag, value in (("--shard", a.shard), ("--scheduler", a.scheduler)):
         if value is not None and a.com_file is None:
             raise InputError(f"{flag} works with --com-file")
-    if (a.robot is not None or a.tray_pose is not None) and (a.com_file is not None or a.ft_log is not None
-                                                            or a.robot is None):
-        raise InputError("--robot (with --tray-pose) plans one COM given by --com or --com-mm")
+    if a.tray_pose is not None and a.robot is None:
+        raise InputError("--robot yumi is needed for --tray-pose (the tray in the robot base frame)")
     opt.mass_kg(a.mass)
     opt.resolution(a.step, a.angle_step)
 
@@ -263,6 +262,8 @@ def run(a: Args) -> None:
     notes = [note] if note else []
     objects = opt.objects(a.obj, a.object_box, a.object_mass, a.mass, a.quiet)
     planner = Planner(t, dmg, objects, options, start=starts)
+    if a.robot is not None:
+        planner = _robot_planner(planner, a.robot, a.tray_pose)
     if a.com_file is not None:
         from dmgplan.planning.batch import read_com_file, shard_rows
 
@@ -283,21 +284,20 @@ def run(a: Args) -> None:
             plan = plan.with_blocks(estimate={**plan["estimate"], "bag": source})
         notes.append(f"dmgplan: estimated COM {np.round(estimate.p_com * 1000, 1).tolist()} mm, objects "
                      f"{plan['mass']['objects_kg']:.3f} kg from {a.ft_log}")
-    elif a.robot is not None:
-        plan = _robot_plan(planner, xyz, a.mass, a.robot, a.tray_pose)
     else:
         plan = planner.plan(xyz, a.mass)
     emit_json(plan, a.out)
     opt.notes(notes + [_summary(plan, t)], a.quiet)
 
 
-def _robot_plan(planner, xyz, mass, robot: str, tray_pose: str | None) -> dict:
-    """``--robot``: the reachability-aware plan (dmgplan.robot.reach)."""
+def _robot_planner(planner, robot: str, tray_pose: str | None):
+    """``--robot``: a planner whose plans (one COM, a batch's rows, an estimate) are reachability-aware
+    (dmgplan.robot.reach)."""
     from dmgplan.robot.joints import JointsOptions, RobotSpec
-    from dmgplan.robot.reach import reachable_plan
+    from dmgplan.robot.reach import ReachPlanner
 
     pose = parse_numbers(tray_pose, "--tray-pose", (7,), "X Y Z QX QY QZ QW (m, unit quaternion scalar last)")
-    return reachable_plan(planner, xyz, mass, RobotSpec(robot=robot), JointsOptions(tray_pose=pose))
+    return ReachPlanner(planner, RobotSpec(robot=robot), JointsOptions(tray_pose=pose))
 
 
 def _batch(planner, rows: list, mass, jobs: int, out: Path | None, quiet: bool, scheduler: str | None = None) -> int:
