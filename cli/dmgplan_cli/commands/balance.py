@@ -215,6 +215,8 @@ def _check(a: Args) -> None:
     for flag, value in (("--shard", a.shard), ("--scheduler", a.scheduler)):
         if value is not None and a.com_file is None:
             raise InputError(f"{flag} works with --com-file")
+    if a.robot is not None:
+        opt.choice(a.robot, "--robot", ("yumi",))  # before the rows of a batch each fail on it
     if a.tray_pose is not None and a.robot is None:
         raise InputError("--robot yumi is needed for --tray-pose (the tray in the robot base frame)")
     opt.mass_kg(a.mass)
