@@ -46,7 +46,14 @@ from pathlib import Path
 import numpy as np
 
 from dmgplan.control.composite import Composite, Controller
-from dmgplan.control.learning import LearningResult, greedy_policy, rollout, sarsa_lambda, shortest_path
+from dmgplan.control.learning import (
+    LearningResult,
+    SarsaSettings,
+    greedy_policy,
+    rollout,
+    sarsa_lambda,
+    shortest_path,
+)
 from dmgplan.control.mdp import GraspMDP, GraspState, PrunedMDP, condition, keeps_closure, prune_closure
 from dmgplan.core.jsonio import atomic_write
 from dmgplan.errors import InputError
@@ -257,8 +264,7 @@ def translation_experiment(*, pruned: bool = True, episodes: int = 60, max_steps
     TranslationResult
     """
     mdp = ball_translation_mdp(pruned)
-    res = sarsa_lambda(mdp, episodes, alpha=alpha, gamma=gamma, lam=lam, epsilon=epsilon, traces=traces,
-                       max_steps=max_steps, q_init=q_init, seed=seed)
+    res = sarsa_lambda(mdp, episodes, SarsaSettings(alpha, gamma, lam, epsilon, traces, max_steps, q_init), seed=seed)
     run = rollout(mdp, greedy_policy(res.q, mdp), max_steps=max_steps)
     best = shortest_path(ball_translation_mdp(True))
     unsafe = res.count(lambda s, a: not keeps_closure(s, a))
@@ -340,8 +346,8 @@ def rotation_learning_curve(*, episodes: int = 40, max_steps: int = 15, runs: in
     greedy = np.zeros(runs, dtype=int)
     unsafe = 0
     for i, child in enumerate(children):
-        res = sarsa_lambda(mdp, episodes, alpha=alpha, gamma=gamma, lam=lam, epsilon=epsilon, traces=traces,
-                           max_steps=max_steps, planning_steps=planning_steps, seed=np.random.default_rng(child))
+        res = sarsa_lambda(mdp, episodes, SarsaSettings(alpha, gamma, lam, epsilon, traces, max_steps,
+                                                 planning_steps=planning_steps), seed=np.random.default_rng(child))
         steps[i] = res.steps
         unsafe += res.count(lambda s, a: not keeps_closure(s, a))
         run = rollout(mdp, greedy_policy(res.q, mdp), max_steps=max_steps)

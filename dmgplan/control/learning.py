@@ -215,32 +215,112 @@ def epsilon_greedy(q: QTable, state: State, actions, epsilon: float, rng: np.ran
     return q.best(state, actions, rng)
 
 
-def _check_params(alpha, gamma, lam, epsilon, max_steps, planning_steps) -> None:
-    if not 0.0 < alpha <= 1.0:
-        raise InputError(f"alpha must be in (0, 1], got {alpha}")
-    if not 0.0 <= gamma <= 1.0:
-        raise InputError(f"gamma must be in [0, 1], got {gamma}")
-    if not 0.0 <= lam <= 1.0:
-        raise InputError(f"lambda must be in [0, 1], got {lam}")
-    if not 0.0 <= epsilon <= 1.0:
-        raise InputError(f"epsilon must be in [0, 1], got {epsilon}")
-    if max_steps < 1 or planning_steps < 0:
-        raise InputError("max_steps must be >= 1 and planning_steps >= 0")
+@dataclass(frozen=True)
+class SarsaSettings:
+    """Settings of :func:`sarsa_lambda` (S&B 1998, 7.5 and 9.2).
+
+    Attributes
+    ----------
+    alpha : float
+        Step size, in (0, 1].
+    gamma : float
+        Discount, in [0, 1].
+    lam : float
+        Trace decay lambda, in [0, 1].
+    epsilon : float
+        Exploration rate of the epsilon-greedy policy, in [0, 1].
+    traces : {"replacing", "accumulating"}
+        Kind of eligibility trace.
+    max_steps : int
+        Steps per episode at most (>= 1); an episode cut there bootstraps on its last action.
+    q_init : float
+        Initial action value (ignored when a warm-start table is given).
+    planning_steps : int
+        Dyna-Q backups from the learned model after each real step (0: none).
+    """
+
+    alpha: float = 0.1
+    gamma: float = 0.9
+    lam: float = 0.9
+    epsilon: float = 0.1
+    traces: str = "replacing"
+    max_steps: int = 100
+    q_init: float = 0.0
+    planning_steps: int = 0
+
+    def check(self) -> None:
+        """Raise :class:`InputError` naming the first setting out of its range."""
+        if not 0.0 < self.alpha <= 1.0:
+            raise InputError(f"alpha must be in (0, 1], got {self.alpha}")
+        for name, v in (("gamma", self.gamma), ("lambda", self.lam), ("epsilon", self.epsilon)):
+            if not 0.0 <= v <= 1.0:
+                raise InputError(f"{name} must be in [0, 1], got {v}")
+        if self.traces not in TRACE_KINDS:
+            raise InputError(f"trace kind must be one of {TRACE_KINDS}, got {self.traces!r}")
+        if self.max_steps < 1 or self.planning_steps < 0:
+            raise InputError("max_steps must be >= 1 and planning_steps >= 0")
 
 
-def _planning(q: QTable, model: DynaModel, mdp: FiniteMDP, n: int, alpha: float, gamma: float,
-              rng: np.random.Generator) -> None:
-    """``n`` Dyna-Q backups ``Q(s, a) += alpha (r + gamma max_b Q(s', b) - Q(s, a))`` from the model."""
-    for _ in range(n):
+def _planning(q: QTable, model: DynaModel, mdp: FiniteMDP, cfg: SarsaSettings, rng: np.random.Generator) -> None:
+    """``cfg.planning_steps`` Dyna-Q backups ``Q(s, a) += alpha (r + gamma max_b Q(s', b) - Q(s, a))``
+    from the model."""
+    for _ in range(cfg.planning_steps):
         s, a = model.sample_pair(rng)
         o = model.sample_outcome(s, a, rng)
         nxt = 0.0 if mdp.is_terminal(o.state) else q.max(o.state, mdp.actions(o.state))
-        q[s, a] = q[s, a] + alpha * (o.reward + gamma * nxt - q[s, a])
+        q[s, a] = q[s, a] + cfg.alpha * (o.reward + cfg.gamma * nxt - q[s, a])
 
 
-def sarsa_lambda(mdp: FiniteMDP, episodes: int, *, alpha: float = 0.1, gamma: float = 0.9, lam: float = 0.9,
-                 epsilon: float = 0.1, traces: str = "replacing", max_steps: int = 100, q_init: float = 0.0,
-                 planning_steps: int = 0, seed: int | np.random.Generator | None = 0, q: QTable | None = None,
+@dataclass
+class _Learner:
+    """The state one run of :func:`sarsa_lambda` carries from episode to episode."""
+
+    mdp: FiniteMDP
+    cfg: SarsaSettings
+    q: QTable
+    rng: np.random.Generator
+    model: DynaModel | None
+    record: bool
+
+    def episode(self) -> tuple[int, float, bool, list[Step]]:
+        """Run one episode (S&B Fig. 7.12); returns its steps, return, whether it ended in a goal
+        and its transitions (when recorded)."""
+        mdp, cfg, q, rng = self.mdp, self.cfg, self.q, self.rng
+        e = EligibilityTraces(cfg.traces, cfg.gamma * cfg.lam)
+        s = mdp.initial_state()
+        acts = mdp.actions(s)
+        trail: list[Step] = []
+        if mdp.is_terminal(s) or not acts:
+            return 0, 0.0, bool(mdp.is_goal(s)), trail
+        a = epsilon_greedy(q, s, acts, cfg.epsilon, rng)
+        ret, steps, reached = 0.0, 0, False
+        for t in range(1, cfg.max_steps + 1):
+            o = mdp.sample(s, a, rng)
+            s2, r = o.state, float(o.reward)
+            ret += r
+            if self.record:
+                trail.append(Step(s, a, r, s2))
+            if self.model is not None:
+                self.model.update(s, a, o)
+            acts2 = () if mdp.is_terminal(s2) else mdp.actions(s2)
+            a2 = epsilon_greedy(q, s2, acts2, cfg.epsilon, rng) if acts2 else None
+            delta = r + (cfg.gamma * q[s2, a2] if a2 is not None else 0.0) - q[s, a]
+            e.visit(s, a, acts)
+            for key, val in e.traces.items():
+                q[key] = q[key] + cfg.alpha * delta * val
+            e.decay()
+            if self.model is not None:
+                _planning(q, self.model, mdp, cfg, rng)
+            steps = t
+            if a2 is None:
+                reached = bool(mdp.is_goal(s2))
+                break
+            s, a, acts = s2, a2, acts2
+        return steps, ret, reached, trail
+
+
+def sarsa_lambda(mdp: FiniteMDP, episodes: int, settings: SarsaSettings | None = None, *,
+                 seed: int | np.random.Generator | None = 0, q: QTable | None = None,
                  record: bool = True) -> LearningResult:
     """Learn action values on line with SARSA(lambda) (S&B 1998, Fig. 7.12; MG 6).
 
@@ -249,79 +329,44 @@ def sarsa_lambda(mdp: FiniteMDP, episodes: int, *, alpha: float = 0.1, gamma: fl
     mdp : FiniteMDP
         Uses ``initial_state``, ``actions``, ``sample`` and ``is_terminal``/``is_goal``.
     episodes : int
-        Number of episodes.
-    alpha : float
-        Step size, in (0, 1].
-    gamma : float
-        Discount, in [0, 1].
-    lam : float
-        Trace decay lambda, in [0, 1].
-    epsilon : float
-        Exploration rate of the epsilon-greedy policy.
-    traces : {"replacing", "accumulating"}
-    max_steps : int
-        Steps per episode at most; an episode cut there bootstraps on its last action.
-    q_init : float
-        Initial action value (ignored when ``q`` is given).
-    planning_steps : int
-        Dyna-Q backups from the learned model after each real step (0: none).
+        Number of episodes (>= 0).
+    settings : SarsaSettings, optional
+        Step size, discount, trace decay, exploration, trace kind, episode length, initial value and
+        Dyna-Q planning steps (the defaults of :class:`SarsaSettings` when None).
     seed : int or Generator or None
         Random source (fixed seed by default).
     q : QTable, optional
-        Warm start; updated in place.
+        Warm start: learning starts from a copy of it (the table given is left as it is).
     record : bool
         Keep every executed transition in :attr:`LearningResult.episodes`.
 
     Returns
     -------
     LearningResult
+
+    Raises
+    ------
+    InputError
+        A setting out of its range or a negative number of episodes.
     """
-    _check_params(alpha, gamma, lam, epsilon, max_steps, planning_steps)
+    cfg = settings if settings is not None else SarsaSettings()
+    cfg.check()
     if episodes < 0:
         raise InputError(f"episodes must be >= 0, got {episodes}")
-    rng = make_rng(seed)
-    q = q if q is not None else QTable(q_init)
-    e = EligibilityTraces(traces, gamma * lam)
-    model = DynaModel() if planning_steps > 0 else None
+    if q is None:
+        table = QTable(cfg.q_init)
+    else:
+        table = QTable(q.initial)
+        table.table = dict(q.table)
+    run = _Learner(mdp, cfg, table, make_rng(seed), DynaModel() if cfg.planning_steps > 0 else None, record)
     steps = np.zeros(episodes, dtype=int)
     returns = np.zeros(episodes)
     reached = np.zeros(episodes, dtype=bool)
     log: list[list[Step]] = []
     for ep in range(episodes):
-        e.clear()
-        s = mdp.initial_state()
-        acts = mdp.actions(s)
-        trail: list[Step] = []
-        if mdp.is_terminal(s) or not acts:
-            log.append(trail)
-            reached[ep] = mdp.is_goal(s)
-            continue
-        a = epsilon_greedy(q, s, acts, epsilon, rng)
-        for t in range(1, max_steps + 1):
-            o = mdp.sample(s, a, rng)
-            s2, r = o.state, float(o.reward)
-            returns[ep] += r
-            if record:
-                trail.append(Step(s, a, r, s2))
-            if model is not None:
-                model.update(s, a, o)
-            acts2 = () if mdp.is_terminal(s2) else mdp.actions(s2)
-            a2 = epsilon_greedy(q, s2, acts2, epsilon, rng) if acts2 else None
-            target = r + (gamma * q[s2, a2] if a2 is not None else 0.0)
-            delta = target - q[s, a]
-            e.visit(s, a, acts)
-            for key, val in e.traces.items():
-                q[key] = q[key] + alpha * delta * val
-            e.decay()
-            if model is not None:
-                _planning(q, model, mdp, planning_steps, alpha, gamma, rng)
-            steps[ep] = t
-            if a2 is None:
-                reached[ep] = mdp.is_goal(s2)
-                break
-            s, a, acts = s2, a2, acts2
+        steps[ep], returns[ep], reached[ep], trail = run.episode()
         log.append(trail)
-    return LearningResult(q, steps, returns, reached, log if record else [], model)
+    return LearningResult(table, steps, returns, reached, log if record else [], run.model)
 
 
 # --------------------------------------------------------------------------------------------------

@@ -8,6 +8,7 @@ from dmgplan.control.learning import (
     DynaModel,
     EligibilityTraces,
     QTable,
+    SarsaSettings,
     greedy_policy,
     rollout,
     sarsa_lambda,
@@ -27,11 +28,11 @@ def chain(n, reward=1.0):
 def test_sarsa_lambda_two_step_chain_by_hand():
     # alpha 0.5, gamma 0.9, lambda 0.8 (gamma lambda = 0.72)
     # episode 1: delta_1 = 0; delta_2 = 1 with e(s0) = 0.72, e(s1) = 1 -> Q(s1) = 0.5, Q(s0) = 0.36
-    res = sarsa_lambda(chain(2), 1, alpha=0.5, gamma=0.9, lam=0.8, epsilon=0.0)
+    res = sarsa_lambda(chain(2), 1, SarsaSettings(alpha=0.5, gamma=0.9, lam=0.8, epsilon=0.0))
     assert np.isclose(res.q[1, "go"], 0.5) and np.isclose(res.q[0, "go"], 0.36)
     # episode 2: delta_1 = 0.9 * 0.5 - 0.36 = 0.09 -> Q(s0) = 0.405; delta_2 = 0.5 -> Q(s1) = 0.75,
     # Q(s0) = 0.405 + 0.5 * 0.5 * 0.72 = 0.585
-    res = sarsa_lambda(chain(2), 2, alpha=0.5, gamma=0.9, lam=0.8, epsilon=0.0)
+    res = sarsa_lambda(chain(2), 2, SarsaSettings(alpha=0.5, gamma=0.9, lam=0.8, epsilon=0.0))
     assert np.isclose(res.q[1, "go"], 0.75) and np.isclose(res.q[0, "go"], 0.585)
     assert list(res.steps) == [2, 2] and res.reached_goal.all() and list(res.returns) == [1.0, 1.0]
     assert [(st.state, st.next_state) for st in res.episodes[0]] == [(0, 1), (1, 2)]
@@ -45,7 +46,7 @@ def test_traces_on_a_revisit_by_hand(kind, expected):
     # step 3: delta = 0.5 - 0.25 = 0.25; e(s0,a) = 1.25 (accumulating) or 1 (replacing)
     #         Q(s0,a) = 0.25 + 0.125 e(s0,a); Q(s1,b) = 0.5 + 0.125 * 0.5 = 0.5625
     mdp = TabularMDP({"s0": {"a": Outcome("s1", 0.0)}, "s1": {"b": Outcome("s0", 1.0)}}, "s0")
-    res = sarsa_lambda(mdp, 1, alpha=0.5, gamma=1.0, lam=0.5, epsilon=0.0, traces=kind, max_steps=3)
+    res = sarsa_lambda(mdp, 1, SarsaSettings(alpha=0.5, gamma=1.0, lam=0.5, epsilon=0.0, traces=kind, max_steps=3))
     assert np.isclose(res.q["s0", "a"], expected)
     assert np.isclose(res.q["s1", "b"], 0.5625)
     assert res.steps[0] == 3 and not res.reached_goal[0]
@@ -68,18 +69,18 @@ def test_eligibility_traces_visit_and_decay():
 def test_seeded_learning_is_reproducible():
     mdp = TabularMDP({0: {"l": Outcome(0), "r": Outcome(1)}, 1: {"l": Outcome(0), "r": Outcome(2, 1.0)}}, 0,
                      goals=[2])
-    a = sarsa_lambda(mdp, 30, epsilon=0.3, seed=7)
-    b = sarsa_lambda(mdp, 30, epsilon=0.3, seed=7)
+    a = sarsa_lambda(mdp, 30, SarsaSettings(epsilon=0.3), seed=7)
+    b = sarsa_lambda(mdp, 30, SarsaSettings(epsilon=0.3), seed=7)
     assert a.q.table == b.q.table and list(a.steps) == list(b.steps)
     assert rollout(mdp, greedy_policy(a.q, mdp)).actions == ("r", "r")
 
 
 def test_dyna_planning_propagates_the_reward_backwards():
     # lambda 0, no planning: after one episode only the last pair has learned anything
-    plain = sarsa_lambda(chain(5), 1, alpha=1.0, gamma=0.9, lam=0.0, epsilon=0.0)
+    plain = sarsa_lambda(chain(5), 1, SarsaSettings(alpha=1.0, gamma=0.9, lam=0.0, epsilon=0.0))
     assert plain.q[0, "go"] == 0.0 and plain.q[4, "go"] == 1.0
     # with Dyna-Q backups (alpha 1, deterministic model) Q(s_i) = gamma^(4 - i) exactly
-    dyna = sarsa_lambda(chain(5), 1, alpha=1.0, gamma=0.9, lam=0.0, epsilon=0.0, planning_steps=400)
+    dyna = sarsa_lambda(chain(5), 1, SarsaSettings(alpha=1.0, gamma=0.9, lam=0.0, epsilon=0.0, planning_steps=400))
     assert np.allclose([dyna.q[i, "go"] for i in range(5)], 0.9 ** np.arange(4, -1, -1), atol=1e-12)
     assert len(dyna.model) == 5
 
@@ -94,9 +95,9 @@ def test_dyna_model_counts_outcomes():
 
 def test_learning_parameters_are_checked():
     with pytest.raises(InputError):
-        sarsa_lambda(chain(2), 1, alpha=0.0)
+        sarsa_lambda(chain(2), 1, SarsaSettings(alpha=0.0))
     with pytest.raises(InputError):
-        sarsa_lambda(chain(2), 1, epsilon=1.5)
+        sarsa_lambda(chain(2), 1, SarsaSettings(epsilon=1.5))
 
 
 def test_qtable_ties_and_defaults():
@@ -184,3 +185,15 @@ def test_shortest_path_errors():
     coin = TabularMDP({"s": {"a": [Outcome("g", 1.0, 0.5), Outcome("s", 0.0, 0.5)]}}, "s", goals=["g"])
     with pytest.raises(InputError):
         shortest_path(coin)
+
+
+def test_a_warm_start_table_is_left_as_it_is():
+    # one episode on the 2-step chain from a table holding Q(0, go) = 0.25: the result learns from it
+    # (by hand: delta at step 1 = 0.9 * 0 - 0.25, so Q(0, go) becomes 0.25 - 0.5 * 0.25 = 0.125 at
+    # alpha 0.5, lambda 0, before the reward at step 2 reaches it), the table given keeps 0.25
+    warm = QTable(0.0)
+    warm[0, "go"] = 0.25
+    res = sarsa_lambda(chain(2), 1, SarsaSettings(alpha=0.5, gamma=0.9, lam=0.0, epsilon=0.0), q=warm)
+    assert warm.table == {(0, "go"): 0.25}
+    assert res.q[0, "go"] == pytest.approx(0.125) and res.q[1, "go"] == pytest.approx(0.5)
+    assert res.q is not warm
