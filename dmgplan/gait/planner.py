@@ -247,8 +247,8 @@ class GaitPlanner:
         found = self.search(space, start, goal)
         end = found.states[-1]
         d = self.dmg
-        runs = found.runs
-        motion = gait_motion(pl, [(g, nodes) for g, nodes, _ in runs], starts, [object_obstacle(ob) for ob in pl.objects])
+        motion = gait_motion(pl, [(g, nodes) for g, nodes, _ in found.runs], starts,
+                             [object_obstacle(ob) for ob in pl.objects])
         hits, segs = motion.hits, motion.segments
         blocked = [h for h in hits if h.kind != "slide"]
         if blocked:
@@ -271,24 +271,8 @@ class GaitPlanner:
             "balance": {"before": before, "after": after},
             "conditions": {"start": {"1,2": True, "1,g": conds["1,g"]["holds"], "2,g": conds["2,g"]["holds"]},
                            "alone": {str(i): {k: v for k, v in conds[f"{i},g"].items() if k != "holds"} for i in (1, 2)}},
-            "search": {
-                "solver": found.solver, "optimal": found.optimal, "expanded": found.expanded,
-                "max_expansions": o.max_expansions, "time_s": found.time_s,
-                "pruned": dict(space.pruned), "collision_checks": space.collision_checks,
-                "collisions_checked": o.collisions, "check_spacing_m": o.check_spacing, "info": found.info,
-            },
-            "gait": {
-                "slides": [{"gripper": s.gripper, "edge": s.edge, "from": s.u, "to": s.v,
-                            "length_m": float(d.lengths[s.edge]), "cost": s.cost} for s in found.slides],
-                "runs": [{"gripper": g, "nodes": nodes, "positions": d.positions[nodes].tolist(),
-                          "length_m": float(sum(d.lengths[s.edge] for s in sl)), "cost": float(sum(s.cost for s in sl)),
-                          "slides": len(sl), "penalised_edges": _penalised(pl.obstacles, d, [s.edge for s in sl])}
-                         for g, nodes, sl in runs],
-                "order": [g for g, _, _ in runs],
-                "n_slides": len(found.slides), "n_runs": len(runs),
-                "length_m": float(sum(d.lengths[s.edge] for s in found.slides)), "cost": found.cost,
-                "states": [list(s) for s in found.states],
-            },
+            "search": self._search_json(found, space),
+            "gait": self._gait_json(found),
             "collision_free": not hits,
             "collision_check": {"what": "every slide and in-place rotation of both grippers and the final poses, "
                                         "against every object and the other gripper's body",
@@ -300,6 +284,30 @@ class GaitPlanner:
         }
         out["compute_time_s"] = time.perf_counter() - t0
         return GaitPlan(out)
+
+    def _search_json(self, found: GaitSearch, space: GaitSpace) -> dict:
+        """The gait document's ``search`` block: solver, optimality, expansions, pruning counts."""
+        o = self.options
+        return {"solver": found.solver, "optimal": found.optimal, "expanded": found.expanded,
+                "max_expansions": o.max_expansions, "time_s": found.time_s,
+                "pruned": dict(space.pruned), "collision_checks": space.collision_checks,
+                "collisions_checked": o.collisions, "check_spacing_m": o.check_spacing, "info": found.info}
+
+    def _gait_json(self, found: GaitSearch) -> dict:
+        """The gait document's ``gait`` block: its slides, its runs (one gripper each) and totals (m)."""
+        d, obstacles, runs = self.dmg, self.planner.obstacles, found.runs
+        return {
+            "slides": [{"gripper": s.gripper, "edge": s.edge, "from": s.u, "to": s.v,
+                        "length_m": float(d.lengths[s.edge]), "cost": s.cost} for s in found.slides],
+            "runs": [{"gripper": g, "nodes": nodes, "positions": d.positions[nodes].tolist(),
+                      "length_m": float(sum(d.lengths[s.edge] for s in sl)), "cost": float(sum(s.cost for s in sl)),
+                      "slides": len(sl), "penalised_edges": _penalised(obstacles, d, [s.edge for s in sl])}
+                     for g, nodes, sl in runs],
+            "order": [g for g, _, _ in runs],
+            "n_slides": len(found.slides), "n_runs": len(runs),
+            "length_m": float(sum(d.lengths[s.edge] for s in found.slides)), "cost": found.cost,
+            "states": [list(s) for s in found.states],
+        }
 
     def _compare(self, com, mass) -> dict:
         """The balance plan's wrench peak and its violations of these limits (the plain two-slide plan)."""
