@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from typing import Literal, get_args
 
 from dmgplan.balance.solvers import SolverName
+from dmgplan.control.learning import SarsaSettings
 from dmgplan.errors import InputError
 from dmgplan.model.gripper import Limits
 from dmgplan.planning.options import BalanceOptions
@@ -44,12 +45,9 @@ class SarsaOptions:
     ----------
     episodes : int
         Learning episodes.
-    max_steps : int
-        Slides per episode at most (also the greedy roll-out's limit).
-    alpha, gamma, lam, epsilon : float
-        Step size, discount, trace decay, exploration rate.
-    traces : str
-        ``replacing`` or ``accumulating``.
+    learning : SarsaSettings
+        Step size 0.5, discount 1, trace decay 0.5, exploration 0.1, replacing traces, 150 slides per
+        episode at most (also the greedy roll-out's limit), no Dyna planning: the learner's settings.
     radius : float
         Neighbourhood (m): gripper ``i`` may visit node ``n`` when
         ``d(start_i, n) + d(n, goal nodes of i) <= d(start_i, goal nodes of i) + radius``
@@ -57,12 +55,8 @@ class SarsaOptions:
     """
 
     episodes: int = 100
-    max_steps: int = 150
-    alpha: float = 0.5
-    gamma: float = 1.0
-    lam: float = 0.5
-    epsilon: float = 0.1
-    traces: str = "replacing"
+    learning: SarsaSettings = SarsaSettings(alpha=0.5, gamma=1.0, lam=0.5, epsilon=0.1, traces="replacing",
+                                            max_steps=150)
     radius: float = 0.05
 
 
@@ -129,8 +123,9 @@ class GaitOptions(BalanceOptions):
         if self.max_expansions is not None and self.max_expansions < 1:
             raise InputError(f"max_expansions must be >= 1, got {self.max_expansions}")
         s = self.sarsa
-        if s.episodes < 1 or s.max_steps < 1:
-            raise InputError("SARSA needs episodes >= 1 and max_steps >= 1")
+        if s.episodes < 1:
+            raise InputError(f"SARSA needs episodes >= 1, got {s.episodes}")
+        s.learning.check()
         if not (math.isfinite(s.radius) and s.radius >= 0):
             raise InputError(f"the SARSA neighbourhood radius must be >= 0 m, got {s.radius}")
         if self.limits is not None:

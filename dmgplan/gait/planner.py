@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from dmgplan.control.learning import SarsaSettings, sarsa_lambda
+from dmgplan.control.learning import sarsa_lambda
 from dmgplan.control.mdp import closure_pruning_rule
 from dmgplan.core import schemas
 from dmgplan.dmg.graph import DMG
@@ -161,11 +161,11 @@ class GaitPlanner:
             from_start = dijkstra(csr, directed=False, indices=start[i - 1])
             allowed.append(from_start + to_goal <= to_goal[start[i - 1]] + so.radius + 1e-12)
         nb = NeighbourhoodMDP(mdp, allowed[0], allowed[1], h)
-        learn = sarsa_lambda(nb, so.episodes, SarsaSettings(so.alpha, so.gamma, so.lam, so.epsilon, so.traces, so.max_steps),
-                             seed=o.seed, record=False)
-        ro = greedy_gait(nb, learn.q, so.max_steps)
-        info = {"episodes": so.episodes, "max_steps": so.max_steps, "alpha": so.alpha, "gamma": so.gamma,
-                "lambda": so.lam, "epsilon": so.epsilon, "traces": so.traces, "seed": o.seed,
+        ls = so.learning
+        learn = sarsa_lambda(nb, so.episodes, ls, seed=o.seed, record=False)
+        ro = greedy_gait(nb, learn.q, ls.max_steps)
+        info = {"episodes": so.episodes, "max_steps": ls.max_steps, "alpha": ls.alpha, "gamma": ls.gamma,
+                "lambda": ls.lam, "epsilon": ls.epsilon, "traces": ls.traces, "seed": o.seed,
                 "neighbourhood_radius_m": so.radius,
                 "neighbourhood_nodes": [int(allowed[0].sum()), int(allowed[1].sum())],
                 "episodes_reaching_goal": int(learn.reached_goal.sum()),
