@@ -54,7 +54,15 @@ from dmgplan.control.learning import (
     sarsa_lambda,
     shortest_path,
 )
-from dmgplan.control.mdp import GraspMDP, GraspState, PrunedMDP, condition, keeps_closure, prune_closure
+from dmgplan.control.mdp import (
+    EndFlags,
+    GraspMDP,
+    GraspState,
+    PrunedMDP,
+    condition,
+    keeps_closure,
+    prune_closure,
+)
 from dmgplan.core.jsonio import atomic_write
 from dmgplan.errors import InputError
 
@@ -188,7 +196,7 @@ def ball_translation_mdp(pruned: bool = True) -> GraspMDP | PrunedMDP:
     """Grasp MDP of the ball translation (MG 6, Table 1), with or without the pruning rule."""
     acts = translation_actions()
     labels = {a: k for k, a in acts.items()}
-    mdp = GraspMDP(acts, _translation_transition(labels), GraspState(), goal_flag=GOAL, failure_flag=FAILURE,
+    mdp = GraspMDP(acts, _translation_transition(labels), GraspState(), ends=EndFlags(GOAL, FAILURE),
                    conditions=(LR, LG, RG), flags=(GOAL, FAILURE))
     return prune_closure(mdp) if pruned else mdp
 
@@ -197,8 +205,8 @@ def ball_rotation_mdp(pruned: bool = True) -> GraspMDP | PrunedMDP:
     """Grasp MDP of the 180-degree ball rotation (MG 6, Fig. 5), with or without the pruning rule."""
     acts = rotation_actions()
     labels = {a: k for k, a in acts.items()}
-    mdp = GraspMDP(acts, _rotation_transition(labels), GraspState(frozenset({LR})), goal_flag=GOAL,
-                   failure_flag=FAILURE, conditions=(LR, LG, RG),
+    mdp = GraspMDP(acts, _rotation_transition(labels), GraspState(frozenset({LR})),
+                   ends=EndFlags(GOAL, FAILURE), conditions=(LR, LG, RG),
                    flags=("turn", GOAL, "wound_l", "wound_r", FAILURE))
     return prune_closure(mdp) if pruned else mdp
 

@@ -334,6 +334,24 @@ def keeps_closure(state: GraspState, action: Controller | Composite) -> bool:
     return bool(maintained_conditions(action, state.closures))
 
 
+@dataclass(frozen=True)
+class EndFlags:
+    """The flags that end an episode of a :class:`GraspMDP`, and the reward of reaching each.
+
+    Attributes
+    ----------
+    goal, failure : str
+        Flags that make a state a goal, or a failure (e.g. the object dropped); both are terminal.
+    goal_reward, failure_reward : float
+        Reward on entering a goal or failure state from a deterministic transition (else 0).
+    """
+
+    goal: str = "goal"
+    failure: str = "failure"
+    goal_reward: float = 1.0
+    failure_reward: float = 0.0
+
+
 class GraspMDP(FiniteMDP):
     """Grasp MDP (MG 5, Fig. 4): states are :class:`GraspState`, actions composite controllers.
 
@@ -345,10 +363,9 @@ class GraspMDP(FiniteMDP):
     transition : callable
         ``(state, action) -> GraspState`` (deterministic) or a sequence of :class:`Outcome`.
     initial : GraspState
-    goal_flag, failure_flag : str
-        Flags that make a state a goal, or a failure (e.g. the object dropped); both are terminal.
-    goal_reward, failure_reward : float
-        Reward on entering a goal or failure state from a deterministic transition (else 0).
+    ends : EndFlags
+        The goal and failure flags (both terminal) and their rewards (default: ``"goal"`` rewarded
+        1, ``"failure"`` 0).
     conditions : iterable, optional
         Order of the condition bits in :meth:`bits`.
     flags : iterable of str, optional
@@ -361,8 +378,7 @@ class GraspMDP(FiniteMDP):
 
     def __init__(self, actions: Mapping[str, Composite] | Sequence[Composite],
                  transition: Callable[[GraspState, Composite], GraspState | Sequence[Outcome]],
-                 initial: GraspState, *, goal_flag: str = "goal", failure_flag: str = "failure",
-                 goal_reward: float = 1.0, failure_reward: float = 0.0, conditions: Iterable | None = None,
+                 initial: GraspState, *, ends: EndFlags = EndFlags(), conditions: Iterable | None = None,
                  flags: Iterable[str] | None = None, self_loops: bool = False):
         if isinstance(actions, Mapping):
             self.labels = {a.as_composite(): str(k) for k, a in actions.items()}
@@ -373,13 +389,13 @@ class GraspMDP(FiniteMDP):
         self.vocabulary = tuple(self.labels)
         self.transition = transition
         self._initial = initial
-        self.goal_flag, self.failure_flag = goal_flag, failure_flag
-        self.goal_reward, self.failure_reward = float(goal_reward), float(failure_reward)
+        self.goal_flag, self.failure_flag = ends.goal, ends.failure
+        self.goal_reward, self.failure_reward = float(ends.goal_reward), float(ends.failure_reward)
         if conditions is None:
             conds = {c.condition for a in self.vocabulary for c in a.controllers if c.symbol == "g"}
             conditions = sorted(conds, key=lambda c: sorted(map(_resource_key, c)))
         self.conditions = tuple(frozenset(c) for c in conditions)
-        self.flag_names = tuple(flags or (goal_flag,))
+        self.flag_names = tuple(flags or (ends.goal,))
         self.self_loops = bool(self_loops)
         self._available: dict[GraspState, tuple[Composite, ...]] = {}
 
