@@ -76,12 +76,11 @@ def suggestion(name: str) -> str:
     return f" Did you mean '{close[0]}'?" if close else ""
 
 
-def _make_app():
-    """The typer application (built on first use: ``dmgplan --version`` does not import typer)."""
-    import typer
+def _lazy_group():
+    """A click group class whose commands are imported on first use (see :data:`COMMANDS`)."""
     from typer.core import TyperGroup
 
-    from dmgplan_cli.common import reset_verbosity, set_verbosity
+    from dmgplan_cli.common import reset_verbosity
 
     class LazyGroup(TyperGroup):
         """A click group whose commands are imported on first use (see :data:`COMMANDS`)."""
@@ -120,16 +119,14 @@ def _make_app():
             with formatter.section("Commands"):
                 formatter.write_dl(rows)
 
-    app = typer.Typer(
-        name="dmgplan",
-        cls=LazyGroup,
-        help="Plan bimanual in-hand sliding on a tray: DMG build, wrench balancing, COM estimation, gaits.",
-        no_args_is_help=True,
-        add_completion=True,
-        pretty_exceptions_enable=False,
-        rich_markup_mode=None,
-        context_settings={"help_option_names": ["-h", "--help"]},
-    )
+    return LazyGroup
+
+
+def _add_main_options(app) -> None:
+    """``--version``, ``-v/--verbose`` and ``--log-level`` on the application itself."""
+    import typer
+
+    from dmgplan_cli.common import set_verbosity
 
     def _version(value: bool) -> None:
         if value:
@@ -157,6 +154,22 @@ def _make_app():
         """dmgplan: bimanual in-hand sliding planner. Try 'dmgplan COMMAND --help': every command's help ends with
         examples that run as shown."""
 
+
+def _make_app():
+    """The typer application (built on first use: ``dmgplan --version`` does not import typer)."""
+    import typer
+
+    app = typer.Typer(
+        name="dmgplan",
+        cls=_lazy_group(),
+        help="Plan bimanual in-hand sliding on a tray: DMG build, wrench balancing, COM estimation, gaits.",
+        no_args_is_help=True,
+        add_completion=True,
+        pretty_exceptions_enable=False,
+        rich_markup_mode=None,
+        context_settings={"help_option_names": ["-h", "--help"]},
+    )
+    _add_main_options(app)
     return app
 
 
