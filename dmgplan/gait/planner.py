@@ -36,7 +36,7 @@ from dmgplan.gait.search import (
     greedy_gait,
     lazy_astar,
 )
-from dmgplan.gait.space import GaitSpace, TrayGaitMDP, pruned_mdp
+from dmgplan.gait.space import GaitSpace, StandingGripper, TrayGaitMDP, pruned_mdp
 from dmgplan.mechanics.wrench import grasp_wrenches, gravity_force
 from dmgplan.model.gripper import Limits
 from dmgplan.model.objects import TrayObject
@@ -90,9 +90,10 @@ class GaitPlanner:
     def space(self, p_com, f_com) -> GaitSpace:
         """A fresh :class:`GaitSpace` for a COM (m) and force (N)."""
         obs = self.planner.obstacles
-        return GaitSpace(self.dmg, p_com, f_com, self.limits, obs, lambda n: self.planner.angle(n)[0],
-                         lambda n, a: obs.gripper_obstacle(n, a, f"the other gripper at node {n}"),
-                         self.options.check_spacing, self.options.collisions)
+        standing = StandingGripper(lambda n: self.planner.angle(n)[0],
+                                   lambda n, a: obs.gripper_obstacle(n, a, f"the other gripper at node {n}"))
+        return GaitSpace(self.dmg, p_com, f_com, self.limits, obs, standing, self.options.check_spacing,
+                         self.options.collisions)
 
     # ------------------------------------------------------------------ search
     def search(self, space: GaitSpace, start: tuple[int, int], goal: GaitGoal) -> GaitSearch:

@@ -21,6 +21,7 @@ state is reached by, when that state is popped) and is cached per (edge, other n
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -114,6 +115,21 @@ def _edge_grasp_points(dmg: DMG, spacing: float) -> np.ndarray:
     return p - n * w[..., None] / 2.0
 
 
+class StandingGripper(NamedTuple):
+    """The gripper that holds the tray while the other slides, as the collision check sees it.
+
+    Attributes
+    ----------
+    angle : callable
+        ``node -> angle`` (rad) of a gripper standing at a node.
+    body : callable
+        ``(node, angle) -> Obstacle``: the gripper's body standing there.
+    """
+
+    angle: Callable[[int], float]
+    body: Callable[[int, float], object]
+
+
 class GaitSpace:
     """The tray's grasp MDP over node pairs, its pruning rule and the lazy checks (docs/theory.md#tray-gaits, MG 5).
 
@@ -131,10 +147,8 @@ class GaitSpace:
         The objects on the tray: its :attr:`~ObstacleSet.costs` are the slide costs (m; obstacle
         penalties included) and its :attr:`~ObstacleSet.samples` the gripper poses along every
         edge, for the collision check.
-    rest_angle : callable
-        ``node -> angle`` (rad) of a gripper standing at a node.
-    gripper_obstacle : callable
-        ``(node, angle) -> Obstacle``: the gripper's body standing there.
+    standing : StandingGripper
+        The rest angle and the body of a gripper standing at a node.
     check_spacing : float
         Spacing (m) of the limit check along an edge.
     collisions : bool
@@ -151,8 +165,8 @@ class GaitSpace:
         (edge, other node) pairs checked with FCL (the rest came from the cache).
     """
 
-    def __init__(self, dmg: DMG, p_com, f_com, limits: Limits, obstacles: ObstacleSet, rest_angle,
-                 gripper_obstacle, check_spacing: float = DEFAULT_CHECK_SPACING, collisions: bool = True):
+    def __init__(self, dmg: DMG, p_com, f_com, limits: Limits, obstacles: ObstacleSet, standing: StandingGripper,
+                 check_spacing: float = DEFAULT_CHECK_SPACING, collisions: bool = True):
         self.dmg = dmg
         self.p_com = np.asarray(p_com, float).reshape(3)
         self.f_com = np.asarray(f_com, float).reshape(3)
@@ -160,8 +174,8 @@ class GaitSpace:
         self.limits = limits
         self.samples = obstacles.samples
         self.costs = obstacles.costs
-        self.rest_angle = rest_angle
-        self._gripper_obstacle = gripper_obstacle
+        self.rest_angle = standing.angle
+        self._gripper_obstacle = standing.body
         self.check_spacing = float(check_spacing)
         self.collisions = bool(collisions)
         self.gp = dmg.grasp_points
