@@ -13,6 +13,7 @@ import fcl
 import numpy as np
 import pytest
 import trimesh
+from support import TRAYS
 
 from dmgplan.dmg.build import feasibility, probe_collisions
 from dmgplan.dmg.collision import TOUCH_TOL, GripperGeometry, bvh_model, tray_object
@@ -94,6 +95,16 @@ def test_paper_tray_random_poses(tray):
     mesh, g = tray.mesh, tray.config.gripper
     s = _contacts(tray)
     _check(g, mesh.solids(), tray_object(mesh), _poses(s.points, s.normals, s.widths, 2000, 3, mesh.contains, g))
+
+
+def test_handle_tray_random_poses():
+    """Slots, a rim and feet: the part is a union of boxes, whose verdicts decide most poses."""
+    handle = Tray.load(str(TRAYS / "handle_tray.yaml"))
+    mesh, g = handle.mesh, handle.config.gripper
+    assert mesh.solids()[0].cuboids is not None
+    s = _contacts(handle, step=0.005)
+    v, _ = _check(g, mesh.solids(), tray_object(mesh), _poses(s.points, s.normals, s.widths, 3000, 5, mesh.contains, g))
+    assert np.mean(v == UNKNOWN) < 0.05
 
 
 def test_a_twisted_wall_alone(tray):

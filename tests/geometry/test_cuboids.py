@@ -118,3 +118,65 @@ def test_verdicts_agree_with_fcl():
         box = fcl.CollisionObject(fcl.Box(*(2 * h[k])), fcl.Transform(R[k], c[k]))
         hit = fcl.collide(box, tray, fcl.CollisionRequest(), fcl.CollisionResult()) > 0
         assert hit == bool(crossing[k]), (k, c[k], h[k])
+
+
+def _fcl_hits(tri, c, R, h, idx):
+    model = fcl.BVHModel()
+    model.beginModel(3 * len(tri), len(tri))
+    model.addSubModel(tri.reshape(-1, 3), np.arange(3 * len(tri)).reshape(-1, 3).astype(np.int32))
+    model.endModel()
+    solid = fcl.CollisionObject(model, fcl.Transform())
+    out = {}
+    for k in idx:
+        box = fcl.CollisionObject(fcl.Box(*(2 * h[k])), fcl.Transform(R[k], c[k]))
+        out[int(k)] = fcl.collide(box, solid, fcl.CollisionRequest(), fcl.CollisionResult()) > 0
+    return out
+
+
+def test_verdicts_on_random_terraced_solids_agree_with_fcl():
+    """Random grids (steps, empty cells, overhangs of the feet) and random boxes, in metres."""
+    rng = np.random.default_rng(17)
+    solids, decided = 0, 0
+    while solids < 8:
+        drawn = _random_solid(rng)
+        if drawn is None:
+            continue
+        tri = drawn[4] * 0.001
+        u = _union(tri)
+        assert u is not None
+        n = 400
+        c = rng.uniform([-0.045, -0.035, -0.012], [0.045, 0.035, 0.015], size=(n, 3))
+        h = rng.uniform([0.001, 0.001, 0.0005], [0.012, 0.01, 0.006], size=(n, 3))
+        R = _random_boxes(rng, n)[1]
+        apart, crossing = u.verdicts(c.T, R.transpose(1, 2, 0), h.T, 1e-9)
+        assert not np.any(apart & crossing)
+        idx = np.flatnonzero(apart | crossing)
+        hits = _fcl_hits(tri, c, R, h, idx)
+        assert all(hits[int(k)] == bool(crossing[k]) for k in idx)
+        decided += len(idx)
+        solids += 1
+    assert decided > 0.8 * 8 * 400
+
+
+def test_boxes_on_a_face_within_the_margin_are_undecided():
+    """A box resting on the plate's top face, or a margin's fraction into it or off it, is neither
+    apart nor crossing: both certificates need more than the margin."""
+    tri = np.asarray(handle_tray().triangles) * 0.001
+    u = _union(tri)
+    margin = 1e-9
+    rng = np.random.default_rng(23)
+    n = 200
+    h = np.c_[rng.uniform(0.002, 0.01, n), rng.uniform(0.002, 0.01, n), rng.uniform(0.001, 0.005, n)]
+    # over the plate's middle, away from slots, rim and feet: top face at z = 5 mm
+    c = np.c_[rng.uniform(-0.05, 0.05, n), rng.uniform(-0.04, 0.04, n), 0.005 + h[:, 2]]
+    c[:, 2] += rng.uniform(-0.5, 0.5, n) * margin
+    theta = rng.uniform(0, 2 * np.pi, n)
+    R = np.zeros((n, 3, 3))
+    R[:, 0, 0], R[:, 0, 1], R[:, 1, 0], R[:, 1, 1], R[:, 2, 2] = np.cos(theta), -np.sin(theta), np.sin(theta), \
+        np.cos(theta), 1.0
+    apart, crossing = u.verdicts(c.T, R.transpose(1, 2, 0), h.T, margin)
+    assert not apart.any() and not crossing.any()
+    # lifted by ten margins: apart; pressed 10 um in: crossing
+    for dz, want in ((10 * margin, "apart"), (-1e-5, "crossing")):
+        apart, crossing = u.verdicts((c + [0, 0, dz]).T, R.transpose(1, 2, 0), h.T, margin)
+        assert np.all(apart if want == "apart" else crossing)
