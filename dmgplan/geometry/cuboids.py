@@ -23,7 +23,9 @@ verdict proved with a margin (m):
   the segment between the two stays the margin inside it and meets the part's surface there: the
   part's surface enters the box by at least the margin.
 
-Everything else is left undecided.
+The witnesses come first, since most boxes near the part cross it: the separating axes are tried
+only for boxes with no point inside a piece, and the common point is sought only for boxes with
+a witness outside every piece and none inside one. Everything else is left undecided.
 """
 
 from __future__ import annotations
@@ -141,29 +143,34 @@ class CuboidUnion:
             near &= (c[j, :, None] - e[j, :, None] <= self.hi[None, :, j] + margin)
             near &= (c[j, :, None] + e[j, :, None] >= self.lo[None, :, j] - margin)
         m, p = np.nonzero(near)  # pairs not separated along a coordinate axis
-        sep = _separated(c[:, m], u[:, :, m], h[:, m], self.lo[p], self.hi[p], margin)
-        m, p = m[~sep], p[~sep]  # a separated pair has no witness either: the box is beyond the margin
-        apart = np.bincount(m, minlength=M) == 0
         lo, hi = self.lo[p], self.hi[p]
-        # witnesses: corners and face centres of each box shrunk by the margin
+        # witnesses: corners and face centres of each box shrunk by the margin, placed once per box
         hb = np.maximum(h - margin, 0.0)
-        pts = c[None, :, m] + np.einsum("wi,jik->wjk", _WITNESSES, u[:, :, m] * hb[None, :, m])  # (W, 3, K)
+        pts = (c[None] + np.einsum("wi,jik->wjk", _WITNESSES, u * hb[None]))[:, :, m]  # (W, 3, K)
         held = np.ones(pts.shape[::2], dtype=bool)  # (W, K): within the margin of the piece
         deep = np.ones(pts.shape[::2], dtype=bool)  # (W, K): inside the piece by twice the margin
         for j in range(3):
             x = pts[:, j]
             held &= (x >= lo[:, j] - margin) & (x <= hi[:, j] + margin)
             deep &= (x > lo[:, j] + 2 * margin) & (x < hi[:, j] - 2 * margin)
-        inside = deep.any(axis=0)
-        todo = np.flatnonzero(~inside)
-        if len(todo):
-            k = m[todo]
-            inside[todo] = _common_point(c[:, k], u[:, :, k], h[:, k], lo[todo] + 2 * margin, hi[todo] - 2 * margin,
-                                         margin)
+        inside = np.zeros(M, dtype=bool)  # a point inside a piece by more than the margin
+        inside[m[deep.any(axis=0)]] = True
         covered = np.zeros((len(_WITNESSES), M), dtype=bool)
         w, k = np.nonzero(held)
         covered[w, m[k]] = True
-        crossing = (np.bincount(m[inside], minlength=M) > 0) & (~covered).any(axis=0)
+        open_ = (~covered).any(axis=0)  # a witness outside every piece by more than the margin
+        todo = np.flatnonzero(~inside[m] & open_[m])  # only boxes that could still be crossing
+        if len(todo):
+            k = m[todo]
+            found = _common_point(c[:, k], u[:, :, k], h[:, k], lo[todo] + 2 * margin, hi[todo] - 2 * margin, margin)
+            inside[k[found]] = True
+        crossing = inside & open_
+        # apart: every near piece separated; a box with a point inside a piece is not
+        rest = np.flatnonzero(~inside[m])
+        sep = np.zeros(len(m), dtype=bool)
+        if len(rest):
+            sep[rest] = _separated(c[:, m[rest]], u[:, :, m[rest]], h[:, m[rest]], lo[rest], hi[rest], margin)
+        apart = ~inside & (np.bincount(m[~sep], minlength=M) == 0)
         return apart, crossing
 
 
