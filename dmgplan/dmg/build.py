@@ -101,8 +101,9 @@ def probe_collisions(solid, gripper, points, rotations, widths) -> np.ndarray:
         todo = np.flatnonzero(~hit)
         if len(todo) == 0:
             break
-        world = points[todo] + np.einsum("nij,nj->ni", rotations[todo], local[todo])
-        hit[todo] = solid(world)
+        # every pose's probe at once (no copies of the frames), tested where still needed
+        world = points + np.einsum("nij,nj->ni", rotations, local)
+        hit[todo] = solid(world if len(todo) == len(hit) else world[todo])
     return hit
 
 
