@@ -76,7 +76,11 @@ def palm_probes(gripper, width) -> np.ndarray:
     inset = min(0.001, 0.25 * float(near.size[0]), 0.25 * float(near.size[1]))
     x = float(near.center[0] - near.size[0] / 2) + inset
     ys = [float(near.center[1]), float(near.center[1] - near.size[1] / 2) + inset, float(near.center[1] + near.size[1] / 2) - inset]
-    return np.stack([np.stack([np.full_like(w, x), np.full_like(w, y), -w / 2.0], axis=-1) for y in ys])
+    out = np.empty((len(ys),) + w.shape + (3,))
+    out[..., 0] = x
+    out[..., 1] = np.reshape(ys, (-1,) + (1,) * w.ndim)
+    out[..., 2] = -w / 2.0
+    return out
 
 
 def probe_collisions(solid, gripper, points, rotations, widths) -> np.ndarray:
