@@ -142,8 +142,7 @@ def feasibility(geom: GripperGeometry, tray_obj, points, normals, widths, solid=
         block = max(1, 16384 // K)
         for b in range(0, P, block):
             pb = np.arange(b, min(b + block, P))
-            certain[pb] = probe_collisions(solid, geom.gripper, np.repeat(points[pb], K, axis=0),
-                                           rotations.of_points(pb).reshape(-1, 3, 3), np.repeat(widths[pb], K)).reshape(-1, K)
+            certain[pb] = _probe_block(solid, geom.gripper, points[pb], widths[pb], rotations, pb)
     todo = np.argwhere(~certain)
     hit = certain.copy()
     stats = {"poses": P * K, "probe_rejected": int(certain.sum()), "precheck_free": 0, "precheck_hit": 0, "fcl_checks": 0}
@@ -162,6 +161,34 @@ def feasibility(geom: GripperGeometry, tray_obj, points, normals, widths, solid=
         if progress:
             progress(min(s + chunk, len(todo)), len(todo))
     return ~hit, stats
+
+
+def _probe_block(solid, gripper, points, widths, rotations: _Rotations, idx) -> np.ndarray:
+    """:func:`probe_collisions` of points (n, 3) ``idx`` at every sampled angle -> bool (n, K).
+
+    Points that share their frames (a planar region's normal) and their pinch width share their
+    probes' offsets from the contact: those are computed once per (normal, width) and angle, and
+    each pose's probe is its contact plus that offset (the same sum as for one pose alone).
+    """
+    K = len(rotations.thetas)
+    keys = None
+    if rotations.table is not None:
+        keys, group = np.unique(np.c_[rotations.inv[idx], widths], axis=0, return_inverse=True)
+        group = group.reshape(-1)
+    if keys is None or len(keys) * 2 > len(points):  # few shared offsets: pose by pose
+        return probe_collisions(solid, gripper, np.repeat(points, K, axis=0), rotations.of_points(idx).reshape(-1, 3, 3),
+                                np.repeat(widths, K)).reshape(-1, K)
+    frames = rotations.table[keys[:, 0].astype(np.int64)].reshape(-1, 3, 3)  # (G K, 3, 3)
+    probes = palm_probes(gripper, np.repeat(keys[:, 1], K))  # (3, G K, 3)
+    hit = np.zeros(len(points) * K, dtype=bool)
+    pose_group = np.repeat(group * K, K) + np.tile(np.arange(K), len(points))  # row of each pose's offset
+    for local in probes:
+        todo = np.flatnonzero(~hit)
+        if len(todo) == 0:
+            break
+        offset = np.einsum("nij,nj->ni", frames, local)  # (G K, 3)
+        hit[todo] = solid(points[todo // K] + offset[pose_group[todo]])
+    return hit.reshape(-1, K)
 
 
 class _Rotations:
