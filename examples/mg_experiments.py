@@ -46,8 +46,23 @@ from pathlib import Path
 import numpy as np
 
 from dmgplan.control.composite import Composite, Controller
-from dmgplan.control.learning import LearningResult, greedy_policy, rollout, sarsa_lambda, shortest_path
-from dmgplan.control.mdp import GraspMDP, GraspState, PrunedMDP, condition, keeps_closure, prune_closure
+from dmgplan.control.learning import (
+    LearningResult,
+    SarsaSettings,
+    greedy_policy,
+    rollout,
+    sarsa_lambda,
+    shortest_path,
+)
+from dmgplan.control.mdp import (
+    EndFlags,
+    GraspMDP,
+    GraspState,
+    PrunedMDP,
+    condition,
+    keeps_closure,
+    prune_closure,
+)
 from dmgplan.core.jsonio import atomic_write
 from dmgplan.errors import InputError
 
@@ -181,7 +196,7 @@ def ball_translation_mdp(pruned: bool = True) -> GraspMDP | PrunedMDP:
     """Grasp MDP of the ball translation (MG 6, Table 1), with or without the pruning rule."""
     acts = translation_actions()
     labels = {a: k for k, a in acts.items()}
-    mdp = GraspMDP(acts, _translation_transition(labels), GraspState(), goal_flag=GOAL, failure_flag=FAILURE,
+    mdp = GraspMDP(acts, _translation_transition(labels), GraspState(), ends=EndFlags(GOAL, FAILURE),
                    conditions=(LR, LG, RG), flags=(GOAL, FAILURE))
     return prune_closure(mdp) if pruned else mdp
 
@@ -190,8 +205,8 @@ def ball_rotation_mdp(pruned: bool = True) -> GraspMDP | PrunedMDP:
     """Grasp MDP of the 180-degree ball rotation (MG 6, Fig. 5), with or without the pruning rule."""
     acts = rotation_actions()
     labels = {a: k for k, a in acts.items()}
-    mdp = GraspMDP(acts, _rotation_transition(labels), GraspState(frozenset({LR})), goal_flag=GOAL,
-                   failure_flag=FAILURE, conditions=(LR, LG, RG),
+    mdp = GraspMDP(acts, _rotation_transition(labels), GraspState(frozenset({LR})),
+                   ends=EndFlags(GOAL, FAILURE), conditions=(LR, LG, RG),
                    flags=("turn", GOAL, "wound_l", "wound_r", FAILURE))
     return prune_closure(mdp) if pruned else mdp
 
@@ -257,8 +272,7 @@ def translation_experiment(*, pruned: bool = True, episodes: int = 60, max_steps
     TranslationResult
     """
     mdp = ball_translation_mdp(pruned)
-    res = sarsa_lambda(mdp, episodes, alpha=alpha, gamma=gamma, lam=lam, epsilon=epsilon, traces=traces,
-                       max_steps=max_steps, q_init=q_init, seed=seed)
+    res = sarsa_lambda(mdp, episodes, SarsaSettings(alpha, gamma, lam, epsilon, traces, max_steps, q_init), seed=seed)
     run = rollout(mdp, greedy_policy(res.q, mdp), max_steps=max_steps)
     best = shortest_path(ball_translation_mdp(True))
     unsafe = res.count(lambda s, a: not keeps_closure(s, a))
@@ -340,8 +354,8 @@ def rotation_learning_curve(*, episodes: int = 40, max_steps: int = 15, runs: in
     greedy = np.zeros(runs, dtype=int)
     unsafe = 0
     for i, child in enumerate(children):
-        res = sarsa_lambda(mdp, episodes, alpha=alpha, gamma=gamma, lam=lam, epsilon=epsilon, traces=traces,
-                           max_steps=max_steps, planning_steps=planning_steps, seed=np.random.default_rng(child))
+        res = sarsa_lambda(mdp, episodes, SarsaSettings(alpha, gamma, lam, epsilon, traces, max_steps,
+                                                 planning_steps=planning_steps), seed=np.random.default_rng(child))
         steps[i] = res.steps
         unsafe += res.count(lambda s, a: not keeps_closure(s, a))
         run = rollout(mdp, greedy_policy(res.q, mdp), max_steps=max_steps)

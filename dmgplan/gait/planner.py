@@ -36,7 +36,7 @@ from dmgplan.gait.search import (
     greedy_gait,
     lazy_astar,
 )
-from dmgplan.gait.space import GaitSpace, TrayGaitMDP, pruned_mdp
+from dmgplan.gait.space import GaitSpace, StandingGripper, TrayGaitMDP, pruned_mdp
 from dmgplan.mechanics.wrench import grasp_wrenches, gravity_force
 from dmgplan.model.gripper import Limits
 from dmgplan.model.objects import TrayObject
@@ -90,9 +90,10 @@ class GaitPlanner:
     def space(self, p_com, f_com) -> GaitSpace:
         """A fresh :class:`GaitSpace` for a COM (m) and force (N)."""
         obs = self.planner.obstacles
-        return GaitSpace(self.dmg, p_com, f_com, self.limits, obs, lambda n: self.planner.angle(n)[0],
-                         lambda n, a: obs.gripper_obstacle(n, a, f"the other gripper at node {n}"),
-                         self.options.check_spacing, self.options.collisions)
+        standing = StandingGripper(lambda n: self.planner.angle(n)[0],
+                                   lambda n, a: obs.gripper_obstacle(n, a, f"the other gripper at node {n}"))
+        return GaitSpace(self.dmg, p_com, f_com, self.limits, obs, standing, self.options.check_spacing,
+                         self.options.collisions)
 
     # ------------------------------------------------------------------ search
     def search(self, space: GaitSpace, start: tuple[int, int], goal: GaitGoal) -> GaitSearch:
@@ -161,11 +162,11 @@ class GaitPlanner:
             from_start = dijkstra(csr, directed=False, indices=start[i - 1])
             allowed.append(from_start + to_goal <= to_goal[start[i - 1]] + so.radius + 1e-12)
         nb = NeighbourhoodMDP(mdp, allowed[0], allowed[1], h)
-        learn = sarsa_lambda(nb, so.episodes, alpha=so.alpha, gamma=so.gamma, lam=so.lam, epsilon=so.epsilon,
-                             traces=so.traces, max_steps=so.max_steps, q_init=0.0, seed=o.seed, record=False)
-        ro = greedy_gait(nb, learn.q, so.max_steps)
-        info = {"episodes": so.episodes, "max_steps": so.max_steps, "alpha": so.alpha, "gamma": so.gamma,
-                "lambda": so.lam, "epsilon": so.epsilon, "traces": so.traces, "seed": o.seed,
+        ls = so.learning
+        learn = sarsa_lambda(nb, so.episodes, ls, seed=o.seed, record=False)
+        ro = greedy_gait(nb, learn.q, ls.max_steps)
+        info = {"episodes": so.episodes, "max_steps": ls.max_steps, "alpha": ls.alpha, "gamma": ls.gamma,
+                "lambda": ls.lam, "epsilon": ls.epsilon, "traces": ls.traces, "seed": o.seed,
                 "neighbourhood_radius_m": so.radius,
                 "neighbourhood_nodes": [int(allowed[0].sum()), int(allowed[1].sum())],
                 "episodes_reaching_goal": int(learn.reached_goal.sum()),
@@ -247,8 +248,8 @@ class GaitPlanner:
         found = self.search(space, start, goal)
         end = found.states[-1]
         d = self.dmg
-        runs = found.runs
-        motion = gait_motion(pl, [(g, nodes) for g, nodes, _ in runs], starts, [object_obstacle(ob) for ob in pl.objects])
+        motion = gait_motion(pl, [(g, nodes) for g, nodes, _ in found.runs], starts,
+                             [object_obstacle(ob) for ob in pl.objects])
         hits, segs = motion.hits, motion.segments
         blocked = [h for h in hits if h.kind != "slide"]
         if blocked:
@@ -271,24 +272,8 @@ class GaitPlanner:
             "balance": {"before": before, "after": after},
             "conditions": {"start": {"1,2": True, "1,g": conds["1,g"]["holds"], "2,g": conds["2,g"]["holds"]},
                            "alone": {str(i): {k: v for k, v in conds[f"{i},g"].items() if k != "holds"} for i in (1, 2)}},
-            "search": {
-                "solver": found.solver, "optimal": found.optimal, "expanded": found.expanded,
-                "max_expansions": o.max_expansions, "time_s": found.time_s,
-                "pruned": dict(space.pruned), "collision_checks": space.collision_checks,
-                "collisions_checked": o.collisions, "check_spacing_m": o.check_spacing, "info": found.info,
-            },
-            "gait": {
-                "slides": [{"gripper": s.gripper, "edge": s.edge, "from": s.u, "to": s.v,
-                            "length_m": float(d.lengths[s.edge]), "cost": s.cost} for s in found.slides],
-                "runs": [{"gripper": g, "nodes": nodes, "positions": d.positions[nodes].tolist(),
-                          "length_m": float(sum(d.lengths[s.edge] for s in sl)), "cost": float(sum(s.cost for s in sl)),
-                          "slides": len(sl), "penalised_edges": _penalised(pl.obstacles, d, [s.edge for s in sl])}
-                         for g, nodes, sl in runs],
-                "order": [g for g, _, _ in runs],
-                "n_slides": len(found.slides), "n_runs": len(runs),
-                "length_m": float(sum(d.lengths[s.edge] for s in found.slides)), "cost": found.cost,
-                "states": [list(s) for s in found.states],
-            },
+            "search": self._search_json(found, space),
+            "gait": self._gait_json(found),
             "collision_free": not hits,
             "collision_check": {"what": "every slide and in-place rotation of both grippers and the final poses, "
                                         "against every object and the other gripper's body",
@@ -300,6 +285,30 @@ class GaitPlanner:
         }
         out["compute_time_s"] = time.perf_counter() - t0
         return GaitPlan(out)
+
+    def _search_json(self, found: GaitSearch, space: GaitSpace) -> dict:
+        """The gait document's ``search`` block: solver, optimality, expansions, pruning counts."""
+        o = self.options
+        return {"solver": found.solver, "optimal": found.optimal, "expanded": found.expanded,
+                "max_expansions": o.max_expansions, "time_s": found.time_s,
+                "pruned": dict(space.pruned), "collision_checks": space.collision_checks,
+                "collisions_checked": o.collisions, "check_spacing_m": o.check_spacing, "info": found.info}
+
+    def _gait_json(self, found: GaitSearch) -> dict:
+        """The gait document's ``gait`` block: its slides, its runs (one gripper each) and totals (m)."""
+        d, obstacles, runs = self.dmg, self.planner.obstacles, found.runs
+        return {
+            "slides": [{"gripper": s.gripper, "edge": s.edge, "from": s.u, "to": s.v,
+                        "length_m": float(d.lengths[s.edge]), "cost": s.cost} for s in found.slides],
+            "runs": [{"gripper": g, "nodes": nodes, "positions": d.positions[nodes].tolist(),
+                      "length_m": float(sum(d.lengths[s.edge] for s in sl)), "cost": float(sum(s.cost for s in sl)),
+                      "slides": len(sl), "penalised_edges": _penalised(obstacles, d, [s.edge for s in sl])}
+                     for g, nodes, sl in runs],
+            "order": [g for g, _, _ in runs],
+            "n_slides": len(found.slides), "n_runs": len(runs),
+            "length_m": float(sum(d.lengths[s.edge] for s in found.slides)), "cost": found.cost,
+            "states": [list(s) for s in found.states],
+        }
 
     def _compare(self, com, mass) -> dict:
         """The balance plan's wrench peak and its violations of these limits (the plain two-slide plan)."""
