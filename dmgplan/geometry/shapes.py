@@ -145,6 +145,26 @@ def plate(outline_xy, thickness: float, hole_center=None, hole_radius: float | N
         Degenerate outline, non-positive thickness, a hole that leaves the outline, or an outline
         that is not star-shaped around the centre.
     """
+    poly, area = _outline(outline_xy, thickness)
+    c, r = _fan_centre(poly, area, (hole_center, hole_radius), center, segments)
+    has_hole = r > 0
+    # ray angles: the outline's corners, plus evenly spaced ones for a round hole
+    corner_ang = np.mod(np.arctan2(poly[:, 1] - c[1], poly[:, 0] - c[0]), 2 * np.pi)
+    ang = corner_ang
+    if has_hole:
+        ang = np.concatenate([ang, 2 * np.pi * np.arange(segments) / segments])
+    ang = np.unique(np.round(ang, 12))
+    if len(ang) > 1 and ang[-1] - ang[0] > 2 * np.pi - 1e-12:
+        ang = ang[:-1]
+    dist = _ray_exits(poly, c, ang)
+    dirs = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    if has_hole and np.any(dist <= r * (1 + 1e-9) + 1e-12):
+        raise InputError(f"the hole (radius {r:g} at {c.tolist()}) reaches or crosses the outline; make it smaller or move it")
+    return _plate_mesh(c + dist[:, None] * dirs, c + r * dirs if has_hole else None, c, float(thickness))
+
+
+def _outline(outline_xy, thickness: float) -> tuple[np.ndarray, float]:
+    """A plate's outline (N, 2), counter-clockwise, and its area, after checking them and the thickness."""
     poly = np.asarray(outline_xy, dtype=float)
     if poly.ndim != 2 or poly.shape[1] != 2 or len(poly) < 3 or not np.all(np.isfinite(poly)):
         raise InputError("plate outline must be at least 3 finite [x, y] points")
@@ -156,6 +176,13 @@ def plate(outline_xy, thickness: float, hole_center=None, hole_radius: float | N
         area = -area
     if not (math.isfinite(thickness) and thickness > 0):
         raise InputError(f"plate thickness must be positive, got {thickness}")
+    return poly, area
+
+
+def _fan_centre(poly: np.ndarray, area: float, hole, center, segments: int) -> tuple[np.ndarray, float]:
+    """The centre (2,) of a plate's fan of rays and its hole's radius (0 without a hole), checked;
+    ``hole`` is the plate's ``(hole_center, hole_radius)``."""
+    hole_center, hole_radius = hole
     if (hole_center is None) != (hole_radius is None):
         raise InputError("give both hole_center and hole_radius, or neither")
     has_hole = hole_center is not None
@@ -176,25 +203,17 @@ def plate(outline_xy, thickness: float, hole_center=None, hole_radius: float | N
     if not _inside(poly, c):
         what = "hole centre" if has_hole else "centre"
         raise InputError(f"the {what} ({c[0]:g}, {c[1]:g}) lies outside the outline")
-    # ray angles: the outline's corners, plus evenly spaced ones for a round hole
-    corner_ang = np.mod(np.arctan2(poly[:, 1] - c[1], poly[:, 0] - c[0]), 2 * np.pi)
-    ang = corner_ang
-    if has_hole:
-        ang = np.concatenate([ang, 2 * np.pi * np.arange(segments) / segments])
-    ang = np.unique(np.round(ang, 12))
-    if len(ang) > 1 and ang[-1] - ang[0] > 2 * np.pi - 1e-12:
-        ang = ang[:-1]
-    dist = _ray_exits(poly, c, ang)
-    dirs = np.stack([np.cos(ang), np.sin(ang)], axis=1)
-    outer = c + dist[:, None] * dirs
-    if has_hole and np.any(dist <= r * (1 + 1e-9) + 1e-12):
-        raise InputError(f"the hole (radius {r:g} at {c.tolist()}) reaches or crosses the outline; make it smaller or move it")
-    m = len(ang)
-    z0, z1 = 0.0, float(thickness)
+    return c, r
+
+
+def _plate_mesh(outer: np.ndarray, inner: np.ndarray | None, c: np.ndarray, thickness: float) -> trimesh.Trimesh:
+    """The closed plate between z = 0 and ``thickness`` over the outline points ``outer`` (m, 2) and,
+    with a hole, its circle's points ``inner`` (m, 2) on the same rays from ``c`` (else a fan from c)."""
+    m = len(outer)
+    z0, z1 = 0.0, thickness
     # vertices: outer bottom, outer top, then (hole bottom, hole top) or (centre bottom, centre top)
     verts = [np.c_[outer, np.full(m, z0)], np.c_[outer, np.full(m, z1)]]
-    if has_hole:
-        inner = c + r * dirs
+    if inner is not None:
         verts += [np.c_[inner, np.full(m, z0)], np.c_[inner, np.full(m, z1)]]
     else:
         verts += [np.array([[c[0], c[1], z0]]), np.array([[c[0], c[1], z1]])]
@@ -206,7 +225,7 @@ def plate(outline_xy, thickness: float, hole_center=None, hole_radius: float | N
     faces = [
         np.stack([ob, obj, otj], axis=1), np.stack([ob, otj, ot], axis=1),  # outer rim, facing out
     ]
-    if has_hole:
+    if inner is not None:
         hb, ht, hbj, htj = 2 * m + i, 3 * m + i, 2 * m + j, 3 * m + j
         faces += [
             np.stack([ot, otj, htj], axis=1), np.stack([ot, htj, ht], axis=1),  # top (+z)
