@@ -18,6 +18,8 @@ All lengths are in the caller's unit (the bundled STL files are written in milli
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from dmgplan.core.imports import import_whole
@@ -25,7 +27,7 @@ from dmgplan.errors import InputError
 
 trimesh = import_whole("trimesh")
 
-__all__ = ["column_solid", "handle_tray"]
+__all__ = ["ServingTray", "column_solid", "handle_tray"]
 
 
 def column_solid(xs, ys, bottom, top) -> trimesh.Trimesh:
@@ -98,23 +100,37 @@ def column_solid(xs, ys, bottom, top) -> trimesh.Trimesh:
     return mesh
 
 
-def handle_tray(length: float = 360.0, width: float = 240.0, thickness: float = 5.0, rim_width: float = 6.0,
-                rim_height: float = 12.0, slot=(110.0, 40.0), slot_inset: float = 24.0, foot=(24.0, 24.0, 8.0),
-                foot_inset=(70.0, 30.0)) -> trimesh.Trimesh:
-    """The bundled ``handle_tray``: a rectangular serving tray, centred on the origin.
+@dataclass(frozen=True)
+class ServingTray:
+    """Dimensions of :func:`handle_tray`'s serving tray (the caller's unit; the bundled STL is mm).
 
     A ``length x width`` plate, ``thickness`` thick (z from 0), a rim ``rim_width`` wide raised
     ``rim_height`` above the plate all round its edge, a handle slot ``slot`` (along y, along x)
     through the plate near each short end (its outer side ``slot_inset`` from the end), and four
     feet ``foot`` (x, y, height below the plate) whose outer sides are ``foot_inset`` from the ends
     and sides (x, y). Default: 360 x 240 x 5 mm, 6 mm rim raised 12 mm, 110 x 40 mm slots 24 mm
-    from the ends, 24 x 24 x 8 mm feet 70 mm from the ends and 30 mm from the sides (units:
-    whatever the caller uses; the bundled STL is mm).
+    from the ends, 24 x 24 x 8 mm feet 70 mm from the ends and 30 mm from the sides.
     """
-    L, W, T = length / 2.0, width / 2.0, float(thickness)
-    sy, sx = slot[0] / 2.0, float(slot[1])
-    fx, fy, fh = foot
-    ix, iy = foot_inset
+
+    length: float = 360.0
+    width: float = 240.0
+    thickness: float = 5.0
+    rim_width: float = 6.0
+    rim_height: float = 12.0
+    slot: tuple[float, float] = (110.0, 40.0)
+    slot_inset: float = 24.0
+    foot: tuple[float, float, float] = (24.0, 24.0, 8.0)
+    foot_inset: tuple[float, float] = (70.0, 30.0)
+
+
+def handle_tray(shape: ServingTray = ServingTray()) -> trimesh.Trimesh:
+    """The bundled ``handle_tray``: a rectangular serving tray of dimensions ``shape``, centred on
+    the origin (see :class:`ServingTray`)."""
+    L, W, T = shape.length / 2.0, shape.width / 2.0, float(shape.thickness)
+    rim_width, slot_inset = shape.rim_width, shape.slot_inset
+    sy, sx = shape.slot[0] / 2.0, float(shape.slot[1])
+    fx, fy, fh = shape.foot
+    ix, iy = shape.foot_inset
     xs = sorted({s * a for s in (-1, 1) for a in (L, L - rim_width, L - slot_inset, L - slot_inset - sx, L - ix, L - ix - fx)})
     ys = sorted({s * a for s in (-1, 1) for a in (W, W - rim_width, sy, W - iy, W - iy - fy)})
     xs, ys = np.array(xs), np.array(ys)
@@ -123,7 +139,7 @@ def handle_tray(length: float = 360.0, width: float = 240.0, thickness: float = 
     bottom = np.zeros(X.shape)
     top = np.full(X.shape, T)
     rim = (np.abs(X) > L - rim_width) | (np.abs(Y) > W - rim_width)
-    top[rim] = T + rim_height
+    top[rim] = T + shape.rim_height
     slot_cells = (np.abs(X) > L - slot_inset - sx) & (np.abs(X) < L - slot_inset) & (np.abs(Y) < sy)
     top[slot_cells] = bottom[slot_cells]
     feet = (np.abs(X) > L - ix - fx) & (np.abs(X) < L - ix) & (np.abs(Y) > W - iy - fy) & (np.abs(Y) < W - iy)
