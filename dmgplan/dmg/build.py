@@ -29,7 +29,7 @@ from dmgplan.dmg.collision import GripperGeometry, tray_object
 from dmgplan.dmg.curved import SmoothSurface
 from dmgplan.dmg.graph import DMG
 from dmgplan.dmg.precheck import PoseCheck
-from dmgplan.dmg.surface import sample_contacts, smooth_regions
+from dmgplan.dmg.surface import ContactSampling, sample_contacts, smooth_regions
 from dmgplan.errors import EmptyDmgError, InputError
 from dmgplan.geometry.arcs import TWO_PI
 from dmgplan.geometry.frames import gripper_rotation
@@ -302,8 +302,8 @@ def build_dmg(tray: Tray, step: float | None = None, angle_step: float | None = 
     regions = smooth_regions(mesh, smooth_angle)
     max_width = g.max_opening - 2 * g.clearance
     surface = SmoothSurface(mesh, regions, tray.up)
-    samples = sample_contacts(mesh, regions, step, max_width, g.reach(), up=tray.up, symmetric=g.symmetric,
-                              surface=surface)
+    samples = sample_contacts(mesh, regions, ContactSampling(step, max_width, g.reach(), up=tray.up,
+                                                             symmetric=g.symmetric), surface=surface)
     if len(samples.points) == 0:
         raise EmptyDmgError(_why_empty(tray, max_width))
     geom = GripperGeometry(g, k)
@@ -332,8 +332,8 @@ def build_dmg(tray: Tray, step: float | None = None, angle_step: float | None = 
         comp = np.arange(n)
     comp = _renumber(comp)
     build_time = time.perf_counter() - t0
-    meta = _meta(tray, step, k, slide_step, smooth_angle, rotation_weight, build_time, len(samples.points),
-                 {**stats, **e_stats})
+    meta = _meta(tray, _Settings(step, k, slide_step, smooth_angle, rotation_weight), build_time,
+                 len(samples.points), {**stats, **e_stats})
     meta["tray"].update(assumed_record(tray.config, res.assumed))
     return DMG(pos, nrm, wid, thetas[first], thetas[last], comp, pt, edges, lengths, angles, lengths, None, meta)
 
@@ -353,8 +353,19 @@ def _check_parameters(tray: Tray, step: float, slide_step: float, smooth_angle: 
         raise InputError(f"rotation weight must be a finite number >= 0 (m/rad), got {rotation_weight}")
 
 
-def _meta(tray: Tray, step: float, k: int, slide_step: float, smooth_angle: float, rotation_weight: float,
-          build_time: float, points: int, stats: dict) -> dict:
+@dataclass(frozen=True)
+class _Settings:
+    """A build's resolution: lattice step (m), K orientations, slide-sample spacing (m), smooth angle
+    (rad) and rotation weight (m/rad)."""
+
+    step: float
+    k: int
+    slide_step: float
+    smooth_angle: float
+    rotation_weight: float
+
+
+def _meta(tray: Tray, res: _Settings, build_time: float, points: int, stats: dict) -> dict:
     """The DMG's ``meta``: the tray's provenance, the resolution, the gripper and the build's counts."""
     g = tray.config.gripper
     return {
@@ -368,8 +379,9 @@ def _meta(tray: Tray, step: float, k: int, slide_step: float, smooth_angle: floa
             "bounds_m": tray.mesh.bounds.tolist(),
             "defects": tray.mesh.defect_summary(),
         },
-        "resolution": {"step_m": step, "angle_step_rad": TWO_PI / k, "angle_samples": k, "slide_step_m": slide_step,
-                       "smooth_angle_rad": smooth_angle, "rotation_weight_m_per_rad": rotation_weight},
+        "resolution": {"step_m": res.step, "angle_step_rad": TWO_PI / res.k, "angle_samples": res.k,
+                       "slide_step_m": res.slide_step, "smooth_angle_rad": res.smooth_angle,
+                       "rotation_weight_m_per_rad": res.rotation_weight},
         "gripper": g.to_dict(),
         "build": {"time_s": build_time, "dmgplan_version": __version__, "points": int(points),
                   **stats},

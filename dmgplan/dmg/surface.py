@@ -252,10 +252,24 @@ class ContactSamples:
     rim_distance: np.ndarray
 
 
-def sample_contacts(mesh: TrayMesh, regions: list[Region], step: float, max_width: float, reach: float,
-                    up=(0.0, 0.0, 1.0), symmetric: bool = True, seed: int = 0,
+@dataclass(frozen=True)
+class ContactSampling:
+    """How :func:`sample_contacts` samples: lattice ``step`` (m), the largest pinch width
+    ``max_width`` (m), the gripper's ``reach`` (m) from a rim, the ``up`` direction (3,), whether
+    the fingers are ``symmetric`` (one point per pinch), and the ``seed`` of curved regions' points."""
+
+    step: float
+    max_width: float
+    reach: float
+    up: tuple = (0.0, 0.0, 1.0)
+    symmetric: bool = True
+    seed: int = 0
+
+
+def sample_contacts(mesh: TrayMesh, regions: list[Region], sampling: ContactSampling,
                     surface: SmoothSurface | None = None) -> ContactSamples:
-    """Sample reachable contact points on all regions.
+    """Sample reachable contact points on all regions (``sampling``: step, max_width, reach, up,
+    symmetric, seed; :class:`ContactSampling`).
 
     A point is kept when a ray from it along ``-normal`` first meets a face facing the other way
     (the opposite contact) within ``max_width`` (m), and, on a planar region, the point lies within
@@ -270,11 +284,12 @@ def sample_contacts(mesh: TrayMesh, regions: list[Region], step: float, max_widt
     -------
     ContactSamples
     """
+    step, max_width, reach, seed = sampling.step, sampling.max_width, sampling.reach, sampling.seed
     fn = mesh.face_normals
     face_region = np.empty(len(mesh.faces), dtype=int)
     for r in regions:
         face_region[r.faces] = r.index
-    up = np.asarray(up, dtype=float)
+    up = np.asarray(sampling.up, dtype=float)
     score = np.array([r.normal @ up for r in regions])
     out = {k: [] for k in ("points", "normals", "widths", "region", "rim_distance")}
     surface = surface if surface is not None else SmoothSurface(mesh, regions, up)
@@ -290,7 +305,7 @@ def sample_contacts(mesh: TrayMesh, regions: list[Region], step: float, max_widt
         opp = np.zeros(len(pts), dtype=bool)
         opp[hit] = np.einsum("ij,ij->i", fn[f[hit]], nrm[hit]) < -0.5
         ok = opp & (t <= max_width)
-        if symmetric:
+        if sampling.symmetric:
             other = np.where(f >= 0, face_region[np.maximum(f, 0)], r.index)
             s_self, s_other = score[r.index], score[other]
             prefer = (s_self > s_other + 1e-9) | ((np.abs(s_self - s_other) <= 1e-9) & (r.index <= other))

@@ -18,7 +18,7 @@ from support import TRAYS
 from dmgplan.dmg.build import feasibility, probe_collisions
 from dmgplan.dmg.collision import TOUCH_TOL, GripperGeometry, bvh_model, tray_object
 from dmgplan.dmg.precheck import FREE, HIT, UNKNOWN, PoseCheck
-from dmgplan.dmg.surface import sample_contacts, smooth_regions
+from dmgplan.dmg.surface import ContactSampling, sample_contacts, smooth_regions
 from dmgplan.geometry.frames import gripper_rotation
 from dmgplan.geometry.solids import SolidPart
 from dmgplan.model.tray import Tray
@@ -77,7 +77,7 @@ def _check(gripper, parts, target, poses):
 def _contacts(tray, step=0.01):
     mesh, g = tray.mesh, tray.config.gripper
     regions = smooth_regions(mesh.mesh, math.radians(10))
-    return sample_contacts(mesh.mesh, regions, step, g.max_opening - 2 * g.clearance, g.reach(), up=tray.up)
+    return sample_contacts(mesh.mesh, regions, ContactSampling(step, g.max_opening - 2 * g.clearance, g.reach(), up=tray.up))
 
 
 @pytest.fixture(scope="module")
