@@ -9,9 +9,10 @@ to the next), after one unmeasured run that prepares the mesh in the cache folde
 - *whole process*: ``dmgplan build TRAY --step S --angle-step A --out FILE``, wall and CPU time
   (user + sys) and peak memory of the process (median of ``--repeat``).
 
-With ``--compare DIR`` every case also runs on another checkout (e.g. one made with ``git
-worktree add /tmp/main main``) from its source tree, alternating with this one so that both see the
-same load, and the last column says whether the two DMGs are the same (their nodes, edges, arcs and
+Every process runs a checkout from its source tree (first on ``PYTHONPATH``, in a temporary working
+folder; the benchmark refuses a run that imported another checkout). With ``--compare DIR`` every
+case also runs on another checkout (e.g. one made with ``git worktree add /tmp/main main``),
+alternating with this one so that both see the same load, and the last column says whether the two DMGs are the same (their nodes, edges, arcs and
 components as JSON, compared as bytes; the build's own counters and time left out).
 
 Both checkouts keep their compiled byte code in a private folder (``PYTHONPYCACHEPREFIX``, filled
@@ -63,7 +64,8 @@ CASES = [
 
 WORKER = textwrap.dedent(
     """
-    import hashlib, json, math, resource, statistics, sys, time
+    import hashlib, json, math, os, resource, statistics, sys, time
+    import dmgplan
     from dmgplan.dmg.build import build_dmg
     from dmgplan.model.tray import Tray
 
@@ -84,16 +86,18 @@ WORKER = textwrap.dedent(
     digest = hashlib.sha256(json.dumps([a.tolist() for a in graph]).encode()).hexdigest()[:12]
     print(json.dumps({"time_s": statistics.median(times), "cpu_s": statistics.median(cpus), "runs": len(times),
                       "nodes": d.n_nodes, "edges": d.n_edges, "components": len(set(d.component.tolist())),
-                      "base_kb": base, "peak_kb": peak, "digest": digest}))
+                      "base_kb": base, "peak_kb": peak, "digest": digest,
+                      "source": os.path.dirname(os.path.dirname(os.path.abspath(dmgplan.__file__)))}))
     """
 )
 
 PREPARE = ("import sys; from dmgplan.model.tray import Tray; m = Tray.load(sys.argv[1]).mesh; m.solids(); "
            "m.collision_triangles(); m.face_adjacency")
 
-RUN_CLI = ("import atexit, resource, sys; from dmgplan_cli.main import run; sys.argv[0] = 'dmgplan'; "
-           "atexit.register(lambda: sys.stderr.write('\\nPEAK_KB %d\\n' % "
-           "resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)); run()")
+RUN_CLI = ("import atexit, os, resource, sys; from dmgplan_cli.main import run; sys.argv[0] = 'dmgplan'; "
+           "atexit.register(lambda: sys.stderr.write('\\nPEAK_KB %d\\nSOURCE %s\\n' % "
+           "(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, "
+           "os.path.dirname(os.path.dirname(os.path.abspath(sys.modules['dmgplan'].__file__)))))); run()")
 
 
 def kb_to_mb(kb: int) -> float:
@@ -101,32 +105,38 @@ def kb_to_mb(kb: int) -> float:
     return kb / (1024.0 * 1024.0) if sys.platform == "darwin" else kb / 1024.0
 
 
-def _env(source: Path | None, cache: Path) -> dict:
-    """The environment of one checkout's processes: its DMG cache, and its compiled byte code kept in
-    a folder beside that cache (``PYTHONPYCACHEPREFIX``), so that neither checkout recompiles its
+def _env(source: Path, cache: Path) -> dict:
+    """The environment of one checkout's processes: its source tree first on the path (whatever
+    checkout the environment has installed), its DMG cache, and its compiled byte code kept in a
+    folder beside that cache (``PYTHONPYCACHEPREFIX``), so that neither checkout recompiles its
     modules in every process (an installed package has its byte code; an environment with
     ``PYTHONDONTWRITEBYTECODE`` would otherwise charge the compilation to every run)."""
     env = dict(os.environ, DMGPLAN_CACHE=str(cache), DMGPLAN_DETERMINISTIC="1",
-               PYTHONPYCACHEPREFIX=str(cache.parent / f"pycache-{cache.name}"))
+               PYTHONPYCACHEPREFIX=str(cache.parent / f"pycache-{cache.name}"),
+               PYTHONPATH=os.pathsep.join([str(source), str(source / "cli")]))
     env.pop("PYTHONDONTWRITEBYTECODE", None)
-    if source is not None:  # another checkout, run from its source tree
-        env["PYTHONPATH"] = os.pathsep.join([str(source), str(source / "cli")])
-    else:
-        env.pop("PYTHONPATH", None)
     return env
 
 
-def run_case(tray: str, step: float, angle: float, repeat: int, budget: float, env: dict) -> dict:
-    """Run one in-process case in a fresh interpreter; returns the worker's JSON record."""
+def _check_source(found: str, source: Path) -> None:
+    """Refuse a measurement of the wrong checkout (e.g. a source tree ahead of ``PYTHONPATH``)."""
+    if Path(found).resolve() != source.resolve():
+        raise RuntimeError(f"measured the dmgplan of {found}, not of {source}")
+
+
+def run_case(tray: str, step: float, angle: float, repeat: int, budget: float, env: dict, cwd: Path) -> dict:
+    """Run one in-process case in a fresh interpreter in ``cwd`` (not a checkout: ``python -c`` puts
+    the working folder ahead of ``PYTHONPATH``); returns the worker's JSON record."""
     p = subprocess.run([sys.executable, "-c", WORKER, tray, str(step), str(angle), str(repeat), str(budget)],
-                       capture_output=True, text=True, timeout=3600, env=env)
+                       capture_output=True, text=True, timeout=3600, env=env, cwd=cwd)
     if p.returncode != 0:
         raise RuntimeError(f"{tray} {step} mm / {angle} deg failed:\n{p.stderr}")
     return json.loads(p.stdout.strip().splitlines()[-1])
 
 
 def run_cli(argv: list[str], env: dict, cwd: Path) -> tuple[float, float, float]:
-    """Wall time (s), CPU time (user + sys, s) and peak memory (MB) of one ``dmgplan`` process."""
+    """Wall time (s), CPU time (user + sys, s) and peak memory (MB) of one ``dmgplan`` process (run
+    in ``cwd``, which must not be a checkout); the checkout it ran is checked against ``env``'s."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     p = subprocess.run([sys.executable, "-c", RUN_CLI, *argv], capture_output=True, text=True, env=env, cwd=cwd)
@@ -135,6 +145,8 @@ def run_cli(argv: list[str], env: dict, cwd: Path) -> tuple[float, float, float]
     if p.returncode != 0:
         raise RuntimeError(f"dmgplan {' '.join(argv)} failed ({p.returncode}): {p.stderr[-800:]}")
     peak = next((int(line.split()[1]) for line in p.stderr.splitlines() if line.startswith("PEAK_KB")), 0)
+    found = next((line.split(None, 1)[1] for line in p.stderr.splitlines() if line.startswith("SOURCE ")), "?")
+    _check_source(found, Path(env["PYTHONPATH"].split(os.pathsep)[0]))
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime), kb_to_mb(peak)
 
 
@@ -168,7 +180,7 @@ def main(argv: list[str] | None = None) -> int:
 
     work = Path(tempfile.mkdtemp(prefix="dmgplan-bench-build-"))
     fine = write_fine_tray(work / "fine")
-    versions = [("this", None)] + ([("compare", args.compare.resolve())] if args.compare else [])
+    versions = [("this", ROOT)] + ([("compare", args.compare.resolve())] if args.compare else [])
     caches = {name: work / f"cache-{name}" for name, _ in versions}
     for name, src in versions:  # unmeasured: compiles each checkout's modules into its byte-code folder
         run_cli(["build", "--step", "20", "--angle-step", "20", "--out", "warm.dmg.json", "--quiet"],
@@ -181,14 +193,15 @@ def main(argv: list[str] | None = None) -> int:
         cli = ["build", ref, "--step", str(step), "--angle-step", str(angle), "--out", "out.dmg.json", "--quiet"]
         res: dict = {}
         for name, src in versions:  # prepare the mesh once (unmeasured)
-            subprocess.run([sys.executable, "-c", PREPARE, ref], env=_env(src, caches[name]), check=True)
+            subprocess.run([sys.executable, "-c", PREPARE, ref], env=_env(src, caches[name]), check=True, cwd=work)
         whole: dict = {name: [] for name, _ in versions}
         for _ in range(args.repeat):
             for name, src in versions:  # alternating, so both see the same load
                 if not whole[name] or max(r[0] for r in whole[name]) < 5 * args.budget:
                     whole[name].append(run_cli(cli, _env(src, caches[name]), work))
         for name, src in versions:
-            res[name] = run_case(ref, step, angle, args.repeat, args.budget, _env(src, caches[name]))
+            res[name] = run_case(ref, step, angle, args.repeat, args.budget, _env(src, caches[name]), work)
+            _check_source(res[name]["source"], src)
         for name, _ in versions:
             r, (wall, cpu, peak) = res[name], _median(whole[name])
             same = "" if name == "this" or not args.compare else ("yes" if r["digest"] == res["this"]["digest"] else "NO")
@@ -211,7 +224,7 @@ def main(argv: list[str] | None = None) -> int:
 def _balance_rows(args, versions, caches, work: Path) -> list[tuple]:
     """``dmgplan balance`` on a cached 2 mm / 5 deg DMG of the paper tray, whole process."""
     subprocess.run([sys.executable, "-c", RUN_CLI, "build", "--step", "2", "--angle-step", "5", "--out", "p2.dmg.json",
-                    "--quiet"], cwd=work, env=_env(None, caches["this"]), check=True, capture_output=True)
+                    "--quiet"], cwd=work, env=_env(ROOT, caches["this"]), check=True, capture_output=True)
     cli = ["balance", "--dmg", "p2.dmg.json", "--com", "0.05", "0.02", "--mass", "0.25", "--out", "plan.json"]
     runs: dict = {name: [] for name, _ in versions}
     for name, src in versions:
