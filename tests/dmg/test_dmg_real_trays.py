@@ -104,3 +104,36 @@ def test_a_100k_triangle_tray_has_the_dmg_of_its_original(tmp_path):
     path, count = _write_fine_tray(tmp_path, (200, 120, 4))
     assert count > 100_000
     _same_dmg_as_paper_tray(path, 0.005, math.radians(5.0))
+
+
+def test_handle_tray_nodes_are_its_analytic_pinches():
+    """Every node of the handle tray's 5 mm DMG is one of the pinches the tray's dimensions allow
+    (trays/handle_tray.yaml, mm): the rim's top against the plate's bottom (17 mm), across the
+    6 mm rim (its outer against its inner wall, between the plate's top and the rim's top) or across
+    the 24 mm bar between a slot and the tray's end (below the plate's top, beside the 110 mm slot);
+    each contact and its opposite point on the named faces, every family present, no component
+    mixing two, and the rim's top nodes mirror-symmetric like the tray."""
+    d = build_dmg(Tray.load("handle_tray"), 0.005, math.radians(5.0))
+    p, n, w = d.positions * 1000.0, d.normals, d.widths * 1000.0
+    q = p - n * w[:, None]  # the opposite contacts (mm)
+    tol = 1e-3
+    axis = np.argmax(np.abs(n), axis=1)
+    assert np.allclose(np.abs(n).max(axis=1), 1.0)  # every face of the tray is axis-aligned
+    ax, ay = np.abs(p[:, 0]), np.abs(p[:, 1])
+    top = (np.abs(w - 17.0) < tol) & (n[:, 2] > 0.5) & (np.abs(p[:, 2] - 17.0) < tol) & (np.abs(q[:, 2]) < tol) \
+        & ((ax >= 174.0 - tol) | (ay >= 114.0 - tol)) & (ax <= 180.0 + tol) & (ay <= 120.0 + tol)
+    side = np.where(axis == 0, 0, 1)
+    s_out, s_in = np.where(axis == 0, 180.0, 120.0), np.where(axis == 0, 174.0, 114.0)
+    a_p, a_q = np.abs(p[np.arange(len(p)), side]), np.abs(q[np.arange(len(q)), side])
+    on_faces = ((np.abs(a_p - s_out) < tol) & (np.abs(a_q - s_in) < tol)) | ((np.abs(a_p - s_in) < tol) & (np.abs(a_q - s_out) < tol))
+    rim = (np.abs(w - 6.0) < tol) & (axis < 2) & on_faces & (p[:, 2] > 5.0) & (p[:, 2] < 17.0)
+    bar_faces = ((np.abs(ax - 156.0) < tol) & (np.abs(np.abs(q[:, 0]) - 180.0) < tol)) | \
+        ((np.abs(ax - 180.0) < tol) & (np.abs(np.abs(q[:, 0]) - 156.0) < tol))
+    bar = (np.abs(w - 24.0) < tol) & (axis == 0) & bar_faces & (p[:, 2] > 0.0) & (p[:, 2] < 5.0) & (ay < 55.0)
+    family = np.where(top, 0, np.where(rim, 1, np.where(bar, 2, -1)))
+    assert np.all(family >= 0), p[family < 0][:5]
+    assert set(family.tolist()) == {0, 1, 2}
+    for c in np.unique(d.component):
+        assert len(set(family[d.component == c].tolist())) == 1
+    xy = {(round(x, 6), round(y, 6)) for x, y in p[top, :2].tolist()}
+    assert xy == {(-x, y) for x, y in xy} == {(x, -y) for x, y in xy}
