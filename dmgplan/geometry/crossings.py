@@ -49,6 +49,13 @@ above the round-off of locating a point in a cell, and the largest margin :meth:
 decides with."""
 
 
+CELL_POINT = (0.4375, 0.3125)
+"""Where in a grid cell (fractions of its width along x and y) a column that is the same over the
+whole cell is read: off both diagonals of the cell, where the diagonals of a symmetric mesh's quads
+split into two triangles often run (each orientation sign there is a tie, decided in rational
+arithmetic)."""
+
+
 def orient_signs(ux, uy, vx, vy, px, py) -> np.ndarray:
     """Exact signs (-1, 0, 1) of ``(v - u) x (p - u)`` for arrays of 2-D points, shape (N,) each -> int (N,)."""
     left = (vx - ux) * (py - uy)
@@ -158,7 +165,8 @@ class CrossingIndex:
         fill = np.flatnonzero((listed > 0) & ~mixed)
         if len(fill):
             i, j = fill // self.n[1], fill % self.n[1]
-            pid, t = self._covering(self.lo[0] + (i + 0.5) * self.h[0], self.lo[1] + (j + 0.5) * self.h[1], fill)
+            fx, fy = CELL_POINT  # off the cell's diagonals (a centre meets symmetric quads' diagonals: ties)
+            pid, t = self._covering(self.lo[0] + (i + fx) * self.h[0], self.lo[1] + (j + fy) * self.h[1], fill)
             cnt = np.bincount(pid, minlength=len(fill))
             up = np.bincount(pid, weights=self.sigma[t] > 0, minlength=len(fill))
             top = np.full(len(fill), -np.inf)

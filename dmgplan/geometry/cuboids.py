@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dmgplan.geometry.crossings import CrossingIndex
+from dmgplan.geometry.crossings import CELL_POINT, CrossingIndex
 from dmgplan.geometry.vectors import sorted_unique
 
 MAX_CELLS = 40_000
@@ -176,8 +176,14 @@ class CuboidUnion:
 
 def _columns(index: CrossingIndex, xs: np.ndarray, ys: np.ndarray):
     """The material over each grid cell: a list per cell (row-major, x slowest) of (z0, z1) tuples,
-    or None when a column is not a set of intervals (winding numbers other than 0 and 1)."""
-    cx, cy = (xs[:-1] + xs[1:]) / 2, (ys[:-1] + ys[1:]) / 2
+    or None when a column is not a set of intervals (winding numbers other than 0 and 1).
+
+    The walls lie on the grid's lines, so the column is the same at every point inside a cell; it
+    is read at :data:`~dmgplan.geometry.crossings.CELL_POINT`, not at the centre, which lies on the diagonal of a quad split into
+    two triangles (there every orientation sign is a tie, decided in rational arithmetic).
+    """
+    fx, fy = CELL_POINT
+    cx, cy = xs[:-1] + fx * (xs[1:] - xs[:-1]), ys[:-1] + fy * (ys[1:] - ys[:-1])
     X, Y = np.meshgrid(cx, cy, indexing="ij")
     x, y = X.ravel(), Y.ravel()
     inside = index._in_box(x, y)
