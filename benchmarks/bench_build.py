@@ -19,7 +19,7 @@ Both checkouts keep their compiled byte code in a private folder (``PYTHONPYCACH
 by one unmeasured run), as an installed package has it.
 
 Cases: the bundled trays; ``handle_tray`` (slots, rim, feet); ``fine_tray``, the paper tray cut into
-100,160 perturbed triangles (written by ``benchmarks/fine_tray.py`` into a temporary folder); and
+101,120 perturbed triangles (written by ``benchmarks/fine_tray.py`` into a temporary folder); and
 ``balance`` on a cached 2 mm DMG of the paper tray (whole process only). Run::
 
     python benchmarks/bench_build.py                       # all cases, markdown table on stdout

@@ -28,7 +28,7 @@ HI = np.array([164.0, 100.0, 5.0])
 def fine_box_triangles(n=(200, 120, 4), lo=LO, hi=HI, seed: int = 0, normal_noise: float = 0.0) -> np.ndarray:
     """Outward triangles (T, 3, 3) of the box ``lo..hi`` with ``n`` grid steps along x, y, z, perturbed.
 
-    T = 4 (nx ny + ny nz + nz nx): 100,160 for the default ``n``.
+    T = 4 (nx ny + ny nz + nz nx): 101,120 for the default ``n``.
     """
     rng = np.random.default_rng(seed)
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
