@@ -29,7 +29,7 @@ from dmgplan.dmg.collision import GripperGeometry, tray_object
 from dmgplan.dmg.curved import SmoothSurface
 from dmgplan.dmg.graph import DMG
 from dmgplan.dmg.precheck import PoseCheck
-from dmgplan.dmg.surface import sample_contacts, smooth_regions
+from dmgplan.dmg.surface import ContactSampling, sample_contacts, smooth_regions
 from dmgplan.errors import EmptyDmgError, InputError
 from dmgplan.geometry.arcs import TWO_PI
 from dmgplan.geometry.frames import gripper_rotation
@@ -76,7 +76,11 @@ def palm_probes(gripper, width) -> np.ndarray:
     inset = min(0.001, 0.25 * float(near.size[0]), 0.25 * float(near.size[1]))
     x = float(near.center[0] - near.size[0] / 2) + inset
     ys = [float(near.center[1]), float(near.center[1] - near.size[1] / 2) + inset, float(near.center[1] + near.size[1] / 2) - inset]
-    return np.stack([np.stack([np.full_like(w, x), np.full_like(w, y), -w / 2.0], axis=-1) for y in ys])
+    out = np.empty((len(ys),) + w.shape + (3,))
+    out[..., 0] = x
+    out[..., 1] = np.reshape(ys, (-1,) + (1,) * w.ndim)
+    out[..., 2] = -w / 2.0
+    return out
 
 
 def probe_collisions(solid, gripper, points, rotations, widths) -> np.ndarray:
@@ -101,8 +105,9 @@ def probe_collisions(solid, gripper, points, rotations, widths) -> np.ndarray:
         todo = np.flatnonzero(~hit)
         if len(todo) == 0:
             break
-        world = points[todo] + np.einsum("nij,nj->ni", rotations[todo], local[todo])
-        hit[todo] = solid(world)
+        # every pose's probe at once (no copies of the frames), tested where still needed
+        world = points + np.einsum("nij,nj->ni", rotations, local)
+        hit[todo] = solid(world if len(todo) == len(hit) else world[todo])
     return hit
 
 
@@ -137,8 +142,7 @@ def feasibility(geom: GripperGeometry, tray_obj, points, normals, widths, solid=
         block = max(1, 16384 // K)
         for b in range(0, P, block):
             pb = np.arange(b, min(b + block, P))
-            certain[pb] = probe_collisions(solid, geom.gripper, np.repeat(points[pb], K, axis=0),
-                                           rotations.of_points(pb).reshape(-1, 3, 3), np.repeat(widths[pb], K)).reshape(-1, K)
+            certain[pb] = _probe_block(solid, geom.gripper, points[pb], widths[pb], rotations, pb)
     todo = np.argwhere(~certain)
     hit = certain.copy()
     stats = {"poses": P * K, "probe_rejected": int(certain.sum()), "precheck_free": 0, "precheck_hit": 0, "fcl_checks": 0}
@@ -157,6 +161,34 @@ def feasibility(geom: GripperGeometry, tray_obj, points, normals, widths, solid=
         if progress:
             progress(min(s + chunk, len(todo)), len(todo))
     return ~hit, stats
+
+
+def _probe_block(solid, gripper, points, widths, rotations: _Rotations, idx) -> np.ndarray:
+    """:func:`probe_collisions` of points (n, 3) ``idx`` at every sampled angle -> bool (n, K).
+
+    Points that share their frames (a planar region's normal) and their pinch width share their
+    probes' offsets from the contact: those are computed once per (normal, width) and angle, and
+    each pose's probe is its contact plus that offset (the same sum as for one pose alone).
+    """
+    K = len(rotations.thetas)
+    keys = None
+    if rotations.table is not None:
+        keys, group = np.unique(np.c_[rotations.inv[idx], widths], axis=0, return_inverse=True)
+        group = group.reshape(-1)
+    if keys is None or len(keys) * 2 > len(points):  # few shared offsets: pose by pose
+        return probe_collisions(solid, gripper, np.repeat(points, K, axis=0), rotations.of_points(idx).reshape(-1, 3, 3),
+                                np.repeat(widths, K)).reshape(-1, K)
+    frames = rotations.table[keys[:, 0].astype(np.int64)].reshape(-1, 3, 3)  # (G K, 3, 3)
+    probes = palm_probes(gripper, np.repeat(keys[:, 1], K))  # (3, G K, 3)
+    hit = np.zeros(len(points) * K, dtype=bool)
+    pose_group = np.repeat(group * K, K) + np.tile(np.arange(K), len(points))  # row of each pose's offset
+    for local in probes:
+        todo = np.flatnonzero(~hit)
+        if len(todo) == 0:
+            break
+        offset = np.einsum("nij,nj->ni", frames, local)  # (G K, 3)
+        hit[todo] = solid(points[todo // K] + offset[pose_group[todo]])
+    return hit.reshape(-1, K)
 
 
 class _Rotations:
@@ -270,8 +302,8 @@ def build_dmg(tray: Tray, step: float | None = None, angle_step: float | None = 
     regions = smooth_regions(mesh, smooth_angle)
     max_width = g.max_opening - 2 * g.clearance
     surface = SmoothSurface(mesh, regions, tray.up)
-    samples = sample_contacts(mesh, regions, step, max_width, g.reach(), up=tray.up, symmetric=g.symmetric,
-                              surface=surface)
+    samples = sample_contacts(mesh, regions, ContactSampling(step, max_width, g.reach(), up=tray.up,
+                                                             symmetric=g.symmetric), surface=surface)
     if len(samples.points) == 0:
         raise EmptyDmgError(_why_empty(tray, max_width))
     geom = GripperGeometry(g, k)
@@ -300,8 +332,8 @@ def build_dmg(tray: Tray, step: float | None = None, angle_step: float | None = 
         comp = np.arange(n)
     comp = _renumber(comp)
     build_time = time.perf_counter() - t0
-    meta = _meta(tray, step, k, slide_step, smooth_angle, rotation_weight, build_time, len(samples.points),
-                 {**stats, **e_stats})
+    meta = _meta(tray, _Settings(step, k, slide_step, smooth_angle, rotation_weight), build_time,
+                 len(samples.points), {**stats, **e_stats})
     meta["tray"].update(assumed_record(tray.config, res.assumed))
     return DMG(pos, nrm, wid, thetas[first], thetas[last], comp, pt, edges, lengths, angles, lengths, None, meta)
 
@@ -321,8 +353,19 @@ def _check_parameters(tray: Tray, step: float, slide_step: float, smooth_angle: 
         raise InputError(f"rotation weight must be a finite number >= 0 (m/rad), got {rotation_weight}")
 
 
-def _meta(tray: Tray, step: float, k: int, slide_step: float, smooth_angle: float, rotation_weight: float,
-          build_time: float, points: int, stats: dict) -> dict:
+@dataclass(frozen=True)
+class _Settings:
+    """A build's resolution: lattice step (m), K orientations, slide-sample spacing (m), smooth angle
+    (rad) and rotation weight (m/rad)."""
+
+    step: float
+    k: int
+    slide_step: float
+    smooth_angle: float
+    rotation_weight: float
+
+
+def _meta(tray: Tray, res: _Settings, build_time: float, points: int, stats: dict) -> dict:
     """The DMG's ``meta``: the tray's provenance, the resolution, the gripper and the build's counts."""
     g = tray.config.gripper
     return {
@@ -336,8 +379,9 @@ def _meta(tray: Tray, step: float, k: int, slide_step: float, smooth_angle: floa
             "bounds_m": tray.mesh.bounds.tolist(),
             "defects": tray.mesh.defect_summary(),
         },
-        "resolution": {"step_m": step, "angle_step_rad": TWO_PI / k, "angle_samples": k, "slide_step_m": slide_step,
-                       "smooth_angle_rad": smooth_angle, "rotation_weight_m_per_rad": rotation_weight},
+        "resolution": {"step_m": res.step, "angle_step_rad": TWO_PI / res.k, "angle_samples": res.k,
+                       "slide_step_m": res.slide_step, "smooth_angle_rad": res.smooth_angle,
+                       "rotation_weight_m_per_rad": res.rotation_weight},
         "gripper": g.to_dict(),
         "build": {"time_s": build_time, "dmgplan_version": __version__, "points": int(points),
                   **stats},

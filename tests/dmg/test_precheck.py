@@ -13,11 +13,12 @@ import fcl
 import numpy as np
 import pytest
 import trimesh
+from support import TRAYS
 
 from dmgplan.dmg.build import feasibility, probe_collisions
 from dmgplan.dmg.collision import TOUCH_TOL, GripperGeometry, bvh_model, tray_object
 from dmgplan.dmg.precheck import FREE, HIT, UNKNOWN, PoseCheck
-from dmgplan.dmg.surface import sample_contacts, smooth_regions
+from dmgplan.dmg.surface import ContactSampling, sample_contacts, smooth_regions
 from dmgplan.geometry.frames import gripper_rotation
 from dmgplan.geometry.solids import SolidPart
 from dmgplan.model.tray import Tray
@@ -76,7 +77,7 @@ def _check(gripper, parts, target, poses):
 def _contacts(tray, step=0.01):
     mesh, g = tray.mesh, tray.config.gripper
     regions = smooth_regions(mesh.mesh, math.radians(10))
-    return sample_contacts(mesh.mesh, regions, step, g.max_opening - 2 * g.clearance, g.reach(), up=tray.up)
+    return sample_contacts(mesh.mesh, regions, ContactSampling(step, g.max_opening - 2 * g.clearance, g.reach(), up=tray.up))
 
 
 @pytest.fixture(scope="module")
@@ -94,6 +95,16 @@ def test_paper_tray_random_poses(tray):
     mesh, g = tray.mesh, tray.config.gripper
     s = _contacts(tray)
     _check(g, mesh.solids(), tray_object(mesh), _poses(s.points, s.normals, s.widths, 2000, 3, mesh.contains, g))
+
+
+def test_handle_tray_random_poses():
+    """Slots, a rim and feet: the part is a union of boxes, whose verdicts decide most poses."""
+    handle = Tray.load(str(TRAYS / "handle_tray.yaml"))
+    mesh, g = handle.mesh, handle.config.gripper
+    assert mesh.solids()[0].cuboids is not None
+    s = _contacts(handle, step=0.005)
+    v, _ = _check(g, mesh.solids(), tray_object(mesh), _poses(s.points, s.normals, s.widths, 3000, 5, mesh.contains, g))
+    assert np.mean(v == UNKNOWN) < 0.05
 
 
 def test_a_twisted_wall_alone(tray):
