@@ -31,11 +31,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "export": ("export", "Export a plan's gripper poses in the robot base frame, or a DMG for a 3D viewer."),
     "joints": ("joints", "Joint trajectories of both arms of a robot (the bundled YuMi or a URDF) for a plan: IK of "
                          "every gripper pose, one arm at a time."),
-    "verify": ("verify", "Check a plan or gait against the world, independently of the planner: schema and finite values "
-                         "first, then walks on DMG edges, targets in the tray's regions, the motion re-sampled (1 mm, 1 "
-                         "deg) on its paths, in the node arcs, on the surface, no gripper box touching the tray, an "
-                         "object or the other gripper, timing within the motion limits, the wrench profile recomputed "
-                         "from the world's COM and mass, and the plan's claims."),
+    "verify": ("verify", "Check a plan or gait against the world, independently of the planner."),
     "validate": ("validate", "Validate dmgplan JSON files against the shipped JSON Schemas (dmgplan/schemas/)."),
 }
 
@@ -113,10 +109,9 @@ def _make_app():
             return super().resolve_command(ctx, args)
 
         def format_commands(self, ctx, formatter) -> None:
-            """The command list of ``--help`` from :data:`COMMANDS`, without importing the commands."""
-            rows = [(name, help_) for name, (_, help_) in COMMANDS.items()]
-            limit = formatter.width - 6 - max(len(n) for n, _ in rows)
-            rows = [(n, h if len(h) <= limit else h[: max(limit - 3, 10)].rsplit(" ", 1)[0] + "...") for n, h in rows]
+            """The command list of ``--help`` from :data:`COMMANDS`, without importing the commands: each
+            command's whole sentence, wrapped at the terminal's width (never cut short with "...")."""
+            rows = [(name, help_.replace("\\[", "[")) for name, (_, help_) in COMMANDS.items()]  # rich's escape
             with formatter.section("Commands"):
                 formatter.write_dl(rows)
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from dmgplan.errors import InputError
 
-from .common import err, later, progress_callback
+from .common import LOG, err, later, progress_callback
 from .multivalue import parse_numbers
 
 MODES = ("torque", "force", "both")
@@ -101,6 +101,26 @@ def mass_kg(value: float | None, flag: str = "--mass", positive: bool = False) -
     return value
 
 
+def check_com(tray, com, flag: str = "--com") -> None:
+    """The one COM rule (:meth:`dmgplan.model.tray.Tray.com_outside`) on a COM a user gives (m; x y, or x y z):
+    far outside the tray refused naming ``flag``, off the footprint warned once; None passes."""
+    if com is None:
+        return
+    import numpy as np
+
+    c = np.asarray(com, float).reshape(-1)
+    if c.size == 2:
+        c = np.array([c[0], c[1], tray.mid_plane_z])
+    try:
+        warning = tray.com_outside(c)
+    except InputError as exc:
+        if flag == "--com":
+            raise
+        raise InputError(f"{flag}: {exc}") from None
+    if warning:
+        LOG.warning("%s", f"{flag}: {warning}" if flag != "--com" else warning)
+
+
 def tray_ref(positional: str | None, option: str | None) -> str | None:
     """The tray of ``[TRAY]`` or ``--tray TRAY`` (the same thing); both and different: :class:`InputError`."""
     if positional is not None and option is not None and positional != option:
@@ -121,9 +141,14 @@ def load_tray(ref: str | None, units: str | None = None, scale: float | None = N
         t = dmg_tray(dmg_file)
     else:
         t = Tray.load(ref, units=units, scale=scale, gripper=gripper)
-    if t.config.assumed and not quiet:
-        later(f"dmgplan: {t.name}: assumed " + "; ".join(t.config.assumed))
+    say_assumed(t, quiet)
     return t
+
+
+def say_assumed(tray, quiet: bool) -> None:
+    """Say once on stderr (after the command's success) what the tray's config left out and was assumed."""
+    if tray.config.assumed and not quiet:
+        later(f"dmgplan: {tray.name}: assumed " + "; ".join(tray.config.assumed))
 
 
 def tray_for_document(doc: dict, ref: str | None, units: str | None, scale: float | None, quiet: bool):
@@ -197,7 +222,8 @@ def load_dmg(tray, dmg_file: Path | None, step: float | None, angle_step: float 
     from dmgplan.dmg.cache import load_or_build
 
     res = build_resolution(tray.config, step_m, angle_rad)
-    at = f" at {res.step * 1000:g} mm / {math.degrees(res.angle_step):g} deg" + (" (assumed, none given)" if res.assumed else "")
+    at = f" at {res.step * 1000:g} mm / {math.degrees(res.angle_step):g} deg" + (f" (assumed {'; '.join(a.replace(' (none given)', '') for a in res.assumed)}, none given)"
+                                                                               if res.assumed else "")
     cb, close = progress_callback(not quiet, f"building the DMG of {tray.name}", "points")
     try:
         dmg, cached = load_or_build(tray, step_m, angle_rad, use_cache=not no_cache, progress=cb)

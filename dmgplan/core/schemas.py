@@ -31,3 +31,6 @@ VERIFY = "dmgplan.verify/1"
 
 JOINTS = "dmgplan.joints/1"
 """Joint trajectories of a two-arm robot for a plan (``dmgplan joints``, docs/robot.md)."""
+
+PATH = "dmgplan.path/1"
+"""One gripper's shortest in-hand path between two DMG nodes (``dmgplan path``, docs/dmg.md)."""

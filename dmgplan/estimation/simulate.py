@@ -192,7 +192,7 @@ def simulate_tray_log(tray, com, mass_objects: float, n_samples: int, *, p1=None
     m_obj = _nonneg(mass_objects, "objects' mass")
     if m_obj == 0 and np.linalg.norm(com[:2] - tray.com[:2]) > 1e-3:
         LOG.warning(
-            "the objects' mass is 0 but the COM %s differs from the tray's own COM %s: give the objects' mass",
+            "the objects' mass is 0 but the COM %s m differs from the tray's own COM %s m: give the objects' mass",
             np.round(com, 4).tolist(), np.round(tray.com, 4).tolist(),
         )
     warning = tray.com_outside(com)

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from dmgplan.core.schemas import PATH as PATH_SCHEMA
 from dmgplan.dmg.graph import DMG
 from dmgplan.dmg.obstacles import Obstacle
 from dmgplan.dmg.overlay import DEFAULT_FACTOR, ObstacleSet
@@ -89,7 +90,7 @@ class InHandPath:
     gripper: str | None = None
 
     def to_dict(self, dmg: DMG) -> dict[str, Any]:
-        """JSON form: nodes, positions, arcs, edges (with costs and obstacles), length_m, cost, penalised_edges."""
+        """JSON form (schema ``dmgplan.path/1``): the DMG's tray record, nodes, positions, arcs, edges (with costs and obstacles), length_m, cost, penalised_edges."""
         n = self.nodes
         edges = []
         for k, e in enumerate(self.edges.tolist()):
@@ -98,7 +99,10 @@ class InHandPath:
             if np.isfinite(dmg.edge_angles[e]):
                 ed["angle_rad"] = float(dmg.edge_angles[e])
             edges.append(ed)
+        tray = dmg.meta.get("tray") if isinstance(dmg.meta.get("tray"), dict) else None
         out = {
+            "schema": PATH_SCHEMA,
+            **({"tray": dict(tray)} if tray else {}),
             "from": int(n[0]),
             "to": int(n[-1]),
             "nodes": [int(i) for i in n],

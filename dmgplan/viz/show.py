@@ -15,6 +15,9 @@ from typing import Any
 
 from dmgplan.core.jsonio import atomic_write
 from dmgplan.core.schemas import ESTIMATE as ESTIMATE_SCHEMA
+from dmgplan.core.schemas import JOINTS as JOINTS_SCHEMA
+from dmgplan.core.schemas import PATH as PATH_SCHEMA
+from dmgplan.core.schemas import VERIFY as VERIFY_SCHEMA
 from dmgplan.errors import InputError
 from dmgplan.io.documents import file_kind, load_tray_for, plan_view
 from dmgplan.viz.dmg import dmg_figure
@@ -31,8 +34,10 @@ def show_file(source: str | Path, out: str | Path, *, profile: bool = False, tra
     Parameters
     ----------
     source : str or Path
-        A DMG (``dmgplan.dmg/1``), plan (``dmgplan.plan/1``), gait, placement (``dmgplan.place/1``) or
-        COM estimate (``dmgplan.estimate/1``) JSON file, a JSON lines batch of plans, or ``-`` (stdin).
+        A DMG (``dmgplan.dmg/1``), plan (``dmgplan.plan/1``), gait, placement (``dmgplan.place/1``),
+        COM estimate (``dmgplan.estimate/1``), path (``dmgplan.path/1``), joints (``dmgplan.joints/1``)
+        or verify report (``dmgplan.verify/1``) JSON file, a JSON lines batch of plans, a force-torque
+        log (``.csv``), or ``-`` (stdin, JSON).
     out : str or Path
         Figure to write (atomically): ``.png``, ``.svg`` or ``.pdf``.
     profile : bool
@@ -43,13 +48,16 @@ def show_file(source: str | Path, out: str | Path, *, profile: bool = False, tra
     Returns
     -------
     dict
-        ``kind`` (``dmg``, ``plan``, ``gait``, ``place``, ``estimate``, ``batch`` or ``profile``), ``out``, ``width_px``, ``height_px``, ``bytes``.
+        ``kind`` (``dmg``, ``plan``, ``gait``, ``place``, ``estimate``, ``batch``, ``path``, ``joints``, ``verify``,
+        ``log`` or ``profile``), ``out``, ``width_px``, ``height_px``, ``bytes``.
     """
     require_matplotlib()
     suffix = Path(out).suffix.lower()
     if suffix not in FIGURE_FORMATS:
         raise InputError(f"{out}: figures are written as PNG, SVG or PDF; give a file name ending in "
                          f"{', '.join(FIGURE_FORMATS)} (or .gif, .mp4 for an animation)", param="out")
+    if str(source) != "-" and Path(source).suffix.lower() == ".csv":
+        return _show_log(source, out, profile)
     docs = read_documents(source)
     if len(docs) != 1 or str(source).endswith(".jsonl"):
         if profile:
@@ -61,7 +69,15 @@ def show_file(source: str | Path, out: str | Path, *, profile: bool = False, tra
         fig = batch_figure(docs, load_tray_for(first.get("tray"), tray), Path(str(source)).name)
         return _write(fig, out, kind)
     doc = docs[0]
-    kind = "estimate" if isinstance(doc, dict) and doc.get("schema") == ESTIMATE_SCHEMA else file_kind(doc, str(source))
+    schema = doc.get("schema") if isinstance(doc, dict) else None
+    if schema in OTHER_KINDS:
+        return _show_other(doc, OTHER_KINDS[schema], out, profile, tray)
+    try:
+        kind = "estimate" if schema == ESTIMATE_SCHEMA else file_kind(doc, str(source))
+    except InputError:
+        raise InputError(f"{source}: cannot draw a document of schema {schema!r}; dmgplan show draws a DMG, plan, gait, "
+                         "placement, COM estimate, path, joints or verify document, a JSON lines batch of plans or a "
+                         "force-torque log (.csv)") from None
     if kind == "estimate":
         if profile:
             raise InputError("a wrench profile is drawn for a plan or gait; this file is a COM estimate", param="profile")
@@ -88,6 +104,35 @@ def show_file(source: str | Path, out: str | Path, *, profile: bool = False, tra
     else:
         fig = plan_figure(plan_view(doc, str(source)), load_tray_for(doc.get("tray"), tray))
     return _write(fig, out, kind)
+
+
+OTHER_KINDS = {PATH_SCHEMA: "path", JOINTS_SCHEMA: "joints", VERIFY_SCHEMA: "verify"}
+"""Documents drawn by :mod:`dmgplan.viz.documents` (schema -> kind)."""
+
+
+def _show_other(doc: dict[str, Any], kind: str, out, profile: bool, tray) -> dict[str, Any]:
+    """A path, joints or verify document drawn by :mod:`dmgplan.viz.documents`."""
+    from dmgplan.viz import documents
+
+    if profile:
+        raise InputError(f"a wrench profile is drawn for a plan or gait; this file is a {kind} document", param="profile")
+    if kind == "path":
+        fig = documents.path_figure(doc, load_tray_for(doc.get("tray"), tray))
+    elif kind == "joints":
+        fig = documents.joints_figure(doc)
+    else:
+        fig = documents.verify_figure(doc)
+    return _write(fig, out, kind)
+
+
+def _show_log(source, out, profile: bool) -> dict[str, Any]:
+    """A force-torque log (CSV) drawn as each arm's force and torque against time."""
+    from dmgplan.estimation.ftlog import read_log
+    from dmgplan.viz.documents import log_figure
+
+    if profile:
+        raise InputError("a wrench profile is drawn for a plan or gait; this file is a force-torque log", param="profile")
+    return _write(log_figure(read_log(source)), out, "log")
 
 
 def _write(fig, out, kind: str) -> dict[str, Any]:

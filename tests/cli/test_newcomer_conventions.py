@@ -114,9 +114,11 @@ def test_verbose_and_log_level(tmp_path):
     assert code == 0 and "built paper_tray" in err
 
 
-def test_shell_completion():
-    code, out, _ = run("--show-completion", "bash")
-    assert code == 0 and "complete" in out
+def test_shell_completion(monkeypatch):
+    """``--show-completion SHELL`` prints the script (the shell named: a test's process has no login shell to detect)."""
+    monkeypatch.setenv("_TYPER_COMPLETE_TEST_DISABLE_SHELL_DETECTION", "1")
+    r = CliRunner().invoke(app, ["--show-completion", "bash"])
+    assert r.exit_code == 0 and "complete -o default -F _dmgplan_completion dmgplan" in r.stdout, (r.output, r.exception)
 
 
 def test_validate_checks_every_file_and_reads_stdin(tmp_path):
@@ -161,3 +163,22 @@ def test_help_paragraphs_are_not_cut_mid_sentence():
 def test_estimate_and_import_dmg_help_have_examples():
     for name in ("estimate", "import-dmg"):
         assert "Example: dmgplan " + name in load_command(name).help
+
+
+def test_the_command_list_is_not_cut_at_80_columns():
+    """``dmgplan --help`` at 80 columns: every command's sentence whole (wrapped, never cut with "...")."""
+    r = CliRunner().invoke(app, ["--help"], env={"COLUMNS": "80"}, terminal_width=80)
+    assert r.exit_code == 0
+    text = r.stdout[r.stdout.index("Commands:"):]
+    assert "..." not in text and "\\[" not in text
+    assert all(len(line) <= 80 for line in text.splitlines())
+    joined = " ".join(text.split())
+    for name, (_, help_) in COMMANDS.items():
+        assert " ".join(help_.replace("\\[", "[").split()) in joined, name
+
+
+def test_every_command_with_a_dmg_step_has_the_angle_step():
+    for name in COMMANDS:
+        flags = _flags(name)
+        if "--step" in flags:
+            assert "--angle-step" in flags, name

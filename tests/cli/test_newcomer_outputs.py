@@ -133,3 +133,103 @@ def test_cli_out_writes_through(tmp_path, kind):
         finally:
             os.close(slave)
             os.close(master)
+
+
+# ---------------------------------------------------------------------------- every command's --out
+
+COARSE = ["--step", "20", "--angle-step", "20"]
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory):
+    """A coarse DMG, a plan on it and a force-torque log: what the commands below read."""
+    d = tmp_path_factory.mktemp("inputs")
+    for args in (["build", *COARSE, "--out", d / "d.json"],
+                 ["balance", "--dmg", d / "d.json", "--com", "0.05", "0.02", "--mass", "0.25", "--out", d / "plan.json"],
+                 ["simulate", "--com", "0.04", "-0.03", "--mass", "0.3", "--samples", "20", "--out", d / "log.csv"]):
+        r = CliRunner().invoke(app, [str(a) for a in [*args, "-q"]])
+        assert r.exit_code == 0, r.output
+    return d
+
+
+def _commands(d: Path) -> dict[str, list[str]]:
+    """Every command that writes a document to --out, as a user would run it (the output's name last)."""
+    dmg, plan = str(d / "d.json"), str(d / "plan.json")
+    return {
+        "build": ["build", *COARSE],
+        "path": ["path", "--dmg", dmg, "--from", "3", "--to", "60"],
+        "import-dmg": ["import-dmg", str(Path(__file__).parents[1] / "data" / "dmg_tray_13_20")],
+        "balance": ["balance", "--dmg", dmg, "--com", "0.05", "0.02"],
+        "estimate": ["estimate", str(d / "log.csv")],
+        "estimate --summary": ["estimate", str(d / "log.csv"), "--summary"],
+        "simulate": ["simulate", "--com", "0.01", "0", "--mass", "0.1", "--samples", "3"],
+        "gait": ["gait", "--dmg", dmg, "--com", "0.04", "-0.03", "--mass", "0.2"],
+        "place": ["place", "--dmg", dmg, "--size", "0.06", "0.06", "0.08", "--mass", "0.3", "--grid-step", "40"],
+        "export": ["export", plan, "--format", "csv"],
+        "verify": ["verify", plan],
+        "show": ["show", plan],
+    }
+
+
+NAMES = ["build", "path", "import-dmg", "balance", "estimate", "estimate --summary", "simulate", "gait", "place",
+         "export", "verify", "show"]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_every_command_writes_through_a_fifo_and_a_link_and_refuses_a_folder(inputs, tmp_path, name):
+    args = _commands(inputs)[name]
+    suffix = ".png" if name == "show" else ""  # a figure's format is its name's suffix
+    fifo = tmp_path / f"pipe{suffix}"
+    os.mkfifo(fifo)
+    got: list = []
+    th = _reader(fifo, got)
+    r = CliRunner().invoke(app, [*args, "--out", str(fifo), "-q"])
+    th.join(30)
+    assert r.exit_code == 0, r.output
+    assert got and len(got[0]) > 100 and stat.S_ISFIFO(os.lstat(fifo).st_mode)  # the reader got it all; still a pipe
+    real, link = tmp_path / f"real{suffix}", tmp_path / f"link{suffix}"
+    real.write_text("old\n")
+    link.symlink_to(real.name)
+    r = CliRunner().invoke(app, [*args, "--out", str(link), "-q"])
+    assert r.exit_code == 0, r.output
+    written = real.read_bytes()  # the target written (the same document as through the pipe), the link kept
+    assert link.is_symlink() and written[:12] == got[0][:12] and abs(len(written) - len(got[0])) < 0.05 * len(got[0])
+    folder = tmp_path / f"folder{suffix}"
+    folder.mkdir()
+    r = CliRunner().invoke(app, [*args, "--out", str(folder)])
+    assert r.exit_code == 2 and "it is a folder" in r.stderr and "Traceback" not in r.output, r.output
+    assert list(folder.iterdir()) == []
+
+
+@pytest.mark.parametrize("name", ["estimate --summary", "balance"])
+def test_the_issues_device_cases_on_a_pty_of_this_test(inputs, tmp_path, name):
+    """``estimate --summary --out DEVICE`` and ``balance -o DEVICE``: written through to a terminal (this test's own
+    pseudo-terminal, reached through a link in the temporary folder), never replaced by a file."""
+    master, slave = os.openpty()
+    try:
+        dest = tmp_path / "tty"
+        dest.symlink_to(os.ttyname(slave))
+        got: list = []
+
+        def read():
+            while True:
+                try:
+                    chunk = os.read(master, 65536)
+                except OSError:
+                    return
+                if not chunk:
+                    return
+                got.append(chunk)
+
+        th = threading.Thread(target=read, daemon=True)
+        th.start()
+        r = CliRunner().invoke(app, [*_commands(inputs)[name], "-o", str(dest), "-q"])
+        assert r.exit_code == 0, r.output
+        assert stat.S_ISCHR(os.stat(dest).st_mode) and dest.is_symlink()
+        deadline = __import__("time").monotonic() + 10
+        while b'"schema"' not in b"".join(got) and __import__("time").monotonic() < deadline:
+            th.join(0.1)
+        assert b'"schema": "dmgplan.' in b"".join(got)
+    finally:
+        os.close(slave)
+        os.close(master)

@@ -111,3 +111,54 @@ def test_gif_reports_the_rate_it_plays_at(docs, tmp_path):
     im = Image.open(tmp_path / "a.gif")
     ms = im.info["duration"]
     assert f"{1000 / ms:.1f} fps" in err
+
+
+@pytest.fixture(scope="module")
+def more(docs):
+    """A path, a verify report and a DMG: documents that are not a tray's top view."""
+    d = docs
+    assert run("build", *COARSE, "--out", d / "d.json", "-q")[0] == 0
+    assert run("path", "--dmg", d / "d.json", "--from", 3, "--to", 60, "--object-box", 0.0, -0.09, 0.02, 0.04, 0.04, 0.03,
+               "--out", d / "path.json", "-q")[0] == 0
+    run("verify", d / "plan.json", "--com", 0.06, 0.02, "--out", d / "verify.json", "-q")  # fails: drawn as failed
+    return d
+
+
+@pytest.mark.parametrize("src, kind", [("path.json", "path"), ("verify.json", "verify"), ("log.csv", "log")])
+@pytest.mark.parametrize("fmt", ["png", "svg", "pdf"])
+def test_show_draws_paths_reports_and_logs(more, tmp_path, src, kind, fmt):
+    code, _, err = run("show", more / src, "--out", tmp_path / f"f.{fmt}")
+    assert code == 0, err
+    assert f"({kind})" in err and "Warning" not in err
+    assert (tmp_path / f"f.{fmt}").read_bytes().startswith({"png": b"\x89PNG", "svg": b"<?xml", "pdf": b"%PDF"}[fmt])
+
+
+def test_show_draws_joints_as_a_figure(docs, tmp_path):
+    pytest.importorskip("pinocchio")
+    assert run("joints", docs / "plan.json", "--out", tmp_path / "j.json", "-q")[0] == 0
+    for fmt in ("png", "svg", "pdf"):
+        code, _, err = run("show", tmp_path / "j.json", "--out", tmp_path / f"j.{fmt}")
+        assert code == 0 and "(joints)" in err, err
+    from dmgplan.viz.documents import joints_figure
+
+    fig = joints_figure(json.loads((tmp_path / "j.json").read_text()))
+    assert [ax.get_ylabel() for ax in fig.axes[:2]] == ["gripper 1's arm: angle (deg)", "gripper 2's arm: angle (deg)"]
+    assert len(fig.axes[0].get_legend().get_texts()) == 7  # YuMi's seven joints per arm
+
+
+def test_a_path_is_a_document_with_its_tray(more):
+    doc = json.loads((more / "path.json").read_text())
+    assert doc["schema"] == "dmgplan.path/1" and doc["tray"]["name"] == "paper_tray"
+    assert run("validate", more / "path.json")[0] == 0
+    from dmgplan.model.tray import Tray
+    from dmgplan.viz.documents import path_figure
+
+    fig = path_figure(doc, Tray.load())
+    labels = [ln.get_label() for ln in fig.axes[0].get_lines()]
+    assert f"start: node {doc['nodes'][0]}" in labels and f"goal: node {doc['nodes'][-1]}" in labels
+
+
+def test_show_names_what_it_draws_for_an_unknown_document(tmp_path):
+    (tmp_path / "x.json").write_text('{"schema": "someone.else/1"}')
+    code, _, err = run("show", tmp_path / "x.json")
+    assert code == 2 and "cannot draw a document of schema 'someone.else/1'" in err and "verify" in err

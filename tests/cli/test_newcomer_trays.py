@@ -127,3 +127,63 @@ def test_a_dmg_of_a_full_yaml_assumes_nothing(tmp_path):
     assert "assumed" not in json.loads((tmp_path / "d.json").read_text())["tray"]
     code, out, _ = run("info", tmp_path / "d.json")
     assert "assumed" not in out
+
+
+def test_every_output_records_what_was_assumed(plates):
+    """A bare mesh's defaults are in every document made on it: estimate, placement, verify report, joints, a
+    simulated log's header; each said once on stderr."""
+    tray = ["--tray", plates / "plate_mm.stl", "--units", "mm"]
+    code, _, err = run("simulate", *tray, "--com", 0.02, 0.01, "--mass", 0.05, "--samples", 20, "-o", plates / "log.csv")
+    assert code == 0 and err.count("assumed gripper: yumi") == 1, err
+    header = [x for x in (plates / "log.csv").read_text().splitlines() if x.startswith("#")]
+    assert any(x.startswith("# assumed: gripper: yumi (none given)") and "0.972 kg" in x for x in header)
+    code, _, err = run("estimate", plates / "log.csv", *tray, "-o", plates / "e.json")
+    assert code == 0 and err.count("assumed gripper: yumi") == 1, err
+    assumed = json.loads((plates / "e.json").read_text())["assumed"]
+    assert assumed[0] == "gripper: yumi (none given)" and any("0.972 kg" in a for a in assumed)
+    code, _, err = run("place", *tray, "--size", 0.03, 0.03, 0.03, "--mass", 0.01, "--grid-step", 40, "--step", 20,
+                       "-o", plates / "pl.json")
+    assert code == 0, err
+    assert "at 20 mm / 5 deg (assumed DMG angle step: 5 deg, none given)" in err   # the DMG's own default, said
+    assert json.loads((plates / "pl.json").read_text())["tray"]["assumed"] == assumed
+    code, _, err = run("balance", *tray, "--com", 0.02, 0.01, *COARSE, "-o", plates / "p.json", "-q")
+    assert code == 0, err
+    code, _, err = run("verify", plates / "p.json", *tray, "-o", plates / "v.json")
+    assert code == 0 and err.count("assumed gripper: yumi") == 1, err
+    assert json.loads((plates / "v.json").read_text())["assumed"] == assumed
+    code, _, err = run("validate", plates / "e.json", plates / "pl.json", plates / "v.json")
+    assert code == 0, err
+
+
+def test_joints_record_the_robot_defaults_they_assumed(plates, tmp_path):
+    pytest.importorskip("pinocchio")
+    code, _, err = run("balance", "--com", 0.05, 0.02, "--mass", 0.25, *COARSE, "-o", tmp_path / "p.json", "-q")
+    assert code == 0, err
+    code, _, err = run("joints", tmp_path / "p.json", "-o", tmp_path / "j.json")
+    assert code == 0, err
+    said = [x for x in err.splitlines() if "assumed" in x]
+    assert len(said) == 1 and "robot: yumi (bundled; none given)" in said[0]
+    assert "tray pose: position [0.4, 0.0, 0.1] m, quaternion [0.0, 0.0, 0.7071, 0.7071]" in said[0]
+    doc = json.loads((tmp_path / "j.json").read_text())
+    assert doc["assumed"][0] == "robot: yumi (bundled; none given)" and len(doc["assumed"]) == 4
+    code, _, err = run("joints", tmp_path / "p.json", "--tray-pose", 0.4, 0, 0.1, 0, 0, 0.7071, 0.7071, "--arms", "1=right",
+                       "2=left", "-o", tmp_path / "j2.json")
+    assert code == 0, err
+    assert not any(a.startswith(("tray pose", "arms")) for a in json.loads((tmp_path / "j2.json").read_text())["assumed"])
+    assert run("validate", tmp_path / "j.json", tmp_path / "j2.json")[0] == 0
+
+
+def test_the_com_rule_in_verify_and_estimate(tmp_path):
+    """verify --com and estimate --prior/--truth: the same warning and refusal as balance, naming the flag."""
+    assert run("balance", "--com", 0.05, 0.02, *COARSE, "-o", tmp_path / "p.json", "-q")[0] == 0
+    code, _, err = run("verify", tmp_path / "p.json", "--com", 0.3, 0.0, "-o", tmp_path / "v.json")
+    assert "lies 136 mm outside the tray's footprint" in err
+    code, _, err = run("verify", tmp_path / "p.json", "--com", 0.05, 0.02, 0.5)
+    assert code == 2 and "--com: the COM [0.05, 0.02, 0.5] m is far outside the tray" in err
+    code, _, err = run("verify", tmp_path / "p.json", "--mass", -1)
+    assert code == 2 and "--mass must be a finite number >= 0 kg, got -1" in err
+    assert run("simulate", "--com", 0.04, -0.03, "--mass", 0.3, "--samples", 20, "-o", tmp_path / "l.csv", "-q")[0] == 0
+    code, _, err = run("estimate", tmp_path / "l.csv", "--prior", 0.3, 0.0, 0.0025, "-o", tmp_path / "e.json")
+    assert code == 0 and "--prior: the COM [0.3, 0.0, 0.0025] m lies 136 mm outside the tray's footprint" in err
+    code, _, err = run("estimate", tmp_path / "l.csv", "--truth", 0.05, 0.02, 0.5, "-o", tmp_path / "e.json")
+    assert code == 2 and "--truth: the COM [0.05, 0.02, 0.5] m is far outside the tray" in err

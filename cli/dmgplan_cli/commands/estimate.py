@@ -248,6 +248,9 @@ def register(app: typer.Typer) -> None:
         if not (math.isfinite(max_tilt) and 0 < max_tilt < 90):
             raise InputError(f"--max-tilt must be between 0 and 90 degrees, got {max_tilt}")
         t = opt.load_tray(tray, units, scale, quiet)
+        true_com = parse_numbers(truth, "--truth", (2, 3), "X Y [Z] (m)") if truth is not None else None
+        for flag, point in (("--prior", prior), ("--truth", true_com)):
+            opt.check_com(t, point, flag)
         log = _stdin_log(log)
         reading = reading_options(t, topics, max_skew, time_range, sensor_frame, sensor_offset, start, dmg_file)
         from dmgplan.estimation.noise import noise_preset
@@ -264,8 +267,10 @@ def register(app: typer.Typer) -> None:
         doc = est.to_dict(samples=samples and not summary_only)
         if source is not None:
             doc["source"] = source
+        if t.config.assumed:
+            doc["assumed"] = list(t.config.assumed)  # what the tray's mass (objects = total - tray) rests on
         emit_json(doc, out)
         if plt is not None:
-            plot_convergence(est, plot, plt, parse_numbers(truth, "--truth", (2, 3), "X Y [Z] (m)"))
+            plot_convergence(est, plot, plt, true_com)
         if not quiet:
             err("\n".join(x for x in (_source_line(source), _summary(est)) if x))

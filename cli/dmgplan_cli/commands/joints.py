@@ -9,7 +9,7 @@ import typer
 from dmgplan.errors import InputError
 
 from .. import params as P
-from ..common import emit_json, emit_text, err, handle_errors, quiet_level, setup_logging
+from ..common import emit_json, emit_text, err, handle_errors, later, quiet_level, setup_logging
 from ..multivalue import numbers_command, parse_numbers
 
 SUFFIX_FORMAT = {".json": "json", ".csv": "csv", ".mcap": "mcap"}
@@ -50,6 +50,24 @@ def _summary(res, fmt: str, out: Path | None) -> str:
             f"{s['angle_error_rad'] * 57.29577951308232:.4f} deg; joint-limit margin {m['value']:.3f} ({m['joint']}); "
             f"peak joint speed {100 * s['peak_speed_ratio']:.1f} % of its limit; IK {s['ik_time_s']:.2f} s "
             f"({1e3 * s['ik_per_sample_time_s']:.2f} ms per sample) ({fmt}){dest}")
+
+
+def _assumed(doc: dict, robot, urdf, tray_pose, arms, tcps) -> list[str]:
+    """The defaults this run assumed (robot, tray pose, arms, grasp frames), one sentence each."""
+    said = []
+    if robot is None and urdf is None:
+        said.append("robot: yumi (bundled; none given)")
+    if tray_pose is None:
+        p = doc["tray_pose"]
+        pos, quat = ([round(v, 4) for v in p[k]] for k in ("position", "quaternion"))
+        said.append(f"tray pose: position {pos} m, quaternion {quat} (x y z w) in the robot base frame (none given)")
+    if urdf is None and arms is None:
+        said.append("arms: gripper 1 on the right arm, gripper 2 on the left (none given)")
+    frame = "the bundled gripper's" if urdf is None else "the end-effector frame"
+    missing = [str(k) for k, tcp in enumerate(tcps, start=1) if tcp is None]
+    if missing:
+        said.append(f"grasp frame of gripper {' and '.join(missing)}: {frame} (none given)")
+    return said
 
 
 def register(app: typer.Typer) -> None:
@@ -105,7 +123,8 @@ def register(app: typer.Typer) -> None:
             raise InputError("--arms names YuMi's arms; with --urdf the grippers go with --ee1 and --ee2")
         if accel <= 0:
             raise InputError(f"--accel must be > 0 rad/s^2, got {accel}")
-        plan = plan_view(read_json(plan_file), str(plan_file))
+        raw = read_json(plan_file)
+        plan = plan_view(raw, str(plan_file))
         pose = parse_numbers(tray_pose, "--tray-pose", (7,), "X Y Z QX QY QZ QW (m, unit quaternion scalar last)")
         tools = tuple(tool_from_text(parse_numbers(t, f"--tcp{k}", (6,), "X Y Z R P Y (m, rad)"))
                       for k, t in ((1, tcp1), (2, tcp2)))
@@ -114,6 +133,14 @@ def register(app: typer.Typer) -> None:
                          ee=ee, tools=tools, arms=_arms(arms))
         res = plan_joints(plan, spec, JointsOptions(tray_pose=pose, accel_limit=accel), source=str(plan_file))
         doc = res.to_dict()
+        said = _assumed(doc, robot, urdf, tray_pose, arms, (tcp1, tcp2))
+        if said:
+            doc["assumed"] = said
+            if not quiet:
+                later("dmgplan: joints: assumed " + "; ".join(said))
+        tray_said = ((raw.get("tray") or {}) if isinstance(raw, dict) else {}).get("assumed")
+        if tray_said:
+            doc["plan"]["assumed"] = list(tray_said)  # what the plan's tray rests on (said when it was planned)
         if fmt == "json":
             emit_json(doc, out, indent=None if out is None else 1)
         elif fmt == "csv":

@@ -35,6 +35,7 @@ def register(app: typer.Typer) -> None:
             rich_help_panel=P.COM_PANEL)] = None,
         dmg_file: P.DmgFile = None,
         step: P.Step = None,
+        angle_step: P.AngleStep = None,
         no_cache: P.NoCache = False,
         obj: P.Objects = [],  # noqa: B006 - typer's declaration, never mutated
         object_box: P.ObjectBox = [],  # noqa: B006
@@ -49,7 +50,7 @@ def register(app: typer.Typer) -> None:
         dmgplan.place/1, docs/plan.md): the best placement (least torque error, ties to the most margin), every feasible
         placement, the grid and the zero-torque line. 'dmgplan show' draws it as a heat map.
         Exit codes: 0 ok, 1 no feasible placement (the message names the binding constraint), 2 bad input.
-        --step is the DMG's step (as in every command); --grid-step the grid's.
+        --step and --angle-step are the DMG's (as in every command); --grid-step the grid's.
 
         Example: dmgplan place --size 0.06 0.06 0.08 --mass 0.3 --grid-step 10 --out place.json
         """
@@ -61,15 +62,17 @@ def register(app: typer.Typer) -> None:
         sz = parse_numbers(size, "--size", (3,), "SX SY SZ (m)")
         grid_mm = opt.length_mm(grid_step, "--grid-step")
         opt.mass_kg(mass, "--mass", positive=True)
-        opt.resolution(step, None)
+        opt.resolution(step, angle_step)
         starts = opt.node_ids(start)
         t = opt.load_tray(opt.tray_ref(tray, tray_opt), units, scale, quiet, dmg_file=dmg_file)
         objects = opt.objects(obj, object_box, object_mass, 0.0, quiet)
-        dmg, _ = opt.load_dmg(t, dmg_file, step, None, no_cache, quiet)
+        dmg, dmg_note = opt.load_dmg(t, dmg_file, step, angle_step, no_cache, quiet)
         problem = PlaceProblem.create(t, dmg, sz, mass, objects, starts, grid_mm / 1000)
         doc = run_place(problem)
         emit_json(doc, out)
         if not quiet:
+            if dmg_note:
+                err(dmg_note)
             b = doc["best"]
             c = doc["counts"]
             err(f"dmgplan: {c['ok']} of {sum(c.values())} placements feasible; best centre "

@@ -45,7 +45,8 @@ def register(app: typer.Typer) -> None:
     def show(
         file: Path = typer.Argument(..., metavar="FILE",
                                     help="Any document dmgplan writes: a DMG, plan, gait, placement map, COM estimate, "
-                                         "or a JSON lines batch of plans; '-': read it from stdin (give --out)."),
+                                         "path, joints, verify report, a JSON lines batch of plans or a force-torque "
+                                         "log (CSV); '-': a JSON document on stdin (give --out)."),
         out: Annotated[Path | None, typer.Option(
             "--out", "-o", metavar="FILE",
             help="Figure to write: .png, .svg or .pdf (default: FILE's name with .png, .profile.png with --profile); "
@@ -67,7 +68,9 @@ def register(app: typer.Typer) -> None:
         of the gripper's x directions (towards the palm), edges. A plan or gait: tray, regions, objects, COM, start
         (dashed) and target (solid) grasps, the paths numbered in execution order, penalised edges. A placement map:
         the heat map of feasible centres. A COM estimate: the COM and its 2-sigma ellipse (and its series when the
-        document holds them). A JSON lines batch: a sheet of small top views, one per plan. --profile: the forces
+        document holds them). A JSON lines batch: a sheet of small top views, one per plan. A path: its contact
+        points over the tray. Joints: each arm's joint angles against time. A verify report: every check, passed or
+        failed. A force-torque log (CSV): each arm's force and torque against time. --profile: the forces
         and torques each arm carries along the plan, the limits and the poses over them. The same input gives the
         same bytes.
 
@@ -85,7 +88,7 @@ def register(app: typer.Typer) -> None:
         setup_logging(quiet)
         if joints is not None and (out is None or out.suffix.lower() != ".rrd"):
             raise InputError("--joints goes with --out plan.rrd; a joints document is drawn by itself")
-        if out is not None and (out.suffix.lower() == ".rrd" or _is_joints(file)):
+        if out is not None and (out.suffix.lower() == ".rrd" or (out.suffix.lower() in (".gif", ".mp4") and _is_joints(file))):
             from dmgplan.viz.robot import show_robot
 
             return show_robot(file, out, tray, joints, fps, max_frames, quiet)

@@ -107,6 +107,7 @@ def register(app: typer.Typer) -> None:
             f"(total {t.config.mass + mass:.6g} kg); seed {seed}",
             f"noise: force {noise_force} N, torque {noise_torque} N m; rate {rate} Hz; "
             "wrench = the tray on each gripper, tray frame",
+            *([f"assumed: {'; '.join(t.config.assumed)}"] if t.config.assumed else []),
         ]
         if fmt == "csv":
             emit_text(format_log(log, comments), out)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import typer
@@ -162,8 +161,9 @@ def register(app: typer.Typer) -> None:
         out: P.out("the report (JSON)") = None,
         quiet: P.Quiet = False,
     ) -> None:
-        """Check a plan or gait against the world, independently of the planner: schema and finite values first,
-        then walks on DMG edges, targets in the tray's regions, the motion re-sampled (1 mm, 1 deg) on its paths, in
+        """Check a plan or gait against the world, independently of the planner.
+
+        Schema and finite values first, then walks on DMG edges, targets in the tray's regions, the motion re-sampled (1 mm, 1 deg) on its paths, in
         the node arcs, on the surface, no gripper box touching the tray, an object or the other gripper, timing within
         the motion limits, the wrench profile recomputed from the world's COM and mass, and the plan's claims.
 
@@ -185,8 +185,7 @@ def register(app: typer.Typer) -> None:
         if not isinstance(doc, dict):
             raise InputError(f"{plan}: expected a plan or gait JSON object")
         xyz = opt.com_point(com, None)
-        if mass is not None and not (math.isfinite(mass) and mass >= 0):
-            raise InputError(f"--mass must be a finite number >= 0 (kg), got {mass:g}")
+        opt.mass_kg(mass)
         given = {"vmax_m_s": vmax, "amax_m_s2": amax, "wmax_rad_s": wmax, "alpha_max_rad_s2": alpha_max}
         for flag, v in zip(("--vmax", "--amax", "--wmax", "--alpha-max"), given.values()):
             opt.positive(v, flag)
@@ -197,6 +196,8 @@ def register(app: typer.Typer) -> None:
         if tray is None and (units is not None or scale is not None):
             tray = (doc.get("tray") or {}).get("config")  # the plan's tray, read with these units
         t, dmg, sources = _tray_and_dmg(doc, tray, dmg_file, units, scale)
+        opt.check_com(t, xyz)
+        opt.say_assumed(t, quiet)
         regions = None
         r1, r2 = opt.region(region1, "--region1"), opt.region(region2, "--region2")
         if r1 is not None or r2 is not None:
@@ -210,6 +211,8 @@ def register(app: typer.Typer) -> None:
             limits = (lim.force if limit_force is None else limit_force, lim.torque if limit_torque is None else limit_torque)
         world = World(t, dmg, _objects(obj, object_box, objects_file), xyz, mass, motion, regions, sources, limits)
         report = verify_plan(doc, dmg, t, world, source=str(plan), validated=True)
+        if t.config.assumed:
+            report["assumed"] = list(t.config.assumed)  # what the world's tray rests on
         if joints is not None:
             _joints(doc, joints, report)
         if optimal:
