@@ -177,7 +177,8 @@ def progress_callback(enabled: bool, label: str, unit: str = "steps"):
     """A ``(done, total)`` callback drawing a labelled rich progress bar on stderr, or None.
 
     The bar shows ``label``, done/total ``unit``, the rate, the time elapsed and the time left; it
-    is drawn only when ``enabled`` and stderr is a terminal. Returns ``(callback, close)``.
+    is drawn only when ``enabled`` and stderr is a terminal, from the first report on (work that never
+    reports, such as a DMG read from the cache, shows no bar). Returns ``(callback, close)``.
     """
     if not enabled or not sys.stderr.isatty():
         return None, lambda: None
@@ -195,15 +196,16 @@ def progress_callback(enabled: bool, label: str, unit: str = "steps"):
     prog = Progress(TextColumn(f"[bold]{label}"), BarColumn(), MofNCompleteColumn(), TextColumn(unit),
                     TaskProgressColumn(), TextColumn("{task.fields[rate]}"), TimeElapsedColumn(),
                     TextColumn("left"), TimeRemainingColumn(), console=Console(stderr=True), transient=True)
-    prog.start()
-    task = prog.add_task(label, total=None, rate="")
     import time
 
-    t0 = time.perf_counter()
+    state: dict = {}  # the bar starts with the first report: work that never reports (a cache hit) draws none
 
     def cb(done: int, total: int | None) -> None:
-        dt = time.perf_counter() - t0
-        rate = f"{done / dt:.1f} {unit}/s" if dt > 0 and done else ""
-        prog.update(task, completed=done, total=total or None, rate=rate)
+        if not state:
+            prog.start()
+            state.update(task=prog.add_task(label, total=None, rate=""), t0=time.perf_counter())
+        dt = time.perf_counter() - state["t0"]
+        rate = f"{done / dt:.1f} {unit}/s" if dt > 0.5 and done else ""  # no rate from a first instant
+        prog.update(state["task"], completed=done, total=total or None, rate=rate)
 
-    return cb, prog.stop
+    return cb, lambda: state and prog.stop()
