@@ -41,6 +41,26 @@ class InputError(DmgplanError, ValueError):
     exit_code = 2
 
 
+def mass_error(what: str, value, positive: bool = False) -> InputError:
+    """The one wording of a bad mass, wherever it is given: ``"{what} must be a finite number >= 0 kg, got -1"``
+    (``> 0`` with ``positive``)."""
+    got = f"{value:g}" if isinstance(value, (int, float)) and not isinstance(value, bool) else repr(value)
+    return InputError(f"{what} must be a finite number {'> 0' if positive else '>= 0'} kg, got {got}")
+
+
+def check_mass(value, what: str, positive: bool = False) -> float:
+    """``value`` as a float if it is a finite mass (kg) >= 0 (> 0 with ``positive``); else :func:`mass_error`."""
+    import math
+
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise mass_error(what, value, positive) from None
+    if isinstance(value, bool) or not math.isfinite(v) or v < 0 or (positive and v == 0):
+        raise mass_error(what, value, positive)
+    return v
+
+
 class MeshError(InputError):
     """A mesh file cannot be read or is unusable as a tray."""
 

@@ -96,9 +96,9 @@ def resolution(step: str | None, angle_step: str | None) -> tuple[float | None, 
 
 def mass_kg(value: float | None, flag: str = "--mass", positive: bool = False) -> float | None:
     """``value`` if None or a finite mass (kg) >= 0 (> 0 with ``positive``); the one wording of a bad mass."""
-    if value is not None and not (math.isfinite(value) and (value > 0 if positive else value >= 0)):
-        raise InputError(f"{flag} must be a finite number {'> 0' if positive else '>= 0'} kg, got {value:g}")
-    return value
+    from dmgplan.errors import check_mass
+
+    return None if value is None else check_mass(value, flag, positive)
 
 
 def check_com(tray, com, flag: str = "--com") -> None:

@@ -17,7 +17,7 @@ import numpy as np
 from dmgplan.balance.cost import cost
 from dmgplan.balance.weights import BalanceWeights
 from dmgplan.dmg.graph import DMG
-from dmgplan.errors import InfeasibleError, InputError
+from dmgplan.errors import InfeasibleError, InputError, check_mass, mass_error
 from dmgplan.geometry.polygons import Region
 from dmgplan.mechanics.wrench import grasp_wrenches, gravity_force
 
@@ -54,10 +54,9 @@ def combined_com(tray_com, tray_mass: float, object_mass, object_com) -> np.ndar
         raise InputError(f"{len(om)} object masses but {len(oc)} object COMs")
     if not (np.all(np.isfinite(tc)) and np.all(np.isfinite(oc)) and np.all(np.isfinite(om)) and math.isfinite(tray_mass)):
         raise InputError("COMs and masses must be finite numbers")
-    if tray_mass <= 0:
-        raise InputError(f"the tray's mass must be positive, got {tray_mass} kg")
-    if np.any(om < 0):
-        raise InputError(f"object masses must be >= 0 kg, got {om.tolist()}")
+    check_mass(tray_mass, "the tray's mass", positive=True)
+    for m in om:
+        check_mass(m, "an object's mass")
     total = tray_mass + om.sum()
     return (tray_mass * tc + (om[:, None] * oc).sum(axis=0)) / total
 
@@ -151,11 +150,9 @@ class BalanceProblem:
             raise InputError(f"the COM must be finite, got {pc.tolist()}")
         self.p_com = pc
         m = self.mass_total
-        if isinstance(m, bool) or not isinstance(m, (int, float, np.floating, np.integer)) or not math.isfinite(m):
-            raise InputError(f"the total mass must be a finite number (kg), got {m!r}")
-        if m <= 0:
-            raise InputError(f"the total mass must be positive, got {m} kg")
-        self.mass_total = float(m)
+        if isinstance(m, bool) or not isinstance(m, (int, float, np.floating, np.integer)):
+            raise mass_error("the total mass", m, positive=True)
+        self.mass_total = check_mass(m, "the total mass", positive=True)
         fc = np.asarray(self.f_com, dtype=float).reshape(-1)
         if fc.size != 3 or not np.all(np.isfinite(fc)):
             raise InputError(f"f_com must be 3 finite numbers (N), got {fc.tolist()}")
@@ -222,12 +219,7 @@ class BalanceProblem:
                 raise InputError(f"give two start grasps (gripper 1 and 2), got {len(start)}")
             start = {1: start[0], 2: start[1]}
         nodes = {i: resolve_start(dmg, start[i], gripper=i) for i in (1, 2)}
-        try:
-            mf = float(m)
-        except (TypeError, ValueError):
-            raise InputError(f"the total mass must be a number (kg), got {m!r}") from None
-        if not math.isfinite(mf) or mf <= 0:
-            raise InputError(f"the total mass must be a positive finite number, got {m} kg")
+        mf = check_mass(m, "the total mass", positive=True)
         f = gravity_force(mf, tray.config.gravity)
         return cls(dmg, tray, c, mf, f, weights, regs, nodes)
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dmgplan.errors import InputError
+from dmgplan.errors import InputError, check_mass
 from dmgplan.estimation.ftlog import FtLog, make_log
 from dmgplan.mechanics.wrench import grasp_wrenches
 
@@ -138,8 +138,7 @@ def simulate_log(
         raise InputError(f"number of samples must be >= 1, got {n_samples}")
     if not (float(rate) > 0 and math.isfinite(rate)):
         raise InputError(f"rate must be a positive number of Hz, got {rate}")
-    if not (float(mass) > 0 and math.isfinite(mass)):
-        raise InputError(f"mass must be a positive number of kg, got {mass}")
+    mass = check_mass(mass, "the total mass", positive=True)
     sf, st = _nonneg(noise_force, "force noise"), _nonneg(noise_torque, "torque noise")
     pc = np.asarray(p_com, dtype=float).reshape(3)
     P1, P2 = grasp_tracks(p1, p2, N, slides)
@@ -189,7 +188,7 @@ def simulate_tray_log(tray, com, mass_objects: float, n_samples: int, *, p1=None
         raise InputError(f"COM: expected 2 or 3 finite numbers x y [z] (m), got {com.tolist()}")
     if com.shape == (2,):
         com = np.array([com[0], com[1], tray.mid_plane_z])
-    m_obj = _nonneg(mass_objects, "objects' mass")
+    m_obj = check_mass(mass_objects, "the objects' mass")
     if m_obj == 0 and np.linalg.norm(com[:2] - tray.com[:2]) > 1e-3:
         LOG.warning(
             "the objects' mass is 0 but the COM %s m differs from the tray's own COM %s m: give the objects' mass",

@@ -311,7 +311,7 @@ def tray_from_dict(data: dict[str, Any], source: str, base: Path) -> TrayConfig:
         mesh_path=mesh_path,
         units=units,
         scale=scale,
-        mass=r.number("mass", positive=True) if r.has("mass") else None,
+        mass=r.mass("mass", positive=True) if r.has("mass") else None,
         com=com,
         gravity=gravity,
         regions=_read_regions(r, cs) if r.has("regions") else {},

@@ -24,7 +24,7 @@ from typing import Literal
 
 import numpy as np
 
-from dmgplan.errors import ConfigError, InputError
+from dmgplan.errors import ConfigError, InputError, check_mass
 from dmgplan.model.reader import UNIT_SCALE, ConfigReader, load_yaml
 
 
@@ -109,8 +109,7 @@ class TrayObject:
 
 def box_object(center, size, mass: float = 0.0, name: str = "box") -> TrayObject:
     """A box object (centre (3,), size (3,), m, tray frame); its COM is its centre."""
-    if not (np.isfinite(mass) and mass >= 0):
-        raise InputError(f"object {name}: mass must be >= 0 kg, got {mass}")
+    mass = check_mass(mass, f"object {name}'s mass")
     geo = ObjectGeometry.box(center, size, name=name)
     return TrayObject(name, float(mass), np.asarray(center, float).reshape(3), geo)
 
@@ -122,7 +121,7 @@ def load_object(path: str | Path) -> TrayObject:
     r.check_keys({"name", "mass", "units", "box", "mesh", "pose", "com"})
     name = r.string("name", path.stem)
     s = UNIT_SCALE[r.string("units", "m", choices=list(UNIT_SCALE))]
-    mass = r.number("mass", 0.0, nonneg=True)
+    mass = r.mass("mass", 0.0)
     if r.has("box") == r.has("mesh"):
         raise r.fail("box", "exactly one of 'box' or 'mesh'")
     if r.has("box"):

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from dmgplan.errors import ConfigError
+from dmgplan.errors import ConfigError, InputError, check_mass
 
 
 # ---------------------------------------------------------------------------- validation helpers
@@ -52,8 +52,12 @@ class ConfigReader:
     def check_keys(self, allowed: set[str]) -> None:
         for k in self.data:
             if k not in allowed:
+                import difflib
+
+                close = difflib.get_close_matches(str(k), [str(a) for a in allowed], n=1, cutoff=0.6)
+                hint = f"did you mean '{close[0]}'? " if close else ""
                 raise ConfigError(
-                    f"{self.source}: unknown key '{self._where(k)}' (allowed: {', '.join(sorted(set(map(str, allowed))))})"
+                    f"{self.source}: unknown key '{self._where(k)}' ({hint}allowed: {', '.join(sorted(set(map(str, allowed))))})"
                 )
 
     def has(self, key) -> bool:
@@ -75,6 +79,17 @@ class ConfigReader:
         if nonneg and v < 0:
             raise self.fail(key, "a number >= 0", v)
         return float(v)
+
+    def mass(self, key, default=None, positive: bool = False) -> float:
+        """A mass (kg) in the one wording of a bad mass (:func:`dmgplan.errors.check_mass`)."""
+        if key not in self.data or self.data[key] is None:
+            if default is None:
+                raise self.fail(key, "a mass in kg (missing)")
+            return float(default)
+        try:
+            return check_mass(self.data[key], f"{self.source}: key '{self._where(key)}'", positive)
+        except InputError as exc:
+            raise ConfigError(str(exc)) from None
 
     def string(self, key, default=None, choices=None) -> str:
         if key not in self.data or self.data[key] is None:

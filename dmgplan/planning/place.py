@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from dmgplan.core import schemas
-from dmgplan.errors import InfeasibleError, InputError
+from dmgplan.errors import InfeasibleError, InputError, mass_error
 from dmgplan.mechanics.wrench import grasp_wrenches, gravity_force
 
 SCHEMA = schemas.PLACE
@@ -158,7 +158,7 @@ class PlaceProblem:
         if self.size.size != 3 or not np.all(np.isfinite(self.size)) or np.any(self.size <= 0):
             raise InputError(f"the object's size must be 3 positive numbers (m), got {self.size.tolist()}")
         if not (math.isfinite(self.mass) and self.mass > 0):
-            raise InputError(f"the object's mass must be a positive number (kg), got {self.mass}")
+            raise mass_error("the object's mass", self.mass, positive=True)
         if not (math.isfinite(self.step) and self.step > 0):
             raise InputError(f"the grid step must be a positive length (m), got {self.step}")
 

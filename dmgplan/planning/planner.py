@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-import math
 import time
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -34,7 +33,7 @@ from dmgplan.dmg.graph import DMG
 from dmgplan.dmg.objects import object_obstacle
 from dmgplan.dmg.overlay import ObstacleSet
 from dmgplan.dmg.samples import SlideSamples
-from dmgplan.errors import InputError, LimitExceededError, UnreachableError
+from dmgplan.errors import InputError, LimitExceededError, UnreachableError, check_mass
 from dmgplan.mechanics.capacity import beyond_capacity
 from dmgplan.mechanics.wrench import gravity_force
 from dmgplan.model.objects import TrayObject
@@ -187,9 +186,7 @@ class Planner:
         the tray and the objects.
         """
         m_tray = self.tray.config.mass
-        m_obj = float(sum(o.mass for o in self.objects)) if mass is None else float(mass)
-        if not math.isfinite(m_obj) or m_obj < 0:
-            raise InputError(f"the objects' mass must be a finite number >= 0 kg, got {mass}")
+        m_obj = float(sum(o.mass for o in self.objects)) if mass is None else check_mass(mass, "the objects' mass")
         if com is None:
             if not self.objects or m_obj == 0:
                 raise InputError("give the COM, or objects with a mass to combine it from", param="com")

@@ -187,3 +187,32 @@ def test_the_com_rule_in_verify_and_estimate(tmp_path):
     assert code == 0 and "--prior: the COM [0.3, 0.0, 0.0025] m lies 136 mm outside the tray's footprint" in err
     code, _, err = run("estimate", tmp_path / "l.csv", "--truth", 0.05, 0.02, 0.5, "-o", tmp_path / "e.json")
     assert code == 2 and "--truth: the COM [0.05, 0.02, 0.5] m is far outside the tray" in err
+
+
+@pytest.mark.parametrize("args, said", [
+    (["balance", "--com", 0.0, 0.0, "--mass", -1], "--mass must be a finite number >= 0 kg, got -1"),
+    (["gait", "--com", 0.0, 0.0, "--mass", -1], "--mass must be a finite number >= 0 kg, got -1"),
+    (["simulate", "--com", 0.0, 0.0, "--mass", -1], "--mass must be a finite number >= 0 kg, got -1"),
+    (["verify", "PLAN", "--mass", -1], "--mass must be a finite number >= 0 kg, got -1"),
+    (["place", "--size", 0.06, 0.06, 0.08, "--mass", -1], "--mass must be a finite number > 0 kg, got -1"),
+    (["balance", "--com", 0.0, 0.0, "--object-box", 0, 0, 0.02, 0.04, 0.04, 0.04, "--object-mass", -1],
+     "--object-mass must be a finite number >= 0 kg, got -1"),
+    (["balance", "--com", 0.0, 0.0, "--object", "OBJECT"], "ob.yaml: key 'mass' must be a finite number >= 0 kg, got -1"),
+    (["build", "TRAY"], "tray.yaml: key 'mass' must be a finite number > 0 kg, got -1"),
+])
+def test_one_wording_for_a_bad_mass(tmp_path, args, said):
+    (tmp_path / "ob.yaml").write_text("mass: -1\nbox: {size: [0.04, 0.04, 0.04]}\n")
+    (tmp_path / "tray.yaml").write_text("mesh: plate_mm.stl\nunits: mm\nmass: -1\n")
+    trimesh.creation.box((300, 200, 6)).export(tmp_path / "plate_mm.stl")
+    (tmp_path / "plan.json").write_text('{"schema": "dmgplan.plan/1"}')
+    subst = {"PLAN": tmp_path / "plan.json", "OBJECT": tmp_path / "ob.yaml", "TRAY": tmp_path / "tray.yaml"}
+    code, _, err = run(*[subst.get(a, a) if isinstance(a, str) else a for a in args], *COARSE[:2] if args[0] == "build" else [],
+                       "-o", tmp_path / "out")
+    assert code == 2 and said in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_a_misspelt_config_key_gets_a_suggestion(tmp_path):
+    trimesh.creation.box((300, 200, 6)).export(tmp_path / "plate_mm.stl")
+    (tmp_path / "tray.yaml").write_text("mesh: plate_mm.stl\nunits: mm\nmas: 0.5\n")
+    code, _, err = run("build", tmp_path / "tray.yaml")
+    assert code == 2 and "unknown key 'mas' (did you mean 'mass'?" in err

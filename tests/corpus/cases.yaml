@@ -236,7 +236,7 @@
 - id: yaml-wrong-type-mass
   args: build {files}/wrong_type_mass.yaml --out {out}
   exit: 2
-  phrase: "key 'mass': expected a finite number, got 'heavy'"
+  phrase: "key 'mass' must be a finite number > 0 kg, got 'heavy'"
 - id: yaml-bool-mass
   args: build {files}/bool_mass.yaml --out {out}
   exit: 2
@@ -248,7 +248,7 @@
 - id: yaml-negative-mass
   args: build {files}/negative_mass.yaml --out {out}
   exit: 2
-  phrase: positive number
+  phrase: "key 'mass' must be a finite number > 0 kg, got -"
 - id: yaml-wrong-type-rect
   args: build {files}/wrong_type_rect.yaml --out {out}
   exit: 2

@@ -179,7 +179,7 @@ def test_polygon_region_in_yaml(tmp_path, paper_dict):
     "edit, key, expected",
     [
         (lambda d: d.update(mass="heavy"), "mass", "a finite number"),
-        (lambda d: d.update(mass=-1), "mass", "a positive number"),
+        (lambda d: d.update(mass=-1), "mass", "must be a finite number > 0 kg, got -1"),
         (lambda d: d.update(mass=True), "mass", "a finite number"),
         (lambda d: d["regions"][1].update(rect=[1, 2, 3]), "regions.1.rect", "a list of 4 finite numbers"),
         (lambda d: d["regions"][1].update(rect="wide"), "regions.1.rect", "a list of 4 finite numbers"),

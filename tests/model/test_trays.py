@@ -187,8 +187,8 @@ def _set(d: dict, path: str, value):
 
 
 @pytest.mark.parametrize("path, value, expect", [
-    ("mass", "heavy", "key 'mass': expected a finite number, got 'heavy'"),
-    ("mass", -1, "key 'mass': expected a positive number"),
+    ("mass", "heavy", "key 'mass' must be a finite number > 0 kg, got 'heavy'"),
+    ("mass", -1, "key 'mass' must be a finite number > 0 kg, got -1"),
     ("regions.1.rect", [1, 2, 3], "key 'regions.1.rect': expected a list of 4 finite numbers"),
     ("regions.2.rect", [10, 0, 0, 10], "key 'regions.2.rect': expected [xmin, ymin, xmax, ymax]"),
     ("start.2", "middle", "key 'start.2': expected a list of 2 or 3 finite numbers"),
