@@ -46,7 +46,7 @@ MASS = 0.35
 
 def _cli(exe: str, dmg_file: Path, com, mode, goal, solver, limits, repeat: int) -> float:
     args = [exe, "gait", "--com", *map(str, com), "--mass", str(MASS), "--mode", mode, "--goal", goal,
-            "--solver", solver, "--dmg", str(dmg_file), "--quiet", "--out", os.devnull]
+            "--solver", solver, "--dmg", str(dmg_file), "--quiet", "--out", str(dmg_file.with_name("bench-gait.json"))]
     if limits:
         args += ["--limit-force", str(limits[0]), "--limit-torque", str(limits[1])]
     times = []

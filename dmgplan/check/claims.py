@@ -161,6 +161,18 @@ def check_order_claims(doc: dict, collision_ok: bool) -> dict:
     return _ok(f"order {order}, collision_free {doc['collision_free']} and feasible agree with what was checked")
 
 
+def check_capacity_claim(doc: dict, world) -> dict:
+    """Part of ``claims``: a plan says ``beyond_capacity`` exactly when the world's load weighs more than
+    the two arms' force limits together (the grasp forces sum to the weight, WB eq. 1)."""
+    weight = float(np.linalg.norm(world.f_com))
+    beyond = weight > 2.0 * world.limits[0] * (1.0 + 1e-9)
+    claimed = bool(doc.get("beyond_capacity"))
+    if claimed != beyond:
+        return _fail(f"the plan {'says' if claimed else 'does not say'} the load is beyond the arms' capacity; "
+                     f"the world's load weighs {weight:.2f} N against 2 x {world.limits[0]:.2f} N")
+    return _ok("")
+
+
 def check_paths_cover(doc: dict) -> dict:
     """Part of ``trajectory_complete``: each gripper with a path of more than one node moves."""
     moved = {int(s["gripper"]) for s in doc["trajectory"]["samples"][1:]}

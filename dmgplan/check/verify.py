@@ -133,6 +133,8 @@ def verify_plan(doc: Any, dmg, tray, world: World | None = None, source: str = "
         checks["balance_claims"] = wr.check_balance(doc, world_r, cl.ends(doc))
         checks["world_claims"] = cl.check_world_copies(doc, world_r)
         checks["claims"] = cl.check_order_claims(doc, checks["motion_collision_free"]["ok"])
+        if checks["claims"]["ok"] and kind == "plan" and not cl.check_capacity_claim(doc, world_r)["ok"]:
+            checks["claims"] = cl.check_capacity_claim(doc, world_r)
     except (KeyError, TypeError, ValueError, IndexError) as exc:  # a shape the schema allows but a check cannot read
         raise InputError(f"{source}: malformed {kind} document ({type(exc).__name__}: {exc})") from None
     checks = {k: checks[k] for k in CHECKS}

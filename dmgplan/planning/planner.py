@@ -474,6 +474,7 @@ class Planner:
             "trajectory": trajectory_json(traj, o.motion),
             "wrench_profile": profile_json(traj, prof, lim),
             "limit_violations": prof.violations,
+            **({"beyond_capacity": over} if over else {}),
             "compute_time_s": compute,
         }
         self._uncertainty_blocks(plan, prob, starts, assigned, choice, cov)

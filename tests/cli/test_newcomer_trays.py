@@ -74,7 +74,24 @@ def test_a_load_no_grasp_pair_can_carry(plates):
     code, _, err = run(*args, "--strict")
     assert code == 1 and err.strip().splitlines()[-1].startswith("dmgplan: error: the load (1.222 kg")
     code, _, err = run("balance", "--com", 0.0, 0.0, "--mass", 100, *COARSE, "-o", plates / "h.json", "--strict")
-    assert code == 1 and "beyond what the two arms can carry" in err
+    assert code == 1 and "beyond what the two arms can carry" in err and not (plates / "h.json").exists()
+
+
+def test_a_plan_for_an_impossible_load_says_so_itself(tmp_path):
+    """--mass 100 without --strict: the document says it is not a plan to execute, and verify checks that claim."""
+    code, _, err = run("balance", "--com", 0.0, 0.0, "--mass", 100, *COARSE, "-o", tmp_path / "h.json")
+    assert code == 0 and err.count("the load (100.186 kg, 982.49 N) is beyond what the two arms can carry") == 1, err
+    assert "WARNING: not a plan to execute" in err
+    plan = json.loads((tmp_path / "h.json").read_text())
+    # 100.186 kg x 9.80665 m/s^2 = 982.49 N, each arm >= 491.24 N against 4.90 N
+    assert plan["beyond_capacity"].startswith("the load (100.186 kg, 982.49 N)") and "491.24 N" in plan["beyond_capacity"]
+    assert run("validate", tmp_path / "h.json")[0] == 0
+    code, out, _ = run("verify", tmp_path / "h.json")
+    assert json.loads(out)["checks"]["claims"]["ok"]
+    code, out, _ = run("verify", tmp_path / "h.json", "--mass", 0.1)   # a light world: the claim no longer holds
+    assert code == 1 and "says the load is beyond the arms' capacity" in json.loads(out)["checks"]["claims"]["detail"]
+    assert run("balance", "--com", 0.0, 0.0, "--mass", 0.1, *COARSE, "-o", tmp_path / "ok.json", "-q")[0] == 0
+    assert "beyond_capacity" not in json.loads((tmp_path / "ok.json").read_text())
 
 
 @pytest.mark.parametrize("cmd", [["balance"], ["gait"], ["simulate", "--samples", "3"]])

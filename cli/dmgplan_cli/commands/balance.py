@@ -62,24 +62,20 @@ def _uncertainty_summary(plan: dict) -> str:
     return out
 
 
-def _summary(plan: dict, tray=None) -> str:
+def _summary(plan: dict) -> str:
     b, a = plan["balance"]["before"], plan["balance"]["after"]
     t = plan["targets"]
     paths = ", ".join(f"gripper {p['gripper']} {p['length_m'] * 1000:.0f} mm" for p in plan["paths"])
     viol = len(plan["limit_violations"])
     n_poses = len(plan["wrench_profile"]["t"])
-    over = None
-    if tray is not None:
-        from dmgplan.mechanics.capacity import beyond_capacity
-
-        over = beyond_capacity(plan["mass"]["total_kg"], tray.config.gravity, tray.config.limits.force)
+    over = plan.get("beyond_capacity")
     return (
         f"dmgplan: targets g1->node {t['1']['node']}, g2->node {t['2']['node']}; order {plan['order']}: {paths}; "
         f"|tau_e| {b['torque_error_Nm']:.4f} -> {a['torque_error_Nm']:.4f} N m, |f_e| {b['force_error_N']:.3f} -> "
         f"{a['force_error_N']:.3f} N; plan duration {plan['trajectory']['duration_s']:.1f} s"
         + ("" if plan["collision_free"] else "; WARNING: a path crosses an obstacle (penalised edges)")
         + (f"; WARNING: {viol}{f' of {n_poses}' if n_poses else ''} poses exceed an arm limit" if viol else "")
-        + (f"; WARNING: not a plan to execute: {over}" if over else "")
+        + ("; WARNING: not a plan to execute: the load is beyond what the two arms can carry (said above)" if over else "")
         + _uncertainty_summary(plan)
     )
 
@@ -294,7 +290,7 @@ def run(a: Args) -> None:
     else:
         plan = planner.plan(xyz, a.mass)
     emit_json(plan, a.out)
-    opt.notes(notes + [_summary(plan, t)], a.quiet)
+    opt.notes(notes + [_summary(plan)], a.quiet)
 
 
 def _robot_planner(planner, robot: str, tray_pose: str | None):
