@@ -19,6 +19,11 @@ GOALS = ("balanced", "targets")
 SOLVERS = ("astar", "dijkstra", "sarsa")
 
 
+def _count(n: int, noun: str) -> str:
+    """``1 run``, ``3 runs``."""
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
 def _summary(g: dict) -> str:
     gait, s, b = g["gait"], g["search"], g["balance"]
     runs = ", ".join(f"g{r['gripper']} {r['length_m'] * 1000:.0f} mm" for r in gait["runs"]) or "no slide"
@@ -29,8 +34,8 @@ def _summary(g: dict) -> str:
     if cmp.get("feasible"):
         extra = f"; the balance plan: {cmp['limit_violations']} poses over a limit"
     return (
-        f"dmgplan: gait of {gait['n_slides']} slides in {gait['n_runs']} runs ({runs}), {gait['length_m'] * 1000:.0f} mm, "
-        f"duration {g['trajectory']['duration_s']:.1f} s; {s['solver']}{' (optimal)' if s['optimal'] else ' (approximate)'}: "
+        f"dmgplan: gait of {_count(gait['n_slides'], 'slide')} in {_count(gait['n_runs'], 'run')} ({runs}), "
+        f"{gait['length_m'] * 1000:.0f} mm, gait duration {g['trajectory']['duration_s']:.1f} s; {s['solver']}{' (optimal)' if s['optimal'] else ' (approximate)'}: "
         f"{s['expanded']} states expanded in {s['time_s']:.3f} s; peak |f| {max(peak['force_N']):.2f}/{lim['force_N']:.2f} N, "
         f"|tau| {peak['torque_Nm']:.3f}/{lim['torque_Nm']:.3f} N m; |tau_e| {b['before']['torque_error_Nm']:.4f} -> "
         f"{b['after']['torque_error_Nm']:.4f} N m, |f_e| {b['before']['force_error_N']:.3f} -> {b['after']['force_error_N']:.3f} N"

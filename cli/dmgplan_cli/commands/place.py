@@ -77,5 +77,5 @@ def register(app: typer.Typer) -> None:
             c = doc["counts"]
             err(f"dmgplan: {c['ok']} of {sum(c.values())} placements feasible; best centre "
                 f"({b['center'][0] * 1000:.0f}, {b['center'][1] * 1000:.0f}) mm: |tau_e| {b['torque_error_Nm']:.4f} N m, "
-                f"forces {b['force_N'][0]:.3f} / {b['force_N'][1]:.3f} N, margin {b['margin']:.2f}; "
+                f"forces {b['force_N'][0]:.3f} / {b['force_N'][1]:.3f} N, margin {b['margin'] * 100:.0f}% of the limits; "
                 f"computed in {doc['compute_time_s']:.2f} s")
