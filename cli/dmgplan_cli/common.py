@@ -40,11 +40,12 @@ def error_line(exc: DmgplanError) -> str:
     return f"dmgplan: error: {flag}: {exc}" if flag else f"dmgplan: error: {exc}"
 
 
-_PENDING: list[str] = []  # status lines said once the command succeeds (a failure prints its error only)
+_PENDING: list[str] = []  # status lines said once the command succeeds or finds no solution (bad input: its error only)
 
 
 def later(msg: str) -> None:
-    """Say ``msg`` on stderr once the command has succeeded, before its next message (dropped on an error)."""
+    """Say ``msg`` on stderr once the command has succeeded or found no solution (what that rests on), before its
+    next message; dropped on bad input."""
     if msg not in _PENDING:
         _PENDING.append(msg)
 
@@ -117,7 +118,8 @@ def handle_errors(fn: Callable) -> Callable:
             _PENDING.clear()
             raise
         except DmgplanError as exc:
-            _PENDING.clear()
+            if exc.exit_code != 1:  # bad input: what was assumed is moot; no solution: it is what it rests on
+                _PENDING.clear()
             err(error_line(exc))
             raise typer.Exit(exc.exit_code) from None
         except KeyboardInterrupt:
@@ -195,7 +197,8 @@ def progress_callback(enabled: bool, label: str, unit: str = "steps"):
 
     prog = Progress(TextColumn(f"[bold]{label}"), BarColumn(), MofNCompleteColumn(), TextColumn(unit),
                     TaskProgressColumn(), TextColumn("{task.fields[rate]}"), TimeElapsedColumn(),
-                    TextColumn("left"), TimeRemainingColumn(), console=Console(stderr=True), transient=True)
+                    TextColumn("elapsed,"), TimeRemainingColumn(), TextColumn("left"), console=Console(stderr=True),
+                    transient=True)
     import time
 
     state: dict = {}  # the bar starts with the first report: work that never reports (a cache hit) draws none

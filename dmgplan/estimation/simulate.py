@@ -189,12 +189,7 @@ def simulate_tray_log(tray, com, mass_objects: float, n_samples: int, *, p1=None
     if com.shape == (2,):
         com = np.array([com[0], com[1], tray.mid_plane_z])
     m_obj = check_mass(mass_objects, "the objects' mass")
-    if m_obj == 0 and np.linalg.norm(com[:2] - tray.com[:2]) > 1e-3:
-        LOG.warning(
-            "the objects' mass is 0 but the COM %s m differs from the tray's own COM %s m: give the objects' mass",
-            np.round(com, 4).tolist(), np.round(tray.com, 4).tolist(),
-        )
-    warning = tray.com_outside(com)
+    warning = tray.com_outside(com, m_obj)
     if warning:
         LOG.warning("%s", warning)
     starts = tray.start_points()

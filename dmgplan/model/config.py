@@ -322,8 +322,7 @@ def tray_from_dict(data: dict[str, Any], source: str, base: Path) -> TrayConfig:
         dmg=dmg,
         mesh_transform=pose,
         source=source,
-        assumed=[k for k in (*DEFAULTED_KEYS[:1], *DEFAULTED_KEYS[1:]) if not r.has(k)]
-        + ([] if r.has("gripper") else ["gripper"]),
+        assumed=([] if r.has("gripper") else ["gripper"]) + [k for k in DEFAULTED_KEYS if not r.has(k)],
     )
 
 

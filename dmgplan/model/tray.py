@@ -101,15 +101,26 @@ class Tray:
             out[i] = np.asarray(p, float) if p.size == 3 else np.array([p[0], p[1], self.mid_plane_z])
         return out
 
-    def com_outside(self, com) -> str | None:
+    def com_outside(self, com, mass_objects: float | None = None) -> str | None:
         """Check a COM of tray plus objects (m, tray frame, shape (3,)) against the tray: the one rule.
 
         Far outside the tray (beyond half its largest extent from its bounding box: a plate is
         thin, and objects standing on it put the COM well above it) raises :class:`InputError`;
-        off the footprint (x, y outside the bounds, an overhanging load) returns the warning text;
-        else None.
+        off the footprint (x, y outside the bounds, an overhanging load), or, with ``mass_objects``
+        (kg) 0, more than 1 mm from the tray's own COM in x, y (no load to move it there) returns the
+        warning text; else None.
         """
         c = np.asarray(com, float).reshape(3)
+        said = [w for w in (self._com_off_footprint(c), self._com_without_load(c, mass_objects)) if w]
+        return "; ".join(said) or None
+
+    def _com_without_load(self, c: np.ndarray, mass_objects: float | None) -> str | None:
+        if mass_objects is None or mass_objects > 0 or np.linalg.norm(c[:2] - self.com[:2]) <= 1e-3:
+            return None
+        return (f"the objects' mass is 0 but the COM {np.round(c, 4).tolist()} m differs from the tray's own COM "
+                f"{np.round(self.com, 4).tolist()} m: give the objects' mass")
+
+    def _com_off_footprint(self, c: np.ndarray) -> str | None:
         lo, hi = self.mesh.bounds
         margin = 0.5 * float((hi - lo).max())
         where = np.round(c, 4).tolist()

@@ -197,12 +197,13 @@ class Planner:
                 c = np.array([c[0], c[1], self.tray.mid_plane_z])
             if c.size != 3 or not np.all(np.isfinite(c)):
                 raise InputError(f"the COM must be 2 or 3 finite numbers (m), got {np.asarray(com).tolist()}")
-        self._check_com(c)
+        self._check_com(c, m_obj)
         return c, m_obj, m_tray + m_obj
 
-    def _check_com(self, c: np.ndarray) -> None:
-        """The tray's COM rule (:meth:`dmgplan.model.tray.Tray.com_outside`): refused far off, warned off the footprint."""
-        warning = self.tray.com_outside(c)
+    def _check_com(self, c: np.ndarray, mass_objects: float) -> None:
+        """The tray's COM rule (:meth:`dmgplan.model.tray.Tray.com_outside`): refused far off, warned off the
+        footprint or away from the tray's own COM with no load."""
+        warning = self.tray.com_outside(c, mass_objects)
         if warning:
             LOG.warning("%s", warning)
 

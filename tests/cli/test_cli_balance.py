@@ -23,6 +23,7 @@ from dmgplan.balance.problem import combined_com
 from dmgplan.model.tray import Tray
 
 COM = ["--com", "0.05", "0.02"]
+LOADED = [*COM, "--mass", "0.25"]  # a COM the objects' mass can put there (no mass: a warning line)
 
 
 @pytest.fixture(scope="module")
@@ -56,16 +57,16 @@ def assert_one_line_error(code: int, stdout: str, stderr: str, expect_code: int,
 
 # ---------------------------------------------------------------------------- success
 def test_plan_on_stdout_and_summary_on_stderr(dmg_file, schema):
-    code, out, err = run(*COM, "--dmg", str(dmg_file))
+    code, out, err = run(*LOADED, "--dmg", str(dmg_file))
     assert code == 0, err
     plan = json.loads(out)
     jsonschema.Draft202012Validator(schema).validate(plan)
-    assert plan["com"][:2] == [0.05, 0.02] and plan["mass"]["objects_kg"] == 0.0
+    assert plan["com"][:2] == [0.05, 0.02] and plan["mass"]["objects_kg"] == 0.25
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("dmgplan: targets g1->node ")
     assert "|tau_e|" in lines[0] and "N m" in lines[0]
     # --quiet silences stderr; --out writes the file and leaves stdout empty
-    code, out2, err2 = run(*COM, "--dmg", str(dmg_file), "--quiet")
+    code, out2, err2 = run(*LOADED, "--dmg", str(dmg_file), "--quiet")
     assert code == 0 and err2 == "" and json.loads(out2)["targets"] == plan["targets"]
 
 
@@ -147,7 +148,7 @@ def test_console_script_as_a_subprocess(dmg_file, tmp_path, schema):
     (COM + ["--alpha", "-1"], ["alpha"]),
     (COM + ["--alpha", "0", "--beta", "0"], ["nothing to balance"]),
     (COM + ["--vmax", "0"], ["vmax"]),
-    (COM + ["--start", "9999", "1"], ["node id 9999"]),
+    (LOADED + ["--start", "9999", "1"], ["node id 9999"]),
     (COM + ["--region1", "0", "0", "1"], ["--region1"]),
     (COM + ["--object-box", "0", "0", "0", "-1", "1", "1"], ["box size"]),
     (COM + ["--shard", "1/2"], ["--shard", "--com-file"]),
@@ -170,9 +171,9 @@ def test_missing_files_are_exit_2(dmg_file, tmp_path):
 # ---------------------------------------------------------------------------- infeasible: exit 1
 def test_regions_that_miss_the_tray_are_infeasible(dmg_file):
     """No candidate node: InfeasibleError (exit 1) naming the gripper and its region."""
-    assert_one_line_error(*run(*COM, "--region1", "1", "1", "2", "2", "--dmg", str(dmg_file)), 1,
+    assert_one_line_error(*run(*LOADED, "--region1", "1", "1", "2", "2", "--dmg", str(dmg_file)), 1,
                           "gripper 1", "region 1", "no DMG node")
-    assert_one_line_error(*run(*COM, "--region2", "-0.5", "0.5", "-0.4", "0.6", "--dmg", str(dmg_file)), 1, "gripper 2")
+    assert_one_line_error(*run(*LOADED, "--region2", "-0.5", "0.5", "-0.4", "0.6", "--dmg", str(dmg_file)), 1, "gripper 2")
 
 
 def _tray_variant(tmp_path: Path, torque: float) -> Path:
@@ -187,14 +188,14 @@ def _tray_variant(tmp_path: Path, torque: float) -> Path:
 def test_strict_with_a_tiny_torque_limit_is_exit_1(dmg_file, tmp_path):
     t = _tray_variant(tmp_path, 0.001)
     assert Tray.load(t).config.limits.torque == 0.001
-    code, out, err = run(str(t), *COM, "--dmg", str(dmg_file))
+    code, out, err = run(str(t), *LOADED, "--dmg", str(dmg_file))
     assert code == 0 and "exceed an arm limit" in err  # without --strict: flagged, still a plan
     assert json.loads(out)["limit_violations"]
-    assert_one_line_error(*run(str(t), *COM, "--strict", "--dmg", str(dmg_file)), 1, "exceeds arm limits", "torque")
+    assert_one_line_error(*run(str(t), *LOADED, "--strict", "--dmg", str(dmg_file)), 1, "exceeds arm limits", "torque")
 
 
 def test_block_with_a_box_over_the_whole_tray_is_exit_1(dmg_file):
     box = ["--object-box", "0.014", "0", "0.02", "0.4", "0.3", "0.06"]
-    assert_one_line_error(*run(*COM, *box, "--block", "--dmg", str(dmg_file)), 1, "gripper ", "target node ", "blocked")
+    assert_one_line_error(*run(*LOADED, *box, "--block", "--dmg", str(dmg_file)), 1, "gripper ", "target node ", "blocked")
     # penalised instead of blocked: the grippers stand inside the box, so no motion is collision-free
-    assert_one_line_error(*run(*COM, *box, "--dmg", str(dmg_file)), 1, "motion collides", "box1")
+    assert_one_line_error(*run(*LOADED, *box, "--dmg", str(dmg_file)), 1, "motion collides", "box1")

@@ -75,10 +75,16 @@ def test_labelled_progress_bars_on_a_terminal(tmp_path):
     code, shown = on_a_terminal(["build", "--step", "8", "--angle-step", "10", "--out", "d.json"], tmp_path)
     assert code == 0, shown
     assert "building the DMG of paper_tray" in shown and "points" in shown
+    assert "elapsed," in shown and " left" in shown  # the time taken and the time left, each named
     (tmp_path / "coms.csv").write_text("x,y\n" + "".join(f"{0.01 * i:.2f},0.0\n" for i in range(-5, 6)))
     code, shown = on_a_terminal(["balance", "--com-file", "coms.csv", *COARSE, "--out", "p.jsonl"], tmp_path)
     assert code == 0, shown
     assert "11 rows planned" in shown
+    assert CliRunner().invoke(app, ["balance", "--com", "0.05", "0.02", "--mass", "0.25", *COARSE, "-q",
+                                    "--out", str(tmp_path / "plan.json")]).exit_code == 0
+    code, shown = on_a_terminal(["show", "plan.json", "--out", "plan.gif"], tmp_path)
+    assert code == 0, shown
+    assert "drawing plan.gif" in shown and "frames/s" in shown and "elapsed," in shown  # an animation's frames
     # no bar when stderr is not a terminal
     r = subprocess.run(EXE + ["build", *COARSE, "--out", "e.json"], capture_output=True, text=True, cwd=tmp_path)
     assert "building the DMG" not in r.stderr

@@ -56,7 +56,7 @@ def test_a_minimal_yaml_gets_the_mesh_defaults_and_all_missing_keys_at_once(plat
     (plates / "tray.yaml").write_text("mesh: plate_mm.stl\nunits: mm\n")
     code, _, err = run("balance", "--tray", plates / "tray.yaml", "--com", 0.01, 0.0, *COARSE, "-o", plates / "p.json")
     assert code == 0, err
-    assert "assumed mass 0.972 kg" in err
+    assert "dmgplan: tray: assumed gripper: yumi (none given); mass 0.972 kg" in err  # the mesh's order
     (plates / "bad.yaml").write_text("units: mm\nlimits: {force: 4}\nregions: {1: {rect: [-150, -100, 0, 100]}}\n")
     code, _, err = run("build", plates / "bad.yaml")
     assert code == 2
@@ -73,6 +73,7 @@ def test_a_load_no_grasp_pair_can_carry(plates):
     assert "11.98 N" in err and "not a plan to execute" in err
     code, _, err = run(*args, "--strict")
     assert code == 1 and err.strip().splitlines()[-1].startswith("dmgplan: error: the load (1.222 kg")
+    assert "assumed gripper: yumi (none given); mass 0.972 kg" in err  # what the verdict rests on is said too
     code, _, err = run("balance", "--com", 0.0, 0.0, "--mass", 100, *COARSE, "-o", plates / "h.json", "--strict")
     assert code == 1 and "beyond what the two arms can carry" in err and not (plates / "h.json").exists()
 
@@ -104,13 +105,19 @@ def test_one_com_rule_everywhere(cmd, tmp_path):
     assert code == 2 and "far outside the tray" in err
     code, _, err = run(*cmd, "--com", 0.05, 0.02, "--mass", -1, *extra, "-o", tmp_path / "z")
     assert code == 2 and "--mass must be a finite number >= 0 kg, got -1" in err
+    # no objects' mass: a COM 36 mm from the paper tray's own (x 14 mm) has no load to put it there
+    code, _, err = run(*cmd, "--com", 0.05, 0.0, *extra, "-o", tmp_path / "w")
+    assert code == 0 and err.count("the objects' mass is 0 but the COM [0.05, 0.0, 0.0025] m differs from the "
+                                   "tray's own COM [0.014, 0.0, 0.0025] m") == 1, err
+    code, _, err = run(*cmd, "--com", 0.014, 0.0, *extra, "-o", tmp_path / "v")
+    assert code == 0 and "objects' mass is 0" not in err, err
 
 
 def test_a_box_without_a_mass_is_said(tmp_path):
     code, _, err = run("balance", "--mode", "force", "--com", 0.02, 0.0, "--object-box", 0.0, -0.05, 0.03, 0.04, 0.04, 0.05,
                        *COARSE, "-o", tmp_path / "p.json")
     assert code == 0, err
-    assert "box1 weigh(s) 0 kg" in err
+    assert "box1 weigh(s) 0 kg" in err and "the objects' mass is 0 but the COM [0.02, 0.0, 0.0025] m" in err
 
 
 def test_a_dmg_records_what_its_build_assumed(plates):

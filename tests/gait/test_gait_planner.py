@@ -469,7 +469,7 @@ def test_cli_no_safe_gait_exits_1_with_the_reason(dmg10, dmg10_file):
     ["--com", "0.05", "0.04", "--limit-force", "-1"],
     ["--com", "0.05", "0.04", "--tolerance", "-1"],
     ["--com", "0.05", "0.04", "--start", "9.5", "257"],
-    ["--com", "0.05", "0.04", "--start", "9", "99999"],
+    ["--com", "0.05", "0.04", "--mass", "0.35", "--start", "9", "99999"],
     ["--com", "0.05", "0.04", "--mass", "-2"],
 ])
 def test_cli_bad_input_exits_2_with_one_line(args, dmg10_file):
