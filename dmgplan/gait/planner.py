@@ -43,7 +43,7 @@ from dmgplan.model.objects import TrayObject
 from dmgplan.model.tray import Tray
 from dmgplan.planning.motion import gait_motion
 from dmgplan.planning.options import PlanOptions
-from dmgplan.planning.planner import Planner, document_header, profile_json, trajectory_json
+from dmgplan.planning.planner import DocumentLoad, Planner, document_header, profile_json, trajectory_json
 from dmgplan.planning.sweep import SWEEP_ANGLE, SWEEP_STEP
 from dmgplan.planning.trajectory import time_plan, wrench_profile
 
@@ -261,7 +261,7 @@ class GaitPlanner:
         before, after = prob.evaluate(*start), prob.evaluate(*end)
         conds = {f"{i},g": space.alone(i, start[i - 1]) for i in (1, 2)}
         out = {
-            **document_header(SCHEMA, self.tray, d, p_com, m_obj, m_tot, f_com, pl.weights, prob.regions),
+            **document_header(SCHEMA, self.tray, d, DocumentLoad(p_com, m_obj, m_tot, f_com), pl.weights, prob.regions),
             "limits": lim.to_dict(),
             "objects": [ob.to_dict() for ob in pl.objects],
             "start": {str(g): pl.grasp_json(n) for g, n in starts.items()},

@@ -338,7 +338,8 @@ def place(p: PlaceProblem) -> dict[str, Any]:
     ok = np.flatnonzero(s == 0)
     records = [_record(C[k], w, k, lim) for k in ok]
     face_lo, face_hi = tris.reshape(-1, 2).min(axis=0), tris.reshape(-1, 2).max(axis=0)
-    doc = _document(p, xs, ys, z, st, w, records, zero_torque_line(p, z, (face_lo, face_hi)), time.perf_counter() - t0)
+    grid = PlaceGrid(xs, ys, z, st, w.torque_error.reshape(st.shape))
+    doc = _document(p, grid, records, zero_torque_line(p, z, (face_lo, face_hi)), time.perf_counter() - t0)
     if not records:
         raise InfeasibleError(_binding(st, w, lim))
     return doc
@@ -371,11 +372,34 @@ def _binding(st: np.ndarray, w, lim) -> str:
             f"{counts['torque limit']} the torque limit; {force}; {torque}")
 
 
-def _document(p: PlaceProblem, xs, ys, z, st, w, records, line, elapsed) -> dict[str, Any]:
+@dataclass(frozen=True)
+class PlaceGrid:
+    """The evaluated grid of box centres.
+
+    Attributes
+    ----------
+    xs, ys : ndarray, shapes (nx,), (ny,)
+        The centres' x and y (m, tray frame).
+    z : float
+        The centres' height (m): the top face plus half the box.
+    status : ndarray, shape (ny, nx)
+        Each centre's :data:`STATUS` code.
+    torque_error : ndarray, shape (ny, nx)
+        |tau_e| (N m) with the box at each centre.
+    """
+
+    xs: np.ndarray
+    ys: np.ndarray
+    z: float
+    status: np.ndarray
+    torque_error: np.ndarray
+
+
+def _document(p: PlaceProblem, grid: PlaceGrid, records, line, elapsed) -> dict[str, Any]:
     from dmgplan.planning.planner import provenance
 
     d = p.dmg
-    te = w.torque_error.reshape(st.shape)
+    xs, ys, z, st, te = grid.xs, grid.ys, grid.z, grid.status, grid.torque_error
     best = records[best_index(records)] if records else None
     return {
         "schema": SCHEMA,

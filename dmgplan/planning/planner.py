@@ -66,16 +66,37 @@ def provenance(tray: Tray, dmg: DMG, identity: str | None = None) -> dict[str, A
     }
 
 
-def document_header(schema: str, tray: Tray, dmg: DMG, p_com, m_obj: float, m_tot: float, f_com, weights,
-                    regions, identity: str | None = None) -> dict[str, Any]:
-    """The blocks a plan and a gait document open with: schema, provenance, COM (m), masses (kg),
-    ``f_com`` (N), the Problem 1 weights and the two regions (``identity`` as in :func:`provenance`)."""
+@dataclasses.dataclass(frozen=True)
+class DocumentLoad:
+    """The load a plan or gait document is made for.
+
+    Attributes
+    ----------
+    com : array_like, shape (3,)
+        COM of tray plus objects (m, tray frame).
+    objects_kg, total_kg : float
+        The objects' mass and the total mass (kg).
+    f_com : array_like, shape (3,)
+        The load's weight (N, WB eq. 1's ``f_com``).
+    """
+
+    com: Any
+    objects_kg: float
+    total_kg: float
+    f_com: Any
+
+
+def document_header(schema: str, tray: Tray, dmg: DMG, load: DocumentLoad, weights, regions,
+                    identity: str | None = None) -> dict[str, Any]:
+    """The blocks a plan and a gait document open with: schema, provenance, the ``load``'s COM (m),
+    masses (kg) and ``f_com`` (N), the Problem 1 weights and the two regions (``identity`` as in
+    :func:`provenance`)."""
     return {
         "schema": schema,
         **provenance(tray, dmg, identity),
-        "com": np.asarray(p_com).tolist(),
-        "mass": {"tray_kg": tray.config.mass, "objects_kg": m_obj, "total_kg": m_tot},
-        "f_com_N": np.asarray(f_com).tolist(),
+        "com": np.asarray(load.com).tolist(),
+        "mass": {"tray_kg": tray.config.mass, "objects_kg": load.objects_kg, "total_kg": load.total_kg},
+        "f_com_N": np.asarray(load.f_com).tolist(),
         "weights": weights.to_dict(),
         "regions": {str(i): regions[i].to_dict() for i in (1, 2)},
     }
@@ -454,8 +475,8 @@ class Planner:
         after = prob.evaluate(assigned[1], assigned[2])
         compute = time.perf_counter() - t0
         plan = {
-            **document_header(SCHEMA, self.tray, d, p_com, m_obj, m_tot, f_com, self.weights, prob.regions,
-                              self._identity()),
+            **document_header(SCHEMA, self.tray, d, DocumentLoad(p_com, m_obj, m_tot, f_com), self.weights,
+                              prob.regions, self._identity()),
             "objects": [ob.to_dict() for ob in self.objects],
             "start": {str(g): self.grasp_json(n) for g, n in starts.items()},
             "targets": {str(g): self.grasp_json(n, motion.goal_angles[g]) for g, n in assigned.items()},
