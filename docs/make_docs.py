@@ -55,7 +55,7 @@ sys.path.insert(0, str(HERE))
 
 import make_figures as mf  # noqa: E402  (the tutorial's generator: its runner, timing mask and drift)
 
-PAGES = ("plan", "estimation", "robot", "dmg", "gaits", "cli", "README")
+PAGES = ("plan", "estimation", "robot", "dmg", "gaits", "cli", "dmg_import", "reliability", "README")
 """Pages generated from ``docs/<name>.template.md``: ``docs/<name>.md``, and the checkout's README.md."""
 
 
