@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
+import math
 
 from dmgplan.core.cachedir import cache_dir
 from dmgplan.core.jsonio import dumps
@@ -58,6 +59,9 @@ def load_or_build(tray: Tray, step: float | None = None, angle_step: float | Non
     key = cache_key(tray, res.step, res.angle_step, assumed_record(tray.config, res.assumed).get("assumed"),
                     **build_kwargs)
     path = cache_dir() / f"{tray.name}-{key}.dmg.json"
+    LOG.debug("DMG of %s at %g mm / %g deg: cache entry %s (%s)", tray.name, res.step * 1000,
+              math.degrees(res.angle_step), path, "found" if use_cache and path.is_file() else
+              ("not used" if not use_cache else "missing: building"))
     if use_cache and path.is_file():
         try:
             return DMG.load(path), True

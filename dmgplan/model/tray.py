@@ -7,6 +7,7 @@ start grasps at the middle of the two x ends, the YuMi gripper and YuMi limits.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,6 +18,8 @@ from dmgplan.geometry.polygons import Region
 from dmgplan.model.config import STANDARD_GRAVITY, TrayConfig, load_tray, resolve_tray
 from dmgplan.model.gripper import Limits, load_gripper
 from dmgplan.model.mesh import SUPPORTED, TrayMesh, load_mesh
+
+LOG = logging.getLogger("dmgplan")
 
 
 @dataclass
@@ -66,6 +69,8 @@ class Tray:
         fill_defaults(cfg, mesh, given={"gripper": gripper is not None, "mass": mass is not None})
         check_defects(cfg, mesh)
         com = cfg.com if cfg.com is not None else mesh.center_of_mass()
+        LOG.debug("tray %s: mesh %s (%s, scale %s), %d faces, %s kg, COM %s m", cfg.name, cfg.mesh_path,
+                  cfg.units or "m", cfg.scale, len(mesh.faces), cfg.mass, np.round(com, 4).tolist())
         return cls(cfg, mesh, np.asarray(com, dtype=float))
 
     @property
