@@ -319,7 +319,9 @@ def test_item11_the_gait_help_example_runs_as_shown(tmp_path):
 
 def test_item12_small_habits(work):
     code, _, err = run("balanc")
-    assert code == 2 and "did you mean 'balance'" in err.lower().replace('"', "'") or "did you mean balance" in err.lower()
+    assert code == 2 and "No such command 'balanc'. Did you mean 'balance'?" in err
+    code, out, _ = run("--show-completion", "bash")
+    assert code == 0 and "_dmgplan_completion()" in out
     code, _, err = run("validate", work / "plan.json", "-", work / "d.json", input=(work / "est.json").read_text())
     assert code == 0 and len([x for x in err.splitlines() if x.startswith("dmgplan: ok: ")]) == 3, err
     code, _, err = run("-v", "balance", "--com", 0.05, 0.02, "--mass", 0.2, *COARSE, "-o", work / "vb.json")
