@@ -28,7 +28,7 @@ A page ``docs/NAME.md`` is generated from ``docs/NAME.template.md`` (the names a
 
 Timings (:data:`make_figures.TIMING`: seconds after "in", "took", "time", ...) are not compared by
 ``--check``; every other number is. Each page's scratch folder holds a copy of ``trays/`` and
-``tests/data/``; all pages share one fresh DMG cache. The whole regeneration takes about a minute
+``tests/data/``; each page has a fresh DMG cache of its own. The whole regeneration takes about a minute
 (without the tutorial).
 """
 
@@ -215,11 +215,12 @@ def generate(names, out: Path | None = None) -> dict[str, float]:
     took = {}
     with tempfile.TemporaryDirectory(prefix="dmgplan-docs-") as tmp:
         old = os.environ.get("DMGPLAN_CACHE")
-        os.environ["DMGPLAN_CACHE"] = str(Path(tmp) / "cache")
         os.environ["COLUMNS"] = "100"
         try:
             for name in names:
                 t0 = time.perf_counter()
+                # a fresh cache per page: a page reads the same whether made alone (--only) or after others
+                os.environ["DMGPLAN_CACHE"] = str(Path(tmp) / f"cache-{name}")
                 text = render(name, (HERE / f"{name}.template.md").read_text(), _scratch(Path(tmp), name))
                 from dmgplan.core.jsonio import atomic_write
 
