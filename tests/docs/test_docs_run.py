@@ -180,8 +180,14 @@ def test_readme_tour_runs(workdir):
     assert (workdir / "plan.json").is_file() and (workdir / "plans.jsonl").is_file()
 
 
+_WRITE = re.compile(r"^<!-- write (\S+)\n(.*?)^-->\n", re.S | re.M)
+
+
 @pytest.mark.slow  # many fresh Python processes; .ci/run runs the slow tests too
 def test_cli_md_runs(workdir):
+    # the files the page's template writes (the page shows them with `$ cat FILE` where it uses them)
+    for name, body in _WRITE.findall((ROOT / "docs" / "cli.template.md").read_text()):
+        (workdir / name).write_text(body)
     failures = run_all(console_commands(CLI_MD.read_text(), "docs/cli.md"), workdir)
     assert not failures, "docs/cli.md:\n" + "\n".join(failures)
 
