@@ -40,11 +40,12 @@ def error_line(exc: DmgplanError) -> str:
     return f"dmgplan: error: {flag}: {exc}" if flag else f"dmgplan: error: {exc}"
 
 
-_PENDING: list[str] = []  # status lines said once the command succeeds (a failure prints its error only)
+_PENDING: list[str] = []  # status lines said once the command succeeds or finds no solution (bad input: its error only)
 
 
 def later(msg: str) -> None:
-    """Say ``msg`` on stderr once the command has succeeded, before its next message (dropped on an error)."""
+    """Say ``msg`` on stderr once the command has succeeded or found no solution (what that rests on), before its
+    next message; dropped on bad input."""
     if msg not in _PENDING:
         _PENDING.append(msg)
 
@@ -117,7 +118,8 @@ def handle_errors(fn: Callable) -> Callable:
             _PENDING.clear()
             raise
         except DmgplanError as exc:
-            _PENDING.clear()
+            if exc.exit_code != 1:  # bad input: what was assumed is moot; no solution: it is what it rests on
+                _PENDING.clear()
             err(error_line(exc))
             raise typer.Exit(exc.exit_code) from None
         except KeyboardInterrupt:
@@ -177,7 +179,8 @@ def progress_callback(enabled: bool, label: str, unit: str = "steps"):
     """A ``(done, total)`` callback drawing a labelled rich progress bar on stderr, or None.
 
     The bar shows ``label``, done/total ``unit``, the rate, the time elapsed and the time left; it
-    is drawn only when ``enabled`` and stderr is a terminal. Returns ``(callback, close)``.
+    is drawn only when ``enabled`` and stderr is a terminal, from the first report on (work that never
+    reports, such as a DMG read from the cache, shows no bar). Returns ``(callback, close)``.
     """
     if not enabled or not sys.stderr.isatty():
         return None, lambda: None
@@ -194,16 +197,18 @@ def progress_callback(enabled: bool, label: str, unit: str = "steps"):
 
     prog = Progress(TextColumn(f"[bold]{label}"), BarColumn(), MofNCompleteColumn(), TextColumn(unit),
                     TaskProgressColumn(), TextColumn("{task.fields[rate]}"), TimeElapsedColumn(),
-                    TextColumn("left"), TimeRemainingColumn(), console=Console(stderr=True), transient=True)
-    prog.start()
-    task = prog.add_task(label, total=None, rate="")
+                    TextColumn("elapsed,"), TimeRemainingColumn(), TextColumn("left"), console=Console(stderr=True),
+                    transient=True)
     import time
 
-    t0 = time.perf_counter()
+    state: dict = {}  # the bar starts with the first report: work that never reports (a cache hit) draws none
 
     def cb(done: int, total: int | None) -> None:
-        dt = time.perf_counter() - t0
-        rate = f"{done / dt:.1f} {unit}/s" if dt > 0 and done else ""
-        prog.update(task, completed=done, total=total or None, rate=rate)
+        if not state:
+            prog.start()
+            state.update(task=prog.add_task(label, total=None, rate=""), t0=time.perf_counter())
+        dt = time.perf_counter() - state["t0"]
+        rate = f"{done / dt:.1f} {unit}/s" if dt > 0.5 and done else ""  # no rate from a first instant
+        prog.update(state["task"], completed=done, total=total or None, rate=rate)
 
-    return cb, prog.stop
+    return cb, lambda: state and prog.stop()

@@ -311,7 +311,7 @@ def tray_from_dict(data: dict[str, Any], source: str, base: Path) -> TrayConfig:
         mesh_path=mesh_path,
         units=units,
         scale=scale,
-        mass=r.number("mass", positive=True) if r.has("mass") else None,
+        mass=r.mass("mass", positive=True) if r.has("mass") else None,
         com=com,
         gravity=gravity,
         regions=_read_regions(r, cs) if r.has("regions") else {},
@@ -322,8 +322,7 @@ def tray_from_dict(data: dict[str, Any], source: str, base: Path) -> TrayConfig:
         dmg=dmg,
         mesh_transform=pose,
         source=source,
-        assumed=[k for k in (*DEFAULTED_KEYS[:1], *DEFAULTED_KEYS[1:]) if not r.has(k)]
-        + ([] if r.has("gripper") else ["gripper"]),
+        assumed=([] if r.has("gripper") else ["gripper"]) + [k for k in DEFAULTED_KEYS if not r.has(k)],
     )
 
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-import math
 import time
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -34,7 +33,7 @@ from dmgplan.dmg.graph import DMG
 from dmgplan.dmg.objects import object_obstacle
 from dmgplan.dmg.overlay import ObstacleSet
 from dmgplan.dmg.samples import SlideSamples
-from dmgplan.errors import InputError, LimitExceededError, UnreachableError
+from dmgplan.errors import InputError, LimitExceededError, UnreachableError, check_mass
 from dmgplan.mechanics.capacity import beyond_capacity
 from dmgplan.mechanics.wrench import gravity_force
 from dmgplan.model.objects import TrayObject
@@ -67,16 +66,37 @@ def provenance(tray: Tray, dmg: DMG, identity: str | None = None) -> dict[str, A
     }
 
 
-def document_header(schema: str, tray: Tray, dmg: DMG, p_com, m_obj: float, m_tot: float, f_com, weights,
-                    regions, identity: str | None = None) -> dict[str, Any]:
-    """The blocks a plan and a gait document open with: schema, provenance, COM (m), masses (kg),
-    ``f_com`` (N), the Problem 1 weights and the two regions (``identity`` as in :func:`provenance`)."""
+@dataclasses.dataclass(frozen=True)
+class DocumentLoad:
+    """The load a plan or gait document is made for.
+
+    Attributes
+    ----------
+    com : array_like, shape (3,)
+        COM of tray plus objects (m, tray frame).
+    objects_kg, total_kg : float
+        The objects' mass and the total mass (kg).
+    f_com : array_like, shape (3,)
+        The load's weight (N, WB eq. 1's ``f_com``).
+    """
+
+    com: Any
+    objects_kg: float
+    total_kg: float
+    f_com: Any
+
+
+def document_header(schema: str, tray: Tray, dmg: DMG, load: DocumentLoad, weights, regions,
+                    identity: str | None = None) -> dict[str, Any]:
+    """The blocks a plan and a gait document open with: schema, provenance, the ``load``'s COM (m),
+    masses (kg) and ``f_com`` (N), the Problem 1 weights and the two regions (``identity`` as in
+    :func:`provenance`)."""
     return {
         "schema": schema,
         **provenance(tray, dmg, identity),
-        "com": np.asarray(p_com).tolist(),
-        "mass": {"tray_kg": tray.config.mass, "objects_kg": m_obj, "total_kg": m_tot},
-        "f_com_N": np.asarray(f_com).tolist(),
+        "com": np.asarray(load.com).tolist(),
+        "mass": {"tray_kg": tray.config.mass, "objects_kg": load.objects_kg, "total_kg": load.total_kg},
+        "f_com_N": np.asarray(load.f_com).tolist(),
         "weights": weights.to_dict(),
         "regions": {str(i): regions[i].to_dict() for i in (1, 2)},
     }
@@ -187,9 +207,7 @@ class Planner:
         the tray and the objects.
         """
         m_tray = self.tray.config.mass
-        m_obj = float(sum(o.mass for o in self.objects)) if mass is None else float(mass)
-        if not math.isfinite(m_obj) or m_obj < 0:
-            raise InputError(f"the objects' mass must be a finite number >= 0 kg, got {mass}")
+        m_obj = float(sum(o.mass for o in self.objects)) if mass is None else check_mass(mass, "the objects' mass")
         if com is None:
             if not self.objects or m_obj == 0:
                 raise InputError("give the COM, or objects with a mass to combine it from", param="com")
@@ -200,12 +218,13 @@ class Planner:
                 c = np.array([c[0], c[1], self.tray.mid_plane_z])
             if c.size != 3 or not np.all(np.isfinite(c)):
                 raise InputError(f"the COM must be 2 or 3 finite numbers (m), got {np.asarray(com).tolist()}")
-        self._check_com(c)
+        self._check_com(c, m_obj)
         return c, m_obj, m_tray + m_obj
 
-    def _check_com(self, c: np.ndarray) -> None:
-        """The tray's COM rule (:meth:`dmgplan.model.tray.Tray.com_outside`): refused far off, warned off the footprint."""
-        warning = self.tray.com_outside(c)
+    def _check_com(self, c: np.ndarray, mass_objects: float) -> None:
+        """The tray's COM rule (:meth:`dmgplan.model.tray.Tray.com_outside`): refused far off, warned off the
+        footprint or away from the tray's own COM with no load."""
+        warning = self.tray.com_outside(c, mass_objects)
         if warning:
             LOG.warning("%s", warning)
 
@@ -456,8 +475,8 @@ class Planner:
         after = prob.evaluate(assigned[1], assigned[2])
         compute = time.perf_counter() - t0
         plan = {
-            **document_header(SCHEMA, self.tray, d, p_com, m_obj, m_tot, f_com, self.weights, prob.regions,
-                              self._identity()),
+            **document_header(SCHEMA, self.tray, d, DocumentLoad(p_com, m_obj, m_tot, f_com), self.weights,
+                              prob.regions, self._identity()),
             "objects": [ob.to_dict() for ob in self.objects],
             "start": {str(g): self.grasp_json(n) for g, n in starts.items()},
             "targets": {str(g): self.grasp_json(n, motion.goal_angles[g]) for g, n in assigned.items()},
@@ -477,6 +496,7 @@ class Planner:
             "trajectory": trajectory_json(traj, o.motion),
             "wrench_profile": profile_json(traj, prof, lim),
             "limit_violations": prof.violations,
+            **({"beyond_capacity": over} if over else {}),
             "compute_time_s": compute,
         }
         self._uncertainty_blocks(plan, prob, starts, assigned, choice, cov)
