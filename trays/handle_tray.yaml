@@ -18,3 +18,7 @@ start:                           # the middle of each handle bar (between the sl
 limits: {payload_kg: 0.5, torque: 0.3}   # ABB YuMi, per arm
 gripper: yumi
 dmg: {step_mm: 5, angle_step_deg: 5}
+robot:                           # where the bundled YuMi holds it (docs/robot.md): the handle bars are grasped
+  # from above, which the arms reach with the tray higher and farther out than the YuMi's default pose
+  tray_pose: {xyz: [500, 0, 350], rpy: [0, 0, 90]}
+  arms: [right, left]

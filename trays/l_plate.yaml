@@ -18,3 +18,8 @@ start:                           # middle of each arm's end
 limits: {payload_kg: 0.5, torque: 0.3}   # ABB YuMi, per arm
 gripper: yumi
 dmg: {step_mm: 10, angle_step_deg: 10}  # default resolution (5 mm / 5 deg works too, about 5-8 s)
+robot:                           # where the bundled YuMi holds it (docs/robot.md): its frame is at the hole,
+  # so the YuMi's default tray pose would put the plate's +x arm in front of the left arm; turned by -45 deg
+  # the line between the start grasps runs along the robot's y axis, gripper 1 on the right
+  tray_pose: {xyz: [240, 0, 250], rpy: [0, 0, -45]}
+  arms: [right, left]

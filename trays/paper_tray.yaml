@@ -18,3 +18,6 @@ limits:                          # per arm: ABB YuMi, 0.5 kg payload
   torque: 0.3                    # N m
 gripper: yumi
 dmg: {step_mm: 5, angle_step_deg: 5}  # default resolution: 5 mm, 5 degrees (the unit is in the key)
+# robot:                         # optional: where the bundled YuMi holds this tray, when not at its default
+#   tray_pose: {xyz: [400, 0, 100], rpy: [0, 0, 90]}   # the tray frame in yumi_body (units above, degrees)
+#   arms: [right, left]          # the arms of gripper 1 and 2 (trays/l_plate.yaml, docs/robot.md)

@@ -19,6 +19,7 @@ import numpy as np
 from dmgplan.errors import ConfigError
 from dmgplan.geometry.polygons import Region
 from dmgplan.model.gripper import GripperModel, Limits, load_gripper
+from dmgplan.model.placement import RobotPlacement, read_placement
 from dmgplan.model.reader import UNIT_SCALE, ConfigReader, bundled_dir, load_yaml
 
 STANDARD_GRAVITY = 9.80665
@@ -125,6 +126,8 @@ class TrayConfig:
     source: str = ""
     assumed: list[str] = field(default_factory=list)
     """What was not given and was assumed (``"gripper: yumi (none given)"``), said once and recorded."""
+    robot: RobotPlacement | None = None
+    """The config's placement of the tray for a robot (its ``robot`` block, :mod:`dmgplan.model.placement`)."""
 
     @property
     def weight(self) -> float:
@@ -148,7 +151,7 @@ class TrayConfig:
 
 TRAY_KEYS = {
     "name", "mesh", "units", "scale", "mass", "com", "gravity", "pose", "regions", "start", "start_normal",
-    "limits", "gripper", "dmg", "description",
+    "limits", "gripper", "dmg", "description", "robot",
 }
 
 
@@ -322,6 +325,7 @@ def tray_from_dict(data: dict[str, Any], source: str, base: Path) -> TrayConfig:
         dmg=dmg,
         mesh_transform=pose,
         source=source,
+        robot=read_placement(r, cs),
         assumed=[k for k in (*DEFAULTED_KEYS[:1], *DEFAULTED_KEYS[1:]) if not r.has(k)]
         + ([] if r.has("gripper") else ["gripper"]),
     )

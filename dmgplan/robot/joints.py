@@ -10,7 +10,10 @@ margin and the peak joint speeds are recorded. The result is a ``dmgplan.joints/
 Conventions
 -----------
 - ``tray_pose``: ``x y z qx qy qz qw``, the tray frame in the robot base frame (as ``dmgplan
-  export``); the base frame is the URDF's root link.
+  export``); the base frame is the URDF's root link. A pose the caller gives always wins; else, for
+  the bundled robot, the ``robot`` block of the tray config the plan names (when the caller gives
+  no arms either); else the robot's default (:func:`placed`). The document says which
+  (``tray_pose.source``).
 - ``tools``: ``X Y Z R P Y`` of each gripper's grasp frame in its end-effector frame (m, rad, URDF
   angles: ``R = Rz(Y) Ry(P) Rx(R)``).
 - Gripper 1 goes with end-effector 1, gripper 2 with end-effector 2.
@@ -18,6 +21,7 @@ Conventions
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Mapping, Sequence
@@ -41,7 +45,8 @@ ANG_LIMIT_RAD = math.radians(0.5)
 """Largest FK angle error a sample may have (rad)."""
 
 CONVENTIONS = {
-    "tray_pose": "x y z qx qy qz qw: the tray frame in the robot base frame (m, unit quaternion scalar last)",
+    "tray_pose": "x y z qx qy qz qw: the tray frame in the robot base frame (m, unit quaternion scalar last); "
+                 "source: given, tray config (its robot block) or default (the robot's)",
     "base_frame": "the URDF's root link",
     "tool": "X Y Z R P Y: the grasp frame in the end-effector frame (m, rad), R = Rz(Y) Ry(P) Rx(R) (URDF)",
     "grasp_frame": "origin at finger 1's contact point; z = outward surface normal; x = from the contact towards "
@@ -66,24 +71,122 @@ class RobotSpec:
     tools : (6 floats, 6 floats) or None
         Tool offsets ``X Y Z R P Y``; default for ``yumi`` the derived one (:mod:`dmgplan.robot.yumi`),
         for a URDF the identity.
-    arms : (str, str)
-        ``yumi``: the arm (``right`` / ``left``) of gripper 1 and 2.
+    arms : (str, str) or None
+        ``yumi``: the arm (``right`` / ``left``) of gripper 1 and 2; None: the tray config's
+        (:func:`placed`), else :data:`dmgplan.robot.yumi.DEFAULT_ARMS`.
     """
 
     robot: str | None = "yumi"
     urdf: str | None = None
     ee: tuple[str, str] | None = None
     tools: tuple[tuple[float, ...] | None, tuple[float, ...] | None] = (None, None)
-    arms: tuple[str, str] = yumi.DEFAULT_ARMS
+    arms: tuple[str, str] | None = None
 
 
 @dataclass(frozen=True)
 class JointsOptions:
-    """Settings of :func:`plan_joints`: the tray pose, the acceleration limit, the IK's."""
+    """Settings of :func:`plan_joints`: the tray pose, the acceleration limit, the IK's.
+
+    Attributes
+    ----------
+    tray_pose : 7 floats or None
+        ``x y z qx qy qz qw`` (m, unit quaternion scalar last); None: the tray config's placement
+        (its ``robot`` block) for a bundled robot, else the robot's default (:func:`placed`).
+    accel_limit : float
+        rad/s^2 (m/s^2), every joint.
+    ik : IkOptions
+    placement : TrayPlacement or None
+        Where ``tray_pose`` and the arms came from, once :func:`placed` has resolved them.
+    """
 
     tray_pose: tuple[float, ...] | None = None
     accel_limit: float = DEFAULT_ACCEL_LIMIT
     ik: IkOptions = field(default_factory=IkOptions)
+    placement: TrayPlacement | None = None
+
+
+@dataclass(frozen=True)
+class TrayPlacement:
+    """Where a joints document's tray pose (and, for YuMi, the arms) came from.
+
+    Attributes
+    ----------
+    source : str
+        ``given`` (by the caller), ``tray config`` (the ``robot`` block of the tray config the plan
+        names, :mod:`dmgplan.model.placement`) or ``default`` (the robot's: YuMi's
+        :data:`~dmgplan.robot.yumi.DEFAULT_TRAY_POSE`, the identity for a URDF).
+    config : str or None
+        The tray config, for ``tray config``.
+    arms : (str, str) or None
+        The arms of gripper 1 and 2, when they came from that config's ``robot`` block too.
+    """
+
+    source: str
+    config: str | None = None
+    arms: tuple[str, str] | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"source": self.source, **({"config": self.config} if self.config is not None else {}),
+                **({"arms": {"1": self.arms[0], "2": self.arms[1]}} if self.arms is not None else {})}
+
+    def note(self, pose: Sequence[float]) -> str | None:
+        """What was taken from a tray config's ``robot`` block, in words (None: nothing)."""
+        if self.config is None:
+            return None
+        parts = (["tray pose " + " ".join(f"{x:.6g}" for x in pose)] if self.source == "tray config" else []) + (
+            [f"arms 1={self.arms[0]} 2={self.arms[1]}"] if self.arms is not None else [])
+        return " and ".join(parts) + f" from the tray config's robot block ({self.config})"
+
+
+def placed(spec: RobotSpec, options: JointsOptions, placement=None) -> tuple[RobotSpec, JointsOptions]:
+    """``spec`` and ``options`` with the tray pose and arms resolved, and where they came from recorded.
+
+    A tray pose the caller gives always wins. Otherwise, for a bundled robot, a tray config's
+    placement (``placement``: :class:`dmgplan.model.placement.RobotPlacement`, its ``robot`` block)
+    gives the tray pose and the arms, unless the caller gave the arms: a placement's pose is written
+    for its arms, so a caller who names either places the tray himself. A URDF's base and arms are
+    not the ones a config was written for: its default is the identity pose. Resolved options are
+    returned unchanged.
+    """
+    if options.placement is not None:
+        return spec, options
+    if options.tray_pose is not None:
+        got = TrayPlacement("given")
+        pose = tuple(float(v) for v in options.tray_pose)
+    elif (spec.urdf is None and spec.arms is None and placement is not None
+          and (placement.tray_pose is not None or placement.arms is not None)):
+        from dmgplan.robot.path import matrix_tray_pose
+
+        src = "tray config" if placement.tray_pose is not None else "default"
+        got = TrayPlacement(src, placement.source or None, None if placement.arms is None else tuple(placement.arms))
+        pose = matrix_tray_pose(placement.tray_pose) if placement.tray_pose is not None else yumi.DEFAULT_TRAY_POSE
+        if placement.arms is not None:
+            spec = dataclasses.replace(spec, arms=tuple(placement.arms))
+    else:
+        got = TrayPlacement("default")
+        pose = yumi.DEFAULT_TRAY_POSE if spec.urdf is None else (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+    if spec.urdf is None and spec.arms is None:
+        spec = dataclasses.replace(spec, arms=yumi.DEFAULT_ARMS)
+    return spec, dataclasses.replace(options, tray_pose=tuple(pose), placement=got)
+
+
+def plan_placement(plan: Mapping[str, Any]):
+    """The robot placement (:class:`dmgplan.model.placement.RobotPlacement`) of the tray config a plan
+    names (``tray.config``, else the bundled tray ``tray.name``), or None (none there, or it does not load)."""
+    from dmgplan.errors import DmgplanError
+    from dmgplan.model.config import load_tray
+
+    tray = plan.get("tray") or {}
+    for ref in (tray.get("config"), tray.get("name")):
+        if not isinstance(ref, str) or not ref:
+            continue
+        if ref.lower().endswith((".stl", ".obj", ".ply", ".off", ".glb", ".gltf")):
+            return None   # a bare mesh: no config
+        try:
+            return load_tray(ref).robot
+        except DmgplanError:
+            continue
+    return None
 
 
 def load_robot(spec: RobotSpec, plan: Mapping[str, Any] | None = None) -> tuple[RobotModel, tuple[tuple[float, ...], ...]]:
@@ -95,7 +198,7 @@ def load_robot(spec: RobotSpec, plan: Mapping[str, Any] | None = None) -> tuple[
         return RobotModel(spec.urdf, spec.ee, [xyz_rpy_matrix(t) for t in tools]), tools
     if spec.robot != yumi.NAME:
         raise InputError(f"unknown robot {spec.robot!r}; the bundled robot is yumi (or give a URDF)", param="robot")
-    arms = tuple(spec.arms)
+    arms = tuple(spec.arms or yumi.DEFAULT_ARMS)
     if sorted(arms) != ["left", "right"]:
         raise InputError(f"the arms of gripper 1 and 2 are right and left in some order, got {list(arms)}", param="arms")
     ee = spec.ee or (yumi.EE[arms[0]], yumi.EE[arms[1]])
@@ -113,6 +216,7 @@ class JointsResult:
     robot : RobotModel
     tools : tuple of 6-tuples
     tray_pose : ndarray, shape (7,)
+        ``x y z qx qy qz qw`` (the quaternion normalised).
     t : ndarray, shape (T,)
         Times (s).
     plan_t : ndarray, shape (T,)
@@ -139,6 +243,12 @@ class JointsResult:
     targets: np.ndarray
     stats: dict
     plan_meta: dict
+    placement: TrayPlacement = field(default_factory=lambda: TrayPlacement("given"))
+    """Where the tray pose came from."""
+
+    def placement_note(self) -> str | None:
+        """What was taken from the tray config's ``robot`` block, in words (None: nothing)."""
+        return self.placement.note(self.tray_pose)
 
     def __len__(self) -> int:
         return len(self.t)
@@ -158,7 +268,8 @@ class JointsResult:
                                         "velocity": _rl(r.chains[k].velocity)} for k in (0, 1)},
                 "accel_limit": _r(self.stats["accel_limit"]),
             },
-            "tray_pose": {"position": _rl(self.tray_pose[:3]), "quaternion": _rl(self.tray_pose[3:])},
+            "tray_pose": {"position": _rl(self.tray_pose[:3]), "quaternion": _rl(self.tray_pose[3:]),
+                          **self.placement.to_dict()},
             "conventions": dict(CONVENTIONS),
             "plan": dict(self.plan_meta),
             "quality": {k: v for k, v in self.stats.items() if k != "accel_limit"},
@@ -262,10 +373,12 @@ def plan_joints(plan: Mapping[str, Any], spec: RobotSpec | None = None, options:
     spec : RobotSpec, optional
         The robot (default the bundled YuMi, gripper 1 on the right arm).
     options : JointsOptions, optional
-        The tray pose (default :data:`dmgplan.robot.yumi.DEFAULT_TRAY_POSE` for YuMi, identity
-        otherwise), the acceleration limit, the IK settings.
+        The tray pose (default: for the bundled YuMi the placement of the tray config the plan names,
+        its ``robot`` block, else :data:`dmgplan.robot.yumi.DEFAULT_TRAY_POSE`; the identity for a
+        URDF; see :func:`placed`), the acceleration limit, the IK settings.
     robot : (RobotModel, tools), optional
-        An already loaded robot (from :func:`load_robot`), to solve many plans with one model.
+        An already loaded robot (from :func:`load_robot`), to solve many plans with one model (its
+        arms are fixed: a tray config's placement is not looked up).
 
     Raises
     ------
@@ -276,13 +389,13 @@ def plan_joints(plan: Mapping[str, Any], spec: RobotSpec | None = None, options:
     """
     spec = spec or RobotSpec()
     opt = options or JointsOptions()
+    if opt.placement is None:
+        if robot is not None and robot[0].name != yumi.NAME and spec.urdf is None:
+            spec = dataclasses.replace(spec, robot=None, urdf=str(robot[0].urdf))
+        needs_config = robot is None and spec.urdf is None and opt.tray_pose is None and spec.arms is None
+        spec, opt = placed(spec, opt, plan_placement(plan) if needs_config else None)
     model, tools = robot if robot is not None else load_robot(spec, plan)
-    if opt.tray_pose is not None:
-        pose = np.asarray(opt.tray_pose, float)
-    elif model.name == yumi.NAME and spec.urdf is None:
-        pose = np.asarray(yumi.DEFAULT_TRAY_POSE, float)
-    else:
-        pose = np.array([0, 0, 0, 0, 0, 0, 1.0])
+    pose = np.asarray(opt.tray_pose, float)
     T_bt = tray_pose_matrix(pose)
     pose = pose.copy()
     pose[3:] /= np.linalg.norm(pose[3:])
@@ -300,7 +413,8 @@ def plan_joints(plan: Mapping[str, Any], spec: RobotSpec | None = None, options:
     vmax = np.concatenate([model.chains[0].velocity, model.chains[1].velocity])
     t = retime(path.t, path.moving, np.hstack([q1, q2]), vmax, opt.accel_limit)
     stats = _stats(model, t, q1, q2, errs, opt.accel_limit, ik_time)
-    return JointsResult(model, tools, pose, t, path.t, path.moving, q1, q2, targets, stats, plan_meta(plan))
+    return JointsResult(model, tools, pose, t, path.t, path.moving, q1, q2, targets, stats, plan_meta(plan),
+                        opt.placement)
 
 
 def model_from_document(doc: Mapping[str, Any]) -> RobotModel:

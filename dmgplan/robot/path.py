@@ -40,6 +40,29 @@ def quat_matrix(q: Sequence[float]) -> np.ndarray:
                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
+def matrix_tray_pose(T: np.ndarray) -> tuple[float, ...]:
+    """A tray pose ``x y z qx qy qz qw`` (m, unit quaternion scalar last, ``qw >= 0``) of a 4x4 rigid
+    transform (the inverse of :func:`tray_pose_matrix`); values within 1e-12 of a round number are rounded."""
+    R = np.asarray(T, float)[:3, :3]
+    # Shepperd's method: the largest of the four squared components first, for accuracy
+    d = np.array([1 + R[0, 0] - R[1, 1] - R[2, 2], 1 - R[0, 0] + R[1, 1] - R[2, 2], 1 - R[0, 0] - R[1, 1] + R[2, 2],
+                  1 + R[0, 0] + R[1, 1] + R[2, 2]])
+    k = int(np.argmax(d))
+    s = 2.0 * math.sqrt(d[k])
+    if k == 0:
+        q = [s / 4, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s, (R[2, 1] - R[1, 2]) / s]
+    elif k == 1:
+        q = [(R[0, 1] + R[1, 0]) / s, s / 4, (R[1, 2] + R[2, 1]) / s, (R[0, 2] - R[2, 0]) / s]
+    elif k == 2:
+        q = [(R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, s / 4, (R[1, 0] - R[0, 1]) / s]
+    else:
+        q = [(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, s / 4]
+    q = np.asarray(q) / np.linalg.norm(q)
+    if q[3] < 0:
+        q = -q
+    return tuple(round(float(v), 12) + 0.0 for v in (*np.asarray(T, float)[:3, 3], *q))
+
+
 def tray_pose_matrix(pose: Sequence[float]) -> np.ndarray:
     """4x4 transform of a tray pose ``x y z qx qy qz qw`` (m, unit quaternion scalar last).
 

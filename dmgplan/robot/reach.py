@@ -48,9 +48,8 @@ from dmgplan.errors import InfeasibleError
 from dmgplan.geometry.frames import gripper_rotation
 from dmgplan.planning.result import Plan
 from dmgplan.robot.ik import ArmSolver, IkOptions
-from dmgplan.robot.joints import JointsOptions, RobotSpec, load_robot, plan_joints
+from dmgplan.robot.joints import JointsOptions, RobotSpec, load_robot, placed, plan_joints
 from dmgplan.robot.path import tray_pose_matrix
-from dmgplan.robot.yumi import DEFAULT_TRAY_POSE
 
 
 @dataclass(frozen=True)
@@ -96,6 +95,7 @@ class NodeReach:
         self.chain = robot.chains[gripper - 1]
         self.objs = [o.obstacle for o in planner.objects]
         self.warm: np.ndarray | None = None
+        self.start: np.ndarray | None = None     # the chain's solution at the start grasp, when known
         self.known: dict[int, tuple[float, float] | None] = {}
 
     def _solve(self, target: np.ndarray) -> np.ndarray | None:
@@ -106,7 +106,12 @@ class NodeReach:
             if ep < 1e-5 and ea < 1e-4:
                 return qa
         sols = self.solver.first_solutions(self.robot.rest.copy(), target)
-        return sols[0] if sols else None
+        if sols or self.start is None:
+            return sols[0] if sols else None
+        # the arm holds the start grasp: a target a slide away is near it in joint space too
+        q[self.chain.idx] = self.start
+        qa, ep, ea = self.solver.solve(q, target, 240)
+        return qa if ep < 1e-5 and ea < 1e-4 else None
 
     def get(self, node: int) -> tuple[float, float] | None:
         node = int(node)
@@ -271,7 +276,8 @@ def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: Jo
     spec : RobotSpec, optional
         Default the bundled YuMi.
     joints : JointsOptions, optional
-        The tray pose (default the robot's), the acceleration limit, the IK settings.
+        The tray pose (default the placement of the planner's tray config, its ``robot`` block, else
+        the robot's; see :func:`dmgplan.robot.joints.placed`), the acceleration limit, the IK settings.
     options : ReachOptions, optional
     com_cov : array_like, optional
         As :meth:`Planner.plan`'s: the COM covariance (m^2) to be robust to instead of the options'.
@@ -290,8 +296,9 @@ def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: Jo
     spec = spec or RobotSpec()
     jopt = joints or JointsOptions()
     opt = options or ReachOptions()
-    pose = jopt.tray_pose if jopt.tray_pose is not None else (DEFAULT_TRAY_POSE if spec.urdf is None else (0, 0, 0, 0, 0, 0, 1))
-    jopt = JointsOptions(tray_pose=tuple(pose), accel_limit=jopt.accel_limit, ik=jopt.ik)
+    config = getattr(getattr(planner, "tray", None), "config", None)
+    spec, jopt = placed(spec, jopt, getattr(config, "robot", None))
+    pose = jopt.tray_pose
     cov = planner.options.com_cov if com_cov is None else com_cov
     base_plan = planner.plan(com, mass, com_cov=cov)
     robot = load_robot(spec, base_plan)
@@ -304,8 +311,10 @@ def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: Jo
     p_com, _m_obj, m_tot = planner.total_com(com, mass)
     prob = planner.problem(p_com, m_tot)
     T_bt = tray_pose_matrix(pose)
-    _check_starts(base_plan, robot[0], T_bt)
+    starts = _check_starts(base_plan, robot[0], T_bt)
     reach = {g: NodeReach(planner, robot[0], g, T_bt, opt.angles) for g in (1, 2)}
+    for g in (1, 2):
+        reach[g].start = starts[g]
     slack = planner.options.tie_tol if planner.options.tie_tol is not None else TieSlack()
     res_opt = base_plan["solver"]["result"]
     within, beyond, j_star = _candidate_pairs(prob, (res_opt["node1"], res_opt["node2"]), slack, cov)
@@ -321,7 +330,8 @@ def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: Jo
     if plan is None:
         n_ok = [sum(v is not None for v in reach[g].known.values()) for g in (1, 2)]
         raise InfeasibleError(f"no target pair in the regions has a motion the robot reaches at this tray pose "
-                              f"({n_ok[0]} + {n_ok[1]} of the target nodes tried are reachable): {err or base_err}")
+                              f"({n_ok[0]} + {n_ok[1]} of the target nodes tried are reachable)"
+                              + (f": {err or base_err}" if (err or base_err) else ""))
     block = _robot_block(plan, res, prob, j_star, how, base_res, base_err, counts)
     block["choice"]["slack"] = slack.to_dict()
     block["rotations"] = rank.block(plan)
@@ -329,8 +339,10 @@ def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: Jo
     return plan.with_blocks(robot=block, compute_time_s=time.perf_counter() - t_start)
 
 
-def _check_starts(plan, robot, T_bt) -> None:
-    """Refuse at once when a start grasp (held now, the same for every target pair) is out of reach."""
+def _check_starts(plan, robot, T_bt) -> dict[int, np.ndarray]:
+    """Each gripper's chain solution at its start grasp (held now, the same for every target pair), the
+    one of largest joint-limit margin; refuse at once when one is out of reach."""
+    out = {}
     for g in (1, 2):
         s = plan["start"][str(g)]
         T = np.eye(4)
@@ -338,13 +350,16 @@ def _check_starts(plan, robot, T_bt) -> None:
         T[:3, 3] = s["position"]
         target = T_bt @ T
         solver = ArmSolver(robot, g)
-        if not solver.first_solutions(robot.rest.copy(), target):
+        sols = solver.first_solutions(robot.rest.copy(), target)
+        if not sols:
             qa, ep, ea = solver.solve(robot.rest.copy(), target, 240)
             p = target[:3, 3]
             raise InfeasibleError(
                 f"gripper {g}'s start grasp ({robot.ee[g - 1]}, position ({p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}) m in "
                 f"{robot.root}) is out of reach (residual {ep * 1e3:.1f} mm, {math.degrees(ea):.1f} deg): no target pair "
                 "can be reached from it; move the tray (tray pose)")
+        out[g] = sols[0]
+    return out
 
 
 def _angles(reach) -> dict[int, float]:

@@ -266,6 +266,8 @@ def run(a: Args) -> None:
     planner = Planner(t, dmg, objects, options, start=starts)
     if a.robot is not None:
         planner = _robot_planner(planner, a.robot, a.tray_pose)
+        placed_note = planner.joints.placement.note(planner.joints.tray_pose)
+        notes += [f"dmgplan: assumed {placed_note}"] if placed_note else []
     if a.com_file is not None:
         from dmgplan.planning.batch import read_com_file, shard_rows
 
@@ -295,11 +297,13 @@ def run(a: Args) -> None:
 def _robot_planner(planner, robot: str, tray_pose: str | None):
     """``--robot``: a planner whose plans (one COM, a batch's rows, an estimate) are reachability-aware
     (dmgplan.robot.reach)."""
-    from dmgplan.robot.joints import JointsOptions, RobotSpec
+    from dmgplan.robot.joints import JointsOptions, RobotSpec, placed
     from dmgplan.robot.reach import ReachPlanner
 
     pose = parse_numbers(tray_pose, "--tray-pose", (7,), "X Y Z QX QY QZ QW (m, unit quaternion scalar last)")
-    return ReachPlanner(planner, RobotSpec(robot=robot), JointsOptions(tray_pose=pose))
+    # resolved once here (a given pose wins, else the tray config's robot block, else the robot's default)
+    spec, jopt = placed(RobotSpec(robot=robot), JointsOptions(tray_pose=pose), planner.tray.config.robot)
+    return ReachPlanner(planner, spec, jopt)
 
 
 def _batch(planner, rows: list, mass, jobs: int, out: Path | None, quiet: bool, scheduler: str | None = None) -> int:

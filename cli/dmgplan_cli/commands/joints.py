@@ -27,10 +27,10 @@ def _format(fmt: str | None, out: Path | None) -> str:
     return fmt.lower()
 
 
-def _arms(values: tuple[str, str] | None) -> tuple[str, str]:
-    """``("1=right", "2=left")`` -> ``("right", "left")``."""
+def _arms(values: tuple[str, str] | None) -> tuple[str, str] | None:
+    """``("1=right", "2=left")`` -> ``("right", "left")``; None stays None (the tray config's, else 1=right 2=left)."""
     if values is None:
-        return ("right", "left")
+        return None
     got: dict[str, str] = {}
     for v in values:
         k, _, arm = v.partition("=")
@@ -65,12 +65,13 @@ def register(app: typer.Typer) -> None:
         ee2: str | None = typer.Option(None, "--ee2", help="End-effector frame of gripper 2 (yumi: yumi_link_7_l)."),
         tray_pose: str | None = typer.Option(
             None, "--tray-pose", metavar="X Y Z QX QY QZ QW",
-            help="The tray in the robot base frame (m, unit quaternion scalar last); yumi default 0.4 0 0.1 0 0 0.7071 0.7071."),
+            help="The tray in the robot base frame (m, unit quaternion scalar last); yumi default: the tray config's robot "
+                 "placement, else 0.4 0 0.1 0 0 0.7071 0.7071."),
         tcp1: str | None = typer.Option(None, "--tcp1", metavar="X Y Z R P Y",
                                         help="Gripper 1's grasp frame in its end-effector frame (m, rad, URDF angles)."),
         tcp2: str | None = typer.Option(None, "--tcp2", metavar="X Y Z R P Y", help="The same for gripper 2."),
         arms: tuple[str, str] | None = typer.Option(None, "--arms", metavar="1=ARM 2=ARM",
-                                                    help="yumi: the arm of each gripper (default 1=right 2=left)."),
+                                                    help="yumi: the arm of each gripper (default the tray config's, else 1=right 2=left)."),
         accel: float = typer.Option(2.0, "--accel", help="Joint acceleration limit (rad/s^2) of every joint."),
         out: Path | None = typer.Option(None, "--out", "-o", help="File to write (default stdout; bags need --out)."),
         fmt: str | None = typer.Option(None, "--format", "-f", help="json, csv, bag2 or mcap (default from --out's suffix)."),
@@ -121,4 +122,7 @@ def register(app: typer.Typer) -> None:
         else:
             write_joints_bag(out, doc, "mcap" if fmt == "mcap" else "sqlite3")
         if not quiet:
+            note = res.placement_note()
+            if note:
+                err(f"dmgplan: assumed {note}")
             err(_summary(res, fmt, out))
