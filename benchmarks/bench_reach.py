@@ -89,7 +89,11 @@ def main() -> None:
           f"{sum(r['within'] for r in reach)} within the tie-break slack) |")
     if both:
         g = [r["reach_margin"] - r["base_margin"] for r in both]
-        print(f"| joint-limit margin gained (both reachable) | mean {statistics.mean(g):.3f} rad, max {max(g):.3f} rad |")
+        print(f"| joint-limit margin gained (both reachable) | median {statistics.median(g):.3f} rad, mean "
+              f"{statistics.mean(g):.3f} rad, min {min(g):.3f} rad, max {max(g):.3f} rad |")
+    if gained:
+        print(f"| margin of the plans made reachable | median {statistics.median(r['reach_margin'] for r in gained):.3f} rad, "
+              f"min {min(r['reach_margin'] for r in gained):.3f} rad |")
         print(f"| smallest margin, as planned / with --robot | {min(r['base_margin'] for r in both):.3f} / "
               f"{min(r['reach_margin'] for r in both):.3f} rad |")
     if base:

@@ -36,12 +36,20 @@ def joints_csv(doc: dict[str, Any]) -> str:
     tp = doc["tray_pose"]
     lines = [f"# dmgplan.joints/1 robot {r['name']} urdf {r['urdf']} sha256 {r['sha256']}",
              f"# base frame {r['base_frame']}; ee 1 {r['ee']['1']}, ee 2 {r['ee']['2']}",
-             f"# tray pose {' '.join(_num(v) for v in tp['position'] + tp['quaternion'])} (x y z qx qy qz qw)",
+             f"# tray pose {' '.join(_num(v) for v in tp['position'] + tp['quaternion'])} (x y z qx qy qz qw)"
+             + _pose_source(tp),
              "# t in s; joints in rad (m for prismatic joints)"]
     lines.append(",".join(["t", "moving", *r["joints"]["1"], *r["joints"]["2"]]))
     for s in doc["samples"]:
         lines.append(",".join([_num(s["t"]), str(int(s["moving"])), *map(_num, s["q1"]), *map(_num, s["q2"])]))
     return "\n".join(lines) + "\n"
+
+
+def _pose_source(tp: dict[str, Any]) -> str:
+    src = tp.get("source")
+    if src is None:
+        return ""
+    return f"; {src}" + (f" {tp['config']}" if tp.get("config") else "")
 
 
 def _velocities(t: np.ndarray, q: np.ndarray) -> np.ndarray:

@@ -135,7 +135,21 @@ class TrayPlacement:
             return None
         parts = (["tray pose " + " ".join(f"{x:.6g}" for x in pose)] if self.source == "tray config" else []) + (
             [f"arms 1={self.arms[0]} 2={self.arms[1]}"] if self.arms is not None else [])
-        return " and ".join(parts) + f" from the tray config's robot block ({self.config})"
+        return " and ".join(parts) + f" from the robot block of {_config_words(self.config)}"
+
+
+def _config_words(config: str) -> str:
+    """A tray config's path, or ``the bundled tray config NAME.yaml`` for one of the bundled trays."""
+    from pathlib import Path
+
+    from dmgplan.model.reader import bundled_dir
+
+    try:
+        if Path(config).resolve().parent == bundled_dir().resolve():
+            return f"the bundled tray config {Path(config).name}"
+    except OSError:
+        pass
+    return config
 
 
 def placed(spec: RobotSpec, options: JointsOptions, placement=None) -> tuple[RobotSpec, JointsOptions]:
@@ -172,20 +186,38 @@ def placed(spec: RobotSpec, options: JointsOptions, placement=None) -> tuple[Rob
 
 def plan_placement(plan: Mapping[str, Any]):
     """The robot placement (:class:`dmgplan.model.placement.RobotPlacement`) of the tray config a plan
-    names (``tray.config``, else the bundled tray ``tray.name``), or None (none there, or it does not load)."""
+    names (``tray.config``, else the bundled tray ``tray.name``), or None (none there, or it does not load).
+
+    Raises
+    ------
+    InputError
+        The config the plan names places its tray for the robot but holds another mesh than the
+        plan's (``tray.mesh_sha256``): the plan is of another tray, and that placement is not its.
+    """
+    import hashlib
+
     from dmgplan.errors import DmgplanError
     from dmgplan.model.config import load_tray
 
     tray = plan.get("tray") or {}
-    for ref in (tray.get("config"), tray.get("name")):
+    want = tray.get("mesh_sha256")
+    for ref, named in ((tray.get("config"), True), (tray.get("name"), False)):
         if not isinstance(ref, str) or not ref:
             continue
         if ref.lower().endswith((".stl", ".obj", ".ply", ".off", ".glb", ".gltf")):
             return None   # a bare mesh: no config
         try:
-            return load_tray(ref).robot
-        except DmgplanError:
+            cfg = load_tray(ref)
+            got = hashlib.sha256(cfg.mesh_path.read_bytes()).hexdigest() if want else None
+        except (DmgplanError, OSError):
             continue
+        if cfg.robot is None or got == want:
+            return cfg.robot
+        if named:
+            raise InputError(f"the plan is of another tray than the one its tray config {ref} holds now (mesh sha256 "
+                             f"{str(want)[:12]}, the config's {got[:12]}), so that config's robot placement is not the "
+                             "plan's: give the tray pose", param="tray_pose")
+        return None
     return None
 
 

@@ -94,6 +94,7 @@ def test_joints_takes_the_configs_placement_and_records_it(l_plan, tmp_path):
     r = run("joints", l_plan, "--out", tmp_path / "j.json")
     assert r.exit_code == 0, r.stderr
     assert "assumed tray pose 0.24 0 0.25" in r.stderr and "arms 1=right 2=left" in r.stderr
+    assert "from the robot block of the bundled tray config l_plate.yaml" in r.stderr
     validate_file(tmp_path / "j.json")
     doc = read_json(tmp_path / "j.json")
     tp = doc["tray_pose"]
@@ -157,3 +158,19 @@ def test_balance_robot_plans_at_the_configs_placement_and_records_it(tmp_path):
     r = run("balance", "--tray", "l_plate", "--com", c[0], c[1], "--mass", 0.25, "--robot", "yumi",
             "--tray-pose", *DEFAULT_POSE, "--out", tmp_path / "q.json")
     assert r.exit_code == 1 and "start grasp" in r.stderr and not (tmp_path / "q.json").exists()
+
+
+def test_a_plan_of_another_tray_than_its_config_holds_now_is_refused(l_plan, tmp_path):
+    # the plan names a config that places its tray for the robot, but the config's mesh is not the plan's
+    src = resolve_tray("l_plate")
+    data = yaml.safe_load(src.read_text())
+    data["mesh"] = str(src.parent / "meshes" / "handle_tray.stl")
+    (tmp_path / "t.yaml").write_text(yaml.safe_dump(data))
+    plan = read_json(l_plan)
+    plan["tray"] = {**plan["tray"], "config": str(tmp_path / "t.yaml")}
+    write_json(tmp_path / "plan.json", plan)
+    r = run("joints", tmp_path / "plan.json", "-q")
+    assert r.exit_code == 2 and "another tray" in r.stderr and "--tray-pose" in r.stderr, r.stderr
+    # a given pose needs no placement
+    r = run("joints", tmp_path / "plan.json", "--tray-pose", *L_PLATE_POSE, "-q")
+    assert r.exit_code == 0, r.stderr
