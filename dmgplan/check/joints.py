@@ -318,10 +318,13 @@ def _limits(urdf: Urdf, joints, vals, t, moving, out: list) -> None:
 def _poses(urdf: Urdf, plan, joints, vals, tray_pose, out: list) -> None:
     rec = joints["robot"]
     S = joints["samples"]
-    tp = joints["tray_pose"] if tray_pose is None else {"position": list(tray_pose[:3]), "quaternion": list(tray_pose[3:])}
-    T_bt = np.eye(4)
-    T_bt[:3, :3] = _quat(tp["quaternion"])
-    T_bt[:3, 3] = tp["position"]
+    if tray_pose is not None and np.shape(tray_pose) == (4, 4):
+        T_bt = np.asarray(tray_pose, float)
+    else:
+        tp = joints["tray_pose"] if tray_pose is None else {"position": list(tray_pose[:3]), "quaternion": list(tray_pose[3:])}
+        T_bt = np.eye(4)
+        T_bt[:3, :3] = _quat(tp["quaternion"])
+        T_bt[:3, 3] = tp["position"]
     samples, start = _plan_states(plan)
     want = np.array([[T_bt @ T for T in plan_pose_at(samples, start, float(s["plan_t"]))] for s in S])
     ep = ea = 0.0
@@ -359,8 +362,9 @@ def check_joints(plan: Mapping[str, Any], joints: Mapping[str, Any], urdf_path=N
         The ``dmgplan.joints/1`` document.
     urdf_path : path-like, optional
         The URDF to check against (default the path the document records).
-    tray_pose : 7 floats, optional
-        The tray pose ``x y z qx qy qz qw`` to check against (default the document's).
+    tray_pose : 7 floats or ndarray (4, 4), optional
+        The tray pose ``x y z qx qy qz qw`` (or its 4x4 transform, m) to check against (default the
+        document's).
 
     Returns
     -------

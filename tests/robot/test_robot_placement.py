@@ -174,3 +174,26 @@ def test_a_plan_of_another_tray_than_its_config_holds_now_is_refused(l_plan, tmp
     # a given pose needs no placement
     r = run("joints", tmp_path / "plan.json", "--tray-pose", *L_PLATE_POSE, "-q")
     assert r.exit_code == 0, r.stderr
+
+
+def test_verify_checks_the_joints_against_the_configs_placement_not_the_documents(l_plan, tmp_path):
+    import json
+
+    assert run("joints", l_plan, "--out", tmp_path / "j.json", "-q").exit_code == 0
+    r = run("verify", l_plan, "--joints", tmp_path / "j.json", "--out", tmp_path / "v.json")
+    assert r.exit_code == 0, r.stderr
+    rep = read_json(tmp_path / "v.json")
+    assert rep["inputs"]["tray_pose"].startswith("the tray config's robot block")
+    # joints solved 10 mm off the config's pose, whose document claims the config's placement: caught
+    r = run("joints", l_plan, "--tray-pose", 0.25, 0, 0.25, *L_PLATE_POSE[3:], "-q")
+    doc = json.loads(r.stdout)
+    doc["tray_pose"].update(source="tray config", config=str(resolve_tray("l_plate")))
+    write_json(tmp_path / "k.json", doc)
+    r = run("verify", l_plan, "--joints", tmp_path / "k.json", "-q")
+    assert r.exit_code == 1
+    # and the user's pose wins: checked against the pose it was solved at, it holds
+    r = run("verify", l_plan, "--joints", tmp_path / "k.json", "--tray-pose", 0.25, 0, 0.25, *L_PLATE_POSE[3:],
+            "--out", tmp_path / "w.json")
+    assert r.exit_code == 0, r.stderr
+    assert read_json(tmp_path / "w.json")["inputs"]["tray_pose"] == "given (--tray-pose)"
+    assert run("verify", l_plan, "--tray-pose", *L_PLATE_POSE).exit_code == 2   # a pose without joints

@@ -89,8 +89,13 @@ def _check_match(tray, dmg) -> None:
     check_dmg_matches(tray, dmg)
 
 
-def _joints(plan_doc: dict, joints: Path, report: dict) -> None:
-    """``--joints J``: the joint-space checks (:func:`dmgplan.check.joints.check_joints`) merged into ``report``."""
+def _joints(plan_doc: dict, joints: Path, report: dict, tray, pose: tuple | None) -> None:
+    """``--joints J``: the joint-space checks (:func:`dmgplan.check.joints.check_joints`) merged into ``report``.
+
+    The tray pose checked against is the user's (``--tray-pose``); else, for a document that says its
+    pose came from the tray config's robot block, that block of the tray verify loaded (the user's or
+    the plan's config, not the document's copy), or the robot's default pose for a document placed by
+    it; else (a pose given to ``joints``) the document's own, reported as unverified."""
     from dmgplan.check.joints import check_joints
     from dmgplan.core.schemas import JOINTS
     from dmgplan.errors import InputError
@@ -98,13 +103,34 @@ def _joints(plan_doc: dict, joints: Path, report: dict) -> None:
     doc = opt.read_document(joints)
     if not isinstance(doc, dict) or doc.get("schema") != JOINTS:
         raise InputError(f"--joints {joints}: not a joints document ({JOINTS}, written by 'dmgplan joints')")
-    res = check_joints(plan_doc, doc)
+    claimed = (doc.get("tray_pose") or {}).get("source")
+    placement = getattr(tray.config, "robot", None) if tray is not None else None
+    if pose is not None:
+        against, said = pose, "given (--tray-pose)"
+    elif claimed == "tray config" and placement is not None and placement.tray_pose is not None:
+        against, said = placement.tray_pose, f"the tray config's robot block ({tray.config.source})"
+    elif claimed == "default":
+        import hashlib
+
+        from dmgplan.robot import yumi
+
+        bundled = (doc.get("robot") or {}).get("sha256") == hashlib.sha256(yumi.urdf_path().read_bytes()).hexdigest()
+        against = yumi.DEFAULT_TRAY_POSE if bundled else (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+        said = "the robot's default (yumi)" if bundled else "the identity (a URDF's default)"
+    else:
+        against, said = None, "from the joints document, unverified"
+    res = check_joints(plan_doc, doc, tray_pose=against)
     for c in res.checks:
         if c["name"] == "plan" and not c["ok"]:
             raise InputError(f"--joints {joints}: {c['detail']}")
         report["checks"][f"joints: {c['name']}"] = {"ok": bool(c["ok"]), "detail": str(c["detail"])}
-    report["ok"] = report["ok"] and bool(res.ok)
+    if claimed == "tray config" and pose is None and against is None:
+        report["checks"]["joints: tray_pose"] = {
+            "ok": False, "detail": "the document says its tray pose came from the tray config's robot block, but the "
+                                   "tray config checked against places no tray (give --tray-pose)"}
+    report["ok"] = report["ok"] and all(c["ok"] for c in report["checks"].values())
     report["inputs"]["joints"] = f"given ({joints})"
+    report["inputs"]["tray_pose"] = said
 
 
 def _optimal(doc: dict, t, dmg, com, mass) -> dict:
@@ -136,7 +162,8 @@ def _optimal(doc: dict, t, dmg, com, mass) -> dict:
 def register(app: typer.Typer) -> None:
     """Add the ``verify`` command to ``app``."""
 
-    @app.command("verify", cls=numbers_command({"--com": 3, "--object-box": 6, "--region1": 4, "--region2": 4}))
+    @app.command("verify", cls=numbers_command({"--com": 3, "--object-box": 6, "--region1": 4, "--region2": 4,
+                                                 "--tray-pose": 7}))
     @handle_errors
     def verify(
         plan: Path = typer.Argument(..., metavar="PLAN", help="A plan (balance) or gait JSON; '-': read it from stdin."),
@@ -158,6 +185,10 @@ def register(app: typer.Typer) -> None:
         limit_force: float | None = typer.Option(None, "--limit-force", help="Per-arm force limit (N), as for gait; default the tray config's."),
         limit_torque: float | None = typer.Option(None, "--limit-torque", help="Per-arm torque limit (N m), as for gait; default the tray config's."),
         joints: Path | None = typer.Option(None, "--joints", help="Also check this joint trajectory of the robot."),
+        tray_pose: str | None = typer.Option(
+            None, "--tray-pose", metavar="X Y Z QX QY QZ QW",
+            help="With --joints: the tray in the robot base frame to check against (m, quaternion scalar last; default "
+                 "the tray config's robot block when the document was placed by it, else the document's)."),
         optimal: bool = typer.Option(False, "--optimal", help="Also re-solve Problem 1 on the world and report how far the targets are from its optimum."),
         out: P.out("the report (JSON)") = None,
         quiet: P.Quiet = False,
@@ -210,15 +241,19 @@ def register(app: typer.Typer) -> None:
             limits = (lim.force if limit_force is None else limit_force, lim.torque if limit_torque is None else limit_torque)
         world = World(t, dmg, _objects(obj, object_box, objects_file), xyz, mass, motion, regions, sources, limits)
         report = verify_plan(doc, dmg, t, world, source=str(plan), validated=True)
+        pose = parse_numbers(tray_pose, "--tray-pose", (7,), "X Y Z QX QY QZ QW (m, unit quaternion scalar last)")
+        if pose is not None and joints is None:
+            raise InputError("--tray-pose is the tray's pose for the joints document: give --joints")
         if joints is not None:
-            _joints(doc, joints, report)
+            _joints(doc, joints, report, t, pose)
         if optimal:
             report["optimal"] = _optimal(doc, t, dmg, xyz, mass)
         emit_json(report, out)
         if not quiet:
             bad = [k for k, c in report["checks"].items() if not c["ok"]]
-            unver = [k for k, v in report["inputs"].items() if "unverified" in v]
-            note = f" ({', '.join(unver)}: from the plan, unverified)" if unver else ""
+            unver = {k: v for k, v in report["inputs"].items() if "unverified" in v}
+            by = {v: [k for k in unver if unver[k] == v] for v in unver.values()}
+            note = f" ({'; '.join(', '.join(ks) + ': ' + v for v, ks in by.items())})" if unver else ""
             err(("dmgplan: verified: every check holds" + note) if not bad else
                 "dmgplan: verify FAILED: " + "; ".join(f"{k}: {report['checks'][k]['detail']}" for k in bad))
         if not report["ok"]:
