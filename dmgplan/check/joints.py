@@ -5,7 +5,8 @@ Nothing here is shared with the code that made the document: the URDF is parsed 
 link to the root, and the chain is evaluated with numpy 4x4 products
 (``T = prod origin(xyz, rpy) @ motion(axis, q)``, URDF angles ``Rz(Y) Ry(P) Rx(R)``; a revolute or
 continuous joint turns about its axis, a prismatic one slides along it). The plan's gripper poses
-are interpolated here from the plan's samples at each joints sample's ``plan_t``.
+are interpolated here from the plan's samples at each joints sample's ``plan_t`` (position and
+angle linearly, the normal along its great circle, by Rodrigues' rotation about ``a x b``).
 
 Checks (each ``{name, ok, detail}``):
 
@@ -179,6 +180,18 @@ def _plan_states(plan: Mapping[str, Any]) -> tuple[list, list]:
     return out, start
 
 
+def _great_circle(a: np.ndarray, b: np.ndarray, u: float) -> np.ndarray:
+    """Unit normal a fraction ``u`` of the turn from ``a`` to ``b`` (about their common perpendicular)."""
+    a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
+    axis = np.cross(a, b)
+    s, c = float(np.linalg.norm(axis)), float(a @ b)
+    if s < 1e-9:
+        return a if c > 0 or u < 0.5 else b
+    k = axis / s
+    w = u * math.atan2(s, c)
+    return a * math.cos(w) + np.cross(k, a) * math.sin(w) + k * (k @ a) * (1 - math.cos(w))
+
+
 def plan_pose_at(samples: list, start: list, tau: float) -> list[np.ndarray]:
     """Both grippers' 4x4 poses (tray frame) at plan time ``tau``: samples up to ``tau`` applied, the next one in part."""
     cur = [list(s) for s in start]
@@ -191,8 +204,7 @@ def plan_pose_at(samples: list, start: list, tau: float) -> list[np.ndarray]:
             u = 0.0 if t - t_prev <= 0 else max(0.0, min(1.0, (tau - t_prev) / (t - t_prev)))
             p0, n0, a0 = cur[g - 1]
             da = math.remainder(a - a0, 2 * math.pi)
-            nn = n0 + u * (n - n0)
-            cur[g - 1] = [p0 + u * (p - p0), nn / np.linalg.norm(nn), a0 + u * da]
+            cur[g - 1] = [p0 + u * (p - p0), _great_circle(n0, n, u), a0 + u * da]
             break
         t_prev = t
     out = []

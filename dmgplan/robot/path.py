@@ -3,9 +3,14 @@
 A plan's trajectory (``dmgplan.plan/1``, ``trajectory.samples``) gives, per sample, the moving
 gripper's contact point ``p`` (m, tray frame), outward normal ``n`` and orientation angle
 ``theta`` (rad); the other gripper holds its last pose (its start grasp before its first sample).
-Between two samples the moving gripper's contact point, normal and angle are interpolated linearly
-(the normal renormalised, the angle the short way round: angles are modulo 2 pi), with as many steps as needed for at most :data:`MAX_STEP_M` of travel and
-:data:`MAX_STEP_RAD` of rotation per step; times are interpolated the same way, so the plan's own
+Between two samples the moving gripper's contact point and angle are interpolated linearly (the
+angle the short way round: angles are modulo 2 pi) and its normal along the great circle, with as
+many steps as needed for at most :data:`MAX_STEP_M` of travel and :data:`MAX_STEP_RAD` of rotation
+of the gripper frame per step: the count is first estimated from the travel, the turn of the
+angle and of the normal, then doubled until every step's measured travel and frame rotation are
+within the bounds (the tangent basis the angle is measured in turns with the normal, so the
+frame's rotation is measured, not assumed; a frame that jumps, at a normal along the tray's x axis
+where the basis switches, is left at 64 times the estimate). Times are interpolated the same way, so the plan's own
 timing is kept.
 
 The pose of a gripper is the gripper frame of the plan (as ``dmgplan export`` writes it):
@@ -133,6 +138,33 @@ def _pose(p: np.ndarray, n: np.ndarray, a: float) -> np.ndarray:
     return T
 
 
+def _slerp(n0: np.ndarray, n1: np.ndarray, u: float) -> np.ndarray:
+    """The unit vector a fraction ``u`` of the way from ``n0`` to ``n1`` along their great circle."""
+    phi = math.acos(float(np.clip(n0 @ n1, -1.0, 1.0)))
+    if phi < 1e-9 or math.pi - phi < 1e-9:      # the same normal, or opposite ones (no unique circle)
+        n = n0 + u * (n1 - n0)
+        nn = float(np.linalg.norm(n))
+        return n / nn if nn > 1e-12 else n0
+    return (math.sin((1 - u) * phi) * n0 + math.sin(u * phi) * n1) / math.sin(phi)
+
+
+def _segment(start, end) -> list[list]:
+    """The steps ``[p, n, angle]`` from grasp ``start`` to grasp ``end`` (``end`` the last), each at most
+    :data:`MAX_STEP_M` of travel and :data:`MAX_STEP_RAD` of gripper-frame rotation from the one before."""
+    (p0, n0, a0), (p1, n1, a1) = start, end
+    da = (a1 - a0 + math.pi) % (2 * math.pi) - math.pi     # angles are modulo 2 pi: the short way
+    turn = abs(da) + math.acos(float(np.clip(n0 @ n1, -1.0, 1.0)))
+    steps = first = max(1, math.ceil(max(np.linalg.norm(p1 - p0) / MAX_STEP_M, turn / MAX_STEP_RAD) - 1e-9))
+    while True:
+        out = [[p0 + u * (p1 - p0), _slerp(n0, n1, u), a0 + u * da] for u in np.arange(1, steps + 1) / steps]
+        R = gripper_rotation(np.array([n0] + [s[1] for s in out]), np.array([a0] + [s[2] for s in out]))
+        cos = (np.einsum("kij,kij->k", R[:-1], R[1:]) - 1.0) / 2.0       # cos of each step's rotation angle
+        # 64 times the estimate: the frame jumps (the tangent basis at a normal along the tray's x axis)
+        if float(np.min(cos)) >= math.cos(MAX_STEP_RAD) - 1e-12 or steps >= 64 * first:
+            return out
+        steps *= 2
+
+
 def resample_plan(plan: Mapping[str, Any], source: str = "plan") -> GripperPath:
     """The re-sampled gripper poses of a plan (see the module docstring).
 
@@ -165,14 +197,10 @@ def resample_plan(plan: Mapping[str, Any], source: str = "plan") -> GripperPath:
         t0 = t if t_prev is None else t_prev
         if t < t0 - 1e-12:
             raise InputError(f"{source}: trajectory sample {i} goes back in time ({t} s after {t0} s)")
-        da = (a1 - a0 + math.pi) % (2 * math.pi) - math.pi     # angles are modulo 2 pi: the short way
-        turn = abs(da) + math.acos(float(np.clip(n0 @ n1, -1.0, 1.0)))
-        steps = max(1, math.ceil(max(np.linalg.norm(p1 - p0) / MAX_STEP_M, turn / MAX_STEP_RAD) - 1e-9))
-        for k in range(1, steps + 1):
-            u = k / steps
-            n = n0 + u * (n1 - n0)
-            cur[g] = [p0 + u * (p1 - p0), n / np.linalg.norm(n), a0 + u * da]
-            t_out.append(t0 + u * (t - t0))
+        steps = _segment(cur[g], (p1, n1, a1))
+        for k, step in enumerate(steps, start=1):
+            cur[g] = step
+            t_out.append(t0 + k / len(steps) * (t - t0))
             mv.append(g)
             idx.append(i)
             poses.append([_pose(*cur[1]), _pose(*cur[2])])
