@@ -8,7 +8,8 @@ time: docs/plan.md), re-sampled with the poses. Two limits are then enforced:
 2. **acceleration**: each motion (a run of samples of one moving gripper) is slowed down uniformly,
    by ``k = sqrt(max_j |ddq_j| / a_max)`` when that exceeds 1, the joint accelerations estimated by
    finite differences of the samples (``a_max``: :data:`DEFAULT_ACCEL_LIMIT` unless given; URDFs
-   carry no acceleration limits).
+   carry no acceleration limits); where the join of two motions is still above ``a_max`` (an arm
+   stopping as the other starts), both are slowed down further until it is not.
 
 Slowing a motion down by ``k`` divides its speeds by ``k`` and its accelerations by ``k^2`` and
 keeps its velocity profile's shape (trapezoidal, starting and ending at rest). The static arm does
@@ -35,6 +36,17 @@ def _accel(q: np.ndarray, t: np.ndarray) -> np.ndarray:
     return np.diff(v, axis=0) / np.where(tm > 0, tm, np.inf)[:, None]
 
 
+def _motions(moving: np.ndarray) -> list[slice]:
+    """The intervals of each motion (a run of samples of one moving gripper); interval ``i`` ends at sample ``i + 1``."""
+    out, start = [], 0
+    n = len(moving) - 1
+    for i in range(1, n + 1):
+        if i == n or moving[i + 1] != moving[start + 1]:
+            out.append(slice(start, i))
+            start = i
+    return out
+
+
 def retime(t: np.ndarray, moving: np.ndarray, q: np.ndarray, vmax: np.ndarray,
            amax: float = DEFAULT_ACCEL_LIMIT) -> np.ndarray:
     """New sample times within the joints' velocity and acceleration limits.
@@ -55,26 +67,34 @@ def retime(t: np.ndarray, moving: np.ndarray, q: np.ndarray, vmax: np.ndarray,
     Returns
     -------
     ndarray, shape (T,)
-        Times (s), starting at ``t[0]``, non-decreasing.
+        Times (s), starting at ``t[0]``, non-decreasing. Every joint's finite-difference speed is
+        within its limit and, ``amax > 0``, its finite-difference acceleration (the whole path's,
+        across the joins of two motions too) within ``amax``.
     """
     t = np.asarray(t, float)
     dq = np.abs(np.diff(q, axis=0))
     v = np.where((vmax > 0) & np.isfinite(vmax), vmax, np.inf)
     need = np.max(dq / v, axis=1) if dq.size else np.zeros(0)
     dt = np.maximum(np.diff(t), need * (1.0 + 1e-9))
-    # motions: runs of one moving gripper; interval i ends at sample i + 1
-    out_dt = dt.copy()
-    start = 0
-    for i in range(1, len(dt) + 1):
-        if i == len(dt) or moving[i + 1] != moving[start + 1]:
-            seg = slice(start, i)
-            tt = np.concatenate([[0.0], np.cumsum(dt[seg])])
-            a = _accel(q[start:i + 1], tt)
-            peak = float(np.max(np.abs(a))) if a.size else 0.0
-            k = math.sqrt(peak / amax) if amax > 0 and peak > amax else 1.0
-            out_dt[seg] = dt[seg] * k * (1.0 + 1e-9 if k > 1 else 1.0)
-            start = i
-    return t[0] + np.concatenate([[0.0], np.cumsum(out_dt)])
+    motions = _motions(moving)
+    for seg in motions:
+        tt = np.concatenate([[0.0], np.cumsum(dt[seg])])
+        a = _accel(q[seg.start:seg.stop + 1], tt)
+        peak = float(np.max(np.abs(a))) if a.size else 0.0
+        if amax > 0 and peak > amax:
+            dt[seg] *= math.sqrt(peak / amax) * (1.0 + 1e-9)
+    # a join of two motions: the motions on either side are slowed down together until it is within amax
+    for _ in range(60):
+        a = np.max(np.abs(_accel(q, np.concatenate([[0.0], np.cumsum(dt)]))), axis=1) if amax > 0 else np.zeros(0)
+        over = np.flatnonzero(a > amax * (1.0 + 1e-6))
+        if not over.size:
+            break
+        for i in over:            # the acceleration at sample i + 1: intervals i and i + 1
+            k = math.sqrt(a[i] / amax) * (1.0 + 1e-6)
+            for seg in motions:
+                if seg.start <= i + 1 and i < seg.stop:
+                    dt[seg] *= k
+    return t[0] + np.concatenate([[0.0], np.cumsum(dt)])
 
 
 def peak_speeds(t: np.ndarray, q: np.ndarray) -> np.ndarray:
