@@ -91,6 +91,26 @@ def test_unreachable_exits_1_and_writes_nothing(plan_file, tmp_path):
     assert not out.exists() and list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("fmt", ["csv", "bag2"])
+def test_unreachable_writes_no_csv_and_no_bag_folder(plan_file, tmp_path, fmt):
+    out = tmp_path / ("j.csv" if fmt == "csv" else "bag")
+    one_error_line(run("joints", plan_file, "--tray-pose", 2, 0, 0, 0, 0, 0, 1, "--format", fmt, "--out", out), 1)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_dmgplan_validate_checks_a_joints_document_against_its_schema(plan_file, tmp_path):
+    r = run("joints", plan_file, "--out", tmp_path / "j.json", "-q")
+    assert r.exit_code == 0, r.stderr
+    ok = run("validate", tmp_path / "j.json")
+    assert ok.exit_code == 0, ok.stderr
+    doc = read_json(tmp_path / "j.json")
+    doc["samples"][3]["q1"] = doc["samples"][3]["q1"][:-1] + ["x"]      # a joint value that is not a number
+    del doc["robot"]["sha256"]
+    write_json(tmp_path / "bad.json", doc)
+    line = one_error_line(run("validate", tmp_path / "bad.json"), 2)
+    assert "sha256" in line or "samples" in line
+
+
 def test_bad_input_exits_2_in_one_line(plan_file, tmp_path):
     bad = tmp_path / "bad.urdf"
     bad.write_text("<robot")

@@ -59,6 +59,28 @@ def test_ik_round_trips_on_random_reachable_poses(robot):
             assert np.all(sols[0] >= ch.lower - 1e-12) and np.all(sols[0] <= ch.upper + 1e-12)
 
 
+def test_random_restarts_reach_poses_the_middle_and_rest_starts_miss_and_keep_the_largest_margin(robot):
+    # poses made by FK of random configurations (so a solution exists) near the joint limits
+    rng = np.random.default_rng(7)
+    ch = robot.chains[0]
+    single, restarted = ArmSolver(robot, 1, IkOptions(restarts=0)), ArmSolver(robot, 1, IkOptions())
+    missed = 0
+    for _ in range(30):
+        q1 = rng.uniform(ch.lower + 0.02 * (ch.upper - ch.lower), ch.upper - 0.02 * (ch.upper - ch.lower))
+        T = robot.tool_pose(robot.full_q(q1, robot.rest[robot.chains[1].idx]), 1)
+        few, many = single.first_solutions(robot.rest.copy(), T), restarted.first_solutions(robot.rest.copy(), T)
+        assert many, "every pose made by FK is reached with the random restarts"
+        margins = [float(np.min(ch.margin(q))) for q in many]
+        assert margins == sorted(margins, reverse=True)                 # largest joint-limit margin first
+        for q in many:                                                   # each one a solution of the pose
+            M = robot.tool_pose(robot.full_q(q, robot.rest[robot.chains[1].idx]), 1)
+            assert np.linalg.norm(M[:3, 3] - T[:3, 3]) < 1e-5
+        missed += not few
+        if few:
+            assert margins[0] >= float(np.min(ch.margin(few[0]))) - 1e-12
+    assert missed >= 1      # the two fixed starts alone leave some of these poses unsolved
+
+
 def test_a_pose_with_a_joint_on_its_limit_is_reached_within_the_limits(robot):
     ch = robot.chains[0]
     q1 = 0.3 * (ch.lower + ch.upper) / 2 + np.array([0.2, -0.5, 0.3, -0.6, 0.4, 0.5, 0.2])
