@@ -16,6 +16,8 @@ Checks (each ``{name, ok, detail}``):
   (the shared ones excluded), in order;
 - ``limits``: every joint value within the URDF's position limits;
 - ``speeds``: every joint's finite-difference speed within the URDF's velocity limit;
+- ``accelerations``: every joint's finite-difference acceleration within the acceleration limit the
+  document states (``robot.accel_limit``; URDFs carry none);
 - ``static_arm``: the arm that does not move keeps its joints exactly;
 - ``poses``: the forward kinematics of both tools (the end-effector composed with the document's
   tool offset) reproduces the plan's gripper poses, in the base frame through the tray pose, within
@@ -327,6 +329,25 @@ def _limits(urdf: Urdf, joints, vals, t, moving, out: list) -> None:
     _check(out, "static_arm", not held, "the static arm's joints do not change" if not held else "; ".join(held))
 
 
+def _accelerations(joints, vals, t, out: list) -> None:
+    """Every joint's acceleration (the speeds of neighbouring intervals over the time between their middles)
+    within the acceleration limit the document states (``robot.accel_limit``: URDFs carry none)."""
+    amax = float(joints["robot"].get("accel_limit") or 0.0)
+    keep = np.concatenate([[True], np.diff(t) > 0]) if len(t) else np.zeros(0, bool)
+    tk = t[keep]
+    peak, where = 0.0, ""
+    if len(tk) >= 3:
+        mid = (tk[1:] + tk[:-1]) / 2.0
+        for n, v in vals.items():
+            speed = np.diff(v[keep]) / np.diff(tk)
+            a = np.abs(np.diff(speed) / np.diff(mid))
+            if float(np.max(a)) > peak:
+                peak, where = float(np.max(a)), n
+    ok = amax > 0 and peak <= amax * (1 + 1e-6)
+    _check(out, "accelerations", ok, f"peak joint acceleration {peak:.4g} rad/s^2 ({where or 'none'}), the document's "
+           f"limit {amax:.4g}")
+
+
 def _poses(urdf: Urdf, plan, joints, vals, tray_pose, out: list) -> None:
     rec = joints["robot"]
     S = joints["samples"]
@@ -397,6 +418,7 @@ def check_joints(plan: Mapping[str, Any], joints: Mapping[str, Any], urdf_path=N
         return JointsCheck(out)
     vals, t, moving = _values(joints, urdf)
     _limits(urdf, joints, vals, t, moving, out)
+    _accelerations(joints, vals, t, out)
     if not any(c["name"] == "limits" and not c["ok"] and "not in the URDF" in c["detail"] for c in out):
         _poses(urdf, plan, joints, vals, tray_pose, out)
     return JointsCheck(out)

@@ -105,7 +105,8 @@ def test_any_urdf_with_two_end_effectors_follows_the_main_plan(name, main_plan):
 def test_the_checker_accepts_the_yumi_document(main_plan, yumi_doc):
     r = check_joints(main_plan, yumi_doc)
     assert r.ok, r.to_dict()
-    assert {c["name"] for c in r.checks} == {"plan", "urdf", "chains", "limits", "speeds", "static_arm", "poses", "sampling"}
+    assert {c["name"] for c in r.checks} == {"plan", "urdf", "chains", "limits", "speeds", "accelerations", "static_arm",
+                                                "poses", "sampling"}
 
 
 def _failed(plan, doc, **kw) -> set[str]:
@@ -129,6 +130,9 @@ def test_the_checker_catches_tampering(main_plan, yumi_doc, dmg5, tmp_path):
     for s in d["samples"]:
         s["t"] *= 0.01                                      # 100 times faster
     assert "speeds" in _failed(main_plan, d)
+    d = copy.deepcopy(yumi_doc)
+    d["robot"]["accel_limit"] = 0.01                        # a limit the timing was not made for
+    assert _failed(main_plan, d) == {"accelerations"}
     other = Planner(Tray.load(), dmg5).plan((-0.04, 0.03), 0.25)
     assert "plan" in _failed(other, yumi_doc)
     assert "poses" in _failed(main_plan, yumi_doc, tray_pose=(0.41, 0, 0.1, 0, 0, math.sqrt(0.5), math.sqrt(0.5)))

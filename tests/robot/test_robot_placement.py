@@ -171,6 +171,7 @@ def test_a_plan_of_another_tray_than_its_config_holds_now_is_refused(l_plan, tmp
     write_json(tmp_path / "plan.json", plan)
     r = run("joints", tmp_path / "plan.json", "-q")
     assert r.exit_code == 2 and "another tray" in r.stderr and "--tray-pose" in r.stderr, r.stderr
+    assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
     # a given pose needs no placement
     r = run("joints", tmp_path / "plan.json", "--tray-pose", *L_PLATE_POSE, "-q")
     assert r.exit_code == 0, r.stderr
