@@ -139,3 +139,31 @@ def test_the_checker_catches_tampering(main_plan, yumi_doc, dmg5, tmp_path):
     edited = tmp_path / "yumi.urdf"
     edited.write_text(yumi.urdf_path().read_text().replace('xyz="0.03 0 0.1"', 'xyz="0.031 0 0.1"', 1))
     assert {"urdf", "poses"} <= _failed(main_plan, yumi_doc, urdf_path=edited)
+
+
+@needs_robots
+@pytest.mark.parametrize("name", ["baxter", "talos"])
+def test_ik_round_trips_on_random_reachable_poses_of_other_robots(name):
+    from dmgplan.robot.ik import ArmSolver
+    from dmgplan.robot.model import RobotModel, xyz_rpy_matrix
+
+    rel, ee, tool, _pose = OTHERS[name]
+    robot = RobotModel(ROBOTS / rel, ee, [xyz_rpy_matrix(tool)] * 2)
+    urdf = Urdf.parse(ROBOTS / rel)
+    rng = np.random.default_rng(5)
+    for k in (1, 2):
+        ch = robot.chains[k - 1]
+        solver = ArmSolver(robot, k)
+        for _ in range(8):
+            q_true = robot.full_q(*(rng.uniform(0.9 * c.lower, 0.9 * c.upper) for c in robot.chains))
+            T = robot.tool_pose(q_true, k)
+            sols = solver.first_solutions(robot.rest.copy(), T)
+            assert sols, "a pose made by FK must be solvable"
+            q = robot.full_q(*(sols[0] if j == k else robot.rest[robot.chains[j - 1].idx] for j in (1, 2)))
+            # checked with the own chain evaluation, not the solver's kinematics
+            values = {robot.model.names[j]: np.array([q[robot.model.joints[j].idx_q]])
+                      for j in range(1, robot.model.njoints) if robot.model.joints[j].nq == 1}
+            F = chain_fk(urdf, ee[k - 1], values, 1)[0] @ xyz_rpy_matrix(tool)
+            assert np.linalg.norm(F[:3, 3] - T[:3, 3]) < 1e-5
+            assert math.acos(max(-1.0, min(1.0, (np.trace(F[:3, :3].T @ T[:3, :3]) - 1) / 2))) < 1e-4
+            assert np.all(sols[0] >= ch.lower - 1e-12) and np.all(sols[0] <= ch.upper + 1e-12)
