@@ -1,6 +1,6 @@
 """Joint trajectories as CSV and as ROS 2 bags, for replay on a robot.
 
-CSV: ``#`` comment lines (robot, URDF, tray pose, units), then a header ``t,moving,<joints of
+CSV: ``#`` comment lines (robot, URDF, tray pose, units, the joints held fixed: on both chains), then a header ``t,moving,<joints of
 gripper 1>,<joints of gripper 2>`` and one row per sample (s, 1|2, rad or m).
 
 Bags (``bag2``: sqlite3 storage, ``mcap``: mcap storage; written with ``rosbags``, the ``ros``
@@ -39,6 +39,9 @@ def joints_csv(doc: dict[str, Any]) -> str:
              f"# tray pose {' '.join(_num(v) for v in tp['position'] + tp['quaternion'])} (x y z qx qy qz qw)"
              + _pose_source(tp),
              "# t in s; joints in rad (m for prismatic joints)"]
+    fixed = r.get("fixed_joints") or {}
+    if fixed:
+        lines.append("# held fixed (on both chains): " + ", ".join(f"{n} = {_num(v)}" for n, v in fixed.items()))
     lines.append(",".join(["t", "moving", *r["joints"]["1"], *r["joints"]["2"]]))
     for s in doc["samples"]:
         lines.append(",".join([_num(s["t"]), str(int(s["moving"])), *map(_num, s["q1"]), *map(_num, s["q2"])]))

@@ -97,6 +97,10 @@ def test_any_urdf_with_two_end_effectors_follows_the_main_plan(name, main_plan):
         # the torso is on both chains: held fixed and reported
         assert set(doc["robot"]["fixed_joints"]) == {"torso_1_joint", "torso_2_joint"}
         assert doc["robot"]["joints"]["1"][0] == "arm_right_1_joint" and len(doc["robot"]["joints"]["1"]) == 7
+        assert not set(doc["robot"]["fixed_joints"]) & set(doc["robot"]["joints"]["1"] + doc["robot"]["joints"]["2"])
+        from dmgplan.robot.formats import joints_csv
+
+        assert "# held fixed (on both chains): torso_1_joint = 0, torso_2_joint = 0" in joints_csv(doc)
     else:
         assert doc["robot"]["joints"]["1"] == ["right_s0", "right_s1", "right_e0", "right_e1", "right_w0", "right_w1",
                                                "right_w2"]
