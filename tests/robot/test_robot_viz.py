@@ -51,9 +51,39 @@ def test_rerun_recordings_with_and_without_arms(files, tmp_path):
     for p in (a, b):
         assert p.read_bytes()[:4] == b"RRF2"
     assert b.stat().st_size > a.stat().st_size
+    # the entities each recording logs, by the paths its chunks name (read as bytes): the tray mesh, both gripper
+    # bodies, the wrench profile as time series (the force on each gripper, the torque) and, with the joints, both arms
+    common = (b"world/tray", b"world/gripper1", b"world/gripper2", b"wrench/force1", b"wrench/force2", b"wrench/torque")
+    plain, arms = a.read_bytes(), b.read_bytes()
+    assert all(e in plain and e in arms for e in common)
+    assert b"world/arm1" in arms and b"world/arm2" in arms and b"world/arm" not in plain
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
 
 
 def test_joints_option_needs_an_rrd(files, tmp_path):
     r = run("show", files / "joints.json", "--out", tmp_path / "x.gif", "--joints", files / "joints.json")
     assert r.exit_code == 2 and "--joints goes with --out plan.rrd" in r.stderr
+
+
+def test_the_arms_drawn_are_the_joint_origins_of_the_urdf(files):
+    # each arm's polyline: its chain's joint origins root to tip, then the tool point, evaluated here by the
+    # checker's own URDF chain evaluation (xml + numpy), not by pinocchio
+    import numpy as np
+
+    from dmgplan.check.joints import Urdf, _homogeneous, chain_fk
+    from dmgplan.core.jsonio import read_json
+    from dmgplan.viz.robot import arm_frames
+
+    doc = read_json(files / "joints.json")
+    urdf = Urdf.parse(doc["robot"]["urdf"])
+    i = len(doc["samples"]) // 2
+    s = doc["samples"][i]
+    (arms, tools), = arm_frames(doc, np.array([s["t"]]))
+    values = {n: np.array([v]) for k in ("1", "2") for n, v in zip(doc["robot"]["joints"][k], s[f"q{k}"], strict=True)}
+    for k, arm in zip(("1", "2"), arms, strict=True):
+        chain = urdf.chain(doc["robot"]["ee"][k])
+        want = [chain_fk(urdf, j.child, values, 1)[0][:3, 3] for j in chain if j.movable]
+        tool = doc["robot"]["tools"][k]
+        T = chain_fk(urdf, doc["robot"]["ee"][k], values, 1)[0] @ _homogeneous(tool[:3], tool[3:])
+        assert np.allclose(arm, np.array(want + [T[:3, 3]]), atol=1e-9)
+        assert np.allclose(tools[int(k) - 1], T, atol=1e-9)
