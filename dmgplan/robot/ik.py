@@ -6,9 +6,13 @@ error (m) and the rotation vector ``log(R_target R^T)`` (rad), both in the base 
 ``dq = J^T (J J^T + lambda^2 I)^-1 e  +  (I - J^+ J) k (q_mid - q) / range^2``
 
 the second term pulling the joints towards the middle of their range in the null space of the
-task (for a redundant arm: a 7-joint YuMi arm); the new ``q`` is clipped into the URDF's limits.
-A pose is reached when its position error is below :data:`POS_TOL` and its angle error below
-:data:`ANG_TOL`.
+task (for a redundant arm: a 7-joint YuMi arm), with ``k (q_mid - q) / range^2 + g exp(-2 m / m0)
+sign(q_mid - q)`` (``m`` the joint's margin to its nearer limit, ``m0`` = 0.2 rad) pushing a
+joint near a limit away from it; the new ``q`` is clipped into the URDF's limits. A pose is
+reached when its position error is below :data:`POS_TOL` and its angle error below
+:data:`ANG_TOL`; a pose reached with a joint within ``m0`` of a limit is iterated on in the null
+space for as long as the smallest margin grows (the clipping alone would leave the joint on its
+limit where the arm's redundancy could move it off).
 
 The first pose of a path is solved from several starts (the middle of the joint ranges, the rest
 pose and seeded random configurations); the solutions are tried in the order of their joint-limit
@@ -53,6 +57,12 @@ class IkOptions:
         Random starts for the first pose (besides mid-range and rest).
     seed : int
         Seed of the random starts.
+    limit_zone : float
+        Joint-limit margin (rad or m) below which a reached pose is improved: the joints move in
+        the null space away from the limit (see :meth:`ArmSolver.solve`).
+    limit_gain : float
+        Largest step (rad or m per iteration) of that push, for a joint on its limit (it falls off as
+        ``exp(-2 margin / limit_zone)``).
     """
 
     damping: float = 1e-3
@@ -61,6 +71,8 @@ class IkOptions:
     iterations: int = 60
     restarts: int = 12
     seed: int = 0
+    limit_zone: float = 0.2
+    limit_gain: float = 0.02
 
 
 @dataclass(frozen=True)
@@ -116,6 +128,9 @@ class ArmSolver:
               give_up: float = math.inf) -> tuple[np.ndarray, float, float]:
         """Iterate from ``q_full`` towards ``target``; the final chain values and position/angle errors.
 
+        Once the pose is reached with a joint closer than :attr:`IkOptions.limit_zone` to a limit, the
+        iterations go on, moving the joints in the task's null space away from the limit, for as long
+        as the smallest margin grows; the reached configuration of largest margin is returned.
         ``give_up`` (m): stop after a quarter of the iterations when the position error is still
         above 20 times it, after half of them when it is still above it.
         """
@@ -123,23 +138,32 @@ class ArmSolver:
         idx, lam2 = self.chain.idx, self.opt.damping ** 2
         eye6 = lam2 * np.eye(6)
         gain, mid, r2, lo, hi, cap = self.opt.null_gain, self.mid, self.range2, self.lo, self.hi, self.opt.max_step
+        zone, push = self.opt.limit_zone, self.opt.limit_gain
         solve = np.linalg.solve
+        best: tuple[float, np.ndarray, float, float] | None = None
         for it in range(iterations):
             e, J = self.error(q, target)
             self.iterations_done += 1
             ep, ea = math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2), math.sqrt(e[3] ** 2 + e[4] ** 2 + e[5] ** 2)
-            if ep < POS_TOL and ea < ANG_TOL:
-                return q[idx], ep, ea
-            if (4 * it == iterations and ep > 20 * give_up) or (2 * it == iterations and ep > give_up):
-                return q[idx], ep, ea
             qa = q[idx]
-            z = gain * (mid - qa) / r2
+            margin = np.minimum(qa - lo, hi - qa)
+            if ep < POS_TOL and ea < ANG_TOL:
+                m = float(np.min(margin))
+                if m >= zone or (best is not None and m <= best[0] + 1e-6):
+                    return (qa, ep, ea) if best is None or m > best[0] else best[1:]
+                best = (m, qa.copy(), ep, ea)
+            elif best is None and ((4 * it == iterations and ep > 20 * give_up) or (2 * it == iterations and ep > give_up)):
+                return qa, ep, ea
+            # the pull towards mid-range, and a push away from a limit within the zone
+            z = gain * (mid - qa) / r2 + push * np.exp(-margin / (zone / 2)) * np.sign(mid - qa)
             # J^+ e + (I - J^+ J) z  =  z + J^T (J J^T + lambda^2 I)^-1 (e - J z)
             dq = z + J.T @ solve(J @ J.T + eye6, e - J @ z)
             step = float(np.max(np.abs(dq)))
             if step > cap:
                 dq *= cap / step
             q[idx] = np.minimum(np.maximum(qa + dq, lo), hi)
+        if best is not None:
+            return best[1:]
         e, _ = self.error(q, target)
         return q[idx], math.sqrt(float(e[:3] @ e[:3])), math.sqrt(float(e[3:] @ e[3:]))
 

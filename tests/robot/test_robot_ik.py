@@ -94,6 +94,25 @@ def test_a_pose_with_a_joint_on_its_limit_is_reached_within_the_limits(robot):
     assert np.all(qa <= ch.upper + 1e-12) and np.all(qa >= ch.lower - 1e-12)
 
 
+def test_a_pose_reached_on_a_joint_limit_is_moved_off_it_in_the_null_space(robot):
+    # the same pose, solved from the configuration that reaches it with yumi_joint_2_r on its limit: the
+    # arm's seventh joint leaves a self-motion, along which the solver moves the joint off the limit (pushing
+    # that joint alone along the null space for 2000 steps gets it 0.027 rad off, no more)
+    ch = robot.chains[0]
+    q1 = 0.3 * (ch.lower + ch.upper) / 2 + np.array([0.2, -0.5, 0.3, -0.6, 0.4, 0.5, 0.2])
+    q1[1] = ch.upper[1]
+    q_true = robot.full_q(q1, robot.rest[robot.chains[1].idx])
+    assert float(np.min(ch.margin(q1))) == 0.0
+    T = robot.tool_pose(q_true, 1)
+    qa, ep, ea = ArmSolver(robot, 1).solve(q_true, T, 200)
+    M = robot.tool_pose(robot.full_q(qa, robot.rest[robot.chains[1].idx]), 1)
+    assert np.linalg.norm(M[:3, 3] - T[:3, 3]) < 1e-5 and _angle(M[:3, :3].T @ T[:3, :3]) < 1e-4
+    assert float(np.min(ch.margin(qa))) > 0.01     # this pose's self-motion allows about 0.027 rad (found by hand)
+    # without the push (a zone of zero) the solver stops at once, on the limit
+    qb, _, _ = ArmSolver(robot, 1, IkOptions(limit_zone=0.0)).solve(q_true, T, 200)
+    assert float(np.min(ch.margin(qb))) == 0.0
+
+
 def test_resampled_poses_are_at_most_1_mm_and_1_degree_apart(main_plan):
     path = resample_plan(main_plan)
     for k in (0, 1):
