@@ -11,9 +11,13 @@ objects) on the paper tray at the 5 mm / 5 deg DMG:
 Printed: how many plans are reachable, how many become reachable with (2), the margin gained on
 the plans both reach, the worst FK error, the peak joint speed (fraction of the limit), the times.
 
+With ``--json FILE`` the rows (one per COM) and the summary are also written to FILE: docs/robot.md's
+table is made from docs/data/bench_reach.json, written so, and tests/robot/test_robot_bench_reach.py
+re-runs its first COMs and compares.
+
 Usage::
 
-    python benchmarks/bench_reach.py [--n 100] [--tray-pose X Y Z QX QY QZ QW]
+    python benchmarks/bench_reach.py [--n 100] [--tray-pose X Y Z QX QY QZ QW] [--json FILE]
 """
 
 from __future__ import annotations
@@ -26,13 +30,8 @@ import time
 import numpy as np
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--n", type=int, default=100)
-    ap.add_argument("--seed", type=int, default=5)
-    ap.add_argument("--tray-pose", type=float, nargs=7, default=None)
-    args = ap.parse_args()
-
+def run_rows(n: int, seed: int = 5, pose=None) -> tuple[list[dict], tuple[float, ...]]:
+    """One row per random COM (see the module docstring) and the tray pose used."""
     from dmgplan.dmg.build import build_dmg
     from dmgplan.errors import InfeasibleError
     from dmgplan.model.tray import Tray
@@ -41,17 +40,17 @@ def main() -> None:
     from dmgplan.robot.reach import reachable_plan
     from dmgplan.robot.yumi import DEFAULT_TRAY_POSE
 
-    pose = tuple(args.tray_pose) if args.tray_pose else DEFAULT_TRAY_POSE
+    pose = pose or DEFAULT_TRAY_POSE
     tray = Tray.load()
     dmg = build_dmg(tray, 0.005, math.radians(5))
     planner = Planner(tray, dmg)
-    rng = np.random.default_rng(args.seed)
+    rng = np.random.default_rng(seed)
     jopt = JointsOptions(tray_pose=pose)
     rows = []
     robot = None
-    for _ in range(args.n):
+    for _ in range(n):
         com = (float(rng.uniform(-0.12, 0.12)), float(rng.uniform(-0.09, 0.09)))
-        row = {"com": com}
+        row: dict = {"com": com}
         try:
             plan = planner.plan(com, 0.25)
         except InfeasibleError:
@@ -64,18 +63,32 @@ def main() -> None:
             res = plan_joints(plan, options=jopt, robot=robot)
             row.update(base=True, base_margin=res.stats["joint_margin"]["value"], fk=res.stats["position_error_m"],
                        fk_ang=res.stats["angle_error_rad"], speed=res.stats["peak_speed_ratio"])
-        except InfeasibleError:
-            row.update(base=False)
+        except InfeasibleError as exc:
+            row.update(base=False, base_blocker=str(exc))
         row["joints_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         try:
             rp = reachable_plan(planner, com, 0.25, joints=jopt)
             row.update(reach=True, reach_margin=rp["robot"]["joint_margin"]["value"], gap=rp["robot"]["choice"]["J_gap"],
                        within=rp["robot"]["choice"]["rule"].startswith("largest"))
-        except InfeasibleError:
-            row.update(reach=False)
+        except InfeasibleError as exc:
+            row.update(reach=False, blocker=str(exc))
         row["reach_s"] = time.perf_counter() - t0
         rows.append(row)
+    return rows, pose
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=5)
+    ap.add_argument("--tray-pose", type=float, nargs=7, default=None)
+    ap.add_argument("--json", default=None, help="also write the rows and the summary to this file")
+    args = ap.parse_args()
+    t_start = time.perf_counter()
+
+    pose = tuple(args.tray_pose) if args.tray_pose else None
+    rows, pose = run_rows(args.n, args.seed, pose)
     planned = [r for r in rows if r["plan"]]
     base = [r for r in planned if r["base"]]
     reach = [r for r in planned if r["reach"]]
@@ -104,6 +117,19 @@ def main() -> None:
     if reach:
         print(f"| balance --robot extra time | median {statistics.median(r['reach_s'] for r in planned):.2f} s |")
         print(f"| cost gap to the optimum | max {max(r['gap'] for r in reach):.3g} |")
+
+    if args.json:
+        import json
+        import os
+        import platform
+        from pathlib import Path
+
+        doc = {"n": args.n, "seed": args.seed, "tray_pose": list(pose), "mass_kg": 0.25, "tray": "paper_tray",
+               "dmg": {"step_m": 0.005, "step_deg": 5.0},
+               "measured_on": f"{platform.machine()} ({os.cpu_count()} CPUs, Python {platform.python_version()}), "
+                              f"{time.strftime('%Y-%m-%d', time.gmtime())}, load {os.getloadavg()[0]:.1f}",
+               "wall_s": time.perf_counter() - t_start, "rows": rows}
+        Path(args.json).write_text(json.dumps(doc, indent=1) + "\n")
 
 
 if __name__ == "__main__":

@@ -157,3 +157,36 @@ def test_a_tray_pose_out_of_reach_is_refused_naming_the_blocker(planner):
 def test_cli_tray_pose_needs_robot():
     r = CliRunner().invoke(app, ["balance", "--com", "0.05", "0.02", "--tray-pose", "0.4", "0", "0.1", "0", "0", "0", "1"])
     assert r.exit_code == 2 and r.stderr.strip().startswith("dmgplan: error: --robot")
+
+
+@pytest.mark.slow
+def test_when_no_pair_within_the_slack_is_reachable_the_best_balanced_reachable_one_is_taken(planner, dmg5):
+    # one of the 100 random COMs of docs/robot.md whose pairs within the slack the arms do not reach
+    com = (0.013478346128135282, -0.04677564090550035)
+    rp = reachable_plan(planner, com, MASS)
+    rb = rp["robot"]
+    assert rb["choice"]["rule"].startswith("best-balanced reachable pair")
+    assert rb["planner_pair"]["reachable"] is False and "cannot reach" in rb["planner_pair"]["blocker"]
+    gp = dmg5.grasp_points
+    p_com, f_com = np.asarray(rp["com"]), np.asarray(rp["f_com_N"])
+    n1, n2 = rp["solver"]["tie_break"]["nodes"]
+    o1, o2 = rp["solver"]["result"]["node1"], rp["solver"]["result"]["node2"]
+    t, f = _errors(gp[n1], gp[n2], p_com, f_com)
+    t_opt, f_opt = _errors(gp[o1], gp[o2], p_com, f_com)
+    pen, pen_opt = _penalty(gp[n1], gp[n2], rp["weights"]), _penalty(gp[o1], gp[o2], rp["weights"])
+    # beyond the slack (recomputed here), and the report says how far from the optimum
+    assert t > t_opt + SLACK_NM - 1e-12 or f > f_opt + SLACK_N - 1e-12 or pen > pen_opt + 1e-15
+    assert rb["choice"]["torque_error_gap_Nm"] == pytest.approx(t - t_opt, abs=1e-12)
+    assert rb["choice"]["force_error_gap_N"] == pytest.approx(f - f_opt, abs=1e-12)
+    assert rb["choice"]["J_gap"] >= 0
+    res = plan_joints(rp)
+    assert check_joints(rp, res.to_dict()).ok
+
+
+@pytest.mark.slow
+def test_a_com_no_reachable_pair_balances_is_refused_naming_the_blocker(planner):
+    # one of the 100 random COMs of docs/robot.md: its starts are reachable, no target pair's motion is
+    com = (0.04979893616092257, -0.08978405695437083)
+    with pytest.raises(InfeasibleError, match=r"no target pair in the regions has a motion the robot reaches .*"
+                                              r"gripper \d .*cannot reach trajectory sample \d+ .*residual"):
+        reachable_plan(planner, com, MASS)
