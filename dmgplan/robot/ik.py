@@ -155,7 +155,9 @@ class ArmSolver:
             elif best is None and ((4 * it == iterations and ep > 20 * give_up) or (2 * it == iterations and ep > give_up)):
                 return qa, ep, ea
             # the pull towards mid-range, and a push away from a limit within the zone
-            z = gain * (mid - qa) / r2 + push * np.exp(-margin / (zone / 2)) * np.sign(mid - qa)
+            z = gain * (mid - qa) / r2
+            if zone > 0:
+                z = z + push * np.exp(-margin / (zone / 2)) * np.sign(mid - qa)
             # J^+ e + (I - J^+ J) z  =  z + J^T (J J^T + lambda^2 I)^-1 (e - J z)
             dq = z + J.T @ solve(J @ J.T + eye6, e - J @ z)
             step = float(np.max(np.abs(dq)))
