@@ -5,7 +5,8 @@ Nothing here is shared with the code that made the document: the URDF is parsed 
 link to the root, and the chain is evaluated with numpy 4x4 products
 (``T = prod origin(xyz, rpy) @ motion(axis, q)``, URDF angles ``Rz(Y) Ry(P) Rx(R)``; a revolute or
 continuous joint turns about its axis, a prismatic one slides along it). The plan's gripper poses
-are interpolated here from the plan's samples at each joints sample's ``plan_t``.
+are interpolated here from the plan's samples at each joints sample's ``plan_t`` (position and
+angle linearly, the normal along its great circle, by Rodrigues' rotation about ``a x b``).
 
 Checks (each ``{name, ok, detail}``):
 
@@ -15,6 +16,8 @@ Checks (each ``{name, ok, detail}``):
   (the shared ones excluded), in order;
 - ``limits``: every joint value within the URDF's position limits;
 - ``speeds``: every joint's finite-difference speed within the URDF's velocity limit;
+- ``accelerations``: every joint's finite-difference acceleration within the acceleration limit the
+  document states (``robot.accel_limit``; URDFs carry none);
 - ``static_arm``: the arm that does not move keeps its joints exactly;
 - ``poses``: the forward kinematics of both tools (the end-effector composed with the document's
   tool offset) reproduces the plan's gripper poses, in the base frame through the tray pose, within
@@ -179,6 +182,18 @@ def _plan_states(plan: Mapping[str, Any]) -> tuple[list, list]:
     return out, start
 
 
+def _great_circle(a: np.ndarray, b: np.ndarray, u: float) -> np.ndarray:
+    """Unit normal a fraction ``u`` of the turn from ``a`` to ``b`` (about their common perpendicular)."""
+    a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
+    axis = np.cross(a, b)
+    s, c = float(np.linalg.norm(axis)), float(a @ b)
+    if s < 1e-9:
+        return a if c > 0 or u < 0.5 else b
+    k = axis / s
+    w = u * math.atan2(s, c)
+    return a * math.cos(w) + np.cross(k, a) * math.sin(w) + k * (k @ a) * (1 - math.cos(w))
+
+
 def plan_pose_at(samples: list, start: list, tau: float) -> list[np.ndarray]:
     """Both grippers' 4x4 poses (tray frame) at plan time ``tau``: samples up to ``tau`` applied, the next one in part."""
     cur = [list(s) for s in start]
@@ -191,8 +206,7 @@ def plan_pose_at(samples: list, start: list, tau: float) -> list[np.ndarray]:
             u = 0.0 if t - t_prev <= 0 else max(0.0, min(1.0, (tau - t_prev) / (t - t_prev)))
             p0, n0, a0 = cur[g - 1]
             da = math.remainder(a - a0, 2 * math.pi)
-            nn = n0 + u * (n - n0)
-            cur[g - 1] = [p0 + u * (p - p0), nn / np.linalg.norm(nn), a0 + u * da]
+            cur[g - 1] = [p0 + u * (p - p0), _great_circle(n0, n, u), a0 + u * da]
             break
         t_prev = t
     out = []
@@ -315,13 +329,35 @@ def _limits(urdf: Urdf, joints, vals, t, moving, out: list) -> None:
     _check(out, "static_arm", not held, "the static arm's joints do not change" if not held else "; ".join(held))
 
 
+def _accelerations(joints, vals, t, out: list) -> None:
+    """Every joint's acceleration (the speeds of neighbouring intervals over the time between their middles)
+    within the acceleration limit the document states (``robot.accel_limit``: URDFs carry none)."""
+    amax = float(joints["robot"].get("accel_limit") or 0.0)
+    keep = np.concatenate([[True], np.diff(t) > 0]) if len(t) else np.zeros(0, bool)
+    tk = t[keep]
+    peak, where = 0.0, ""
+    if len(tk) >= 3:
+        mid = (tk[1:] + tk[:-1]) / 2.0
+        for n, v in vals.items():
+            speed = np.diff(v[keep]) / np.diff(tk)
+            a = np.abs(np.diff(speed) / np.diff(mid))
+            if float(np.max(a)) > peak:
+                peak, where = float(np.max(a)), n
+    ok = amax > 0 and peak <= amax * (1 + 1e-6)
+    _check(out, "accelerations", ok, f"peak joint acceleration {peak:.4g} rad/s^2 ({where or 'none'}), the document's "
+           f"limit {amax:.4g}")
+
+
 def _poses(urdf: Urdf, plan, joints, vals, tray_pose, out: list) -> None:
     rec = joints["robot"]
     S = joints["samples"]
-    tp = joints["tray_pose"] if tray_pose is None else {"position": list(tray_pose[:3]), "quaternion": list(tray_pose[3:])}
-    T_bt = np.eye(4)
-    T_bt[:3, :3] = _quat(tp["quaternion"])
-    T_bt[:3, 3] = tp["position"]
+    if tray_pose is not None and np.shape(tray_pose) == (4, 4):
+        T_bt = np.asarray(tray_pose, float)
+    else:
+        tp = joints["tray_pose"] if tray_pose is None else {"position": list(tray_pose[:3]), "quaternion": list(tray_pose[3:])}
+        T_bt = np.eye(4)
+        T_bt[:3, :3] = _quat(tp["quaternion"])
+        T_bt[:3, 3] = tp["position"]
     samples, start = _plan_states(plan)
     want = np.array([[T_bt @ T for T in plan_pose_at(samples, start, float(s["plan_t"]))] for s in S])
     ep = ea = 0.0
@@ -359,8 +395,9 @@ def check_joints(plan: Mapping[str, Any], joints: Mapping[str, Any], urdf_path=N
         The ``dmgplan.joints/1`` document.
     urdf_path : path-like, optional
         The URDF to check against (default the path the document records).
-    tray_pose : 7 floats, optional
-        The tray pose ``x y z qx qy qz qw`` to check against (default the document's).
+    tray_pose : 7 floats or ndarray (4, 4), optional
+        The tray pose ``x y z qx qy qz qw`` (or its 4x4 transform, m) to check against (default the
+        document's).
 
     Returns
     -------
@@ -381,6 +418,7 @@ def check_joints(plan: Mapping[str, Any], joints: Mapping[str, Any], urdf_path=N
         return JointsCheck(out)
     vals, t, moving = _values(joints, urdf)
     _limits(urdf, joints, vals, t, moving, out)
+    _accelerations(joints, vals, t, out)
     if not any(c["name"] == "limits" and not c["ok"] and "not in the URDF" in c["detail"] for c in out):
         _poses(urdf, plan, joints, vals, tray_pose, out)
     return JointsCheck(out)

@@ -3,9 +3,14 @@
 A plan's trajectory (``dmgplan.plan/1``, ``trajectory.samples``) gives, per sample, the moving
 gripper's contact point ``p`` (m, tray frame), outward normal ``n`` and orientation angle
 ``theta`` (rad); the other gripper holds its last pose (its start grasp before its first sample).
-Between two samples the moving gripper's contact point, normal and angle are interpolated linearly
-(the normal renormalised, the angle the short way round: angles are modulo 2 pi), with as many steps as needed for at most :data:`MAX_STEP_M` of travel and
-:data:`MAX_STEP_RAD` of rotation per step; times are interpolated the same way, so the plan's own
+Between two samples the moving gripper's contact point and angle are interpolated linearly (the
+angle the short way round: angles are modulo 2 pi) and its normal along the great circle, with as
+many steps as needed for at most :data:`MAX_STEP_M` of travel and :data:`MAX_STEP_RAD` of rotation
+of the gripper frame per step: the count is first estimated from the travel, the turn of the
+angle and of the normal, then doubled until every step's measured travel and frame rotation are
+within the bounds (the tangent basis the angle is measured in turns with the normal, so the
+frame's rotation is measured, not assumed; a frame that jumps, at a normal along the tray's x axis
+where the basis switches, is left at 64 times the estimate). Times are interpolated the same way, so the plan's own
 timing is kept.
 
 The pose of a gripper is the gripper frame of the plan (as ``dmgplan export`` writes it):
@@ -38,6 +43,29 @@ def quat_matrix(q: Sequence[float]) -> np.ndarray:
     return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def matrix_tray_pose(T: np.ndarray) -> tuple[float, ...]:
+    """A tray pose ``x y z qx qy qz qw`` (m, unit quaternion scalar last, ``qw >= 0``) of a 4x4 rigid
+    transform (the inverse of :func:`tray_pose_matrix`); values within 1e-12 of a round number are rounded."""
+    R = np.asarray(T, float)[:3, :3]
+    # Shepperd's method: the largest of the four squared components first, for accuracy
+    d = np.array([1 + R[0, 0] - R[1, 1] - R[2, 2], 1 - R[0, 0] + R[1, 1] - R[2, 2], 1 - R[0, 0] - R[1, 1] + R[2, 2],
+                  1 + R[0, 0] + R[1, 1] + R[2, 2]])
+    k = int(np.argmax(d))
+    s = 2.0 * math.sqrt(d[k])
+    if k == 0:
+        q = [s / 4, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s, (R[2, 1] - R[1, 2]) / s]
+    elif k == 1:
+        q = [(R[0, 1] + R[1, 0]) / s, s / 4, (R[1, 2] + R[2, 1]) / s, (R[0, 2] - R[2, 0]) / s]
+    elif k == 2:
+        q = [(R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, s / 4, (R[1, 0] - R[0, 1]) / s]
+    else:
+        q = [(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, s / 4]
+    q = np.asarray(q) / np.linalg.norm(q)
+    if q[3] < 0:
+        q = -q
+    return tuple(round(float(v), 12) + 0.0 for v in (*np.asarray(T, float)[:3, 3], *q))
 
 
 def tray_pose_matrix(pose: Sequence[float]) -> np.ndarray:
@@ -110,6 +138,33 @@ def _pose(p: np.ndarray, n: np.ndarray, a: float) -> np.ndarray:
     return T
 
 
+def _slerp(n0: np.ndarray, n1: np.ndarray, u: float) -> np.ndarray:
+    """The unit vector a fraction ``u`` of the way from ``n0`` to ``n1`` along their great circle."""
+    phi = math.acos(float(np.clip(n0 @ n1, -1.0, 1.0)))
+    if phi < 1e-9 or math.pi - phi < 1e-9:      # the same normal, or opposite ones (no unique circle)
+        n = n0 + u * (n1 - n0)
+        nn = float(np.linalg.norm(n))
+        return n / nn if nn > 1e-12 else n0
+    return (math.sin((1 - u) * phi) * n0 + math.sin(u * phi) * n1) / math.sin(phi)
+
+
+def _segment(start, end) -> list[list]:
+    """The steps ``[p, n, angle]`` from grasp ``start`` to grasp ``end`` (``end`` the last), each at most
+    :data:`MAX_STEP_M` of travel and :data:`MAX_STEP_RAD` of gripper-frame rotation from the one before."""
+    (p0, n0, a0), (p1, n1, a1) = start, end
+    da = (a1 - a0 + math.pi) % (2 * math.pi) - math.pi     # angles are modulo 2 pi: the short way
+    turn = abs(da) + math.acos(float(np.clip(n0 @ n1, -1.0, 1.0)))
+    steps = first = max(1, math.ceil(max(np.linalg.norm(p1 - p0) / MAX_STEP_M, turn / MAX_STEP_RAD) - 1e-9))
+    while True:
+        out = [[p0 + u * (p1 - p0), _slerp(n0, n1, u), a0 + u * da] for u in np.arange(1, steps + 1) / steps]
+        R = gripper_rotation(np.array([n0] + [s[1] for s in out]), np.array([a0] + [s[2] for s in out]))
+        cos = (np.einsum("kij,kij->k", R[:-1], R[1:]) - 1.0) / 2.0       # cos of each step's rotation angle
+        # 64 times the estimate: the frame jumps (the tangent basis at a normal along the tray's x axis)
+        if float(np.min(cos)) >= math.cos(MAX_STEP_RAD) - 1e-12 or steps >= 64 * first:
+            return out
+        steps *= 2
+
+
 def resample_plan(plan: Mapping[str, Any], source: str = "plan") -> GripperPath:
     """The re-sampled gripper poses of a plan (see the module docstring).
 
@@ -142,14 +197,10 @@ def resample_plan(plan: Mapping[str, Any], source: str = "plan") -> GripperPath:
         t0 = t if t_prev is None else t_prev
         if t < t0 - 1e-12:
             raise InputError(f"{source}: trajectory sample {i} goes back in time ({t} s after {t0} s)")
-        da = (a1 - a0 + math.pi) % (2 * math.pi) - math.pi     # angles are modulo 2 pi: the short way
-        turn = abs(da) + math.acos(float(np.clip(n0 @ n1, -1.0, 1.0)))
-        steps = max(1, math.ceil(max(np.linalg.norm(p1 - p0) / MAX_STEP_M, turn / MAX_STEP_RAD) - 1e-9))
-        for k in range(1, steps + 1):
-            u = k / steps
-            n = n0 + u * (n1 - n0)
-            cur[g] = [p0 + u * (p1 - p0), n / np.linalg.norm(n), a0 + u * da]
-            t_out.append(t0 + u * (t - t0))
+        steps = _segment(cur[g], (p1, n1, a1))
+        for k, step in enumerate(steps, start=1):
+            cur[g] = step
+            t_out.append(t0 + k / len(steps) * (t - t0))
             mv.append(g)
             idx.append(i)
             poses.append([_pose(*cur[1]), _pose(*cur[2])])

@@ -97,6 +97,10 @@ def test_any_urdf_with_two_end_effectors_follows_the_main_plan(name, main_plan):
         # the torso is on both chains: held fixed and reported
         assert set(doc["robot"]["fixed_joints"]) == {"torso_1_joint", "torso_2_joint"}
         assert doc["robot"]["joints"]["1"][0] == "arm_right_1_joint" and len(doc["robot"]["joints"]["1"]) == 7
+        assert not set(doc["robot"]["fixed_joints"]) & set(doc["robot"]["joints"]["1"] + doc["robot"]["joints"]["2"])
+        from dmgplan.robot.formats import joints_csv
+
+        assert "# held fixed (on both chains): torso_1_joint = 0, torso_2_joint = 0" in joints_csv(doc)
     else:
         assert doc["robot"]["joints"]["1"] == ["right_s0", "right_s1", "right_e0", "right_e1", "right_w0", "right_w1",
                                                "right_w2"]
@@ -105,7 +109,8 @@ def test_any_urdf_with_two_end_effectors_follows_the_main_plan(name, main_plan):
 def test_the_checker_accepts_the_yumi_document(main_plan, yumi_doc):
     r = check_joints(main_plan, yumi_doc)
     assert r.ok, r.to_dict()
-    assert {c["name"] for c in r.checks} == {"plan", "urdf", "chains", "limits", "speeds", "static_arm", "poses", "sampling"}
+    assert {c["name"] for c in r.checks} == {"plan", "urdf", "chains", "limits", "speeds", "accelerations", "static_arm",
+                                                "poses", "sampling"}
 
 
 def _failed(plan, doc, **kw) -> set[str]:
@@ -129,9 +134,40 @@ def test_the_checker_catches_tampering(main_plan, yumi_doc, dmg5, tmp_path):
     for s in d["samples"]:
         s["t"] *= 0.01                                      # 100 times faster
     assert "speeds" in _failed(main_plan, d)
+    d = copy.deepcopy(yumi_doc)
+    d["robot"]["accel_limit"] = 0.01                        # a limit the timing was not made for
+    assert _failed(main_plan, d) == {"accelerations"}
     other = Planner(Tray.load(), dmg5).plan((-0.04, 0.03), 0.25)
     assert "plan" in _failed(other, yumi_doc)
     assert "poses" in _failed(main_plan, yumi_doc, tray_pose=(0.41, 0, 0.1, 0, 0, math.sqrt(0.5), math.sqrt(0.5)))
     edited = tmp_path / "yumi.urdf"
     edited.write_text(yumi.urdf_path().read_text().replace('xyz="0.03 0 0.1"', 'xyz="0.031 0 0.1"', 1))
     assert {"urdf", "poses"} <= _failed(main_plan, yumi_doc, urdf_path=edited)
+
+
+@needs_robots
+@pytest.mark.parametrize("name", ["baxter", "talos"])
+def test_ik_round_trips_on_random_reachable_poses_of_other_robots(name):
+    from dmgplan.robot.ik import ArmSolver
+    from dmgplan.robot.model import RobotModel, xyz_rpy_matrix
+
+    rel, ee, tool, _pose = OTHERS[name]
+    robot = RobotModel(ROBOTS / rel, ee, [xyz_rpy_matrix(tool)] * 2)
+    urdf = Urdf.parse(ROBOTS / rel)
+    rng = np.random.default_rng(5)
+    for k in (1, 2):
+        ch = robot.chains[k - 1]
+        solver = ArmSolver(robot, k)
+        for _ in range(8):
+            q_true = robot.full_q(*(rng.uniform(0.9 * c.lower, 0.9 * c.upper) for c in robot.chains))
+            T = robot.tool_pose(q_true, k)
+            sols = solver.first_solutions(robot.rest.copy(), T)
+            assert sols, "a pose made by FK must be solvable"
+            q = robot.full_q(*(sols[0] if j == k else robot.rest[robot.chains[j - 1].idx] for j in (1, 2)))
+            # checked with the own chain evaluation, not the solver's kinematics
+            values = {robot.model.names[j]: np.array([q[robot.model.joints[j].idx_q]])
+                      for j in range(1, robot.model.njoints) if robot.model.joints[j].nq == 1}
+            F = chain_fk(urdf, ee[k - 1], values, 1)[0] @ xyz_rpy_matrix(tool)
+            assert np.linalg.norm(F[:3, 3] - T[:3, 3]) < 1e-5
+            assert math.acos(max(-1.0, min(1.0, (np.trace(F[:3, :3].T @ T[:3, :3]) - 1) / 2))) < 1e-4
+            assert np.all(sols[0] >= ch.lower - 1e-12) and np.all(sols[0] <= ch.upper + 1e-12)
