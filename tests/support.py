@@ -70,3 +70,25 @@ def check_one_error_line(stderr: str, code: int, where: str = "") -> None:
     allowed = "dmgplan: warning: " if code == 2 else "dmgplan: "
     stray = [ln for ln in before if not ln.startswith(allowed)]
     assert not stray, f"lines other than warnings before the error: {stray}: {where}"
+
+
+def free_arc_planner(dmg, com, mass):
+    """A planner on ``dmg`` with the arcs of the nodes of one plan's paths (for ``com`` (m), ``mass`` (kg))
+    widened to the full circle (the builder's form of it: ``[0, 2 pi (k - 1) / k]``), so that a gripper can turn
+    either way there; the rotation-direction tests need such nodes and the bundled trays have none."""
+    import dataclasses
+    import math
+
+    import numpy as np
+
+    from dmgplan.model.tray import Tray
+    from dmgplan.planning.planner import Planner
+
+    tray = Tray.load()
+    plain = Planner(tray, dmg).plan(com, mass)
+    k = dmg.resolution.angle_samples
+    start, end = np.array(dmg.arc_start), np.array(dmg.arc_end)
+    for p in plain["paths"]:
+        for n in p["nodes"]:
+            start[n], end[n] = 0.0, 2 * math.pi * (k - 1) / k
+    return Planner(tray, dataclasses.replace(dmg, arc_start=start, arc_end=end))

@@ -9,13 +9,12 @@ are not free (the palm would touch it turning the long way), which is the point 
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
 import pytest
+from support import free_arc_planner
 
-from dmgplan.model.tray import Tray
 from dmgplan.planning.planner import Planner
 
 COM, MASS = (0.0732, 0.0554), 0.25
@@ -28,14 +27,7 @@ def _unchecked(monkeypatch, _verify_every_plan):
 
 @pytest.fixture(scope="module")
 def free_planner(dmg5):
-    tray = Tray.load()
-    plain = Planner(tray, dmg5).plan(COM, MASS)
-    k = dmg5.resolution.angle_samples
-    start, end = np.array(dmg5.arc_start), np.array(dmg5.arc_end)
-    for p in plain["paths"]:
-        for n in p["nodes"]:
-            start[n], end[n] = 0.0, 2 * math.pi * (k - 1) / k
-    return Planner(tray, dataclasses.replace(dmg5, arc_start=start, arc_end=end))
+    return free_arc_planner(dmg5, COM, MASS)
 
 
 def _turns(plan) -> list[float]:

@@ -11,7 +11,6 @@ would take (5 deg at most) the other way round; each combination is solved by ``
 from __future__ import annotations
 
 import copy
-import dataclasses
 import itertools
 import math
 
@@ -20,9 +19,10 @@ import pytest
 
 pytest.importorskip("pinocchio")
 
+from support import free_arc_planner  # noqa: E402
+
 from dmgplan.errors import InfeasibleError  # noqa: E402
 from dmgplan.io.validate import validate_document  # noqa: E402
-from dmgplan.model.tray import Tray  # noqa: E402
 from dmgplan.planning.planner import Planner  # noqa: E402
 from dmgplan.robot.joints import JointsOptions, RobotSpec, load_robot, plan_joints  # noqa: E402
 from dmgplan.robot.reach import DirectionRank  # noqa: E402
@@ -38,14 +38,7 @@ def _unchecked(monkeypatch, _verify_every_plan):
 
 @pytest.fixture(scope="module")
 def free_planner(dmg5):
-    tray = Tray.load()
-    plain = Planner(tray, dmg5).plan(COM, MASS)
-    k = dmg5.resolution.angle_samples
-    start, end = np.array(dmg5.arc_start), np.array(dmg5.arc_end)
-    for p in plain["paths"]:
-        for n in p["nodes"]:
-            start[n], end[n] = 0.0, 2 * math.pi * (k - 1) / k
-    return Planner(tray, dataclasses.replace(dmg5, arc_start=start, arc_end=end))
+    return free_arc_planner(dmg5, COM, MASS)
 
 
 def _runs(samples) -> list[tuple[int, int, float]]:
