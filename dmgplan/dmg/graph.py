@@ -282,7 +282,8 @@ class DMG:
     def edge_index(self, u: int, v: int) -> int:
         """Row of edge ``(u, v)`` in :attr:`edges` (either order); KeyError if absent."""
         if self._edge_index is None:
-            object.__setattr__(self, "_edge_index", {(int(a), int(b)): i for i, (a, b) in enumerate(self.edges)})
+            e = self.edges
+            object.__setattr__(self, "_edge_index", dict(zip(zip(e[:, 0].tolist(), e[:, 1].tolist()), range(len(e)))))
         a, b = (u, v) if u < v else (v, u)
         return self._edge_index[(int(a), int(b))]
 

@@ -8,6 +8,8 @@ the samples, checked with python-fcl after a vectorised bounding-box broadphase.
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import fcl
 import numpy as np
 
@@ -36,39 +38,70 @@ class SlideSamples:
         self.geom = GripperGeometry(gripper, k)
         self.slide_step = float(slide_step or res.slide_step)
         self.angles = edge_angles(dmg, k)
+        self._dmg = dmg
+        self._transforms: dict[int, fcl.Transform] = {}  # built on first use, reused across obstacles
+
+    @cached_property
+    def _index(self) -> dict[str, np.ndarray]:
+        """Which edge each sample belongs to and where along it (cheap; the poses come on demand)."""
+        dmg = self._dmg
         u, v = dmg.edges[:, 0], dmg.edges[:, 1]
         d = np.linalg.norm(dmg.positions[v] - dmg.positions[u], axis=1)
         n = np.maximum(np.ceil(d / self.slide_step - 1e-9).astype(int), 1) + 1  # samples incl. both ends
-        self.edge = np.repeat(np.arange(dmg.n_edges), n)
-        self.first = np.cumsum(n) - n  # index of each edge's first sample, shape (E,)
-        self.count = n
-        first = np.repeat(self.first, n)
-        s = (np.arange(len(self.edge)) - first) / np.repeat(n - 1, n) if len(n) else np.zeros(0)
-        self.s = s
-        self.points, self.normals, self.widths = dmg.edge_samples(self.edge, s)
-        self.thetas = self.angles[self.edge]
-        self.rotations = gripper_rotation(self.normals, self.thetas)  # (S, 3, 3)
-        self.box_lo, self.box_hi = self._box_bounds()
-        self._transforms: dict[int, fcl.Transform] = {}  # built on first use, reused across obstacles
-        self.all_lo = self.box_lo.min(axis=1)
-        self.all_hi = self.box_hi.max(axis=1)
+        edge = np.repeat(np.arange(dmg.n_edges), n)
+        first = np.cumsum(n) - n  # index of each edge's first sample, shape (E,)
+        s = (np.arange(len(edge)) - np.repeat(first, n)) / np.repeat(n - 1, n) if len(n) else np.zeros(0)
+        S, nb = len(edge), len(self.geom.gripper.boxes)
+        return {"edge": edge, "first": first, "count": n, "s": s, "thetas": self.angles[edge],
+                "points": np.empty((S, 3)), "normals": np.empty((S, 3)), "widths": np.empty(S),
+                "rotations": np.empty((S, 3, 3)), "box_lo": np.empty((S, nb, 3)), "box_hi": np.empty((S, nb, 3)),
+                "all_lo": np.empty((S, 3)), "all_hi": np.empty((S, 3)), "done": np.zeros(S, dtype=bool)}
 
-    def _box_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+    def _ensure(self, idx=None) -> dict[str, np.ndarray]:
+        """The pose arrays with the samples ``idx`` (all when None) computed: each sample's values
+        depend on it alone, so samples computed now or with others are the same to the bit."""
+        a = self._index
+        need = np.flatnonzero(~a["done"]) if idx is None else np.unique(idx[~a["done"][idx]])
+        if len(need):
+            pts, nrm, wid = self._dmg.edge_samples(a["edge"][need], a["s"][need])
+            R = gripper_rotation(nrm, a["thetas"][need])  # (k, 3, 3)
+            lo, hi = self._box_bounds(pts, R, wid)
+            a["points"][need], a["normals"][need], a["widths"][need], a["rotations"][need] = pts, nrm, wid, R
+            a["box_lo"][need], a["box_hi"][need] = lo, hi
+            a["all_lo"][need], a["all_hi"][need] = lo.min(axis=1), hi.max(axis=1)
+            a["done"][need] = True
+        return a
+
+    edge = property(lambda self: self._index["edge"], doc="Edge of each sample, shape (S,).")
+    first = property(lambda self: self._index["first"], doc="Index of each edge's first sample, shape (E,).")
+    count = property(lambda self: self._index["count"], doc="Samples of each edge (both ends included), shape (E,).")
+    s = property(lambda self: self._index["s"], doc="Position of each sample along its edge, 0..1, shape (S,).")
+    thetas = property(lambda self: self._index["thetas"], doc="Gripper angle of each sample (rad), shape (S,).")
+    points = property(lambda self: self._ensure()["points"], doc="Contact of each sample (m), shape (S, 3).")
+    normals = property(lambda self: self._ensure()["normals"], doc="Outward normal of each sample, shape (S, 3).")
+    widths = property(lambda self: self._ensure()["widths"], doc="Pinch width of each sample (m), shape (S,).")
+    rotations = property(lambda self: self._ensure()["rotations"], doc="Gripper rotation of each sample, (S, 3, 3).")
+    box_lo = property(lambda self: self._ensure()["box_lo"], doc="Lower corner of each box at each sample (m), (S, B, 3).")
+    box_hi = property(lambda self: self._ensure()["box_hi"], doc="Upper corner of each box at each sample (m), (S, B, 3).")
+    all_lo = property(lambda self: self._ensure()["all_lo"], doc="Lower corner of the whole gripper per sample (m), (S, 3).")
+    all_hi = property(lambda self: self._ensure()["all_hi"], doc="Upper corner of the whole gripper per sample (m), (S, 3).")
+
+    def _box_bounds(self, points, rotations, widths) -> tuple[np.ndarray, np.ndarray]:
         """World bounds of each gripper box at each sample, shapes (S, B, 3) (m).
 
         A box with centre c and half extents h (gripper frame) has world centre ``p + R c`` and
         world half extents ``|R| h`` (entry-wise absolute value of R).
         """
-        S = len(self.points)
+        S = len(points)
         nb = len(self.geom.gripper.boxes)
         lo = np.empty((S, nb, 3))
         hi = np.empty((S, nb, 3))
-        absR = np.abs(self.rotations)
-        wkey = np.round(self.widths, 6)
+        absR = np.abs(rotations)
+        wkey = np.round(widths, 6)
         for w in np.unique(wkey):
             sel = np.flatnonzero(wkey == w)
             for b, (_, c, size) in enumerate(self.geom.gripper.boxes_at(w)):
-                centre = self.points[sel] + self.rotations[sel] @ c
+                centre = points[sel] + rotations[sel] @ c
                 half = absR[sel] @ (size / 2)
                 lo[sel, b] = centre - half
                 hi[sel, b] = centre + half
@@ -81,16 +114,17 @@ class SlideSamples:
         which obstacle parts they overlap, bool (C, M).
         """
         if edges is None:
-            idx = np.arange(len(self.points))
+            a = self._ensure()
+            idx = np.arange(len(a["edge"]))
+            near = np.all(a["all_lo"] <= obstacle.hi, axis=1) & np.all(a["all_hi"] >= obstacle.lo, axis=1)
         else:
             e = np.asarray(edges, dtype=int)
-            idx = np.repeat(self.first[e], self.count[e]) + (np.arange(self.count[e].sum()) - np.repeat(np.cumsum(self.count[e]) - self.count[e], self.count[e]))
-        if edges is None:
-            near = np.all(self.all_lo <= obstacle.hi, axis=1) & np.all(self.all_hi >= obstacle.lo, axis=1)
-        else:
-            near = np.all(self.all_lo[idx] <= obstacle.hi, axis=1) & np.all(self.all_hi[idx] >= obstacle.lo, axis=1)
+            cnt = self.count[e]
+            idx = np.repeat(self.first[e], cnt) + (np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt))
+            a = self._ensure(idx)
+            near = np.all(a["all_lo"][idx] <= obstacle.hi, axis=1) & np.all(a["all_hi"][idx] >= obstacle.lo, axis=1)
         idx = idx[near]
-        lo, hi = self.box_lo[idx][:, :, None, :], self.box_hi[idx][:, :, None, :]
+        lo, hi = a["box_lo"][idx][:, :, None, :], a["box_hi"][idx][:, :, None, :]
         ov = np.all(lo <= obstacle.part_hi[None, None], axis=3) & np.all(hi >= obstacle.part_lo[None, None], axis=3)
         parts = ov.any(axis=1)  # (C, M)
         keep = parts.any(axis=1)
@@ -114,13 +148,15 @@ class SlideSamples:
         objs = obstacle.objs
         single = parts.shape[1] == 1
         tfs = self._transforms
+        a = self._index  # the candidates' poses are computed (candidates)
+        rot, pts, wid = a["rotations"], a["points"], a["widths"]
         for i, e, pm in zip(cand.tolist(), self.edge[cand].tolist(), parts.tolist()):
             if e == done:
                 continue
             tf = tfs.get(i)
             if tf is None:
-                tf = tfs[i] = fcl.Transform(self.rotations[i], self.points[i])
-            o = self.geom.free_object(self.widths[i])
+                tf = tfs[i] = fcl.Transform(rot[i], pts[i])
+            o = self.geom.free_object(wid[i])
             o.setTransform(tf)
             for j in ((0,) if single else (j for j, on in enumerate(pm) if on)):
                 if fcl.collide(o, objs[j], req, res):
