@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from dmgplan.core.imports import import_whole
 from dmgplan.errors import MeshError
 from dmgplan.geometry import triangles as tri_ops
 from dmgplan.model import prepared
@@ -93,7 +94,7 @@ class TrayMesh:
     def mesh(self) -> trimesh.Trimesh:
         """The mesh as a :class:`trimesh.Trimesh` (built on first use: importing trimesh is costly)."""
         if "trimesh" not in self.derived:
-            import trimesh
+            trimesh = import_whole("trimesh")
 
             self.derived["trimesh"] = trimesh.Trimesh(vertices=self.vertices, faces=self.faces, process=False)
         return self.derived["trimesh"]
@@ -135,8 +136,10 @@ class TrayMesh:
 
     @property
     def face_adjacency(self) -> np.ndarray:
-        """Pairs of faces sharing a (manifold) edge, shape (A, 2)."""
-        return self._cached("face_adjacency", lambda: tri_ops.face_adjacency(self.faces))
+        """Pairs of faces sharing a (manifold) edge, shape (A, 2) (kept with the prepared mesh: a
+        100,000-triangle mesh takes a third of a second to pair its edges)."""
+        return self._cached("face_adjacency", lambda: self._stored("face_adjacency",
+                                                                    lambda: tri_ops.face_adjacency(self.faces)))
 
     @property
     def face_adjacency_angles(self) -> np.ndarray:

@@ -36,14 +36,14 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from dmgplan.balance.angles import ranked_angles
 from dmgplan.balance.cost import pair_cost_matrix, penalty
-from dmgplan.balance.tiebreak import TieSlack, _sliding, pair_error_matrices
+from dmgplan.balance.tiebreak import TieSlack, pair_error_matrices, straight_sliding
 from dmgplan.errors import InfeasibleError
 from dmgplan.geometry.frames import gripper_rotation
 from dmgplan.planning.result import Plan
@@ -169,7 +169,7 @@ def _candidate_pairs(prob, optimum: tuple[int, int], slack: TieSlack, cov=None) 
     J = _pair_costs(prob, cov)(P1, P2)
     j_star = float(_pair_costs(prob, cov)(gp[[o1]], gp[[o2]])[0, 0])
     ii, jj = np.divmod(np.flatnonzero(inside), len(c2))
-    s = _sliding(P1[ii], P2[jj], gp[prob.start[1]], gp[prob.start[2]])
+    s = straight_sliding(P1[ii], P2[jj], gp[prob.start[1]], gp[prob.start[2]])
     order = np.lexsort((t[ii, jj], s))
     within = [(int(c1[ii[k]]), int(c2[jj[k]]), float(J[ii[k], jj[k]])) for k in order]
     oi, oj = np.nonzero(np.isfinite(J) & ~inside)
@@ -178,25 +178,87 @@ def _candidate_pairs(prob, optimum: tuple[int, int], slack: TieSlack, cov=None) 
     return within, beyond, j_star
 
 
-def _plan_pair(planner, com, mass, pair, note: str, angles: Mapping[int, float]):
-    """The planner's plan with ``pair`` as its targets and ``angles`` at the target nodes (its own
-    solver result still reported; the planner is not changed)."""
-    return planner.plan(com, mass, targets=(int(pair[0]), int(pair[1])), target_angles=angles, choice_note=note)
+def _margin(res) -> float | None:
+    """The smallest joint-limit margin (rad) of a joints result, None without one."""
+    return None if res is None else float(res.stats["joint_margin"]["value"])
 
 
-def _try(planner, com, mass, pair, note, angles, spec, jopt, robot):
-    from dmgplan.errors import DmgplanError
+class DirectionRank:
+    """The planner's ``motion_rank`` hook (:meth:`~dmgplan.planning.planner.Planner.plan`): each
+    rotation-direction variant of a motion scored by the joint-limit margin (rad) of its whole motion
+    (:func:`dmgplan.robot.joints.plan_joints`), None when the arms do not reach it; every variant's
+    joints are kept, so that the chosen plan's are not solved again."""
 
-    try:
-        plan = _plan_pair(planner, com, mass, pair, note, angles)
-        res = plan_joints(plan, spec, jopt, robot=robot)
-    except DmgplanError as exc:
-        return None, None, str(exc)
-    return plan, res, None
+    def __init__(self, spec: RobotSpec, jopt: JointsOptions, robot):
+        self.spec, self.jopt, self.robot = spec, jopt, robot
+        self.seen: list[tuple[Plan, Any, str | None, tuple]] = []
+
+    def __call__(self, plan: Plan, turns: tuple) -> float | None:
+        from dmgplan.errors import DmgplanError
+
+        try:
+            res, err = plan_joints(plan, self.spec, self.jopt, robot=self.robot), None
+        except DmgplanError as exc:
+            res, err = None, str(exc)
+        self.seen.append((plan, res, err, turns))
+        return None if res is None else float(res.stats["joint_margin"]["value"])
+
+    def result(self, plan: Plan):
+        """``(joints result or None, error or None)`` of the variant ``plan`` is."""
+        for p, res, err, _turns in self.seen:
+            if p.document is plan.document:
+                return res, err
+        return None, "the planner returned a motion that was not ranked"
+
+    def block(self, plan: Plan) -> dict[str, Any]:
+        """``robot.rotations``: the chosen variant's turns at nodes free at every angle (which way each
+        goes), how many variants were swept clear and reached, and the margin gained over the
+        planner's own directions (the first variant)."""
+        chosen = next(r for r in self.seen if r[0].document is plan.document)
+        own = self.seen[0][1]
+        gain = None if own is None or chosen[1] is None else _margin(chosen[1]) - _margin(own)
+        return {"rule": "largest joint-limit margin among the collision-free rotation directions at nodes free at "
+                        "every angle (the planner's own first)",
+                "free_turns": [t.to_dict() for t in chosen[3] if t.free],
+                "variants": len(self.seen), "variants_reached": sum(r[1] is not None for r in self.seen),
+                "planner_directions": {"reachable": own is not None, "joint_margin": _margin(own)},
+                "margin_gain_rad": gain}
+
+
+@dataclass(frozen=True)
+class _Call:
+    """One :func:`reachable_plan` call: the planner, the COM (m), objects' mass (kg) and COM covariance
+    (m^2, or None for the planner's), the robot and its joints options."""
+
+    planner: Any
+    com: Any
+    mass: float | None
+    cov: Any
+    spec: RobotSpec
+    jopt: JointsOptions
+    robot: tuple
+
+    def plan(self, **kw) -> Plan:
+        return self.planner.plan(self.com, self.mass, com_cov=self.cov, **kw)
+
+    def try_pair(self, pair, note: str, angles: Mapping[int, float]):
+        """The plan with ``pair`` as its targets and ``angles`` at the target nodes, its rotation
+        directions ranked by :class:`DirectionRank`: ``(plan, joints, rank, None)`` or
+        ``(None, None, None, error)``."""
+        from dmgplan.errors import DmgplanError
+
+        rank = DirectionRank(self.spec, self.jopt, self.robot)
+        try:
+            plan = self.plan(targets=(int(pair[0]), int(pair[1])), target_angles=angles, choice_note=note,
+                             motion_rank=rank)
+        except DmgplanError as exc:
+            return None, None, None, str(exc)
+        res, err = rank.result(plan)
+        return (plan, res, rank, None) if res is not None else (None, None, None, err)
 
 
 def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: JointsOptions | None = None,
-                   options: ReachOptions | None = None) -> Plan:
+                   options: ReachOptions | None = None, com_cov=None) -> Plan:
     """A plan whose whole motion the robot reaches, chosen as in the module docstring.
 
     Parameters
@@ -211,6 +273,8 @@ def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: Jo
     joints : JointsOptions, optional
         The tray pose (default the robot's), the acceleration limit, the IK settings.
     options : ReachOptions, optional
+    com_cov : array_like, optional
+        As :meth:`Planner.plan`'s: the COM covariance (m^2) to be robust to instead of the options'.
 
     Returns
     -------
@@ -228,8 +292,10 @@ def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: Jo
     opt = options or ReachOptions()
     pose = jopt.tray_pose if jopt.tray_pose is not None else (DEFAULT_TRAY_POSE if spec.urdf is None else (0, 0, 0, 0, 0, 0, 1))
     jopt = JointsOptions(tray_pose=tuple(pose), accel_limit=jopt.accel_limit, ik=jopt.ik)
-    base_plan = planner.plan(com, mass)
+    cov = planner.options.com_cov if com_cov is None else com_cov
+    base_plan = planner.plan(com, mass, com_cov=cov)
     robot = load_robot(spec, base_plan)
+    call = _Call(planner, com, mass, cov, spec, jopt, robot)
     base_res, base_err = None, None
     try:
         base_res = plan_joints(base_plan, spec, jopt, robot=robot)
@@ -242,23 +308,23 @@ def reachable_plan(planner, com, mass, spec: RobotSpec | None = None, joints: Jo
     reach = {g: NodeReach(planner, robot[0], g, T_bt, opt.angles) for g in (1, 2)}
     slack = planner.options.tie_tol if planner.options.tie_tol is not None else TieSlack()
     res_opt = base_plan["solver"]["result"]
-    within, beyond, j_star = _candidate_pairs(prob, (res_opt["node1"], res_opt["node2"]), slack,
-                                              planner.options.com_cov)
+    within, beyond, j_star = _candidate_pairs(prob, (res_opt["node1"], res_opt["node2"]), slack, cov)
     counts = (len(within), len(beyond))
     within = _reachable(within, reach, opt.max_pairs, opt.scan)
-    best = _best_within(planner, com, mass, within, _angles(reach), spec, jopt, robot)
+    best = _best_within(call, within, _angles(reach))
     how = "largest joint-limit margin among reachable pairs within the tie-break slack"
     if best[0] is None:
         beyond = _reachable(beyond, reach, opt.widen, opt.scan)
-        best = _first_beyond(planner, com, mass, beyond, _angles(reach), spec, jopt, robot, best[2])
+        best = _first_beyond(call, beyond, _angles(reach), best[3])
         how = "best-balanced reachable pair (none within the tie-break slack is reachable)"
-    plan, res, err = best
+    plan, res, rank, err = best
     if plan is None:
         n_ok = [sum(v is not None for v in reach[g].known.values()) for g in (1, 2)]
         raise InfeasibleError(f"no target pair in the regions has a motion the robot reaches at this tray pose "
                               f"({n_ok[0]} + {n_ok[1]} of the target nodes tried are reachable): {err or base_err}")
     block = _robot_block(plan, res, prob, j_star, how, base_res, base_err, counts)
     block["choice"]["slack"] = slack.to_dict()
+    block["rotations"] = rank.block(plan)
     # the whole search's time, not the last plan's alone
     return plan.with_blocks(robot=block, compute_time_s=time.perf_counter() - t_start)
 
@@ -287,27 +353,26 @@ def _angles(reach) -> dict[int, float]:
     return {n: v[0] for g in (1, 2) for n, v in reach[g].known.items() if v is not None}
 
 
-def _best_within(planner, com, mass, pairs, angles, spec, jopt, robot):
-    best = (None, None, None)
+def _best_within(call: _Call, pairs, angles):
+    best = (None, None, None, None)
     last = None
     for n1, n2, _J in pairs:
-        plan, res, err = _try(planner, com, mass, (n1, n2), "reachable pair of largest joint-limit margin", angles,
-                              spec, jopt, robot)
-        if plan is None:
-            last = err
+        got = call.try_pair((n1, n2), "reachable pair of largest joint-limit margin", angles)
+        if got[0] is None:
+            last = got[3]
             continue
-        if best[1] is None or res.stats["joint_margin"]["value"] > best[1].stats["joint_margin"]["value"]:
-            best = (plan, res, None)
-    return best if best[0] is not None else (None, None, last)
+        if best[1] is None or got[1].stats["joint_margin"]["value"] > best[1].stats["joint_margin"]["value"]:
+            best = got
+    return best if best[0] is not None else (None, None, None, last)
 
 
-def _first_beyond(planner, com, mass, pairs, angles, spec, jopt, robot, last):
+def _first_beyond(call: _Call, pairs, angles, last):
     for n1, n2, _J in pairs:
-        plan, res, err = _try(planner, com, mass, (n1, n2), "best-balanced reachable pair", angles, spec, jopt, robot)
-        if plan is not None:
-            return plan, res, None
-        last = err
-    return None, None, last
+        got = call.try_pair((n1, n2), "best-balanced reachable pair", angles)
+        if got[0] is not None:
+            return got
+        last = got[3]
+    return None, None, None, last
 
 
 def _robot_block(plan, res, prob, j_star, how, base_res, base_err, counts) -> dict[str, Any]:
@@ -329,3 +394,43 @@ def _robot_block(plan, res, prob, j_star, how, base_res, base_err, counts) -> di
                          "joint_margin": None if base_res is None else base_res.stats["joint_margin"]["value"],
                          **({} if base_err is None else {"blocker": base_err})},
     }
+
+
+@dataclass(frozen=True)
+class ReachPlanner:
+    """A :class:`~dmgplan.planning.planner.Planner` whose plans are :func:`reachable_plan`'s.
+
+    It plans as the planner does where a planner is expected -- ``plan(com, mass, com_cov)`` and
+    :meth:`plan_from_estimate` -- so that every row of a batch (:mod:`dmgplan.planning.batch`, also
+    in worker processes and on a Dask cluster: it pickles as its parts) and a COM estimated from a
+    force-torque log get the plan ``reachable_plan`` gives that one COM.
+
+    Attributes
+    ----------
+    planner : dmgplan.planning.planner.Planner
+    spec : RobotSpec
+    joints : JointsOptions
+    reach : ReachOptions
+    """
+
+    planner: Any
+    spec: RobotSpec = field(default_factory=RobotSpec)
+    joints: JointsOptions = field(default_factory=JointsOptions)
+    reach: ReachOptions = field(default_factory=ReachOptions)
+
+    @property
+    def options(self):
+        """The planner's :class:`~dmgplan.planning.options.PlanOptions`."""
+        return self.planner.options
+
+    def plan(self, com=None, mass: float | None = None, com_cov=None) -> Plan:
+        """:func:`reachable_plan` for one COM (m) and objects' mass (kg), as :meth:`Planner.plan`."""
+        return reachable_plan(self.planner, com, mass, self.spec, self.joints, self.reach, com_cov=com_cov)
+
+    def plan_from_estimate(self, estimate, source: str, mass: float | None = None, robust: bool = True) -> Plan:
+        """:meth:`Planner.plan_from_estimate <dmgplan.planning.planner.Planner.plan_from_estimate>` with
+        this planner's plans: the estimate's COM, its covariance (unless ``robust`` is False or the
+        options give one) and mass, and the ``estimate`` block."""
+        from dmgplan.planning.planner import Planner
+
+        return Planner.plan_from_estimate(self, estimate, source, mass, robust)
