@@ -146,7 +146,13 @@ _KEYS: dict[str, str] = {}
 """Memo of an object key's JSON text with its colon (``"key":``)."""
 
 
-def _float_text(x: float) -> str:
+def float_text(x: float) -> str:
+    """JSON text of the float ``x`` as every writer here prints it: ``repr`` of ``x`` rounded to
+    :data:`FLOAT_DIGITS` significant digits (``-0.0`` as ``0.0``); NaN/inf raise ValueError.
+
+    The one float formatter of dmgplan's JSON (memoised): :func:`dumps`, :func:`dumps_compact`
+    and the writers that assemble documents from arrays (:func:`float_texts`) print the same text.
+    """
     t = _TEXT.get(x)
     if t is None:
         t = repr(_round(x))
@@ -154,6 +160,28 @@ def _float_text(x: float) -> str:
             _TEXT.clear()
         _TEXT[x] = t
     return t
+
+
+_float_text = float_text
+
+
+def float_texts(a) -> list[str]:
+    """:func:`float_text` of every value of the array ``a`` (any shape, flattened in C order).
+
+    Each distinct value is formatted once (``np.unique``), so a large array of repeated
+    coordinates costs about one formatting per distinct value. NaN/inf raise ValueError.
+    """
+    a = np.asarray(a, dtype=float).ravel()
+    if not a.size:
+        return []
+    values, inverse = np.unique(a, return_inverse=True)
+    text = np.array([float_text(x) for x in values.tolist()], dtype=object)
+    return text[inverse.ravel()].tolist()
+
+
+def string_text(s: str) -> str:
+    """JSON text of the string ``s`` (ASCII, escaped), as :func:`json.dumps` writes it."""
+    return _encode_str(s)
 
 
 def _key_text(k: str) -> str:

@@ -4,20 +4,19 @@
 ``dumps_compact(dmg_to_dict(dmg))`` (:func:`dmgplan.core.jsonio.dumps_compact`,
 :func:`dmgplan.dmg.serial.dmg_to_dict`): keys sorted, floats rounded to
 :data:`~dmgplan.core.jsonio.FLOAT_DIGITS` significant digits, an edge on one line when it fits in
-the layout's width, a node (its arcs are an array of arrays) one line per key. It skips the document's per-value Python objects: each distinct
-float of an array is rounded and printed once (``np.unique``) and the lines are assembled from
-those strings, so writing a 2 mm DMG (7,548 nodes, 28,860 edges) takes a few tens of ms instead of
-about a second. The small parts (tray, resolution, gripper, build, components) go through
-:func:`~dmgplan.core.jsonio.dumps_compact` itself.
+the layout's width, a node (its arcs are an array of arrays) one line per key. It skips the
+document's per-value Python objects: each distinct float of an array is printed once by the
+formatter of every JSON writer of dmgplan (:func:`~dmgplan.core.jsonio.float_texts`) and the
+lines are assembled from those strings, so writing a 2 mm DMG (7,548 nodes, 28,860 edges) takes a
+few tens of ms instead of about a second. The small parts (tray, resolution, gripper, build,
+components) go through :func:`~dmgplan.core.jsonio.dumps_compact` itself.
 """
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 
-from dmgplan.core.jsonio import FLOAT_DIGITS, dumps_compact
+from dmgplan.core.jsonio import dumps_compact, float_texts, string_text
 from dmgplan.dmg.serial import dmg_head, dmg_to_dict
 
 WIDTH = 160
@@ -61,16 +60,6 @@ def _block(records: list[str]) -> str:
     return "[\n" + ",\n".join(pad + r for r in records) + "\n" + " " * (_LEVEL - 1) + "]"
 
 
-def _strings(a) -> list[str]:
-    """JSON text of each float of ``a`` (any shape, flattened), rounded as the JSON writer rounds."""
-    a = np.asarray(a, dtype=float).ravel()
-    if not a.size:
-        return []
-    values, inverse = np.unique(a, return_inverse=True)
-    text = np.array([repr(0.0 if x == 0.0 else float(f"{x:.{FLOAT_DIGITS}g}")) for x in values.tolist()], dtype=object)
-    return text[inverse.ravel()].tolist()
-
-
 def _record(pairs: list[tuple[str, str]]) -> str:
     """One record (sorted keys, values already as JSON text) one key a line, as the layout writes a
     record that is not flat or does not fit on one line."""
@@ -81,8 +70,8 @@ def _record(pairs: list[tuple[str, str]]) -> str:
 def _node_lines(dmg) -> list[str]:
     """The node records (keys: arcs, component, id, label, normal, point, position, width), one key a
     line: the arcs are an array of arrays, so a node is never written on one line."""
-    pos, nrm = _strings(dmg.positions), _strings(dmg.normals)
-    wid, a0, a1 = _strings(dmg.widths), _strings(dmg.arc_start), _strings(dmg.arc_end)
+    pos, nrm = float_texts(dmg.positions), float_texts(dmg.normals)
+    wid, a0, a1 = float_texts(dmg.widths), float_texts(dmg.arc_start), float_texts(dmg.arc_end)
     comp = np.asarray(dmg.component).tolist()
     point = np.asarray(dmg.point).tolist()
     labels = dmg.labels
@@ -90,7 +79,7 @@ def _node_lines(dmg) -> list[str]:
     for i in range(dmg.n_nodes):
         pairs = [("arcs", f"[[{a0[i]}, {a1[i]}]]"), ("component", str(int(comp[i]))), ("id", str(i))]
         if labels is not None:
-            pairs.append(("label", json.dumps(labels[i])))
+            pairs.append(("label", string_text(labels[i])))
         j = 3 * i
         pairs += [("normal", f"[{nrm[j]}, {nrm[j + 1]}, {nrm[j + 2]}]"), ("point", str(int(point[i]))),
                   ("position", f"[{pos[j]}, {pos[j + 1]}, {pos[j + 2]}]"), ("width", wid[i])]
@@ -103,13 +92,13 @@ def _edge_lines(dmg) -> list[str]:
     u, v), each on one line when it fits in :data:`WIDTH` at :data:`_LEVEL`."""
     ang = np.asarray(dmg.edge_angles, dtype=float)
     has_angle = np.isfinite(ang).tolist()
-    angles = _strings(np.where(np.isfinite(ang), ang, 0.0))
+    angles = float_texts(np.where(np.isfinite(ang), ang, 0.0))
     costs = np.asarray(dmg.base_costs, dtype=float)
     finite = np.isfinite(costs)
-    cost = np.array(_strings(np.where(finite, costs, 0.0)), dtype=object)
+    cost = np.array(float_texts(np.where(finite, costs, 0.0)), dtype=object)
     cost[~finite] = '"inf"'
     cost = cost.tolist()
-    length = _strings(dmg.lengths)
+    length = float_texts(dmg.lengths)
     uv = np.asarray(dmg.edges).reshape(-1, 2).tolist()
     fits = WIDTH - _LEVEL
     out = []

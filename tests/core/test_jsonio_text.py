@@ -81,3 +81,28 @@ def test_a_plan_line_is_byte_identical():
     plan = Planner(tray, dmg).plan([0.05, 0.02], 0.25).with_blocks(row=1, id="c0")
     for zero_times in (False, True):
         assert jsonio.dumps(plan, deterministic=zero_times) == _reference(plan, zero_times)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(floats, max_size=30), st.integers(1, 3))
+def test_float_texts_are_the_texts_json_dumps_writes(values, repeat):
+    """The formatter shared by the one-pass encoder and the DMG writer (``float_texts``): each value's
+    text is what ``json.dumps`` prints for it rounded to 12 significant digits (-0.0 as 0.0),
+    repeated values included, in order and for any shape."""
+    a = np.array(values * repeat, dtype=float)
+    want = [json.dumps(0.0 if x == 0.0 else float(f"{x:.12g}")) for x in a.tolist()]
+    assert jsonio.float_texts(a) == want
+    assert jsonio.float_texts(a.reshape(repeat, -1) if a.size else a) == want
+    assert [jsonio.float_text(x) for x in a.tolist()] == want
+    assert jsonio.dumps(a.tolist()) == "[" + ",".join(want) + "]"
+
+
+def test_float_texts_refuse_non_finite_values():
+    for bad in (float("nan"), float("inf"), -float("inf")):
+        with pytest.raises(ValueError):
+            jsonio.float_texts(np.array([1.0, bad]))
+
+
+@given(st.text(max_size=12))
+def test_string_text_is_json_dumps_of_the_string(s):
+    assert jsonio.string_text(s) == json.dumps(s)
