@@ -151,6 +151,9 @@ def pair_cost_matrix(P1: np.ndarray, P2: np.ndarray, p_com: np.ndarray, weights:
     P2 = np.asarray(P2, dtype=float)
     nn, penalty = _static_terms(P1, P2, weights)
     g = pair_geometry(P1, P2, p_com, f_dir, pr2=nn)
+    keep = KEEP_MIN_PAIRS <= nn.size <= KEEP_MAX_PAIRS
+    if keep:
+        _keep_geometry(P1, P2, p_com, f_dir, g)
     J = None
     with np.errstate(invalid="ignore"):
         # in place (out=), the same operations as J = penalty + alpha (2 r1' - 1)^2 + beta |r_a|^2
@@ -163,12 +166,50 @@ def pair_cost_matrix(P1: np.ndarray, P2: np.ndarray, p_com: np.ndarray, weights:
         if J is None:
             J = penalty.copy()
         if weights.beta:
-            t = g.ra2 if g.ra2_perp is None else g.ra2_perp  # g is this function's own: reused
-            np.multiply(weights.beta, t, out=t)
-            J += t
+            t = g.ra2 if g.ra2_perp is None else g.ra2_perp  # g is this function's own: reused unless kept
+            J += np.multiply(weights.beta, t, out=None if keep else t)
     np.copyto(J, np.inf, where=_degenerate(nn))  # as J[mask] = inf, without the index arrays
     np.copyto(J, np.inf, where=np.isnan(J))
     return J
+
+
+KEEP_MIN_PAIRS = 1 << 10
+"""Smallest matrix whose geometry :func:`pair_cost_matrix` keeps for :func:`kept_geometry` (a single
+pair's cost, as the tie-break asks for, leaves the grid's in place)."""
+
+KEEP_MAX_PAIRS = 1 << 18
+"""Largest matrix whose geometry is kept (two float arrays of 2 MB each)."""
+
+_KEPT: list = []
+"""The last kept geometry: [(key, r1p, torque distance^2, |p_r|^2)]."""
+
+
+def _geometry_key(P1: np.ndarray, P2: np.ndarray, p_com, f_dir) -> tuple:
+    u = None if f_dir is None else unit_direction(f_dir).tobytes()
+    return P1.shape, P1.tobytes(), P2.shape, P2.tobytes(), np.asarray(p_com, dtype=float).tobytes(), u
+
+
+def _keep_geometry(P1, P2, p_com, f_dir, g) -> None:
+    t = g.ra2 if g.ra2_perp is None else g.ra2_perp
+    _KEPT[:] = [(_geometry_key(P1, P2, p_com, f_dir), g.r1p, t, g.pr2)]
+
+
+def kept_geometry(P1: np.ndarray, P2: np.ndarray, p_com, f_dir) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """``r1'``, ``|r_a x f_hat|^2`` (``|r_a|^2`` without ``f_dir``) and ``|p_r|^2`` of every pair, shapes
+    (n1, n2), as the last :func:`pair_cost_matrix` call computed them (the same bits) when it was
+    on exactly these points, COM and force direction; else None.
+
+    The grid solver evaluates a small problem's pairs whole; the tie-break of the same COM then reads
+    its errors from these instead of computing them again. The arrays are read-only.
+    """
+    if not _KEPT:
+        return None
+    key, r1p, t, nn = _KEPT[0]
+    if key != _geometry_key(np.asarray(P1, dtype=float), np.asarray(P2, dtype=float), p_com, f_dir):
+        return None
+    for a in (r1p, t):
+        a.setflags(write=False)
+    return r1p, t, nn
 
 
 _DEGENERATE: dict[int, tuple[np.ndarray, np.ndarray]] = {}

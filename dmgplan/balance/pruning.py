@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dmgplan.balance.cost import pair_chunks, pair_cost_matrix, pair_grid
+from dmgplan.balance.cost import kept_geometry, pair_chunks, pair_cost_matrix, pair_grid
 from dmgplan.balance.weights import BalanceWeights
 from dmgplan.geometry.vectors import row_products
 from dmgplan.mechanics.wrench import unit_direction
@@ -421,6 +421,25 @@ def pruned_grid(P1: np.ndarray, P2: np.ndarray, p_com, weights: BalanceWeights,
     return i, j, best[0], chunks
 
 
+def _within_kept(kept, W: float, t_max: float, f_max: float) -> tuple[np.ndarray, np.ndarray]:
+    """Flat indices (ascending) and torque errors of a whole chunk's pairs within the bounds, from the
+    grid's own ``r1'``, ``|r_a x f_hat|^2`` and ``|p_r|^2`` (:func:`dmgplan.balance.cost.kept_geometry`):
+    the pairs whose squared distance can pass (a relative 1e-6 above ``(t_max / W)^2``) get the
+    element-wise steps of :func:`pairs_within`'s evaluated pairs."""
+    r1p, perp, nn = (a.ravel() for a in kept)
+    thr = (t_max / W) ** 2 * (1 + 1e-6) + 1e-300 if W > 0 and math.isfinite(t_max) else math.inf
+    f = np.flatnonzero(~(perp > thr))
+    p, r, nk = perp.take(f), r1p.take(f), nn.take(f)
+    with np.errstate(invalid="ignore"):
+        t = W * np.sqrt(p)
+        fe = W * np.abs(2.0 * r - 1.0)
+    bad = ~(nk > 0) | np.isnan(t) | np.isnan(fe)
+    t = np.where(bad, np.inf, t)
+    fe = np.where(bad, np.inf, fe)
+    ok = (t <= t_max) & (fe <= f_max)
+    return f[ok], t[ok]
+
+
 def pairs_within(P1: np.ndarray, P2: np.ndarray, p_com, f_com, t_max: float, f_max: float,
                  weights: BalanceWeights) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The pairs whose torque error is at most ``t_max`` (N m) and force error at most ``f_max`` (N).
@@ -446,6 +465,12 @@ def pairs_within(P1: np.ndarray, P2: np.ndarray, p_com, f_com, t_max: float, f_m
     cols = blocks_of(P2, u)
     out_f, out_t = [], []
     for sl in pair_chunks(len(P1), n2):
+        kept = kept_geometry(P1[sl], P2, pc, f_com)
+        if kept is not None:  # the grid evaluated this chunk whole: its values, read where they may pass
+            f, t = _within_kept(kept, W, t_max, f_max)
+            out_f.append(f + sl.start * n2)
+            out_t.append(t)
+            continue
         rows = blocks_of(P1[sl], u)
         st = _static_bounds(rows, cols, weights)
         h = torque_lower_bound(pc, rows, cols)

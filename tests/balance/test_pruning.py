@@ -147,3 +147,27 @@ def test_the_bounds_skip_most_pairs(monkeypatch):
         c = np.array([rng.uniform(-0.1, 0.1), rng.uniform(-0.07, 0.07), 0.02])
         pruned_grid(P1, P2, c, BalanceWeights.preset("torque"), [0.0, 0.0, -9.8])
     assert sum(seen) < 0.25 * 5 * 300 * 300
+
+
+@pytest.mark.parametrize("slack", [(1e-3, 0.05), (0.0, 10.0), (math.inf, math.inf)])
+def test_pairs_within_after_the_whole_grid_reads_its_values_and_finds_the_same_pairs(slack):
+    """A grid evaluated whole (as the solver does for a small problem) keeps its geometry; the
+    tie-break's pairs of the same COM read it and are still exactly those of the full error matrices."""
+    from dmgplan.balance.cost import kept_geometry, pair_cost_matrix
+
+    rng = np.random.default_rng(13)
+    P1, P2 = _rim(rng, 240), _rim(rng, 230)
+    w = BalanceWeights.preset("torque")
+    for k in range(6):
+        c = np.array([rng.uniform(-0.12, 0.15), rng.uniform(-0.09, 0.09), rng.uniform(0.0, 0.05)])
+        f = np.array([0.0, 0.0, -9.80665 * (0.6 + k / 10)]) if k % 2 else rng.normal(size=3) * 5
+        J = pair_cost_matrix(P1, P2, c, w, f)
+        assert kept_geometry(P1, P2, c, f) is not None and kept_geometry(P1, P2, c + 1e-9, f) is None
+        T, F = pair_error_matrices(P1, P2, c, f)
+        np.testing.assert_array_equal(J, pair_cost_matrix(P1, P2, c, w, f))  # keeping changes no cost
+        t_max = float(np.min(T)) + slack[0]
+        f_max = float(np.min(F[np.isfinite(F)])) + slack[1]
+        ii, jj, tt = pairs_within(P1, P2, c, f, t_max, f_max, w)
+        want = np.flatnonzero(((T <= t_max) & (F <= f_max)).ravel())
+        assert np.array_equal(ii * len(P2) + jj, want)
+        assert np.array_equal(tt, T[ii, jj])
