@@ -143,8 +143,26 @@ def dmg_fields(d: dict[str, Any], source: str = "DMG") -> dict[str, Any]:
 
 
 def read_dmg_fields(path: str | Path) -> dict[str, Any]:
-    """:func:`dmg_fields` of a DMG JSON file."""
-    return dmg_fields(read_json(path), source=str(path))
+    """:func:`dmg_fields` of a DMG JSON file.
+
+    A file of more than :data:`dmgplan.dmg.parsed.MIN_BYTES` is parsed once: its checked arrays are
+    kept in the cache folder under the hash of its bytes (:mod:`dmgplan.dmg.parsed`) and read from
+    there the next time, the same values to the bit.
+    """
+    from dmgplan.dmg import parsed
+
+    try:
+        data = Path(path).read_bytes() if Path(path).is_file() else None
+    except OSError:
+        data = None
+    if data is None or len(data) < parsed.MIN_BYTES:
+        return dmg_fields(read_json(path), source=str(path))
+    key = parsed.file_key(data)
+    fields = parsed.load_fields(key)
+    if fields is None:
+        fields = dmg_fields(read_json(path), source=str(path))
+        parsed.store_fields(key, fields)
+    return fields
 
 
 def write_dmg(path: str | Path, doc: dict[str, Any]) -> Path:
