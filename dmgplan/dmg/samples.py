@@ -61,7 +61,12 @@ class SlideSamples:
         """The pose arrays with the samples ``idx`` (all when None) computed: each sample's values
         depend on it alone, so samples computed now or with others are the same to the bit."""
         a = self._index
-        need = np.flatnonzero(~a["done"]) if idx is None else np.unique(idx[~a["done"][idx]])
+        if idx is None:
+            need = np.flatnonzero(~a["done"])
+        else:  # the asked samples not yet computed, each once, ascending
+            ask = np.zeros(len(a["done"]), dtype=bool)
+            ask[idx] = True
+            need = np.flatnonzero(ask & ~a["done"])
         if len(need):
             pts, nrm, wid = self._dmg.edge_samples(a["edge"][need], a["s"][need])
             R = gripper_rotation(nrm, a["thetas"][need])  # (k, 3, 3)
@@ -98,7 +103,8 @@ class SlideSamples:
         hi = np.empty((S, nb, 3))
         absR = np.abs(rotations)
         wkey = np.round(widths, 6)
-        for w in np.unique(wkey):
+        srt = np.sort(wkey)
+        for w in srt[np.concatenate(([True], srt[1:] != srt[:-1]))] if len(srt) else srt:  # distinct widths, ascending
             sel = np.flatnonzero(wkey == w)
             for b, (_, c, size) in enumerate(self.geom.gripper.boxes_at(w)):
                 centre = points[sel] + rotations[sel] @ c
