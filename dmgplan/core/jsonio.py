@@ -155,11 +155,30 @@ def float_text(x: float) -> str:
     """
     t = _TEXT.get(x)
     if t is None:
-        t = repr(_round(x))
+        t = _format(x)
         if len(_TEXT) > 200_000:
             _TEXT.clear()
         _TEXT[x] = t
     return t
+
+
+def _format(x: float) -> str:
+    """``repr(_round(x))`` without the round trip through a float where the digits tell it.
+
+    ``s = f"{x:.12g}"`` has at most 12 significant digits, so the double nearest to it prints with
+    the same digits (any decimal of 15 digits or fewer is the shortest one of its double): ``repr``
+    writes ``s`` itself when it has a decimal point and no exponent, and ``s + ".0"`` for a whole
+    number below 10^12 (``.12g`` writes those without an exponent, as ``repr`` does below 10^16).
+    Exponents (``.12g`` and ``repr`` switch to them at other magnitudes) go through the float.
+    """
+    if x == 0.0:
+        return "0.0"
+    if not math.isfinite(x):
+        raise ValueError(f"non-finite float {x!r} cannot be written to JSON")
+    s = f"{x:.{FLOAT_DIGITS}g}"
+    if "e" in s:
+        return repr(float(s))
+    return s if "." in s else s + ".0"
 
 
 _float_text = float_text
@@ -221,24 +240,36 @@ def _text(obj: Any, zt: bool) -> str:
 
 
 def _dict_text(obj: dict, zt: bool) -> str:
-    """:func:`_text` of a plain dict (the timing rule of :func:`_clean_dict`)."""
-    if not obj:
-        return "{}"
+    """:func:`_text` of a plain dict (the timing rule of :func:`_clean_dict`).
+
+    Keys that are not all plain strings (found while sorting or writing) send the whole dict through
+    :func:`_clean_dict` and :func:`json.dumps`, as :func:`_clean` does.
+    """
+    try:
+        keys = sorted(obj)
+    except TypeError:
+        return _PLAIN(_clean_dict(obj, zt))
     parts = []
-    for k in sorted(obj) if all(type(k) is str for k in obj) else ():
+    append = parts.append
+    key_text = _KEYS.get
+    float_get = _TEXT.get
+    for k in keys:
+        if type(k) is not str:
+            return _PLAIN(_clean_dict(obj, zt))
         v = obj[k]
         t = type(v)
         if t is float:
-            r = "0.0" if zt and k.endswith("time_s") and _is_timing(k, v) else (
-                x if (x := _TEXT.get(v)) is not None else _float_text(v))
+            r = "0.0" if zt and k.endswith("time_s") and _is_timing(k, v) else (float_get(v) or float_text(v))
+        elif t is list:
+            r = _list_text(v, zt)
         elif t is str:
             r = _encode_str(v)
         elif t is int:
             r = "0.0" if zt and (k == "time_s" or k.endswith("_time_s")) else int.__repr__(v)
-        elif t is list or t is tuple:
-            r = _list_text(v, zt)
         elif t is dict:
             r = _dict_text(v, zt)
+        elif t is tuple:
+            r = _list_text(v, zt)
         elif v is None:
             r = "null"
         elif t is bool:
@@ -247,16 +278,14 @@ def _dict_text(obj: dict, zt: bool) -> str:
             r = "0.0"
         else:
             r = _text(v, zt)
-        parts.append(_key_text(k) + r)
-    if not parts:  # keys that are not all strings: cleaned (str keys) first, as _clean does
-        return _PLAIN(_clean_dict(obj, zt))
+        append((key_text(k) or _key_text(k)) + r)
     return "{" + ",".join(parts) + "}"
 
 
 def _list_text(obj, zt: bool) -> str:
     """:func:`_text` of a plain list or tuple."""
     get = _TEXT.get
-    return "[" + ",".join([(x if (x := get(v)) is not None else _float_text(v)) if type(v) is float else
+    return "[" + ",".join([(get(v) or float_text(v)) if type(v) is float else
                            _list_text(v, zt) if type(v) is list else
                            _dict_text(v, zt) if type(v) is dict else _text(v, zt) for v in obj]) + "]"
 

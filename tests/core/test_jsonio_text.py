@@ -106,3 +106,20 @@ def test_float_texts_refuse_non_finite_values():
 @given(st.text(max_size=12))
 def test_string_text_is_json_dumps_of_the_string(s):
     assert jsonio.string_text(s) == json.dumps(s)
+
+
+def test_float_text_over_every_magnitude_and_random_bit_patterns():
+    """The formatter writes the digits of ``.12g`` without the round trip through a float where it can;
+    the reference here always takes the round trip (``repr(float(f"{x:.12g}"))``), over every decimal
+    exponent, the switches between fixed and exponent notation, and random doubles (fixed seed)."""
+    import math
+    import random
+    import struct
+
+    rnd = random.Random(5)
+    xs = [1.0, 2.0, 1e11, 999999999999.0, 999999999999.5, 1e12, 123456789012.4, 1e15, 1e16, 1e17, 0.0001,
+          0.00001, 9.99999999999e-5, 0.000099999999999995, 5e-324, -0.0, 0.0, 1 / 3]
+    xs += [rnd.uniform(1, 10) * float(f"1e{e}") * rnd.choice((1, -1)) for e in range(-323, 308) for _ in range(20)]
+    xs += [struct.unpack("d", struct.pack("Q", rnd.getrandbits(64)))[0] for _ in range(20000)]
+    for x in (x for x in xs if math.isfinite(x)):
+        assert jsonio.float_text(x) == repr(0.0 if x == 0.0 else float(f"{x:.12g}")), x
