@@ -112,23 +112,29 @@ def goal_angle_options(planner, paths, starts: dict[int, int], objects) -> Itera
     mover's angles for a first-mover angle are ranked only when the options reach it (a batch
     row usually takes the first option).
     """
-    d = planner.dmg
-    obstacles = planner.obstacles
     (g1, nodes1), (g2, nodes2) = paths[0], paths[1]
     n1, n2 = nodes1[-1], nodes2[-1]
     s2 = starts[g2]
-    other = obstacles.gripper_obstacle(s2, planner.angle(s2)[0], f"gripper {g2}")
-    rule = planner.options.angle_rule
-    first = _given_first(planner, n1, ranked_angles(d, n1, planner.tray, [*objects, other], rule, ANGLE_OPTIONS))
+    first = _given_first(planner, n1, _ranked(planner, n1, (s2, planner.angle(s2)[0], f"gripper {g2}"), objects))
     seconds = {}
     for a1 in first:
         key = round(a1[0], 9)
         if key not in seconds:
-            body = obstacles.gripper_obstacle(n1, a1[0], f"gripper {g1}")
-            seconds[key] = _given_first(planner, n2, ranked_angles(d, n2, planner.tray, [*objects, body], rule,
-                                                                   ANGLE_OPTIONS))
+            seconds[key] = _given_first(planner, n2, _ranked(planner, n2, (n1, a1[0], f"gripper {g1}"), objects))
         for a2 in seconds[key]:
             yield {g1: a1, g2: a2}
+
+
+def _ranked(planner, node: int, body: tuple, objects) -> list:
+    """:func:`~dmgplan.balance.angles.ranked_angles` at a goal node with the objects and the other
+    gripper's body standing at ``body = (node, angle, name)``; through the planner's memo when it
+    keeps one (:meth:`~dmgplan.planning.planner.Planner.ranked_goal_angles`: ``objects`` are then its
+    own objects' obstacles, as every motion of the planner's gets)."""
+    memo = getattr(planner, "ranked_goal_angles", None)
+    if memo is not None:
+        return memo(node, body, objects, ANGLE_OPTIONS)
+    other = planner.obstacles.gripper_obstacle(*body)
+    return ranked_angles(planner.dmg, node, planner.tray, [*objects, other], planner.options.angle_rule, ANGLE_OPTIONS)
 
 
 def _given_first(planner, node: int, ranked) -> list[tuple[float, str]]:

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from dmgplan.balance.angles import target_angle
+from dmgplan.balance.angles import ranked_angles, target_angle
 from dmgplan.balance.cost import pair_cost_matrix
 from dmgplan.balance.problem import BalanceProblem, combined_com
 from dmgplan.balance.solvers import SolverResult, solve, solve_all
@@ -163,6 +163,7 @@ class Planner:
         self.finder = PathFinder(self.obstacles)
         self._base: BalanceProblem | None = None
         self._angles: dict[int, tuple[float, str]] = {}
+        self._ranked: dict[tuple, list] = {}                   # goal-angle rankings (ranked_goal_angles)
         self._call_angles: dict[int, tuple[float, str]] = {}     # one plan call's target_angles, before the memo
         self._dmg_identity: str | None = None
         self.slide_tray_clear: dict = {}  # (u, v, angle) -> a slide at another angle clears the tray
@@ -225,6 +226,20 @@ class Planner:
             ta = target_angle(self.dmg, node, self.tray, [object_obstacle(o) for o in self.objects], self.options.angle_rule)
             self._angles[node] = (ta.angle, ta.rule)
         return self._angles[node]
+
+    def ranked_goal_angles(self, node: int, body: tuple, objects, limit: int) -> list:
+        """The orientations to try at a goal node (:func:`dmgplan.balance.angles.ranked_angles`, at
+        most ``limit``) with the planner's objects and the other gripper's body standing at
+        ``body = (node, angle, name)``; computed once per (node, body, limit) and kept, as they depend
+        on nothing else. ``objects`` must be the obstacles of the planner's own objects (those every
+        motion check of the planner passes)."""
+        key = (int(node), int(body[0]), float(body[1]), body[2], int(limit))
+        hit = self._ranked.get(key)
+        if hit is None:
+            other = self.obstacles.gripper_obstacle(*body)
+            hit = self._ranked[key] = ranked_angles(self.dmg, node, self.tray, [*objects, other],
+                                                    self.options.angle_rule, limit)
+        return list(hit)
 
     def given_angle(self, node: int) -> tuple[float, str] | None:
         """The orientation (rad, rule) a :meth:`plan` call's ``target_angles`` gives a node, else None."""
