@@ -365,9 +365,25 @@ def _best(best: tuple[float, int], J: np.ndarray, f: np.ndarray | None, offset: 
     return (m, k) if m < best[0] or k < best[1] else best
 
 
-def _chunk_best(P1c, P2, pc, weights: BalanceWeights, f_dir, u, axis, cols: Blocks,
-                best: tuple[float, int], offset: int) -> tuple[float, int]:
-    """:func:`_best` over one row chunk: the tiles whose bound may beat the best, smallest bound first."""
+@dataclass(frozen=True)
+class _GridQuery:
+    """What every row chunk of one :func:`pruned_grid` call shares: the gripper-2 points ``P2``
+    (n2, 3), the COM ``pc`` (m), the weights, the force ``f_dir`` (or None), its unit direction ``u``
+    (or None), the ``axis`` the blocks are projected along and the gripper-2 blocks ``cols``."""
+
+    P2: np.ndarray
+    pc: np.ndarray
+    weights: BalanceWeights
+    f_dir: np.ndarray | None
+    u: np.ndarray | None
+    axis: np.ndarray
+    cols: Blocks
+
+
+def _chunk_best(q: _GridQuery, P1c: np.ndarray, best: tuple[float, int], offset: int) -> tuple[float, int]:
+    """:func:`_best` over one row chunk ``P1c`` of the grid ``q`` (its flat indices start at ``offset``):
+    the tiles whose bound may beat the best, smallest bound first."""
+    P2, pc, weights, f_dir, u, axis, cols = q.P2, q.pc, q.weights, q.f_dir, q.u, q.axis, q.cols
     rows = blocks_of(P1c, axis)
     st = _static_bounds(rows, cols, weights)
     h = torque_lower_bound(pc, rows, cols)
@@ -409,12 +425,12 @@ def pruned_grid(P1: np.ndarray, P2: np.ndarray, p_com, weights: BalanceWeights,
         return pair_grid(P1, P2, pc, weights, f_dir)[:4]
     u = None if f_dir is None else unit_direction(f_dir)
     axis = np.array([0.0, 0.0, 1.0]) if u is None else u
-    cols = blocks_of(P2, axis)
+    q = _GridQuery(P2, pc, weights, f_dir, u, axis, blocks_of(P2, axis))
     best = (math.inf, -1)
     chunks = 0
     for sl in pair_chunks(len(P1), n2):
         chunks += 1
-        best = _chunk_best(P1[sl], P2, pc, weights, f_dir, u, axis, cols, best, sl.start * n2)
+        best = _chunk_best(q, P1[sl], best, sl.start * n2)
     if best[1] < 0:
         return 0, 0, math.inf, chunks
     i, j = divmod(best[1], n2)

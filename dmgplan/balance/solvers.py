@@ -227,14 +227,35 @@ def _slsqp(x0: np.ndarray, z: tuple[float, float], p_com, weights: BalanceWeight
                     options={"maxiter": int(maxiter), "ftol": float(ftol)})
 
 
-def _snap(dmg: DMG, c1: np.ndarray, c2: np.ndarray, p1, p2, p_com, weights: BalanceWeights, k: int,
-          extra: tuple[int, int] | None = None, f_com=None) -> tuple[int, int, float, int]:
-    """Best node pair among the ``k`` candidates of each gripper nearest (x, y) to ``p1``, ``p2``
-    (plus the ``extra`` pair). Ties go to the pair closest to ``(p1, p2)``.
+@dataclass(frozen=True)
+class SlsqpSettings:
+    """How SLSQP runs and how its continuous optimum is snapped to DMG nodes.
+
+    Attributes
+    ----------
+    k : int
+        Candidates per gripper considered when snapping (``k * k`` pairs evaluated).
+    maxiter : int
+        SLSQP's iteration limit.
+    ftol : float
+        SLSQP's tolerance on the cost.
+    """
+
+    k: int = DEFAULT_SNAP_K
+    maxiter: int = 200
+    ftol: float = 1e-12
+
+
+def _snap(problem: BalanceProblem, c1: np.ndarray, c2: np.ndarray, optimum: tuple, k: int,
+          extra: tuple[int, int] | None = None) -> tuple[int, int, float, int]:
+    """Best node pair among the ``k`` candidates ``c1``, ``c2`` of each gripper nearest (x, y) to the
+    continuous ``optimum = (p1, p2)`` (plus the ``extra`` pair), with the problem's COM, weights and
+    force. Ties go to the pair closest to ``(p1, p2)``.
 
     Returns (node1, node2, J, pairs evaluated).
     """
-    gp = dmg.grasp_points
+    p1, p2 = optimum
+    gp = problem.dmg.grasp_points
     near = []
     for c, p in ((c1, p1), (c2, p2)):
         d = np.linalg.norm(gp[c, :2] - np.asarray(p, float)[:2], axis=1)
@@ -246,7 +267,7 @@ def _snap(dmg: DMG, c1: np.ndarray, c2: np.ndarray, p1, p2, p_com, weights: Bala
     if extra is not None:
         n1 = np.union1d(n1, [extra[0]])
         n2 = np.union1d(n2, [extra[1]])
-    J = cost(gp[n1][:, None, :], gp[n2][None, :, :], p_com, weights, f_com)
+    J = cost(gp[n1][:, None, :], gp[n2][None, :, :], problem.p_com, problem.weights, problem.f_com)
     jmin = J.min()
     ii, jj = np.nonzero(J <= jmin)
     dist = (np.linalg.norm(gp[n1[ii], :2] - np.asarray(p1, float)[:2], axis=1)
@@ -259,9 +280,7 @@ def _plane_z(dmg: DMG, c: np.ndarray) -> float:
     return float(np.median(dmg.grasp_points[c, 2]))
 
 
-def solve_slsqp(dmg: DMG, candidates1, candidates2, p_com, f_com, weights: BalanceWeights,
-                regions: Sequence[Region], start: Sequence[int], *, k: int = DEFAULT_SNAP_K,
-                maxiter: int = 200, ftol: float = 1e-12) -> SolverResult:
+def solve_slsqp(problem: BalanceProblem, settings: SlsqpSettings = SlsqpSettings()) -> SolverResult:
     """Problem 1 by SLSQP from the start grasps, as in the paper (WB III-C.1), then snapped.
 
     Optimises the x, y of both grasp points (z fixed at each gripper's grasp plane: the median z of
@@ -272,22 +291,11 @@ def solve_slsqp(dmg: DMG, candidates1, candidates2, p_com, f_com, weights: Balan
 
     Parameters
     ----------
-    dmg : DMG
-    candidates1, candidates2 : array_like of int
-        Candidate nodes of grippers 1 and 2.
-    p_com : array_like, shape (3,)
-        COM (m).
-    f_com : array_like, shape (3,)
-        Force at the COM (N).
-    weights : BalanceWeights
-    regions : (Region, Region)
-        ``g1``, ``g2``.
-    start : (int, int)
-        Start nodes (their grasp points are the initial guess).
-    k : int
-        Candidates per gripper considered when snapping (``k * k`` pairs evaluated).
-    maxiter, ftol : int, float
-        SLSQP options.
+    problem : BalanceProblem
+        The DMG, candidates, COM (m), force at the COM (N), weights, regions ``g1``, ``g2`` and the
+        start nodes (their grasp points are the initial guess).
+    settings : SlsqpSettings
+        SLSQP's options and the snapping's ``k``.
 
     Returns
     -------
@@ -295,18 +303,19 @@ def solve_slsqp(dmg: DMG, candidates1, candidates2, p_com, f_com, weights: Balan
         ``name="slsqp"``.
     """
     t0 = time.perf_counter()
-    c1, c2 = _as_candidates(candidates1, 1), _as_candidates(candidates2, 2)
-    gp = dmg.grasp_points
-    pc = np.asarray(p_com, dtype=float)
-    s1, s2 = int(start[0]), int(start[1])
+    p, st = problem, settings
+    c1, c2 = _as_candidates(p.candidates[1], 1), _as_candidates(p.candidates[2], 2)
+    gp = p.dmg.grasp_points
+    pc = p.p_com
+    s1, s2 = int(p.start[1]), int(p.start[2])
     x0 = np.concatenate([gp[s1, :2], gp[s2, :2]])
-    z = (_plane_z(dmg, c1), _plane_z(dmg, c2))
-    res = _slsqp(x0, z, pc, weights, regions, maxiter, ftol, f_com)
+    z = (_plane_z(p.dmg, c1), _plane_z(p.dmg, c2))
+    res = _slsqp(x0, z, pc, p.weights, (p.regions[1], p.regions[2]), st.maxiter, st.ftol, p.f_com)
     p1 = np.array([res.x[0], res.x[1], z[0]])
     p2 = np.array([res.x[2], res.x[3], z[1]])
-    n1, n2, jn, pairs = _snap(dmg, c1, c2, p1, p2, pc, weights, k, f_com=f_com)
-    fe, te = _errors(gp[n1], gp[n2], pc, f_com)
-    jc = float(cost(p1, p2, pc, weights, f_com))
+    n1, n2, jn, pairs = _snap(p, c1, c2, (p1, p2), st.k)
+    fe, te = _errors(gp[n1], gp[n2], pc, p.f_com)
+    jc = float(cost(p1, p2, pc, p.weights, p.f_com))
     return SolverResult(
         "slsqp", p1, p2, n1, n2, jn, fe, te, int(res.nit), time.perf_counter() - t0, bool(res.success),
         f"SLSQP from start nodes ({s1}, {s2}): {res.message}; snapped to the best of {pairs} nearby node pairs",
@@ -314,15 +323,14 @@ def solve_slsqp(dmg: DMG, candidates1, candidates2, p_com, f_com, weights: Balan
     )
 
 
-def solve_grid_slsqp(dmg: DMG, candidates1, candidates2, p_com, f_com, weights: BalanceWeights,
-                     regions: Sequence[Region], *, k: int = DEFAULT_SNAP_K, maxiter: int = 200,
-                     ftol: float = 1e-12) -> SolverResult:
+def solve_grid_slsqp(problem: BalanceProblem, settings: SlsqpSettings = SlsqpSettings()) -> SolverResult:
     """Problem 1 by the grid optimum refined by SLSQP, then snapped (docs/theory.md#solvers).
 
     The grid's node pair is the start of SLSQP; the refined continuous optimum is snapped to the
     best pair among its ``k`` nearest candidates per gripper **and the grid pair**, so that the
     result is never worse than :func:`solve_grid` (equal ``J``; among equal-cost pairs the one
-    nearest the continuous optimum is kept). Parameters as :func:`solve_slsqp`.
+    nearest the continuous optimum is kept). Parameters as :func:`solve_slsqp`; the start nodes are
+    not used.
 
     Returns
     -------
@@ -330,21 +338,22 @@ def solve_grid_slsqp(dmg: DMG, candidates1, candidates2, p_com, f_com, weights: 
         ``name="grid+slsqp"``; ``iterations`` are SLSQP's, ``pairs_evaluated`` grid + snapping.
     """
     t0 = time.perf_counter()
-    g = solve_grid(dmg, candidates1, candidates2, p_com, f_com, weights)
-    c1, c2 = _as_candidates(candidates1, 1), _as_candidates(candidates2, 2)
-    gp = dmg.grasp_points
-    pc = np.asarray(p_com, dtype=float)
-    z = (_plane_z(dmg, c1), _plane_z(dmg, c2))
+    p, st = problem, settings
+    g = solve_grid(p.dmg, p.candidates[1], p.candidates[2], p.p_com, p.f_com, p.weights)
+    c1, c2 = _as_candidates(p.candidates[1], 1), _as_candidates(p.candidates[2], 2)
+    gp = p.dmg.grasp_points
+    pc = p.p_com
+    z = (_plane_z(p.dmg, c1), _plane_z(p.dmg, c2))
     x0 = np.concatenate([gp[g.node1, :2], gp[g.node2, :2]])
-    res = _slsqp(x0, z, pc, weights, regions, maxiter, ftol, f_com)
+    res = _slsqp(x0, z, pc, p.weights, (p.regions[1], p.regions[2]), st.maxiter, st.ftol, p.f_com)
     p1 = np.array([res.x[0], res.x[1], z[0]])
     p2 = np.array([res.x[2], res.x[3], z[1]])
-    jc = float(cost(p1, p2, pc, weights, f_com))
+    jc = float(cost(p1, p2, pc, p.weights, p.f_com))
     if not (math.isfinite(jc) and jc <= g.J_continuous + 1e-15):
         # SLSQP drifted (e.g. outside the regions): keep the grid's point as the continuous optimum
         p1, p2, jc = g.p1.copy(), g.p2.copy(), g.J_continuous
-    n1, n2, jn, pairs = _snap(dmg, c1, c2, p1, p2, pc, weights, k, extra=(g.node1, g.node2), f_com=f_com)
-    fe, te = _errors(gp[n1], gp[n2], pc, f_com)
+    n1, n2, jn, pairs = _snap(p, c1, c2, (p1, p2), st.k, extra=(g.node1, g.node2))
+    fe, te = _errors(gp[n1], gp[n2], pc, p.f_com)
     status = "converged" if res.success else "did not converge"
     return SolverResult(
         "grid+slsqp", p1, p2, n1, n2, jn, fe, te, int(res.nit), time.perf_counter() - t0, bool(math.isfinite(jn)),
@@ -360,14 +369,12 @@ def solve(problem: BalanceProblem, solver: str = "grid", *, k: int = DEFAULT_SNA
     Raises :class:`InputError` for an unknown solver name.
     """
     p = problem
-    args = (p.dmg, p.candidates[1], p.candidates[2], p.p_com, p.f_com, p.weights)
-    regs = (p.regions[1], p.regions[2])
     if solver == "grid":
-        return solve_grid(*args)
+        return solve_grid(p.dmg, p.candidates[1], p.candidates[2], p.p_com, p.f_com, p.weights)
     if solver == "slsqp":
-        return solve_slsqp(*args, regs, (p.start[1], p.start[2]), k=k)
+        return solve_slsqp(p, SlsqpSettings(k=k))
     if solver == "grid+slsqp":
-        return solve_grid_slsqp(*args, regs, k=k)
+        return solve_grid_slsqp(p, SlsqpSettings(k=k))
     raise InputError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
 
 

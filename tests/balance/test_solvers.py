@@ -13,7 +13,7 @@ import pytest
 from dmgplan.balance.angles import target_angle
 from dmgplan.balance.cost import cost, penalty_continuous, penalty_paper
 from dmgplan.balance.problem import BalanceProblem, candidate_nodes, combined_com
-from dmgplan.balance.solvers import SOLVERS, solve, solve_grid, solve_grid_slsqp, solve_slsqp
+from dmgplan.balance.solvers import SOLVERS, SlsqpSettings, solve, solve_grid, solve_grid_slsqp, solve_slsqp
 from dmgplan.balance.weights import BalanceWeights
 from dmgplan.dmg.build import build_dmg
 from dmgplan.dmg.graph import DMG
@@ -328,10 +328,9 @@ def test_solver_results_report_and_serialise(dmg10, tray):
     with pytest.raises(InputError, match="solver"):
         solve(p, "newton")
     # the functional API agrees with the dispatcher
-    a = (dmg10, p.candidates[1], p.candidates[2], p.p_com, p.f_com, p.weights)
-    regs = (p.regions[1], p.regions[2])
-    assert solve_slsqp(*a, regs, (p.start[1], p.start[2])).nodes == solve(p, "slsqp").nodes
-    assert solve_grid_slsqp(*a, regs).J == pytest.approx(solve(p, "grid").J)
+    assert solve_slsqp(p).nodes == solve(p, "slsqp").nodes
+    assert solve_slsqp(p, SlsqpSettings(k=3)).nodes == solve(p, "slsqp", k=3).nodes
+    assert solve_grid_slsqp(p).J == pytest.approx(solve(p, "grid").J)
 
 
 def test_paper_figures_torque_balancing(dmg10, tray):
