@@ -346,9 +346,10 @@ def _tile_pairs(rows: Blocks, cols: Blocks, ti: np.ndarray, tj: np.ndarray,
     return A[keep], B[keep]
 
 
-PRUNE_MIN_PAIRS = 1 << 17
+PRUNE_MIN_PAIRS = 1 << 15
 """Below this many pairs :func:`pruned_grid` evaluates the whole grid: its cost matrix is then as
-cheap as the bounds (the COM-independent terms are kept between calls)."""
+cheap as the bounds (the COM-independent terms are kept between calls). The 300 x 300 grid of the
+default 5 mm DMG is pruned: about 1.4 ms a COM instead of 2.4 ms whole (benchmarks/bench_batch.py)."""
 
 FULL_CHUNK = 0.4
 """When more than this fraction of a chunk's tiles survive the bounds, the whole chunk is evaluated
