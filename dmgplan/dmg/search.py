@@ -7,6 +7,7 @@ The costs are the DMG's own (:attr:`~dmgplan.dmg.graph.DMG.base_costs`) or an ob
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -69,13 +70,23 @@ class PathSearch:
         indptr, indices, w = self._arcs()
         return dijkstra(indptr, indices, w, int(source))
 
-    def tree_path(self, source: int, target: int, dist: np.ndarray, pred: np.ndarray) -> tuple[list[int], float]:
+    def lazy_tree(self, source: int):
+        """The shortest-path tree from ``source`` grown on demand
+        (:class:`dmgplan.geometry.graphs.DijkstraTree`: settle a target, then read its path with
+        :meth:`tree_path` from the tree's ``dist`` and ``pred``)."""
+        from dmgplan.geometry.graphs import DijkstraTree
+
+        indptr, indices, w = self._arcs()
+        return DijkstraTree(indptr, indices, w, int(source))
+
+    def tree_path(self, source: int, target: int, dist, pred) -> tuple[list[int], float]:
         """The path ``source -> target`` read off a shortest-path tree from ``source``
-        (:meth:`shortest_path_tree`) and its cost; :class:`UnreachableError` when unreachable."""
+        (:meth:`shortest_path_tree`, or a :meth:`lazy_tree` with ``target`` settled: arrays or lists)
+        and its cost; :class:`UnreachableError` when unreachable."""
         source, target = int(source), int(target)
         if source == target:
             return [source], 0.0
-        if not np.isfinite(dist[target]):
+        if not math.isfinite(dist[target]):
             comp = self.dmg.component
             same = comp[source] == comp[target]
             why = (

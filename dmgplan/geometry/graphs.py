@@ -167,27 +167,57 @@ def dijkstra(indptr, indices, weights, source: int) -> tuple[np.ndarray, np.ndar
         Predecessor on a shortest path (:data:`UNREACHABLE` for the source and unreachable nodes).
         Of equal-cost predecessors the one settled first is kept.
     """
-    # plain lists (what the loop indexes fastest) are used as they are: a caller running many
-    # searches on one graph converts once
-    ptr, head, w = (a if isinstance(a, list) else np.asarray(a).tolist() for a in (indptr, indices, weights))
-    n = len(ptr) - 1
-    inf = float("inf")
-    dist = [inf] * n
-    pred = [UNREACHABLE] * n
-    done = [False] * n
-    dist[source] = 0.0
-    heap = [(0.0, source)]
-    pop, push = heapq.heappop, heapq.heappush
-    while heap:
-        du, u = pop(heap)
-        if done[u]:
-            continue
-        done[u] = True
-        for k in range(ptr[u], ptr[u + 1]):
-            v = head[k]
-            nd = du + w[k]
-            if nd < dist[v]:
-                dist[v] = nd
-                pred[v] = u
-                push(heap, (nd, v))
-    return np.array(dist), np.array(pred, dtype=np.int64)
+    tree = DijkstraTree(indptr, indices, weights, source)
+    tree.settle()
+    return np.array(tree.dist), np.array(tree.pred, dtype=np.int64)
+
+
+class DijkstraTree:
+    """:func:`dijkstra` from one source, run only as far as it is asked: :meth:`settle` a node and
+    its distance and path are final; a later call goes on from where the last one stopped.
+
+    Nodes are settled in the order of the whole search (the same heap, the same steps), so the
+    distances and predecessors of the settled nodes are those of :func:`dijkstra`, bit for bit.
+
+    Attributes
+    ----------
+    dist : list of float, length N
+        Path costs of the settled nodes (inf or a tentative cost elsewhere).
+    pred : list of int, length N
+        Predecessors (:data:`UNREACHABLE` for the source and the nodes not reached).
+    """
+
+    def __init__(self, indptr, indices, weights, source: int):
+        # plain lists (what the loop indexes fastest) are used as they are: a caller running many
+        # searches on one graph converts once
+        self._ptr, self._head, self._w = (a if isinstance(a, list) else np.asarray(a).tolist()
+                                          for a in (indptr, indices, weights))
+        n = len(self._ptr) - 1
+        self.dist = [float("inf")] * n
+        self.pred = [UNREACHABLE] * n
+        self._done = [False] * n
+        self.dist[source] = 0.0
+        self._heap = [(0.0, source)]
+
+    def settle(self, target: int | None = None) -> None:
+        """Run the search until ``target`` is settled (its ``dist`` and ``pred`` final), or every
+        reachable node when ``target`` is None; returns at once when it already is."""
+        done = self._done
+        if target is not None and done[target]:
+            return
+        ptr, head, w, dist, pred, heap = self._ptr, self._head, self._w, self.dist, self.pred, self._heap
+        pop, push = heapq.heappop, heapq.heappush
+        while heap:
+            du, u = pop(heap)
+            if done[u]:
+                continue
+            done[u] = True
+            for k in range(ptr[u], ptr[u + 1]):
+                v = head[k]
+                nd = du + w[k]
+                if nd < dist[v]:
+                    dist[v] = nd
+                    pred[v] = u
+                    push(heap, (nd, v))
+            if u == target:
+                return

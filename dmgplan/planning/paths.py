@@ -11,6 +11,7 @@ report the obstacles by name).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -18,8 +19,11 @@ from dmgplan.dmg.graph import DMG
 from dmgplan.dmg.overlay import ObstacleSet
 from dmgplan.errors import UnreachableError
 
+if TYPE_CHECKING:
+    from dmgplan.geometry.graphs import DijkstraTree
+
 TREE_CACHE = 256
-"""Shortest-path trees kept per :class:`PathFinder` (each is two arrays of the node count)."""
+"""Shortest-path trees kept per :class:`PathFinder` (each holds lists of the node count)."""
 
 PATH_CACHE = 100_000
 """Paths kept per :class:`PathFinder` before the memo is emptied."""
@@ -83,7 +87,7 @@ class PathFinder:
     def __init__(self, obstacles: ObstacleSet):
         self.obstacles = obstacles
         self._paths: dict[tuple, GripperPath] = {}
-        self._trees: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+        self._trees: dict[tuple, DijkstraTree] = {}
 
     @property
     def dmg(self) -> DMG:
@@ -104,15 +108,24 @@ class PathFinder:
         return GripperPath(p.gripper, list(p.nodes), p.cost, p.length, dict(p.penalised))
 
     def tree(self, start: int) -> tuple[np.ndarray, np.ndarray]:
-        """Shortest-path tree (distances, predecessors) from ``start`` on the current costs, kept per
-        obstacle state (at most :data:`TREE_CACHE` trees)."""
+        """Shortest-path tree (distances, predecessors) from ``start`` on the current costs, every
+        reachable node settled (:meth:`dmgplan.dmg.search.PathSearch.shortest_path_tree`)."""
+        t = self._lazy(start)
+        t.settle()
+        return np.array(t.dist), np.array(t.pred, dtype=np.int64)
+
+    def _lazy(self, start: int):
+        """The shortest-path tree from ``start`` on the current costs, grown as far as paths have
+        asked (:class:`dmgplan.geometry.graphs.DijkstraTree`), kept per obstacle state (at most
+        :data:`TREE_CACHE` trees): a plan settles the nodes up to its targets only, a batch's rows
+        go on growing the same tree."""
         obs = self.obstacles
         key = (obs.cost_key(), int(start))
         trees = self._trees
         if key not in trees:
             if len(trees) >= TREE_CACHE:
                 trees.clear()
-            trees[key] = obs.search.shortest_path_tree(start)
+            trees[key] = obs.search.lazy_tree(start)
         return trees[key]
 
     def _dijkstra(self, gripper: int, start: int, goal: int) -> GripperPath:
@@ -122,7 +135,9 @@ class PathFinder:
             if int(start) == int(goal):
                 nodes, cost = [int(start)], 0.0
             else:
-                nodes, cost = obs.search.tree_path(start, goal, *self.tree(start))
+                t = self._lazy(start)
+                t.settle(int(goal))
+                nodes, cost = obs.search.tree_path(start, goal, t.dist, t.pred)
         except UnreachableError as exc:
             why = str(exc).split(": ", 1)[-1]
             if dmg.component[start] == dmg.component[goal]:

@@ -6,7 +6,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dmgplan.geometry.graphs import UNREACHABLE, adjacency, connected_components, dijkstra, radius_pairs
+from dmgplan.geometry.graphs import (
+    UNREACHABLE,
+    DijkstraTree,
+    adjacency,
+    connected_components,
+    dijkstra,
+    radius_pairs,
+)
 
 
 def _bfs_components(n, i, j):
@@ -130,3 +137,51 @@ def test_radius_pairs_with_a_radius_far_below_the_extent_finds_the_coincident_po
     dist = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=-1)
     a, b = np.nonzero(np.triu(dist <= 1e-9, k=1))
     assert len(got) == 40 + 5 + 5 and np.array_equal(got, np.stack([a, b], axis=1))
+
+
+def _textbook_dijkstra(n, edges, w, source):
+    """Dijkstra written for the test: neighbours in ascending order, a node's predecessor the one
+    settled first among equal costs (strict improvement), ties in the heap by node id."""
+    import heapq
+
+    nbr = [[] for _ in range(n)]
+    for (a, b), c in zip(edges.tolist(), w.tolist()):
+        nbr[a].append((b, c))
+        nbr[b].append((a, c))
+    for lst in nbr:
+        lst.sort(key=lambda t: t[0])
+    dist, pred, done = [np.inf] * n, [UNREACHABLE] * n, [False] * n
+    dist[source] = 0.0
+    heap = [(0.0, source)]
+    while heap:
+        du, u = heapq.heappop(heap)
+        if done[u]:
+            continue
+        done[u] = True
+        for v, c in nbr[u]:
+            if du + c < dist[v]:
+                dist[v], pred[v] = du + c, u
+                heapq.heappush(heap, (du + c, v))
+    return dist, pred
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_a_lazily_grown_tree_settles_each_asked_node_as_the_whole_search_does(seed):
+    rng = np.random.default_rng(300 + seed)
+    n = int(rng.integers(2, 80))
+    edges = rng.integers(0, n, (int(rng.integers(1, 3 * n)), 2))
+    w = rng.uniform(0.001, 0.02, len(edges))
+    w[rng.random(len(edges)) < 0.1] = np.inf
+    w[rng.random(len(edges)) < 0.1] = 0.005  # equal costs: ties decided by the search order
+    indptr, indices, arc_edge = adjacency(n, edges)
+    ref_dist, ref_pred = _textbook_dijkstra(n, edges, w, 0)
+    tree = DijkstraTree(indptr.tolist(), indices.tolist(), w[arc_edge].tolist(), 0)
+    for target in rng.permutation(n).tolist():  # asked one after another, in any order
+        tree.settle(target)
+        assert tree.dist[target] == ref_dist[target] and tree.pred[target] == ref_pred[target]
+        v = target  # the path read off the tree runs over settled nodes back to the source
+        while np.isfinite(ref_dist[target]) and v != 0:
+            v = tree.pred[v]
+            assert tree.dist[v] == ref_dist[v]
+    full_dist, full_pred = dijkstra(indptr, indices, w[arc_edge], 0)
+    assert full_dist.tolist() == ref_dist and full_pred.tolist() == ref_pred
