@@ -189,7 +189,8 @@ class DMG:
         put(self, "meta", copy.deepcopy(self.meta) if isinstance(self.meta, dict) else {})
         put(self, "_resolution", Resolution.from_meta(self.meta))
         put(self, "_adj", None)  # (indptr, indices, arc_edge), built on demand
-        put(self, "_edge_index", None)
+        put(self, "_edge_index", None)  # (sorted edge keys, their rows), built on demand
+        put(self, "_edge_memo", {})  # (u, v) -> row of the edges looked up one at a time
 
     def __reduce__(self):
         """Pickled as its fields (rebuilt read-only; caches are not sent)."""
@@ -279,13 +280,45 @@ class DMG:
             raise InputError(f"node id {i} out of range: this DMG has nodes 0..{self.n_nodes - 1}")
         return i
 
+    def _edge_keys(self) -> tuple[np.ndarray, np.ndarray | None]:
+        """Edge keys ``u * N + v`` in ascending order and the edge rows in that order (None when the
+        rows are in key order already, as a build writes them); built once, without a dictionary of
+        every edge (about 30 ms at 2 mm). Of equal keys the last row comes last."""
+        if self._edge_index is None:
+            e = self.edges.astype(np.int64)
+            keys = e[:, 0] * max(self.n_nodes, 1) + e[:, 1]
+            order = None
+            if len(keys) > 1 and not bool(np.all(keys[1:] > keys[:-1])):
+                order = np.argsort(keys, kind="stable")
+                keys = keys[order]
+            object.__setattr__(self, "_edge_index", (keys, order))
+        return self._edge_index
+
     def edge_index(self, u: int, v: int) -> int:
         """Row of edge ``(u, v)`` in :attr:`edges` (either order); KeyError if absent."""
-        if self._edge_index is None:
-            e = self.edges
-            object.__setattr__(self, "_edge_index", dict(zip(zip(e[:, 0].tolist(), e[:, 1].tolist()), range(len(e)))))
-        a, b = (u, v) if u < v else (v, u)
-        return self._edge_index[(int(a), int(b))]
+        a, b = (int(u), int(v)) if u < v else (int(v), int(u))
+        memo = self._edge_memo
+        r = memo.get((a, b))
+        if r is None:
+            r = memo[(a, b)] = int(self.edge_rows([a], [b])[0])
+        return r
+
+    def edge_rows(self, u, v) -> np.ndarray:
+        """Rows of the edges ``(u[k], v[k])`` in :attr:`edges` (either order), shape (k,); KeyError
+        naming the first that is absent (of a pair listed twice, the last row, as a look-up table
+        of the edges would keep)."""
+        u = np.asarray(u, dtype=np.int64).reshape(-1)
+        v = np.asarray(v, dtype=np.int64).reshape(-1)
+        keys, order = self._edge_keys()
+        a, b = np.minimum(u, v), np.maximum(u, v)
+        want = a * max(self.n_nodes, 1) + b
+        pos = np.searchsorted(keys, want, side="right") - 1
+        ok = (pos >= 0) & (keys[np.maximum(pos, 0)] == want) if len(keys) else np.zeros(len(want), dtype=bool)
+        ok &= (a >= 0) & (b < self.n_nodes)
+        if not ok.all():
+            k = int(np.flatnonzero(~ok)[0])
+            raise KeyError((int(a[k]), int(b[k])))
+        return pos if order is None else order[pos]
 
     def adjacency(self) -> tuple[list[int], list[int], np.ndarray]:
         """The compressed adjacency (:func:`dmgplan.geometry.graphs.adjacency`; built once): ``indptr``
@@ -330,7 +363,9 @@ class DMG:
     # ------------------------------------------------------------------ paths
     def path_edges(self, path: list[int]) -> np.ndarray:
         """Edge rows of consecutive node pairs of a path, shape (len(path) - 1,)."""
-        return np.array([self.edge_index(a, b) for a, b in zip(path[:-1], path[1:])], dtype=int)
+        if len(path) < 2:
+            return np.zeros(0, dtype=int)
+        return self.edge_rows(path[:-1], path[1:]).astype(int)
 
     def path_length(self, path: list[int]) -> float:
         """Sum of edge lengths (no obstacle penalties) along a path (m)."""

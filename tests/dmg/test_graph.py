@@ -324,3 +324,24 @@ def test_component_count_leaves_blocked_edges_out_as_networkx_counts_them(dmg10)
     g.add_edges_from(map(tuple, d.edges[np.isfinite(costs)].tolist()))
     search = PathSearch(d, costs)
     assert search.n_components() == nx.number_connected_components(g) == nx.number_connected_components(search.graph()) >= 2
+
+
+@pytest.mark.parametrize("which", ["hand", "built"])
+def test_edge_rows_are_found_in_either_order_and_a_non_edge_is_refused(which, dmg10):
+    dmg = small_dmg() if which == "hand" else dmg10  # the hand-made one lists its edges out of order
+    table = {(min(u, v), max(u, v)): k for k, (u, v) in enumerate(dmg.edges.tolist())}
+    rng = np.random.default_rng(5)
+    for k in rng.permutation(dmg.n_edges)[:200].tolist():
+        u, v = dmg.edges[k].tolist()
+        assert dmg.edge_index(u, v) == dmg.edge_index(v, u) == table[(min(u, v), max(u, v))] == k
+    pairs = dmg.edges[rng.integers(0, dmg.n_edges, 50)]
+    flip = rng.random(50) < 0.5
+    u, v = np.where(flip, pairs[:, 1], pairs[:, 0]), np.where(flip, pairs[:, 0], pairs[:, 1])
+    assert dmg.edge_rows(u, v).tolist() == [table[(min(a, b), max(a, b))] for a, b in zip(u.tolist(), v.tolist())]
+    missing = next((a, b) for a in range(dmg.n_nodes) for b in range(a + 1, dmg.n_nodes) if (a, b) not in table)
+    with pytest.raises(KeyError):
+        dmg.edge_index(*missing)
+    with pytest.raises(KeyError):
+        dmg.edge_rows([dmg.edges[0, 0], missing[1]], [dmg.edges[0, 1], missing[0]])
+    with pytest.raises(KeyError):
+        dmg.edge_index(0, dmg.n_nodes)  # no such node
