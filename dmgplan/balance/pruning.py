@@ -81,18 +81,30 @@ class Blocks:
         return np.diff(self.starts)
 
 
-def _split(P: np.ndarray, idx: np.ndarray, size: int, out: list) -> None:
-    """Splits of ``idx`` along the widest axis into parts of ``size`` points (the last one smaller),
-    as near the median as that allows."""
-    if len(idx) <= size:
-        out.append(idx)
-        return
-    pts = P[idx]
-    axis = int(np.argmax(pts.max(axis=0) - pts.min(axis=0)))
-    srt = idx[np.argsort(pts[:, axis], kind="stable")]
-    half = size * ((-(-len(srt) // size) + 1) // 2)
-    _split(P, srt[:half], size, out)
-    _split(P, srt[half:], size, out)
+def _split(P: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """The points P (n, k) split into parts of ``size`` points: a part of more is cut along its
+    widest axis, its points in stable order along it, after ``size * ceil(parts / 2)`` points (as
+    near the median as that allows), and so on down; returns the indices part after part (the
+    first part's parts first) and the parts' offsets (nb + 1,).
+
+    All parts of one level are cut at once (one stable sort by part and coordinate), which gives
+    the parts a recursive cutting would, in its order."""
+    order = np.arange(len(P))
+    starts = np.array([0, len(P)])
+    while True:
+        sizes = np.diff(starts)
+        cut = sizes > size
+        if not cut.any():
+            return order, starts
+        pts = P[order]
+        lo = np.minimum.reduceat(pts, starts[:-1], axis=0)
+        hi = np.maximum.reduceat(pts, starts[:-1], axis=0)
+        axis = np.argmax(hi - lo, axis=1)
+        part = np.repeat(np.arange(len(sizes)), sizes)
+        key = np.where(cut[part], pts[np.arange(len(pts)), axis[part]], 0.0)  # parts not cut keep their order
+        order = order[np.lexsort((key, part))]
+        half = size * ((-(-sizes[cut] // size) + 1) // 2)
+        starts = np.sort(np.concatenate([starts, starts[:-1][cut] + half]))
 
 
 def plane_basis(u: np.ndarray) -> np.ndarray:
@@ -113,12 +125,10 @@ def blocks_of(P2: np.ndarray, u: np.ndarray, size: int = BLOCK_SIZE) -> Blocks:
     if hit is not None:
         return hit
     basis = plane_basis(u)
-    parts: list[np.ndarray] = []
-    _split(P2, np.arange(len(P2)), size, parts)
-    sizes = np.array([len(p) for p in parts])
-    order = np.concatenate(parts)
-    starts = np.concatenate([[0], np.cumsum(sizes)])
-    block = np.repeat(np.arange(len(parts)), sizes)
+    order, starts = _split(P2, size)
+    sizes = np.diff(starts)
+    nb = len(sizes)
+    block = np.repeat(np.arange(nb), sizes)
 
     def disc(X):  # centre (nb, k) and radius (nb,) of each block's points X (n2, k), in block order
         Xo = X[order]
@@ -130,8 +140,8 @@ def blocks_of(P2: np.ndarray, u: np.ndarray, size: int = BLOCK_SIZE) -> Blocks:
     c3, r3 = disc(P2)
     scale = float(np.max(np.linalg.norm(P2, axis=1), initial=0.0))
     pad = 1e-12 + 1e-9 * scale
-    padded = np.empty((len(parts), size), dtype=np.intp)
-    real = np.zeros((len(parts), size), dtype=bool)
+    padded = np.empty((nb, size), dtype=np.intp)
+    real = np.zeros((nb, size), dtype=bool)
     padded[:] = order[starts[:-1]][:, None]
     col = np.arange(len(order)) - starts[block]
     padded[block, col] = order

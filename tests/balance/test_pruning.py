@@ -171,3 +171,30 @@ def test_pairs_within_after_the_whole_grid_reads_its_values_and_finds_the_same_p
         want = np.flatnonzero(((T <= t_max) & (F <= f_max)).ravel())
         assert np.array_equal(ii * len(P2) + jj, want)
         assert np.array_equal(tt, T[ii, jj])
+
+
+def _recursive_parts(P, idx, size, out):
+    """The cutting rule written recursively for the test: widest axis, stable order along it, cut
+    after size * ceil(parts / 2) points, first half first."""
+    if len(idx) <= size:
+        out.append(idx.tolist())
+        return
+    pts = P[idx]
+    axis = int(np.argmax(pts.max(axis=0) - pts.min(axis=0)))
+    srt = idx[np.argsort(pts[:, axis], kind="stable")]
+    half = size * ((-(-len(srt) // size) + 1) // 2)
+    _recursive_parts(P, srt[:half], size, out)
+    _recursive_parts(P, srt[half:], size, out)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_blocks_are_the_parts_of_the_recursive_cutting_in_its_order(seed):
+    rng = np.random.default_rng(40 + seed)
+    n = int(rng.integers(0, 400))
+    P = np.round(rng.uniform(-0.1, 0.1, (n, 3)), 2 + seed % 3)  # rounded: equal coordinates, ties
+    size = int(rng.integers(1, 12))
+    want: list = []
+    _recursive_parts(P, np.arange(n), size, want)
+    order, starts = pruning._split(P, size)
+    got = [order[a:b].tolist() for a, b in zip(starts[:-1], starts[1:])]
+    assert got == want
