@@ -348,3 +348,24 @@ def test_bundled_configs_name_their_resolution_unit():
         block = yaml.safe_load(p.read_text()).get("dmg") or {}
         assert not isinstance(block.get("step"), (int, float)), p.name
         assert load_tray(p).dmg["step"] in (pytest.approx(0.005), pytest.approx(0.01))
+
+
+def test_every_bundled_config_reads_as_pyyamls_own_parser_reads_it():
+    from dmgplan.model.reader import load_yaml
+
+    files = sorted(bundled_dir().rglob("*.yaml"))
+    assert len(files) >= 4
+    for f in files:
+        assert load_yaml(f) == yaml.load(f.read_text(), Loader=yaml.SafeLoader), f
+
+
+def test_a_yaml_error_is_worded_as_pyyamls_own_parser_words_it(tmp_path):
+    from dmgplan.model.reader import load_yaml
+
+    f = tmp_path / "bad.yaml"
+    f.write_text("mass: 1.0\nregions: {1: [0, 1] 2: [1, 2]}\n")
+    with pytest.raises(yaml.YAMLError) as ref:
+        yaml.load(f.read_text(), Loader=yaml.SafeLoader)
+    with pytest.raises(ConfigError, match="invalid YAML at line 2") as got:
+        load_yaml(f)
+    assert str(got.value).endswith(str(ref.value.problem))
