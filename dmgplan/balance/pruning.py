@@ -242,6 +242,28 @@ def _static_bounds(rows: Blocks, cols: Blocks, weights: BalanceWeights) -> _Stat
     return out
 
 
+_BOUNDS2: dict[tuple, tuple] = {}
+
+
+def _torque_bound2(pc: np.ndarray, rows: Blocks, cols: Blocks, st: _Static) -> np.ndarray:
+    """The squared :func:`torque_lower_bound` of the tiles less the round-off margin, at least 0
+    (m^2, (nb1, nb2), read-only), kept for the last 8 (the grid and the tie-break of one COM ask
+    for the same tiles)."""
+    key = (id(rows), id(cols), id(st), pc.tobytes())
+    hit = _BOUNDS2.get(key)
+    if hit is not None and hit[0] is rows and hit[1] is cols and hit[2] is st:  # (held: their ids are not reused)
+        return hit[3]
+    h = torque_lower_bound(pc, rows, cols)
+    h *= h
+    h -= st.margin(pc)
+    np.maximum(h, 0.0, out=h)
+    h.setflags(write=False)
+    if len(_BOUNDS2) >= 8:
+        _BOUNDS2.pop(next(iter(_BOUNDS2)))
+    _BOUNDS2[key] = (rows, cols, st, h)
+    return h
+
+
 _CHUNKS: dict[tuple, _Chunk] = {}
 
 
@@ -397,10 +419,7 @@ def _chunk_best(q: _GridQuery, P1c: np.ndarray, best: tuple[float, int], offset:
     P2, pc, weights, f_dir, u, axis, cols = q.P2, q.pc, q.weights, q.f_dir, q.u, q.axis, q.cols
     rows = blocks_of(P1c, axis)
     st = _static_bounds(rows, cols, weights)
-    h = torque_lower_bound(pc, rows, cols)
-    h *= h
-    h -= st.margin(pc)
-    np.maximum(h, 0.0, out=h)
+    h = _torque_bound2(pc, rows, cols, st)
     flat = (st.pen_min + weights.beta * h).ravel()
     k0 = min(len(flat), max(8, int(FIRST_CELLS * len(flat))))
     first = np.argpartition(flat, k0 - 1)[:k0] if k0 < len(flat) else np.arange(len(flat))
@@ -500,10 +519,7 @@ def pairs_within(P1: np.ndarray, P2: np.ndarray, p_com, f_com, t_max: float, f_m
             continue
         rows = blocks_of(P1[sl], u)
         st = _static_bounds(rows, cols, weights)
-        h = torque_lower_bound(pc, rows, cols)
-        h *= h
-        h -= st.margin(pc)
-        np.maximum(h, 0.0, out=h)
+        h = _torque_bound2(pc, rows, cols, st)
         tiles = np.flatnonzero(~(W * np.sqrt(h).ravel() > t_max))
         if len(tiles) == 0:
             continue
