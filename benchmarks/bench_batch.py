@@ -4,15 +4,19 @@ On a shared 2-core machine the wall time of ``dmgplan balance --com-file rows.cs
 the load, so this prints the CPU time (user + sys, the workers included) and the page faults next
 to it, and the load average. Rows:
 
-- whole process, ``--jobs 1`` and ``--jobs 2`` (median of ``--repeat`` fresh processes);
+- whole process, one plan on a cached 2 mm DMG (``balance --com 0.05 0.02``, the paper tray's 2 mm
+  / 5 deg DMG built once), and the batch with ``--jobs 1`` and ``--jobs 2`` (median of ``--repeat``
+  fresh processes, after one warm-up run of each version);
 - the same with ``--compare DIR``: a checkout of another version (e.g. ``git worktree add /tmp/main
   main``) run from its source tree, alternating with this one, and a byte comparison of the two
-  JSONL outputs (``DMGPLAN_DETERMINISTIC=1``);
+  outputs (``DMGPLAN_DETERMINISTIC=1``);
 - in process: the first pass over the rows (cold caches) and a second pass (warm), per row;
 - the worker start-up of ``--jobs 2``: forking the pool and a first trivial result.
 
 The rows file and the DMG are made as in ``bench_process.py`` (``bench_balance._write_coms``, the
-default ``dmgplan build``).
+default ``dmgplan build``). Compiled bytecode goes to a private folder (``PYTHONPYCACHEPREFIX``), so
+that both versions start as after any first run even where ``PYTHONDONTWRITEBYTECODE`` is set, and
+the other checkout is never written to.
 
 Usage::
 
@@ -58,25 +62,36 @@ def _env(source: Path | None, base: dict) -> dict:
     return env
 
 
+def _timed(args, work: Path, env: dict, versions: list, argv: list[str], out: str) -> list[tuple]:
+    """Rows (wall, CPU, faults medians) of one command for each version, run alternately (one
+    warm-up run each, not counted), and whether their outputs are the same bytes."""
+    runs: dict[str, list] = {name: [] for name, _ in versions}
+    for i in range(args.repeat + 1):
+        for name, src in versions:  # alternating, so both see the same load
+            cmd = [sys.executable, "-c", RUN_CLI, *argv, "-q", "--out", f"{name}-{out}"]
+            r = _process(cmd, work, _env(src, env))
+            if i:
+                runs[name].append(r)
+    rows = []
+    label = " ".join(argv[:3]) if argv[1] == "--com" else f"`--jobs {argv[-1]}`"
+    for name, _ in versions:
+        wall = statistics.median(r[0] for r in runs[name])
+        cpu = statistics.median(r[1] for r in runs[name])
+        faults = statistics.median(r[2] for r in runs[name])
+        rows.append((f"whole process, {label} ({name})", f"{wall:.2f} s", f"{cpu:.2f} s", f"{faults:,.0f}",
+                     f"load {os.getloadavg()[0]:.2f}"))
+    if len(versions) > 1:
+        same = filecmp.cmp(work / f"this-{out}", work / f"compare-{out}", shallow=False)
+        rows.append((f"output of {label}: this vs compare", "byte-identical" if same else "DIFFERENT", "", "", ""))
+    return rows
+
+
 def _whole_rows(args, work: Path, env: dict) -> list[tuple]:
     versions = [("this", None)] + ([("compare", Path(args.compare).resolve())] if args.compare else [])
-    out = []
+    out = _timed(args, work, env, versions, ["balance", "--com", "0.05", "0.02", "--dmg", "fine.dmg.json"], "plan.json")
     for jobs in (1, 2):
-        runs: dict[str, list] = {name: [] for name, _ in versions}
-        for _ in range(args.repeat):
-            for name, src in versions:  # alternating, so both see the same load
-                cmd = [sys.executable, "-c", RUN_CLI, "balance", "--com-file", "coms.csv", "--dmg", "cached.dmg.json",
-                       "--jobs", str(jobs), "-q", "--out", f"{name}-{jobs}.jsonl"]
-                runs[name].append(_process(cmd, work, _env(src, env)))
-        for name, _ in versions:
-            wall = statistics.median(r[0] for r in runs[name])
-            cpu = statistics.median(r[1] for r in runs[name])
-            faults = statistics.median(r[2] for r in runs[name])
-            out.append((f"whole process, `--jobs {jobs}` ({name})", f"{wall:.2f} s", f"{cpu:.2f} s", f"{faults:,.0f}",
-                        f"load {os.getloadavg()[0]:.2f}"))
-        if args.compare:
-            same = filecmp.cmp(work / f"this-{jobs}.jsonl", work / f"compare-{jobs}.jsonl", shallow=False)
-            out.append((f"JSONL of `--jobs {jobs}`: this vs compare", "byte-identical" if same else "DIFFERENT", "", "", ""))
+        out += _timed(args, work, env, versions, ["balance", "--com-file", "coms.csv", "--dmg", "cached.dmg.json",
+                                                  "--jobs", str(jobs)], f"{jobs}.jsonl")
     return out
 
 
@@ -117,13 +132,17 @@ def main() -> None:
     from tables import print_table
 
     work = Path(tempfile.mkdtemp(prefix="dmgplan-bench-batch-"))
-    env = {**os.environ, "DMGPLAN_CACHE": str(work / "cache"), "DMGPLAN_DETERMINISTIC": "1"}
+    env = {**os.environ, "DMGPLAN_CACHE": str(work / "cache"), "DMGPLAN_DETERMINISTIC": "1",
+           "PYTHONPYCACHEPREFIX": str(work / "pycache")}
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     subprocess.run([sys.executable, "-c", RUN_CLI, "build", "--quiet", "--out", "cached.dmg.json"], cwd=work, env=env,
                    check=True)
+    subprocess.run([sys.executable, "-c", RUN_CLI, "build", "--step", "2", "--quiet", "--out", "fine.dmg.json"], cwd=work,
+                   env=env, check=True)
     _write_coms(work / "coms.csv", args.rows)
     rows = _whole_rows(args, work, env) + _in_process_rows(args, work)
     print("CPU = user + sys of the process and its workers.")
-    print_table(f"{args.rows:,} COMs; median of {args.repeat} fresh processes",
+    print_table(f"A plan at 2 mm and {args.rows:,} COMs; median of {args.repeat} fresh processes",
                 ["measurement", "wall", "CPU", "minor page faults", "notes"], rows, align="lrrrl")
     shutil.rmtree(work, ignore_errors=True)
 
