@@ -73,7 +73,7 @@ def _timed(args, work: Path, env: dict, versions: list, argv: list[str], out: st
             if i:
                 runs[name].append(r)
     rows = []
-    label = " ".join(argv[:3]) if argv[1] == "--com" else f"`--jobs {argv[-1]}`"
+    label = f"`{' '.join(argv[:4])}` (2 mm)" if argv[1] == "--com" else f"`--jobs {argv[-1]}`"
     for name, _ in versions:
         wall = statistics.median(r[0] for r in runs[name])
         cpu = statistics.median(r[1] for r in runs[name])
