@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dmgplan.balance.cost import pair_chunks, pair_cost_matrix, pair_grid
+from dmgplan.balance.cost import kept_geometry, pair_chunks, pair_cost_matrix, pair_grid
 from dmgplan.balance.weights import BalanceWeights
 from dmgplan.geometry.vectors import row_products
 from dmgplan.mechanics.wrench import unit_direction
@@ -81,18 +81,30 @@ class Blocks:
         return np.diff(self.starts)
 
 
-def _split(P: np.ndarray, idx: np.ndarray, size: int, out: list) -> None:
-    """Splits of ``idx`` along the widest axis into parts of ``size`` points (the last one smaller),
-    as near the median as that allows."""
-    if len(idx) <= size:
-        out.append(idx)
-        return
-    pts = P[idx]
-    axis = int(np.argmax(pts.max(axis=0) - pts.min(axis=0)))
-    srt = idx[np.argsort(pts[:, axis], kind="stable")]
-    half = size * ((-(-len(srt) // size) + 1) // 2)
-    _split(P, srt[:half], size, out)
-    _split(P, srt[half:], size, out)
+def _split(P: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """The points P (n, k) split into parts of ``size`` points: a part of more is cut along its
+    widest axis, its points in stable order along it, after ``size * ceil(parts / 2)`` points (as
+    near the median as that allows), and so on down; returns the indices part after part (the
+    first part's parts first) and the parts' offsets (nb + 1,).
+
+    All parts of one level are cut at once (one stable sort by part and coordinate), which gives
+    the parts a recursive cutting would, in its order."""
+    order = np.arange(len(P))
+    starts = np.array([0, len(P)])
+    while True:
+        sizes = np.diff(starts)
+        cut = sizes > size
+        if not cut.any():
+            return order, starts
+        pts = P[order]
+        lo = np.minimum.reduceat(pts, starts[:-1], axis=0)
+        hi = np.maximum.reduceat(pts, starts[:-1], axis=0)
+        axis = np.argmax(hi - lo, axis=1)
+        part = np.repeat(np.arange(len(sizes)), sizes)
+        key = np.where(cut[part], pts[np.arange(len(pts)), axis[part]], 0.0)  # parts not cut keep their order
+        order = order[np.lexsort((key, part))]
+        half = size * ((-(-sizes[cut] // size) + 1) // 2)
+        starts = np.sort(np.concatenate([starts, starts[:-1][cut] + half]))
 
 
 def plane_basis(u: np.ndarray) -> np.ndarray:
@@ -113,12 +125,10 @@ def blocks_of(P2: np.ndarray, u: np.ndarray, size: int = BLOCK_SIZE) -> Blocks:
     if hit is not None:
         return hit
     basis = plane_basis(u)
-    parts: list[np.ndarray] = []
-    _split(P2, np.arange(len(P2)), size, parts)
-    sizes = np.array([len(p) for p in parts])
-    order = np.concatenate(parts)
-    starts = np.concatenate([[0], np.cumsum(sizes)])
-    block = np.repeat(np.arange(len(parts)), sizes)
+    order, starts = _split(P2, size)
+    sizes = np.diff(starts)
+    nb = len(sizes)
+    block = np.repeat(np.arange(nb), sizes)
 
     def disc(X):  # centre (nb, k) and radius (nb,) of each block's points X (n2, k), in block order
         Xo = X[order]
@@ -130,8 +140,8 @@ def blocks_of(P2: np.ndarray, u: np.ndarray, size: int = BLOCK_SIZE) -> Blocks:
     c3, r3 = disc(P2)
     scale = float(np.max(np.linalg.norm(P2, axis=1), initial=0.0))
     pad = 1e-12 + 1e-9 * scale
-    padded = np.empty((len(parts), size), dtype=np.intp)
-    real = np.zeros((len(parts), size), dtype=bool)
+    padded = np.empty((nb, size), dtype=np.intp)
+    real = np.zeros((nb, size), dtype=bool)
     padded[:] = order[starts[:-1]][:, None]
     col = np.arange(len(order)) - starts[block]
     padded[block, col] = order
@@ -230,6 +240,28 @@ def _static_bounds(rows: Blocks, cols: Blocks, weights: BalanceWeights) -> _Stat
         _TILES.pop(next(iter(_TILES)))
     _TILES[key] = (rows, cols, out)
     return out
+
+
+_BOUNDS2: dict[tuple, tuple] = {}
+
+
+def _torque_bound2(pc: np.ndarray, rows: Blocks, cols: Blocks, st: _Static) -> np.ndarray:
+    """The squared :func:`torque_lower_bound` of the tiles less the round-off margin, at least 0
+    (m^2, (nb1, nb2), read-only), kept for the last 8 (the grid and the tie-break of one COM ask
+    for the same tiles)."""
+    key = (id(rows), id(cols), id(st), pc.tobytes())
+    hit = _BOUNDS2.get(key)
+    if hit is not None and hit[0] is rows and hit[1] is cols and hit[2] is st:  # (held: their ids are not reused)
+        return hit[3]
+    h = torque_lower_bound(pc, rows, cols)
+    h *= h
+    h -= st.margin(pc)
+    np.maximum(h, 0.0, out=h)
+    h.setflags(write=False)
+    if len(_BOUNDS2) >= 8:
+        _BOUNDS2.pop(next(iter(_BOUNDS2)))
+    _BOUNDS2[key] = (rows, cols, st, h)
+    return h
 
 
 _CHUNKS: dict[tuple, _Chunk] = {}
@@ -346,9 +378,10 @@ def _tile_pairs(rows: Blocks, cols: Blocks, ti: np.ndarray, tj: np.ndarray,
     return A[keep], B[keep]
 
 
-PRUNE_MIN_PAIRS = 1 << 17
+PRUNE_MIN_PAIRS = 1 << 15
 """Below this many pairs :func:`pruned_grid` evaluates the whole grid: its cost matrix is then as
-cheap as the bounds (the COM-independent terms are kept between calls)."""
+cheap as the bounds (the COM-independent terms are kept between calls). The 300 x 300 grid of the
+default 5 mm DMG is pruned: about 1.4 ms a COM instead of 2.4 ms whole (benchmarks/bench_batch.py)."""
 
 FULL_CHUNK = 0.4
 """When more than this fraction of a chunk's tiles survive the bounds, the whole chunk is evaluated
@@ -365,15 +398,28 @@ def _best(best: tuple[float, int], J: np.ndarray, f: np.ndarray | None, offset: 
     return (m, k) if m < best[0] or k < best[1] else best
 
 
-def _chunk_best(P1c, P2, pc, weights: BalanceWeights, f_dir, u, axis, cols: Blocks,
-                best: tuple[float, int], offset: int) -> tuple[float, int]:
-    """:func:`_best` over one row chunk: the tiles whose bound may beat the best, smallest bound first."""
+@dataclass(frozen=True)
+class _GridQuery:
+    """What every row chunk of one :func:`pruned_grid` call shares: the gripper-2 points ``P2``
+    (n2, 3), the COM ``pc`` (m), the weights, the force ``f_dir`` (or None), its unit direction ``u``
+    (or None), the ``axis`` the blocks are projected along and the gripper-2 blocks ``cols``."""
+
+    P2: np.ndarray
+    pc: np.ndarray
+    weights: BalanceWeights
+    f_dir: np.ndarray | None
+    u: np.ndarray | None
+    axis: np.ndarray
+    cols: Blocks
+
+
+def _chunk_best(q: _GridQuery, P1c: np.ndarray, best: tuple[float, int], offset: int) -> tuple[float, int]:
+    """:func:`_best` over one row chunk ``P1c`` of the grid ``q`` (its flat indices start at ``offset``):
+    the tiles whose bound may beat the best, smallest bound first."""
+    P2, pc, weights, f_dir, u, axis, cols = q.P2, q.pc, q.weights, q.f_dir, q.u, q.axis, q.cols
     rows = blocks_of(P1c, axis)
     st = _static_bounds(rows, cols, weights)
-    h = torque_lower_bound(pc, rows, cols)
-    h *= h
-    h -= st.margin(pc)
-    np.maximum(h, 0.0, out=h)
+    h = _torque_bound2(pc, rows, cols, st)
     flat = (st.pen_min + weights.beta * h).ravel()
     k0 = min(len(flat), max(8, int(FIRST_CELLS * len(flat))))
     first = np.argpartition(flat, k0 - 1)[:k0] if k0 < len(flat) else np.arange(len(flat))
@@ -409,16 +455,35 @@ def pruned_grid(P1: np.ndarray, P2: np.ndarray, p_com, weights: BalanceWeights,
         return pair_grid(P1, P2, pc, weights, f_dir)[:4]
     u = None if f_dir is None else unit_direction(f_dir)
     axis = np.array([0.0, 0.0, 1.0]) if u is None else u
-    cols = blocks_of(P2, axis)
+    q = _GridQuery(P2, pc, weights, f_dir, u, axis, blocks_of(P2, axis))
     best = (math.inf, -1)
     chunks = 0
     for sl in pair_chunks(len(P1), n2):
         chunks += 1
-        best = _chunk_best(P1[sl], P2, pc, weights, f_dir, u, axis, cols, best, sl.start * n2)
+        best = _chunk_best(q, P1[sl], best, sl.start * n2)
     if best[1] < 0:
         return 0, 0, math.inf, chunks
     i, j = divmod(best[1], n2)
     return i, j, best[0], chunks
+
+
+def _within_kept(kept, W: float, t_max: float, f_max: float) -> tuple[np.ndarray, np.ndarray]:
+    """Flat indices (ascending) and torque errors of a whole chunk's pairs within the bounds, from the
+    grid's own ``r1'``, ``|r_a x f_hat|^2`` and ``|p_r|^2`` (:func:`dmgplan.balance.cost.kept_geometry`):
+    the pairs whose squared distance can pass (a relative 1e-6 above ``(t_max / W)^2``) get the
+    element-wise steps of :func:`pairs_within`'s evaluated pairs."""
+    r1p, perp, nn = (a.ravel() for a in kept)
+    thr = (t_max / W) ** 2 * (1 + 1e-6) + 1e-300 if W > 0 and math.isfinite(t_max) else math.inf
+    f = np.flatnonzero(~(perp > thr))
+    p, r, nk = perp.take(f), r1p.take(f), nn.take(f)
+    with np.errstate(invalid="ignore"):
+        t = W * np.sqrt(p)
+        fe = W * np.abs(2.0 * r - 1.0)
+    bad = ~(nk > 0) | np.isnan(t) | np.isnan(fe)
+    t = np.where(bad, np.inf, t)
+    fe = np.where(bad, np.inf, fe)
+    ok = (t <= t_max) & (fe <= f_max)
+    return f[ok], t[ok]
 
 
 def pairs_within(P1: np.ndarray, P2: np.ndarray, p_com, f_com, t_max: float, f_max: float,
@@ -446,12 +511,15 @@ def pairs_within(P1: np.ndarray, P2: np.ndarray, p_com, f_com, t_max: float, f_m
     cols = blocks_of(P2, u)
     out_f, out_t = [], []
     for sl in pair_chunks(len(P1), n2):
+        kept = kept_geometry(P1[sl], P2, pc, f_com)
+        if kept is not None:  # the grid evaluated this chunk whole: its values, read where they may pass
+            f, t = _within_kept(kept, W, t_max, f_max)
+            out_f.append(f + sl.start * n2)
+            out_t.append(t)
+            continue
         rows = blocks_of(P1[sl], u)
         st = _static_bounds(rows, cols, weights)
-        h = torque_lower_bound(pc, rows, cols)
-        h *= h
-        h -= st.margin(pc)
-        np.maximum(h, 0.0, out=h)
+        h = _torque_bound2(pc, rows, cols, st)
         tiles = np.flatnonzero(~(W * np.sqrt(h).ravel() > t_max))
         if len(tiles) == 0:
             continue
