@@ -99,11 +99,14 @@ OpenBLAS's threshold for threading a matrix product (``m n k <= 4 * 65536``)."""
 def row_products(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """``A @ B.T`` (shape (n, m)) of A (n, k) and B (m, k), computed in blocks of rows.
 
-    BLAS computes each element of a product by one kernel whatever the number of rows around it
-    (blocks of at least 2 rows; a single row takes another routine), so the blocks give the one
-    product's values bit for bit (``tests/geometry/test_row_products.py`` checks it on this
-    machine's BLAS). Small blocks are computed in the calling thread: on a loaded machine a
-    threaded product of these thin matrices waits for busy cores far longer than it computes.
+    Each element is a dot product of ``k`` terms; a BLAS may sum them with or without fused
+    multiply-adds depending on where a row falls in its kernel's tiles, so a block can differ from
+    the one product ``A @ B.T`` in the last bit (1 ulp seen with OpenBLAS on AVX-512). The blocks
+    depend only on the shapes, so the same arguments always give the same bits; callers that compare
+    costs (the grid, the pruned grid, the tie-break) all take their products from here. Blocks have
+    at least 2 rows (a single row takes another routine). Small blocks are computed in the calling
+    thread: on a loaded machine a threaded product of these thin matrices waits for busy cores far
+    longer than it computes.
     """
     n = len(A)
     rows = max(2, SINGLE_THREAD_PRODUCT // max(len(B), 1))
