@@ -89,14 +89,16 @@ def folded_normal_quantile(m, s, level: float = DEFAULT_LEVEL) -> np.ndarray:
     -------
     ndarray, shape (...)
     """
-    from scipy.special import ndtr
-
     m = np.abs(np.asarray(m, dtype=float))
     s = np.asarray(s, dtype=float)
     m, s = np.broadcast_arrays(m, s)
+    pos = s > 0
+    if not pos.any():  # no spread (a COM known exactly): the quantile is |m|, as below
+        return m.copy()
+    from scipy.special import ndtr
+
     lo = np.zeros(m.shape)
     hi = m + 10.0 * s + 1e-300
-    pos = s > 0
     ss = np.where(pos, s, 1.0)
     for _ in range(60):
         mid = 0.5 * (lo + hi)

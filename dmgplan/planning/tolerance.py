@@ -11,8 +11,11 @@ the other gripper standing at its start (``d1s``, ``d2s``) and without it (``d1`
 attached in both, :meth:`dmgplan.dmg.search.PathSearch.shortest_path_tree`) give each pair a lower bound of
 its Algorithm 1 cost, the least over the two orders and the assignments the regions allow of
 ``d1s[t1] + d2[t2]`` (gripper 1 first) and ``d2s[t2] + d1[t1]`` (gripper 2 first): the second
-mover's body only raises costs. Pairs are checked with Algorithm 1 in the order of their bounds
-until the next bound is no better than the best cost found, which proves the choice least-sliding.
+mover's body only raises costs. A pair whose cheap bound comes first is refined (:class:`_Legs`:
+each alternative's two legs read off shortest-path trees with the other gripper's body where
+Algorithm 1 meets it, which is Algorithm 1's least cost over the alternatives), and only a pair
+whose refined bound comes first is checked with Algorithm 1 itself; a pair is chosen once its cost
+is no higher than every other pair's key, which proves the choice least-sliding.
 There is no fixed budget; an optional time limit stops the search and the choice then says
 ``exhaustive: false``. Pairs closer than ``d_min`` (when the separation penalty is on) are not
 candidates, as Problem 1 penalises them. The choice carries the next qualifying pairs in increasing
@@ -270,7 +273,7 @@ def least_sliding_pair(problem, finder, angle: Callable[[int], float], tol: Tole
             f"no reachable target pair within the tolerances ({tol.describe()}) and the "
             f"arms' limits{sep}; the best reachable torque error is {bt:.4g} N m and force error {bf:.4g} N{unit}")
     stats = {"checked": 0, "exhaustive": True}
-    ranked = _by_sliding(problem, finder, angle, (a, b, lb, te), t0, time_limit, stats)
+    ranked = _by_sliding(problem, finder, angle, (a, b, lb, te), t0, time_limit, stats, (d1, d2, d1s, d2s), in_region)
     first = next(ranked, None)
     if first is None:
         how = "" if stats["exhaustive"] else f" (the search stopped at its {time_limit:g} s time limit: not exhaustive)"
@@ -286,39 +289,135 @@ def least_sliding_pair(problem, finder, angle: Callable[[int], float], tol: Tole
     return dataclasses.replace(out, following=(choice(x) for x in ranked))
 
 
-def _by_sliding(problem, finder, angle, cands, t0: float, time_limit, stats: dict):
+class _Legs:
+    """Algorithm 1's cost of one gripper's move with the other standing still, from shortest-path
+    trees: the lower bounds the search refines.
+
+    Algorithm 1 (:func:`dmgplan.planning.ordering.paths`) takes a mover's shortest path on the
+    objects' costs, and only when it hits the other gripper's body replans with that body attached.
+    :meth:`cost` does the same on whole trees: the path read off the mover's tree, its edges checked
+    against the body (memoised per edge), and the tree with the body attached built once per mover
+    and node the other stands at.
+    """
+
+    def __init__(self, finder, starts: dict[int, int], angle):
+        self.finder, self.obs, self.starts, self.angle = finder, finder.obstacles, starts, angle
+        self._edges: dict[tuple[int, int], np.ndarray | None] = {}
+        self._past: dict[tuple[int, int], np.ndarray] = {}
+
+    def _free_edges(self, mover: int, goal: int):
+        key = (mover, goal)
+        if key not in self._edges:
+            s = self.starts[mover]
+            dist, pred = self.finder.tree(s)
+            if not np.isfinite(dist[goal]):
+                self._edges[key] = None
+            else:
+                nodes = self.obs.search.tree_path(s, goal, dist, pred)[0]
+                self._edges[key] = self.obs.dmg.path_edges(nodes)
+        return self._edges[key]
+
+    def _tree_past(self, mover: int, other_at: int) -> np.ndarray:
+        key = (mover, other_at)
+        if key not in self._past:
+            body = self.obs.gripper_obstacle(other_at, self.angle(other_at), f"gripper {3 - mover} at node {other_at}")
+            h = self.obs.add(body)
+            try:
+                self._past[key] = self.obs.search.shortest_path_tree(self.starts[mover])[0]
+            finally:
+                self.obs.remove(h)
+        return self._past[key]
+
+    def cost(self, mover: int, goal: int, other_at: int) -> float:
+        """Cost (m) of ``mover``'s path from its start to ``goal`` with the other gripper at ``other_at``."""
+        s = self.starts[mover]
+        if goal == s:
+            return 0.0
+        edges = self._free_edges(mover, goal)
+        if edges is None:
+            return math.inf
+        body = self.obs.gripper_obstacle(other_at, self.angle(other_at), f"gripper {3 - mover} at node {other_at}")
+        if len(self.obs.hits_among(body, edges)) == 0:
+            return float(self.finder.tree(s)[0][goal])
+        return float(self._tree_past(mover, other_at)[goal])
+
+
+def _refined(legs: _Legs, n1: int, n2: int, d, swap_ok: bool) -> float:
+    """Algorithm 1's cost of the pair (n1, n2) (m) from the legs, alternatives in the order of their
+    cheap bounds and only while one can still undercut the best refined so far."""
+    d1, d2, d1s, d2s = d
+    s = legs.starts
+    alts = [(d1s[n1] + d2[n2], (1, n1), (2, n2)), (d2s[n2] + d1[n1], (2, n2), (1, n1))]
+    if swap_ok:
+        alts += [(d1s[n2] + d2[n1], (1, n2), (2, n1)), (d2s[n1] + d1[n2], (2, n1), (1, n2))]
+    best = math.inf
+    for lb, (g, t), (h, u) in sorted(alts, key=lambda x: x[0]):
+        if not lb < best:
+            break
+        first = legs.cost(g, t, s[h])
+        if math.isfinite(first):
+            best = min(best, first + legs.cost(h, u, t))
+    return best
+
+
+def _by_sliding(problem, finder, angle, cands, t0: float, time_limit, stats: dict, d, in_region):
     """``(cost, k)`` of the candidates Algorithm 1 reaches, in increasing cost, lazily.
 
-    Candidates are checked in the order of their lower bounds; a checked pair is yielded once the
-    next bound is no lower than its cost, which proves that no unchecked pair is cheaper (near-ties
-    within 1e-12 m go to the pair checked first). ``stats`` counts the checks; when the time limit
-    stops the checks, ``stats["exhaustive"]`` turns False and the pairs checked follow in cost order.
+    Best first over three stages of a pair's key: its cheap bound (from the four distance arrays
+    ``d``), its refined bound (:func:`_refined`, each alternative's legs from trees, less 1e-9 m for
+    rounding) and Algorithm 1's cost itself (:func:`find_in_hand_paths`). A pair is yielded once its
+    cost is the least key left, which proves that no other pair is cheaper (near-ties within
+    1e-12 m go to the pair first in the order of the cheap bounds, then the errors). ``stats``
+    counts Algorithm 1's checks; when the time limit stops the search, ``stats["exhaustive"]``
+    turns False and the pairs checked follow in cost order.
     """
     a, b, lb, te = cands
     s = dict(problem.start)
-    pool: list[tuple[float, int, int]] = []  # (cost, check order, k)
+    legs = _Legs(finder, s, angle)
+    rank = np.empty(len(a), int)
+    rank[np.lexsort((te, lb))] = np.arange(len(a))
+    heap = [(float(lb[k]), int(rank[k]), 0, int(k)) for k in range(len(a))]
+    heapq.heapify(heap)
+    swap = in_region[0][b] & in_region[1][a]
 
-    def pop():
-        top = heapq.heappop(pool)
-        near = [top]
-        while pool and pool[0][0] <= top[0] + 1e-12:
-            near.append(heapq.heappop(pool))
-        near.sort(key=lambda x: x[1])
-        for x in near[1:]:
-            heapq.heappush(pool, x)
-        return near[0][0], near[0][2]
-
-    for k in np.lexsort((te, lb)):
-        while pool and pool[0][0] <= lb[k] + 1e-12:
-            yield pop()
-        if time_limit is not None and time.perf_counter() - t0 > time_limit:
-            stats["exhaustive"] = False
-            break
+    def advance(item) -> None:
+        key, r, stage, k = item
+        if stage == 0:
+            n1, n2 = int(a[k]), int(b[k])
+            ref = _refined(legs, n1, n2, d, bool(swap[k]))
+            if math.isfinite(ref):
+                heapq.heappush(heap, (max(ref - 1e-9, key), r, 1, k))
+            return
         stats["checked"] += 1
         n1, n2 = int(a[k]), int(b[k])
         angles = {(g, n): angle(n) for g in (1, 2) for n in (s[1], s[2], n1, n2)}
         alt, _ = find_in_hand_paths(finder, s, (n1, n2), angles, "cost", problem.regions)
         if alt.feasible:
-            heapq.heappush(pool, (float(alt.total_cost), stats["checked"], int(k)))
-    while pool:
-        yield pop()
+            heapq.heappush(heap, (float(alt.total_cost), r, 2, k))
+
+    while heap:
+        if time_limit is not None and time.perf_counter() - t0 > time_limit:
+            stats["exhaustive"] = False
+            break
+        if heap[0][2] < 2:
+            advance(heapq.heappop(heap))
+            continue
+        c = heap[0][0]
+        near = []
+        while heap and heap[0][0] <= c + 1e-12:
+            near.append(heapq.heappop(heap))
+        open_ = [x for x in near if x[2] < 2]
+        for x in near:
+            if x[2] == 2:
+                heapq.heappush(heap, x)
+        if open_:
+            for x in open_:
+                advance(x)
+            continue
+        done = min(near, key=lambda x: x[1])
+        heap.remove(done)
+        heapq.heapify(heap)
+        yield done[0], done[3]
+    finals = sorted((x for x in heap if x[2] == 2), key=lambda x: (x[0], x[1]))
+    for x in finals:
+        yield x[0], x[3]
