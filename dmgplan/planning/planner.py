@@ -12,7 +12,7 @@ import dataclasses
 import logging
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -21,9 +21,15 @@ from dmgplan.balance.angles import target_angle
 from dmgplan.balance.cost import pair_cost_matrix
 from dmgplan.balance.problem import BalanceProblem, combined_com
 from dmgplan.balance.solvers import SolverResult, solve, solve_all
-from dmgplan.balance.tiebreak import TieSlack, _sliding, least_sliding_within_slack, pair_error_matrices
+from dmgplan.balance.tiebreak import (
+    TieSlack,
+    least_sliding_within_slack,
+    pair_error_matrices,
+    straight_sliding,
+)
 from dmgplan.balance.weights import BalanceWeights
 from dmgplan.core import schemas
+from dmgplan.dmg.assumed import recorded_assumed
 from dmgplan.dmg.graph import DMG
 from dmgplan.dmg.objects import object_obstacle
 from dmgplan.dmg.overlay import ObstacleSet
@@ -56,7 +62,8 @@ def provenance(tray: Tray, dmg: DMG, identity: str | None = None) -> dict[str, A
                  "mass_kg": tray.config.mass, "com": tray.com.tolist(),
                  **({"assumed": list(tray.config.assumed)} if tray.config.assumed else {})},
         "dmg": {"identity": dmg.identity() if identity is None else identity, "nodes": dmg.n_nodes, "edges": dmg.n_edges,
-                "step_m": res.step_m, "angle_step_rad": res.angle_step_rad},
+                "step_m": res.step_m, "angle_step_rad": res.angle_step_rad,
+                **({"assumed": said} if (said := recorded_assumed(dmg.meta)) else {})},
     }
 
 
@@ -333,7 +340,7 @@ class Planner:
         t, f = pair_error_matrices(gp[[n1]], gp[[n2]], prob.p_com, prob.f_com, cov)
         cost = pair_cost or (lambda A, B: pair_cost_matrix(A, B, prob.p_com, prob.weights, prob.f_com))
         J = float(cost(gp[[n1]], gp[[n2]])[0, 0])
-        s = float(_sliding(gp[[n1]], gp[[n2]], gp[prob.start[1]], gp[prob.start[2]])[0])
+        s = float(straight_sliding(gp[[n1]], gp[[n2]], gp[prob.start[1]], gp[prob.start[2]])[0])
         own = dataclasses.replace(kept, nodes=(n1, n2), J=J, torque_error_Nm=float(t[0, 0]), force_error_N=float(f[0, 0]),
                                   sliding_m=s)
         return {**own.to_dict(), "rule": note or "the caller's target pair"}
@@ -360,7 +367,8 @@ class Planner:
             plan["tolerance"] = choice.to_dict(o.tolerances)
 
     def plan(self, com=None, mass: float | None = None, com_cov=None, *, targets: tuple[int, int] | None = None,
-             target_angles: Mapping[int, float] | None = None, choice_note: str | None = None) -> Plan:
+             target_angles: Mapping[int, float] | None = None, choice_note: str | None = None,
+             motion_rank: Callable[[Plan, tuple], float | None] | None = None) -> Plan:
         """Plan one balance manoeuvre; returns the ``dmgplan.plan/1`` document as a :class:`Plan`.
 
         ``com_cov`` (m^2, any form of :func:`dmgplan.balance.robust.as_covariance`), if given, is the COM
@@ -376,11 +384,19 @@ class Planner:
         :func:`~dmgplan.planning.motion.choose_motion`); the start grasps keep theirs and the planner's
         own choices are kept for later calls.
 
+        ``motion_rank(plan, turns)`` (e.g. a robot's joint-limit margin) chooses the rotation
+        directions: the motion is planned as always, then each of its variants turning the other way
+        round at nodes free at every angle (:func:`dmgplan.planning.rotations.direction_variants`:
+        same paths and final angles, swept whole, no more hits) is made a plan and scored, with its
+        in-place rotations (``turns``, :class:`~dmgplan.planning.rotations.Turn`, execution order); the
+        highest score wins (the first of equal ones; None refuses a variant; the planner's own
+        motion, scored first, is kept when none scores).
+
         Raises :class:`UnreachableError` when no alternative of Algorithm 1 reaches the targets and
         :class:`LimitExceededError` (with ``strict``) when the plan exceeds an arm's limit.
         """
         try:
-            return self._plan(com, mass, com_cov, targets, target_angles, choice_note)
+            return self._plan(com, mass, com_cov, targets, target_angles, choice_note, motion_rank)
         finally:
             self._call_angles = {}
 
@@ -411,8 +427,8 @@ class Planner:
                 f"torque {v['torque_Nm']:.4g} N m vs {lim.torque:.4g} N m); try 'dmgplan gait' for a limit-keeping plan"
             )
 
-    def _plan(self, com, mass, com_cov, forced, target_angles, note) -> Plan:
-        """:meth:`plan` (its ``targets`` as ``forced``, ``choice_note`` as ``note``)."""
+    def _plan(self, com, mass, com_cov, forced, target_angles, note, rank=None) -> Plan:
+        """:meth:`plan` (its ``targets`` as ``forced``, ``choice_note`` as ``note``, ``motion_rank`` as ``rank``)."""
         t0 = time.perf_counter()
         o = self.options
         p_com, m_obj, m_tot = self.total_com(com, mass)
@@ -467,4 +483,30 @@ class Planner:
         if search is not None:
             plan["motion_search"] = search
         self._check_strict(prof, lim)
+        if rank is not None:
+            return self._ranked_directions(Plan(plan), motion, start_pose, (p_com, f_com), rank)
         return Plan(plan)
+
+    def _ranked_directions(self, plan: Plan, motion: Motion, start_pose: dict, wrench, rank) -> Plan:
+        """The plan of ``motion`` or of one of its rotation-direction variants, as ``rank`` scores them
+        (:meth:`plan`'s ``motion_rank``); ``wrench``: the COM (m) and ``f_com`` (N) of the plan."""
+        from dmgplan.planning.rotations import direction_variants, motion_turns
+
+        objs = [object_obstacle(ob) for ob in self.objects]
+        best, top = plan, None
+        for i, m in enumerate(direction_variants(self, motion, start_pose, objs)):
+            p = plan if i == 0 else plan.with_blocks(**self._motion_blocks(plan, m, start_pose, *wrench))
+            score = rank(p, tuple(motion_turns(self, m)))
+            if score is not None and (top is None or score > top):
+                best, top = p, score
+        return best
+
+    def _motion_blocks(self, plan: Plan, motion: Motion, start_pose: dict, p_com, f_com) -> dict[str, Any]:
+        """The blocks of ``plan`` that depend on its motion, for ``motion`` (same paths and final poses)."""
+        o, lim = self.options, self.tray.config.limits
+        traj = time_plan(self.dmg, motion.segments, start_pose, o.motion, o.spacing)
+        prof = wrench_profile(traj, p_com, f_com, lim.force, lim.torque)
+        return {"collision_free": motion.clean,
+                "collision_check": {**plan["collision_check"], "hits": [h.to_dict() for h in motion.hits]},
+                "trajectory": trajectory_json(traj, o.motion), "wrench_profile": profile_json(traj, prof, lim),
+                "limit_violations": prof.violations}
