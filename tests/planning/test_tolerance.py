@@ -231,3 +231,33 @@ def test_cli_tolerance_as_a_subprocess(dmg_file, tmp_path):
                         "--torque-tolerance", "0.02", "--out", str(out)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert json.loads(out.read_text())["tolerance"]["torque_error_Nm"] <= 0.02
+
+
+def test_overlapping_regions_raise_no_numpy_warning(tray, dmg10):
+    """Both grippers' regions the whole plate: candidate pairs include a node with itself (zero
+    grasp separation); tolerance mode, with and without a COM covariance, must not warn (warnings
+    turned into errors here)."""
+    import warnings
+
+    from dmgplan.geometry.polygons import Region
+
+    whole = Region.rectangle(-0.15, -0.1, 0.15, 0.1)
+    pl = Planner(tray, dmg10, [], PlanOptions(regions={1: whole, 2: whole}))
+    com, _, m_tot = pl.total_com([-0.05, 0.05], 0.3)
+    prob = pl.problem(com, m_tot)
+    assert np.intersect1d(prob.candidates[1], prob.candidates[2]).size > 0  # the regions do overlap
+    for cov in (None, np.diag([4e-4, 2.25e-6, 0.0])):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            ch = least_sliding_pair(prob, pl.finder, lambda n: pl.angle(n)[0], Tolerances(torque=0.02),
+                                    tray.config.limits, cov)
+        assert ch.nodes[0] != ch.nodes[1] and math.isfinite(ch.torque_error_Nm)
+
+
+def test_cli_quiet_overlapping_regions_leave_stderr_empty(dmg_file):
+    box = ["-0.15", "-0.1", "0.15", "0.1"]
+    for extra in ([], ["--com-cov", "4e-4", "0", "2.25e-6"]):
+        r = subprocess.run([str(DMGPLAN), "balance", "--com", "-0.05", "0.05", "--mass", "0.3", "--dmg", str(dmg_file),
+                            "--region1", *box, "--region2", *box, "--torque-tolerance", "0.02", "--quiet", *extra],
+                           capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0 and r.stderr == "", r.stderr
