@@ -7,11 +7,14 @@ Test modules import it as ``support`` (``tests/`` is on ``sys.path`` through ``t
 
 from __future__ import annotations
 
+import math
 import shutil
 import subprocess
 import sys
 from collections.abc import Mapping
 from pathlib import Path
+
+import numpy as np
 
 TESTS = Path(__file__).resolve().parent
 """The ``tests/`` folder."""
@@ -70,3 +73,30 @@ def check_one_error_line(stderr: str, code: int, where: str = "") -> None:
     allowed = "dmgplan: warning: " if code == 2 else "dmgplan: "
     stray = [ln for ln in before if not ln.startswith(allowed)]
     assert not stray, f"lines other than warnings before the error: {stray}: {where}"
+
+
+def boxes_intersect(c1, R1, h1, c2, R2, h2) -> bool:
+    """Oriented boxes (centre, axes as columns, half extents; m) intersect, touching included: the
+    15 axes of the separating-axis theorem, written here so that tests share no code with the
+    planner's FCL checks."""
+    t = np.asarray(c2, float) - np.asarray(c1, float)
+    if np.linalg.norm(t) > np.linalg.norm(h1) + np.linalg.norm(h2):
+        return False
+    axes = [R1[:, i] for i in range(3)] + [R2[:, j] for j in range(3)]
+    axes += [np.cross(R1[:, i], R2[:, j]) for i in range(3) for j in range(3)]
+    for ax in axes:
+        n = np.linalg.norm(ax)
+        if n < 1e-9:
+            continue
+        ax = ax / n
+        if abs(t @ ax) > np.sum(np.abs(R1.T @ ax) * h1) + np.sum(np.abs(R2.T @ ax) * h2):
+            return False
+    return True
+
+
+def gripper_boxes(gripper, p, theta: float, width: float) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """``(centre, axes, half extents)`` of a gripper's boxes at a contact ``p`` on a top face (normal
+    +z), its x axis at ``theta`` (rad) from +x, pinching ``width`` (m)."""
+    x = np.array([math.cos(theta), math.sin(theta), 0.0])
+    R = np.stack([x, np.array([-x[1], x[0], 0.0]), np.array([0.0, 0.0, 1.0])], axis=1)
+    return [(np.asarray(p, float) + R @ c, R, s / 2) for _, c, s in gripper.boxes_at(width)]

@@ -74,6 +74,35 @@ def test_refuses_only_when_every_motion_starts_in_an_object(tray, dmg10):
         Planner(tray, dmg10, [box], PlanOptions()).plan((0.05, 0.02), MASS)
 
 
+def test_refuses_when_a_start_pose_overlaps_an_object_beside_the_contact(tray, dmg10):
+    """A 6 x 6 x 20 mm box standing on the tray beside gripper 1's start contact, under its upper
+    finger but not over the contact. The witness, written here: the finger's box at the start pose
+    (the gripper model's boxes placed in the grasp frame) and the object overlap by the
+    separating-axis test, so every motion of gripper 1, whatever pair and order, starts in
+    collision, and no target pair has a safe motion."""
+    from support import boxes_intersect, gripper_boxes
+
+    com = (0.05, 0.02)
+    pl0 = Planner(tray, dmg10, [], PlanOptions())
+    n = pl0.problem(*pl0.total_com(com, MASS)[::2]).start[1]
+    p, th, w = dmg10.positions[n], pl0.angle(n)[0], float(dmg10.widths[n])
+    assert np.allclose(dmg10.normals[n], [0, 0, 1])
+    finger = gripper_boxes(tray.config.gripper, p, th, w)[0]  # finger 1, on the top face
+    top = float(tray.mesh.bounds[1][2])
+    side = finger[1][:, 1]  # the finger's width direction on the plate
+    c = p + 0.009 * side
+    c[2] = top + 0.01
+    size = np.array([0.006, 0.006, 0.02])
+    assert np.any(np.abs(p - c) > size / 2)  # the start contact lies outside the box
+    assert boxes_intersect(*finger, c, np.eye(3), size / 2)  # the witness
+    box = box_object(c.tolist(), tuple(size), 0.0, name="beside")
+    with pytest.raises(UnreachableError, match="no target pair in the regions has a safe motion.*start grasp"):
+        Planner(tray, dmg10, [box], PlanOptions()).plan(com, MASS)
+    box_clear = box_object((c + 0.01 * side).tolist(), tuple(size), 0.0, name="clear")
+    assert not boxes_intersect(*finger, c + 0.01 * side, np.eye(3), size / 2)
+    assert Planner(tray, dmg10, [box_clear], PlanOptions()).plan(com, MASS)["collision_free"]
+
+
 def test_a_time_limit_says_the_search_was_not_exhaustive(tray, dmg10):
     box = box_object([-0.1364, 0.058, 0.017], (0.012, 0.012, 0.02), 0.0, name="box1")
     pl = Planner(tray, dmg10, [box], PlanOptions(search_time_limit=0.0))

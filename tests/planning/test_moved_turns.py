@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 import pytest
+from support import boxes_intersect, gripper_boxes
 
 from dmgplan.model.objects import box_object
 from dmgplan.planning.options import PlanOptions
@@ -22,30 +23,6 @@ from dmgplan.planning.planner import Planner
 COM, MASS = (0.1097, -0.0596), 0.3
 BOX_C, BOX_S = np.array([0.1852, -0.1045, 0.017]), np.array([0.012, 0.012, 0.02])
 TWO_PI = 2 * math.pi
-
-
-def _sat(c1, R1, h1, c2, R2, h2) -> bool:
-    """Oriented boxes (centre, axes as columns, half extents) intersect (touching counts)."""
-    t = c2 - c1
-    if np.linalg.norm(t) > np.linalg.norm(h1) + np.linalg.norm(h2):
-        return False
-    axes = [R1[:, i] for i in range(3)] + [R2[:, j] for j in range(3)]
-    axes += [np.cross(R1[:, i], R2[:, j]) for i in range(3) for j in range(3)]
-    for ax in axes:
-        n = np.linalg.norm(ax)
-        if n < 1e-9:
-            continue
-        ax = ax / n
-        if abs(t @ ax) > np.sum(np.abs(R1.T @ ax) * h1) + np.sum(np.abs(R2.T @ ax) * h2):
-            return False
-    return True
-
-
-def _boxes(gripper, p, theta, width):
-    """The gripper's boxes at a contact on the top face (normal +z), x axis at ``theta`` from +x."""
-    x = np.array([math.cos(theta), math.sin(theta), 0.0])
-    R = np.stack([x, np.array([-x[1], x[0], 0.0]), np.array([0.0, 0.0, 1.0])], axis=1)
-    return [(p + R @ c, R, s / 2) for _, c, s in gripper.boxes_at(width)]
 
 
 def _on_arc(dmg, n, a) -> bool:
@@ -74,8 +51,8 @@ def _poses(dmg, nodes, phis):
 def _clear(world, dmg, nodes, phis) -> bool:
     gripper, width, others = world
     for p, th in _poses(dmg, nodes, phis):
-        for c, R, h in _boxes(gripper, np.asarray(p, float), th, width):
-            if any(_sat(c, R, h, *o) for o in others):
+        for c, R, h in gripper_boxes(gripper, np.asarray(p, float), th, width):
+            if any(boxes_intersect(c, R, h, *o) for o in others):
                 return False
     return True
 
@@ -88,7 +65,7 @@ def scene(tray, dmg5):
     eye = np.eye(3)
     others = [(BOX_C, eye, BOX_S / 2), ((lo + hi) / 2, eye, (hi - lo) / 2)]
     t1 = plan["targets"]["1"]
-    others += _boxes(tray.config.gripper, np.asarray(t1["position"]), t1["angle"], float(dmg5.widths[t1["node"]]))
+    others += gripper_boxes(tray.config.gripper, np.asarray(t1["position"]), t1["angle"], float(dmg5.widths[t1["node"]]))
     return plan, (tray.config.gripper, float(dmg5.widths[plan["targets"]["2"]["node"]]), others)
 
 
