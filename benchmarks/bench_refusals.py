@@ -6,7 +6,8 @@ run; a scene counts as refused *before* when the preferred (tie-break) pair has 
 what the planner refused before it searched on -- and as refused *after* when no pair has one.
 For every refusal left, the witness is re-derived here by brute force: every candidate pair, in
 both assignments, is checked with the planner's motion check (:meth:`Planner._reach`), or the start
-contact is shown to lie inside a box.
+contact is shown to lie inside a box, or the start pose to overlap one (FCL, and confirmed with
+the independent checker's separating-axis kernel).
 
 Usage::
 
@@ -41,6 +42,22 @@ def _scene(rng, lo, hi):
     return com, boxes
 
 
+def _start_pose_overlaps(pl, n: int, box: dict) -> str:
+    """Which of the gripper's boxes at node ``n`` (at its planned angle) overlap an axis-aligned box
+    object, by the independent checker's separating-axis kernel (no FCL)."""
+    from dmgplan.check.gripper import GripperBoxes
+    from dmgplan.check.sat import boxes_overlap
+
+    d = pl.dmg
+    gb = GripperBoxes(pl.tray.config.gripper)
+    C, R, H = gb.place(d.positions[[n]], d.normals[[n]], d.widths[[n]], [pl.angle(n)[0]])
+    k = len(gb.names)
+    hit = boxes_overlap(C[0], np.repeat(R, k, axis=0), H, np.repeat([box["center"]], k, axis=0),
+                        np.repeat(np.eye(3)[None], k, axis=0), np.repeat([np.asarray(box["size"]) / 2], k, axis=0))
+    names = [nm for nm, h in zip(gb.names, hit) if h]
+    return "overlaps " + ", ".join(names) if names else "NO OVERLAP"
+
+
 def _witness(pl, com, mass) -> str:
     from dmgplan.dmg.objects import object_obstacle
     from dmgplan.errors import UnreachableError
@@ -58,7 +75,8 @@ def _witness(pl, com, mass) -> str:
             for o in object_obstacle(ob).objs:  # the start pose itself, where every motion begins
                 if geom.poses_collide(d.positions[[n]], d.normals[[n]], d.widths[[n]], None, o,
                                       thetas=np.array([pl.angle(n)[0]]))[0]:
-                    return f"gripper {g}'s start pose intersects {ob.name} (FCL)"
+                    sat = _start_pose_overlaps(pl, n, b)
+                    return f"gripper {g}'s start pose intersects {ob.name} (FCL; the checker's own SAT: {sat})"
     t0 = time.perf_counter()
     n = 0
     for a in prob.candidates[1]:

@@ -276,9 +276,12 @@ def least_sliding_pair(problem, finder, angle: Callable[[int], float], tol: Tole
     ranked = _by_sliding(problem, finder, angle, (a, b, lb, te), t0, time_limit, stats, (d1, d2, d1s, d2s), in_region)
     first = next(ranked, None)
     if first is None:
-        how = "" if stats["exhaustive"] else f" (the search stopped at its {time_limit:g} s time limit: not exhaustive)"
-        raise InfeasibleError(f"none of the {stats['checked']} nearest target pairs within the tolerances is reachable by "
-                              f"Algorithm 1 (the other gripper blocks every path){how}")
+        if stats["exhaustive"]:
+            raise InfeasibleError(f"none of the {len(a)} target pairs within the tolerances is reachable by Algorithm 1 "
+                                  "(the other gripper blocks every path)")
+        raise InfeasibleError(f"no target pair within the tolerances was found reachable by Algorithm 1 before the "
+                              f"search's {time_limit:g} s time limit ({stats['checked']} of {len(a)} checked with it: "
+                              "not exhaustive); allow more time")
 
     def choice(item) -> SlidingChoice:
         c, k = item

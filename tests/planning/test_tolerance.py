@@ -102,7 +102,8 @@ def test_least_sliding_is_exact_with_overlapping_regions(tray, dmg10, seed):
 def test_a_time_limit_says_the_choice_is_not_proven(planner):
     com, _, m_tot = planner.total_com([0.05, 0.02], MASS)
     prob = planner.problem(com, m_tot)
-    with pytest.raises(InfeasibleError, match="not exhaustive"):
+    with pytest.raises(InfeasibleError, match=r"before the search's 0 s time limit \(0 of [1-9]\d* checked with it: "
+                                              r"not exhaustive\); allow more time"):
         least_sliding_pair(prob, planner.finder, lambda n: planner.angle(n)[0], Tolerances(torque=0.004),
                            planner.tray.config.limits, time_limit=0.0)
 
