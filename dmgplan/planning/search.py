@@ -429,6 +429,7 @@ def tolerance_search(reach, choice, reason: str, describe: str, time_limit: floa
         report = ToleranceSearch(tuple(choice.nodes), reason, tuple(nxt.nodes), nxt.cost, choice.cost, checked,
                                  exhaustive, time.perf_counter() - t0)
         return nxt, result, report
+    exhaustive = exhaustive and getattr(choice.following, "exhaustive", True)  # the time limit may end the pairs
     how = "" if exhaustive else (f" among the {checked} least-sliding (the search stopped at its time limit: "
                                  "not exhaustive)")
     raise UnreachableError(f"no target pair in the regions has a safe motion within the tolerances ({describe}){how}; "

@@ -141,9 +141,10 @@ class SlidingChoice:
         Pairs checked with Algorithm 1.
     exhaustive : bool
         The bound proves the choice least-sliding (False when the time limit stopped the search).
-    following : iterator of SlidingChoice or None
+    following : Following or None
         The next qualifying pairs Algorithm 1 reaches, in increasing sliding (proven the same way),
-        checked only when asked for (:func:`dmgplan.planning.search.tolerance_search`).
+        checked only when asked for (:func:`dmgplan.planning.search.tolerance_search`); its
+        ``exhaustive`` says whether the time limit stopped them.
     """
 
     nodes: tuple[int, int]
@@ -289,7 +290,26 @@ def least_sliding_pair(problem, finder, angle: Callable[[int], float], tol: Tole
                              stats["checked"], stats["exhaustive"], applies)
 
     out = choice(first)
-    return dataclasses.replace(out, following=(choice(x) for x in ranked))
+    return dataclasses.replace(out, following=Following((choice(x) for x in ranked), stats))
+
+
+class Following:
+    """The next qualifying pairs (:class:`SlidingChoice`) in increasing sliding, lazily; ``exhaustive``
+    turns False once the time limit has stopped the search (even when no pair follows any more)."""
+
+    def __init__(self, items: Iterator, stats: dict):
+        self._items, self._stats = items, stats
+
+    def __iter__(self):
+        return self
+
+    def __next__(self) -> SlidingChoice:
+        return next(self._items)
+
+    @property
+    def exhaustive(self) -> bool:
+        """False when the time limit stopped the search before it was proven."""
+        return bool(self._stats["exhaustive"])
 
 
 class _Legs:

@@ -19,7 +19,7 @@ from dmgplan.model.objects import box_object
 from dmgplan.planning.ordering import find_in_hand_paths
 from dmgplan.planning.planner import Planner, PlanOptions
 from dmgplan.planning.search import tolerance_search
-from dmgplan.planning.tolerance import SlidingChoice, Tolerances
+from dmgplan.planning.tolerance import Following, SlidingChoice, Tolerances
 
 TOL = Tolerances(torque=0.004)
 
@@ -122,3 +122,18 @@ def test_the_search_goes_on_in_sliding_order_and_says_when_it_stopped():
         tolerance_search(lambda p: reach((0, 0)), _choice((1, 2), 0.1, iter(later)), "first blocked", "torque <= 1 N m")
     with pytest.raises(UnreachableError, match="not exhaustive"):
         tolerance_search(reach, _choice((1, 2), 0.1, iter(later)), "first blocked", "torque <= 1 N m", time_limit=0.0)
+
+
+def test_a_time_limit_that_ends_the_following_pairs_is_not_a_proof():
+    """The least-sliding search's own time limit may stop the next pairs before any follows: the
+    refusal must then say it is not exhaustive, not that no pair has a safe motion."""
+    def blocked(pair):
+        raise UnreachableError("blocked")
+
+    stopped = Following(iter([]), {"exhaustive": False})
+    with pytest.raises(UnreachableError, match="not exhaustive"):
+        tolerance_search(blocked, _choice((1, 2), 0.1, stopped), "first blocked", "torque <= 1 N m")
+    with pytest.raises(UnreachableError) as exc:
+        tolerance_search(blocked, _choice((1, 2), 0.1, Following(iter([]), {"exhaustive": True})), "first blocked",
+                         "torque <= 1 N m")
+    assert "not exhaustive" not in str(exc.value)
