@@ -113,7 +113,8 @@ def load_change(z, C, R, level: float = CHANGE_LEVEL, splits: int = CHANGE_SPLIT
     ``splits`` split points between 10 % and 90 % of the samples, the component-wise medians of the
     residuals before and after are compared (:func:`_split_statistics`); a statistic above the
     ``1 - level / splits`` quantile of chi-square(3) is a change. Its place is then refined over
-    every sample between the neighbouring split points, and ``index`` is put a little (2 % of the
+    every sample between the neighbouring split points, as the split of the best two-level fit in
+    absolute deviations (:func:`_split_l1_costs`), and ``index`` is put a little (2 % of the
     samples) after it, so that no sample of the old load is used.
 
     Parameters
@@ -143,6 +144,17 @@ def load_change(z, C, R, level: float = CHANGE_LEVEL, splits: int = CHANGE_SPLIT
         return None
     lo, hi = ks[max(i - 1, 0)], ks[min(i + 1, len(ks) - 1)]
     fine = np.arange(lo, hi + 1, max(1, (hi - lo) // 200))
-    fs = _split_statistics(rw, fine)
-    j = int(np.argmax(fs))
-    return LoadChange(min(int(fine[j]) + max(1, N // 50), N - 1), float(fs[j]), threshold)
+    k = int(fine[int(np.argmin(_split_l1_costs(rw, fine)))])
+    return LoadChange(min(k + max(1, N // 50), N - 1), float(_split_statistics(rw, np.array([k]))[0]), threshold)
+
+
+def _split_l1_costs(rw: np.ndarray, ks: np.ndarray) -> np.ndarray:
+    """Two-level fit of each split, ``sum |r - med(before)|`` over the samples before it plus
+    ``sum |r - med(after)|`` after it: least at the step itself, where the median difference of
+    :func:`_split_statistics` is flat (a few samples of the old load hardly move a median), and
+    as robust to a knock."""
+    out = np.empty(len(ks))
+    for i, k in enumerate(ks):
+        a, b = rw[:k], rw[k:]
+        out[i] = float(np.abs(a - np.median(a, axis=0)).sum() + np.abs(b - np.median(b, axis=0)).sum())
+    return out

@@ -68,6 +68,27 @@ def test_a_moved_load_is_found_and_the_estimate_is_the_new_com(tray):
     assert still.load_change is None
 
 
+@pytest.mark.parametrize("case", [
+    ([-0.016924783238928584, 0.0075309025320585005], 0.3903944282588391, 391915222,
+     [-0.0048806167650209415, -0.04547904563979488], 293570841),
+    ([-0.06607204061653874, 0.06456692580033341], 0.3765307307177658, 1058252427,
+     [-0.009803377239872027, 0.08276019459730599], 503768517),
+])
+def test_no_sample_of_the_old_load_is_used(tray, case):
+    """Moves of 5.4 and 6.0 cm at sample 150 that a median split places early: the estimate must
+    start after the change, and its 95 % ellipse (NEES computed here) hold the new COM."""
+    c1, m, s1, c2, s2 = case
+    z = tray.mid_plane_z
+    a = simulate_tray_log(tray, [*c1, z], m, 300, seed=s1, **NOISE)
+    b = simulate_tray_log(tray, [*c2, z], m, 300, seed=s2, **NOISE)
+    log = make_log(a.t, *(np.vstack([getattr(a, f)[:150], getattr(b, f)[150:]])
+                          for f in ("f1", "tau1", "f2", "tau2", "p1", "p2")))
+    est = estimate_from_log(log, tray)
+    assert 150 <= est.load_change["samples_dropped"] <= 165
+    e = est.p_com[:2] - np.asarray(c2)
+    assert float(e @ np.linalg.solve(est.covariance[:2, :2], e)) <= CHI2_2_95
+
+
 def test_a_knock_on_a_sensor_is_no_load_change(tray):
     log = simulate_tray_log(tray, [0.03, 0.02], 0.3, 300, seed=4, **NOISE)
     f1 = log.f1.copy()
