@@ -9,7 +9,9 @@ more than 200), and times.
 
 Usage::
 
-    python benchmarks/bench_tolerance.py [--n 50] [--step 10]
+    python benchmarks/bench_tolerance.py [--n 50] [--step 10] [--no-exhaustive]
+
+``--no-exhaustive`` times tolerance mode alone (for DMGs too fine for the exhaustive search).
 """
 
 from __future__ import annotations
@@ -52,6 +54,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=50)
     ap.add_argument("--step", type=float, default=10.0)
+    ap.add_argument("--no-exhaustive", action="store_true", help="time tolerance mode alone")
     args = ap.parse_args(argv)
     from dmgplan.dmg.cache import load_or_build
     from dmgplan.errors import InfeasibleError
@@ -81,22 +84,27 @@ def main(argv=None) -> int:
         except InfeasibleError:
             ch, fast = None, math.inf
         t_fast.append(time.perf_counter() - t0)
+        checks.append(ch.checked if ch is not None else 0)
+        rows += 1
+        head = f"case {k:2d}: regions {'corner' if regions else 'tray'}, tol {tol_t * 1e3:.1f} mN m"
+        if args.no_exhaustive:
+            print(f"{head}: sliding {fast:.4f} m, {checks[-1]} checked, {t_fast[-1]:.2f} s", flush=True)
+            continue
         t0 = time.perf_counter()
         slow, n = _exhaustive(pl, prob, tol_t)
         t_slow.append(time.perf_counter() - t0)
         if ch is not None and ch.zero_sliding:
             slow = 0.0
-        same = (fast == slow) or abs(fast - slow) < 1e-9
-        diff += not same
-        checks.append(ch.checked if ch is not None else 0)
-        rows += 1
-        print(f"case {k:2d}: regions {'corner' if regions else 'tray'}, tol {tol_t * 1e3:.1f} mN m, {n} qualifying pairs: "
-              f"sliding {fast:.4f} m vs exhaustive {slow:.4f} m, {checks[-1]} checked, "
-              f"{t_fast[-1]:.2f} s vs {t_slow[-1]:.2f} s", flush=True)
-    print(f"\n{rows} cases: sliding differs from the exhaustive search in {diff}; pairs checked median "
-          f"{statistics.median(checks):.0f}, max {max(checks)}, more than 200 in {sum(c > 200 for c in checks)}; "
-          f"time median {statistics.median(t_fast):.2f} s (max {max(t_fast):.2f} s) vs exhaustive median "
-          f"{statistics.median(t_slow):.2f} s (max {max(t_slow):.2f} s)")
+        diff += not ((fast == slow) or abs(fast - slow) < 1e-9)
+        print(f"{head}, {n} qualifying pairs: sliding {fast:.4f} m vs exhaustive {slow:.4f} m, "
+              f"{checks[-1]} checked, {t_fast[-1]:.2f} s vs {t_slow[-1]:.2f} s", flush=True)
+    summary = (f"\n{rows} cases: pairs checked median {statistics.median(checks):.0f}, max {max(checks)}, "
+               f"more than 200 in {sum(c > 200 for c in checks)}; time median {statistics.median(t_fast):.2f} s "
+               f"(max {max(t_fast):.2f} s)")
+    if not args.no_exhaustive:
+        summary += (f"; sliding differs from the exhaustive search in {diff}; exhaustive time median "
+                    f"{statistics.median(t_slow):.2f} s (max {max(t_slow):.2f} s)")
+    print(summary)
     return 0
 
 
