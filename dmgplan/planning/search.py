@@ -244,21 +244,24 @@ def search_safe_pair(reach, problem, pair_cost, optimum: tuple[int, int], blocke
             result = reach(pair)
         except UnreachableError:
             continue
-        return pair, result, _report(problem, pair_cost, optimum, blocked, reason, pair, checked, True,
+        return pair, result, _report(problem, pair_cost, optimum, (blocked, reason), pair, checked,
                                      time.perf_counter() - t0)
     how = ("" if exhaustive else
            f" among the {checked} cheapest (the search stopped at its {time_limit:g} s time limit: not exhaustive)")
     raise UnreachableError(fail.format(how=how))
 
 
-def _report(problem, pair_cost, optimum, blocked, reason, pair, checked, exhaustive, dt) -> MotionSearch:
+def _report(problem, pair_cost, optimum, why, pair, checked: int, dt: float) -> MotionSearch:
+    """The :class:`MotionSearch` of a pair found safe (``why``: the blocked pair and the reason); the
+    search reached it in cost order before any time limit, so it is exhaustive."""
+    blocked, reason = why
     gp = problem.dmg.grasp_points
     j = float(pair_cost(gp[[pair[0]]], gp[[pair[1]]])[0, 0])
     j0 = float(pair_cost(gp[[optimum[0]]], gp[[optimum[1]]])[0, 0])
     e, e0 = problem.evaluate(*pair), problem.evaluate(*optimum)
     return MotionSearch((int(blocked[0]), int(blocked[1])), reason, pair, j, j0 if math.isfinite(j0) else j,
                         e["torque_error_Nm"], e0["torque_error_Nm"], e["force_error_N"], e0["force_error_N"],
-                        checked, exhaustive, dt)
+                        checked, True, dt)
 
 
 def _planner_checks(planner, starts: dict):

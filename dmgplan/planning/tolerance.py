@@ -274,7 +274,8 @@ def least_sliding_pair(problem, finder, angle: Callable[[int], float], tol: Tole
             f"no reachable target pair within the tolerances ({tol.describe()}) and the "
             f"arms' limits{sep}; the best reachable torque error is {bt:.4g} N m and force error {bf:.4g} N{unit}")
     stats = {"checked": 0, "exhaustive": True}
-    ranked = _by_sliding(problem, finder, angle, (a, b, lb, te), t0, time_limit, stats, (d1, d2, d1s, d2s), in_region)
+    deadline = None if time_limit is None else t0 + time_limit
+    ranked = _by_sliding(problem, finder, angle, (a, b, lb, te), deadline, stats, (d1, d2, d1s, d2s), in_region)
     first = next(ranked, None)
     if first is None:
         if stats["exhaustive"]:
@@ -383,7 +384,7 @@ def _refined(legs: _Legs, n1: int, n2: int, d, swap_ok: bool) -> float:
     return best
 
 
-def _by_sliding(problem, finder, angle, cands, t0: float, time_limit, stats: dict, d, in_region):
+def _by_sliding(problem, finder, angle, cands, deadline: float | None, stats: dict, d, in_region):
     """``(cost, k)`` of the candidates Algorithm 1 reaches, in increasing cost, lazily.
 
     Best first over three stages of a pair's key: its cheap bound (from the four distance arrays
@@ -391,8 +392,8 @@ def _by_sliding(problem, finder, angle, cands, t0: float, time_limit, stats: dic
     rounding) and Algorithm 1's cost itself (:func:`find_in_hand_paths`). A pair is yielded once its
     cost is the least key left, which proves that no other pair is cheaper (near-ties within
     1e-12 m go to the pair first in the order of the cheap bounds, then the errors). ``stats``
-    counts Algorithm 1's checks; when the time limit stops the search, ``stats["exhaustive"]``
-    turns False and the pairs checked follow in cost order.
+    counts Algorithm 1's checks; when ``time.perf_counter()`` passes ``deadline`` (None: never), the
+    search stops, ``stats["exhaustive"]`` turns False and the pairs checked follow in cost order.
     """
     a, b, lb, te = cands
     s = dict(problem.start)
@@ -419,7 +420,7 @@ def _by_sliding(problem, finder, angle, cands, t0: float, time_limit, stats: dic
             heapq.heappush(heap, (float(alt.total_cost), r, 2, k))
 
     while heap:
-        if time_limit is not None and time.perf_counter() - t0 > time_limit:
+        if deadline is not None and time.perf_counter() > deadline:
             stats["exhaustive"] = False
             break
         if heap[0][2] < 2:
