@@ -41,8 +41,8 @@ def errors_table(d: Path, n_bags: int) -> str:
     from scipy.spatial.transform import Rotation
 
     from dmgplan.estimation.bags import write_bag
-    from dmgplan.estimation.readings import estimate_from_readings
-    from dmgplan.estimation.simulate import simulate_tray_log
+    from dmgplan.estimation.readings import ReadingOptions, estimate_from_readings
+    from dmgplan.estimation.simulate import SensorModel, simulate_tray_log
     from dmgplan.model.tray import Tray
 
     tray = Tray.load()
@@ -55,10 +55,10 @@ def errors_table(d: Path, n_bags: int) -> str:
             m = float(rng.uniform(0.2, 0.35))
             rot = {a: Rotation.from_euler("xyz", rng.uniform(-180, 180, 3), degrees=True).as_matrix() for a in (1, 2)}
             off = {a: rng.uniform(-0.06, 0.06, 3) for a in (1, 2)}
-            log = simulate_tray_log(tray, com, m, 200, noise_force=0.05, noise_torque=0.005, seed=100 + k)
+            log = simulate_tray_log(tray, com, m, 200, sensor=SensorModel(noise_force=0.05, noise_torque=0.005), seed=100 + k)
             p = write_bag(_path(d, kind, f"err_{kind}_{k}"), log, kind, rotations=rot, offsets=off)
             t0 = time.perf_counter()
-            est, src = estimate_from_readings(p, tray, reading={"rotations": rot, "offsets": off})
+            est, src = estimate_from_readings(p, tray, reading=ReadingOptions(rotations=rot, offsets=off))
             secs.append(time.perf_counter() - t0)
             assert src["pairs"] == 200 and src["unpaired"] == {"gripper1": 0, "gripper2": 0}
             err.append(float(np.linalg.norm(est.p_com[:2] - com)) * 1e3)

@@ -29,9 +29,9 @@ def coverage(tray, n: int, preset: str, moved: bool, seed: int) -> dict:
     ``mean_nees``, ``median_axis_m`` (2-sigma semi-axis), ``median_error_m``, ``changes`` (load changes
     found), ``seconds`` (wall time of the estimates)."""
     from dmgplan.estimation.com import estimate_from_log
-    from dmgplan.estimation.ftlog import make_log
+    from dmgplan.estimation.ftlog import GripperSamples, make_log
     from dmgplan.estimation.noise import noise_preset
-    from dmgplan.estimation.simulate import simulate_tray_log
+    from dmgplan.estimation.simulate import SensorModel, simulate_tray_log
 
     rng = np.random.default_rng(seed)
     nees, axes, errs, changes = [], [], [], 0
@@ -39,15 +39,15 @@ def coverage(tray, n: int, preset: str, moved: bool, seed: int) -> dict:
     for _ in range(n):
         com = np.array([rng.uniform(-0.1, 0.12), rng.uniform(-0.07, 0.07), tray.mid_plane_z])
         m = float(rng.uniform(0.05, 0.4))
-        kw = dict(noise_force=0.05, noise_torque=0.005)
+        kw = dict(sensor=SensorModel(noise_force=0.05, noise_torque=0.005))
         log = simulate_tray_log(tray, com, m, 300, seed=int(rng.integers(1 << 30)), **kw)
         if moved:  # the load slides to a new place halfway: the second half is the COM to find
             d = rng.uniform(0.02, 0.06) * np.array([np.cos(a := rng.uniform(0, 2 * np.pi)), np.sin(a), 0.0])
             com2 = com + d
             log2 = simulate_tray_log(tray, com2, m, 300, seed=int(rng.integers(1 << 30)), **kw)
             h = 150
-            log = make_log(log.t, *(np.vstack([getattr(log, f)[:h], getattr(log2, f)[h:]])
-                                    for f in ("f1", "tau1", "f2", "tau2", "p1", "p2")))
+            log = make_log(log.t, *(GripperSamples(*(np.vstack([getattr(log, f"{c}{g}")[:h], getattr(log2, f"{c}{g}")[h:]])
+                                                     for c in ("f", "tau", "p"))) for g in (1, 2)))
             com = com2
         est = estimate_from_log(log, tray, **noise_preset(preset).options())
         changes += est.load_change is not None

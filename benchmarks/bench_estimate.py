@@ -11,8 +11,10 @@ from pathlib import Path
 
 from dmgplan.estimation.com import estimate_from_log
 from dmgplan.estimation.ftlog import write_log
-from dmgplan.estimation.simulate import simulate_tray_log
+from dmgplan.estimation.simulate import SensorModel, simulate_tray_log
 from dmgplan.model.tray import Tray
+
+SENSOR = SensorModel(noise_force=0.05, noise_torque=0.005)
 
 
 def main() -> None:
@@ -22,7 +24,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as d:
         for n in (1_000, 10_000, 50_000):
             path = write_log(Path(d) / f"log{n}.csv", simulate_tray_log(tray, [0.04, -0.03], 0.3, n, seed=1,
-                                                                         noise_force=0.05, noise_torque=0.005))
+                                                                         sensor=SENSOR))
             best = float("inf")
             for _ in range(3):
                 t0 = time.process_time()

@@ -325,7 +325,7 @@ def build_tutorial(out: Path, fast: bool) -> dict:
     from dmgplan.dmg.authors import load_authors_dmg
     from dmgplan.dmg.graph import DMG
     from dmgplan.estimation.com import estimate_from_log
-    from dmgplan.estimation.simulate import simulate_tray_log
+    from dmgplan.estimation.simulate import SensorModel, simulate_tray_log
     from dmgplan.io.export import plan_poses
     from dmgplan.model.tray import Tray
 
@@ -469,7 +469,8 @@ def build_tutorial(out: Path, fast: bool) -> dict:
                 m = float(rng.uniform(0.2, 0.35))
                 pos = np.array([rng.uniform(-0.06, 0.10), rng.choice([-1.0, 1.0]) * rng.uniform(0.04, 0.08), 0.03])
                 true_com = combined_com(tray.com, tray.config.mass, [m], [pos])
-                log = simulate_tray_log(tray, true_com, m, 200, noise_force=0.05, noise_torque=0.005, seed=100 + i)
+                log = simulate_tray_log(tray, true_com, m, 200, sensor=SensorModel(noise_force=0.05, noise_torque=0.005),
+                                        seed=100 + i)
                 est_i = estimate_from_log(log, tray)
                 objs.append({"m": m, "pos": pos, "com": true_com, "est": est_i.p_com, "m_est": est_i.mass_objects})
                 lines.append(f"obj{i + 1},{est_i.p_com[0]:.6f},{est_i.p_com[1]:.6f},{est_i.p_com[2]:.6f},"

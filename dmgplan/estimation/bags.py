@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from dmgplan.errors import InputError, LogFormatError
-from dmgplan.estimation.ftlog import FtLog, make_log
+from dmgplan.estimation.ftlog import FtLog, GripperSamples, make_log
 from dmgplan.estimation.sensors import to_grasp, to_sensor
 
 ROS_HINT = "pip install 'dmgplan[ros]'"
@@ -369,7 +369,8 @@ def read_bag_log(path: str | os.PathLike, p1, p2, *, topics: Sequence[str] | Non
                          + f" ({n1} and {n2} messages); raise the max skew or check the stamps", param="max_skew")
     skew = (w2.stamp[ib] - w1.stamp[ia]) / 1e9
     P1, P2 = (np.asarray(p, float).reshape(3) for p in (p1, p2))
-    raw = make_log(s1[ia], w1.force[ia], w1.torque[ia], w2.force[ib], w2.torque[ib], P1, P2, source=str(path))
+    raw = make_log(s1[ia], GripperSamples(w1.force[ia], w1.torque[ia], P1), GripperSamples(w2.force[ib], w2.torque[ib], P2),
+                   source=str(path))
     info = BagSource(
         path=str(path), storage=storage, topics=chosen, wrench_topics=found, messages=(n1, n2), pairs=len(ia),
         unpaired=(int(lone1.sum()), int(lone2.sum())),

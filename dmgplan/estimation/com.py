@@ -188,27 +188,12 @@ def _uncertainty_axes(cov_q: np.ndarray, basis: np.ndarray, k: float = 2.0):
     return k * np.sqrt(np.maximum(lam[order], 0.0)), (basis @ V[:, order]).T
 
 
-def estimate(
-    log: FtLog,
-    prior_mean,
-    prior_cov=DEFAULT_PRIOR_STD**2,
-    process_noise=CALIBRATED_PROCESS_NOISE,
-    observation_noise=AUTO,
-    gate: float | None = None,
-    max_tilt: float = DEFAULT_MAX_TILT,
-    rank_tol: float = DEFAULT_RANK_TOL,
-    g: float = 9.80665,
-) -> Estimate:
-    """Estimate the COM from a force-torque log with a Kalman filter (WB eq. 12-14, docs/theory.md#kalman-filter).
+@dataclass(frozen=True)
+class FilterSettings:
+    """How :func:`estimate` filters a log: its noises, gate and observability checks.
 
-    Parameters
+    Attributes
     ----------
-    log : FtLog
-        Wrenches (tray on gripper), grasp points, normals, in the tray frame.
-    prior_mean : array_like, shape (3,)
-        Prior COM (m); its component along the unobservable direction moves only through the prior's correlations.
-    prior_cov : float, array_like (3,) or (3, 3)
-        Prior covariance (m^2); a number means times I. Default (0.1 m)^2 I.
     process_noise : float, array_like (3,) or (3, 3)
         Q, a rate (m^2/s), used as ``Q dt`` between samples. Default 0: a static load, checked by
         :func:`dmgplan.estimation.noise.load_change` (when the load moved, only the samples after the
@@ -222,6 +207,36 @@ def estimate(
         Largest accepted angle (rad) between ``f_com`` and the tray normal.
     rank_tol : float
         Threshold of :func:`observability`.
+
+    ``FilterSettings(**noise_preset("paper").options())`` is the paper's filter.
+    """
+
+    process_noise: Any = CALIBRATED_PROCESS_NOISE
+    observation_noise: Any = AUTO
+    gate: float | None = None
+    max_tilt: float = DEFAULT_MAX_TILT
+    rank_tol: float = DEFAULT_RANK_TOL
+
+
+def estimate(
+    log: FtLog,
+    prior_mean,
+    prior_cov=DEFAULT_PRIOR_STD**2,
+    settings: FilterSettings = FilterSettings(),
+    g: float = 9.80665,
+) -> Estimate:
+    """Estimate the COM from a force-torque log with a Kalman filter (WB eq. 12-14, docs/theory.md#kalman-filter).
+
+    Parameters
+    ----------
+    log : FtLog
+        Wrenches (tray on gripper), grasp points, normals, in the tray frame.
+    prior_mean : array_like, shape (3,)
+        Prior COM (m); its component along the unobservable direction moves only through the prior's correlations.
+    prior_cov : float, array_like (3,) or (3, 3)
+        Prior covariance (m^2); a number means times I. Default (0.1 m)^2 I.
+    settings : FilterSettings
+        Process and observation noise, gate, tilt and rank checks (default: the calibrated filter).
     g : float
         ``|g|`` (m/s^2), to report the total mass.
 
@@ -235,6 +250,7 @@ def estimate(
         Empty log, a sample with no load or too much tilt (``f_com.n`` near 0), bad noise
         matrices, a non-positive gate.
     """
+    gate, observation_noise = settings.gate, settings.observation_noise
     if len(log) == 0:
         raise InputError(f"{log.source}: the log has no samples")
     if gate is not None and not gate > 0:
@@ -243,9 +259,9 @@ def estimate(
     if m0.shape != (3,) or not np.all(np.isfinite(m0)):
         raise InputError(f"prior mean: expected 3 finite numbers (m), got {prior_mean!r}")
     P0 = noise_matrix(prior_cov, "prior covariance")
-    Q = noise_matrix(process_noise, "process noise", allow_zero=True)
-    z, C = observations(log, max_tilt)
-    obs = observability(C, log.n.mean(axis=0), rank_tol)
+    Q = noise_matrix(settings.process_noise, "process noise", allow_zero=True)
+    z, C = observations(log, settings.max_tilt)
+    obs = observability(C, log.n.mean(axis=0), settings.rank_tol)
     s0 = 0.0 if obs.unobservable is None else float(obs.unobservable @ m0)
     R = _observation_noise(observation_noise, z, C, obs, s0)
     change = None
@@ -334,7 +350,8 @@ def estimate_from_log(
     sensor_rotations : mapping {1: (3, 3), 2: (3, 3)}, optional
         Orientation of each wrist sensor's frame in the tray frame (:func:`dmgplan.estimation.ftlog.to_tray_frame`).
     **options
-        ``process_noise``, ``observation_noise``, ``gate``, ``max_tilt``, ``rank_tol`` of :func:`estimate`.
+        ``process_noise``, ``observation_noise``, ``gate``, ``max_tilt``, ``rank_tol``: the fields of
+        :class:`FilterSettings`.
 
     Returns
     -------
@@ -353,7 +370,7 @@ def estimate_from_log(
         log = read_log(source, sensor_rotations)
     mean = tray.com if prior_mean is None else prior_mean
     cov = prior_std**2 if prior_cov is None else prior_cov
-    est = estimate(log, mean, cov, g=float(np.linalg.norm(tray.config.gravity)), **options)
+    est = estimate(log, mean, cov, FilterSettings(**options), g=float(np.linalg.norm(tray.config.gravity)))
     objects = est.mass_total - tray.config.mass
     if objects < -0.05 * tray.config.mass:
         LOG.warning(

@@ -28,6 +28,7 @@ import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -91,21 +92,46 @@ class FtLog:
         """``f_com = f1 + f2`` (N), shape (N, 3) (docs/theory.md#kalman-filter)."""
         return self.f1 + self.f2
 
+    def gripper(self, g: int) -> GripperSamples:
+        """Gripper ``g``'s (1 or 2) force, torque and grasp point columns."""
+        if g not in (1, 2):
+            raise InputError(f"gripper must be 1 or 2, got {g!r}")
+        return GripperSamples(getattr(self, f"f{g}"), getattr(self, f"tau{g}"), getattr(self, f"p{g}"))
+
     def rows(self, first: int, stop: int | None = None) -> FtLog:
         """The samples ``first:stop`` as a new log."""
         sl = slice(first, stop)
         return replace(self, **{k: getattr(self, k)[sl] for k in ("t",) + VECTORS + ("n",)})
 
 
-def make_log(t, f1, tau1, f2, tau2, p1, p2, n=None, source: str = "<memory>") -> FtLog:
+@dataclass(frozen=True)
+class GripperSamples:
+    """One gripper's columns of a log, in the tray frame (:func:`make_log`).
+
+    Attributes
+    ----------
+    f : array_like, shape (N, 3) or (3,)
+        Force the tray exerts on the gripper (N).
+    tau : array_like, shape (N, 3) or (3,)
+        Torque the tray exerts on it, about its grasp point (N m).
+    p : array_like, shape (N, 3) or (3,)
+        Its grasp point (m).
+    """
+
+    f: Any
+    tau: Any
+    p: Any
+
+
+def make_log(t, gripper1: GripperSamples, gripper2: GripperSamples, n=None, source: str = "<memory>") -> FtLog:
     """Build an :class:`FtLog` from arrays, broadcasting constant vectors over the samples.
 
     Parameters
     ----------
     t : array_like, shape (N,)
         Time (s).
-    f1, tau1, f2, tau2, p1, p2 : array_like, shape (N, 3) or (3,)
-        Wrenches (N, N m) and grasp points (m), tray frame.
+    gripper1, gripper2 : GripperSamples
+        Each gripper's wrench (N, N m) and grasp point (m), tray frame.
     n : array_like, shape (N, 3) or (3,), optional
         Tray normal (normalised here); default +z, and then ``has_normal`` is False.
 
@@ -117,7 +143,8 @@ def make_log(t, f1, tau1, f2, tau2, p1, p2, n=None, source: str = "<memory>") ->
     t = np.asarray(t, dtype=float).reshape(-1)
     N = t.shape[0]
     vecs = {}
-    for name, v in zip(VECTORS, (f1, tau1, f2, tau2, p1, p2)):
+    g1, g2 = gripper1, gripper2
+    for name, v in zip(VECTORS, (g1.f, g1.tau, g2.f, g2.tau, g1.p, g2.p)):
         a = np.asarray(v, dtype=float)
         try:
             vecs[name] = np.array(np.broadcast_to(a, (N, 3)))
@@ -259,7 +286,8 @@ def parse_log(text: str, source: str = "<log>") -> FtLog:
     _check_rows(data, line_of, has_normal, source)
     vec = {v: data[:, 1 + 3 * k: 4 + 3 * k] for k, v in enumerate(VECTORS)}
     n = data[:, 19:22] if has_normal else None
-    return make_log(data[:, 0], n=n, source=source, **vec)
+    grippers = (GripperSamples(vec[f"f{g}"], vec[f"tau{g}"], vec[f"p{g}"]) for g in (1, 2))
+    return make_log(data[:, 0], *grippers, n=n, source=source)
 
 
 def _check_rows(data: np.ndarray, line_of, has_normal: bool, source: str) -> None:

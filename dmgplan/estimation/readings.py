@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping, Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -67,10 +67,38 @@ def select_time(log: FtLog, time_range: tuple[float, float] | None) -> FtLog:
         log, **{k: getattr(log, k)[keep] for k in ("t", "f1", "tau1", "f2", "tau2", "p1", "p2", "n")})
 
 
-def load_readings(path: str | os.PathLike, tray, *, topics: Sequence[str] | None = None,
-                  max_skew: float = DEFAULT_MAX_SKEW, time_range: tuple[float, float] | None = None,
-                  rotations: Mapping[int, np.ndarray] | None = None, offsets: Mapping[int, np.ndarray] | None = None,
-                  start: Sequence[int] | None = None, dmg=None) -> tuple[FtLog, dict[str, Any] | None]:
+@dataclass(frozen=True)
+class ReadingOptions:
+    """How :func:`load_readings` reads a log or a bag.
+
+    Attributes
+    ----------
+    topics : sequence of str, optional
+        For a bag: its two WrenchStamped topics (:func:`dmgplan.estimation.bags.read_bag_log`).
+        ``topics`` with a CSV is an error.
+    max_skew : float
+        For a bag: the largest stamp difference (s) of a pair of messages.
+    time_range : (float, float), optional
+        Keep samples with ``t0 <= t <= t1`` (s).
+    rotations, offsets : mapping {arm: ...}, optional
+        Sensor frames (3, 3) and offsets ``o - p`` (3,) m (:func:`dmgplan.estimation.sensors.to_grasp`).
+    start : (int, int), optional
+        A bag's grasp nodes (with ``dmg``); default the tray's start grasps.
+    dmg : DMG, optional
+        The DMG of ``start``.
+    """
+
+    topics: Sequence[str] | None = None
+    max_skew: float = DEFAULT_MAX_SKEW
+    time_range: tuple[float, float] | None = None
+    rotations: Mapping[int, np.ndarray] | None = None
+    offsets: Mapping[int, np.ndarray] | None = None
+    start: Sequence[int] | None = None
+    dmg: Any = None
+
+
+def load_readings(path: str | os.PathLike, tray,
+                  reading: ReadingOptions = ReadingOptions()) -> tuple[FtLog, dict[str, Any] | None]:
     """A CSV log or a bag as a tray-frame log, and the bag's ``source`` block (None for a CSV).
 
     Parameters
@@ -79,15 +107,11 @@ def load_readings(path: str | os.PathLike, tray, *, topics: Sequence[str] | None
         CSV file, ROS 1 ``.bag`` file or ROS 2 bag folder.
     tray : Tray
         For a bag's grasp points.
-    topics, max_skew : optional
-        For a bag: :func:`dmgplan.estimation.bags.read_bag_log`. ``topics`` with a CSV is an error.
-    time_range : (float, float), optional
-        Keep samples with ``t0 <= t <= t1`` (s).
-    rotations, offsets : mapping {arm: ...}, optional
-        Sensor frames (3, 3) and offsets ``o - p`` (3,) m (:func:`dmgplan.estimation.sensors.to_grasp`).
-    start : (int, int), optional
-        A bag's grasp nodes (with ``dmg``); default the tray's start grasps.
+    reading : ReadingOptions
+        Topics, skew and time range, sensor frames and offsets, a bag's grasp nodes.
     """
+    r = reading
+    topics, time_range, rotations, offsets = r.topics, r.time_range, r.rotations, r.offsets
     if bag_storage(path) is None:
         if topics is not None:
             raise InputError(f"{path}: topics are for ROS bags; this is a CSV log", param="topics")
@@ -95,13 +119,13 @@ def load_readings(path: str | os.PathLike, tray, *, topics: Sequence[str] | None
         if rotations or offsets:
             log = to_grasp(log, rotations, offsets)
         return select_time(log, time_range), None
-    p1, p2 = grasp_points(tray, start, dmg)
-    log, src = read_bag_log(Path(path), p1, p2, topics=topics, max_skew=max_skew, time_range=time_range,
+    p1, p2 = grasp_points(tray, r.start, r.dmg)
+    log, src = read_bag_log(Path(path), p1, p2, topics=topics, max_skew=r.max_skew, time_range=time_range,
                             rotations=rotations, offsets=offsets)
     return log, src.to_dict()
 
 
-def estimate_from_readings(path: str | os.PathLike, tray=None, *, reading: Mapping[str, Any] | None = None,
+def estimate_from_readings(path: str | os.PathLike, tray=None, *, reading: ReadingOptions | None = None,
                            **options):
     """Estimate the COM from a CSV log or a bag: what ``dmgplan estimate`` does.
 
@@ -111,9 +135,8 @@ def estimate_from_readings(path: str | os.PathLike, tray=None, *, reading: Mappi
         See :func:`load_readings`.
     tray : Tray, str, Path or None
         The tray or a reference for :meth:`Tray.load` (None: the paper tray).
-    reading : mapping, optional
-        Keyword arguments of :func:`load_readings` (``topics``, ``max_skew``, ``time_range``,
-        ``rotations``, ``offsets``, ``start``, ``dmg``).
+    reading : ReadingOptions, optional
+        How to read it (:func:`load_readings`; default :class:`ReadingOptions`).
     **options
         Of :func:`dmgplan.estimation.com.estimate_from_log` (prior, noises, gate, max_tilt, ...).
 
@@ -128,5 +151,5 @@ def estimate_from_readings(path: str | os.PathLike, tray=None, *, reading: Mappi
 
     if not isinstance(tray, Tray):
         tray = Tray.load(tray)
-    log, source = load_readings(path, tray, **dict(reading or {}))
+    log, source = load_readings(path, tray, reading or ReadingOptions())
     return estimate_from_log(log, tray, **options), source

@@ -13,12 +13,13 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
 from dmgplan.errors import InputError
-from dmgplan.estimation.ftlog import FtLog, make_log
+from dmgplan.estimation.ftlog import FtLog, GripperSamples, make_log
 from dmgplan.mechanics.wrench import grasp_wrenches
 
 LOG = logging.getLogger("dmgplan")
@@ -45,6 +46,47 @@ class Slide:
     to: np.ndarray
     start: int
     stop: int
+
+
+@dataclass(frozen=True)
+class SensorModel:
+    """The wrist sensors of a simulated log: sampling rate, noise and bias.
+
+    Attributes
+    ----------
+    rate : float
+        Sampling rate (Hz); ``t_k = k / rate``.
+    noise_force, noise_torque : float
+        Standard deviation of the Gaussian noise of each force (N) and torque (N m) component,
+        independent per sample, component and sensor.
+    bias : array_like, shape (2, 6), optional
+        Constant bias added to sensor 1 and 2: ``[fx, fy, fz, tx, ty, tz]`` (N, N m).
+    """
+
+    rate: float = 100.0
+    noise_force: float = 0.0
+    noise_torque: float = 0.0
+    bias: Any = None
+
+
+@dataclass(frozen=True)
+class TrayMotion:
+    """How the grasps and the tray move during a simulated log.
+
+    Attributes
+    ----------
+    slides : sequence of Slide
+        Grasp changes during the log.
+    gravity : array_like, shape (3,) or (N, 3), optional
+        Gravity (m/s^2) in the tray frame, constant or per sample (a tilting tray); default
+        standard gravity along -z (:func:`simulate_tray_log`: the tray config's gravity).
+    normal : array_like, shape (3,) or (N, 3), optional
+        Tray normal written to the log (``nx, ny, nz`` columns); default: none written (+z).
+    """
+
+    slides: Sequence[Slide] = ()
+    gravity: Any = None
+    normal: Any = None
 
 
 def evenly_spaced_slides(grippers_and_targets: Sequence[tuple[int, Sequence[float]]], n_samples: int) -> list[Slide]:
@@ -90,13 +132,8 @@ def simulate_log(
     p2,
     n_samples: int,
     *,
-    rate: float = 100.0,
-    noise_force: float = 0.0,
-    noise_torque: float = 0.0,
-    bias=None,
-    slides: Sequence[Slide] = (),
-    gravity=STANDARD_GRAVITY,
-    normal=None,
+    sensor: SensorModel = SensorModel(),
+    motion: TrayMotion = TrayMotion(),
     seed: int | np.random.Generator | None = None,
 ) -> FtLog:
     """A synthetic log of ``n_samples`` following the wrench model (WB eq. 1-9).
@@ -111,19 +148,11 @@ def simulate_log(
         Grasp points at the start (m).
     n_samples : int
         Number of samples (>= 1).
-    rate : float
-        Sampling rate (Hz); ``t_k = k / rate``.
-    noise_force, noise_torque : float
-        Standard deviation of the Gaussian noise of each force (N) and torque (N m) component,
-        independent per sample, component and sensor.
-    bias : array_like, shape (2, 6), optional
-        Constant bias added to sensor 1 and 2: ``[fx, fy, fz, tx, ty, tz]`` (N, N m).
-    slides : sequence of Slide
-        Grasp changes during the log.
-    gravity : array_like, shape (3,) or (N, 3)
-        Gravity (m/s^2) in the tray frame, constant or per sample (a tilting tray).
-    normal : array_like, shape (3,) or (N, 3), optional
-        Tray normal written to the log (``nx, ny, nz`` columns); default: none written (+z).
+    sensor : SensorModel
+        Sampling rate (default 100 Hz), noise (default none) and bias of the sensors.
+    motion : TrayMotion
+        Slides of the grasps, gravity in the tray frame (default standard gravity along -z) and the
+        tray normal written to the log.
     seed : int, Generator or None
         Seed of ``numpy.random.default_rng``, or a Generator. Noise is drawn as one array
         (4, N, 3) in the order f1, tau1, f2, tau2.
@@ -134,33 +163,31 @@ def simulate_log(
         The wrench the tray exerts on each gripper (the convention of :mod:`dmgplan.mechanics.wrench`).
     """
     N = int(n_samples)
+    rate = sensor.rate
     if N < 1:
         raise InputError(f"number of samples must be >= 1, got {n_samples}")
     if not (float(rate) > 0 and math.isfinite(rate)):
         raise InputError(f"rate must be a positive number of Hz, got {rate}")
     if not (float(mass) > 0 and math.isfinite(mass)):
         raise InputError(f"mass must be a positive number of kg, got {mass}")
-    sf, st = _nonneg(noise_force, "force noise"), _nonneg(noise_torque, "torque noise")
+    sf, st = _nonneg(sensor.noise_force, "force noise"), _nonneg(sensor.noise_torque, "torque noise")
     pc = np.asarray(p_com, dtype=float).reshape(3)
-    P1, P2 = grasp_tracks(p1, p2, N, slides)
+    P1, P2 = grasp_tracks(p1, p2, N, motion.slides)
     if np.any(np.linalg.norm(P2 - P1, axis=1) == 0):
         raise InputError("grasp points p1 and p2 coincide; the wrench model needs two distinct grasps")
+    gravity = STANDARD_GRAVITY if motion.gravity is None else motion.gravity
     f_com = float(mass) * np.broadcast_to(np.asarray(gravity, dtype=float), (N, 3))
     w = grasp_wrenches(P1, P2, pc, f_com)
-    b = np.zeros((2, 6)) if bias is None else np.asarray(bias, dtype=float).reshape(2, 6)
+    b = np.zeros((2, 6)) if sensor.bias is None else np.asarray(sensor.bias, dtype=float).reshape(2, 6)
     if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed < 0:
         raise InputError(f"seed must be an integer >= 0, got {seed}")
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     e = rng.standard_normal((4, N, 3)) * np.array([sf, st, sf, st])[:, None, None]
     return make_log(
-        t=np.arange(N) / float(rate),
-        f1=w.f1 + e[0] + b[0, :3],
-        tau1=w.tau + e[1] + b[0, 3:],
-        f2=w.f2 + e[2] + b[1, :3],
-        tau2=w.tau + e[3] + b[1, 3:],
-        p1=P1,
-        p2=P2,
-        n=normal,
+        np.arange(N) / float(rate),
+        GripperSamples(w.f1 + e[0] + b[0, :3], w.tau + e[1] + b[0, 3:], P1),
+        GripperSamples(w.f2 + e[2] + b[1, :3], w.tau + e[3] + b[1, 3:], P2),
+        n=motion.normal,
         source="<simulated>",
     )
 
@@ -181,8 +208,8 @@ def simulate_tray_log(tray, com, mass_objects: float, n_samples: int, *, p1=None
     p1, p2 : array_like, shape (3,), optional
         Grasp points (m); default the tray's start grasps (:meth:`Tray.start_points`).
     **options
-        ``rate``, ``noise_force``, ``noise_torque``, ``bias``, ``slides``, ``normal``, ``seed`` of
-        :func:`simulate_log`.
+        ``sensor``, ``motion``, ``seed`` of :func:`simulate_log`; gravity is the tray config's unless
+        ``motion`` gives one.
     """
     com = np.asarray(com, dtype=float).reshape(-1)
     if com.shape not in ((2,), (3,)) or not np.all(np.isfinite(com)):
@@ -199,12 +226,15 @@ def simulate_tray_log(tray, com, mass_objects: float, n_samples: int, *, p1=None
     if warning:
         LOG.warning("%s", warning)
     starts = tray.start_points()
+    motion = options.pop("motion", None) or TrayMotion()
+    if motion.gravity is None:
+        motion = replace(motion, gravity=tray.config.gravity)
     return simulate_log(
         com,
         tray.config.mass + m_obj,
         starts[1] if p1 is None else p1,
         starts[2] if p2 is None else p2,
         n_samples,
-        gravity=tray.config.gravity,
+        motion=motion,
         **options,
     )

@@ -33,14 +33,14 @@ from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
 from dmgplan.errors import InputError, LogFormatError  # noqa: E402
 from dmgplan.estimation.bags import bag_storage, pair_by_stamp, read_bag_log, read_wrench_topics, write_bag  # noqa: E402
-from dmgplan.estimation.ftlog import make_log, read_log, write_log  # noqa: E402
+from dmgplan.estimation.ftlog import GripperSamples, make_log, read_log, write_log  # noqa: E402
 from dmgplan.estimation.sensors import to_grasp  # noqa: E402
-from dmgplan.estimation.simulate import simulate_tray_log  # noqa: E402
+from dmgplan.estimation.simulate import SensorModel, simulate_tray_log  # noqa: E402
 
 KINDS = ("rosbag1", "sqlite3", "mcap")
 WS = "geometry_msgs/msg/WrenchStamped"
 TRUTH = np.array([0.04, -0.03])
-NOISE = {"noise_force": 0.05, "noise_torque": 0.005}
+NOISE = {"sensor": SensorModel(noise_force=0.05, noise_torque=0.005)}
 T1, T2 = "/left/ft/wrench", "/right/ft/wrench"
 
 
@@ -121,7 +121,7 @@ def run(args):
 def test_offset_moves_the_torque_by_hand():
     # 1 N straight down at a sensor 0.1 m along +x from the grasp point, no torque at the sensor:
     # about the grasp point tau = d x f = (0.1, 0, 0) x (0, 0, -1) = (0, 0.1, 0)
-    log = make_log([0.0], [0, 0, -1.0], [0, 0, 0], [0, 0, -1.0], [0, 0, 0], [0, 0, 0], [1, 0, 0])
+    log = make_log([0.0], GripperSamples([0, 0, -1.0], [0, 0, 0], [0, 0, 0]), GripperSamples([0, 0, -1.0], [0, 0, 0], [1, 0, 0]))
     out = to_grasp(log, offsets={1: [0.1, 0, 0]})
     np.testing.assert_allclose(out.tau1, [[0.0, 0.1, 0.0]], atol=1e-15)
     np.testing.assert_allclose(out.tau2, [[0.0, 0.0, 0.0]], atol=1e-15)
@@ -373,7 +373,7 @@ def test_simulate_bag_needs_out_and_new_path(tmp_path):
     res = run(["simulate", "--com", "0.04", "0", "--format", "mcap", "--out", tmp_path / "taken", "-q"])
     assert res.exit_code == 2 and "exists" in res.stderr
     with pytest.raises(InputError, match="storage"):
-        write_bag(tmp_path / "z", make_log([0.0], [0, 0, -1], 0, [0, 0, -1], 0, [0, 0, 0], [1, 0, 0]), "zip")
+        write_bag(tmp_path / "z", make_log([0.0], GripperSamples([0, 0, -1], 0, [0, 0, 0]), GripperSamples([0, 0, -1], 0, [1, 0, 0])), "zip")
 
 
 def test_balance_ft_log_from_a_bag(tmp_path, tray, dmg10):

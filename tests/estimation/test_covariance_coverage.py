@@ -15,13 +15,13 @@ from dmgplan_cli.main import app
 from typer.testing import CliRunner
 
 from dmgplan.estimation.com import estimate_from_log
-from dmgplan.estimation.ftlog import make_log, write_log
+from dmgplan.estimation.ftlog import GripperSamples, make_log, write_log
 from dmgplan.estimation.noise import load_change, noise_preset
 from dmgplan.estimation.observation import observations
-from dmgplan.estimation.simulate import simulate_tray_log
+from dmgplan.estimation.simulate import SensorModel, simulate_tray_log
 
 CHI2_2_95 = 5.991464547107979
-NOISE = dict(noise_force=0.05, noise_torque=0.005)
+NOISE = dict(sensor=SensorModel(noise_force=0.05, noise_torque=0.005))
 
 
 def _nees(tray, n, seed, **options):
@@ -52,11 +52,17 @@ def test_the_paper_preset_overstates_the_uncertainty(tray):
     assert 0.5 < float(np.mean(calibrated)) < 4.0
 
 
+def spliced_log(a, b, at: int):
+    """``a``'s first ``at`` samples, then ``b``'s (the load moved at sample ``at``)."""
+    halves = (GripperSamples(*(np.vstack([getattr(a, f"{c}{g}")[:at], getattr(b, f"{c}{g}")[at:]]) for c in ("f", "tau", "p")))
+              for g in (1, 2))
+    return make_log(a.t, *halves)
+
+
 def _moved_log(tray, com1, com2, n=300, at=150, seed=3):
     a = simulate_tray_log(tray, com1, 0.3, n, seed=seed, **NOISE)
     b = simulate_tray_log(tray, com2, 0.3, n, seed=seed + 1, **NOISE)
-    return make_log(a.t, *(np.vstack([getattr(a, f)[:at], getattr(b, f)[at:]])
-                           for f in ("f1", "tau1", "f2", "tau2", "p1", "p2")))
+    return spliced_log(a, b, at)
 
 
 def test_a_moved_load_is_found_and_the_estimate_is_the_new_com(tray):
@@ -81,8 +87,7 @@ def test_no_sample_of_the_old_load_is_used(tray, case):
     z = tray.mid_plane_z
     a = simulate_tray_log(tray, [*c1, z], m, 300, seed=s1, **NOISE)
     b = simulate_tray_log(tray, [*c2, z], m, 300, seed=s2, **NOISE)
-    log = make_log(a.t, *(np.vstack([getattr(a, f)[:150], getattr(b, f)[150:]])
-                          for f in ("f1", "tau1", "f2", "tau2", "p1", "p2")))
+    log = spliced_log(a, b, 150)
     est = estimate_from_log(log, tray)
     assert 150 <= est.load_change["samples_dropped"] <= 165
     e = est.p_com[:2] - np.asarray(c2)
@@ -93,7 +98,7 @@ def test_a_knock_on_a_sensor_is_no_load_change(tray):
     log = simulate_tray_log(tray, [0.03, 0.02], 0.3, 300, seed=4, **NOISE)
     f1 = log.f1.copy()
     f1[[60, 61, 200]] += [0.0, 0.0, -1.5]
-    z, C = observations(make_log(log.t, f1, log.tau1, log.f2, log.tau2, log.p1, log.p2))
+    z, C = observations(make_log(log.t, GripperSamples(f1, log.tau1, log.p1), log.gripper(2)))
     R = np.cov((z - z.mean(axis=0)).T) + 1e-12 * np.eye(3)
     assert load_change(z, C[:, :, :2], R) is None
 

@@ -15,6 +15,7 @@ from typer.testing import CliRunner
 from dmgplan.errors import InputError, LogFormatError
 from dmgplan.estimation.ftlog import (
     COLUMNS,
+    GripperSamples,
     check_rotation,
     format_log,
     make_log,
@@ -31,7 +32,8 @@ def random_log(n=7, normal=False) -> object:
     r = np.random.default_rng(5)
     vec = {k: r.normal(size=(n, 3)) for k in ("f1", "tau1", "f2", "tau2", "p1", "p2")}
     nn = r.normal(size=(n, 3)) if normal else None
-    return make_log(np.arange(n) * 0.01, n=nn, **vec)
+    grippers = (GripperSamples(vec[f"f{g}"], vec[f"tau{g}"], vec[f"p{g}"]) for g in (1, 2))
+    return make_log(np.arange(n) * 0.01, *grippers, n=nn)
 
 
 def good_text(n=3) -> str:
@@ -105,7 +107,7 @@ def test_rows_slices_every_field():
 # ---------------------------------------------------------------------------- sensor frames
 def test_sensor_frame_rotation_by_hand():
     # sensor 1 turned 90 deg about z: its x axis is the tray's y axis
-    log = make_log([0.0], f1=[1.0, 0, 0], tau1=[0, 2.0, 0], f2=[0, 0, -3.0], tau2=[1.0, 0, 0], p1=[0, 0, 0], p2=[1, 0, 0])
+    log = make_log([0.0], GripperSamples([1.0, 0, 0], [0, 2.0, 0], [0, 0, 0]), GripperSamples([0, 0, -3.0], [1.0, 0, 0], [1, 0, 0]))
     out = to_tray_frame(log, {1: rotz(90)})
     np.testing.assert_allclose(out.f1[0], [0, 1.0, 0], atol=1e-15)
     np.testing.assert_allclose(out.tau1[0], [-2.0, 0, 0], atol=1e-15)
@@ -115,7 +117,7 @@ def test_sensor_frame_rotation_by_hand():
 def test_read_log_applies_sensor_rotations(tmp_path):
     log = random_log(4)
     R = {1: rotz(30), 2: rotz(-120)}
-    raw = make_log(log.t, log.f1 @ R[1], log.tau1 @ R[1], log.f2 @ R[2], log.tau2 @ R[2], log.p1, log.p2)
+    raw = make_log(log.t, GripperSamples(log.f1 @ R[1], log.tau1 @ R[1], log.p1), GripperSamples(log.f2 @ R[2], log.tau2 @ R[2], log.p2))
     back = read_log(write_log(tmp_path / "raw.csv", raw), sensor_rotations=R)
     np.testing.assert_allclose(back.f1, log.f1, atol=1e-12)
     np.testing.assert_allclose(back.tau2, log.tau2, atol=1e-12)
@@ -196,11 +198,11 @@ def test_missing_and_binary_files(tmp_path):
 
 def test_make_log_validates_shapes_and_values():
     with pytest.raises(InputError, match="f1"):
-        make_log([0, 1], f1=np.zeros((3, 3)), tau1=0, f2=0, tau2=0, p1=0, p2=0)
+        make_log([0, 1], GripperSamples(np.zeros((3, 3)), 0, 0), GripperSamples(0, 0, 0))
     with pytest.raises(InputError, match="NaN"):
-        make_log([0], f1=[np.nan, 0, 0], tau1=0, f2=0, tau2=0, p1=0, p2=0)
+        make_log([0], GripperSamples([np.nan, 0, 0], 0, 0), GripperSamples(0, 0, 0))
     with pytest.raises(InputError, match="zero"):
-        make_log([0], f1=0, tau1=0, f2=0, tau2=0, p1=0, p2=0, n=[0, 0, 0])
+        make_log([0], GripperSamples(0, 0, 0), GripperSamples(0, 0, 0), n=[0, 0, 0])
 
 
 # ---------------------------------------------------------------------------- through the CLI

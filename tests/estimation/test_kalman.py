@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import sys
@@ -13,18 +14,25 @@ from typer.testing import CliRunner
 
 from dmgplan.core.jsonio import dumps
 from dmgplan.errors import InputError
-from dmgplan.estimation.com import estimate, estimate_from_log
-from dmgplan.estimation.ftlog import make_log, write_log
+from dmgplan.estimation.com import FilterSettings, estimate, estimate_from_log
+from dmgplan.estimation.ftlog import GripperSamples, make_log, write_log
 from dmgplan.estimation.kalman import kalman_filter, noise_matrix
 from dmgplan.estimation.noise import noise_preset
 from dmgplan.estimation.observation import PAPER_OBSERVATION_NOISE, PAPER_PROCESS_NOISE, observations, skew
-from dmgplan.estimation.simulate import evenly_spaced_slides, simulate_log, simulate_tray_log
+from dmgplan.estimation.simulate import (
+    SensorModel,
+    TrayMotion,
+    evenly_spaced_slides,
+    simulate_log,
+    simulate_tray_log,
+)
 
 G = 9.80665
 P1 = np.array([-0.126, 0.0, 0.0025])
 P2 = np.array([0.154, 0.0, 0.0025])
-PAPER_NOISE = dict(noise_force=0.05, noise_torque=0.005)  # the example sensor noise of docs/estimation.md
-PAPER = noise_preset("paper").options()  # the paper's Q = 0.01 I and R = 0.1 I
+PAPER_NOISE = dict(sensor=SensorModel(noise_force=0.05, noise_torque=0.005))  # the example sensor noise of docs/estimation.md
+PAPER = FilterSettings(**noise_preset("paper").options())  # the paper's Q = 0.01 I and R = 0.1 I
+FILTER_FIELDS = {f.name for f in dataclasses.fields(FilterSettings)}
 CHI2_2_95 = 5.991  # 95 % quantile of chi-square with 2 degrees of freedom
 
 
@@ -55,8 +63,8 @@ def test_observation_model_by_hand():
     # 1 kg, COM (0.05, 0.02, 0) between p1 = (-0.1, 0, 0), p2 = (0.1, 0, 0): f1 = -W/4 z, f2 = -3W/4 z,
     # tau = (-0.02 W, 0, 0). r1' = f2.n / f_com.n = 3/4, r2' = 1/4, r1' p2 + r2' p1 = (0.05, 0, 0).
     W = G
-    log = make_log([0.0], f1=[0, 0, -W / 4], tau1=[-0.02 * W, 0, 0], f2=[0, 0, -3 * W / 4], tau2=[-0.02 * W, 0, 0],
-                   p1=[-0.1, 0, 0], p2=[0.1, 0, 0])
+    log = make_log([0.0], GripperSamples([0, 0, -W / 4], [-0.02 * W, 0, 0], [-0.1, 0, 0]),
+                   GripperSamples([0, 0, -3 * W / 4], [-0.02 * W, 0, 0], [0.1, 0, 0]))
     z, C = observations(log)
     # z = tau - f_com x (0.05, 0, 0) = (-0.02 W, 0, 0) - (0, -0.05 W, 0) = (-0.02 W, 0.05 W, 0)
     np.testing.assert_allclose(z[0], [-0.02 * W, 0.05 * W, 0], atol=1e-14)
@@ -116,7 +124,7 @@ def test_kalman_filter_matches_the_textbook_covariance_form():
 def test_without_process_noise_the_filter_is_the_batch_bayes_solution():
     log = simulate_log([0.03, -0.04, 0.0025], 0.5, P1, P2, 50, seed=4, **PAPER_NOISE)
     m0 = np.array([0.01, 0.01, 0.0025])
-    est = estimate(log, m0, 0.01, process_noise=0, observation_noise=0.1)
+    est = estimate(log, m0, 0.01, FilterSettings(process_noise=0, observation_noise=0.1))
     z, C = observations(log)
     # z-axis unobservable: batch solution in x, y with z fixed at the prior
     Ri = np.eye(3) / 0.1
@@ -133,7 +141,7 @@ def test_noise_free_log_gives_the_true_xy_and_keeps_z_from_the_prior(tray):
         pc, m_o = random_scenario(tray, i)
         log = simulate_tray_log(tray, pc, m_o, 200, seed=i)
         prior = np.array([r.uniform(-0.1, 0.1), r.uniform(-0.1, 0.1), r.uniform(0, 0.05)])
-        est = estimate(log, prior, **PAPER)
+        est = estimate(log, prior, settings=PAPER)
         np.testing.assert_allclose(est.p_com[:2], pc[:2], rtol=0, atol=1e-9)
         assert est.p_com[2] == pytest.approx(prior[2], abs=1e-12)  # an isotropic prior: z uncorrelated with x, y
         assert est.rank == 2
@@ -146,7 +154,7 @@ def test_noise_free_log_gives_the_true_xy_and_keeps_z_from_the_prior(tray):
 def test_noise_free_through_a_csv_file_and_a_slide(tmp_path, tray):
     pc = np.array([0.06, 0.05, 0.02])
     slides = evenly_spaced_slides([(1, [-0.12, -0.06, 0.0025]), (2, [0.15, 0.07, 0.0025])], 300)
-    log = simulate_tray_log(tray, pc, 0.25, 300, slides=slides)
+    log = simulate_tray_log(tray, pc, 0.25, 300, motion=TrayMotion(slides=slides))
     est = estimate_from_log(write_log(tmp_path / "log.csv", log), tray)
     np.testing.assert_allclose(est.p_com, [0.06, 0.05, tray.com[2]], rtol=0, atol=1e-9)
     assert est.mass_total == pytest.approx(0.186 + 0.25, rel=1e-12)
@@ -160,14 +168,14 @@ def test_paper_noise_50_random_coms(tray):
     for i in range(50):
         pc, m_o = random_scenario(tray, i)
         log = simulate_tray_log(tray, pc, m_o, 200, seed=i, **PAPER_NOISE)
-        est = estimate(log, tray.com, **PAPER)              # the paper's Q and R
+        est = estimate(log, tray.com, settings=PAPER)              # the paper's Q and R
         errors.append(np.abs(est.p_com[:2] - pc[:2]))
         nees_paper.append(nees_observed(est, pc))
         # R from the simulated noise, computed independently of the estimator (truth known), Q = 0
         z, C = observations(log)
         R = np.cov((z - C @ pc).T)
-        nees_matched.append(nees_observed(estimate(log, tray.com, process_noise=0, observation_noise=R), pc))
-        nees_auto.append(nees_observed(estimate(log, tray.com, process_noise=0, observation_noise="auto"), pc))
+        nees_matched.append(nees_observed(estimate(log, tray.com, settings=FilterSettings(0, R)), pc))
+        nees_auto.append(nees_observed(estimate(log, tray.com, settings=FilterSettings(0, "auto")), pc))
     errors = np.array(errors)
     assert errors.max() < 0.005
     assert np.sqrt(np.mean(np.sum(errors**2, axis=1))) < 0.002
@@ -185,8 +193,8 @@ def test_tilted_tray_makes_all_three_observable():
     g = G * np.stack([np.sin(ang[:, 0]), np.sin(ang[:, 1]) * np.cos(ang[:, 0]),
                       -np.cos(ang[:, 0]) * np.cos(ang[:, 1])], axis=1)
     pc = np.array([0.03, -0.02, 0.035])
-    log = simulate_log(pc, 0.5, P1, P2, 120, gravity=g)
-    est = estimate(log, [0.014, 0, 0.0025], process_noise=0, observation_noise=1e-12)  # trust the data
+    log = simulate_log(pc, 0.5, P1, P2, 120, motion=TrayMotion(gravity=g))
+    est = estimate(log, [0.014, 0, 0.0025], settings=FilterSettings(0, 1e-12))  # trust the data
     assert est.rank == 3 and est.unobservable_direction is None
     np.testing.assert_allclose(est.p_com, pc, rtol=0, atol=1e-9)
     # the paper's settings converge there too, z more slowly (it is seen only through the tilt)
@@ -198,25 +206,25 @@ def test_tilted_tray_makes_all_three_observable():
 def test_tray_normal_column_is_used():
     # normal tilted in the log (n = (0.2, 0, 1)/|.|): r1' = f2.n / f_com.n is unchanged for parallel forces
     pc = np.array([0.02, 0.03, 0.0025])
-    log = simulate_log(pc, 0.5, P1, P2, 100, normal=[0.2, 0.0, 1.0])
+    log = simulate_log(pc, 0.5, P1, P2, 100, motion=TrayMotion(normal=[0.2, 0.0, 1.0]))
     assert log.has_normal
     np.testing.assert_allclose(estimate(log, [0, 0, 0.0025]).p_com, pc, atol=1e-9)
 
 
 def test_not_horizontal_enough_is_a_clear_error():
-    log = simulate_log([0.02, 0.03, 0.0025], 0.5, P1, P2, 10, normal=[1.0, 0.0, 0.05])
+    log = simulate_log([0.02, 0.03, 0.0025], 0.5, P1, P2, 10, motion=TrayMotion(normal=[1.0, 0.0, 0.05]))
     with pytest.raises(InputError, match="not horizontal enough"):
         estimate(log, [0, 0, 0])
     # a limit of 89.5 degrees lets it through, and the estimate is still exact in the observed plane
     # (parallel forces: r1' = f2.n / f_com.n does not depend on n); z, along f_com, stays at the prior's 0
     # (R tiny: a noise-free log, 10 samples, so that the prior does not pull)
-    est = estimate(log, [0, 0, 0], max_tilt=math.radians(89.5), observation_noise=1e-8)
+    est = estimate(log, [0, 0, 0], settings=FilterSettings(observation_noise=1e-8, max_tilt=math.radians(89.5)))
     np.testing.assert_allclose(est.p_com[:2], [0.02, 0.03], rtol=0, atol=1e-7)
     assert est.p_com[2] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_no_load_is_a_clear_error():
-    log = make_log([0.0, 0.01], f1=0, tau1=0, f2=0, tau2=0, p1=P1, p2=P2)
+    log = make_log([0.0, 0.01], GripperSamples(0, 0, P1), GripperSamples(0, 0, P2))
     with pytest.raises(InputError, match="no load"):
         estimate(log, [0, 0, 0])
 
@@ -227,10 +235,9 @@ def test_gate_rejects_outliers():
     spikes = [40, 41, 90, 150, 151, 152]
     f1 = log.f1.copy()
     f1[spikes] += [0.0, 0.0, -1.5]   # a knock on sensor 1
-    bad = make_log(log.t, f1, log.tau1, log.f2, log.tau2, log.p1, log.p2)
-    kw = dict(process_noise=0, observation_noise="auto")
-    plain = estimate(bad, [0.014, 0, 0.0025], **kw)
-    gated = estimate(bad, [0.014, 0, 0.0025], gate=4.0, **kw)
+    bad = make_log(log.t, GripperSamples(f1, log.tau1, log.p1), log.gripper(2))
+    plain = estimate(bad, [0.014, 0, 0.0025], settings=FilterSettings(0, "auto"))
+    gated = estimate(bad, [0.014, 0, 0.0025], settings=FilterSettings(0, "auto", gate=4.0))
     assert set(spikes) <= set(gated.rejected.tolist())
     assert len(gated.rejected) <= len(spikes) + 2
     err_plain, err_gated = (np.linalg.norm(e.p_com[:2] - pc[:2]) for e in (plain, gated))
@@ -255,13 +262,13 @@ def test_prior_and_noise_options_are_used():
     log = simulate_log([0.05, -0.04, 0.0025], 0.5, P1, P2, 20, seed=3, **PAPER_NOISE)
     z, C = observations(log)
     dt = np.concatenate([[0.0], np.diff(log.t)])
-    a = estimate(log, [0, 0, 0.01], **PAPER)
+    a = estimate(log, [0, 0, 0.01], settings=PAPER)
     m, P = reference_filter(z, C, dt, [0, 0, 0.01], 0.01 * np.eye(3), 0.01 * np.eye(3), 0.1 * np.eye(3))
     np.testing.assert_allclose(a.p_com, m, rtol=0, atol=1e-10)
     np.testing.assert_allclose(a.covariance, P, rtol=1e-8, atol=1e-14)
     np.testing.assert_array_equal(a.process_noise, PAPER_PROCESS_NOISE * np.eye(3))
     np.testing.assert_array_equal(a.observation_noise, PAPER_OBSERVATION_NOISE * np.eye(3))
-    b = estimate(log, [0, 0, 0.01], prior_cov=[1e-2, 1e-2, 4e-4], process_noise=[0, 0, 0], observation_noise=0.01)
+    b = estimate(log, [0, 0, 0.01], prior_cov=[1e-2, 1e-2, 4e-4], settings=FilterSettings([0, 0, 0], 0.01))
     m, P = reference_filter(z, C, dt, [0, 0, 0.01], np.diag([1e-2, 1e-2, 4e-4]), np.zeros((3, 3)), 0.01 * np.eye(3))
     np.testing.assert_allclose(b.p_com, m, rtol=0, atol=1e-10)
     np.testing.assert_allclose(b.covariance, P, rtol=1e-8, atol=1e-14)
@@ -275,7 +282,7 @@ def test_full_filter_grows_and_correlates_the_unobserved_component(xz):
     log = simulate_log([0.05, -0.04, 0.0025], 0.5, P1, P2, 400, seed=8, **PAPER_NOISE)
     P0 = 0.01 * np.eye(3)
     P0[0, 2] = P0[2, 0] = xz
-    est = estimate(log, [0.0, 0.0, 0.0], prior_cov=P0, **PAPER)
+    est = estimate(log, [0.0, 0.0, 0.0], prior_cov=P0, settings=PAPER)
     z, C = observations(log)
     dt = np.concatenate([[0.0], np.diff(log.t)])
     m, P = reference_filter(z, C, dt, np.zeros(3), P0, 0.01 * np.eye(3), 0.1 * np.eye(3))
@@ -300,9 +307,10 @@ def test_full_filter_grows_and_correlates_the_unobserved_component(xz):
 ])
 def test_bad_options(kw, phrase):
     log = simulate_log([0.05, -0.04, 0.0025], 0.5, P1, P2, 5)
-    args = dict(prior_mean=[0, 0, 0]) | kw
+    args = dict(prior_mean=[0, 0, 0]) | {k: v for k, v in kw.items() if k not in FILTER_FIELDS}
+    settings = FilterSettings(**{k: v for k, v in kw.items() if k in FILTER_FIELDS})
     with pytest.raises(InputError, match=phrase):
-        estimate(log, **args)
+        estimate(log, settings=settings, **args)
 
 
 def test_noise_matrix_forms():
@@ -314,7 +322,7 @@ def test_noise_matrix_forms():
 
 def test_ellipse_axes_are_two_sigma_of_the_observed_covariance(tray):
     pc, m_o = random_scenario(tray, 3)
-    est = estimate(simulate_tray_log(tray, pc, m_o, 100, seed=3), tray.com, process_noise=0, observation_noise=1e-4)
+    est = estimate(simulate_tray_log(tray, pc, m_o, 100, seed=3), tray.com, settings=FilterSettings(0, 1e-4))
     lam = np.linalg.eigvalsh(est.covariance[:2, :2])[::-1]   # noise-free: the unobservable direction is z exactly
     np.testing.assert_allclose(est.ellipse_axes, 2 * np.sqrt(lam), rtol=1e-9)
     np.testing.assert_allclose(np.abs(est.ellipse_directions @ [0, 0, 1]), 0, atol=1e-12)
@@ -325,7 +333,7 @@ def test_sensor_rotations(tray):
     c, s = math.cos(0.7), math.sin(0.7)
     R1 = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
     R2 = np.array([[1, 0, 0], [0, -1, 0], [0, 0, -1.0]])   # sensor 2 mounted upside down
-    raw = make_log(log.t, log.f1 @ R1, log.tau1 @ R1, log.f2 @ R2, log.tau2 @ R2, log.p1, log.p2)
+    raw = make_log(log.t, GripperSamples(log.f1 @ R1, log.tau1 @ R1, log.p1), GripperSamples(log.f2 @ R2, log.tau2 @ R2, log.p2))
     ref = estimate_from_log(log, tray)
     got = estimate_from_log(raw, tray, sensor_rotations={1: R1, 2: R2})
     np.testing.assert_allclose(got.p_com, ref.p_com, atol=1e-12)
@@ -338,7 +346,7 @@ def test_to_dict_is_json_and_samples_optional(tray):
     assert len(d["samples"]["innovation"]) == 30 and len(d["ellipse_2sigma"]["semi_axes"]) == 2
     # the total mass is the mean |f_com| / g: its z noise is sqrt(2) x 0.05 N (two sensors) per sample,
     # over 30 samples; 4 sigma
-    sigma = math.sqrt(2) * PAPER_NOISE["noise_force"] / math.sqrt(30) / 9.80665
+    sigma = math.sqrt(2) * PAPER_NOISE["sensor"].noise_force / math.sqrt(30) / 9.80665
     assert d["mass"]["objects_kg"] == pytest.approx(0.3, abs=4 * sigma)
     assert "samples" not in est.to_dict(samples=False)
 
@@ -352,7 +360,7 @@ def test_json_validates_against_the_shipped_schema(tray):
     est = estimate_from_log(simulate_tray_log(tray, [0.04, -0.03], 0.3, 20, seed=2, **PAPER_NOISE), tray, gate=3.0)
     jsonschema.validate(json.loads(dumps(est.to_dict())), schema)
     jsonschema.validate(json.loads(dumps(est.to_dict(samples=False))), schema)
-    tilted = estimate(simulate_log([0, 0, 0.01], 0.5, P1, P2, 3, gravity=[[0, 0, -G], [0, -3, -9], [3, 0, -9]]), [0, 0, 0])
+    tilted = estimate(simulate_log([0, 0, 0.01], 0.5, P1, P2, 3, motion=TrayMotion(gravity=[[0, 0, -G], [0, -3, -9], [3, 0, -9]])), [0, 0, 0])
     jsonschema.validate(json.loads(dumps(tilted.to_dict())), schema)
 
 

@@ -14,7 +14,9 @@ from typer.testing import CliRunner
 from dmgplan.errors import InputError
 from dmgplan.estimation.ftlog import parse_log, read_log
 from dmgplan.estimation.simulate import (
+    SensorModel,
     Slide,
+    TrayMotion,
     evenly_spaced_slides,
     grasp_tracks,
     simulate_log,
@@ -73,13 +75,13 @@ def test_forces_sum_to_the_weight_and_match_the_wrench_model():
 
 
 def test_time_axis_follows_the_rate():
-    log = simulate_log([0, 0, 0], 1.0, P1, P2, 5, rate=250.0)
+    log = simulate_log([0, 0, 0], 1.0, P1, P2, 5, sensor=SensorModel(rate=250.0))
     np.testing.assert_allclose(log.t, [0, 0.004, 0.008, 0.012, 0.016])
 
 
 def test_per_sample_gravity_tilts_the_load():
     g = np.array([[0, 0, -G], [0, -G * np.sin(0.1), -G * np.cos(0.1)]])
-    log = simulate_log([0, 0, 0], 1.0, P1, P2, 2, gravity=g)
+    log = simulate_log([0, 0, 0], 1.0, P1, P2, 2, motion=TrayMotion(gravity=g))
     np.testing.assert_allclose(log.f_com, g, atol=1e-14)
 
 
@@ -87,7 +89,7 @@ def test_per_sample_gravity_tilts_the_load():
 def test_noise_statistics():
     n = 20000
     clean = simulate_log([0.02, 0.01, 0.0025], 0.5, P1, P2, n)
-    noisy = simulate_log([0.02, 0.01, 0.0025], 0.5, P1, P2, n, noise_force=0.05, noise_torque=0.005, seed=11)
+    noisy = simulate_log([0.02, 0.01, 0.0025], 0.5, P1, P2, n, sensor=SensorModel(noise_force=0.05, noise_torque=0.005), seed=11)
     ef, et = noisy.f1 - clean.f1, noisy.tau2 - clean.tau2
     np.testing.assert_allclose(ef.std(axis=0), 0.05, rtol=0.03)
     np.testing.assert_allclose(et.std(axis=0), 0.005, rtol=0.03)
@@ -99,7 +101,7 @@ def test_noise_statistics():
 def test_constant_bias_is_added_to_every_sample():
     bias = [[0.1, -0.2, 0.3, 0.01, 0.02, -0.03], [0, 0, -0.5, 0, 0, 0.004]]
     clean = simulate_log([0, 0, 0], 0.5, P1, P2, 3)
-    biased = simulate_log([0, 0, 0], 0.5, P1, P2, 3, bias=bias)
+    biased = simulate_log([0, 0, 0], 0.5, P1, P2, 3, sensor=SensorModel(bias=bias))
     np.testing.assert_allclose(biased.f1 - clean.f1, np.tile(bias[0][:3], (3, 1)), atol=1e-15)
     np.testing.assert_allclose(biased.tau1 - clean.tau1, np.tile(bias[0][3:], (3, 1)), atol=1e-15)
     np.testing.assert_allclose(biased.f2 - clean.f2, np.tile(bias[1][:3], (3, 1)), atol=1e-15)
@@ -107,7 +109,7 @@ def test_constant_bias_is_added_to_every_sample():
 
 
 def test_seeded_and_reproducible():
-    kw = dict(noise_force=0.05, noise_torque=0.005)
+    kw = dict(sensor=SensorModel(noise_force=0.05, noise_torque=0.005))
     a = simulate_log([0, 0, 0], 0.5, P1, P2, 50, seed=7, **kw)
     b = simulate_log([0, 0, 0], 0.5, P1, P2, 50, seed=np.random.default_rng(7), **kw)
     c = simulate_log([0, 0, 0], 0.5, P1, P2, 50, seed=8, **kw)
@@ -136,7 +138,7 @@ def test_consecutive_slides_start_where_the_last_ended():
 def test_wrench_model_holds_during_a_slide():
     pc = np.array([0.03, -0.02, 0.0025])
     slides = evenly_spaced_slides([(2, [0.14, 0.06, 0.0025])], 30)
-    log = simulate_log(pc, 0.5, P1, P2, 30, slides=slides)
+    log = simulate_log(pc, 0.5, P1, P2, 30, motion=TrayMotion(slides=slides))
     _, _, tau = own_wrenches(log.p1, log.p2, pc, [0, 0, -0.5 * G])
     np.testing.assert_allclose(log.tau1, tau, atol=1e-15)
     assert len(np.unique(log.p2[:, 1])) > 5
@@ -173,7 +175,8 @@ def test_warnings_for_a_com_off_the_tray_or_without_mass(tray, caplog):
         simulate_tray_log(tray, [40.0, -30.0], 0.3, 2)          # millimetres by mistake: the planner's rule
 
 
-@pytest.mark.parametrize("kw", [dict(n_samples=0), dict(noise_force=-1), dict(rate=0), dict(mass=0)])
+@pytest.mark.parametrize("kw", [dict(n_samples=0), dict(sensor=SensorModel(noise_force=-1)),
+                                dict(sensor=SensorModel(rate=0)), dict(mass=0)])
 def test_bad_arguments(kw):
     args = dict(p_com=[0, 0, 0], mass=1.0, p1=P1, p2=P2, n_samples=3) | kw
     with pytest.raises(InputError):

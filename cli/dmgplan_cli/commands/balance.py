@@ -278,14 +278,14 @@ def run(a: Args) -> None:
         opt.notes(notes, a.quiet)
         raise typer.Exit(_batch(planner, rows, a.mass, a.jobs, a.out, a.quiet, a.scheduler))
     if a.ft_log is not None:
-        from dmgplan.estimation.readings import estimate_from_readings
+        from dmgplan.estimation.readings import ReadingOptions, estimate_from_readings
         from dmgplan.io.estimates import is_estimate_file, read_estimate
 
         if is_estimate_file(a.ft_log):  # an estimate written by 'dmgplan estimate'
             estimate, source = read_estimate(a.ft_log), None
         else:
-            estimate, source = estimate_from_readings(a.ft_log, t, reading={"topics": a.topics, "start": starts,
-                                                                            "dmg": dmg})
+            estimate, source = estimate_from_readings(a.ft_log, t,
+                                                      reading=ReadingOptions(topics=a.topics, start=starts, dmg=dmg))
         plan = planner.plan_from_estimate(estimate, str(a.ft_log), a.mass, robust=not a.no_robust)
         if source is not None:
             plan = plan.with_blocks(estimate={**plan["estimate"], "bag": source})

@@ -67,8 +67,10 @@ def sensor_offsets(specs: list[str]) -> dict[int, np.ndarray]:
 
 
 def reading_options(tray, topics, max_skew: float, time_range: str | None, sensor_frame: list[str], sensor_offset: list[str],
-                    start: str | None, dmg_file: Path | None) -> dict:
-    """Keyword arguments of :func:`dmgplan.estimation.readings.load_readings` from the shared options."""
+                    start: str | None, dmg_file: Path | None):
+    """The :class:`dmgplan.estimation.readings.ReadingOptions` of the shared options."""
+    from dmgplan.estimation.readings import ReadingOptions
+
     if not (math.isfinite(max_skew) and max_skew >= 0):
         raise InputError(f"--max-skew must be a number of seconds >= 0, got {max_skew:g}")
     time_range = parse_numbers(time_range, "--time-range", (2,), "T0 T1 (s)")
@@ -84,7 +86,7 @@ def reading_options(tray, topics, max_skew: float, time_range: str | None, senso
 
         opts["start"] = opt.node_ids(start)
         opts["dmg"] = DMG.load(dmg_file) if dmg_file is not None else load_or_build(tray)[0]
-    return opts
+    return ReadingOptions(**opts)
 
 
 def _observation_noise(text: str):

@@ -85,7 +85,7 @@ def register(app: typer.Typer) -> None:
         quiet = quiet_level(quiet)
         setup_logging(quiet)
         from dmgplan.estimation.bags import FORMATS
-        from dmgplan.estimation.simulate import simulate_tray_log
+        from dmgplan.estimation.simulate import SensorModel, TrayMotion, simulate_tray_log
 
         fmt = fmt or "csv"
         _check_format(fmt, out, bool(sensor_frame or sensor_offset or topics))
@@ -98,8 +98,8 @@ def register(app: typer.Typer) -> None:
         if bias1 is not None or bias2 is not None:
             bias = np.array([bias1 or (0.0,) * 6, bias2 or (0.0,) * 6])
         log = simulate_tray_log(
-            t, xyz, mass, samples, p1=p1, p2=p2, rate=rate, noise_force=noise_force, noise_torque=noise_torque,
-            bias=bias, slides=_slides(slide, samples), seed=seed,
+            t, xyz, mass, samples, p1=p1, p2=p2, sensor=SensorModel(rate, noise_force, noise_torque, bias),
+            motion=TrayMotion(slides=_slides(slide, samples)), seed=seed,
         )
         truth = np.array(xyz if len(xyz) == 3 else (*xyz, t.mid_plane_z))
         comments = [
