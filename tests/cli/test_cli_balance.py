@@ -198,3 +198,24 @@ def test_block_with_a_box_over_the_whole_tray_is_exit_1(dmg_file):
     assert_one_line_error(*run(*COM, *box, "--block", "--dmg", str(dmg_file)), 1, "gripper ", "target node ", "blocked")
     # penalised instead of blocked: the grippers stand inside the box, so no motion is collision-free
     assert_one_line_error(*run(*COM, *box, "--dmg", str(dmg_file)), 1, "motion collides", "box1")
+
+
+def test_the_command_line_slacks_reach_the_plan(dmg_file):
+    """--torque-slack and --force-slack are recorded in the plan, and a zero slack keeps a pair no
+    worse than the optimum's errors; the default slack saves sliding within 1 mN m and 0.05 N."""
+    runner = CliRunner()
+    base = ["balance", "--dmg", str(dmg_file), "--com", "0.05", "0.02", "--mass", "0.25", "--quiet"]
+    plans = {}
+    for name, extra in {"default": [], "zero": ["--torque-slack", "0", "--force-slack", "0"]}.items():
+        r = runner.invoke(app, base + extra)
+        assert r.exit_code == 0, r.output
+        plans[name] = json.loads(r.stdout)["solver"]["tie_break"]
+    assert plans["default"]["slack"] == {"torque_Nm": 1e-3, "force_N": 0.05}
+    assert plans["zero"]["slack"] == {"torque_Nm": 0.0, "force_N": 0.0}
+    z, d = plans["zero"], plans["default"]
+    assert z["torque_error_Nm"] <= z["optimum_torque_error_Nm"] + 1e-12
+    assert z["force_error_N"] <= z["optimum_force_error_N"] + 1e-12
+    assert d["torque_error_Nm"] <= d["optimum_torque_error_Nm"] + 1e-3 + 1e-12
+    assert d["sliding_m"] <= z["sliding_m"] + 1e-12
+    r = runner.invoke(app, base + ["--torque-slack", "-1"])
+    assert r.exit_code == 2 and "torque slack" in r.output

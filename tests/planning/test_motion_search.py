@@ -49,6 +49,14 @@ def test_no_cheaper_pair_has_a_safe_motion(tray, dmg10):
     pl = Planner(tray, dmg10, [box], PlanOptions())
     plan = pl.plan(com, MASS)
     assert "motion_search" in plan and plan["collision_free"]
+    # the plan kept is safe by the independent checker too (its own sweep, world given here)
+    from dmgplan.check.verify import verify_plan
+    from dmgplan.check.world import Box, World
+
+    world = World(tray, dmg10, [Box("box1", np.array([-0.1364, 0.058, 0.017]), np.array([0.012, 0.012, 0.02]), np.eye(3))],
+                  np.array([*com, tray.mid_plane_z]), MASS)
+    rep = verify_plan(plan, dmg10, tray, world)
+    assert all(c["ok"] for c in rep["checks"].values()), {k: v for k, v in rep["checks"].items() if not v["ok"]}
     prob = pl.problem(*pl.total_com(com, MASS)[::2])
     kept = plan["motion_search"]["nodes"]
     j_kept = _torque_cost(prob, *kept)
@@ -129,3 +137,62 @@ def test_a_gripper_whose_turns_are_blocked_still_sets_off_at_its_start_angle(tra
     assert plan["collision_free"] and plan["targets"]["2"]["node"] != start2
     (mv,) = plan["collision_check"]["moved_turns"]
     assert mv["gripper"] == 2 and mv["from_node"] == start2
+
+
+def test_a_refusal_holds_for_every_pair_and_order_by_brute_force(tray, dmg10):
+    """The refusal above, in two small regions around the starts, against a brute force over every
+    target pair in them and both assignments (Algorithm 1 tries both orders of each): not one has
+    a safe motion by the planner's motion check, and the witness written here shows why for all of
+    them at once: whichever pair and order, the motion begins with gripper 1 at its start pose,
+    whose finger overlaps the box by the separating-axis test. Without the box the same brute
+    force finds pairs with a safe motion, so the regions are not empty of them."""
+    from support import boxes_intersect, gripper_boxes
+
+    from dmgplan.geometry.polygons import Region
+
+    com = (0.05, 0.02)
+    pl0 = Planner(tray, dmg10, [], PlanOptions())
+    starts = dict(pl0.problem(*pl0.total_com(com, MASS)[::2]).start)
+    xy = {g: dmg10.positions[starts[g]][:2] for g in (1, 2)}
+    regions = {g: Region.rectangle(xy[g][0] - 0.025, xy[g][1] - 0.025, xy[g][0] + 0.025, xy[g][1] + 0.025)
+               for g in (1, 2)}
+    n = starts[1]
+    p, th, w = dmg10.positions[n], pl0.angle(n)[0], float(dmg10.widths[n])
+    finger = gripper_boxes(tray.config.gripper, p, th, w)[0]
+    side = finger[1][:, 1]
+    c = p + 0.009 * side
+    c[2] = float(tray.mesh.bounds[1][2]) + 0.01
+    size = np.array([0.006, 0.006, 0.02])
+    assert boxes_intersect(*finger, c, np.eye(3), size / 2)  # the witness
+    box = box_object(c.tolist(), tuple(size), 0.0, name="beside")
+
+    def safe_pairs(objects, stop_at_first):
+        pl = Planner(tray, dmg10, objects, PlanOptions(regions=regions))
+        prob = pl.problem(*pl.total_com(com, MASS)[::2])
+        c1, c2 = set(prob.candidates[1].tolist()), set(prob.candidates[2].tolist())
+        tried, safe = 0, []
+        for a in sorted(c1):
+            for b in sorted(c2):
+                for t in {(a, b), (b, a)}:
+                    if t[0] == t[1] or t[0] not in c1 or t[1] not in c2:
+                        continue
+                    tried += 1
+                    try:
+                        motion = pl._reach(prob, dict(prob.start), t)[2]
+                    except UnreachableError:
+                        continue
+                    if motion.clean:
+                        safe.append(t)
+                        if stop_at_first:
+                            return tried, safe
+        return tried, safe
+
+    tried, safe = safe_pairs([box], False)
+    assert tried > 20 and safe == []
+    # the planner agrees: with blocked edges it refuses; with penalised ones (the default) its only
+    # plan slides through the box and says so (docs/theory.md#collision-free-motion)
+    with pytest.raises(UnreachableError, match="no target pair in the regions has a safe motion"):
+        Planner(tray, dmg10, [box], PlanOptions(regions=regions, block=True)).plan(com, MASS)
+    plan = Planner(tray, dmg10, [box], PlanOptions(regions=regions)).plan(com, MASS)
+    assert not plan["collision_free"] and {h["obstacle"] for h in plan["collision_check"]["hits"]} == {"beside"}
+    assert safe_pairs([], True)[1]
