@@ -196,3 +196,30 @@ def test_a_refusal_holds_for_every_pair_and_order_by_brute_force(tray, dmg10):
     plan = Planner(tray, dmg10, [box], PlanOptions(regions=regions)).plan(com, MASS)
     assert not plan["collision_free"] and {h["obstacle"] for h in plan["collision_check"]["hits"]} == {"beside"}
     assert safe_pairs([], True)[1]
+
+
+def test_a_blocked_target_angle_gives_way_to_another_angle_of_the_arc(tray, dmg10):
+    """A box where gripper 2's finger stands at its usual target angle (overlap by the test's own
+    separating-axis check), the targets held fixed: the plan stands the gripper at another angle of
+    the node's arc, whose finger boxes clear the box by the same check, and says collision_free."""
+    from support import boxes_intersect, gripper_boxes
+
+    from dmgplan.geometry.arcs import arc_contains
+
+    com = (0.05, 0.02)
+    free = Planner(tray, dmg10, [], PlanOptions()).plan(com, MASS)
+    pair = tuple(free["targets"][g]["node"] for g in "12")
+    n, a0 = pair[1], free["targets"]["2"]["angle"]
+    p, w = dmg10.positions[n], float(dmg10.widths[n])
+    assert np.allclose(dmg10.normals[n], [0, 0, 1])
+    finger = gripper_boxes(tray.config.gripper, p, a0, w)[0]
+    c = finger[0] + 0.01 * finger[1][:, 0]
+    c[2] = float(tray.mesh.bounds[1][2]) + 0.01
+    half = np.array([0.003, 0.003, 0.01])
+    assert boxes_intersect(*finger, c, np.eye(3), half)  # the usual angle is blocked
+    box = box_object(c.tolist(), tuple(2 * half), 0.0, name="b")
+    plan = Planner(tray, dmg10, [box], PlanOptions()).plan(com, MASS, targets=pair)
+    a = plan["targets"]["2"]["angle"]
+    assert plan["collision_free"] and abs(a - a0) > 1e-6
+    assert arc_contains(dmg10.arc_start[n], dmg10.arc_end[n], a)
+    assert not any(boxes_intersect(*b, c, np.eye(3), half) for b in gripper_boxes(tray.config.gripper, p, a, w))
