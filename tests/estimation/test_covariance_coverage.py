@@ -122,3 +122,30 @@ def test_balance_takes_an_estimate_document(tray, tmp_path):
     assert plans[0]["robust"]["targets"]["torque_error_bound_Nm"] < 0.01  # an honest bound, far below 0.3 N m
     r = runner.invoke(app, ["balance", "--ft-log", str(tmp_path / "plan-est.json"), "--step", "10", "-q"])
     assert r.exit_code == 2 and "not a COM estimate" in r.output
+
+
+def test_estimate_noise_presets_on_the_command_line(tray, tmp_path):
+    """``estimate --noise paper`` runs the paper's filter (R = 0.1 I (N m)^2, Q = 0.01 I m^2/s, WB IV)
+    and states a 2-sigma ellipse tens of times the calibrated default's, whose R is near the sensors'
+    noise (0.005 N m per torque component here, so R of order 1e-4 (N m)^2 after the observation's
+    sums) and whose Q is 0; the calibrated estimate is within 1 mm of the truth (the paper's, whose random walk forgets
+    early samples, within 5 mm); an unknown preset is exit 2."""
+    truth = np.array([0.04, -0.03])
+    path = write_log(tmp_path / "log.csv", simulate_tray_log(tray, truth, 0.3, 200, seed=1, **NOISE))
+    runner = CliRunner()
+    docs = {}
+    for name, extra in {"paper": ["--noise", "paper"], "default": []}.items():
+        out = tmp_path / f"{name}.json"
+        r = runner.invoke(app, ["estimate", str(path), "--summary", "--out", str(out), "-q", *extra])
+        assert r.exit_code == 0, r.output
+        docs[name] = json.loads(out.read_text())
+    paper, cal = docs["paper"], docs["default"]
+    np.testing.assert_allclose(paper["noise"]["observation"], 0.1 * np.eye(3))
+    np.testing.assert_allclose(paper["noise"]["process"], 0.01 * np.eye(3))
+    np.testing.assert_allclose(cal["noise"]["process"], np.zeros((3, 3)))
+    assert 1e-6 < float(np.max(np.diag(cal["noise"]["observation"]))) < 1e-3
+    err = {k: float(np.linalg.norm(np.asarray(d["p_com"][:2]) - truth)) for k, d in docs.items()}
+    assert err["default"] < 1e-3 and err["paper"] < 5e-3, err
+    assert max(paper["ellipse_2sigma"]["semi_axes"]) > 20 * max(cal["ellipse_2sigma"]["semi_axes"])
+    r = runner.invoke(app, ["estimate", str(path), "--noise", "optimistic", "-q"])
+    assert r.exit_code == 2 and "noise preset" in r.output

@@ -60,6 +60,11 @@ def test_no_cheaper_pair_has_a_safe_motion(tray, dmg10):
     prob = pl.problem(*pl.total_com(com, MASS)[::2])
     kept = plan["motion_search"]["nodes"]
     j_kept = _torque_cost(prob, *kept)
+    # how far the pair kept is from the unconstrained optimum, in the plan and recomputed here
+    ms, res = plan["motion_search"], plan["solver"]["result"]
+    j_opt = _torque_cost(prob, res["node1"], res["node2"])
+    assert (ms["J"], ms["J_optimum"]) == pytest.approx((j_kept, j_opt), rel=1e-9, abs=1e-12)
+    assert ms["cost_above_optimum"] == pytest.approx(j_kept - j_opt, rel=1e-9, abs=1e-12) and j_kept >= j_opt
     starts = dict(prob.start)
     cheaper = {frozenset((int(a), int(b))) for a in prob.candidates[1] for b in prob.candidates[2]
                if a != b and _torque_cost(prob, a, b) < j_kept - 1e-12}
