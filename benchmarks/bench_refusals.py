@@ -4,6 +4,8 @@
 (12 x 12 x 20 mm) standing near the rim, where the grippers work. For each scene the planner is
 run; a scene counts as refused *before* when the preferred (tie-break) pair has no safe motion --
 what the planner refused before it searched on -- and as refused *after* when no pair has one.
+Plans kept with ``collision_free: false`` (only slides over penalised edges hit, which do not start
+the search) are counted apart.
 For every refusal left, the witness is re-derived here by brute force: every candidate pair, in
 both assignments, is checked with the planner's motion check (:meth:`Planner._reach`), or the start
 contact is shown to lie inside a box, or the start pose to overlap one (FCL, and confirmed with
@@ -111,7 +113,7 @@ def main(argv=None) -> int:
     lo, hi = tray.mesh.bounds
     rng = np.random.default_rng(2022)
     before = after = 0
-    searched_t, gaps, rows = [], [], []
+    searched_t, gaps, rows, colliding = [], [], [], []
     for k in range(args.n):
         com, boxes = _scene(rng, lo, hi)
         mass = float(rng.uniform(0.0, 0.4))
@@ -124,6 +126,8 @@ def main(argv=None) -> int:
             after += 1
             rows.append((k, com, len(boxes), str(exc), _witness(pl, com, mass)))
             continue
+        if not plan["collision_free"]:  # only penalised slides hit: kept as a plan that says so
+            colliding.append(k)
         if "motion_search" in plan:
             before += 1
             searched_t.append(time.perf_counter() - t0)
@@ -133,6 +137,8 @@ def main(argv=None) -> int:
     print(f"{args.n} scenes, DMG {args.step:g} mm ({dmg.n_nodes} nodes)")
     print(f"refused with the preferred pair only (before): {before}")
     print(f"refused after the complete motion search: {after}")
+    print(f"planned with collision_free false (a slide over a penalised edge through a box): {len(colliding)} "
+          f"(scenes {colliding})")
     if searched_t:
         print(f"scenes the search rescued: {len(searched_t)}; plan time median {statistics.median(searched_t):.2f} s, "
               f"max {max(searched_t):.2f} s; |tau_e| of the kept pair median {statistics.median(gaps) * 1e3:.3f} mN m, "
