@@ -4,8 +4,10 @@
 (12 x 12 x 20 mm) standing near the rim, where the grippers work. For each scene the planner is
 run; a scene counts as refused *before* when the preferred (tie-break) pair has no safe motion --
 what the planner refused before it searched on -- and as refused *after* when no pair has one.
-Plans kept with ``collision_free: false`` (only slides over penalised edges hit, which do not start
-the search) are counted apart.
+A motion whose only hits are slides over penalised edges starts the search too (bounded by its
+default time limit); when that limit hits with no safe pair, the plan is kept with
+``collision_free: false`` and ``motion_search.exhaustive: false``: such plans are counted apart.
+Plan times are wall-clock times of every scene's ``plan`` call (refusals included).
 For every refusal left, the witness is re-derived here by brute force: every candidate pair, in
 both assignments, is checked with the planner's motion check (:meth:`Planner._reach`), or the start
 contact is shown to lie inside a box, or the start pose to overlap one (FCL, and confirmed with
@@ -113,7 +115,7 @@ def main(argv=None) -> int:
     lo, hi = tray.mesh.bounds
     rng = np.random.default_rng(2022)
     before = after = 0
-    searched_t, gaps, rows, colliding = [], [], [], []
+    searched_t, gaps, rows, colliding, stopped, plan_t = [], [], [], [], [], []
     for k in range(args.n):
         com, boxes = _scene(rng, lo, hi)
         mass = float(rng.uniform(0.0, 0.4))
@@ -122,23 +124,29 @@ def main(argv=None) -> int:
         try:
             plan = pl.plan(com, mass)
         except UnreachableError as exc:
+            plan_t.append(time.perf_counter() - t0)
             before += 1
             after += 1
             rows.append((k, com, len(boxes), str(exc), _witness(pl, com, mass)))
             continue
-        if not plan["collision_free"]:  # only penalised slides hit: kept as a plan that says so
+        plan_t.append(time.perf_counter() - t0)
+        ms = plan.get("motion_search")
+        if not plan["collision_free"]:  # kept with collision_free false: the search stopped at its limit
             colliding.append(k)
-        if "motion_search" in plan:
+            if ms is not None and not ms["exhaustive"]:
+                stopped.append(k)
+            continue
+        if ms is not None:
             before += 1
-            searched_t.append(time.perf_counter() - t0)
+            searched_t.append(plan_t[-1])
             gaps.append(plan["balance"]["after"]["torque_error_Nm"])
-            print(f"scene {k}: rescued, {plan['motion_search']['pairs_checked']} pairs checked in "
-                  f"{searched_t[-1]:.1f} s", flush=True)
+            print(f"scene {k}: rescued, {ms['pairs_checked']} pairs checked in {searched_t[-1]:.1f} s", flush=True)
     print(f"{args.n} scenes, DMG {args.step:g} mm ({dmg.n_nodes} nodes)")
     print(f"refused with the preferred pair only (before): {before}")
     print(f"refused after the complete motion search: {after}")
     print(f"planned with collision_free false (a slide over a penalised edge through a box): {len(colliding)} "
-          f"(scenes {colliding})")
+          f"(scenes {colliding}; of these, the search stopped at its time limit: {stopped})")
+    print(f"plan time, all {len(plan_t)} scenes: median {statistics.median(plan_t):.2f} s, max {max(plan_t):.2f} s")
     if searched_t:
         print(f"scenes the search rescued: {len(searched_t)}; plan time median {statistics.median(searched_t):.2f} s, "
               f"max {max(searched_t):.2f} s; |tau_e| of the kept pair median {statistics.median(gaps) * 1e3:.3f} mN m, "

@@ -99,7 +99,9 @@ class PlanOptions(BalanceOptions):
     search_time_limit : float or None
         Seconds after which the target searches stop and report that they were not exhaustive: the
         complete motion search (:mod:`dmgplan.planning.search`) and the tolerance mode's search.
-        None: they run to the end.
+        None: they run to the end, except the search that starts when the preferred pair's motion only
+        slides over penalised edges, which stops after
+        :data:`dmgplan.planning.search.PENALISED_SEARCH_TIME_LIMIT` (5 s) and then keeps that motion.
     """
 
     solver: SolverName = "grid"

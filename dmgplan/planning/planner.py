@@ -404,9 +404,12 @@ class Planner:
         """Algorithm 1 for the targets (:meth:`_reach`), the motion-search report (or None) and the
         tolerance choice kept. When no safe motion reaches the targets: the search over other pairs
         (:mod:`dmgplan.planning.search`) -- in cost order, or with tolerances over the qualifying pairs
-        in sliding order -- unless the targets are ``forced`` (the caller's pair), which raises."""
+        in sliding order -- unless the targets are ``forced`` (the caller's pair), which raises. When the
+        motion only slides over penalised edges (not ``collision_free``): the cost-order search too, bounded
+        in time, which keeps that motion when it stops with none safe
+        (:func:`dmgplan.planning.search.planner_penalised_search`)."""
         try:
-            return self._reach(prob, starts, targets), None, choice
+            found = self._reach(prob, starts, targets)
         except UnreachableError as exc:
             if forced:
                 raise
@@ -416,6 +419,13 @@ class Planner:
                 return planner_tolerance_search(self, prob, choice, str(exc))
             _targets, found, search = planner_search(self, prob, cov, optimum, targets, str(exc))
             return found, search, None
+        if found[2].clean or forced or choice is not None:
+            return found, None, choice
+        from dmgplan.planning.search import planner_penalised_search
+
+        why = f"every alternative's motion collides: {found[2].hits[0].describe()}"
+        found, search = planner_penalised_search(self, prob, cov, optimum, tuple(targets), found, why)
+        return found, search, None
 
     def _check_strict(self, prof, lim) -> None:
         """With ``strict``, :class:`LimitExceededError` when the wrench profile exceeds an arm's limit."""

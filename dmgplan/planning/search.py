@@ -11,6 +11,9 @@ only when no pair in the regions has a safe motion, naming the best blocked pair
 (docs/theory.md#complete-motion-search).
 
 A time limit may stop it early; the plan (or the refusal) then says the search was not exhaustive.
+The search also starts when the preferred pair's motion only slides over penalised edges (a plan with
+``collision_free: false``); that search is bounded by default (:data:`PENALISED_SEARCH_TIME_LIMIT`)
+and, when it stops with none safe, the planner keeps that plan and says the search was not exhaustive.
 
 Tolerance mode searches the same way over its qualifying pairs, in increasing sliding order
 (:func:`tolerance_search`; docs/theory.md#least-sliding-within-tolerances).
@@ -27,6 +30,26 @@ import numpy as np
 
 from dmgplan.balance.cost import pair_chunks
 from dmgplan.errors import UnreachableError
+
+#: Seconds the search runs by default when the preferred pair's motion only slides over penalised
+#: edges (the planner can fall back on that plan); a blocked motion has no fallback and no default limit.
+PENALISED_SEARCH_TIME_LIMIT = 5.0
+
+
+class SearchStopped(UnreachableError):
+    """The search's time limit hit before a pair with a safe motion was found (not exhaustive).
+
+    Attributes
+    ----------
+    checked : int
+        Pairs whose motion was checked (the preferred one included).
+    time_s : float
+    """
+
+    def __init__(self, message: str, checked: int, time_s: float):
+        super().__init__(message)
+        self.checked = checked
+        self.time_s = time_s
 
 
 @dataclass(frozen=True)
@@ -72,7 +95,14 @@ class MotionSearch:
                 "torque_error_Nm": self.torque_error_Nm, "optimum_torque_error_Nm": self.optimum_torque_error_Nm,
                 "force_error_N": self.force_error_N, "optimum_force_error_N": self.optimum_force_error_N,
                 "pairs_checked": self.pairs_checked, "exhaustive": self.exhaustive, "time_s": self.time_s,
-                "rule": "the cheapest target pair whose whole motion is collision-free"}
+                "rule": self.rule}
+
+    @property
+    def rule(self) -> str:
+        if not self.exhaustive and self.nodes == self.blocked_nodes:
+            return ("the preferred pair, kept with collision_free false: the search for a pair whose whole motion "
+                    "is collision-free stopped at its time limit")
+        return "the cheapest target pair whose whole motion is collision-free"
 
 
 def ranked_pairs(problem, pair_cost) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -206,7 +236,8 @@ def search_safe_pair(reach, problem, pair_cost, optimum: tuple[int, int], blocke
     Raises
     ------
     UnreachableError
-        No pair in the regions has a safe motion (or none was found within the time limit).
+        No pair in the regions has a safe motion; :class:`SearchStopped` when none was found within
+        the time limit.
     """
     t0 = time.perf_counter()
     clear: dict[int, bool] = {}
@@ -246,14 +277,16 @@ def search_safe_pair(reach, problem, pair_cost, optimum: tuple[int, int], blocke
             continue
         return pair, result, _report(problem, pair_cost, optimum, (blocked, reason), pair, checked,
                                      time.perf_counter() - t0)
-    how = ("" if exhaustive else
-           f" among the {checked} cheapest (the search stopped at its {time_limit:g} s time limit: not exhaustive)")
-    raise UnreachableError(fail.format(how=how))
+    if exhaustive:
+        raise UnreachableError(fail.format(how=""))
+    how = f" among the {checked} cheapest (the search stopped at its {time_limit:g} s time limit: not exhaustive)"
+    raise SearchStopped(fail.format(how=how), checked, time.perf_counter() - t0)
 
 
-def _report(problem, pair_cost, optimum, why, pair, checked: int, dt: float) -> MotionSearch:
+def _report(problem, pair_cost, optimum, why, pair, checked: int, dt: float, exhaustive: bool = True) -> MotionSearch:
     """The :class:`MotionSearch` of a pair found safe (``why``: the blocked pair and the reason); the
-    search reached it in cost order before any time limit, so it is exhaustive."""
+    search reached it in cost order before any time limit, so it is exhaustive. ``exhaustive=False``:
+    the blocked pair itself, kept because the time limit stopped the search."""
     blocked, reason = why
     gp = problem.dmg.grasp_points
     j = float(pair_cost(gp[[pair[0]]], gp[[pair[1]]])[0, 0])
@@ -261,7 +294,7 @@ def _report(problem, pair_cost, optimum, why, pair, checked: int, dt: float) -> 
     e, e0 = problem.evaluate(*pair), problem.evaluate(*optimum)
     return MotionSearch((int(blocked[0]), int(blocked[1])), reason, pair, j, j0 if math.isfinite(j0) else j,
                         e["torque_error_Nm"], e0["torque_error_Nm"], e["force_error_N"], e0["force_error_N"],
-                        checked, True, dt)
+                        checked, exhaustive, dt)
 
 
 def _planner_checks(planner, starts: dict):
@@ -292,16 +325,8 @@ def _planner_checks(planner, starts: dict):
     return safe, clear, leaves
 
 
-def planner_search(planner, prob, cov, optimum: tuple[int, int], blocked: tuple[int, int], reason: str):
-    """:func:`search_safe_pair` for a :class:`dmgplan.planning.planner.Planner`: its motion check
-    (a motion counts only when collision-free), its costs (the expected cost under ``cov``) and
-    its world for the shortcuts.
-
-    Returns
-    -------
-    (node1, node2), (best Alternative, alternatives, Motion), dict
-        The pair kept, what the planner needs to finish the plan, and the ``motion_search`` block.
-    """
+def _pair_cost(prob, cov):
+    """The search's order: ``(P1, P2) -> (n1, n2)`` costs (the expected cost under ``cov``)."""
     from dmgplan.balance.cost import pair_cost_matrix
 
     if cov is None:
@@ -312,10 +337,51 @@ def planner_search(planner, prob, cov, optimum: tuple[int, int], blocked: tuple[
 
         def pair_cost(P1, P2):
             return robust_pair_cost_matrix(P1, P2, prob.p_com, cov, prob.f_com, prob.weights)
+    return pair_cost
+
+
+def planner_search(planner, prob, cov, optimum: tuple[int, int], blocked: tuple[int, int], reason: str):
+    """:func:`search_safe_pair` for a :class:`dmgplan.planning.planner.Planner`: its motion check
+    (a motion counts only when collision-free), its costs (the expected cost under ``cov``) and
+    its world for the shortcuts.
+
+    Returns
+    -------
+    (node1, node2), (best Alternative, alternatives, Motion), dict
+        The pair kept, what the planner needs to finish the plan, and the ``motion_search`` block.
+    """
+    pair_cost = _pair_cost(prob, cov)
     safe, clear, leaves = _planner_checks(planner, dict(prob.start))
     pair, result, report = search_safe_pair(lambda t: safe(prob, t), prob, pair_cost, optimum, tuple(blocked), reason,
                                             planner.options.search_time_limit, Prune(clear, leaves))
     return pair, result, report.to_dict()
+
+
+def planner_penalised_search(planner, prob, cov, optimum: tuple[int, int], blocked: tuple[int, int], kept,
+                             reason: str):
+    """The search when the preferred pair ``blocked``'s motion only slides over penalised edges (``kept``:
+    the planner's ``(best Alternative, alternatives, Motion)`` for it, ``reason``: its hits): a pair with a
+    collision-free motion replaces it; with none in the regions, :class:`UnreachableError`. The
+    search stops after the planner's ``search_time_limit`` (default :data:`PENALISED_SEARCH_TIME_LIMIT`);
+    stopped with none found, ``kept`` is returned with a report that says the search was not exhaustive.
+
+    Returns
+    -------
+    (best Alternative, alternatives, Motion), dict
+        What the planner needs to finish the plan and the ``motion_search`` block.
+    """
+    limit = planner.options.search_time_limit
+    pair_cost = _pair_cost(prob, cov)
+    safe, clear, leaves = _planner_checks(planner, dict(prob.start))
+    blocked = (int(blocked[0]), int(blocked[1]))
+    try:
+        _pair, result, report = search_safe_pair(lambda t: safe(prob, t), prob, pair_cost, optimum, blocked, reason,
+                                                 PENALISED_SEARCH_TIME_LIMIT if limit is None else limit,
+                                                 Prune(clear, leaves))
+    except SearchStopped as stop:
+        report = _report(prob, pair_cost, optimum, (blocked, reason), blocked, stop.checked, stop.time_s, False)
+        return kept, report.to_dict()
+    return result, report.to_dict()
 
 
 def planner_tolerance_search(planner, prob, choice, reason: str):

@@ -194,12 +194,14 @@ def test_a_refusal_holds_for_every_pair_and_order_by_brute_force(tray, dmg10):
 
     tried, safe = safe_pairs([box], False)
     assert tried > 20 and safe == []
-    # the planner agrees: with blocked edges it refuses; with penalised ones (the default) its only
-    # plan slides through the box and says so (docs/theory.md#collision-free-motion)
-    with pytest.raises(UnreachableError, match="no target pair in the regions has a safe motion"):
-        Planner(tray, dmg10, [box], PlanOptions(regions=regions, block=True)).plan(com, MASS)
-    plan = Planner(tray, dmg10, [box], PlanOptions(regions=regions)).plan(com, MASS)
-    assert not plan["collision_free"] and {h["obstacle"] for h in plan["collision_check"]["hits"]} == {"beside"}
+    # the planner agrees, with blocked edges and with penalised ones (the default: the motion it finds
+    # slides through the box, so it searches on, and the start pose already touches the box)
+    for block in (True, False):
+        with pytest.raises(UnreachableError, match="no target pair in the regions has a safe motion "
+                                                   r"\(gripper 1's start grasp touches an object\)"):
+            Planner(tray, dmg10, [box], PlanOptions(regions=regions, block=block)).plan(com, MASS)
+    with pytest.raises(UnreachableError, match="start grasp touches"):  # a proof needs no time
+        Planner(tray, dmg10, [box], PlanOptions(regions=regions, search_time_limit=0.0)).plan(com, MASS)
     assert safe_pairs([], True)[1]
 
 
@@ -228,3 +230,60 @@ def test_a_blocked_target_angle_gives_way_to_another_angle_of_the_arc(tray, dmg1
     assert plan["collision_free"] and abs(a - a0) > 1e-6
     assert arc_contains(dmg10.arc_start[n], dmg10.arc_end[n], a)
     assert not any(boxes_intersect(*b, c, np.eye(3), half) for b in gripper_boxes(tray.config.gripper, p, a, w))
+
+
+# A random scene of benchmarks/bench_refusals.py (seed 2022, scene 192): the preferred pair's only
+# motion slides over a penalised edge through the box; a slightly less balanced pair is safe.
+SLIDE_COM = (-0.0059801167033817215, -0.027345590640600957)
+SLIDE_MASS = 0.24154974102478502
+SLIDE_BOX = ([-0.12283155755687283, -0.024319268916906736, 0.015], (0.012, 0.012, 0.02))
+
+
+def _world(tray, dmg, com, mass, boxes):
+    from dmgplan.check.world import Box, World
+
+    return World(tray, dmg, [Box(f"box{i + 1}", np.array(c, float), np.array(s, float), np.eye(3))
+                             for i, (c, s) in enumerate(boxes)], np.array([*com, tray.mid_plane_z]), mass)
+
+
+def test_a_motion_that_only_slides_through_a_box_gives_way_to_a_safe_pair(tray, dmg5):
+    """The preferred pair's motion (the targets held fixed) slides through the box: the plan says
+    collision_free false and the independent checker (its own sweep, the world given here) finds
+    the collision too. The default plan searches on and keeps another pair, whose whole motion the
+    checker accepts, and reports its cost above the optimum, recomputed here from the lever arms."""
+    from dmgplan.check.verify import verify_plan
+
+    box = box_object(*SLIDE_BOX, 0.0, name="box1")
+    world = _world(tray, dmg5, SLIDE_COM, SLIDE_MASS, [SLIDE_BOX])
+    pl = Planner(tray, dmg5, [box], PlanOptions())
+    plan = pl.plan(SLIDE_COM, SLIDE_MASS)
+    ms = plan["motion_search"]
+    assert plan["collision_free"] and ms["exhaustive"] and "sliding hits box1" in ms["blocked_reason"]
+    assert sorted(ms["nodes"]) != sorted(ms["blocked_nodes"]) and ms["rule"].startswith("the cheapest")
+    rep = verify_plan(plan, dmg5, tray, world)
+    assert all(c["ok"] for c in rep["checks"].values()), {k: v for k, v in rep["checks"].items() if not v["ok"]}
+
+    blocked = pl.plan(SLIDE_COM, SLIDE_MASS, targets=tuple(ms["blocked_nodes"]))
+    assert not blocked["collision_free"] and "motion_search" not in blocked
+    assert {h["kind"] for h in blocked["collision_check"]["hits"]} == {"slide"}
+    rep = verify_plan(blocked, dmg5, tray, world)
+    assert not all(c["ok"] for c in rep["checks"].values())  # the checker sees the slide through the box
+
+    prob = pl.problem(*pl.total_com(SLIDE_COM, SLIDE_MASS)[::2])
+    res = plan["solver"]["result"]
+    j_kept, j_opt = _torque_cost(prob, *ms["nodes"]), _torque_cost(prob, res["node1"], res["node2"])
+    assert (ms["J"], ms["J_optimum"]) == pytest.approx((j_kept, j_opt), rel=1e-9, abs=1e-12)
+    assert ms["cost_above_optimum"] == pytest.approx(j_kept - j_opt, rel=1e-9, abs=1e-12)
+    assert j_kept >= j_opt - 1e-12
+
+
+def test_a_time_limit_keeps_the_sliding_plan_and_says_the_search_was_not_exhaustive(tray, dmg5):
+    """With no time to search, the plan kept is the preferred pair's, which says collision_free
+    false and a motion search that was not exhaustive (never a claim more than was checked)."""
+    box = box_object(*SLIDE_BOX, 0.0, name="box1")
+    plan = Planner(tray, dmg5, [box], PlanOptions(search_time_limit=0.0)).plan(SLIDE_COM, SLIDE_MASS)
+    ms = plan["motion_search"]
+    assert not plan["collision_free"] and not ms["exhaustive"]
+    assert ms["nodes"] == ms["blocked_nodes"] == plan["solver"]["tie_break"]["nodes"]
+    assert ms["pairs_checked"] == 1 and ms["cost_above_optimum"] >= 0 and "time limit" in ms["rule"]
+    assert {h["kind"] for h in plan["collision_check"]["hits"]} == {"slide"}

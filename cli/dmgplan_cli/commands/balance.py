@@ -33,6 +33,21 @@ def _covariance(text: str | None, no_robust: bool):
         raise InputError(f"--com-cov: {exc}") from None
 
 
+def stopped_search(plan: dict) -> bool:
+    """Whether the plan kept a colliding motion because the motion search hit its time limit."""
+    ms = plan.get("motion_search")
+    return bool(ms) and not ms["exhaustive"] and not plan["collision_free"] and "cost_above_optimum" in ms \
+        and ms["nodes"] == ms["blocked_nodes"]
+
+
+def stopped_warning(plan: dict) -> str:
+    """The one-line warning for :func:`stopped_search`."""
+    ms = plan["motion_search"]
+    return (f"dmgplan: warning: the plan is not collision-free (it slides through an object) and the search for "
+            f"a pair with a safe motion stopped at its time limit after {ms['pairs_checked']} pairs "
+            f"({ms['time_s']:.1f} s, not exhaustive); raise --search-time-limit to search longer")
+
+
 def _uncertainty_summary(plan: dict) -> str:
     out = ""
     r = plan.get("robust")
@@ -45,7 +60,10 @@ def _uncertainty_summary(plan: dict) -> str:
         out += ("; the start grasps are within the tolerances: zero sliding" if tol["zero_sliding"]
                 else f"; least sliding within tolerances: cost {tol['sliding_cost_m'] * 1000:.0f} mm")
     ms = plan.get("motion_search")
-    if ms and "cost_above_optimum" in ms:
+    if ms and stopped_search(plan):
+        out += (f"; no pair with a collision-free motion found in {ms['time_s']:.1f} s "
+                f"({ms['pairs_checked']} pairs checked, not exhaustive)")
+    elif ms and "cost_above_optimum" in ms:
         out += (f"; the motion to {tuple(ms['blocked_nodes'])} was blocked: the cheapest pair with a safe motion "
                 f"(J {ms['cost_above_optimum']:.2g} above the optimum, {ms['pairs_checked']} pairs checked)")
     elif ms:
@@ -131,7 +149,10 @@ def register(app: typer.Typer) -> None:
                                                "optimum pair's.", rich_help_panel=PANEL_BALANCE)] = 0.05,
         search_time_limit: Annotated[float | None, typer.Option(
             "--search-time-limit", metavar="S", help="Stop the target searches (safe-motion search, tolerance mode) "
-                                                     "after S seconds and say they were not exhaustive.",
+                                                     "after S seconds and say they were not exhaustive. Default: "
+                                                     "no limit, except 5 s for the search that starts when the "
+                                                     "motion only slides over penalised edges (that plan is kept "
+                                                     "if the limit hits).",
             rich_help_panel=PANEL_BALANCE)] = None,
         mode: P.Mode = "torque",
         alpha: Annotated[float | None, typer.Option("--alpha", help="Force-balance weight (WB eq. 10).",
@@ -295,6 +316,8 @@ def run(a: Args) -> None:
         plan = planner.plan(xyz, a.mass)
     emit_json(plan, a.out)
     opt.notes(notes + [_summary(plan, t)], a.quiet)
+    if stopped_search(plan):
+        err(stopped_warning(plan))
 
 
 def _robot_planner(planner, robot: str, tray_pose: str | None):
