@@ -219,3 +219,38 @@ def test_the_command_line_slacks_reach_the_plan(dmg_file):
     assert d["sliding_m"] <= z["sliding_m"] + 1e-12
     r = runner.invoke(app, base + ["--torque-slack", "-1"])
     assert r.exit_code == 2 and "torque slack" in r.output
+
+
+def _box_args(center, size=(0.012, 0.012, 0.02)) -> list[str]:
+    return ["--object-box", *(f"{v!r}" for v in (*center, *size))]
+
+
+def test_a_search_stopped_by_its_time_limit_keeps_the_sliding_plan_and_warns_once(tmp_path, dmg5, schema):
+    """A scene whose preferred motion only slides through a box (benchmarks/bench_refusals.py, scene
+    192): with no time to search, the plan says collision_free false and that its motion search was
+    not exhaustive, is valid by the schema, and stderr carries one warning line, --quiet or not."""
+    p = tmp_path / "d5.json"
+    dmg5.save(p)
+    args = ["--dmg", str(p), "--com", "-0.0059801167033817215", "-0.027345590640600957", "--mass", "0.24154974102478502",
+            *_box_args((-0.12283155755687283, -0.024319268916906736, 0.015))]
+    for quiet in ([], ["--quiet"]):
+        code, out, err = run(*args, "--search-time-limit", "0", *quiet)
+        assert code == 0, err
+        plan = json.loads(out)
+        jsonschema.validate(plan, schema)
+        assert not plan["collision_free"] and plan["motion_search"]["exhaustive"] is False
+        warns = [ln for ln in err.splitlines() if ln.startswith("dmgplan: warning:")]
+        assert len(warns) == 1 and "not exhaustive" in warns[0] and "--search-time-limit" in warns[0], err
+    code, out, err = run(*args, "--quiet")  # the default limit leaves time to find the safe pair
+    assert code == 0 and err == "" and json.loads(out)["collision_free"], err
+
+
+def test_a_start_grasp_in_a_box_is_refused_with_exit_1(tmp_path, dmg5):
+    """Scene 99 of benchmarks/bench_refusals.py: the motion found only slides through the box, but
+    gripper 1's start pose already touches it, so no motion is safe and balance says so."""
+    p = tmp_path / "d5.json"
+    dmg5.save(p)
+    code, out, err = run("--dmg", str(p), "--com", "-0.05793726501827631", "0.054180373493743494",
+                         "--mass", "0.1936817758145289", *_box_args((-0.12390980420524397, 0.004797753375149219, 0.015)))
+    assert_one_line_error(code, out, err, 1, "no target pair in the regions has a safe motion (gripper 1's start "
+                                             "grasp touches an object); best blocked pair", "box1")
