@@ -287,3 +287,19 @@ def test_a_time_limit_keeps_the_sliding_plan_and_says_the_search_was_not_exhaust
     assert ms["nodes"] == ms["blocked_nodes"] == plan["solver"]["tie_break"]["nodes"]
     assert ms["pairs_checked"] == 1 and ms["cost_above_optimum"] >= 0 and "time limit" in ms["rule"]
     assert {h["kind"] for h in plan["collision_check"]["hits"]} == {"slide"}
+
+
+def test_the_documented_default_time_limit_is_the_code_s():
+    """docs/theory.md and balance --help state the default limit of the search after penalised slides."""
+    from pathlib import Path
+
+    from dmgplan_cli.main import app
+    from typer.testing import CliRunner
+
+    from dmgplan.planning.search import PENALISED_SEARCH_TIME_LIMIT
+
+    theory = " ".join((Path(__file__).parents[2] / "docs" / "theory.md").read_text().split())
+    assert f"bounded by default ({PENALISED_SEARCH_TIME_LIMIT:g} s, `dmgplan.planning.search.PENALISED_SEARCH_TIME_LIMIT`" \
+        in theory
+    r = CliRunner(env={"COLUMNS": "400", "TERM": "dumb", "NO_COLOR": "1"}).invoke(app, ["balance", "--help"])
+    assert f"except {PENALISED_SEARCH_TIME_LIMIT:g} s for the search" in " ".join(r.output.split())
