@@ -243,8 +243,9 @@ class Planner:
         alternatives (:func:`dmgplan.planning.motion.choose_motion`).
 
         When none is collision-free, a motion whose only hits are slides over penalised edges is
-        kept (reported with ``collision_free: false``); a blocked rotation or rest pose raises
-        :class:`UnreachableError` naming the blocker.
+        returned (:meth:`_reach_or_search` then searches other pairs, and keeps it with
+        ``collision_free: false`` only when that search stops at its time limit); a blocked rotation
+        or rest pose raises :class:`UnreachableError` naming the blocker.
         """
         feasible = sorted((a for a in alts if a.feasible), key=lambda a: a.key(self.options.compare))
         cands = [[(p.gripper, p.nodes) for p in a.paths] for a in feasible]
