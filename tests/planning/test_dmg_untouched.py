@@ -14,9 +14,13 @@ import pytest
 
 from dmgplan.core.jsonio import dumps
 from dmgplan.model.objects import box_object
+from dmgplan.planning.options import PlanOptions
 from dmgplan.planning.planner import Planner
 
 COM, MASS = (0.0, 0.09), 0.3
+# The wall leaves only motions through it, so the planner searches other pairs until its time limit,
+# and how many it checks depends on the machine: no search, so that plans compare byte for byte.
+NO_SEARCH = PlanOptions(search_time_limit=0.0)
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +39,7 @@ def _fresh(dmg):
 
 def _plan_bytes(tray, dmg, objects, start) -> bytes:
     """The plan's JSON with its timings written as 0 (the wire format of ``DMGPLAN_DETERMINISTIC=1``)."""
-    return dumps(Planner(tray, dmg, objects, start=start).plan(COM, MASS), deterministic=True).encode()
+    return dumps(Planner(tray, dmg, objects, NO_SEARCH, start=start).plan(COM, MASS), deterministic=True).encode()
 
 
 def test_a_planner_with_objects_leaves_the_dmg_byte_for_byte_as_it_was(tray, dmg10, case):
@@ -43,7 +47,7 @@ def test_a_planner_with_objects_leaves_the_dmg_byte_for_byte_as_it_was(tray, dmg
     dmg = _fresh(dmg10)
     before, identity = dumps(dmg.to_dict()).encode(), dmg.identity()
     base = np.array(dmg.base_costs)
-    pl = Planner(tray, dmg, objects, start=start)
+    pl = Planner(tray, dmg, objects, NO_SEARCH, start=start)
     raised = np.flatnonzero(pl.obstacles.costs != base)
     assert len(raised) > 0, "the wall must raise some edge costs (in the planner's overlay)"
     assert np.all(pl.obstacles.costs[raised] == base[raised] * pl.options.penalty_factor)
