@@ -15,13 +15,13 @@ from dmgplan_cli.main import app
 from typer.testing import CliRunner
 
 from dmgplan.estimation.com import estimate_from_log
-from dmgplan.estimation.ftlog import make_log, write_log
+from dmgplan.estimation.ftlog import GripperSamples, make_log, write_log
 from dmgplan.estimation.noise import load_change, noise_preset
 from dmgplan.estimation.observation import observations
-from dmgplan.estimation.simulate import simulate_tray_log
+from dmgplan.estimation.simulate import SensorModel, simulate_tray_log
 
 CHI2_2_95 = 5.991464547107979
-NOISE = dict(noise_force=0.05, noise_torque=0.005)
+NOISE = dict(sensor=SensorModel(noise_force=0.05, noise_torque=0.005))
 
 
 def _nees(tray, n, seed, **options):
@@ -52,11 +52,17 @@ def test_the_paper_preset_overstates_the_uncertainty(tray):
     assert 0.5 < float(np.mean(calibrated)) < 4.0
 
 
+def spliced_log(a, b, at: int):
+    """``a``'s first ``at`` samples, then ``b``'s (the load moved at sample ``at``)."""
+    halves = (GripperSamples(*(np.vstack([getattr(a, f"{c}{g}")[:at], getattr(b, f"{c}{g}")[at:]]) for c in ("f", "tau", "p")))
+              for g in (1, 2))
+    return make_log(a.t, *halves)
+
+
 def _moved_log(tray, com1, com2, n=300, at=150, seed=3):
     a = simulate_tray_log(tray, com1, 0.3, n, seed=seed, **NOISE)
     b = simulate_tray_log(tray, com2, 0.3, n, seed=seed + 1, **NOISE)
-    return make_log(a.t, *(np.vstack([getattr(a, f)[:at], getattr(b, f)[at:]])
-                           for f in ("f1", "tau1", "f2", "tau2", "p1", "p2")))
+    return spliced_log(a, b, at)
 
 
 def test_a_moved_load_is_found_and_the_estimate_is_the_new_com(tray):
@@ -68,11 +74,31 @@ def test_a_moved_load_is_found_and_the_estimate_is_the_new_com(tray):
     assert still.load_change is None
 
 
+@pytest.mark.parametrize("case", [
+    ([-0.016924783238928584, 0.0075309025320585005], 0.3903944282588391, 391915222,
+     [-0.0048806167650209415, -0.04547904563979488], 293570841),
+    ([-0.06607204061653874, 0.06456692580033341], 0.3765307307177658, 1058252427,
+     [-0.009803377239872027, 0.08276019459730599], 503768517),
+])
+def test_no_sample_of_the_old_load_is_used(tray, case):
+    """Moves of 5.4 and 6.0 cm at sample 150 that a median split places early: the estimate must
+    start after the change, and its 95 % ellipse (NEES computed here) hold the new COM."""
+    c1, m, s1, c2, s2 = case
+    z = tray.mid_plane_z
+    a = simulate_tray_log(tray, [*c1, z], m, 300, seed=s1, **NOISE)
+    b = simulate_tray_log(tray, [*c2, z], m, 300, seed=s2, **NOISE)
+    log = spliced_log(a, b, 150)
+    est = estimate_from_log(log, tray)
+    assert 150 <= est.load_change["samples_dropped"] <= 165
+    e = est.p_com[:2] - np.asarray(c2)
+    assert float(e @ np.linalg.solve(est.covariance[:2, :2], e)) <= CHI2_2_95
+
+
 def test_a_knock_on_a_sensor_is_no_load_change(tray):
     log = simulate_tray_log(tray, [0.03, 0.02], 0.3, 300, seed=4, **NOISE)
     f1 = log.f1.copy()
     f1[[60, 61, 200]] += [0.0, 0.0, -1.5]
-    z, C = observations(make_log(log.t, f1, log.tau1, log.f2, log.tau2, log.p1, log.p2))
+    z, C = observations(make_log(log.t, GripperSamples(f1, log.tau1, log.p1), log.gripper(2)))
     R = np.cov((z - z.mean(axis=0)).T) + 1e-12 * np.eye(3)
     assert load_change(z, C[:, :, :2], R) is None
 
@@ -96,3 +122,30 @@ def test_balance_takes_an_estimate_document(tray, tmp_path):
     assert plans[0]["robust"]["targets"]["torque_error_bound_Nm"] < 0.01  # an honest bound, far below 0.3 N m
     r = runner.invoke(app, ["balance", "--ft-log", str(tmp_path / "plan-est.json"), "--step", "10", "-q"])
     assert r.exit_code == 2 and "not a COM estimate" in r.output
+
+
+def test_estimate_noise_presets_on_the_command_line(tray, tmp_path):
+    """``estimate --noise paper`` runs the paper's filter (R = 0.1 I (N m)^2, Q = 0.01 I m^2/s, WB IV)
+    and states a 2-sigma ellipse tens of times the calibrated default's, whose R is near the sensors'
+    noise (0.005 N m per torque component here, so R of order 1e-4 (N m)^2 after the observation's
+    sums) and whose Q is 0; the calibrated estimate is within 1 mm of the truth (the paper's, whose random walk forgets
+    early samples, within 5 mm); an unknown preset is exit 2."""
+    truth = np.array([0.04, -0.03])
+    path = write_log(tmp_path / "log.csv", simulate_tray_log(tray, truth, 0.3, 200, seed=1, **NOISE))
+    runner = CliRunner()
+    docs = {}
+    for name, extra in {"paper": ["--noise", "paper"], "default": []}.items():
+        out = tmp_path / f"{name}.json"
+        r = runner.invoke(app, ["estimate", str(path), "--summary", "--out", str(out), "-q", *extra])
+        assert r.exit_code == 0, r.output
+        docs[name] = json.loads(out.read_text())
+    paper, cal = docs["paper"], docs["default"]
+    np.testing.assert_allclose(paper["noise"]["observation"], 0.1 * np.eye(3))
+    np.testing.assert_allclose(paper["noise"]["process"], 0.01 * np.eye(3))
+    np.testing.assert_allclose(cal["noise"]["process"], np.zeros((3, 3)))
+    assert 1e-6 < float(np.max(np.diag(cal["noise"]["observation"]))) < 1e-3
+    err = {k: float(np.linalg.norm(np.asarray(d["p_com"][:2]) - truth)) for k, d in docs.items()}
+    assert err["default"] < 1e-3 and err["paper"] < 5e-3, err
+    assert max(paper["ellipse_2sigma"]["semi_axes"]) > 20 * max(cal["ellipse_2sigma"]["semi_axes"])
+    r = runner.invoke(app, ["estimate", str(path), "--noise", "optimistic", "-q"])
+    assert r.exit_code == 2 and "noise preset" in r.output
