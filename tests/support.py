@@ -122,3 +122,43 @@ def gripper_boxes(gripper, p, theta: float, width: float) -> list[tuple[np.ndarr
     x = np.array([math.cos(theta), math.sin(theta), 0.0])
     R = np.stack([x, np.array([-x[1], x[0], 0.0]), np.array([0.0, 0.0, 1.0])], axis=1)
     return [(np.asarray(p, float) + R @ c, R, s / 2) for _, c, s in gripper.boxes_at(width)]
+
+
+def on_a_terminal(args: list[str], cwd: Path, timeout: float = 180,
+                  env: Mapping[str, str] | None = None) -> tuple[int, str]:
+    """The installed ``dmgplan ARGS`` with stdout and stderr on a fresh pseudo-terminal of the test's own
+    (never the machine's): (exit code, what it showed). ``env`` adds to the environment."""
+    import os
+    import time
+
+    master, slave = os.openpty()
+    full = dict(os.environ, COLUMNS="120", TERM="xterm", **(env or {}))
+    p = subprocess.Popen([DMGPLAN, *args], stdout=slave, stderr=slave, stdin=subprocess.DEVNULL, cwd=cwd, env=full)
+    os.close(slave)
+    chunks, t0 = [], time.monotonic()
+    while True:
+        try:
+            data = os.read(master, 65536)
+        except OSError:  # the child closed the terminal
+            break
+        if not data:
+            break
+        chunks.append(data)
+        if time.monotonic() - t0 > timeout:
+            p.kill()
+            break
+    os.close(master)
+    return p.wait(timeout), b"".join(chunks).decode("utf-8", "replace")
+
+
+def fifo_reader(fifo: Path, got: list):
+    """A started daemon thread that reads the FIFO ``fifo`` to its end and appends the bytes to ``got``."""
+    import threading
+
+    def read():
+        with open(fifo, "rb") as fh:
+            got.append(fh.read())
+
+    th = threading.Thread(target=read, daemon=True)
+    th.start()
+    return th

@@ -14,14 +14,13 @@ import os
 import shlex
 import stat
 import subprocess
-import threading
 import time
 from pathlib import Path
 
 import pytest
 import trimesh
 from dmgplan_cli.main import app, load_command
-from support import DMGPLAN, DOCS, ROOT
+from support import DMGPLAN, DOCS, ROOT, fifo_reader, on_a_terminal
 from typer.testing import CliRunner
 
 COARSE = ["--step", "20", "--angle-step", "20"]
@@ -39,33 +38,8 @@ def run(*args, input=None, cwd: Path | None = None):
     return r.exit_code, r.stdout, r.stderr
 
 
-def on_a_terminal(args: list[str], cwd: Path, timeout: float = 180) -> tuple[int, str]:
-    """The installed ``dmgplan ARGS`` with stdout and stderr on a fresh pseudo-terminal: (exit code, what it showed)."""
-    master, slave = os.openpty()
-    env = dict(os.environ, COLUMNS="120", TERM="xterm", DMGPLAN_CACHE=str(cwd / "cache"))
-    p = subprocess.Popen([DMGPLAN, *args], stdout=slave, stderr=slave, stdin=subprocess.DEVNULL, cwd=cwd, env=env)
-    os.close(slave)
-    chunks, t0 = [], time.monotonic()
-    while time.monotonic() - t0 < timeout:
-        try:
-            data = os.read(master, 65536)
-        except OSError:  # the child closed the terminal
-            break
-        if not data:
-            break
-        chunks.append(data)
-    os.close(master)
-    return p.wait(timeout), b"".join(chunks).decode("utf-8", "replace")
 
 
-def _reader(fifo: Path, got: list) -> threading.Thread:
-    def read():
-        with open(fifo, "rb") as fh:
-            got.append(fh.read())
-
-    th = threading.Thread(target=read, daemon=True)
-    th.start()
-    return th
 
 
 @pytest.fixture(scope="module")
@@ -89,7 +63,7 @@ def test_item01_out_writes_through_a_fifo_a_symlink_and_a_pty(work, tmp_path):
     fifo = tmp_path / "pipe"
     os.mkfifo(fifo)
     got: list = []
-    th = _reader(fifo, got)
+    th = fifo_reader(fifo, got)
     p = subprocess.run([DMGPLAN, "estimate", str(work / "log.csv"), "--summary", "--out", str(fifo), "-q"],
                        capture_output=True, text=True, timeout=120)
     th.join(30)
@@ -178,7 +152,7 @@ def test_item04_one_com_rule_and_one_wording_everywhere(work):
 
 
 def test_item05_terminals_get_summaries_and_pipes_compact_json(work):
-    code, shown = on_a_terminal(["estimate", "log.csv"], work)
+    code, shown = on_a_terminal(["estimate", "log.csv"], work, env={"DMGPLAN_CACHE": str(work / "cache")})
     assert code == 0 and len(shown.strip().splitlines()) == 2, shown
     assert "is not printed on a terminal" in shown and "dmgplan: COM [" in shown
     p = subprocess.run([DMGPLAN, "estimate", "log.csv", "-q"], cwd=work, capture_output=True, text=True, timeout=120)
@@ -192,10 +166,10 @@ def test_item05_terminals_get_summaries_and_pipes_compact_json(work):
 
 
 def test_item06_labelled_progress_bars_on_a_terminal_only(work):
-    code, shown = on_a_terminal(["build", "--step", "8", "--angle-step", "10", "--out", "b8.json"], work)
+    code, shown = on_a_terminal(["build", "--step", "8", "--angle-step", "10", "--out", "b8.json"], work, env={"DMGPLAN_CACHE": str(work / "cache")})
     assert code == 0, shown
     assert "building the DMG of paper_tray" in shown and "elapsed," in shown and " left" in shown
-    code, shown = on_a_terminal(["show", "plan.json", "--out", "plan.gif", "--max-frames", "30"], work)
+    code, shown = on_a_terminal(["show", "plan.json", "--out", "plan.gif", "--max-frames", "30"], work, env={"DMGPLAN_CACHE": str(work / "cache")})
     assert code == 0 and "drawing plan.gif" in shown and "frames" in shown, shown
     p = subprocess.run([DMGPLAN, "build", "--step", "9", "--angle-step", "10", "--out", "b9.json"],
                        cwd=work, capture_output=True, text=True, timeout=300)

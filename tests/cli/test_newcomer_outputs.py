@@ -15,20 +15,11 @@ from pathlib import Path
 
 import pytest
 from dmgplan_cli.main import app
+from support import fifo_reader
 from typer.testing import CliRunner
 
 from dmgplan.core.jsonio import atomic_write
 from dmgplan.errors import InputError
-
-
-def _reader(fifo: Path, got: list) -> threading.Thread:
-    def read():
-        with open(fifo, "rb") as fh:
-            got.append(fh.read())
-
-    th = threading.Thread(target=read, daemon=True)
-    th.start()
-    return th
 
 
 def test_a_regular_file_is_replaced_atomically_and_keeps_its_mode(tmp_path):
@@ -56,11 +47,11 @@ def test_a_symlink_is_followed_to_its_target_and_stays_a_link(tmp_path):
     assert dangling.is_symlink() and (tmp_path / "made.json").read_text() == "made\n"
 
 
-def test_a_fifo_is_written_through_to_its_reader(tmp_path):
+def test_a_fifo_is_written_through_to_itsfifo_reader(tmp_path):
     fifo = tmp_path / "pipe"
     os.mkfifo(fifo)
     got: list = []
-    th = _reader(fifo, got)
+    th = fifo_reader(fifo, got)
     atomic_write(fifo, "through the pipe\n")
     th.join(10)
     assert got == [b"through the pipe\n"]
@@ -104,7 +95,7 @@ def test_cli_out_writes_through(tmp_path, kind):
         dest = tmp_path / "pipe"
         os.mkfifo(dest)
         got: list = []
-        th = _reader(dest, got)
+        th = fifo_reader(dest, got)
         r = CliRunner().invoke(app, [*args, "--out", str(dest)])
         th.join(10)
         assert r.exit_code == 0, r.output
@@ -182,7 +173,7 @@ def test_every_command_writes_through_a_fifo_and_a_link_and_refuses_a_folder(inp
     fifo = tmp_path / f"pipe{suffix}"
     os.mkfifo(fifo)
     got: list = []
-    th = _reader(fifo, got)
+    th = fifo_reader(fifo, got)
     r = CliRunner().invoke(app, [*args, "--out", str(fifo), "-q"])
     th.join(30)
     assert r.exit_code == 0, r.output

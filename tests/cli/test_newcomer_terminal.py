@@ -7,39 +7,16 @@ own device files.
 from __future__ import annotations
 
 import json
-import os
 import subprocess
-import time
-from pathlib import Path
 
 from dmgplan_cli.main import app
-from support import DMGPLAN
+from support import DMGPLAN, on_a_terminal
 from typer.testing import CliRunner
 
 EXE = [DMGPLAN]
 COARSE = ["--step", "20", "--angle-step", "20"]
 
 
-def on_a_terminal(args: list[str], cwd: Path, timeout: float = 120) -> tuple[int, str]:
-    """Run dmgplan with stdout and stderr on a fresh pseudo-terminal; returns (exit code, what it showed)."""
-    master, slave = os.openpty()
-    env = dict(os.environ, COLUMNS="120", TERM="xterm")
-    p = subprocess.Popen(EXE + args, stdout=slave, stderr=slave, stdin=subprocess.DEVNULL, cwd=cwd, env=env)
-    os.close(slave)
-    chunks, t0 = [], time.monotonic()
-    while True:
-        try:
-            data = os.read(master, 65536)
-        except OSError:  # the child closed the terminal
-            break
-        if not data:
-            break
-        chunks.append(data)
-        if time.monotonic() - t0 > timeout:
-            p.kill()
-            break
-    os.close(master)
-    return p.wait(timeout), b"".join(chunks).decode("utf-8", "replace")
 
 
 def test_no_document_dumped_on_a_terminal_but_data_stays_on_a_pipe(tmp_path):

@@ -14,6 +14,7 @@ import math
 import networkx as nx
 import numpy as np
 import pytest
+from support import boxes_intersect, gripper_boxes
 
 from dmgplan.balance.angles import target_angle
 from dmgplan.balance.solvers import solve
@@ -90,32 +91,6 @@ def euclid_length(dmg: DMG, nodes) -> float:
     return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
 
 
-def obb_intersect(c1, R1, h1, c2, R2, h2) -> bool:
-    """Separating-axis test of two oriented boxes (centres (3,), rotations (3, 3) with the box axes as
-    columns, half extents (3,)). Touching counts as intersecting."""
-    t = np.asarray(c2, float) - np.asarray(c1, float)
-    axes = [R1[:, i] for i in range(3)] + [R2[:, j] for j in range(3)]
-    axes += [np.cross(R1[:, i], R2[:, j]) for i in range(3) for j in range(3)]
-    for ax in axes:
-        n = np.linalg.norm(ax)
-        if n < 1e-9:
-            continue
-        ax = ax / n
-        r1 = np.sum(np.abs(R1.T @ ax) * h1)
-        r2 = np.sum(np.abs(R2.T @ ax) * h2)
-        if abs(t @ ax) > r1 + r2:
-            return False
-    return True
-
-
-def gripper_boxes(gripper, position, theta: float, width: float) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """World boxes ``(centre, rotation, half extents)`` of the gripper at a contact on the plate's top
-    face (normal +z): its x axis ``(cos theta, sin theta, 0)`` points from the contact to the palm."""
-    x = np.array([math.cos(theta), math.sin(theta), 0.0])
-    z = np.array([0.0, 0.0, 1.0])
-    R = np.stack([x, np.cross(z, x), z], axis=1)
-    p = np.asarray(position, float)
-    return [(p + R @ c, R, s / 2) for _, c, s in gripper.boxes_at(float(width))]
 
 
 def slide_poses(dmg: DMG, u: int, v: int, step: float = 0.001):
@@ -144,7 +119,7 @@ def edge_hits(dmg, gripper, u, v, boxes) -> bool:
             for (bc, bR, bh), be in zip(boxes, bext):
                 if np.any(np.abs(bc - gc) > gext + be):
                     continue  # bounds apart: no contact
-                if obb_intersect(gc, gR, gh, bc, bR, bh):
+                if boxes_intersect(gc, gR, gh, bc, bR, bh):
                     return True
     return False
 
