@@ -57,11 +57,12 @@ def _assumed(doc: dict, robot, urdf, tray_pose, arms, tcps) -> list[str]:
     said = []
     if robot is None and urdf is None:
         said.append("robot: yumi (bundled; none given)")
-    if tray_pose is None:
-        p = doc["tray_pose"]
+    p = doc["tray_pose"]
+    from_config = p.get("source") == "tray config"  # the config's robot block: said by placement_note, not assumed
+    if tray_pose is None and not from_config:
         pos, quat = ([round(v, 4) for v in p[k]] for k in ("position", "quaternion"))
         said.append(f"tray pose: position {pos} m, quaternion {quat} (x y z w) in the robot base frame (none given)")
-    if urdf is None and arms is None:
+    if urdf is None and arms is None and not (from_config and p.get("arms")):
         said.append("arms: gripper 1 on the right arm, gripper 2 on the left (none given)")
     frame = "the bundled gripper's" if urdf is None else "the end-effector frame"
     missing = [str(k) for k, tcp in enumerate(tcps, start=1) if tcp is None]
