@@ -154,11 +154,39 @@ def pair_cost_matrix(P1: np.ndarray, P2: np.ndarray, p_com: np.ndarray, weights:
     keep = KEEP_MIN_PAIRS <= nn.size <= KEEP_MAX_PAIRS
     if keep:
         _keep_geometry(P1, P2, p_com, f_dir, g)
+    ra2 = g.ra2 if g.ra2_perp is None else g.ra2_perp  # g is this function's own: reused unless kept
+    J = weighted_sum(penalty, g.r1p, ra2, weights, reuse_ra2=not keep)
+    np.copyto(J, np.inf, where=_degenerate(nn))  # as J[mask] = inf, without the index arrays
+    np.copyto(J, np.inf, where=np.isnan(J))
+    return J
+
+
+def weighted_sum(penalty: np.ndarray, r1p: np.ndarray, ra2: np.ndarray, weights: BalanceWeights, *,
+                 reuse_ra2: bool = False) -> np.ndarray:
+    """``J = penalty + alpha (2 r1' - 1)^2 + beta |r_a|^2`` of pairs (WB eq. 10), any one shape.
+
+    Parameters
+    ----------
+    penalty : ndarray
+        ``gamma`` times the separation penalty of each pair (WB eq. 11), already weighted.
+    r1p : ndarray
+        ``r1'``, the first grasp's share of the stick (WB eq. 5); ``r1' - r2' = 2 r1' - 1``.
+    ra2 : ndarray
+        ``|r_a|^2`` (or ``|r_a x f_hat|^2``), the squared COM offset from the grasp line (m^2, WB eq. 3).
+    weights : BalanceWeights
+    reuse_ra2 : bool
+        Overwrite ``ra2`` (a caller's own temporary) instead of allocating.
+
+    Returns
+    -------
+    ndarray
+        A new array (``penalty`` and ``r1p`` are not written). The operations are done in place in one
+        fixed order, so every caller (the whole grid, the pruned grid's chunks) gets the same bits.
+    """
     J = None
     with np.errstate(invalid="ignore"):
-        # in place (out=), the same operations as J = penalty + alpha (2 r1' - 1)^2 + beta |r_a|^2
         if weights.alpha:
-            t = np.multiply(2.0, g.r1p)
+            t = np.multiply(2.0, r1p)
             t -= 1.0
             np.multiply(t, t, out=t)
             np.multiply(weights.alpha, t, out=t)
@@ -166,10 +194,7 @@ def pair_cost_matrix(P1: np.ndarray, P2: np.ndarray, p_com: np.ndarray, weights:
         if J is None:
             J = penalty.copy()
         if weights.beta:
-            t = g.ra2 if g.ra2_perp is None else g.ra2_perp  # g is this function's own: reused unless kept
-            J += np.multiply(weights.beta, t, out=None if keep else t)
-    np.copyto(J, np.inf, where=_degenerate(nn))  # as J[mask] = inf, without the index arrays
-    np.copyto(J, np.inf, where=np.isnan(J))
+            J += np.multiply(weights.beta, ra2, out=ra2 if reuse_ra2 else None)
     return J
 
 

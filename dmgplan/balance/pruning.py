@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dmgplan.balance.cost import kept_geometry, pair_chunks, pair_cost_matrix, pair_grid
+from dmgplan.balance.cost import kept_geometry, pair_chunks, pair_cost_matrix, pair_grid, weighted_sum
 from dmgplan.balance.weights import BalanceWeights
 from dmgplan.geometry.vectors import row_products
 from dmgplan.mechanics.wrench import unit_direction
@@ -346,20 +346,7 @@ def _cost(ch: _Chunk, r, c, f, weights: BalanceWeights) -> np.ndarray:
     """``J`` of the pairs ``(r[k], c[k])`` (flat indices ``f``) of a chunk, in pair_cost_matrix's order of operations."""
     nk = ch.distances2(r, c)
     r1p, t2 = ch.geometry(nk, r, c, f)
-    pk = ch.penalty(nk, r, c, weights)
-    J = None
-    with np.errstate(invalid="ignore"):
-        if weights.alpha:
-            t = np.multiply(2.0, r1p)
-            t -= 1.0
-            np.multiply(t, t, out=t)
-            np.multiply(weights.alpha, t, out=t)
-            J = np.add(pk, t, out=t)
-        if J is None:
-            J = pk.copy()
-        if weights.beta:
-            np.multiply(weights.beta, t2, out=t2)
-            J += t2
+    J = weighted_sum(ch.penalty(nk, r, c, weights), r1p, t2, weights, reuse_ra2=True)
     np.copyto(J, np.inf, where=~(nk > 0))
     np.copyto(J, np.inf, where=np.isnan(J))
     return J
@@ -476,14 +463,21 @@ def _within_kept(kept, W: float, t_max: float, f_max: float) -> tuple[np.ndarray
     thr = (t_max / W) ** 2 * (1 + 1e-6) + 1e-300 if W > 0 and math.isfinite(t_max) else math.inf
     f = np.flatnonzero(~(perp > thr))
     p, r, nk = perp.take(f), r1p.take(f), nn.take(f)
+    ok, t = _errors_within(W, p, r, nk, t_max, f_max)
+    return f[ok], t[ok]
+
+
+def _errors_within(W: float, perp: np.ndarray, r1p: np.ndarray, nn: np.ndarray, t_max: float,
+                   f_max: float) -> tuple[np.ndarray, np.ndarray]:
+    """Which pairs have torque error ``W |r_a x f_hat|`` <= ``t_max`` and force error ``W |2 r1' - 1|``
+    <= ``f_max`` (WB eq. 9; a degenerate pair, ``|p_r|^2 = nn = 0``, or a NaN never does): (mask, torque errors)."""
     with np.errstate(invalid="ignore"):
-        t = W * np.sqrt(p)
-        fe = W * np.abs(2.0 * r - 1.0)
-    bad = ~(nk > 0) | np.isnan(t) | np.isnan(fe)
+        t = W * np.sqrt(perp)
+        fe = W * np.abs(2.0 * r1p - 1.0)
+    bad = ~(nn > 0) | np.isnan(t) | np.isnan(fe)
     t = np.where(bad, np.inf, t)
     fe = np.where(bad, np.inf, fe)
-    ok = (t <= t_max) & (fe <= f_max)
-    return f[ok], t[ok]
+    return (t <= t_max) & (fe <= f_max), t
 
 
 def pairs_within(P1: np.ndarray, P2: np.ndarray, p_com, f_com, t_max: float, f_max: float,
@@ -528,13 +522,7 @@ def pairs_within(P1: np.ndarray, P2: np.ndarray, p_com, f_com, t_max: float, f_m
         ch = _Chunk.of(P1[sl], P2, pc, u)
         nk = ch.distances2(r, c)
         r1p, perp = ch.geometry(nk, r, c, f)
-        with np.errstate(invalid="ignore"):
-            t = W * np.sqrt(perp)
-            fe = W * np.abs(2.0 * r1p - 1.0)
-        bad = ~(nk > 0) | np.isnan(t) | np.isnan(fe)
-        t = np.where(bad, np.inf, t)
-        fe = np.where(bad, np.inf, fe)
-        ok = (t <= t_max) & (fe <= f_max)
+        ok, t = _errors_within(W, perp, r1p, nk, t_max, f_max)
         out_f.append(f[ok] + sl.start * n2)
         out_t.append(t[ok])
     if not out_f:
