@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dmgplan.dmg.collision import box_objects, tray_object
+from dmgplan.dmg.collision import box_objects, place_box, tray_object
 
 PREFILTER_MARGIN = 1e-6
 """Slack (m) of the bounds pre-filter: a pair is skipped only when its bounds' gap exceeds the
@@ -78,13 +78,21 @@ def _obstacle_parts(obstacles) -> tuple[list, np.ndarray, np.ndarray]:
 
 
 def _box_distances(box, R, pos, target, req) -> np.ndarray:
-    """FCL distance (m) of one gripper box ``(center, size)`` at rotations R (m, 3, 3) to ``target``."""
+    """FCL distance (m) of one gripper box ``(center, size)`` at rotations R (m, 3, 3) to ``target``.
+
+    One FCL box is made and moved to each pose (:func:`dmgplan.dmg.collision.place_box`: the
+    transform :func:`box_objects` would give it), not one object per angle.
+    """
     import fcl
 
     out = np.empty(len(R))
+    c, _ = box
+    (o,) = box_objects([box], R[0], pos) if len(R) else (None,)
+    distance, result = fcl.distance, fcl.DistanceResult
     for i in range(len(R)):
-        (o,) = box_objects([box], R[i], pos)
-        out[i] = fcl.distance(o, target, req, fcl.DistanceResult())
+        if i:
+            place_box(o, c, R[i], pos)
+        out[i] = distance(o, target, req, result())
     return out
 
 
@@ -192,10 +200,15 @@ def gripper_clearance(dmg, node: int, thetas, tray, obstacles=None) -> np.ndarra
         centre = pos + R @ c  # (m, 3)
         half = absR @ (s / 2)
         gaps = aabb_gap((centre - half)[:, None], (centre + half)[:, None], olo[None], ohi[None])  # (m, M)
+        o, at = None, -1  # one FCL box, moved to the angle of each query (place_box)
         for i, j in zip(*np.nonzero(gaps <= np.maximum(out, 0.0)[:, None] + PREFILTER_MARGIN)):
             if not gaps[i, j] <= max(out[i], 0.0) + PREFILTER_MARGIN:  # out[i] fell since the mask
                 continue
-            (o,) = box_objects([(c, s)], R[i], pos)
+            if o is None:
+                (o,) = box_objects([(c, s)], R[i], pos)
+            elif at != i:
+                place_box(o, c, R[i], pos)
+            at = i
             d = fcl.distance(o, objs[j], req, fcl.DistanceResult())
             if d < out[i]:
                 out[i] = d

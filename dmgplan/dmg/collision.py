@@ -69,6 +69,14 @@ def box_objects(boxes, rotation, translation) -> list[fcl.CollisionObject]:
             for c, s in boxes]
 
 
+def place_box(obj: fcl.CollisionObject, center, rotation, translation) -> None:
+    """Move an FCL box made by :func:`box_objects` to another rigid transform, as
+    ``box_objects([(center, size)], rotation, translation)`` would place it (the same transform,
+    so every query gives the same answer), without making a new object."""
+    R = np.asarray(rotation, float)
+    obj.setTransform(fcl.Transform(R, R @ np.asarray(center, float) + np.asarray(translation, float)))
+
+
 _BOX_CORNERS = np.array([[-1, -1, -1], [-1, -1, 1], [-1, 1, -1], [-1, 1, 1],
                          [1, -1, -1], [1, -1, 1], [1, 1, -1], [1, 1, 1]], dtype=float) / 2.0
 _BOX_FACES = np.array([[1, 3, 0], [4, 1, 0], [0, 3, 2], [2, 4, 0], [1, 7, 3], [5, 1, 4],
