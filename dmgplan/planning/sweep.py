@@ -85,7 +85,34 @@ def segment_poses(seg, step: float = SWEEP_STEP, angle_step: float = SWEEP_ANGLE
     normals : ndarray, shape (n, 3)
     widths : ndarray, shape (n,)
     thetas : ndarray, shape (n,)
+        Read-only, and shared by the calls for the same segment (kept per end poses and steps).
     """
+    p0, n0 = np.asarray(seg.p0, float), np.asarray(seg.n0, float)
+    if seg.kind == "slide":
+        p1, n1 = np.asarray(seg.p1, float), np.asarray(seg.n1, float)
+        key = ("slide", p0.tobytes(), p1.tobytes(), n0.tobytes(), n1.tobytes(), float(seg.w0), float(seg.w1),
+               float(seg.theta0), float(step))
+    else:
+        key = (seg.kind, p0.tobytes(), n0.tobytes(), float(seg.w0), float(seg.theta0), float(seg.dtheta),
+               float(angle_step))
+    hit = _POSES.get(key)
+    if hit is None:
+        if len(_POSES) >= _POSES_MAX:
+            _POSES.clear()
+        hit = _POSES[key] = _segment_poses(seg, step, angle_step)
+        for a in hit:
+            a.setflags(write=False)
+    return hit
+
+
+_POSES: dict[tuple, tuple] = {}
+"""Memo of :func:`segment_poses` by the segment's end poses and the steps (read-only arrays): the
+motions of a batch's rows share most of their slides and turns."""
+
+_POSES_MAX = 4096
+
+
+def _segment_poses(seg, step: float, angle_step: float):
     if seg.kind == "slide":
         n = max(int(math.ceil(float(np.linalg.norm(seg.p1 - seg.p0)) / step)), 1)
         s = unit_fractions(n)

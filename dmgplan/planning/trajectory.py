@@ -285,29 +285,60 @@ def time_plan(dmg: DMG, segments_by_gripper: list[tuple[int, list[Segment]]], st
     k = 0
     for g, segs in segments_by_gripper:
         for seg in segs:
+            seg.duration, tt, moving = _segment_samples(seg, limits, spacing, angle_spacing)
+            blocks.append(_samples(pose, t + tt, g, k, moving))
             if seg.kind == "slide":
-                dist = float(np.linalg.norm(seg.p1 - seg.p0))
-                seg.duration = trapezoid_duration(dist, limits.vmax, limits.amax)
-                n = max(int(math.ceil(dist / spacing)), 1)
-            else:
-                dist = abs(seg.dtheta)
-                seg.duration = trapezoid_duration(dist, limits.wmax, limits.alpha_max)
-                n = max(int(math.ceil(dist / angle_spacing)), 1)
-            # samples uniform in distance (so that the spacing is a true maximum); times from the trapezoid
-            frac = unit_fractions(n)[1:]
-            vmax, amax = (limits.vmax, limits.amax) if seg.kind == "slide" else (limits.wmax, limits.alpha_max)
-            tt = trapezoid_time(frac * dist, dist, vmax, amax) if dist > 0 else np.full(len(frac), seg.duration)
-            if seg.kind == "slide":
-                P, N, W = interpolate_contact(seg.p0, seg.p1, seg.n0, seg.n1, seg.w0, seg.w1, frac)
-                blocks.append(_samples(pose, t + tt, g, k, (P, N, W, np.full(len(frac), float(seg.theta0)))))
+                P, N, W, _ = moving
                 pose[g] = [P[-1], N[-1], float(W[-1]), seg.theta0]
             else:
-                A = wrap(seg.theta0 + frac * seg.dtheta)
-                blocks.append(_samples(pose, t + tt, g, k, (None, None, None, A)))
-                pose[g][3] = float(A[-1])
+                pose[g][3] = float(moving[3][-1])
             t += seg.duration
             k += 1
     return Trajectory(*(np.concatenate(parts) for parts in zip(*blocks)))
+
+
+_SEGMENT_SAMPLES: dict[tuple, tuple] = {}
+"""Memo of :func:`_segment_samples` by the segment's end poses, the limits and the spacings: a
+batch's rows share most of their slides and turns (read-only arrays)."""
+
+
+def _segment_samples(seg: Segment, limits: MotionLimits, spacing: float, angle_spacing: float) -> tuple:
+    """Duration (s) of one segment, the times (n,) of its samples after its start and the moving
+    gripper's ``(points, normals, widths, angles)`` there (None for what a rotation keeps)."""
+    p0, n0 = np.asarray(seg.p0, float), np.asarray(seg.n0, float)
+    lim = (limits.vmax, limits.amax, limits.wmax, limits.alpha_max, float(spacing), float(angle_spacing))
+    if seg.kind == "slide":
+        key = ("slide", p0.tobytes(), np.asarray(seg.p1, float).tobytes(), n0.tobytes(),
+               np.asarray(seg.n1, float).tobytes(), float(seg.w0), float(seg.w1), float(seg.theta0), lim)
+    else:
+        key = (seg.kind, float(seg.theta0), float(seg.dtheta), lim)
+    hit = _SEGMENT_SAMPLES.get(key)
+    if hit is not None:
+        return hit
+    if seg.kind == "slide":
+        dist = float(np.linalg.norm(seg.p1 - seg.p0))
+        duration = trapezoid_duration(dist, limits.vmax, limits.amax)
+        n = max(int(math.ceil(dist / spacing)), 1)
+    else:
+        dist = abs(seg.dtheta)
+        duration = trapezoid_duration(dist, limits.wmax, limits.alpha_max)
+        n = max(int(math.ceil(dist / angle_spacing)), 1)
+    # samples uniform in distance (so that the spacing is a true maximum); times from the trapezoid
+    frac = unit_fractions(n)[1:]
+    vmax, amax = (limits.vmax, limits.amax) if seg.kind == "slide" else (limits.wmax, limits.alpha_max)
+    tt = trapezoid_time(frac * dist, dist, vmax, amax) if dist > 0 else np.full(len(frac), duration)
+    if seg.kind == "slide":
+        P, N, W = interpolate_contact(seg.p0, seg.p1, seg.n0, seg.n1, seg.w0, seg.w1, frac)
+        moving = (P, N, W, np.full(len(frac), float(seg.theta0)))
+    else:
+        moving = (None, None, None, wrap(seg.theta0 + frac * seg.dtheta))
+    for a in (tt, *moving):
+        if a is not None:
+            a.setflags(write=False)
+    if len(_SEGMENT_SAMPLES) >= 4096:
+        _SEGMENT_SAMPLES.clear()
+    hit = _SEGMENT_SAMPLES[key] = (duration, tt, moving)
+    return hit
 
 
 def _samples(pose: dict, times: np.ndarray, g: int, seg_i: int, moving=None) -> tuple:

@@ -30,3 +30,23 @@ def test_one_planner_over_many_coms_gives_the_fresh_planners_plans(tray, dmg10, 
     got = {i: _text(shared, COMS[i]) for i in order + order[:2]}
     assert [got[i] for i in range(len(COMS))] == fresh
     assert shared._ranked  # the rankings were kept (and reused by the repeated COMs)
+
+
+def test_segment_memos_give_the_plans_made_without_them(tray, dmg10):
+    """The module-wide memos of a segment's sweep poses and timed samples (shared by every planner of
+    the process) change no byte: each COM planned with both memos emptied first is the same text."""
+    from dmgplan.planning import sweep, trajectory
+
+    shared = Planner(tray, dmg10)
+    carried = [_text(shared, c) for c in COMS + COMS[:2]]
+    assert sweep._POSES and trajectory._SEGMENT_SAMPLES
+    cleared = []
+    for c in COMS + COMS[:2]:
+        sweep._POSES.clear()
+        trajectory._SEGMENT_SAMPLES.clear()
+        sweep._MEMO.clear()  # the sweep verdicts, keyed by the poses: computed afresh too
+        cleared.append(_text(Planner(tray, dmg10), c))
+    assert carried == cleared
+    P, N, W, T = next(iter(sweep._POSES.values()))
+    with pytest.raises(ValueError):
+        P[0, 0] = 1.0  # shared arrays are read-only
