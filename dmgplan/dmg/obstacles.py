@@ -8,6 +8,7 @@ per-part bounds, for the broadphase of :meth:`dmgplan.dmg.samples.SlideSamples.c
 from __future__ import annotations
 
 import itertools
+import weakref
 from dataclasses import dataclass, field
 
 import fcl
@@ -74,7 +75,35 @@ class Obstacle:
     def gripper(cls, geom: GripperGeometry, position, normal, width: float, theta: float,
                 name: str = "gripper") -> Obstacle:
         """The whole body of a gripper grasping at ``position`` (m) with ``normal``, pinch
-        ``width`` (m) and orientation ``theta`` (rad)."""
+        ``width`` (m) and orientation ``theta`` (rad).
+
+        The FCL boxes and bounds of a pose are built once per gripper geometry and shared by the
+        bodies of that pose under other names (:meth:`renamed`; obstacles are never modified).
+        """
+        p, n = np.asarray(position, float), np.asarray(normal, float)
+        key = (p.tobytes(), n.tobytes(), float(width), float(theta))
+        memo = _BODIES.get(geom)
+        if memo is None:
+            memo = _BODIES[geom] = {}
+        body = memo.get(key)
+        if body is None:
+            if len(memo) >= _BODIES_MAX:
+                memo.clear()
+            body = memo[key] = cls._gripper(geom, p, n, width, theta, name)
+        return body if body.name == name else body.renamed(name)
+
+    def renamed(self, name: str) -> Obstacle:
+        """The same geometry (the same FCL objects, bounds and spec) under another name."""
+        ob = Obstacle(name, list(self.objs), self.lo, self.hi, self.kind, {**self.spec, "name": name},
+                      self.part_lo, self.part_hi)
+        recipe = getattr(self, "_recipe", None)
+        if recipe is not None:
+            method, args = recipe
+            ob._recipe = (method, (*args[:3], name, *args[4:])) if method == "_from_boxes" else recipe
+        return ob
+
+    @classmethod
+    def _gripper(cls, geom: GripperGeometry, position, normal, width: float, theta: float, name: str) -> Obstacle:
         R = gripper_rotation(np.asarray(normal, float), float(theta))
         boxes = [(c, s) for _, c, s in geom.gripper.boxes_at(width)]
         spec = {"type": "gripper", "position": [float(x) for x in position], "normal": [float(x) for x in normal],
@@ -117,6 +146,12 @@ class Obstacle:
         if recipe is None:
             raise TypeError(f"obstacle {self.name!r} was not made by Obstacle.box/gripper/from_mesh and cannot be pickled")
         return (_rebuild_obstacle, recipe)
+
+
+_BODIES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""Per gripper geometry: the gripper bodies built, by pose (:meth:`Obstacle.gripper`)."""
+
+_BODIES_MAX = 20_000
 
 
 def _rebuild_obstacle(method: str, args: tuple) -> Obstacle:

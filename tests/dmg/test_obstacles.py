@@ -312,3 +312,29 @@ def test_box_validation():
     o = Obstacle.box((0.1, 0, 0), (0.02, 0.04, 0.06), name="b")
     assert np.allclose(o.lo, [0.09, -0.02, -0.03]) and np.allclose(o.hi, [0.11, 0.02, 0.03])
     assert o.spec == {"name": "b", "type": "box", "center": [0.1, 0.0, 0.0], "size": [0.02, 0.04, 0.06]}
+
+
+def test_a_gripper_body_under_another_name_is_the_same_geometry(dmg10):
+    """Bodies of one pose share their FCL boxes whatever their names; each is what a body built from
+    scratch is (same bounds, spec but its name, a pickled copy under its own name)."""
+    import pickle
+
+    import fcl
+
+    from dmgplan.dmg.collision import GripperGeometry
+
+    geom = GripperGeometry(Tray.load().config.gripper, 72)
+    n = 7
+    args = (dmg10.positions[n], dmg10.normals[n], float(dmg10.widths[n]), 0.4)
+    a = Obstacle.gripper(geom, *args, name="gripper 1")
+    b = Obstacle.gripper(geom, *args, name="gripper 1 at node 7")
+    fresh = Obstacle._gripper(geom, *args, "gripper 1 at node 7")
+    assert b.name == "gripper 1 at node 7" and b.spec == fresh.spec and a.spec["name"] == "gripper 1"
+    assert all(x is y for x, y in zip(a.objs, b.objs))
+    for got in (b, pickle.loads(pickle.dumps(b))):
+        assert got.name == fresh.name and got.spec == fresh.spec
+        assert np.array_equal(got.lo, fresh.lo) and np.array_equal(got.part_hi, fresh.part_hi)
+        probe = fcl.CollisionObject(fcl.Sphere(0.02), fcl.Transform(np.asarray(args[0], float) + [0.0, 0.0, 0.03]))
+        req = fcl.DistanceRequest()
+        assert [fcl.distance(o, probe, req, fcl.DistanceResult()) for o in got.objs] == \
+            [fcl.distance(o, probe, req, fcl.DistanceResult()) for o in fresh.objs]
