@@ -154,11 +154,15 @@ def float_text(x: float) -> str:
     and the writers that assemble documents from arrays (:func:`float_texts`) print the same text.
     """
     t = _TEXT.get(x)
-    if t is None:
-        t = _format(x)
-        if len(_TEXT) > 200_000:
-            _TEXT.clear()
-        _TEXT[x] = t
+    return _new_float_text(x) if t is None else t
+
+
+def _new_float_text(x: float) -> str:
+    """:func:`float_text` of a value not in the memo (formatted and kept)."""
+    t = _format(x)
+    if len(_TEXT) > 200_000:
+        _TEXT.clear()
+    _TEXT[x] = t
     return t
 
 
@@ -243,23 +247,23 @@ def _dict_text(obj: dict, zt: bool) -> str:
     """:func:`_text` of a plain dict (the timing rule of :func:`_clean_dict`).
 
     Keys that are not all plain strings (found while sorting or writing) send the whole dict through
-    :func:`_clean_dict` and :func:`json.dumps`, as :func:`_clean` does.
+    :func:`_clean_dict` and :func:`json.dumps`, as :func:`_clean` does. The sorted keys of a key set
+    (in its insertion order), their texts and timing flags are kept (:func:`_key_order`): a plan
+    writes many records with the same keys (samples, limit violations).
     """
-    try:
-        keys = sorted(obj)
-    except TypeError:
-        return _PLAIN(_clean_dict(obj, zt))
+    order = _ORDERS.get(tuple(obj))
+    if order is None:
+        order = _key_order(obj)
+        if order is None:
+            return _PLAIN(_clean_dict(obj, zt))
     parts = []
     append = parts.append
-    key_text = _KEYS.get
     float_get = _TEXT.get
-    for k in keys:
-        if type(k) is not str:
-            return _PLAIN(_clean_dict(obj, zt))
+    for k, kt, timing in order:
         v = obj[k]
         t = type(v)
         if t is float:
-            r = "0.0" if zt and k.endswith("time_s") and _is_timing(k, v) else (float_get(v) or float_text(v))
+            r = "0.0" if zt and timing and _is_timing(k, v) else (float_get(v) or _new_float_text(v))
         elif t is list:
             r = _list_text(v, zt)
         elif t is str:
@@ -278,14 +282,34 @@ def _dict_text(obj: dict, zt: bool) -> str:
             r = "0.0"
         else:
             r = _text(v, zt)
-        append((key_text(k) or _key_text(k)) + r)
+        append(kt + r)
     return "{" + ",".join(parts) + "}"
+
+
+_ORDERS: dict[tuple, tuple] = {}
+"""Memo of :func:`_key_order` by a dict's keys in insertion order; cleared when large."""
+
+
+def _key_order(obj: dict) -> tuple | None:
+    """``(key, '"key":', ends with 'time_s')`` of a dict's keys, sorted; None when a key is not a
+    plain string (or the keys cannot be sorted). Kept in :data:`_ORDERS`."""
+    try:
+        keys = sorted(obj)
+    except TypeError:
+        return None
+    if any(type(k) is not str for k in keys):
+        return None
+    order = tuple((k, _KEYS.get(k) or _key_text(k), k.endswith("time_s")) for k in keys)
+    if len(_ORDERS) > 20_000:
+        _ORDERS.clear()
+    _ORDERS[tuple(obj)] = order
+    return order
 
 
 def _list_text(obj, zt: bool) -> str:
     """:func:`_text` of a plain list or tuple."""
     get = _TEXT.get
-    return "[" + ",".join([(get(v) or float_text(v)) if type(v) is float else
+    return "[" + ",".join([(get(v) or _new_float_text(v)) if type(v) is float else
                            _list_text(v, zt) if type(v) is list else
                            _dict_text(v, zt) if type(v) is dict else _text(v, zt) for v in obj]) + "]"
 

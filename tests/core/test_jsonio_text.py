@@ -123,3 +123,15 @@ def test_float_text_over_every_magnitude_and_random_bit_patterns():
     xs += [struct.unpack("d", struct.pack("Q", rnd.getrandbits(64)))[0] for _ in range(20000)]
     for x in (x for x in xs if math.isfinite(x)):
         assert jsonio.float_text(x) == repr(0.0 if x == 0.0 else float(f"{x:.12g}")), x
+
+
+def test_records_with_the_same_keys_in_any_order_and_types_are_written_as_before():
+    """The kept key orders (by a dict's keys in insertion order) give each dict its own sorted keys,
+    timing rule and fallback: same keys in other orders, other value types, integer keys after
+    string ones."""
+    docs = [{"t": 0.5, "b": [1.0, -0.0], "compute_time_s": 1.25}, {"compute_time_s": 3, "t": 2, "b": None},
+            {"b": "x", "t": 1e-7, "compute_time_s": True}, {1: 2.0, 0: "a"}, {True: 1.0}, {"t": {"time_s": 0.1}}]
+    for zero_times in (False, True):
+        for _ in range(2):  # the second pass reads the kept orders
+            for d in docs:
+                assert jsonio.dumps(d, deterministic=zero_times) == _reference(d, zero_times)
