@@ -102,6 +102,12 @@ class PlanOptions(BalanceOptions):
         None: they run to the end, except the search that starts when the preferred pair's motion only
         slides over penalised edges, which stops after
         :data:`dmgplan.planning.search.PENALISED_SEARCH_TIME_LIMIT` (5 s) and then keeps that motion.
+    search_pair_limit : int or None
+        Pairs whose motion the search after penalised slides checks (the preferred one included)
+        before it keeps that motion: a budget that gives the same plan on every run, used instead of
+        its default 5 s. None: :data:`dmgplan.planning.search.PENALISED_SEARCH_PAIR_LIMIT` when
+        ``DMGPLAN_DETERMINISTIC=1`` is set, else the clock's limit
+        (:func:`dmgplan.planning.search.penalised_budget`).
     """
 
     solver: SolverName = "grid"
@@ -113,6 +119,7 @@ class PlanOptions(BalanceOptions):
     com_cov: Any = None
     tolerances: Any = None
     search_time_limit: float | None = None
+    search_pair_limit: int | None = None
 
     def check(self) -> None:
         """Raise :class:`InputError` for an unknown name or a value out of range (as
@@ -127,3 +134,6 @@ class PlanOptions(BalanceOptions):
         if self.search_time_limit is not None and not (_finite(self.search_time_limit) and self.search_time_limit >= 0):
             raise InputError(f"the search time limit must be a number of seconds >= 0 or None, "
                              f"got {self.search_time_limit!r}")
+        n = self.search_pair_limit
+        if n is not None and (isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1):
+            raise InputError(f"the search pair limit must be a whole number >= 1 or None, got {n!r}")

@@ -278,7 +278,7 @@ class Planner:
 
         When none is collision-free, a motion whose only hits are slides over penalised edges is
         returned (:meth:`_reach_or_search` then searches other pairs, and keeps it with
-        ``collision_free: false`` only when that search stops at its time limit); a blocked rotation
+        ``collision_free: false`` only when that search stops at a limit); a blocked rotation
         or rest pose raises :class:`UnreachableError` naming the blocker.
         """
         feasible = sorted((a for a in alts if a.feasible), key=lambda a: a.key(self.options.compare))
@@ -440,26 +440,28 @@ class Planner:
         tolerance choice kept. When no safe motion reaches the targets: the search over other pairs
         (:mod:`dmgplan.planning.search`) -- in cost order, or with tolerances over the qualifying pairs
         in sliding order -- unless the targets are ``forced`` (the caller's pair), which raises. When the
-        motion only slides over penalised edges (not ``collision_free``): the cost-order search too, bounded
-        in time, which keeps that motion when it stops with none safe
-        (:func:`dmgplan.planning.search.planner_penalised_search`)."""
+        motion only slides over penalised edges (not ``collision_free``): the same search, bounded
+        (:func:`dmgplan.planning.search.penalised_budget`), which keeps that motion when it stops with
+        none safe (:func:`dmgplan.planning.search.planner_penalised_search`,
+        :func:`dmgplan.planning.tolerance_motion.planner_tolerance_penalised_search`)."""
+        from dmgplan.planning import search as cost_order
+        from dmgplan.planning import tolerance_motion
+
         try:
             found = self._reach(prob, starts, targets)
         except UnreachableError as exc:
             if forced:
                 raise
-            from dmgplan.planning.search import planner_search, planner_tolerance_search
-
             if choice is not None:
-                return planner_tolerance_search(self, prob, choice, str(exc))
-            _targets, found, search = planner_search(self, prob, cov, optimum, targets, str(exc))
+                return tolerance_motion.planner_tolerance_search(self, prob, choice, str(exc))
+            _targets, found, search = cost_order.planner_search(self, prob, cov, optimum, targets, str(exc))
             return found, search, None
-        if found[2].clean or forced or choice is not None:
+        if found[2].clean or forced:
             return found, None, choice
-        from dmgplan.planning.search import planner_penalised_search
-
         why = f"every alternative's motion collides: {found[2].hits[0].describe()}"
-        found, search = planner_penalised_search(self, prob, cov, optimum, tuple(targets), found, why)
+        if choice is not None:
+            return tolerance_motion.planner_tolerance_penalised_search(self, prob, choice, found, why)
+        found, search = cost_order.planner_penalised_search(self, prob, cov, optimum, tuple(targets), found, why)
         return found, search, None
 
     def _check_strict(self, prof, lim) -> None:

@@ -12,15 +12,18 @@ only when no pair in the regions has a safe motion, naming the best blocked pair
 
 A time limit may stop it early; the plan (or the refusal) then says the search was not exhaustive.
 The search also starts when the preferred pair's motion only slides over penalised edges (a plan with
-``collision_free: false``); that search is bounded by default (:data:`PENALISED_SEARCH_TIME_LIMIT`)
-and, when it stops with none safe, the planner keeps that plan and says the search was not exhaustive.
+``collision_free: false``); that search is bounded by default (:data:`PENALISED_SEARCH_TIME_LIMIT`,
+or a number of pairs, :data:`PENALISED_SEARCH_PAIR_LIMIT`, for the same plan on every run:
+:func:`penalised_budget`) and, when it stops with none safe, the planner keeps that plan and says
+the search was not exhaustive and which limit stopped it.
 
 Tolerance mode searches the same way over its qualifying pairs, in increasing sliding order
-(:func:`tolerance_search`; docs/theory.md#least-sliding-within-tolerances).
+(:mod:`dmgplan.planning.tolerance_motion`; docs/theory.md#least-sliding-within-tolerances).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -35,6 +38,52 @@ from dmgplan.errors import UnreachableError
 #: edges (the planner can fall back on that plan); a blocked motion has no fallback and no default limit.
 PENALISED_SEARCH_TIME_LIMIT = 5.0
 
+#: Pairs whose motion that search checks (the preferred one included) when it is bounded by a count
+#: instead of the clock (``search_pair_limit``, or ``DMGPLAN_DETERMINISTIC=1``): well above the 10 the
+#: random scenes of benchmarks/bench_refusals.py needed to find a safe pair, and about 3 s of checks
+#: on an idle machine where none is found (its scene 39), in line with the 5 s limit.
+PENALISED_SEARCH_PAIR_LIMIT = 50
+
+
+@dataclass(frozen=True)
+class Budget:
+    """When a search gives up: after ``time_s`` seconds (wall clock, checked between pairs) or once
+    ``pairs`` pairs' motions are checked (the preferred one included); None: no such limit."""
+
+    time_s: float | None = None
+    pairs: int | None = None
+
+    def stopped(self, t0: float, checked: int) -> str | None:
+        """``"pairs"`` or ``"time"`` when that limit is reached (``t0``: the search's start,
+        ``time.perf_counter()``; ``checked``: pairs checked so far), else None."""
+        if self.pairs is not None and checked >= self.pairs:
+            return "pairs"
+        if self.time_s is not None and time.perf_counter() - t0 > self.time_s:
+            return "time"
+        return None
+
+    def describe(self, by: str) -> str:
+        return f"its {self.pairs}-pair limit" if by == "pairs" else f"its {self.time_s:g} s time limit"
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"seconds": self.time_s, "pairs": self.pairs}
+
+
+def penalised_budget(options) -> Budget:
+    """The budget of the search after penalised slides, from :class:`~dmgplan.planning.options.PlanOptions`:
+    ``search_pair_limit`` pairs when given, else :data:`PENALISED_SEARCH_PAIR_LIMIT` pairs under
+    ``DMGPLAN_DETERMINISTIC=1`` (a run's plan then does not depend on the machine's speed), else
+    :data:`PENALISED_SEARCH_TIME_LIMIT` seconds; a ``search_time_limit`` given applies as well."""
+    from dmgplan.core.jsonio import deterministic_env
+
+    pairs = options.search_pair_limit
+    if pairs is None and deterministic_env():
+        pairs = PENALISED_SEARCH_PAIR_LIMIT
+    t = options.search_time_limit
+    if t is None and pairs is None:
+        t = PENALISED_SEARCH_TIME_LIMIT
+    return Budget(t, pairs)
+
 
 class SearchStopped(UnreachableError):
     """The search's time limit hit before a pair with a safe motion was found (not exhaustive).
@@ -44,12 +93,15 @@ class SearchStopped(UnreachableError):
     checked : int
         Pairs whose motion was checked (the preferred one included).
     time_s : float
+    by : str
+        The limit that stopped it: ``"time"`` or ``"pairs"``.
     """
 
-    def __init__(self, message: str, checked: int, time_s: float):
+    def __init__(self, message: str, checked: int, time_s: float, by: str = "time"):
         super().__init__(message)
         self.checked = checked
         self.time_s = time_s
+        self.by = by
 
 
 @dataclass(frozen=True)
@@ -71,8 +123,12 @@ class MotionSearch:
     pairs_checked : int
         Pairs whose motion was checked (the preferred one included).
     exhaustive : bool
-        False when the time limit stopped the search.
+        False when a limit stopped the search.
     time_s : float
+    stopped_by : str or None
+        ``"time"`` or ``"pairs"``: the limit that stopped the search (None: none did).
+    limits : dict or None
+        The search's limits, ``{"seconds": ..., "pairs": ...}`` (None: no limit).
     """
 
     blocked_nodes: tuple[int, int]
@@ -87,9 +143,12 @@ class MotionSearch:
     pairs_checked: int
     exhaustive: bool
     time_s: float
+    stopped_by: str | None = None
+    limits: dict | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {"blocked_nodes": list(self.blocked_nodes), "blocked_reason": self.blocked_reason,
+                "stopped_by": self.stopped_by, "limits": self.limits,
                 "nodes": list(self.nodes), "J": self.J, "J_optimum": self.J_optimum,
                 "cost_above_optimum": self.J - self.J_optimum,
                 "torque_error_Nm": self.torque_error_Nm, "optimum_torque_error_Nm": self.optimum_torque_error_Nm,
@@ -101,7 +160,7 @@ class MotionSearch:
     def rule(self) -> str:
         if not self.exhaustive and self.nodes == self.blocked_nodes:
             return ("the preferred pair, kept with collision_free false: the search for a pair whose whole motion "
-                    "is collision-free stopped at its time limit")
+                    f"is collision-free stopped at its {'pair' if self.stopped_by == 'pairs' else 'time'} limit")
         return "the cheapest target pair whose whole motion is collision-free"
 
 
@@ -209,7 +268,7 @@ def _assignable(a: int, b: int, starts: dict, stays: dict) -> bool:
 
 
 def search_safe_pair(reach, problem, pair_cost, optimum: tuple[int, int], blocked: tuple[int, int],
-                     reason: str, time_limit: float | None = None, prune: Prune | None = None):
+                     reason: str, budget: Budget | None = None, prune: Prune | None = None):
     """The cheapest candidate pair whose whole motion is safe, best first.
 
     Parameters
@@ -224,8 +283,8 @@ def search_safe_pair(reach, problem, pair_cost, optimum: tuple[int, int], blocke
         The unconstrained optimum pair (for the report).
     blocked : (int, int)
         The pair already found blocked, and ``reason`` why.
-    time_limit : float or None
-        Seconds after which the search stops (None: it runs to the end).
+    budget : Budget or None
+        When the search stops (None: it runs to the end).
     prune : Prune or None
         Necessary conditions checked first (skipped pairs are not counted as checked).
 
@@ -237,7 +296,7 @@ def search_safe_pair(reach, problem, pair_cost, optimum: tuple[int, int], blocke
     ------
     UnreachableError
         No pair in the regions has a safe motion; :class:`SearchStopped` when none was found within
-        the time limit.
+        the budget.
     """
     t0 = time.perf_counter()
     clear: dict[int, bool] = {}
@@ -259,14 +318,13 @@ def search_safe_pair(reach, problem, pair_cost, optimum: tuple[int, int], blocke
     J, a, b = ranked_pairs(problem, pair_cost)
     seen = {frozenset(blocked)}
     checked = 1
-    exhaustive = True
+    by = None
     for k in range(len(J)):
         key = frozenset((int(a[k]), int(b[k])))
         if key in seen or not (ok(int(a[k])) and ok(int(b[k]))) \
                 or not _assignable(int(a[k]), int(b[k]), starts, stays):
             continue
-        if time_limit is not None and time.perf_counter() - t0 > time_limit:
-            exhaustive = False
+        if budget is not None and (by := budget.stopped(t0, checked)) is not None:
             break
         seen.add(key)
         checked += 1
@@ -275,18 +333,18 @@ def search_safe_pair(reach, problem, pair_cost, optimum: tuple[int, int], blocke
             result = reach(pair)
         except UnreachableError:
             continue
-        return pair, result, _report(problem, pair_cost, optimum, (blocked, reason), pair, checked,
-                                     time.perf_counter() - t0)
-    if exhaustive:
+        report = _report(problem, pair_cost, optimum, (blocked, reason), pair, checked, time.perf_counter() - t0)
+        return pair, result, dataclasses.replace(report, limits=None if budget is None else budget.to_dict())
+    if by is None:
         raise UnreachableError(fail.format(how=""))
-    how = f" among the {checked} cheapest (the search stopped at its {time_limit:g} s time limit: not exhaustive)"
-    raise SearchStopped(fail.format(how=how), checked, time.perf_counter() - t0)
+    how = f" among the {checked} cheapest (the search stopped at {budget.describe(by)}: not exhaustive)"
+    raise SearchStopped(fail.format(how=how), checked, time.perf_counter() - t0, by)
 
 
 def _report(problem, pair_cost, optimum, why, pair, checked: int, dt: float, exhaustive: bool = True) -> MotionSearch:
     """The :class:`MotionSearch` of a pair found safe (``why``: the blocked pair and the reason); the
-    search reached it in cost order before any time limit, so it is exhaustive. ``exhaustive=False``:
-    the blocked pair itself, kept because the time limit stopped the search."""
+    search reached it in cost order before any limit, so it is exhaustive. ``exhaustive=False``:
+    the blocked pair itself, kept because a limit stopped the search."""
     blocked, reason = why
     gp = problem.dmg.grasp_points
     j = float(pair_cost(gp[[pair[0]]], gp[[pair[1]]])[0, 0])
@@ -297,7 +355,7 @@ def _report(problem, pair_cost, optimum, why, pair, checked: int, dt: float, exh
                         checked, exhaustive, dt)
 
 
-def _planner_checks(planner, starts: dict):
+def planner_checks(planner, starts: dict):
     """The planner's safe-motion check and its shortcuts' node test, for the searches."""
     from dmgplan.dmg.objects import object_obstacle
 
@@ -351,9 +409,10 @@ def planner_search(planner, prob, cov, optimum: tuple[int, int], blocked: tuple[
         The pair kept, what the planner needs to finish the plan, and the ``motion_search`` block.
     """
     pair_cost = _pair_cost(prob, cov)
-    safe, clear, leaves = _planner_checks(planner, dict(prob.start))
+    safe, clear, leaves = planner_checks(planner, dict(prob.start))
+    limit = planner.options.search_time_limit
     pair, result, report = search_safe_pair(lambda t: safe(prob, t), prob, pair_cost, optimum, tuple(blocked), reason,
-                                            planner.options.search_time_limit, Prune(clear, leaves))
+                                            None if limit is None else Budget(limit), Prune(clear, leaves))
     return pair, result, report.to_dict()
 
 
@@ -362,144 +421,22 @@ def planner_penalised_search(planner, prob, cov, optimum: tuple[int, int], block
     """The search when the preferred pair ``blocked``'s motion only slides over penalised edges (``kept``:
     the planner's ``(best Alternative, alternatives, Motion)`` for it, ``reason``: its hits): a pair with a
     collision-free motion replaces it; with none in the regions, :class:`UnreachableError`. The
-    search stops after the planner's ``search_time_limit`` (default :data:`PENALISED_SEARCH_TIME_LIMIT`);
-    stopped with none found, ``kept`` is returned with a report that says the search was not exhaustive.
+    search stops at :func:`penalised_budget`'s limits; stopped with none found, ``kept`` is returned
+    with a report that says the search was not exhaustive and which limit stopped it.
 
     Returns
     -------
     (best Alternative, alternatives, Motion), dict
         What the planner needs to finish the plan and the ``motion_search`` block.
     """
-    limit = planner.options.search_time_limit
+    budget = penalised_budget(planner.options)
     pair_cost = _pair_cost(prob, cov)
-    safe, clear, leaves = _planner_checks(planner, dict(prob.start))
+    safe, clear, leaves = planner_checks(planner, dict(prob.start))
     blocked = (int(blocked[0]), int(blocked[1]))
     try:
         _pair, result, report = search_safe_pair(lambda t: safe(prob, t), prob, pair_cost, optimum, blocked, reason,
-                                                 PENALISED_SEARCH_TIME_LIMIT if limit is None else limit,
-                                                 Prune(clear, leaves))
+                                                 budget, Prune(clear, leaves))
     except SearchStopped as stop:
         report = _report(prob, pair_cost, optimum, (blocked, reason), blocked, stop.checked, stop.time_s, False)
-        return kept, report.to_dict()
+        return kept, dataclasses.replace(report, stopped_by=stop.by, limits=budget.to_dict()).to_dict()
     return result, report.to_dict()
-
-
-def planner_tolerance_search(planner, prob, choice, reason: str):
-    """:func:`tolerance_search` for a :class:`dmgplan.planning.planner.Planner` (its motion check, its
-    world for the shortcut, its time limit).
-
-    Returns
-    -------
-    (best Alternative, alternatives, Motion), dict, SlidingChoice
-        What the planner needs to finish the plan, the ``motion_search`` block and the choice kept.
-    """
-    starts = dict(prob.start)
-    safe, clear, _leaves = _planner_checks(planner, starts)
-    o = planner.options
-    stuck = [g for g in (1, 2) if not clear(starts[g])]
-    if stuck:
-        raise UnreachableError(f"no target pair in the regions has a safe motion (gripper {stuck[0]}'s start grasp "
-                               f"touches an object); best blocked pair ({choice.nodes[0]}, {choice.nodes[1]}): {reason}")
-    kept, result, report = tolerance_search(lambda t: safe(prob, t), choice, reason, o.tolerances.describe(),
-                                            o.search_time_limit, clear)
-    return result, report.to_dict(), kept
-
-
-@dataclass(frozen=True)
-class ToleranceSearch:
-    """How tolerance mode found its targets when the least-sliding qualifying pair had no safe motion.
-
-    Attributes
-    ----------
-    blocked_nodes : (int, int)
-        The least-sliding qualifying pair, whose every motion was blocked.
-    blocked_reason : str
-    nodes : (int, int)
-        The pair kept: the least-sliding qualifying pair whose whole motion is safe.
-    sliding_cost_m, blocked_sliding_cost_m : float
-        Algorithm 1's cost (m) of the pair kept and of the blocked one.
-    pairs_checked : int
-        Qualifying pairs whose motion was checked (the blocked one included).
-    exhaustive : bool
-        False when a time limit stopped the search (or the sliding order).
-    time_s : float
-    """
-
-    blocked_nodes: tuple[int, int]
-    blocked_reason: str
-    nodes: tuple[int, int]
-    sliding_cost_m: float
-    blocked_sliding_cost_m: float
-    pairs_checked: int
-    exhaustive: bool
-    time_s: float
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"blocked_nodes": list(self.blocked_nodes), "blocked_reason": self.blocked_reason,
-                "nodes": list(self.nodes), "sliding_cost_m": self.sliding_cost_m,
-                "blocked_sliding_cost_m": self.blocked_sliding_cost_m,
-                "sliding_above_least": self.sliding_cost_m - self.blocked_sliding_cost_m,
-                "pairs_checked": self.pairs_checked, "exhaustive": self.exhaustive, "time_s": self.time_s,
-                "rule": "the least-sliding target pair within the tolerances whose whole motion is collision-free"}
-
-
-def tolerance_search(reach, choice, reason: str, describe: str, time_limit: float | None = None,
-                     node_clear=None):
-    """The least-sliding qualifying pair whose whole motion is safe, in increasing sliding order.
-
-    Parameters
-    ----------
-    reach : callable
-        ``(node1, node2) -> result``: a safe motion to that pair, raising :class:`UnreachableError`
-        when it has none.
-    choice : dmgplan.planning.tolerance.SlidingChoice
-        The least-sliding qualifying pair (found blocked, ``reason`` why); its ``following`` gives the
-        next ones in increasing sliding.
-    describe : str
-        The tolerances, for the refusal.
-    time_limit : float or None
-        Seconds after which the search stops (None: it runs to the end).
-    node_clear : callable or None
-        ``node -> bool``, False where no rest pose is clear of the objects (such pairs are skipped).
-
-    Returns
-    -------
-    SlidingChoice, result, ToleranceSearch
-
-    Raises
-    ------
-    UnreachableError
-        No qualifying pair has a safe motion (or none was found within the time limit).
-    """
-    t0 = time.perf_counter()
-    clear: dict[int, bool] = {}
-
-    def ok(n: int) -> bool:
-        if node_clear is None:
-            return True
-        if n not in clear:
-            clear[n] = bool(node_clear(n))
-        return clear[n]
-
-    checked = 1
-    exhaustive = choice.exhaustive
-    for nxt in choice.following or ():
-        exhaustive = exhaustive and nxt.exhaustive
-        if not (ok(nxt.nodes[0]) and ok(nxt.nodes[1])):
-            continue
-        if time_limit is not None and time.perf_counter() - t0 > time_limit:
-            exhaustive = False
-            break
-        checked += 1
-        try:
-            result = reach(nxt.nodes)
-        except UnreachableError:
-            continue
-        report = ToleranceSearch(tuple(choice.nodes), reason, tuple(nxt.nodes), nxt.cost, choice.cost, checked,
-                                 exhaustive, time.perf_counter() - t0)
-        return nxt, result, report
-    exhaustive = exhaustive and getattr(choice.following, "exhaustive", True)  # the time limit may end the pairs
-    how = "" if exhaustive else (f" among the {checked} least-sliding (the search stopped at its time limit: "
-                                 "not exhaustive)")
-    raise UnreachableError(f"no target pair in the regions has a safe motion within the tolerances ({describe}){how}; "
-                           f"best blocked pair ({choice.nodes[0]}, {choice.nodes[1]}): {reason}")

@@ -20,7 +20,7 @@ There is no fixed budget; an optional time limit stops the search and the choice
 ``exhaustive: false``. Pairs closer than ``d_min`` (when the separation penalty is on) are not
 candidates, as Problem 1 penalises them. The choice carries the next qualifying pairs in increasing
 sliding, proven the same way and checked only when asked for (when the least-sliding pair has no
-safe motion, :func:`dmgplan.planning.search.tolerance_search`).
+safe motion, :func:`dmgplan.planning.tolerance_motion.tolerance_search`).
 """
 
 from __future__ import annotations
@@ -143,7 +143,7 @@ class SlidingChoice:
         The bound proves the choice least-sliding (False when the time limit stopped the search).
     following : Following or None
         The next qualifying pairs Algorithm 1 reaches, in increasing sliding (proven the same way),
-        checked only when asked for (:func:`dmgplan.planning.search.tolerance_search`); its
+        checked only when asked for (:func:`dmgplan.planning.tolerance_motion.tolerance_search`); its
         ``exhaustive`` says whether the time limit stopped them.
     """
 

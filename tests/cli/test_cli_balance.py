@@ -246,6 +246,32 @@ def test_a_search_stopped_by_its_time_limit_keeps_the_sliding_plan_and_warns_onc
     assert code == 0 and err == "" and json.loads(out)["collision_free"], err
 
 
+def test_a_search_pair_limit_gives_byte_identical_output_and_says_which_limit_stopped(tmp_path, dmg5, schema,
+                                                                                     monkeypatch):
+    """The same scene with --search-pair-limit 1: two runs (DMGPLAN_DETERMINISTIC=1 zeroes the
+    timings) print the same bytes; the plan records the limit and the warning names the option."""
+    p = tmp_path / "d5.json"
+    dmg5.save(p)
+    args = ["--dmg", str(p), "--com", "-0.0059801167033817215", "-0.027345590640600957", "--mass", "0.24154974102478502",
+            *_box_args((-0.12283155755687283, -0.024319268916906736, 0.015)), "--search-pair-limit", "1"]
+    monkeypatch.setenv("DMGPLAN_DETERMINISTIC", "1")
+    outs = []
+    for _ in range(2):
+        code, out, err = run(*args)
+        assert code == 0, err
+        outs.append(out)
+    assert outs[0] == outs[1]
+    plan = json.loads(outs[0])
+    jsonschema.validate(plan, schema)
+    ms = plan["motion_search"]
+    assert not plan["collision_free"] and ms["stopped_by"] == "pairs" and ms["pairs_checked"] == 1
+    assert ms["limits"] == {"seconds": None, "pairs": 1} and ms["time_s"] == 0.0
+    warns = [ln for ln in err.splitlines() if ln.startswith("dmgplan: warning:")]
+    assert len(warns) == 1 and "pair limit after 1 pairs" in warns[0] and "--search-pair-limit" in warns[0], err
+    code, out, err = run(*args[:-1], "0")
+    assert code == 2 and "--search-pair-limit must be a number of pairs >= 1" in err
+
+
 def test_a_start_grasp_in_a_box_is_refused_with_exit_1(tmp_path, dmg5):
     """Scene 99 of benchmarks/bench_refusals.py: the motion found only slides through the box, but
     gripper 1's start pose already touches it, so no motion is safe and balance says so."""

@@ -303,3 +303,66 @@ def test_the_documented_default_time_limit_is_the_code_s():
         in theory
     r = CliRunner(env={"COLUMNS": "400", "TERM": "dumb", "NO_COLOR": "1"}).invoke(app, ["balance", "--help"])
     assert f"except {PENALISED_SEARCH_TIME_LIMIT:g} s for the search" in " ".join(r.output.split())
+
+
+# benchmarks/bench_refusals.py's scene 39 (seed 2022): the preferred pair's motion slides through
+# box1 and none of the cheapest pairs has a safe motion, so a bounded search stops at its limit.
+S39_COM, S39_MASS = (-0.04492726943546342, -0.05460713320857674), 0.11688948181502652
+S39_BOXES = [(-0.12366092721564809, -0.04603768343912408, 0.015), (0.10353187262508692, 0.08155395225884815, 0.015),
+             (0.006902026747198142, 0.07038697348606893, 0.015)]
+
+
+class _SlowClock:
+    """A clock for the search module on which every reading is 100 s after the last: a very slow
+    machine, for a wall-clock limit."""
+
+    def __init__(self):
+        self.t = 0.0
+
+    def perf_counter(self) -> float:
+        self.t += 100.0
+        return self.t
+
+
+def test_a_pair_limit_checks_that_many_pairs_and_gives_the_same_plan_on_every_run(tray, dmg5, monkeypatch):
+    """Two runs with --search-pair-limit 4, one of them on a (simulated) very slow machine, give the
+    same JSON byte for byte (timings zeroed as DMGPLAN_DETERMINISTIC=1 writes them) and record the
+    limit; the same slow machine with the default wall-clock limit stops after the first pair."""
+    from dmgplan.core.jsonio import dumps
+    from dmgplan.planning import search
+
+    boxes = [box_object(c, (0.012, 0.012, 0.02), 0.0, name=f"box{i + 1}") for i, c in enumerate(S39_BOXES)]
+
+    def run(**options) -> str:
+        return dumps(Planner(tray, dmg5, boxes, PlanOptions(**options)).plan(S39_COM, S39_MASS), deterministic=True)
+
+    fast = run(search_pair_limit=4)
+    monkeypatch.setattr(search, "time", _SlowClock())
+    assert run(search_pair_limit=4) == fast
+    import json
+
+    plan = json.loads(fast)
+    ms = plan["motion_search"]
+    assert not plan["collision_free"] and not ms["exhaustive"] and ms["nodes"] == ms["blocked_nodes"]
+    assert ms["pairs_checked"] == 4 and ms["stopped_by"] == "pairs" and ms["limits"] == {"seconds": None, "pairs": 4}
+    assert "stopped at its pair limit" in ms["rule"]
+    slow = json.loads(run())["motion_search"]
+    assert slow["pairs_checked"] == 1 and slow["stopped_by"] == "time" and slow["limits"] == {"seconds": 5.0, "pairs": None}
+
+
+def test_deterministic_runs_bound_the_search_by_pairs_not_by_the_clock(tray, dmg5, monkeypatch):
+    """With DMGPLAN_DETERMINISTIC=1 the search after penalised slides is bounded by
+    PENALISED_SEARCH_PAIR_LIMIT pairs, not by the clock: on a (simulated) very slow machine it still
+    finds scene 192's safe pair, as the default does on this one."""
+    from dmgplan.planning import search
+
+    box = box_object(*SLIDE_BOX, 0.0, name="box1")
+    default = Planner(tray, dmg5, [box], PlanOptions()).plan(SLIDE_COM, SLIDE_MASS)
+    monkeypatch.setenv("DMGPLAN_DETERMINISTIC", "1")
+    monkeypatch.setattr(search, "time", _SlowClock())
+    plan = Planner(tray, dmg5, [box], PlanOptions()).plan(SLIDE_COM, SLIDE_MASS)
+    ms = plan["motion_search"]
+    assert plan["collision_free"] and ms["exhaustive"] and ms["stopped_by"] is None
+    assert ms["limits"] == {"seconds": None, "pairs": search.PENALISED_SEARCH_PAIR_LIMIT}
+    assert ms["nodes"] == default["motion_search"]["nodes"] and ms["pairs_checked"] == default["motion_search"]["pairs_checked"]
+    assert ms["pairs_checked"] < search.PENALISED_SEARCH_PAIR_LIMIT

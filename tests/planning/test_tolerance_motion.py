@@ -1,10 +1,12 @@
-"""Tolerance mode's motion search: when the least-sliding qualifying pair has no safe motion, the next
-ones in increasing sliding, and a refusal only when none has one.
+"""Tolerance mode's motion search: when the least-sliding qualifying pair has no safe motion (blocked,
+or only sliding over penalised edges), the next ones in increasing sliding, and a refusal only when
+none has one; after penalised slides a limit (time or pairs) keeps the sliding plan, flagged.
 
 The oracle, written here: every candidate pair within the torque tolerance, the arms' limits and
 d_min (errors from WB eq. 2, 3, 5, 9, pair by pair), Algorithm 1 on each (both orders, both
 assignments, objects attached), sorted by its cost; the planner's whole-motion check on each in
-that order.
+that order; and the tests' own separating-axis check (tests/support.py) of the collisions the
+planner reports and of the rest poses at a target.
 """
 
 from __future__ import annotations
@@ -13,13 +15,15 @@ import math
 
 import numpy as np
 import pytest
+from support import boxes_intersect, gripper_boxes
 
 from dmgplan.errors import UnreachableError
 from dmgplan.model.objects import box_object
 from dmgplan.planning.ordering import find_in_hand_paths
 from dmgplan.planning.planner import Planner, PlanOptions
-from dmgplan.planning.search import tolerance_search
+from dmgplan.planning.search import Budget, SearchStopped
 from dmgplan.planning.tolerance import Following, SlidingChoice, Tolerances
+from dmgplan.planning.tolerance_motion import tolerance_search
 
 TOL = Tolerances(torque=0.004)
 
@@ -32,7 +36,7 @@ def _errors(p1, p2, pc, f):
     return float(np.linalg.norm(np.cross(ra, f))), abs(1 - r1) * W, abs(r1) * W
 
 
-def _qualifying_by_sliding(pl, prob):
+def _qualifying_by_sliding(pl, prob, tol=TOL):
     """(Algorithm 1 cost, pair) of every reachable qualifying pair, least sliding first."""
     lim = pl.tray.config.limits
     gp = pl.dmg.grasp_points
@@ -43,7 +47,7 @@ def _qualifying_by_sliding(pl, prob):
             if a == b or np.linalg.norm(gp[b] - gp[a]) < prob.weights.d_min:
                 continue
             t, f1, f2 = _errors(gp[a], gp[b], prob.p_com, prob.f_com)
-            if t > TOL.torque or max(f1, f2) > lim.force or t > lim.torque:
+            if t > tol.torque or max(f1, f2) > lim.force or t > lim.torque:
                 continue
             angles = {(g, n): pl.angle(n)[0] for g in (1, 2) for n in (s[1], s[2], a, b)}
             alt, _ = find_in_hand_paths(pl.finder, s, (int(a), int(b)), angles, "cost", prob.regions)
@@ -121,7 +125,7 @@ def test_the_search_goes_on_in_sliding_order_and_says_when_it_stopped():
                                                r"\(torque <= 1 N m\); best blocked pair \(1, 2\): first blocked"):
         tolerance_search(lambda p: reach((0, 0)), _choice((1, 2), 0.1, iter(later)), "first blocked", "torque <= 1 N m")
     with pytest.raises(UnreachableError, match="not exhaustive"):
-        tolerance_search(reach, _choice((1, 2), 0.1, iter(later)), "first blocked", "torque <= 1 N m", time_limit=0.0)
+        tolerance_search(reach, _choice((1, 2), 0.1, iter(later)), "first blocked", "torque <= 1 N m", Budget(0.0))
 
 
 def test_a_time_limit_that_ends_the_following_pairs_is_not_a_proof():
@@ -137,3 +141,81 @@ def test_a_time_limit_that_ends_the_following_pairs_is_not_a_proof():
         tolerance_search(blocked, _choice((1, 2), 0.1, Following(iter([]), {"exhaustive": True})), "first blocked",
                          "torque <= 1 N m")
     assert "not exhaustive" not in str(exc.value)
+
+
+def test_a_pair_limit_stops_the_search_and_says_so():
+    later = [_choice((3, 4), 0.2), _choice((5, 6), 0.3), _choice((7, 8), 0.4)]
+    seen = []
+
+    def reach(pair):
+        seen.append(pair)
+        raise UnreachableError("blocked")
+
+    with pytest.raises(SearchStopped, match=r"among the 3 least-sliding \(the search stopped at its 3-pair limit") as exc:
+        tolerance_search(reach, _choice((1, 2), 0.1, iter(later)), "first blocked", "torque <= 1 N m", Budget(pairs=3))
+    assert seen == [(3, 4), (5, 6)] and exc.value.checked == 3 and exc.value.by == "pairs"
+
+
+# A random scene (a scan like benchmarks/bench_refusals.py's, seed 7) on the 10 mm DMG: the motion
+# to the least-sliding qualifying pair only slides gripper 2 over a penalised edge through the box.
+PEN_COM, PEN_MASS = (0.04100950502552739, -0.06384811888540634), 0.2011794025542506
+PEN_BOX = np.array([0.14305627816291694, -0.045447314035080455, 0.015])
+PEN_HALF = np.array([0.006, 0.006, 0.01])
+
+
+def _pen_planner(tray, dmg, **options):
+    return Planner(tray, dmg, [box_object(list(PEN_BOX), tuple(2 * PEN_HALF), 0.0, name="box1")], PlanOptions(**options))
+
+
+def _overlaps(tray, p, theta, width) -> bool:
+    """The tests' own separating-axis check of a gripper pose against the box."""
+    return any(boxes_intersect(*b, PEN_BOX, np.eye(3), PEN_HALF) for b in gripper_boxes(tray.config.gripper, p, theta, width))
+
+
+def _really_collides(tray, dmg, pair) -> str:
+    """Why no motion to ``pair`` is safe, by the tests' own check: every rest pose at a target (the
+    whole circle, 1 deg steps) overlaps the box, or the motion the planner found (all of Algorithm 1's
+    alternatives tried, the pair held fixed) has a hit whose pose overlaps it. '' when neither."""
+    for n in pair:
+        if all(_overlaps(tray, dmg.positions[n], math.radians(d), float(dmg.widths[n])) for d in range(360)):
+            return f"every rest pose at node {n} overlaps the box"
+    pl = _pen_planner(tray, dmg)
+    prob = pl.problem(*pl.total_com(PEN_COM, PEN_MASS)[::2])
+    try:
+        motion = pl._reach(prob, dict(prob.start), pair)[2]  # not a plan: the motion the planner checked
+    except UnreachableError:
+        return ""
+    width = float(dmg.widths[pair[0]])
+    real = [h for h in motion.hits if _overlaps(tray, h.position, h.angle, width)]
+    return f"{len(real)} hits confirmed" if real and not motion.clean else ""
+
+
+def test_after_a_penalised_slide_the_least_sliding_qualifying_pair_with_a_safe_motion(tray, dmg10):
+    tol = Tolerances(torque=0.0025)
+    pl = _pen_planner(tray, dmg10, tolerances=tol)
+    plan = pl.plan(PEN_COM, PEN_MASS)
+    ms = plan["motion_search"]
+    assert plan["collision_free"] and ms["exhaustive"] and ms["stopped_by"] is None
+    assert "sliding hits box1" in ms["blocked_reason"] and ms["nodes"] != ms["blocked_nodes"]
+    assert plan["tolerance"]["nodes"] == ms["nodes"] and ms["limits"] == {"seconds": 5.0, "pairs": None}
+    prob = pl.problem(*pl.total_com(PEN_COM, PEN_MASS)[::2])
+    ranked = _qualifying_by_sliding(pl, prob, tol)
+    assert ranked[0][1] == tuple(ms["blocked_nodes"]) and _really_collides(tray, dmg10, ranked[0][1])
+    first_safe = next(c for c, pair in ranked if _safe(pl, prob, pair))
+    assert ms["sliding_cost_m"] == pytest.approx(first_safe, abs=1e-9)
+    assert ms["sliding_cost_m"] > ms["blocked_sliding_cost_m"]
+    for node in plan["targets"].values():  # the final grasps are clear by the tests' own check
+        assert not _overlaps(tray, dmg10.positions[node["node"]], node["angle"], float(dmg10.widths[node["node"]]))
+
+
+def test_after_a_penalised_slide_refuses_only_when_no_qualifying_pair_has_a_safe_motion(tray, dmg10):
+    tol = Tolerances(torque=0.0003)
+    pl = _pen_planner(tray, dmg10, tolerances=tol)
+    with pytest.raises(UnreachableError, match=r"no target pair in the regions has a safe motion within the "
+                                               r"tolerances \(torque <= 0.0003 N m\); best blocked pair .*sliding hits"):
+        pl.plan(PEN_COM, PEN_MASS)
+    prob = pl.problem(*pl.total_com(PEN_COM, PEN_MASS)[::2])
+    ranked = _qualifying_by_sliding(pl, prob, tol)
+    assert len(ranked) >= 2
+    assert all(_really_collides(tray, dmg10, pair) for _, pair in ranked), \
+        [(pair, _really_collides(tray, dmg10, pair)) for _, pair in ranked]

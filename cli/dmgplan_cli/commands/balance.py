@@ -34,18 +34,25 @@ def _covariance(text: str | None, no_robust: bool):
 
 
 def stopped_search(plan: dict) -> bool:
-    """Whether the plan kept a colliding motion because the motion search hit its time limit."""
+    """Whether the plan kept a colliding motion because the motion search hit a limit (time or pairs)."""
     ms = plan.get("motion_search")
-    return bool(ms) and not ms["exhaustive"] and not plan["collision_free"] and "cost_above_optimum" in ms \
-        and ms["nodes"] == ms["blocked_nodes"]
+    return bool(ms) and not ms["exhaustive"] and not plan["collision_free"] and ms["nodes"] == ms["blocked_nodes"]
+
+
+def _stopped_at(ms: dict) -> str:
+    """``its time limit after N pairs (T s`` / ``its pair limit after N pairs (`` for a stopped search."""
+    if ms.get("stopped_by") == "pairs":
+        return f"its pair limit after {ms['pairs_checked']} pairs ("
+    return f"its time limit after {ms['pairs_checked']} pairs ({ms['time_s']:.1f} s, "
 
 
 def stopped_warning(plan: dict) -> str:
     """The one-line warning for :func:`stopped_search`."""
     ms = plan["motion_search"]
+    flag = "--search-pair-limit" if ms.get("stopped_by") == "pairs" else "--search-time-limit"
+    what = "a pair" if "cost_above_optimum" in ms else "a qualifying pair"
     return (f"dmgplan: warning: the plan is not collision-free (it slides through an object) and the search for "
-            f"a pair with a safe motion stopped at its time limit after {ms['pairs_checked']} pairs "
-            f"({ms['time_s']:.1f} s, not exhaustive); raise --search-time-limit to search longer")
+            f"{what} with a safe motion stopped at {_stopped_at(ms)}not exhaustive); raise {flag} to search further")
 
 
 def _uncertainty_summary(plan: dict) -> str:
@@ -61,8 +68,7 @@ def _uncertainty_summary(plan: dict) -> str:
                 else f"; least sliding within tolerances: cost {tol['sliding_cost_m'] * 1000:.0f} mm")
     ms = plan.get("motion_search")
     if ms and stopped_search(plan):
-        out += (f"; no pair with a collision-free motion found in {ms['time_s']:.1f} s "
-                f"({ms['pairs_checked']} pairs checked, not exhaustive)")
+        out += f"; no pair with a collision-free motion found: the search stopped at {_stopped_at(ms)}not exhaustive)"
     elif ms and "cost_above_optimum" in ms:
         out += (f"; the motion to {tuple(ms['blocked_nodes'])} was blocked: the cheapest pair with a safe motion "
                 f"(J {ms['cost_above_optimum']:.2g} above the optimum, {ms['pairs_checked']} pairs checked)")
@@ -149,6 +155,12 @@ def register(app: typer.Typer) -> None:
                                                      "no limit, except 5 s for the search that starts when the "
                                                      "motion only slides over penalised edges (that plan is kept "
                                                      "if the limit hits).",
+            rich_help_panel=PANEL_BALANCE)] = None,
+        search_pair_limit: Annotated[int | None, typer.Option(
+            "--search-pair-limit", metavar="N",
+            help="Bound the search that starts when the motion only slides over penalised edges by N pairs' "
+                 "motion checks (the first included) instead of 5 s, so the plan is the same on every run. "
+                 "Default: none, or 50 with DMGPLAN_DETERMINISTIC=1.",
             rich_help_panel=PANEL_BALANCE)] = None,
         mode: P.Mode = "torque",
         alpha: Annotated[float | None, typer.Option("--alpha", help="Force-balance weight (WB eq. 10).",
@@ -261,7 +273,10 @@ def _plan_options(a: Args, t):
 
     if a.search_time_limit is not None and not (math.isfinite(a.search_time_limit) and a.search_time_limit >= 0):
         raise InputError(f"--search-time-limit must be a number of seconds >= 0, got {a.search_time_limit}")
+    if a.search_pair_limit is not None and a.search_pair_limit < 1:
+        raise InputError(f"--search-pair-limit must be a number of pairs >= 1, got {a.search_pair_limit}")
     return PlanOptions(tie_tol=TieSlack(a.torque_slack, a.force_slack), search_time_limit=a.search_time_limit,
+                       search_pair_limit=a.search_pair_limit,
                        mode=a.mode, weights=weights, solver=a.solver, compare=a.compare, angle_rule=a.angle_rule,
                        penalty_factor=a.penalty_factor, block=a.block,
                        motion=MotionLimits(vmax=a.vmax, amax=a.amax, wmax=a.wmax), strict=a.strict, regions=regions,
