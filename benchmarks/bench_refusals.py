@@ -5,8 +5,9 @@
 run; a scene counts as refused *before* when the preferred (tie-break) pair has no safe motion --
 what the planner refused before it searched on -- and as refused *after* when no pair has one.
 A motion whose only hits are slides over penalised edges starts the search too (bounded by its
-default time limit); when that limit hits with no safe pair, the plan is kept with
-``collision_free: false`` and ``motion_search.exhaustive: false``: such plans are counted apart.
+default time limit, or by 50 pairs under ``DMGPLAN_DETERMINISTIC=1``); when that limit hits with no
+safe pair, the plan is kept with ``collision_free: false`` and ``motion_search.exhaustive: false``:
+such plans are counted apart, with the limit that stopped them and the pairs checked.
 Plan times are wall-clock times of every scene's ``plan`` call (refusals included).
 For every refusal left, the witness is re-derived here by brute force: every candidate pair, in
 both assignments, is checked with the planner's motion check (:meth:`Planner._reach`), or the start
@@ -134,18 +135,19 @@ def main(argv=None) -> int:
         if not plan["collision_free"]:  # kept with collision_free false: the search stopped at its limit
             colliding.append(k)
             if ms is not None and not ms["exhaustive"]:
-                stopped.append(k)
+                stopped.append((k, ms["stopped_by"], ms["pairs_checked"]))
             continue
         if ms is not None:
             before += 1
             searched_t.append(plan_t[-1])
             gaps.append(plan["balance"]["after"]["torque_error_Nm"])
-            print(f"scene {k}: rescued, {ms['pairs_checked']} pairs checked in {searched_t[-1]:.1f} s", flush=True)
+            print(f"scene {k}: rescued, {ms['pairs_checked']} pairs checked in {searched_t[-1]:.1f} s, "
+                  f"nodes {ms['nodes']}", flush=True)
     print(f"{args.n} scenes, DMG {args.step:g} mm ({dmg.n_nodes} nodes)")
     print(f"refused with the preferred pair only (before): {before}")
     print(f"refused after the complete motion search: {after}")
     print(f"planned with collision_free false (a slide over a penalised edge through a box): {len(colliding)} "
-          f"(scenes {colliding}; of these, the search stopped at its time limit: {stopped})")
+          f"(scenes {colliding}; of these, the search stopped at a limit (scene, limit, pairs checked): {stopped})")
     print(f"plan time, all {len(plan_t)} scenes: median {statistics.median(plan_t):.2f} s, max {max(plan_t):.2f} s")
     if searched_t:
         print(f"scenes the search rescued: {len(searched_t)}; plan time median {statistics.median(searched_t):.2f} s, "

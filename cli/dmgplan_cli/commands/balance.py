@@ -275,8 +275,13 @@ def _plan_options(a: Args, t):
         raise InputError(f"--search-time-limit must be a number of seconds >= 0, got {a.search_time_limit}")
     if a.search_pair_limit is not None and a.search_pair_limit < 1:
         raise InputError(f"--search-pair-limit must be a number of pairs >= 1, got {a.search_pair_limit}")
+    from dmgplan.core.jsonio import deterministic_env
+    from dmgplan.planning.search import PENALISED_SEARCH_PAIR_LIMIT
+
+    # resolved here, so that a cluster's workers get it whatever their own environment says
+    pairs = a.search_pair_limit or (PENALISED_SEARCH_PAIR_LIMIT if deterministic_env() else None)
     return PlanOptions(tie_tol=TieSlack(a.torque_slack, a.force_slack), search_time_limit=a.search_time_limit,
-                       search_pair_limit=a.search_pair_limit,
+                       search_pair_limit=pairs,
                        mode=a.mode, weights=weights, solver=a.solver, compare=a.compare, angle_rule=a.angle_rule,
                        penalty_factor=a.penalty_factor, block=a.block,
                        motion=MotionLimits(vmax=a.vmax, amax=a.amax, wmax=a.wmax), strict=a.strict, regions=regions,
