@@ -11,6 +11,7 @@ planner reports and of the rest poses at a target.
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -219,3 +220,52 @@ def test_after_a_penalised_slide_refuses_only_when_no_qualifying_pair_has_a_safe
     assert len(ranked) >= 2
     assert all(_really_collides(tray, dmg10, pair) for _, pair in ranked), \
         [(pair, _really_collides(tray, dmg10, pair)) for _, pair in ranked]
+
+
+# Another scene of that scan (seed 11, scene 173): the least-sliding pair's motion slides gripper 1
+# through box1 deeply enough for the independent checker's own sweep to see it too.
+FLAG_COM, FLAG_MASS = (-0.004458235242616224, 0.06538824444302843), 0.18575694427080439
+FLAG_BOXES = [(-0.122585244877731, 0.02162439695739711, 0.015), (0.12848665971342726, 0.08075162491956805, 0.015),
+              (0.14581087208908378, -0.08077548017118558, 0.015)]
+
+
+def test_after_a_penalised_slide_a_limit_keeps_the_flagged_plan(tray, dmg10, monkeypatch):
+    """A pair limit of 1 (only the least-sliding pair checked) or no time keeps that pair's plan,
+    collision_free false (the suite's own verify run confirms the collision), and says which limit
+    stopped the search; the plan matches its schema. With room to search it refuses: no qualifying
+    pair of this scene has a safe motion."""
+    from importlib import resources
+
+    import jsonschema
+
+    from dmgplan.core.jsonio import dumps
+
+    schema = json.loads(resources.files("dmgplan").joinpath("schemas/plan.schema.json").read_text())
+
+    tol = Tolerances(torque=0.003)
+    boxes = [box_object(c, (0.012, 0.012, 0.02), 0.0, name=f"box{i + 1}") for i, c in enumerate(FLAG_BOXES)]
+    from dmgplan.planning import search
+
+    class SlowClock:  # every reading 100 s after the last (from far beyond the real clock): a very slow machine
+        t = 1e12
+
+        def perf_counter(self) -> float:
+            self.t += 100.0
+            return self.t
+
+    for options, by in (({"search_pair_limit": 1}, "pairs"), ({}, "time")):
+        if by == "time":
+            monkeypatch.setattr(search, "time", SlowClock())
+        plan = Planner(tray, dmg10, boxes, PlanOptions(tolerances=tol, **options)).plan(FLAG_COM, FLAG_MASS)
+        ms = plan["motion_search"]
+        assert not plan["collision_free"] and not ms["exhaustive"] and ms["stopped_by"] == by
+        assert ms["nodes"] == ms["blocked_nodes"] == plan["tolerance"]["nodes"] and ms["pairs_checked"] == 1
+        assert ms["sliding_above_least"] == 0 and f"stopped at its {by[:-1] if by == 'pairs' else by} limit" in ms["rule"]
+        assert ms["limits"] == ({"seconds": None, "pairs": 1} if by == "pairs" else {"seconds": 5.0, "pairs": None})
+        jsonschema.validate(json.loads(dumps(plan)), schema)
+        assert "sliding hits box1" in ms["blocked_reason"]
+    monkeypatch.undo()
+    with pytest.raises(UnreachableError) as exc:  # with room to search, every qualifying pair is blocked
+        Planner(tray, dmg10, boxes, PlanOptions(tolerances=tol, search_pair_limit=50)).plan(FLAG_COM, FLAG_MASS)
+    assert "no target pair in the regions has a safe motion within the tolerances" in str(exc.value)
+    assert "not exhaustive" not in str(exc.value)
