@@ -303,6 +303,11 @@ def test_the_documented_default_time_limit_is_the_code_s():
         in theory
     r = CliRunner(env={"COLUMNS": "400", "TERM": "dumb", "NO_COLOR": "1"}).invoke(app, ["balance", "--help"])
     assert f"except {PENALISED_SEARCH_TIME_LIMIT:g} s for the search" in " ".join(r.output.split())
+    from dmgplan.planning.search import PENALISED_SEARCH_PAIR_LIMIT
+
+    assert f"`DMGPLAN_DETERMINISTIC=1` ({PENALISED_SEARCH_PAIR_LIMIT} pairs, `dmgplan.planning.search.PENALISED_SEARCH_PAIR_LIMIT`" \
+        in theory
+    assert f"or {PENALISED_SEARCH_PAIR_LIMIT} with DMGPLAN_DETERMINISTIC=1" in " ".join(r.output.split())
 
 
 # benchmarks/bench_refusals.py's scene 39 (seed 2022): the preferred pair's motion slides through
