@@ -150,13 +150,13 @@ def run_cli(argv: list[str], env: dict, cwd: Path) -> tuple[float, float, float]
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime), kb_to_mb(peak)
 
 
-def _tray_ref(tray: str, fine: Path) -> str:
-    """What to pass for a case's tray: a bundled name, or a config's path (the same for both checkouts)."""
+def _tray_ref(tray: str, fine: Path, src: Path) -> str:
+    """What to pass for a case's tray: the generated fine tray's path, else the config in the checkout
+    ``src``'s own ``trays/`` (a newer config may hold keys an older reader refuses, e.g. ``robot``)."""
     if tray == "fine_tray":
         return str(fine)
-    if tray == "handle_tray":
-        return str(ROOT / "trays" / "handle_tray.yaml")
-    return tray
+    own = src / "trays" / f"{tray}.yaml"
+    return str(own) if own.is_file() else tray
 
 
 def _median(runs: list[tuple]) -> tuple:
@@ -189,18 +189,19 @@ def main(argv: list[str] | None = None) -> int:
     for tray, step, angle, slow in CASES:
         if (slow and args.quick) or (args.only is not None and tray not in args.only):
             continue
-        ref = _tray_ref(tray, fine)
-        cli = ["build", ref, "--step", str(step), "--angle-step", str(angle), "--out", "out.dmg.json", "--quiet"]
+        refs = {name: _tray_ref(tray, fine, src) for name, src in versions}
+        cli = {name: ["build", refs[name], "--step", str(step), "--angle-step", str(angle), "--out", "out.dmg.json",
+                      "--quiet"] for name in refs}
         res: dict = {}
         for name, src in versions:  # prepare the mesh once (unmeasured)
-            subprocess.run([sys.executable, "-c", PREPARE, ref], env=_env(src, caches[name]), check=True, cwd=work)
+            subprocess.run([sys.executable, "-c", PREPARE, refs[name]], env=_env(src, caches[name]), check=True, cwd=work)
         whole: dict = {name: [] for name, _ in versions}
         for _ in range(args.repeat):
             for name, src in versions:  # alternating, so both see the same load
                 if not whole[name] or max(r[0] for r in whole[name]) < 5 * args.budget:
-                    whole[name].append(run_cli(cli, _env(src, caches[name]), work))
+                    whole[name].append(run_cli(cli[name], _env(src, caches[name]), work))
         for name, src in versions:
-            res[name] = run_case(ref, step, angle, args.repeat, args.budget, _env(src, caches[name]), work)
+            res[name] = run_case(refs[name], step, angle, args.repeat, args.budget, _env(src, caches[name]), work)
             _check_source(res[name]["source"], src)
         for name, _ in versions:
             r, (wall, cpu, peak) = res[name], _median(whole[name])

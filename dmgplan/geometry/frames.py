@@ -108,3 +108,18 @@ def quaternion_from_matrix(R):
     q = Rotation.from_matrix(R.reshape(-1, 3, 3)).as_quat()
     q = np.where(q[:, 3:4] < 0, -q, q)
     return q.reshape(R.shape[:-2] + (4,))
+
+
+def rotation_from_rpy(rpy) -> np.ndarray:
+    """The rotation matrix (3, 3) of extrinsic x-y-z angles ``rpy = (r, p, y)`` (rad): ``Rz(y) Ry(p) Rx(r)``.
+
+    The URDF convention (and scipy's ``Rotation.from_euler("xyz", ...)``), written out so that reading
+    a config with a pose does not import scipy's spatial package (about 0.25 s of a command).
+    """
+    r, p, y = (float(a) for a in rpy)
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    return np.array([
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ])

@@ -143,11 +143,11 @@ class ConfigReader:
         degrees, extrinsic x-y-z) as a 4x4 matrix in metres; the identity when ``key`` is absent."""
         T = np.eye(4)
         if self.has(key):
-            from scipy.spatial.transform import Rotation
+            from dmgplan.geometry.frames import rotation_from_rpy
 
             p = self.sub(key)
             p.check_keys({"xyz", "rpy"})
-            T[:3, :3] = Rotation.from_euler("xyz", p.vector("rpy", 3, [0, 0, 0]), degrees=True).as_matrix()
+            T[:3, :3] = rotation_from_rpy(np.radians(p.vector("rpy", 3, [0, 0, 0])))
             T[:3, 3] = p.vector("xyz", 3, [0, 0, 0]) * length_scale
         return T
 

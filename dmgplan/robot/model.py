@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from dmgplan.errors import InputError
+from dmgplan.geometry.frames import rotation_from_rpy
 
 PIN_HINT = "pip install 'dmgplan[robot]'"
 
@@ -40,13 +41,8 @@ def require_pinocchio():
     return pinocchio
 
 
-def rpy_matrix(rpy: Sequence[float]) -> np.ndarray:
-    """Rotation of URDF angles ``(R, P, Y)`` (rad): ``Rz(Y) @ Ry(P) @ Rx(R)``; shape (3, 3)."""
-    r, p, y = (float(v) for v in rpy)
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
+rpy_matrix = rotation_from_rpy
+"""Rotation of URDF angles ``(R, P, Y)`` (rad): ``Rz(Y) @ Ry(P) @ Rx(R)``; shape (3, 3)."""
 
 
 def xyz_rpy_matrix(xyzrpy: Sequence[float]) -> np.ndarray:
