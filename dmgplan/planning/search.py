@@ -365,7 +365,8 @@ def planner_checks(planner, starts: dict):
     def safe(prob, t):
         best, alts, motion = planner._reach(prob, starts, t)
         if not motion.clean:
-            raise UnreachableError(f"every alternative's motion collides: {motion.hits[0].describe()}")
+            raise Penalised(f"every alternative's motion collides: {motion.hits[0].describe()}",
+                            (best, alts, motion))
         return best, alts, motion
 
     def clear(n):
@@ -398,10 +399,21 @@ def _pair_cost(prob, cov):
     return pair_cost
 
 
+class Penalised(UnreachableError):
+    """A pair's motion reaches its targets but slides over penalised edges (``result``: the planner's
+    ``(best Alternative, alternatives, Motion)`` for it): not safe, kept as the fallback of a stopped search."""
+
+    def __init__(self, message: str, result):
+        super().__init__(message)
+        self.result = result
+
+
 def planner_search(planner, prob, cov, optimum: tuple[int, int], blocked: tuple[int, int], reason: str):
     """:func:`search_safe_pair` for a :class:`dmgplan.planning.planner.Planner`: its motion check
     (a motion counts only when collision-free), its costs (the expected cost under ``cov``) and
-    its world for the shortcuts.
+    its world for the shortcuts, within :func:`penalised_budget`'s limits. Stopped with none safe,
+    the cheapest pair seen whose motion reaches its targets over penalised edges is kept (a report
+    that says the search was not exhaustive); with none such, :class:`SearchStopped`.
 
     Returns
     -------
@@ -410,9 +422,26 @@ def planner_search(planner, prob, cov, optimum: tuple[int, int], blocked: tuple[
     """
     pair_cost = _pair_cost(prob, cov)
     safe, clear, leaves = planner_checks(planner, dict(prob.start))
-    limit = planner.options.search_time_limit
-    pair, result, report = search_safe_pair(lambda t: safe(prob, t), prob, pair_cost, optimum, tuple(blocked), reason,
-                                            None if limit is None else Budget(limit), Prune(clear, leaves))
+    budget = penalised_budget(planner.options)
+    fallback: list = []
+
+    def check(t):
+        try:
+            return safe(prob, t)
+        except Penalised as exc:
+            if not fallback:
+                fallback.append(((int(t[0]), int(t[1])), exc.result))
+            raise
+
+    try:
+        pair, result, report = search_safe_pair(check, prob, pair_cost, optimum, tuple(blocked), reason, budget,
+                                                Prune(clear, leaves))
+    except SearchStopped as stop:
+        if not fallback:
+            raise
+        pair, result = fallback[0]
+        report = _report(prob, pair_cost, optimum, (tuple(blocked), reason), pair, stop.checked, stop.time_s, False)
+        report = dataclasses.replace(report, stopped_by=stop.by, limits=budget.to_dict())
     return pair, result, report.to_dict()
 
 

@@ -302,7 +302,7 @@ def test_the_documented_default_time_limit_is_the_code_s():
     assert f"bounded by default ({PENALISED_SEARCH_TIME_LIMIT:g} s, `dmgplan.planning.search.PENALISED_SEARCH_TIME_LIMIT`" \
         in theory
     r = CliRunner(env={"COLUMNS": "400", "TERM": "dumb", "NO_COLOR": "1"}).invoke(app, ["balance", "--help"])
-    assert f"except {PENALISED_SEARCH_TIME_LIMIT:g} s for the search" in " ".join(r.output.split())
+    assert f"Default: {PENALISED_SEARCH_TIME_LIMIT:g} s for the search" in " ".join(r.output.split())
     from dmgplan.planning.search import PENALISED_SEARCH_PAIR_LIMIT
 
     assert f"`DMGPLAN_DETERMINISTIC=1` ({PENALISED_SEARCH_PAIR_LIMIT} pairs, `dmgplan.planning.search.PENALISED_SEARCH_PAIR_LIMIT`" \
@@ -371,3 +371,23 @@ def test_deterministic_runs_bound_the_search_by_pairs_not_by_the_clock(tray, dmg
     assert ms["limits"] == {"seconds": None, "pairs": search.PENALISED_SEARCH_PAIR_LIMIT}
     assert ms["nodes"] == default["motion_search"]["nodes"] and ms["pairs_checked"] == default["motion_search"]["pairs_checked"]
     assert ms["pairs_checked"] < search.PENALISED_SEARCH_PAIR_LIMIT
+
+
+def test_a_blocked_motions_search_is_bounded_and_its_refusal_says_not_exhaustive(tray, dmg5):
+    """A blocked rotation (gripper 1 turning in place into a box) whose search finds no safe pair among
+    the first pairs: the search stops at its limit (here 3 pairs, so the test does not depend on the
+    clock) and refuses with exit 1, saying it was not exhaustive, instead of checking pairs without end
+    (benchmarks/verify_random.py, seed 23, case 30: the unbounded search ran for minutes)."""
+    from dmgplan.planning.search import SearchStopped
+
+    boxes = [(-0.13749926772246546, 0.0627902299400418, 0.008737098307948648, 0.011673871841876033,
+              0.016917956071483952, 0.007474196615897296),
+             (0.11830828399943012, -0.01352785825136893, 0.009789176233479913, 0.008117738753750763,
+              0.008881401732539217, 0.009578352466959823)]
+    objs = [box_object(b[:3], b[3:], 0.0, name=f"box{i + 1}") for i, b in enumerate(boxes)]
+    with pytest.raises(SearchStopped) as e:
+        Planner(tray, dmg5, objs, PlanOptions(search_pair_limit=3)).plan((0.02567211418846696, 0.08303115457316104), 0.0)
+    assert e.value.exit_code == 1 and e.value.checked == 3 and e.value.by == "pairs"
+    msg = str(e.value)
+    assert "among the 3 cheapest (the search stopped at its 3-pair limit: not exhaustive)" in msg
+    assert "turning in place" in msg and "box1" in msg

@@ -36,7 +36,7 @@ def _covariance(text: str | None, no_robust: bool):
 def stopped_search(plan: dict) -> bool:
     """Whether the plan kept a colliding motion because the motion search hit a limit (time or pairs)."""
     ms = plan.get("motion_search")
-    return bool(ms) and not ms["exhaustive"] and not plan["collision_free"] and ms["nodes"] == ms["blocked_nodes"]
+    return bool(ms) and not ms["exhaustive"] and not plan["collision_free"]
 
 
 def _stopped_at(ms: dict) -> str:
@@ -152,13 +152,13 @@ def register(app: typer.Typer) -> None:
         search_time_limit: Annotated[float | None, typer.Option(
             "--search-time-limit", metavar="S", help="Stop the target searches (safe-motion search, tolerance mode) "
                                                      "after S seconds and say they were not exhaustive. Default: "
-                                                     "no limit, except 5 s for the search that starts when the "
-                                                     "motion only slides over penalised edges (that plan is kept "
-                                                     "if the limit hits).",
+                                                     "5 s for the search that starts when the motion is blocked or "
+                                                     "only slides over penalised edges (the cheapest such sliding "
+                                                     "plan is kept if the limit hits), none for tolerance mode.",
             rich_help_panel=PANEL_BALANCE)] = None,
         search_pair_limit: Annotated[int | None, typer.Option(
             "--search-pair-limit", metavar="N",
-            help="Bound the search that starts when the motion only slides over penalised edges by N pairs' "
+            help="Bound the search that starts when the motion is blocked or only slides over penalised edges by N pairs' "
                  "motion checks (the first included) instead of 5 s, so the plan is the same on every run. "
                  "Default: none, or 50 with DMGPLAN_DETERMINISTIC=1.",
             rich_help_panel=PANEL_BALANCE)] = None,
