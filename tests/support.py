@@ -80,9 +80,6 @@ def free_arc_planner(dmg, com, mass):
     widened to the full circle (the builder's form of it: ``[0, 2 pi (k - 1) / k]``), so that a gripper can turn
     either way there; the rotation-direction tests need such nodes and the bundled trays have none."""
     import dataclasses
-    import math
-
-    import numpy as np
 
     from dmgplan.model.tray import Tray
     from dmgplan.planning.planner import Planner

@@ -158,10 +158,18 @@ class MotionSearch:
 
     @property
     def rule(self) -> str:
-        if not self.exhaustive and self.nodes == self.blocked_nodes:
-            return ("the preferred pair, kept with collision_free false: the search for a pair whose whole motion "
-                    f"is collision-free stopped at its {'pair' if self.stopped_by == 'pairs' else 'time'} limit")
+        if not self.exhaustive:  # a limit stopped the search: what is kept is a sliding motion, not a safe one
+            kept = ("the preferred pair" if self.nodes == self.blocked_nodes else
+                    "the cheapest pair seen whose motion reaches its targets over penalised edges")
+            return stopped_rule(kept, "a pair", self.stopped_by)
         return "the cheapest target pair whose whole motion is collision-free"
+
+
+def stopped_rule(kept: str, sought: str, stopped_by: str | None) -> str:
+    """The ``rule`` of a search stopped by a limit with no safe pair: ``kept`` names the pair kept,
+    ``sought`` what was searched for."""
+    return (f"{kept}, kept with collision_free false: the search for {sought} whose whole motion is "
+            f"collision-free stopped at its {'pair' if stopped_by == 'pairs' else 'time'} limit")
 
 
 def ranked_pairs(problem, pair_cost) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from dmgplan.errors import UnreachableError
-from dmgplan.planning.search import Budget, SearchStopped, penalised_budget, planner_checks
+from dmgplan.planning.search import Budget, SearchStopped, penalised_budget, planner_checks, stopped_rule
 
 
 def _stuck_start(clear, starts: dict, choice, reason: str) -> None:
@@ -114,9 +114,7 @@ class ToleranceSearch:
 
     def to_dict(self) -> dict[str, Any]:
         kept = not self.exhaustive and self.nodes == self.blocked_nodes
-        rule = ("the least-sliding qualifying pair, kept with collision_free false: the search for a qualifying pair "
-                f"whose whole motion is collision-free stopped at its {'pair' if self.stopped_by == 'pairs' else 'time'} "
-                "limit") if kept else \
+        rule = stopped_rule("the least-sliding qualifying pair", "a qualifying pair", self.stopped_by) if kept else \
             "the least-sliding target pair within the tolerances whose whole motion is collision-free"
         return {"blocked_nodes": list(self.blocked_nodes), "blocked_reason": self.blocked_reason,
                 "nodes": list(self.nodes), "sliding_cost_m": self.sliding_cost_m,

@@ -391,3 +391,19 @@ def test_a_blocked_motions_search_is_bounded_and_its_refusal_says_not_exhaustive
     msg = str(e.value)
     assert "among the 3 cheapest (the search stopped at its 3-pair limit: not exhaustive)" in msg
     assert "turning in place" in msg and "box1" in msg
+
+
+def test_a_stopped_searchs_rule_never_calls_a_kept_sliding_pair_collision_free():
+    """A report of a search stopped by a limit (exhaustive false) keeps a sliding motion: its rule says
+    so for the preferred pair and for another pair kept as the fallback of a blocked motion's search."""
+    from dmgplan.planning.search import MotionSearch
+
+    base = dict(blocked_reason="r", J=1.0, J_optimum=0.5, torque_error_Nm=0.0, optimum_torque_error_Nm=0.0,
+                force_error_N=0.0, optimum_force_error_N=0.0, pairs_checked=3, time_s=0.1, stopped_by="pairs")
+    same = MotionSearch(blocked_nodes=(1, 2), nodes=(1, 2), exhaustive=False, **base).rule
+    other = MotionSearch(blocked_nodes=(1, 2), nodes=(3, 4), exhaustive=False, **base).rule
+    found = MotionSearch(blocked_nodes=(1, 2), nodes=(3, 4), exhaustive=True, **base).rule
+    assert same.startswith("the preferred pair, kept with collision_free false") and "pair limit" in same
+    assert other.startswith("the cheapest pair seen whose motion reaches its targets over penalised edges, kept "
+                            "with collision_free false")
+    assert found == "the cheapest target pair whose whole motion is collision-free"
