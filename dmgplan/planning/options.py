@@ -98,16 +98,16 @@ class PlanOptions(BalanceOptions):
         (:class:`dmgplan.planning.tolerance.Tolerances`); with ``com_cov`` they apply to the 95 % bounds.
     search_time_limit : float or None
         Seconds after which the target searches stop and report that they were not exhaustive: the
-        complete motion search (:mod:`dmgplan.planning.search`) and the tolerance mode's search.
-        None: they run to the end, except the search that starts when the preferred pair's motion only
-        slides over penalised edges, which stops after
-        :data:`dmgplan.planning.search.PENALISED_SEARCH_TIME_LIMIT` (5 s) and then keeps that motion.
+        complete motion search (:mod:`dmgplan.planning.search`), tolerance mode's motion search
+        (:mod:`dmgplan.planning.tolerance_motion`) and its least-sliding proof. None: the proof runs
+        to the end; the motion searches (after a blocked motion or penalised slides) stop after
+        :data:`dmgplan.planning.search.PENALISED_SEARCH_TIME_LIMIT` (5 s) and keep the best sliding
+        plan they have, or refuse.
     search_pair_limit : int or None
-        Pairs whose motion the search after penalised slides checks (the preferred one included)
-        before it keeps that motion: a budget that gives the same plan on every run, used instead of
-        its default 5 s. None: :data:`dmgplan.planning.search.PENALISED_SEARCH_PAIR_LIMIT` when
+        Pairs whose motion those motion searches check (the preferred one included) before they
+        stop: a budget that gives the same plan on every run, used instead of their default 5 s. None: :data:`dmgplan.planning.search.PENALISED_SEARCH_PAIR_LIMIT` when
         ``DMGPLAN_DETERMINISTIC=1`` is set, else the clock's limit
-        (:func:`dmgplan.planning.search.penalised_budget`).
+        (:func:`dmgplan.planning.search.search_budget`).
     """
 
     solver: SolverName = "grid"

@@ -440,9 +440,10 @@ class Planner:
         tolerance choice kept. When no safe motion reaches the targets: the search over other pairs
         (:mod:`dmgplan.planning.search`) -- in cost order, or with tolerances over the qualifying pairs
         in sliding order -- unless the targets are ``forced`` (the caller's pair), which raises. When the
-        motion only slides over penalised edges (not ``collision_free``): the same search, bounded
-        (:func:`dmgplan.planning.search.penalised_budget`), which keeps that motion when it stops with
-        none safe (:func:`dmgplan.planning.search.planner_penalised_search`,
+        motion only slides over penalised edges (not ``collision_free``): the same search. Both are
+        bounded (:func:`dmgplan.planning.search.search_budget`); stopped with none safe, the first keeps
+        the best pair seen that reaches its targets over penalised edges (or raises), the second keeps
+        that motion (:func:`dmgplan.planning.search.planner_penalised_search`,
         :func:`dmgplan.planning.tolerance_motion.planner_tolerance_penalised_search`)."""
         from dmgplan.planning import search as cost_order
         from dmgplan.planning import tolerance_motion

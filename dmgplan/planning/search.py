@@ -10,12 +10,12 @@ and checks each lazily -- paths, then the whole timed motion -- until one is saf
 only when no pair in the regions has a safe motion, naming the best blocked pair
 (docs/theory.md#complete-motion-search).
 
-A time limit may stop it early; the plan (or the refusal) then says the search was not exhaustive.
 The search also starts when the preferred pair's motion only slides over penalised edges (a plan with
-``collision_free: false``); that search is bounded by default (:data:`PENALISED_SEARCH_TIME_LIMIT`,
+``collision_free: false``). Every such search is bounded by default (:data:`PENALISED_SEARCH_TIME_LIMIT`,
 or a number of pairs, :data:`PENALISED_SEARCH_PAIR_LIMIT`, for the same plan on every run:
-:func:`penalised_budget`) and, when it stops with none safe, the planner keeps that plan and says
-the search was not exhaustive and which limit stopped it.
+:func:`search_budget`); stopped with none safe, the planner keeps the best sliding plan it has (the
+preferred pair's after penalised slides, else the cheapest pair seen that reaches its targets over
+penalised edges) or refuses, and says the search was not exhaustive and which limit stopped it.
 
 Tolerance mode searches the same way over its qualifying pairs, in increasing sliding order
 (:mod:`dmgplan.planning.tolerance_motion`; docs/theory.md#least-sliding-within-tolerances).
@@ -34,8 +34,8 @@ import numpy as np
 from dmgplan.balance.cost import pair_chunks
 from dmgplan.errors import UnreachableError
 
-#: Seconds the search runs by default when the preferred pair's motion only slides over penalised
-#: edges (the planner can fall back on that plan); a blocked motion has no fallback and no default limit.
+#: Seconds a safe-motion search runs by default (after a blocked motion or penalised slides, in cost
+#: order or tolerance mode's sliding order); stopped, the planner keeps the best sliding plan it has.
 PENALISED_SEARCH_TIME_LIMIT = 5.0
 
 #: Pairs whose motion that search checks (the preferred one included) when it is bounded by a count
@@ -69,8 +69,9 @@ class Budget:
         return {"seconds": self.time_s, "pairs": self.pairs}
 
 
-def penalised_budget(options) -> Budget:
-    """The budget of the search after penalised slides, from :class:`~dmgplan.planning.options.PlanOptions`:
+def search_budget(options) -> Budget:
+    """The budget of every safe-motion search (after a blocked motion or penalised slides, in cost
+    order or tolerance mode's sliding order), from :class:`~dmgplan.planning.options.PlanOptions`:
     ``search_pair_limit`` pairs when given, else :data:`PENALISED_SEARCH_PAIR_LIMIT` pairs under
     ``DMGPLAN_DETERMINISTIC=1`` (a run's plan then does not depend on the machine's speed), else
     :data:`PENALISED_SEARCH_TIME_LIMIT` seconds; a ``search_time_limit`` given applies as well."""
@@ -419,7 +420,7 @@ class Penalised(UnreachableError):
 def planner_search(planner, prob, cov, optimum: tuple[int, int], blocked: tuple[int, int], reason: str):
     """:func:`search_safe_pair` for a :class:`dmgplan.planning.planner.Planner`: its motion check
     (a motion counts only when collision-free), its costs (the expected cost under ``cov``) and
-    its world for the shortcuts, within :func:`penalised_budget`'s limits. Stopped with none safe,
+    its world for the shortcuts, within :func:`search_budget`'s limits. Stopped with none safe,
     the cheapest pair seen whose motion reaches its targets over penalised edges is kept (a report
     that says the search was not exhaustive); with none such, :class:`SearchStopped`.
 
@@ -430,7 +431,7 @@ def planner_search(planner, prob, cov, optimum: tuple[int, int], blocked: tuple[
     """
     pair_cost = _pair_cost(prob, cov)
     safe, clear, leaves = planner_checks(planner, dict(prob.start))
-    budget = penalised_budget(planner.options)
+    budget = search_budget(planner.options)
     fallback: list = []
 
     def check(t):
@@ -458,7 +459,7 @@ def planner_penalised_search(planner, prob, cov, optimum: tuple[int, int], block
     """The search when the preferred pair ``blocked``'s motion only slides over penalised edges (``kept``:
     the planner's ``(best Alternative, alternatives, Motion)`` for it, ``reason``: its hits): a pair with a
     collision-free motion replaces it; with none in the regions, :class:`UnreachableError`. The
-    search stops at :func:`penalised_budget`'s limits; stopped with none found, ``kept`` is returned
+    search stops at :func:`search_budget`'s limits; stopped with none found, ``kept`` is returned
     with a report that says the search was not exhaustive and which limit stopped it.
 
     Returns
@@ -466,7 +467,7 @@ def planner_penalised_search(planner, prob, cov, optimum: tuple[int, int], block
     (best Alternative, alternatives, Motion), dict
         What the planner needs to finish the plan and the ``motion_search`` block.
     """
-    budget = penalised_budget(planner.options)
+    budget = search_budget(planner.options)
     pair_cost = _pair_cost(prob, cov)
     safe, clear, leaves = planner_checks(planner, dict(prob.start))
     blocked = (int(blocked[0]), int(blocked[1]))

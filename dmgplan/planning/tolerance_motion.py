@@ -4,9 +4,11 @@ Tolerance mode (:mod:`dmgplan.planning.tolerance`) proves its choice least-slidi
 motion may be blocked, or only slide over penalised edges (a plan with ``collision_free: false``).
 Like the cost-order search (:mod:`dmgplan.planning.search`), the search below then takes the next
 qualifying pairs in increasing sliding (the choice's ``following``, proven the same way) and checks
-each one's whole motion until one is safe. It refuses when no qualifying pair has a safe motion;
-after penalised slides it is bounded like the cost-order one (:func:`~dmgplan.planning.search.penalised_budget`)
-and, stopped with none safe, the planner keeps the sliding plan and says so
+each one's whole motion until one is safe. It refuses when no qualifying pair has a safe motion. It
+is bounded like the cost-order one (:func:`~dmgplan.planning.search.search_budget`); stopped with
+none safe, the planner keeps the best sliding plan it has -- after penalised slides the least-sliding
+pair's, after a blocked motion the least-sliding pair seen whose motion reaches its targets over
+penalised edges -- and says so, or refuses saying the search was not exhaustive
 (docs/theory.md#least-sliding-within-tolerances).
 """
 
@@ -17,7 +19,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from dmgplan.errors import UnreachableError
-from dmgplan.planning.search import Budget, SearchStopped, penalised_budget, planner_checks, stopped_rule
+from dmgplan.planning.search import Budget, SearchStopped, planner_checks, search_budget, stopped_rule
 
 
 def _stuck_start(clear, starts: dict, choice, reason: str) -> None:
@@ -30,7 +32,10 @@ def _stuck_start(clear, starts: dict, choice, reason: str) -> None:
 
 def planner_tolerance_search(planner, prob, choice, reason: str):
     """:func:`tolerance_search` for a :class:`dmgplan.planning.planner.Planner` (its motion check, its
-    world for the shortcut, its time limit), when every motion to ``choice`` is blocked.
+    world for the shortcut), when every motion to ``choice`` is blocked, within
+    :func:`~dmgplan.planning.search.search_budget`'s limits. Stopped with none safe, the least-sliding
+    pair seen whose motion reaches its targets over penalised edges is kept (``collision_free`` false,
+    a report that says the search was not exhaustive); with none such, :class:`SearchStopped`.
 
     Returns
     -------
@@ -41,9 +46,8 @@ def planner_tolerance_search(planner, prob, choice, reason: str):
     safe, clear, _leaves = planner_checks(planner, starts)
     o = planner.options
     _stuck_start(clear, starts, choice, reason)
-    budget = None if o.search_time_limit is None else Budget(o.search_time_limit)
     kept, result, report = tolerance_search(lambda t: safe(prob, t), choice, reason, o.tolerances.describe(),
-                                            budget, clear)
+                                            search_budget(o), clear, keep_penalised=True)
     return result, report.to_dict(), kept
 
 
@@ -51,7 +55,7 @@ def planner_tolerance_penalised_search(planner, prob, choice, kept, reason: str)
     """Tolerance mode's search when the motion to ``choice`` (the least-sliding qualifying pair) only
     slides over penalised edges (``kept``: the planner's ``(best Alternative, alternatives, Motion)``
     for it, ``reason``: its hits): the least-sliding qualifying pair with a collision-free motion
-    replaces it; with none, :class:`UnreachableError`. The search stops at :func:`penalised_budget`'s
+    replaces it; with none, :class:`UnreachableError`. The search stops at :func:`search_budget`'s
     limits (or when the sliding order's own time limit stopped it); stopped with none found, ``kept``
     is returned with a report that says the search was not exhaustive and which limit stopped it.
 
@@ -63,14 +67,14 @@ def planner_tolerance_penalised_search(planner, prob, choice, kept, reason: str)
     safe, clear, _leaves = planner_checks(planner, starts)
     o = planner.options
     _stuck_start(clear, starts, choice, reason)
-    budget = penalised_budget(o)
+    budget = search_budget(o)
     try:
         nxt, result, report = tolerance_search(lambda t: safe(prob, t), choice, reason, o.tolerances.describe(),
                                                budget, clear)
     except SearchStopped as stop:
         nodes = (int(choice.nodes[0]), int(choice.nodes[1]))
         report = ToleranceSearch(nodes, reason, nodes, choice.cost, choice.cost, stop.checked, False, stop.time_s,
-                                 stop.by, budget.to_dict())
+                                 stop.by, budget.to_dict(), collision_free=False)
         return kept, report.to_dict(), choice
     return result, report.to_dict(), nxt
 
@@ -99,6 +103,9 @@ class ToleranceSearch:
         ``"time"`` or ``"pairs"``: the limit that stopped the search (None: none did).
     limits : dict or None
         The search's limits, ``{"seconds": ..., "pairs": ...}`` (None: no limit).
+    collision_free : bool
+        False when the pair kept is a sliding plan a limit left in place (the blocked pair after
+        penalised slides, or the least-sliding pair seen that reaches its targets over penalised edges).
     """
 
     blocked_nodes: tuple[int, int]
@@ -111,11 +118,15 @@ class ToleranceSearch:
     time_s: float
     stopped_by: str | None = None
     limits: dict | None = None
+    collision_free: bool = True
 
     def to_dict(self) -> dict[str, Any]:
-        kept = not self.exhaustive and self.nodes == self.blocked_nodes
-        rule = stopped_rule("the least-sliding qualifying pair", "a qualifying pair", self.stopped_by) if kept else \
-            "the least-sliding target pair within the tolerances whose whole motion is collision-free"
+        if self.collision_free:
+            rule = "the least-sliding target pair within the tolerances whose whole motion is collision-free"
+        else:
+            kept = ("the least-sliding qualifying pair" if self.nodes == self.blocked_nodes else
+                    "the least-sliding qualifying pair seen whose motion reaches its targets over penalised edges")
+            rule = stopped_rule(kept, "a qualifying pair", self.stopped_by)
         return {"blocked_nodes": list(self.blocked_nodes), "blocked_reason": self.blocked_reason,
                 "nodes": list(self.nodes), "sliding_cost_m": self.sliding_cost_m,
                 "blocked_sliding_cost_m": self.blocked_sliding_cost_m,
@@ -124,14 +135,16 @@ class ToleranceSearch:
                 "stopped_by": self.stopped_by, "limits": self.limits, "rule": rule}
 
 
-def tolerance_search(reach, choice, reason: str, describe: str, budget: Budget | None = None, node_clear=None):
+def tolerance_search(reach, choice, reason: str, describe: str, budget: Budget | None = None, node_clear=None,
+                     keep_penalised: bool = False):
     """The least-sliding qualifying pair whose whole motion is safe, in increasing sliding order.
 
     Parameters
     ----------
     reach : callable
         ``(node1, node2) -> result``: a safe motion to that pair, raising :class:`UnreachableError`
-        when it has none.
+        when it has none (with a ``result`` attribute, e.g.
+        :class:`~dmgplan.planning.search.Penalised`, when its motion reaches the pair over penalised edges).
     choice : dmgplan.planning.tolerance.SlidingChoice
         The least-sliding qualifying pair (found blocked, ``reason`` why); its ``following`` gives the
         next ones in increasing sliding.
@@ -141,6 +154,10 @@ def tolerance_search(reach, choice, reason: str, describe: str, budget: Budget |
         When the search stops (None: it runs to the end).
     node_clear : callable or None
         ``node -> bool``, False where no rest pose is clear of the objects (such pairs are skipped).
+    keep_penalised : bool
+        Stopped (by the budget or the sliding order's own time limit) with no safe pair, return the
+        first pair whose ``reach`` failed with a ``result`` (the least-sliding one seen that reaches its
+        targets over penalised edges) and that result, the report saying ``collision_free`` false.
 
     Returns
     -------
@@ -150,41 +167,62 @@ def tolerance_search(reach, choice, reason: str, describe: str, budget: Budget |
     ------
     UnreachableError
         No qualifying pair has a safe motion; :class:`SearchStopped` when none was found within the
-        budget or the sliding order's own time limit.
+        budget or the sliding order's own time limit (and none is kept).
     """
     t0 = time.perf_counter()
-    clear: dict[int, bool] = {}
-
-    def ok(n: int) -> bool:
-        if node_clear is None:
-            return True
-        if n not in clear:
-            clear[n] = bool(node_clear(n))
-        return clear[n]
-
-    checked = 1
-    exhaustive = choice.exhaustive
-    by = None
-    for nxt in choice.following or ():
-        exhaustive = exhaustive and nxt.exhaustive
-        if not (ok(nxt.nodes[0]) and ok(nxt.nodes[1])):
-            continue
-        if budget is not None and (by := budget.stopped(t0, checked)) is not None:
-            break
-        checked += 1
-        try:
-            result = reach(nxt.nodes)
-        except UnreachableError:
-            continue
-        report = ToleranceSearch(tuple(choice.nodes), reason, tuple(nxt.nodes), nxt.cost, choice.cost, checked,
-                                 exhaustive and by is None, time.perf_counter() - t0, None,
-                                 None if budget is None else budget.to_dict())
+    walk = _SlidingWalk(reach, node_clear, keep_penalised)
+    found = walk.run(choice, budget, t0)
+    limits = None if budget is None else budget.to_dict()
+    if found is not None:
+        nxt, result = found
+        report = ToleranceSearch(tuple(choice.nodes), reason, tuple(nxt.nodes), nxt.cost, choice.cost, walk.checked,
+                                 walk.exhaustive and walk.by is None, time.perf_counter() - t0, None, limits)
         return nxt, result, report
-    exhaustive = by is None and exhaustive and getattr(choice.following, "exhaustive", True)  # the order's time limit
+    exhaustive = walk.by is None and walk.exhaustive and getattr(choice.following, "exhaustive", True)  # the order's time limit
+    if not exhaustive and walk.fallback is not None:
+        nxt, result = walk.fallback
+        report = ToleranceSearch(tuple(choice.nodes), reason, tuple(nxt.nodes), nxt.cost, choice.cost, walk.checked,
+                                 False, time.perf_counter() - t0, walk.by or "time", limits, collision_free=False)
+        return nxt, result, report
     fail = (f"no target pair in the regions has a safe motion within the tolerances ({describe}){{how}}; "
             f"best blocked pair ({choice.nodes[0]}, {choice.nodes[1]}): {reason}")
     if exhaustive:
         raise UnreachableError(fail.format(how=""))
-    limit = "its time limit" if by is None else budget.describe(by)
-    raise SearchStopped(fail.format(how=f" among the {checked} least-sliding (the search stopped at {limit}: "
-                                        "not exhaustive)"), checked, time.perf_counter() - t0, by or "time")
+    limit = "its time limit" if walk.by is None else budget.describe(walk.by)
+    raise SearchStopped(fail.format(how=f" among the {walk.checked} least-sliding (the search stopped at {limit}: "
+                                        "not exhaustive)"), walk.checked, time.perf_counter() - t0, walk.by or "time")
+
+
+class _SlidingWalk:
+    """The walk of :func:`tolerance_search` over the following pairs: pairs checked, whether the
+    order stayed exhaustive, the limit that stopped it (``by``) and the first penalised result seen."""
+
+    def __init__(self, reach, node_clear, keep_penalised: bool):
+        self.reach, self.node_clear, self.keep_penalised = reach, node_clear, keep_penalised
+        self.clear: dict[int, bool] = {}
+        self.checked, self.exhaustive, self.by, self.fallback = 1, True, None, None
+
+    def ok(self, n: int) -> bool:
+        if self.node_clear is None:
+            return True
+        if n not in self.clear:
+            self.clear[n] = bool(self.node_clear(n))
+        return self.clear[n]
+
+    def run(self, choice, budget: Budget | None, t0: float):
+        """The first following pair with a safe motion and its result, or None."""
+        self.exhaustive = choice.exhaustive
+        for nxt in choice.following or ():
+            self.exhaustive = self.exhaustive and nxt.exhaustive
+            if not (self.ok(nxt.nodes[0]) and self.ok(nxt.nodes[1])):
+                continue
+            if budget is not None and (by := budget.stopped(t0, self.checked)) is not None:
+                self.by = by
+                return None
+            self.checked += 1
+            try:
+                return nxt, self.reach(nxt.nodes)
+            except UnreachableError as exc:
+                if self.keep_penalised and self.fallback is None and getattr(exc, "result", None) is not None:
+                    self.fallback = (nxt, exc.result)
+        return None

@@ -89,12 +89,15 @@ def test_the_least_sliding_pair_with_a_safe_motion(tray, dmg10):
     assert _errors(gp[kept[0]], gp[kept[1]], prob.p_com, prob.f_com)[0] <= TOL.torque
 
 
+REFUSE_COM, REFUSE_MASS = (0.13204789329748873, 0.030790780576038415), 0.28753579161794024
+REFUSE_BOXES = [(0.09221109960968854, 0.08053164653701418), (0.14883771777625812, 0.025132934271581434)]
+
+
 @pytest.mark.slow
 def test_refuses_only_when_no_qualifying_pair_has_a_safe_motion(tray, dmg10):
-    com, mass = (0.13204789329748873, 0.030790780576038415), 0.28753579161794024
+    com, mass = REFUSE_COM, REFUSE_MASS
     boxes = [box_object([x, y, 0.015], (0.012, 0.012, 0.02), 0.0, name=f"box{i + 1}")
-             for i, (x, y) in enumerate([(0.09221109960968854, 0.08053164653701418),
-                                         (0.14883771777625812, 0.025132934271581434)])]
+             for i, (x, y) in enumerate(REFUSE_BOXES)]
     pl = Planner(tray, dmg10, boxes, PlanOptions(tolerances=TOL))
     with pytest.raises(UnreachableError, match=r"no target pair in the regions has a safe motion within the "
                                                r"tolerances \(torque <= 0.004 N m\); best blocked pair"):
@@ -156,6 +159,89 @@ def test_a_pair_limit_stops_the_search_and_says_so():
         tolerance_search(reach, _choice((1, 2), 0.1, iter(later)), "first blocked", "torque <= 1 N m", Budget(pairs=3))
     assert seen == [(3, 4), (5, 6)] and exc.value.checked == 3 and exc.value.by == "pairs"
 
+
+
+class _Sliding(UnreachableError):
+    """What the planner's check raises for a motion that reaches its pair over penalised edges."""
+
+    def __init__(self, result):
+        super().__init__("slides through box1")
+        self.result = result
+
+
+def test_a_limit_after_a_blocked_motion_keeps_the_least_sliding_pair_that_reaches_over_penalised_edges():
+    """Pairs in sliding order: (3, 4) blocked, (5, 6) and (7, 8) reach over penalised edges, none safe.
+    Stopped at 4 pairs, the first of those is kept (collision_free false in the report and its rule);
+    without keep_penalised (the search after penalised slides keeps its own pair) it refuses as not
+    exhaustive; with room to search every pair is seen and none is safe: a refusal, not a sliding plan."""
+    later = [_choice((3, 4), 0.2), _choice((5, 6), 0.3), _choice((7, 8), 0.4), _choice((9, 10), 0.5)]
+
+    def reach(pair):
+        if pair in ((5, 6), (7, 8)):
+            raise _Sliding(f"sliding motion to {pair}")
+        raise UnreachableError("blocked")
+
+    kept, result, rep = tolerance_search(reach, _choice((1, 2), 0.1, iter(later)), "first blocked", "torque <= 1 N m",
+                                         Budget(pairs=4), keep_penalised=True)
+    d = rep.to_dict()
+    assert kept.nodes == (5, 6) and result == "sliding motion to (5, 6)" and not rep.collision_free
+    assert d["nodes"] == [5, 6] and d["blocked_nodes"] == [1, 2] and not d["exhaustive"]
+    assert d["stopped_by"] == "pairs" and d["pairs_checked"] == 4 and d["limits"] == {"seconds": None, "pairs": 4}
+    assert d["sliding_above_least"] == pytest.approx(0.2)
+    assert d["rule"].startswith("the least-sliding qualifying pair seen whose motion reaches its targets over "
+                                "penalised edges, kept with collision_free false") and "pair limit" in d["rule"]
+    with pytest.raises(SearchStopped, match="its 4-pair limit: not exhaustive"):
+        tolerance_search(reach, _choice((1, 2), 0.1, iter(later)), "first blocked", "torque <= 1 N m", Budget(pairs=4))
+    with pytest.raises(UnreachableError) as exc:
+        tolerance_search(reach, _choice((1, 2), 0.1, iter(later)), "first blocked", "torque <= 1 N m",
+                         Budget(pairs=50), keep_penalised=True)
+    assert type(exc.value) is UnreachableError and "not exhaustive" not in str(exc.value)
+    safe_after = later + [_choice((11, 12), 0.6)]
+    kept, result, rep = tolerance_search(lambda p: "safe" if p == (11, 12) else reach(p),
+                                         _choice((1, 2), 0.1, iter(safe_after)), "first blocked", "torque <= 1 N m",
+                                         Budget(pairs=50), keep_penalised=True)
+    assert kept.nodes == (11, 12) and rep.collision_free and rep.to_dict()["exhaustive"]
+
+
+def test_the_search_after_a_blocked_motion_is_bounded_by_default(tray, dmg10, monkeypatch):
+    """Tolerance mode's search after a blocked motion gets the limits of every safe-motion search: 5 s,
+    or 50 pairs with DMGPLAN_DETERMINISTIC=1, or the options' (the budget handed to the search,
+    recorded here; before, it ran to the end unless --search-time-limit was given)."""
+    from dmgplan.planning import tolerance_motion
+
+    seen = []
+
+    def record(reach, choice, reason, describe, budget=None, node_clear=None, keep_penalised=False):
+        seen.append((budget, keep_penalised))
+        raise UnreachableError("recorded")
+
+    monkeypatch.setattr(tolerance_motion, "tolerance_search", record)
+    boxes = [box_object([x, y, 0.015], (0.012, 0.012, 0.02), 0.0, name=f"box{i + 1}")
+             for i, (x, y) in enumerate(REFUSE_BOXES)]
+    for env, options, budget in ((None, {}, Budget(5.0, None)), ("1", {}, Budget(None, 50)),
+                                 (None, {"search_pair_limit": 3, "search_time_limit": 2.0}, Budget(2.0, 3))):
+        if env is None:
+            monkeypatch.delenv("DMGPLAN_DETERMINISTIC", raising=False)
+        else:
+            monkeypatch.setenv("DMGPLAN_DETERMINISTIC", env)
+        with pytest.raises(UnreachableError, match="recorded"):
+            Planner(tray, dmg10, boxes, PlanOptions(tolerances=TOL, **options)).plan(REFUSE_COM, REFUSE_MASS)
+        assert seen[-1] == (budget, True)
+
+
+@pytest.mark.slow
+def test_a_pair_limit_stops_the_search_after_a_blocked_motion(tray, dmg10):
+    """The scene where no qualifying pair has a safe motion (every motion blocked, none sliding): a limit
+    of 2 pairs refuses saying the search was not exhaustive, with room it refuses outright."""
+    boxes = [box_object([x, y, 0.015], (0.012, 0.012, 0.02), 0.0, name=f"box{i + 1}")
+             for i, (x, y) in enumerate(REFUSE_BOXES)]
+    with pytest.raises(SearchStopped, match=r"among the 2 least-sliding \(the search stopped at its 2-pair limit: "
+                                            r"not exhaustive\); best blocked pair") as exc:
+        Planner(tray, dmg10, boxes, PlanOptions(tolerances=TOL, search_pair_limit=2)).plan(REFUSE_COM, REFUSE_MASS)
+    assert exc.value.checked == 2 and exc.value.by == "pairs"
+    with pytest.raises(UnreachableError) as exc:
+        Planner(tray, dmg10, boxes, PlanOptions(tolerances=TOL, search_pair_limit=50)).plan(REFUSE_COM, REFUSE_MASS)
+    assert "not exhaustive" not in str(exc.value)
 
 # A random scene (a scan like benchmarks/bench_refusals.py's, seed 7) on the 10 mm DMG: the motion
 # to the least-sliding qualifying pair only slides gripper 2 over a penalised edge through the box.

@@ -153,12 +153,14 @@ def register(app: typer.Typer) -> None:
             "--search-time-limit", metavar="S", help="Stop the target searches (safe-motion search, tolerance mode) "
                                                      "after S seconds and say they were not exhaustive. Default: "
                                                      "5 s for the search that starts when the motion is blocked or "
-                                                     "only slides over penalised edges (the cheapest such sliding "
-                                                     "plan is kept if the limit hits), none for tolerance mode.",
+                                                     "only slides over penalised edges, in either mode (the best "
+                                                     "sliding plan seen is kept if the limit hits), none for "
+                                                     "tolerance mode's least-sliding proof.",
             rich_help_panel=PANEL_BALANCE)] = None,
         search_pair_limit: Annotated[int | None, typer.Option(
             "--search-pair-limit", metavar="N",
-            help="Bound the search that starts when the motion is blocked or only slides over penalised edges by N pairs' "
+            help="Bound the search that starts when the motion is blocked or only slides over penalised edges (either "
+                 "mode) by N pairs' "
                  "motion checks (the first included) instead of 5 s, so the plan is the same on every run. "
                  "Default: none, or 50 with DMGPLAN_DETERMINISTIC=1.",
             rich_help_panel=PANEL_BALANCE)] = None,
