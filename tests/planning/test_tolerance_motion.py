@@ -243,6 +243,24 @@ def test_a_pair_limit_stops_the_search_after_a_blocked_motion(tray, dmg10):
         Planner(tray, dmg10, boxes, PlanOptions(tolerances=TOL, search_pair_limit=50)).plan(REFUSE_COM, REFUSE_MASS)
     assert "not exhaustive" not in str(exc.value)
 
+
+@pytest.mark.slow
+def test_the_cli_says_in_one_line_that_the_bounded_search_was_not_exhaustive(tmp_path):
+    """``balance`` in tolerance mode on the scene above, bounded at 2 pairs: exit 1, one error line that
+    names the limit, nothing on stdout; with the default limits it refuses outright (every pair checked)."""
+    from support import check_one_error_line, run_cli
+
+    boxes = [a for x, y in REFUSE_BOXES for a in ("--object-box", x, y, 0.015, 0.012, 0.012, 0.02)]
+    args = ["balance", "--step", "10", "--angle-step", "10", "--com", *REFUSE_COM, "--mass", REFUSE_MASS,
+            "--torque-tolerance", "0.004", *boxes]
+    r = run_cli(*args, "--search-pair-limit", "2", cwd=tmp_path)
+    assert r.returncode == 1 and r.stdout == "" and "Traceback" not in r.stderr
+    check_one_error_line(r.stderr, 1, "stopped search")
+    assert "among the 2 least-sliding (the search stopped at its 2-pair limit: not exhaustive)" in r.stderr
+    r = run_cli(*args, cwd=tmp_path)
+    assert r.returncode == 1 and "not exhaustive" not in r.stderr
+    check_one_error_line(r.stderr, 1, "refusal")
+
 # A random scene (a scan like benchmarks/bench_refusals.py's, seed 7) on the 10 mm DMG: the motion
 # to the least-sliding qualifying pair only slides gripper 2 over a penalised edge through the box.
 PEN_COM, PEN_MASS = (0.04100950502552739, -0.06384811888540634), 0.2011794025542506
