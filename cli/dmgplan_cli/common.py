@@ -180,7 +180,9 @@ def progress_callback(enabled: bool, label: str, unit: str = "steps"):
 
     The bar shows ``label``, done/total ``unit``, the rate, the time elapsed and the time left; it
     is drawn only when ``enabled`` and stderr is a terminal, from the first report on (work that never
-    reports, such as a DMG read from the cache, shows no bar). Returns ``(callback, close)``.
+    reports, such as a DMG read from the cache, shows no bar). Returns ``(callback, close)``; the
+    callback's ``relabel(text)`` replaces the label of a bar that is drawn (a later phase of the same
+    work, such as encoding the frames drawn) and shows it at once.
     """
     if not enabled or not sys.stderr.isatty():
         return None, lambda: None
@@ -195,7 +197,7 @@ def progress_callback(enabled: bool, label: str, unit: str = "steps"):
         TimeRemainingColumn,
     )
 
-    prog = Progress(TextColumn(f"[bold]{label}"), BarColumn(), MofNCompleteColumn(), TextColumn(unit),
+    prog = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn(unit),
                     TaskProgressColumn(), TextColumn("{task.fields[rate]}"), TimeElapsedColumn(),
                     TextColumn("elapsed,"), TimeRemainingColumn(), TextColumn("left"), console=Console(stderr=True),
                     transient=True)
@@ -211,4 +213,10 @@ def progress_callback(enabled: bool, label: str, unit: str = "steps"):
         rate = f"{done / dt:.1f} {unit}/s" if dt > 0.5 and done else ""  # no rate from a first instant
         prog.update(state["task"], completed=done, total=total or None, rate=rate)
 
+    def relabel(text: str) -> None:
+        if state:
+            prog.update(state["task"], description=text)
+            prog.refresh()
+
+    cb.relabel = relabel
     return cb, lambda: state and prog.stop()

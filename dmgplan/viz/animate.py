@@ -369,7 +369,7 @@ def mp4_bytes(frames: list[np.ndarray], fps: float) -> bytes:
 
 
 def animate_file(source: str | Path, out: str | Path, *, tray: str | Path | None = None, fps: float = DEFAULT_FPS,
-                 max_frames: int = DEFAULT_MAX_FRAMES, progress=None) -> dict[str, Any]:
+                 max_frames: int = DEFAULT_MAX_FRAMES, progress=None, on_encode=None) -> dict[str, Any]:
     """Animate a plan or gait JSON file into a GIF or MP4: what ``dmgplan show PLAN --out x.gif`` does.
 
     Parameters
@@ -383,6 +383,9 @@ def animate_file(source: str | Path, out: str | Path, *, tray: str | Path | None
     fps, max_frames : see :func:`frame_times`.
     progress : callable, optional
         ``progress(done, total)`` after each frame drawn.
+    on_encode : callable, optional
+        ``on_encode(what)`` once all frames are drawn, before they are encoded (``what``: e.g.
+        ``"encoding 40 frames as GIF"``), for a progress display's next phase.
 
     Returns
     -------
@@ -402,6 +405,8 @@ def animate_file(source: str | Path, out: str | Path, *, tray: str | Path | None
     plan = plan_view(doc, str(source))
     frames, times = render_frames(plan, load_tray_for(doc.get("tray"), tray), progress, fps=fps, max_frames=max_frames)
     frame_s = float(times[1] - times[0]) if len(times) > 1 else 1.0 / fps
+    if on_encode is not None:
+        on_encode(f"encoding {len(frames)} frames as {suffix[1:].upper()}")
     data = gif_bytes(frames, frame_s) if suffix == ".gif" else mp4_bytes(frames, 1.0 / frame_s)
     atomic_write(out, data)
     h, w = frames[0].shape[:2]

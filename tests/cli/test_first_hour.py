@@ -171,6 +171,7 @@ def test_item06_labelled_progress_bars_on_a_terminal_only(work):
     assert "building the DMG of paper_tray" in shown and "elapsed," in shown and " left" in shown
     code, shown = on_a_terminal(["show", "plan.json", "--out", "plan.gif", "--max-frames", "30"], work, env={"DMGPLAN_CACHE": str(work / "cache")})
     assert code == 0 and "drawing plan.gif" in shown and "frames" in shown, shown
+    assert "encoding 30 frames as GIF (plan.gif)" in shown, shown  # the encoding has a label of its own
     p = subprocess.run([DMGPLAN, "build", "--step", "9", "--angle-step", "10", "--out", "b9.json"],
                        cwd=work, capture_output=True, text=True, timeout=300)
     assert p.returncode == 0 and "building the DMG" not in p.stderr  # no bar off a terminal

@@ -108,7 +108,8 @@ def register(app: typer.Typer) -> None:
 
             cb, close = progress_callback(not quiet, f"drawing {dest.name}", "frames")
             try:
-                info = animate_file(file, dest, tray=tray, fps=fps, max_frames=max_frames, progress=cb)
+                info = animate_file(file, dest, tray=tray, fps=fps, max_frames=max_frames, progress=cb,
+                                    on_encode=cb and (lambda what: cb.relabel(f"{what} ({dest.name})")))
             finally:
                 close()
             if not quiet:
