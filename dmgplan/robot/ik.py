@@ -18,11 +18,19 @@ The first pose of a path is solved from several starts (the middle of the joint 
 pose and seeded random configurations); the solutions are tried in the order of their joint-limit
 margin, largest first, and the first that follows the whole path without a jump (no neighbouring
 samples more than :data:`MAX_JUMP` apart in any joint: one IK branch) is kept.
+
+A path that cannot be followed fails at the deepest sample any start reached, and what happened up
+to there depends on its poses up to there alone (each step starts from the previous one's result;
+the random starts are seeded): a later path of the same gripper from the same configuration whose
+first poses are those, bit for bit, fails there in the same way. Such failures are kept per robot
+(:data:`FAILURES_KEPT`) and answered without solving again -- the reachability search
+(:mod:`dmgplan.robot.reach`) tries many target pairs whose motions share their first slides.
 """
 
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -36,6 +44,11 @@ ANG_TOL = 1e-4
 """Angle error (rad) below which a pose is reached."""
 MAX_JUMP = 0.25
 """Largest joint change (rad or m) between neighbouring samples of one path (1 mm / 1 deg apart)."""
+FAILURES_KEPT = 64
+"""Failed paths kept per robot, gripper, options and start configuration (the oldest go first)."""
+
+_FAILURES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""Per robot: ``(gripper, options, start configuration bytes) -> [(poses, prefix bytes, IkFailure)]``."""
 
 
 @dataclass(frozen=True)
@@ -204,7 +217,24 @@ class ArmSolver:
         return out, None
 
     def track(self, q_full: np.ndarray, targets: Sequence[np.ndarray]) -> tuple[np.ndarray | None, IkFailure | None]:
-        """Solve a whole path (see the module docstring); the chain values (T, n) or the failure."""
+        """Solve a whole path (see the module docstring); the chain values (T, n) or the failure.
+
+        A path whose first poses are those of a kept failure (same gripper, options and ``q_full``)
+        gets that failure without being solved (the module docstring)."""
+        kept = _FAILURES.setdefault(self.robot, {}).setdefault(
+            (self.gripper, self.opt, np.asarray(q_full, float).tobytes()), [])
+        for size, prefix, fail in kept:
+            if len(targets) >= size and _poses_bytes(targets, size) == prefix:
+                return None, fail
+        path, fail = self._track(q_full, targets)
+        if fail is not None:
+            if len(kept) >= FAILURES_KEPT:
+                kept.pop(0)
+            kept.append((fail.index + 1, _poses_bytes(targets, fail.index + 1), fail))
+        return path, fail
+
+    def _track(self, q_full: np.ndarray, targets: Sequence[np.ndarray]) -> tuple[np.ndarray | None, IkFailure | None]:
+        """:meth:`track` solved."""
         firsts = self.first_solutions(q_full, targets[0])
         if not firsts:
             qa, ep, ea = self.solve(q_full, targets[0], 4 * self.opt.iterations)
@@ -217,3 +247,8 @@ class ArmSolver:
             if worst is None or fail.index > worst.index:
                 worst = fail
         return None, worst
+
+
+def _poses_bytes(targets: Sequence[np.ndarray], n: int) -> bytes:
+    """The first ``n`` poses (4 x 4 each) of a path as bytes, for comparing paths bit for bit."""
+    return b"".join(np.asarray(t, dtype=float).tobytes() for t in targets[:n])

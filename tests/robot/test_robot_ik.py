@@ -171,3 +171,56 @@ def test_an_unreachable_tray_pose_is_refused_naming_gripper_and_sample(main_plan
 def test_a_bad_tray_pose_is_an_input_error(main_plan):
     with pytest.raises(InputError, match="unit quaternion"):
         plan_joints(main_plan, options=JointsOptions(tray_pose=(0.4, 0, 0.1, 0, 0, 0, 2)))
+
+
+def test_a_path_that_starts_as_a_failed_one_gets_its_failure_without_being_solved(monkeypatch):
+    """A straight path of gripper 1 pushed away from the robot 5 mm a pose fails where the arm runs out
+    of reach (sample K). A later path of the same gripper from the same configuration whose first K + 1
+    poses are those, bit for bit, gets the same failure with no IK iteration; one that differs by 1 nm
+    before K, or stops before K, is solved; the failure is what a solver on a fresh robot computes."""
+    T = xyz_rpy_matrix(yumi.tool_offset(0.0025))
+
+    def fresh():
+        return RobotModel(yumi.urdf_path(), (yumi.EE["right"], yumi.EE["left"]), (T, T))
+
+    robot = fresh()
+    q0 = robot.rest.copy()
+    sols = ArmSolver(robot, 1).first_solutions(q0, robot.tool_pose(robot.full_q(
+        0.5 * (robot.chains[0].lower + robot.chains[0].upper), robot.rest[robot.chains[1].idx]), 1))
+    q0[robot.chains[0].idx] = sols[0]
+    P0 = robot.tool_pose(q0, 1)
+    away = np.r_[P0[:2, 3], 0.0] / np.linalg.norm(P0[:2, 3])
+
+    def pose(d):
+        M = P0.copy()
+        M[:3, 3] += d * away
+        return M
+
+    out = [pose(0.005 * i) for i in range(200)]
+    calls = []
+    solve = ArmSolver.solve
+
+    def counted(self, *a, **k):
+        calls.append(1)
+        return solve(self, *a, **k)
+
+    monkeypatch.setattr(ArmSolver, "solve", counted)
+    path, fail = ArmSolver(robot, 1).track(q0, out)
+    assert path is None and 0 < fail.index < 199 and calls
+    K = fail.index
+    back = out[:K + 1] + [pose(0.005 * (K - i)) for i in range(1, 20)]  # the same first poses, then back
+    calls.clear()
+    assert ArmSolver(robot, 1).track(q0, back) == (None, fail) and not calls
+    assert ArmSolver(fresh(), 1).track(q0, back) == (None, fail) and calls  # solved anew: the same failure
+    nudged = list(back)
+    nudged[K - 1] = nudged[K - 1].copy()
+    nudged[K - 1][0, 3] += 1e-9
+    calls.clear()
+    ArmSolver(robot, 1).track(q0, nudged)
+    assert calls
+    calls.clear()
+    path, none = ArmSolver(robot, 1).track(q0, out[:K])
+    assert calls and none is None and path.shape == (K, len(robot.chains[0].idx))
+    calls.clear()
+    ArmSolver(robot, 2).track(q0, [robot.tool_pose(q0, 2)] + out[1:K + 1])  # the other gripper: its own failures
+    assert calls
