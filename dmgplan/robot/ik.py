@@ -22,9 +22,10 @@ samples more than :data:`MAX_JUMP` apart in any joint: one IK branch) is kept.
 A path that cannot be followed fails at the deepest sample any start reached, and what happened up
 to there depends on its poses up to there alone (each step starts from the previous one's result;
 the random starts are seeded): a later path of the same gripper from the same configuration whose
-first poses are those, bit for bit, fails there in the same way. Such failures are kept per robot
-(:data:`FAILURES_KEPT`) and answered without solving again -- the reachability search
-(:mod:`dmgplan.robot.reach`) tries many target pairs whose motions share their first slides.
+first poses are those, bit for bit, fails there in the same way; a path solved whole is solved the
+same way again. Both are kept per robot (:data:`FAILURES_KEPT`) and answered without solving again
+-- the reachability search (:mod:`dmgplan.robot.reach`) tries many target pairs whose motions share
+their first slides.
 """
 
 from __future__ import annotations
@@ -45,10 +46,12 @@ ANG_TOL = 1e-4
 MAX_JUMP = 0.25
 """Largest joint change (rad or m) between neighbouring samples of one path (1 mm / 1 deg apart)."""
 FAILURES_KEPT = 64
-"""Failed paths kept per robot, gripper, options and start configuration (the oldest go first)."""
+"""Paths kept (failed, or solved whole) per robot, gripper, options and start configuration (the oldest
+go first)."""
 
 _FAILURES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-"""Per robot: ``(gripper, options, start configuration bytes) -> [(poses, prefix bytes, IkFailure)]``."""
+"""Per robot: ``(gripper, options, start configuration bytes) -> [(poses, their bytes, IkFailure or
+None, chain values or None)]``: a failure's poses up to its sample, a solved path's all."""
 
 
 @dataclass(frozen=True)
@@ -220,17 +223,20 @@ class ArmSolver:
         """Solve a whole path (see the module docstring); the chain values (T, n) or the failure.
 
         A path whose first poses are those of a kept failure (same gripper, options and ``q_full``)
-        gets that failure without being solved (the module docstring)."""
+        gets that failure, and a path solved before its chain values (a copy), without being solved
+        (the module docstring)."""
         kept = _FAILURES.setdefault(self.robot, {}).setdefault(
             (self.gripper, self.opt, np.asarray(q_full, float).tobytes()), [])
-        for size, prefix, fail in kept:
-            if len(targets) >= size and _poses_bytes(targets, size) == prefix:
+        for size, prefix, fail, path in kept:
+            if path is None and len(targets) >= size and _poses_bytes(targets, size) == prefix:
                 return None, fail
+            if path is not None and len(targets) == size and _poses_bytes(targets, size) == prefix:
+                return path.copy(), None
         path, fail = self._track(q_full, targets)
-        if fail is not None:
-            if len(kept) >= FAILURES_KEPT:
-                kept.pop(0)
-            kept.append((fail.index + 1, _poses_bytes(targets, fail.index + 1), fail))
+        if len(kept) >= FAILURES_KEPT:
+            kept.pop(0)
+        size = len(targets) if fail is None else fail.index + 1
+        kept.append((size, _poses_bytes(targets, size), fail, None if path is None else path.copy()))
         return path, fail
 
     def _track(self, q_full: np.ndarray, targets: Sequence[np.ndarray]) -> tuple[np.ndarray | None, IkFailure | None]:

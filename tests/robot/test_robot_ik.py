@@ -177,7 +177,8 @@ def test_a_path_that_starts_as_a_failed_one_gets_its_failure_without_being_solve
     """A straight path of gripper 1 pushed away from the robot 5 mm a pose fails where the arm runs out
     of reach (sample K). A later path of the same gripper from the same configuration whose first K + 1
     poses are those, bit for bit, gets the same failure with no IK iteration; one that differs by 1 nm
-    before K, or stops before K, is solved; the failure is what a solver on a fresh robot computes."""
+    before K, or stops before K, is solved (and a path solved whole is not solved again); the results are
+    what a solver on a fresh robot computes."""
     T = xyz_rpy_matrix(yumi.tool_offset(0.0025))
 
     def fresh():
@@ -221,6 +222,13 @@ def test_a_path_that_starts_as_a_failed_one_gets_its_failure_without_being_solve
     calls.clear()
     path, none = ArmSolver(robot, 1).track(q0, out[:K])
     assert calls and none is None and path.shape == (K, len(robot.chains[0].idx))
+    calls.clear()
+    again, none = ArmSolver(robot, 1).track(q0, out[:K])  # solved whole before: its values, a copy
+    assert not calls and none is None and np.array_equal(again, path) and again is not path
+    again[:] = 0.0
+    assert np.array_equal(ArmSolver(robot, 1).track(q0, out[:K])[0], path) and not calls
+    assert np.array_equal(ArmSolver(fresh(), 1).track(q0, out[:K])[0], path) and calls
+    calls.clear()
     calls.clear()
     ArmSolver(robot, 2).track(q0, [robot.tool_pose(q0, 2)] + out[1:K + 1])  # the other gripper: its own failures
     assert calls
