@@ -23,7 +23,7 @@ A path that cannot be followed fails at the deepest sample any start reached, an
 to there depends on its poses up to there alone (each step starts from the previous one's result;
 the random starts are seeded): a later path of the same gripper from the same configuration whose
 first poses are those, bit for bit, fails there in the same way; a path solved whole is solved the
-same way again. Both are kept per robot (:data:`FAILURES_KEPT`) and answered without solving again
+same way again. Both are kept per robot (:data:`PATHS_KEPT`) and answered without solving again
 -- the reachability search (:mod:`dmgplan.robot.reach`) tries many target pairs whose motions share
 their first slides.
 """
@@ -45,11 +45,11 @@ ANG_TOL = 1e-4
 """Angle error (rad) below which a pose is reached."""
 MAX_JUMP = 0.25
 """Largest joint change (rad or m) between neighbouring samples of one path (1 mm / 1 deg apart)."""
-FAILURES_KEPT = 64
+PATHS_KEPT = 64
 """Paths kept (failed, or solved whole) per robot, gripper, options and start configuration (the oldest
 go first)."""
 
-_FAILURES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_PATHS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 """Per robot: ``(gripper, options, start configuration bytes) -> [(poses, their bytes, IkFailure or
 None, chain values or None)]``: a failure's poses up to its sample, a solved path's all."""
 
@@ -225,7 +225,7 @@ class ArmSolver:
         A path whose first poses are those of a kept failure (same gripper, options and ``q_full``)
         gets that failure, and a path solved before its chain values (a copy), without being solved
         (the module docstring)."""
-        kept = _FAILURES.setdefault(self.robot, {}).setdefault(
+        kept = _PATHS.setdefault(self.robot, {}).setdefault(
             (self.gripper, self.opt, np.asarray(q_full, float).tobytes()), [])
         for size, prefix, fail, path in kept:
             if path is None and len(targets) >= size and _poses_bytes(targets, size) == prefix:
@@ -233,7 +233,7 @@ class ArmSolver:
             if path is not None and len(targets) == size and _poses_bytes(targets, size) == prefix:
                 return path.copy(), None
         path, fail = self._track(q_full, targets)
-        if len(kept) >= FAILURES_KEPT:
+        if len(kept) >= PATHS_KEPT:
             kept.pop(0)
         size = len(targets) if fail is None else fail.index + 1
         kept.append((size, _poses_bytes(targets, size), fail, None if path is None else path.copy()))
