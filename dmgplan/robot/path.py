@@ -131,9 +131,10 @@ def _grasp(d: Mapping[str, Any], what: str) -> tuple[np.ndarray, np.ndarray, flo
     return p, n / np.linalg.norm(n), a
 
 
-def _pose(p: np.ndarray, n: np.ndarray, a: float) -> np.ndarray:
+def _pose(p: np.ndarray, n: np.ndarray, a: float, R: np.ndarray | None = None) -> np.ndarray:
+    """The 4 x 4 pose of a grasp ``(p, n, a)``; ``R``: its rotation when already computed."""
     T = np.eye(4)
-    T[:3, :3] = gripper_rotation(n, a)
+    T[:3, :3] = gripper_rotation(n, a) if R is None else R
     T[:3, 3] = p
     return T
 
@@ -148,9 +149,11 @@ def _slerp(n0: np.ndarray, n1: np.ndarray, u: float) -> np.ndarray:
     return (math.sin((1 - u) * phi) * n0 + math.sin(u * phi) * n1) / math.sin(phi)
 
 
-def _segment(start, end) -> list[list]:
+def _segment(start, end) -> tuple[list[list], np.ndarray]:
     """The steps ``[p, n, angle]`` from grasp ``start`` to grasp ``end`` (``end`` the last), each at most
-    :data:`MAX_STEP_M` of travel and :data:`MAX_STEP_RAD` of gripper-frame rotation from the one before."""
+    :data:`MAX_STEP_M` of travel and :data:`MAX_STEP_RAD` of gripper-frame rotation from the one before,
+    and their rotations (k, 3, 3) (:func:`~dmgplan.geometry.frames.gripper_rotation` of all at once:
+    the same bits as one at a time, an element-wise computation)."""
     (p0, n0, a0), (p1, n1, a1) = start, end
     da = (a1 - a0 + math.pi) % (2 * math.pi) - math.pi     # angles are modulo 2 pi: the short way
     turn = abs(da) + math.acos(float(np.clip(n0 @ n1, -1.0, 1.0)))
@@ -161,7 +164,7 @@ def _segment(start, end) -> list[list]:
         cos = (np.einsum("kij,kij->k", R[:-1], R[1:]) - 1.0) / 2.0       # cos of each step's rotation angle
         # 64 times the estimate: the frame jumps (the tangent basis at a normal along the tray's x axis)
         if float(np.min(cos)) >= math.cos(MAX_STEP_RAD) - 1e-12 or steps >= 64 * first:
-            return out
+            return out, R[1:]
         steps *= 2
 
 
@@ -197,13 +200,15 @@ def resample_plan(plan: Mapping[str, Any], source: str = "plan") -> GripperPath:
         t0 = t if t_prev is None else t_prev
         if t < t0 - 1e-12:
             raise InputError(f"{source}: trajectory sample {i} goes back in time ({t} s after {t0} s)")
-        steps = _segment(cur[g], (p1, n1, a1))
+        steps, rotations = _segment(cur[g], (p1, n1, a1))
+        still = _pose(*cur[3 - g])  # the other gripper stands still
         for k, step in enumerate(steps, start=1):
             cur[g] = step
             t_out.append(t0 + k / len(steps) * (t - t0))
             mv.append(g)
             idx.append(i)
-            poses.append([_pose(*cur[1]), _pose(*cur[2])])
+            moved = _pose(*step, rotations[k - 1])
+            poses.append([moved, still] if g == 1 else [still, moved])
         cur[g] = [p1, n1, a1]
         t_prev = t
     return GripperPath(np.array(t_out), np.array(mv, dtype=int), np.array(idx, dtype=int), np.array(poses))
