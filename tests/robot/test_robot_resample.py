@@ -44,3 +44,25 @@ def test_a_turning_normal_and_angle_are_resampled_within_1_mm_and_1_degree():
     assert np.allclose(np.diff(tilt), tilt[-1] / (len(tilt) - 1) * np.ones(len(tilt) - 1), atol=1e-9)
     assert np.all(np.diff(path.t) >= 0) and path.t[-1] == 2.0
     assert np.all(path.moving == 1) and np.allclose(path.poses[:, 1, :3, 3], [0.1, 0, 0])
+
+
+def test_rotations_computed_together_are_the_bits_of_one_at_a_time():
+    """Re-sampling takes each step's rotation from one call over its segment: the same bits as a call per
+    step (the pose a robot must reach), for random normals and angles and the normals along the tray's
+    axes where the tangent basis switches."""
+    from dmgplan.geometry.frames import gripper_rotation
+
+    rng = np.random.default_rng(11)
+    for trial in range(300):
+        k = int(rng.integers(1, 120))
+        n = rng.normal(size=(k, 3))
+        if trial % 3 == 0:
+            n[:] = (0.0, 0.0, 1.0)
+        elif trial % 3 == 1:
+            n[:, 0] = 1.0
+            n[:, 1:] *= 1e-4
+        n /= np.linalg.norm(n, axis=1)[:, None]
+        a = rng.uniform(-2 * math.pi, 4 * math.pi, k)
+        R = gripper_rotation(n, a)
+        for i in range(k):
+            assert R[i].tobytes() == gripper_rotation(n[i], a[i]).tobytes()
