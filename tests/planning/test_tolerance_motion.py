@@ -244,6 +244,58 @@ def test_a_pair_limit_stops_the_search_after_a_blocked_motion(tray, dmg10):
     assert "not exhaustive" not in str(exc.value)
 
 
+
+# A random scene (tolerance mode, a pair limit of 4, seed 1 of a scan like the one above): every motion to
+# the least-sliding qualifying pair is blocked (gripper 2 at rest touches box2), and the next pair in
+# sliding order only slides gripper 2 through box2.
+SLIDE_COM, SLIDE_MASS = (-0.03512245360871767, 0.08004682000774893), 0.33980638626878734
+SLIDE_BOXES = [(0.10255155003329626, 0.06530175378236983), (0.15411666640331464, 0.042988260696122854)]
+
+
+@pytest.mark.slow
+def test_a_limit_after_a_blocked_motion_keeps_a_sliding_plan_that_says_so(tray, dmg10):
+    """Bounded at 2 pairs, tolerance mode keeps the next qualifying pair in sliding order: its motion
+    reaches the targets through box2 (the tests' own separating-axis check confirms every hit), the
+    plan says collision_free false and why, and matches its schema; with room to search (50 pairs, or
+    the default 5 s) every qualifying pair is seen and none has a safe motion: a refusal."""
+    from importlib import resources
+
+    import jsonschema
+
+    from dmgplan.core.jsonio import dumps
+
+    boxes = [box_object([x, y, 0.015], (0.012, 0.012, 0.02), 0.0, name=f"box{i + 1}") for i, (x, y) in enumerate(SLIDE_BOXES)]
+    pl = Planner(tray, dmg10, boxes, PlanOptions(tolerances=TOL, search_pair_limit=2))
+    plan = pl.plan(SLIDE_COM, SLIDE_MASS)
+    ms = plan["motion_search"]
+    assert not plan["collision_free"] and not ms["exhaustive"] and ms["stopped_by"] == "pairs"
+    assert ms["pairs_checked"] == 2 and ms["limits"] == {"seconds": None, "pairs": 2}
+    assert ms["nodes"] != ms["blocked_nodes"] and ms["nodes"] == plan["tolerance"]["nodes"]
+    assert ms["rule"].startswith("the least-sliding qualifying pair seen whose motion reaches its targets over "
+                                 "penalised edges, kept with collision_free false")
+    def touches(p, theta, width) -> bool:  # the tests' own separating-axis check against both boxes
+        return any(boxes_intersect(*b, np.array([x, y, 0.015]), np.eye(3), np.array([0.006, 0.006, 0.01]))
+                   for x, y in SLIDE_BOXES for b in gripper_boxes(tray.config.gripper, p, theta, width))
+
+    def no_rest(n) -> bool:  # no orientation of the node's arc (1 deg steps, ends included) clear of the boxes
+        s0, e0 = float(dmg10.arc_start[n]), float(dmg10.arc_end[n])
+        length = (e0 - s0) % (2 * math.pi) or 2 * math.pi
+        angles = s0 + np.linspace(0.0, length, int(math.degrees(length)) + 2)
+        return all(touches(dmg10.positions[n], a, float(dmg10.widths[n])) for a in angles)
+
+    prob = pl.problem(*pl.total_com(SLIDE_COM, SLIDE_MASS)[::2])
+    ranked = [list(p) for _, p in _qualifying_by_sliding(pl, prob)]
+    assert ranked[0] == ms["blocked_nodes"]  # the least sliding, then the first the search checks
+    assert sorted(next(p for p in ranked[1:] if not (no_rest(p[0]) or no_rest(p[1])))) == sorted(ms["nodes"])
+    hits = plan["collision_check"]["hits"]
+    assert hits and all(h["kind"] == "slide" and touches(h["position"], h["angle_rad"], float(dmg10.widths[0]))
+                        for h in hits)
+    schema = json.loads(resources.files("dmgplan").joinpath("schemas/plan.schema.json").read_text())
+    jsonschema.validate(json.loads(dumps(plan)), schema)
+    with pytest.raises(UnreachableError) as exc:
+        Planner(tray, dmg10, boxes, PlanOptions(tolerances=TOL, search_pair_limit=50)).plan(SLIDE_COM, SLIDE_MASS)
+    assert "not exhaustive" not in str(exc.value) and "best blocked pair" in str(exc.value)
+
 @pytest.mark.slow
 def test_the_cli_says_in_one_line_that_the_bounded_search_was_not_exhaustive(tmp_path):
     """``balance`` in tolerance mode on the scene above, bounded at 2 pairs: exit 1, one error line that
