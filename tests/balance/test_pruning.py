@@ -112,21 +112,34 @@ def test_no_finite_pair_gives_the_full_grids_answer():
     assert pruned_grid(P, P, [0.1, 0.0, 0.0], BalanceWeights.preset("torque"), [0, 0, -1]) == (0, 0, math.inf, 1)
 
 
+def _random_load(rng, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """A COM (m) over the tray and a force (N): gravity on 0.6 + k / 10 kg for odd ``k``, else a random one."""
+    c = np.array([rng.uniform(-0.12, 0.15), rng.uniform(-0.09, 0.09), rng.uniform(0.0, 0.05)])
+    f = np.array([0.0, 0.0, -9.80665 * (0.6 + k / 10)]) if k % 2 else rng.normal(size=3) * 5
+    return c, f
+
+
+def _pairs_within_match_the_matrices(P1, P2, c, f, slack, w) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """pairs_within with bounds ``slack`` (N m, N) above the best errors, checked against the full error
+    matrices: exactly their pairs within the bounds, in row-major order, with their torque errors."""
+    T, F = pair_error_matrices(P1, P2, c, f)
+    t_max = float(np.min(T)) + slack[0]
+    f_max = float(np.min(F[np.isfinite(F)])) + slack[1]
+    ii, jj, tt = pairs_within(P1, P2, c, f, t_max, f_max, w)
+    want = np.flatnonzero(((T <= t_max) & (F <= f_max)).ravel())
+    assert np.array_equal(ii * len(P2) + jj, want)
+    assert np.array_equal(tt, T[ii, jj])
+    return ii, jj, tt
+
+
 @pytest.mark.parametrize("slack", [(1e-3, 0.05), (2e-2, 0.5), (0.0, 10.0)])
 def test_pairs_within_are_exactly_those_of_the_full_error_matrices(slack):
     rng = np.random.default_rng(11)
     P1, P2 = _rim(rng, 250), _rim(rng, 260)
     w = BalanceWeights.preset("torque")
     for k in range(8):
-        c = np.array([rng.uniform(-0.12, 0.15), rng.uniform(-0.09, 0.09), rng.uniform(0.0, 0.05)])
-        f = np.array([0.0, 0.0, -9.80665 * (0.6 + k / 10)]) if k % 2 else rng.normal(size=3) * 5
-        T, F = pair_error_matrices(P1, P2, c, f)
-        t_max = float(np.min(T)) + slack[0]
-        f_max = float(np.min(F[np.isfinite(F)])) + slack[1]
-        ii, jj, tt = pairs_within(P1, P2, c, f, t_max, f_max, w)
-        want = np.flatnonzero(((T <= t_max) & (F <= f_max)).ravel())
-        assert np.array_equal(ii * len(P2) + jj, want)
-        assert np.array_equal(tt, T[ii, jj])
+        c, f = _random_load(rng, k)
+        ii, jj, tt = _pairs_within_match_the_matrices(P1, P2, c, f, slack, w)
         # an independent torque error: |f| times the COM's distance from the grasp line across f
         u = f / np.linalg.norm(f)
         d = P2[jj] - P1[ii]
@@ -159,18 +172,11 @@ def test_pairs_within_after_the_whole_grid_reads_its_values_and_finds_the_same_p
     P1, P2 = _rim(rng, 240), _rim(rng, 230)
     w = BalanceWeights.preset("torque")
     for k in range(6):
-        c = np.array([rng.uniform(-0.12, 0.15), rng.uniform(-0.09, 0.09), rng.uniform(0.0, 0.05)])
-        f = np.array([0.0, 0.0, -9.80665 * (0.6 + k / 10)]) if k % 2 else rng.normal(size=3) * 5
+        c, f = _random_load(rng, k)
         J = pair_cost_matrix(P1, P2, c, w, f)
         assert kept_geometry(P1, P2, c, f) is not None and kept_geometry(P1, P2, c + 1e-9, f) is None
-        T, F = pair_error_matrices(P1, P2, c, f)
         np.testing.assert_array_equal(J, pair_cost_matrix(P1, P2, c, w, f))  # keeping changes no cost
-        t_max = float(np.min(T)) + slack[0]
-        f_max = float(np.min(F[np.isfinite(F)])) + slack[1]
-        ii, jj, tt = pairs_within(P1, P2, c, f, t_max, f_max, w)
-        want = np.flatnonzero(((T <= t_max) & (F <= f_max)).ravel())
-        assert np.array_equal(ii * len(P2) + jj, want)
-        assert np.array_equal(tt, T[ii, jj])
+        _pairs_within_match_the_matrices(P1, P2, c, f, slack, w)
 
 
 def _recursive_parts(P, idx, size, out):

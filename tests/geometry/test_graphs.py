@@ -99,13 +99,19 @@ def _bellman_ford(n, edges, w, s):
     return dist
 
 
-@pytest.mark.parametrize("seed", range(8))
-def test_dijkstra_distances_match_bellman_ford_and_the_tree_is_a_tree_of_shortest_paths(seed):
-    rng = np.random.default_rng(200 + seed)
-    n = int(rng.integers(2, 60))
+def _random_graph(rng, n_max: int) -> tuple[int, np.ndarray, np.ndarray]:
+    """A random multigraph (self-loops and repeated edges included) of 2 to ``n_max - 1`` nodes: the
+    node count, its edges (E, 2) and their costs (E,), a tenth of them blocked (inf)."""
+    n = int(rng.integers(2, n_max))
     edges = rng.integers(0, n, (int(rng.integers(1, 3 * n)), 2))
     w = rng.uniform(0.001, 0.02, len(edges))
     w[rng.random(len(edges)) < 0.1] = np.inf  # blocked edges
+    return n, edges, w
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_dijkstra_distances_match_bellman_ford_and_the_tree_is_a_tree_of_shortest_paths(seed):
+    n, edges, w = _random_graph(np.random.default_rng(200 + seed), 60)
     indptr, indices, arc_edge = adjacency(n, edges)
     dist, pred = dijkstra(indptr, indices, w[arc_edge], 0)
     ref = _bellman_ford(n, edges, w, 0)
@@ -168,10 +174,7 @@ def _textbook_dijkstra(n, edges, w, source):
 @pytest.mark.parametrize("seed", range(8))
 def test_a_lazily_grown_tree_settles_each_asked_node_as_the_whole_search_does(seed):
     rng = np.random.default_rng(300 + seed)
-    n = int(rng.integers(2, 80))
-    edges = rng.integers(0, n, (int(rng.integers(1, 3 * n)), 2))
-    w = rng.uniform(0.001, 0.02, len(edges))
-    w[rng.random(len(edges)) < 0.1] = np.inf
+    n, edges, w = _random_graph(rng, 80)
     w[rng.random(len(edges)) < 0.1] = 0.005  # equal costs: ties decided by the search order
     indptr, indices, arc_edge = adjacency(n, edges)
     ref_dist, ref_pred = _textbook_dijkstra(n, edges, w, 0)
