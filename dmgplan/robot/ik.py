@@ -227,16 +227,16 @@ class ArmSolver:
         (the module docstring)."""
         kept = _PATHS.setdefault(self.robot, {}).setdefault(
             (self.gripper, self.opt, np.asarray(q_full, float).tobytes()), [])
+        poses = b"".join(np.asarray(t, dtype=float).tobytes() for t in targets)  # the path, bit for bit
+        step = len(poses) // max(len(targets), 1)  # bytes a pose
         for size, prefix, fail, path in kept:
-            if path is None and len(targets) >= size and _poses_bytes(targets, size) == prefix:
-                return None, fail
-            if path is not None and len(targets) == size and _poses_bytes(targets, size) == prefix:
-                return path.copy(), None
+            if (len(targets) >= size if path is None else len(targets) == size) and poses.startswith(prefix):
+                return (None, fail) if path is None else (path.copy(), None)
         path, fail = self._track(q_full, targets)
         if len(kept) >= PATHS_KEPT:
             kept.pop(0)
         size = len(targets) if fail is None else fail.index + 1
-        kept.append((size, _poses_bytes(targets, size), fail, None if path is None else path.copy()))
+        kept.append((size, poses[:size * step], fail, None if path is None else path.copy()))
         return path, fail
 
     def _track(self, q_full: np.ndarray, targets: Sequence[np.ndarray]) -> tuple[np.ndarray | None, IkFailure | None]:
@@ -253,8 +253,3 @@ class ArmSolver:
             if worst is None or fail.index > worst.index:
                 worst = fail
         return None, worst
-
-
-def _poses_bytes(targets: Sequence[np.ndarray], n: int) -> bytes:
-    """The first ``n`` poses (4 x 4 each) of a path as bytes, for comparing paths bit for bit."""
-    return b"".join(np.asarray(t, dtype=float).tobytes() for t in targets[:n])
