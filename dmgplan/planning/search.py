@@ -105,22 +105,18 @@ class SearchStopped(UnreachableError):
         self.by = by
 
 
-@dataclass(frozen=True)
-class MotionSearch:
-    """How the targets were found when the preferred pair had no safe motion.
+@dataclass(frozen=True, kw_only=True)
+class SearchReport:
+    """What every safe-motion search reports (the ``motion_search`` block), whatever order it searches in.
 
     Attributes
     ----------
     blocked_nodes : (int, int)
-        The preferred pair (the tie-break's), whose every motion was blocked.
+        The preferred pair, whose every motion was blocked (or only slid over penalised edges).
     blocked_reason : str
         Why.
     nodes : (int, int)
-        The pair kept: the cheapest (in cost order) whose whole motion is safe.
-    J, J_optimum : float
-        Its cost and the unconstrained optimum's (WB eq. 10; expected cost with a COM covariance).
-    torque_error_Nm, optimum_torque_error_Nm, force_error_N, optimum_force_error_N : float
-        Errors at the COM of the pair kept and of the optimum pair.
+        The pair kept.
     pairs_checked : int
         Pairs whose motion was checked (the preferred one included).
     exhaustive : bool
@@ -135,42 +131,60 @@ class MotionSearch:
     blocked_nodes: tuple[int, int]
     blocked_reason: str
     nodes: tuple[int, int]
-    J: float
-    J_optimum: float
-    torque_error_Nm: float
-    optimum_torque_error_Nm: float
-    force_error_N: float
-    optimum_force_error_N: float
     pairs_checked: int
     exhaustive: bool
     time_s: float
     stopped_by: str | None = None
     limits: dict | None = None
 
-    def to_dict(self) -> dict[str, Any]:
+    def _search_dict(self) -> dict[str, Any]:
+        """The block's keys every search writes (the rule aside)."""
         return {"blocked_nodes": list(self.blocked_nodes), "blocked_reason": self.blocked_reason,
-                "stopped_by": self.stopped_by, "limits": self.limits,
-                "nodes": list(self.nodes), "J": self.J, "J_optimum": self.J_optimum,
+                "nodes": list(self.nodes), "pairs_checked": self.pairs_checked, "exhaustive": self.exhaustive,
+                "time_s": self.time_s, "stopped_by": self.stopped_by, "limits": self.limits}
+
+    def _stopped_rule(self, preferred: str, seen: str, sought: str) -> str:
+        """The ``rule`` when a limit stopped the search with no safe pair and a sliding plan was kept:
+        ``preferred`` names the blocked pair kept, ``seen`` another pair kept, ``sought`` what was
+        searched for."""
+        kept = preferred if self.nodes == self.blocked_nodes else seen
+        return (f"{kept}, kept with collision_free false: the search for {sought} whose whole motion is "
+                f"collision-free stopped at its {'pair' if self.stopped_by == 'pairs' else 'time'} limit")
+
+
+@dataclass(frozen=True, kw_only=True)
+class MotionSearch(SearchReport):
+    """How the targets were found in cost order when the preferred pair (the tie-break's) had no safe
+    motion: :class:`SearchReport`, ``nodes`` the cheapest pair whose whole motion is safe, and
+
+    Attributes
+    ----------
+    J, J_optimum : float
+        Its cost and the unconstrained optimum's (WB eq. 10; expected cost with a COM covariance).
+    torque_error_Nm, optimum_torque_error_Nm, force_error_N, optimum_force_error_N : float
+        Errors at the COM of the pair kept and of the optimum pair.
+    """
+
+    J: float
+    J_optimum: float
+    torque_error_Nm: float
+    optimum_torque_error_Nm: float
+    force_error_N: float
+    optimum_force_error_N: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {**self._search_dict(), "J": self.J, "J_optimum": self.J_optimum,
                 "cost_above_optimum": self.J - self.J_optimum,
                 "torque_error_Nm": self.torque_error_Nm, "optimum_torque_error_Nm": self.optimum_torque_error_Nm,
                 "force_error_N": self.force_error_N, "optimum_force_error_N": self.optimum_force_error_N,
-                "pairs_checked": self.pairs_checked, "exhaustive": self.exhaustive, "time_s": self.time_s,
                 "rule": self.rule}
 
     @property
     def rule(self) -> str:
         if not self.exhaustive:  # a limit stopped the search: what is kept is a sliding motion, not a safe one
-            kept = ("the preferred pair" if self.nodes == self.blocked_nodes else
-                    "the cheapest pair seen whose motion reaches its targets over penalised edges")
-            return stopped_rule(kept, "a pair", self.stopped_by)
+            return self._stopped_rule("the preferred pair",
+                                      "the cheapest pair seen whose motion reaches its targets over penalised edges", "a pair")
         return "the cheapest target pair whose whole motion is collision-free"
-
-
-def stopped_rule(kept: str, sought: str, stopped_by: str | None) -> str:
-    """The ``rule`` of a search stopped by a limit with no safe pair: ``kept`` names the pair kept,
-    ``sought`` what was searched for."""
-    return (f"{kept}, kept with collision_free false: the search for {sought} whose whole motion is "
-            f"collision-free stopped at its {'pair' if stopped_by == 'pairs' else 'time'} limit")
 
 
 def ranked_pairs(problem, pair_cost) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -359,9 +373,11 @@ def _report(problem, pair_cost, optimum, why, pair, checked: int, dt: float, exh
     j = float(pair_cost(gp[[pair[0]]], gp[[pair[1]]])[0, 0])
     j0 = float(pair_cost(gp[[optimum[0]]], gp[[optimum[1]]])[0, 0])
     e, e0 = problem.evaluate(*pair), problem.evaluate(*optimum)
-    return MotionSearch((int(blocked[0]), int(blocked[1])), reason, pair, j, j0 if math.isfinite(j0) else j,
-                        e["torque_error_Nm"], e0["torque_error_Nm"], e["force_error_N"], e0["force_error_N"],
-                        checked, exhaustive, dt)
+    return MotionSearch(blocked_nodes=(int(blocked[0]), int(blocked[1])), blocked_reason=reason, nodes=pair,
+                        pairs_checked=checked, exhaustive=exhaustive, time_s=dt,
+                        J=j, J_optimum=j0 if math.isfinite(j0) else j,
+                        torque_error_Nm=e["torque_error_Nm"], optimum_torque_error_Nm=e0["torque_error_Nm"],
+                        force_error_N=e["force_error_N"], optimum_force_error_N=e0["force_error_N"])
 
 
 def planner_checks(planner, starts: dict):

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from dmgplan.errors import UnreachableError
-from dmgplan.planning.search import Budget, SearchStopped, planner_checks, search_budget, stopped_rule
+from dmgplan.planning.search import Budget, SearchReport, SearchStopped, planner_checks, search_budget
 
 
 def _stuck_start(clear, starts: dict, choice, reason: str) -> None:
@@ -73,66 +73,43 @@ def planner_tolerance_penalised_search(planner, prob, choice, kept, reason: str)
                                                budget, clear)
     except SearchStopped as stop:
         nodes = (int(choice.nodes[0]), int(choice.nodes[1]))
-        report = ToleranceSearch(nodes, reason, nodes, choice.cost, choice.cost, stop.checked, False, stop.time_s,
-                                 stop.by, budget.to_dict(), collision_free=False)
+        report = ToleranceSearch(blocked_nodes=nodes, blocked_reason=reason, nodes=nodes, pairs_checked=stop.checked,
+                                 exhaustive=False, time_s=stop.time_s, stopped_by=stop.by, limits=budget.to_dict(),
+                                 sliding_cost_m=choice.cost, blocked_sliding_cost_m=choice.cost, collision_free=False)
         return kept, report.to_dict(), choice
     return result, report.to_dict(), nxt
 
 
-@dataclass(frozen=True)
-class ToleranceSearch:
-    """How tolerance mode found its targets when the least-sliding qualifying pair had no safe motion.
+@dataclass(frozen=True, kw_only=True)
+class ToleranceSearch(SearchReport):
+    """How tolerance mode found its targets when the least-sliding qualifying pair had no safe motion:
+    :class:`~dmgplan.planning.search.SearchReport` (``blocked_nodes`` that pair, ``nodes`` the
+    least-sliding qualifying pair whose whole motion is safe, or the sliding plan a limit left in place,
+    ``pairs_checked`` qualifying pairs, ``exhaustive`` false also when the sliding order's own time
+    limit stopped), and
 
     Attributes
     ----------
-    blocked_nodes : (int, int)
-        The least-sliding qualifying pair, whose every motion was blocked (or only slid over
-        penalised edges).
-    blocked_reason : str
-    nodes : (int, int)
-        The pair kept: the least-sliding qualifying pair whose whole motion is safe; the blocked
-        one when a limit stopped the search after penalised slides (the plan not ``collision_free``).
     sliding_cost_m, blocked_sliding_cost_m : float
         Algorithm 1's cost (m) of the pair kept and of the blocked one.
-    pairs_checked : int
-        Qualifying pairs whose motion was checked (the blocked one included).
-    exhaustive : bool
-        False when a limit stopped the search (or the sliding order).
-    time_s : float
-    stopped_by : str or None
-        ``"time"`` or ``"pairs"``: the limit that stopped the search (None: none did).
-    limits : dict or None
-        The search's limits, ``{"seconds": ..., "pairs": ...}`` (None: no limit).
     collision_free : bool
         False when the pair kept is a sliding plan a limit left in place (the blocked pair after
         penalised slides, or the least-sliding pair seen that reaches its targets over penalised edges).
     """
 
-    blocked_nodes: tuple[int, int]
-    blocked_reason: str
-    nodes: tuple[int, int]
     sliding_cost_m: float
     blocked_sliding_cost_m: float
-    pairs_checked: int
-    exhaustive: bool
-    time_s: float
-    stopped_by: str | None = None
-    limits: dict | None = None
     collision_free: bool = True
 
     def to_dict(self) -> dict[str, Any]:
         if self.collision_free:
             rule = "the least-sliding target pair within the tolerances whose whole motion is collision-free"
         else:
-            kept = ("the least-sliding qualifying pair" if self.nodes == self.blocked_nodes else
-                    "the least-sliding qualifying pair seen whose motion reaches its targets over penalised edges")
-            rule = stopped_rule(kept, "a qualifying pair", self.stopped_by)
-        return {"blocked_nodes": list(self.blocked_nodes), "blocked_reason": self.blocked_reason,
-                "nodes": list(self.nodes), "sliding_cost_m": self.sliding_cost_m,
+            rule = self._stopped_rule("the least-sliding qualifying pair", "the least-sliding qualifying pair seen "
+                                      "whose motion reaches its targets over penalised edges", "a qualifying pair")
+        return {**self._search_dict(), "sliding_cost_m": self.sliding_cost_m,
                 "blocked_sliding_cost_m": self.blocked_sliding_cost_m,
-                "sliding_above_least": self.sliding_cost_m - self.blocked_sliding_cost_m,
-                "pairs_checked": self.pairs_checked, "exhaustive": self.exhaustive, "time_s": self.time_s,
-                "stopped_by": self.stopped_by, "limits": self.limits, "rule": rule}
+                "sliding_above_least": self.sliding_cost_m - self.blocked_sliding_cost_m, "rule": rule}
 
 
 def tolerance_search(reach, choice, reason: str, describe: str, budget: Budget | None = None, node_clear=None,
@@ -172,18 +149,19 @@ def tolerance_search(reach, choice, reason: str, describe: str, budget: Budget |
     t0 = time.perf_counter()
     walk = _SlidingWalk(reach, node_clear, keep_penalised)
     found = walk.run(choice, budget, t0)
-    limits = None if budget is None else budget.to_dict()
+    def report(nxt, exhaustive: bool, **kept) -> ToleranceSearch:
+        return ToleranceSearch(blocked_nodes=tuple(choice.nodes), blocked_reason=reason, nodes=tuple(nxt.nodes),
+                               pairs_checked=walk.checked, exhaustive=exhaustive, time_s=time.perf_counter() - t0,
+                               limits=None if budget is None else budget.to_dict(), sliding_cost_m=nxt.cost,
+                               blocked_sliding_cost_m=choice.cost, **kept)
+
     if found is not None:
         nxt, result = found
-        report = ToleranceSearch(tuple(choice.nodes), reason, tuple(nxt.nodes), nxt.cost, choice.cost, walk.checked,
-                                 walk.exhaustive and walk.by is None, time.perf_counter() - t0, None, limits)
-        return nxt, result, report
+        return nxt, result, report(nxt, walk.exhaustive and walk.by is None)
     exhaustive = walk.by is None and walk.exhaustive and getattr(choice.following, "exhaustive", True)  # the order's time limit
     if not exhaustive and walk.fallback is not None:
         nxt, result = walk.fallback
-        report = ToleranceSearch(tuple(choice.nodes), reason, tuple(nxt.nodes), nxt.cost, choice.cost, walk.checked,
-                                 False, time.perf_counter() - t0, walk.by or "time", limits, collision_free=False)
-        return nxt, result, report
+        return nxt, result, report(nxt, False, stopped_by=walk.by or "time", collision_free=False)
     fail = (f"no target pair in the regions has a safe motion within the tolerances ({describe}){{how}}; "
             f"best blocked pair ({choice.nodes[0]}, {choice.nodes[1]}): {reason}")
     if exhaustive:
